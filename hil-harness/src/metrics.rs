@@ -1,0 +1,339 @@
+//! Run statistics: what one sample of the loop records, and the maxima and RMS values of the
+//! summary, taken over the time after the scenario's initialisation period.
+
+use serde::Serialize;
+
+/// Standard gravity (m/s²), for the topside acceleration limit.
+pub const G_MPS2: f64 = 9.80665;
+
+/// Topside limits during standby (paper §3.2.3, MODEL.md §2).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TopsideLimits {
+    /// Translational acceleration limit (m/s²): 0.1 g.
+    pub acc_ms2: f64,
+    /// Roll limit (deg).
+    pub roll_deg: f64,
+    /// Pitch limit (deg).
+    pub pitch_deg: f64,
+}
+
+impl Default for TopsideLimits {
+    fn default() -> Self {
+        TopsideLimits { acc_ms2: 0.1 * G_MPS2, roll_deg: 5.0, pitch_deg: 2.5 }
+    }
+}
+
+/// One thruster's command and response in a sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ThrusterRecord {
+    /// Commanded thrust (N).
+    pub cmd_thrust_n: f64,
+    /// Commanded azimuth (rad).
+    pub cmd_azimuth_rad: f64,
+    /// Delivered thrust (N).
+    pub thrust_n: f64,
+    /// Actual azimuth (rad).
+    pub azimuth_rad: f64,
+    /// Rated thrust (N).
+    pub rated_n: f64,
+}
+
+/// The state of the loop at one instant, in SI units and radians.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sample {
+    /// Simulated time (s).
+    pub t_s: f64,
+    /// CoG position and Euler angles in NED: north, east, down (m), roll, pitch, heading (rad).
+    pub eta: [f64; 6],
+    /// Body velocities u, v, w (m/s), p, q, r (rad/s).
+    pub nu: [f64; 6],
+    /// Body-frame linear accelerations at the CoG: surge, sway, heave (m/s²).
+    pub acc: [f64; 3],
+    /// The reference the controller tracks: north, east (m), heading (rad).
+    pub reference: [f64; 3],
+    /// Unit vector (north, east) of the path direction, for the along-path error.
+    pub path_dir: [f64; 2],
+    /// τ demanded: X, Y (N), N (N·m).
+    pub tau: [f64; 3],
+    /// Status word of the last command.
+    pub status: u32,
+    /// Alarm word of the last command.
+    pub alarms: u32,
+    /// Per-thruster values (empty in paper actuation).
+    pub thrusters: Vec<ThrusterRecord>,
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut w = a % two_pi;
+    if w <= -std::f64::consts::PI {
+        w += two_pi;
+    } else if w > std::f64::consts::PI {
+        w -= two_pi;
+    }
+    w
+}
+
+impl Sample {
+    /// Horizontal distance from the reference point (m).
+    pub fn offset_m(&self) -> f64 {
+        (self.eta[0] - self.reference[0]).hypot(self.eta[1] - self.reference[1])
+    }
+
+    /// Heading error, wrapped (rad).
+    pub fn heading_error_rad(&self) -> f64 {
+        wrap_pi(self.eta[5] - self.reference[2])
+    }
+
+    /// Signed position error along the path direction (m): positive ahead of the reference in
+    /// the direction of travel. This is the paper's "surge path error" (Fig. 18).
+    pub fn along_path_error_m(&self) -> f64 {
+        (self.eta[0] - self.reference[0]) * self.path_dir[0]
+            + (self.eta[1] - self.reference[1]) * self.path_dir[1]
+    }
+
+    /// Largest delivered thrust over rated thrust among the thrusters (-), `None` without
+    /// thrusters.
+    pub fn thrust_utilisation(&self) -> Option<f64> {
+        self.thrusters
+            .iter()
+            .filter(|t| t.rated_n > 0.0)
+            .map(|t| t.thrust_n.abs() / t.rated_n)
+            .reduce(f64::max)
+    }
+}
+
+/// Running maxima and sums over the samples after the initialisation period.
+#[derive(Debug, Clone)]
+pub struct Stats {
+    init_s: f64,
+    n: u64,
+    max_offset_m: f64,
+    sum_sq_offset: f64,
+    max_heading_error_rad: f64,
+    sum_sq_heading_error: f64,
+    max_acc: [f64; 3],
+    max_roll_rad: f64,
+    max_pitch_rad: f64,
+    max_utilisation: Option<f64>,
+    max_path_error_m: f64,
+    sum_sq_path_error: f64,
+    alarms_seen: Vec<(u32, f64)>,
+    entry: bool,
+}
+
+/// The statistics of a run, as `summary.json` holds them (units in the names, angles in degrees).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StatsSummary {
+    /// Largest horizontal offset from the reference (m).
+    pub max_offset_m: f64,
+    /// RMS of the offset (m).
+    pub rms_offset_m: f64,
+    /// Largest absolute heading error (deg).
+    pub max_heading_error_deg: f64,
+    /// RMS heading error (deg).
+    pub rms_heading_error_deg: f64,
+    /// Largest absolute surge acceleration at the CoG (m/s²).
+    pub max_surge_acc_ms2: f64,
+    /// Largest absolute sway acceleration at the CoG (m/s²).
+    pub max_sway_acc_ms2: f64,
+    /// Largest absolute heave acceleration at the CoG (m/s²).
+    pub max_heave_acc_ms2: f64,
+    /// Largest absolute roll (deg).
+    pub max_roll_deg: f64,
+    /// Largest absolute pitch (deg).
+    pub max_pitch_deg: f64,
+    /// Largest delivered/rated thrust of any thruster (-); `null` in paper actuation.
+    pub max_thrust_utilisation: Option<f64>,
+    /// Entry presets: largest absolute along-path (surge) error (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_path_error_m: Option<f64>,
+    /// Entry presets: RMS along-path error (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rms_path_error_m: Option<f64>,
+    /// Samples the statistics cover.
+    pub samples: u64,
+    /// Topside limit exceedances (paper §3.2.3): which limits were exceeded.
+    pub exceedances: Vec<String>,
+}
+
+impl Stats {
+    /// Statistics that ignore samples before `init_s`; `entry` adds the path errors.
+    pub fn new(init_s: f64, entry: bool) -> Self {
+        Stats {
+            init_s,
+            n: 0,
+            max_offset_m: 0.0,
+            sum_sq_offset: 0.0,
+            max_heading_error_rad: 0.0,
+            sum_sq_heading_error: 0.0,
+            max_acc: [0.0; 3],
+            max_roll_rad: 0.0,
+            max_pitch_rad: 0.0,
+            max_utilisation: None,
+            max_path_error_m: 0.0,
+            sum_sq_path_error: 0.0,
+            alarms_seen: Vec::new(),
+            entry,
+        }
+    }
+
+    /// Takes one sample. Alarms are collected over the whole run, initialisation included.
+    pub fn add(&mut self, s: &Sample) {
+        for bit in 0..32 {
+            let mask = 1u32 << bit;
+            if s.alarms & mask != 0 && !self.alarms_seen.iter().any(|(m, _)| *m == mask) {
+                self.alarms_seen.push((mask, s.t_s));
+            }
+        }
+        if s.t_s < self.init_s {
+            return;
+        }
+        self.n += 1;
+        let off = s.offset_m();
+        self.max_offset_m = self.max_offset_m.max(off);
+        self.sum_sq_offset += off * off;
+        let he = s.heading_error_rad().abs();
+        self.max_heading_error_rad = self.max_heading_error_rad.max(he);
+        self.sum_sq_heading_error += he * he;
+        for (m, a) in self.max_acc.iter_mut().zip(s.acc) {
+            *m = m.max(a.abs());
+        }
+        self.max_roll_rad = self.max_roll_rad.max(s.eta[3].abs());
+        self.max_pitch_rad = self.max_pitch_rad.max(s.eta[4].abs());
+        if let Some(u) = s.thrust_utilisation() {
+            self.max_utilisation = Some(self.max_utilisation.map_or(u, |m| m.max(u)));
+        }
+        let pe = s.along_path_error_m();
+        self.max_path_error_m = self.max_path_error_m.max(pe.abs());
+        self.sum_sq_path_error += pe * pe;
+    }
+
+    /// Alarm bits raised during the run, each with the time it first showed (s).
+    pub fn alarms(&self) -> &[(u32, f64)] {
+        &self.alarms_seen
+    }
+
+    /// The summary values.
+    pub fn summary(&self, limits: &TopsideLimits) -> StatsSummary {
+        let n = self.n.max(1) as f64;
+        let deg = f64::to_degrees;
+        let mut exceedances = Vec::new();
+        let names = ["surge", "sway", "heave"];
+        for (a, name) in self.max_acc.iter().zip(names) {
+            if *a > limits.acc_ms2 {
+                exceedances
+                    .push(format!("{name} acceleration {a:.3} m/s² > {:.3}", limits.acc_ms2));
+            }
+        }
+        if deg(self.max_roll_rad) > limits.roll_deg {
+            exceedances.push(format!("roll {:.2}° > {}°", deg(self.max_roll_rad), limits.roll_deg));
+        }
+        if deg(self.max_pitch_rad) > limits.pitch_deg {
+            exceedances.push(format!(
+                "pitch {:.2}° > {}°",
+                deg(self.max_pitch_rad),
+                limits.pitch_deg
+            ));
+        }
+        StatsSummary {
+            max_offset_m: self.max_offset_m,
+            rms_offset_m: (self.sum_sq_offset / n).sqrt(),
+            max_heading_error_deg: deg(self.max_heading_error_rad),
+            rms_heading_error_deg: deg((self.sum_sq_heading_error / n).sqrt()),
+            max_surge_acc_ms2: self.max_acc[0],
+            max_sway_acc_ms2: self.max_acc[1],
+            max_heave_acc_ms2: self.max_acc[2],
+            max_roll_deg: deg(self.max_roll_rad),
+            max_pitch_deg: deg(self.max_pitch_rad),
+            max_thrust_utilisation: self.max_utilisation,
+            max_path_error_m: self.entry.then_some(self.max_path_error_m),
+            rms_path_error_m: self.entry.then(|| (self.sum_sq_path_error / n).sqrt()),
+            samples: self.n,
+            exceedances,
+        }
+    }
+}
+
+/// Nearest-rank percentile of `values` (sorted in place), `p` in [0, 100]; `None` if empty.
+pub fn percentile(values: &mut [f64], p: f64) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * values.len() as f64).ceil() as usize;
+    Some(values[rank.clamp(1, values.len()) - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t: f64, north: f64, heading: f64) -> Sample {
+        Sample {
+            t_s: t,
+            eta: [north, 0.0, 0.0, 0.0, 0.0, heading],
+            path_dir: [1.0, 0.0],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn statistics_skip_the_initialisation_and_are_correct() {
+        let mut st = Stats::new(10.0, true);
+        st.add(&sample(0.0, 100.0, 1.0)); // ignored: initialisation
+        st.add(&sample(10.0, 3.0, 0.0));
+        st.add(&sample(11.0, -4.0, 0.0));
+        let s = st.summary(&TopsideLimits::default());
+        assert_eq!(s.samples, 2);
+        assert_eq!(s.max_offset_m, 4.0);
+        assert!((s.rms_offset_m - (12.5f64).sqrt()).abs() < 1e-12);
+        assert_eq!(s.max_path_error_m, Some(4.0));
+        assert_eq!(s.max_heading_error_deg, 0.0);
+        assert_eq!(s.max_thrust_utilisation, None);
+    }
+
+    #[test]
+    fn heading_error_wraps() {
+        let mut s = sample(0.0, 0.0, std::f64::consts::PI - 0.01);
+        s.reference[2] = -std::f64::consts::PI + 0.01;
+        assert!((s.heading_error_rad() + 0.02).abs() < 1e-12);
+        assert_eq!(wrap_pi(std::f64::consts::PI), std::f64::consts::PI);
+        assert_eq!(wrap_pi(-std::f64::consts::PI), std::f64::consts::PI);
+    }
+
+    #[test]
+    fn exceedances_are_marked() {
+        let mut st = Stats::new(0.0, false);
+        let mut s = sample(1.0, 0.0, 0.0);
+        s.acc = [0.0, 1.2, 0.0];
+        s.eta[3] = 6f64.to_radians();
+        st.add(&s);
+        let sum = st.summary(&TopsideLimits::default());
+        assert_eq!(sum.exceedances.len(), 2, "{:?}", sum.exceedances);
+        assert!(sum.exceedances[0].starts_with("sway"));
+        assert!(sum.max_path_error_m.is_none());
+    }
+
+    #[test]
+    fn percentiles() {
+        let mut v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(percentile(&mut v, 50.0), Some(50.0));
+        assert_eq!(percentile(&mut v, 99.0), Some(99.0));
+        assert_eq!(percentile(&mut v, 100.0), Some(100.0));
+        assert_eq!(percentile(&mut [], 50.0), None);
+    }
+
+    #[test]
+    fn alarms_keep_first_time() {
+        let mut st = Stats::new(100.0, false);
+        let mut s = sample(5.0, 0.0, 0.0);
+        s.alarms = 0b101;
+        st.add(&s);
+        s.t_s = 6.0;
+        s.alarms = 0b111;
+        st.add(&s);
+        assert_eq!(st.alarms(), &[(1, 5.0), (4, 5.0), (2, 6.0)]);
+    }
+}

@@ -1,0 +1,170 @@
+//! Run outputs: `timeseries.csv` and `summary.json`, written so that a reader never sees half a
+//! file (each is written to a temporary name in the same directory, flushed, then renamed).
+//!
+//! # `timeseries.csv` columns
+//!
+//! SI units, angles in degrees, one row per output interval:
+//!
+//! | column | unit | meaning |
+//! |---|---|---|
+//! | `t_s` | s | simulated time |
+//! | `north_m`, `east_m`, `down_m` | m | CoG position in the earth (NED) frame |
+//! | `roll_deg`, `pitch_deg`, `heading_deg` | deg | Euler angles |
+//! | `offset_m` | m | horizontal distance from the reference point |
+//! | `heading_error_deg` | deg | heading minus reference heading, wrapped to (−180, 180] |
+//! | `u_mps`, `v_mps`, `w_mps` | m/s | body velocities |
+//! | `p_degps`, `q_degps`, `r_degps` | deg/s | body angular rates |
+//! | `surge_acc_ms2`, `sway_acc_ms2`, `heave_acc_ms2` | m/s² | body linear accelerations at the CoG |
+//! | `ref_north_m`, `ref_east_m`, `ref_heading_deg` | m, deg | the reference tracked |
+//! | `path_error_m` | m | signed along-path error, positive ahead of the reference |
+//! | `tau_x_n`, `tau_y_n`, `tau_n_nm` | N, N·m | generalised force demanded |
+//! | `status`, `alarms` | — | status and alarm words of the command (see `protocol::messages`) |
+//! | `tK_cmd_thrust_n`, `tK_cmd_azimuth_deg`, `tK_thrust_n`, `tK_azimuth_deg` | N, deg | per thruster K (from 1): command and delivered |
+
+use std::{
+    fmt::Write as _,
+    fs,
+    io::Write as _,
+    path::{Path, PathBuf},
+};
+
+use crate::metrics::Sample;
+
+/// The exact first columns of `timeseries.csv` (part of the command-line contract).
+pub const CSV_HEAD: &str =
+    "t_s,north_m,east_m,down_m,roll_deg,pitch_deg,heading_deg,offset_m,heading_error_deg";
+
+/// An output that could not be written, naming the file.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {path}: {source}")]
+pub struct WriteError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    pub source: std::io::Error,
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let werr = |source| WriteError { path: path.to_path_buf(), source };
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(werr)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(werr)?;
+    tmp.write_all(bytes).map_err(werr)?;
+    tmp.as_file().sync_all().map_err(werr)?;
+    tmp.persist(path).map_err(|e| werr(e.error))?;
+    Ok(())
+}
+
+/// The CSV text of `samples` (every one of them; decimate before calling).
+pub fn timeseries_csv(samples: &[Sample]) -> String {
+    let n_thr = samples.iter().map(|s| s.thrusters.len()).max().unwrap_or(0);
+    let mut out = String::with_capacity(samples.len() * 300);
+    out.push_str(CSV_HEAD);
+    out.push_str(
+        ",u_mps,v_mps,w_mps,p_degps,q_degps,r_degps,surge_acc_ms2,sway_acc_ms2,heave_acc_ms2,\
+         ref_north_m,ref_east_m,ref_heading_deg,path_error_m,tau_x_n,tau_y_n,tau_n_nm,status,alarms",
+    );
+    for k in 1..=n_thr {
+        let _ =
+            write!(out, ",t{k}_cmd_thrust_n,t{k}_cmd_azimuth_deg,t{k}_thrust_n,t{k}_azimuth_deg");
+    }
+    out.push('\n');
+    let d = f64::to_degrees;
+    for s in samples {
+        let _ = write!(
+            out,
+            "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            s.t_s,
+            s.eta[0],
+            s.eta[1],
+            s.eta[2],
+            d(s.eta[3]),
+            d(s.eta[4]),
+            d(s.eta[5]),
+            s.offset_m(),
+            d(s.heading_error_rad())
+        );
+        let _ = write!(
+            out,
+            ",{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.1},{:.1},{:.1},{},{}",
+            s.nu[0],
+            s.nu[1],
+            s.nu[2],
+            d(s.nu[3]),
+            d(s.nu[4]),
+            d(s.nu[5]),
+            s.acc[0],
+            s.acc[1],
+            s.acc[2],
+            s.reference[0],
+            s.reference[1],
+            d(s.reference[2]),
+            s.along_path_error_m(),
+            s.tau[0],
+            s.tau[1],
+            s.tau[2],
+            s.status,
+            s.alarms
+        );
+        for k in 0..n_thr {
+            let t = s.thrusters.get(k).copied().unwrap_or_default();
+            let _ = write!(
+                out,
+                ",{:.1},{:.3},{:.1},{:.3}",
+                t.cmd_thrust_n,
+                d(t.cmd_azimuth_rad),
+                t.thrust_n,
+                d(t.azimuth_rad)
+            );
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::ThrusterRecord;
+
+    #[test]
+    fn header_is_the_contract_and_rows_align() {
+        let s = Sample {
+            t_s: 1.5,
+            eta: [1.0, 2.0, 0.1, 0.01, 0.02, 0.5],
+            thrusters: vec![
+                ThrusterRecord { rated_n: 6e5, thrust_n: 1e5, ..Default::default() };
+                2
+            ],
+            ..Default::default()
+        };
+        let csv = timeseries_csv(&[s.clone(), s]);
+        let mut lines = csv.lines();
+        let head = lines.next().unwrap();
+        assert!(head.starts_with(&format!("{CSV_HEAD},")));
+        assert!(head.ends_with("t2_azimuth_deg"));
+        let n = head.split(',').count();
+        for l in lines {
+            assert_eq!(l.split(',').count(), n);
+            assert!(
+                l.starts_with("1.500,1.0000,2.0000,0.1000,0.5730,1.1459,28.6479,2.2361,28.6479"),
+                "{l}"
+            );
+        }
+    }
+
+    #[test]
+    fn atomic_write_replaces_whole_and_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sub/summary.json");
+        atomic_write(&p, b"one").unwrap();
+        atomic_write(&p, b"two").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"two");
+        assert_eq!(fs::read_dir(p.parent().unwrap()).unwrap().count(), 1, "no temporary left");
+        let blocker = dir.path().join("file");
+        fs::write(&blocker, b"x").unwrap();
+        let e = atomic_write(&blocker.join("x.json"), b"y").unwrap_err().to_string();
+        assert!(e.contains("file/x.json"), "{e}");
+    }
+}

@@ -1,0 +1,640 @@
+//! Scenarios: the paper's presets (MODEL.md §6), the TOML schema that describes everything a preset
+//! sets, and the command-line overrides on top.
+//!
+//! Resolution order: preset defaults, then the TOML file (`--scenario`), then individual flags.
+//! Angles are in degrees here (the user boundary) and converted to radians once, where the plant and
+//! controller are configured.
+//!
+//! # TOML schema
+//!
+//! Every key is optional; an unknown key is an error (so a typo is not silently ignored).
+//!
+//! ```toml
+//! preset = "standby"            # standby | entry-bow | entry-stern: the base the rest overrides
+//! controller = "obrc"           # obrc | pid
+//! actuation = "paper"           # paper (tau applied directly, as the paper) | thrusters
+//! estimator = "passthrough"     # passthrough (raw measurement, as the paper) | passive-observer
+//! duration_s = 11400.0          # total simulated time, initialisation included
+//! init_s = 600.0                # initialisation period excluded from the statistics
+//! seed = 1
+//!
+//! [environment]
+//! heading_deg = 90.0            # wave propagation direction relative to the barge x axis (β)
+//! hs_m = 2.0                    # significant wave height
+//! tp_s = 7.0                    # peak period
+//! gamma = 1.4                   # JONSWAP peak factor (the paper's value)
+//! wind_ms = 15.0                # mean wind speed (10 m), collinear with the waves
+//! current_ms = 1.0              # current speed, collinear with the waves
+//! wave_components = 200         # first-order wave components
+//! wind_gusts = false            # NPD gust spectrum on top of the mean wind
+//!
+//! [timing]
+//! controller_period_s = 0.1     # h_c
+//! plant_step_s = 0.05           # h_p; must divide h_c
+//!
+//! [link]
+//! sensor_delay_ms = 0.0
+//! command_delay_ms = 0.0
+//! jitter_ms = 0.0
+//! drop = 0.0                    # Bernoulli drop probability of each frame
+//!
+//! [path]                        # entry presets only
+//! start_s = 600.0               # when the barge starts moving
+//! length_m = 80.0
+//! speed_mps = 0.02
+//!
+//! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::faults::FaultSpec;
+
+/// The paper's scenarios.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    /// Standby at the jacket (Table 4): hold position and heading.
+    Standby,
+    /// Bow entry (Table 6, Table 3 mass): 80 m bow first into the jacket.
+    EntryBow,
+    /// Stern entry (Table 6, Table 5 mass): 80 m stern first, the slot straddling the jacket.
+    EntryStern,
+}
+
+impl Preset {
+    /// The name used on the command line and in the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Standby => "standby",
+            Preset::EntryBow => "entry-bow",
+            Preset::EntryStern => "entry-stern",
+        }
+    }
+
+    /// Whether the preset moves the barge along the entry path.
+    pub fn is_entry(self) -> bool {
+        !matches!(self, Preset::Standby)
+    }
+}
+
+/// The control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Law {
+    /// The observer-based robust controller (MODEL.md §5.1).
+    Obrc,
+    /// The PID controller (MODEL.md §5.2).
+    Pid,
+}
+
+/// How the controller's output reaches the hull.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Actuation {
+    /// τ applied directly to the hull, as the paper did.
+    Paper,
+    /// Thrust allocation to the thruster models of the plant.
+    Thrusters,
+}
+
+/// Which position the control law sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Estimator {
+    /// The raw measurement, as the paper.
+    Passthrough,
+    /// The nonlinear passive observer (wave filter) of Fossen & Strand (1999).
+    PassiveObserver,
+}
+
+/// Environment: waves, wind and current, all collinear as in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    /// Wave propagation direction relative to the barge's x axis, β (deg; 0 following, 180 head).
+    pub heading_deg: f64,
+    /// Significant wave height (m).
+    pub hs_m: f64,
+    /// Peak period (s).
+    pub tp_s: f64,
+    /// JONSWAP peak enhancement factor (-); the paper uses 1.4.
+    pub gamma: f64,
+    /// Mean wind speed (m/s), blowing the way the waves travel.
+    pub wind_ms: f64,
+    /// Current speed (m/s), setting the way the waves travel.
+    pub current_ms: f64,
+    /// Number of first-order wave components.
+    pub wave_components: usize,
+    /// Whether gusts are added to the mean wind.
+    pub wind_gusts: bool,
+}
+
+/// Fixed time steps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Controller period h_c (s).
+    pub controller_period_s: f64,
+    /// Plant integration step h_p (s); divides h_c.
+    pub plant_step_s: f64,
+}
+
+/// Link impairments between plant and controller (MODEL.md §7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSpec {
+    /// Fixed latency on the sensor path, plant → controller (ms).
+    pub sensor_delay_ms: f64,
+    /// Fixed latency on the command path, controller → plant (ms).
+    pub command_delay_ms: f64,
+    /// Bounded uniform random extra latency on both paths (ms).
+    pub jitter_ms: f64,
+    /// Probability that a frame is dropped (-), each frame independently.
+    pub drop: f64,
+}
+
+/// The entry path (MODEL.md §6): a straight line along the barge's x axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSpec {
+    /// Time the barge starts moving (s).
+    pub start_s: f64,
+    /// Length of the path (m).
+    pub length_m: f64,
+    /// Speed along the path (m/s).
+    pub speed_mps: f64,
+}
+
+/// A fully resolved scenario: everything one run needs besides the data files.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// The preset it started from.
+    pub preset: Preset,
+    /// Control law.
+    pub controller: Law,
+    /// Actuation mode.
+    pub actuation: Actuation,
+    /// Position source of the control law.
+    pub estimator: Estimator,
+    /// Environment.
+    pub environment: Environment,
+    /// Time steps.
+    pub timing: Timing,
+    /// Link impairments.
+    pub link: LinkSpec,
+    /// Entry path (`None` for standby).
+    pub path: Option<PathSpec>,
+    /// Total simulated time (s).
+    pub duration_s: f64,
+    /// Initialisation period excluded from the statistics (s).
+    pub init_s: f64,
+    /// Seed of every random process of the run.
+    pub seed: u64,
+    /// Injected faults.
+    pub faults: Vec<FaultSpec>,
+}
+
+/// The TOML file: every field optional, applied over the preset.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Base preset.
+    pub preset: Option<Preset>,
+    /// Control law.
+    pub controller: Option<Law>,
+    /// Actuation.
+    pub actuation: Option<Actuation>,
+    /// Position source.
+    pub estimator: Option<Estimator>,
+    /// Total simulated time (s).
+    pub duration_s: Option<f64>,
+    /// Initialisation period (s).
+    pub init_s: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Environment overrides.
+    pub environment: Option<EnvironmentFile>,
+    /// Timing overrides.
+    pub timing: Option<TimingFile>,
+    /// Link overrides.
+    pub link: Option<LinkFile>,
+    /// Path overrides.
+    pub path: Option<PathFile>,
+    /// Faults, in the `--fault` syntax.
+    pub faults: Option<Vec<String>>,
+}
+
+/// Optional environment fields of the TOML file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct EnvironmentFile {
+    pub heading_deg: Option<f64>,
+    pub hs_m: Option<f64>,
+    pub tp_s: Option<f64>,
+    pub gamma: Option<f64>,
+    pub wind_ms: Option<f64>,
+    pub current_ms: Option<f64>,
+    pub wave_components: Option<usize>,
+    pub wind_gusts: Option<bool>,
+}
+
+/// Optional timing fields of the TOML file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct TimingFile {
+    pub controller_period_s: Option<f64>,
+    pub plant_step_s: Option<f64>,
+}
+
+/// Optional link fields of the TOML file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct LinkFile {
+    pub sensor_delay_ms: Option<f64>,
+    pub command_delay_ms: Option<f64>,
+    pub jitter_ms: Option<f64>,
+    pub drop: Option<f64>,
+}
+
+/// Optional path fields of the TOML file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct PathFile {
+    pub start_s: Option<f64>,
+    pub length_m: Option<f64>,
+    pub speed_mps: Option<f64>,
+}
+
+/// Overrides from individual command-line flags (the last word).
+#[derive(Debug, Clone, Default)]
+#[allow(missing_docs)]
+pub struct Overrides {
+    pub preset: Option<Preset>,
+    pub controller: Option<Law>,
+    pub actuation: Option<Actuation>,
+    pub estimator: Option<Estimator>,
+    pub heading_deg: Option<f64>,
+    pub hs_m: Option<f64>,
+    pub tp_s: Option<f64>,
+    pub wind_ms: Option<f64>,
+    pub current_ms: Option<f64>,
+    pub duration_s: Option<f64>,
+    pub seed: Option<u64>,
+    pub sensor_delay_ms: Option<f64>,
+    pub command_delay_ms: Option<f64>,
+    pub jitter_ms: Option<f64>,
+    pub drop: Option<f64>,
+    /// Added to the file's faults.
+    pub faults: Vec<FaultSpec>,
+}
+
+/// A scenario that cannot be built, with the reason (and the file, where one is involved).
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The TOML file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The TOML file is malformed or has an unknown key; the message has the line and column.
+    #[error("bad scenario file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// toml's message, with line and column.
+        message: String,
+    },
+    /// A fault in the file does not parse.
+    #[error("bad scenario file {path}: fault {index}: {source}")]
+    Fault {
+        /// The file.
+        path: PathBuf,
+        /// Index in the `faults` list (from 0).
+        index: usize,
+        /// Why.
+        source: crate::faults::FaultParseError,
+    },
+    /// A value is out of its range.
+    #[error("invalid scenario: {0}")]
+    Invalid(String),
+}
+
+impl Scenario {
+    /// The preset's defaults: MODEL.md §6 (paper Tables 4 and 6), OBRC, paper actuation, β = 90°,
+    /// Tp = 7 s.
+    pub fn preset(preset: Preset) -> Scenario {
+        let (environment, path, duration_s) = match preset {
+            // Standby: Hs 2 m, wind 15 m/s, current 1 m/s; 600 s ramp-up + 3 h (assumption of
+            // MODEL.md §6: the usual length of a sea-state realisation; the paper does not say).
+            Preset::Standby => (
+                Environment {
+                    heading_deg: 90.0,
+                    hs_m: 2.0,
+                    tp_s: 7.0,
+                    gamma: 1.4,
+                    wind_ms: 15.0,
+                    current_ms: 1.0,
+                    wave_components: 200,
+                    wind_gusts: false,
+                },
+                None,
+                600.0 + 3.0 * 3600.0,
+            ),
+            // Entry: Hs 1.5 m, Tp 7 s, wind 10 m/s, current 0.6 m/s; 600 s at the start point,
+            // 80 m at 0.02 m/s (4000 s), then holding: 5000 s in all.
+            Preset::EntryBow | Preset::EntryStern => (
+                Environment {
+                    heading_deg: 90.0,
+                    hs_m: 1.5,
+                    tp_s: 7.0,
+                    gamma: 1.4,
+                    wind_ms: 10.0,
+                    current_ms: 0.6,
+                    wave_components: 200,
+                    wind_gusts: false,
+                },
+                Some(PathSpec { start_s: 600.0, length_m: 80.0, speed_mps: 0.02 }),
+                5000.0,
+            ),
+        };
+        Scenario {
+            preset,
+            controller: Law::Obrc,
+            actuation: Actuation::Paper,
+            estimator: Estimator::Passthrough,
+            environment,
+            timing: Timing { controller_period_s: 0.1, plant_step_s: 0.05 },
+            link: LinkSpec::default(),
+            path,
+            duration_s,
+            init_s: 600.0,
+            seed: 1,
+            faults: Vec::new(),
+        }
+    }
+
+    /// Resolves preset → file → flags, and validates the result.
+    pub fn resolve(file: Option<&Path>, o: &Overrides) -> Result<Scenario, ScenarioError> {
+        let parsed = match file {
+            Some(path) => Some((path, load_file(path)?)),
+            None => None,
+        };
+        let base = o
+            .preset
+            .or_else(|| parsed.as_ref().and_then(|(_, f)| f.preset))
+            .unwrap_or(Preset::Standby);
+        let mut s = Scenario::preset(base);
+        if let Some((path, f)) = parsed {
+            s.apply_file(path, f)?;
+        }
+        s.apply_overrides(o);
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn apply_file(&mut self, path: &Path, f: ScenarioFile) -> Result<(), ScenarioError> {
+        set(&mut self.controller, f.controller);
+        set(&mut self.actuation, f.actuation);
+        set(&mut self.estimator, f.estimator);
+        set(&mut self.duration_s, f.duration_s);
+        set(&mut self.init_s, f.init_s);
+        set(&mut self.seed, f.seed);
+        if let Some(e) = f.environment {
+            let env = &mut self.environment;
+            set(&mut env.heading_deg, e.heading_deg);
+            set(&mut env.hs_m, e.hs_m);
+            set(&mut env.tp_s, e.tp_s);
+            set(&mut env.gamma, e.gamma);
+            set(&mut env.wind_ms, e.wind_ms);
+            set(&mut env.current_ms, e.current_ms);
+            set(&mut env.wave_components, e.wave_components);
+            set(&mut env.wind_gusts, e.wind_gusts);
+        }
+        if let Some(t) = f.timing {
+            set(&mut self.timing.controller_period_s, t.controller_period_s);
+            set(&mut self.timing.plant_step_s, t.plant_step_s);
+        }
+        if let Some(l) = f.link {
+            set(&mut self.link.sensor_delay_ms, l.sensor_delay_ms);
+            set(&mut self.link.command_delay_ms, l.command_delay_ms);
+            set(&mut self.link.jitter_ms, l.jitter_ms);
+            set(&mut self.link.drop, l.drop);
+        }
+        if let Some(p) = f.path {
+            let Some(path_spec) = self.path.as_mut() else {
+                return Err(ScenarioError::Parse {
+                    path: path.to_path_buf(),
+                    message: "[path] given, but the preset is standby (no entry path)".into(),
+                });
+            };
+            set(&mut path_spec.start_s, p.start_s);
+            set(&mut path_spec.length_m, p.length_m);
+            set(&mut path_spec.speed_mps, p.speed_mps);
+        }
+        for (index, text) in f.faults.unwrap_or_default().iter().enumerate() {
+            let spec = text.parse().map_err(|source| ScenarioError::Fault {
+                path: path.to_path_buf(),
+                index,
+                source,
+            })?;
+            self.faults.push(spec);
+        }
+        Ok(())
+    }
+
+    fn apply_overrides(&mut self, o: &Overrides) {
+        set(&mut self.controller, o.controller);
+        set(&mut self.actuation, o.actuation);
+        set(&mut self.estimator, o.estimator);
+        set(&mut self.environment.heading_deg, o.heading_deg);
+        set(&mut self.environment.hs_m, o.hs_m);
+        set(&mut self.environment.tp_s, o.tp_s);
+        set(&mut self.environment.wind_ms, o.wind_ms);
+        set(&mut self.environment.current_ms, o.current_ms);
+        set(&mut self.duration_s, o.duration_s);
+        set(&mut self.seed, o.seed);
+        set(&mut self.link.sensor_delay_ms, o.sensor_delay_ms);
+        set(&mut self.link.command_delay_ms, o.command_delay_ms);
+        set(&mut self.link.jitter_ms, o.jitter_ms);
+        set(&mut self.link.drop, o.drop);
+        self.faults.extend(o.faults.iter().cloned());
+    }
+
+    /// Checks every value's range; the message names the field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |m: String| Err(ScenarioError::Invalid(m));
+        let e = &self.environment;
+        let finite_nonneg = [
+            ("environment.hs_m", e.hs_m),
+            ("environment.wind_ms", e.wind_ms),
+            ("environment.current_ms", e.current_ms),
+            ("init_s", self.init_s),
+            ("link.sensor_delay_ms", self.link.sensor_delay_ms),
+            ("link.command_delay_ms", self.link.command_delay_ms),
+            ("link.jitter_ms", self.link.jitter_ms),
+        ];
+        for (name, v) in finite_nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{name} = {v}: must be finite and >= 0"));
+            }
+        }
+        if !e.heading_deg.is_finite() {
+            return bad(format!("environment.heading_deg = {}: must be finite", e.heading_deg));
+        }
+        if !(e.tp_s.is_finite() && e.tp_s > 0.5) {
+            return bad(format!("environment.tp_s = {}: must be > 0.5 s", e.tp_s));
+        }
+        if !(e.gamma.is_finite() && (1.0..=10.0).contains(&e.gamma)) {
+            return bad(format!("environment.gamma = {}: must be in [1, 10]", e.gamma));
+        }
+        if e.wave_components == 0 && e.hs_m > 0.0 {
+            return bad("environment.wave_components = 0 with hs_m > 0".into());
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad(format!("duration_s = {}: must be > 0", self.duration_s));
+        }
+        if !(0.0..=1.0).contains(&self.link.drop) {
+            return bad(format!("link.drop = {}: must be a probability in [0, 1]", self.link.drop));
+        }
+        let t = &self.timing;
+        if !(t.plant_step_s.is_finite() && t.plant_step_s > 0.0 && t.plant_step_s <= 1.0) {
+            return bad(format!("timing.plant_step_s = {}: must be in (0, 1] s", t.plant_step_s));
+        }
+        if !(t.controller_period_s.is_finite() && t.controller_period_s >= t.plant_step_s) {
+            return bad(format!(
+                "timing.controller_period_s = {}: must be >= plant_step_s",
+                t.controller_period_s
+            ));
+        }
+        let ratio = t.controller_period_s / t.plant_step_s;
+        if (ratio - ratio.round()).abs() > 1e-9 {
+            return bad(format!(
+                "timing.plant_step_s = {} does not divide controller_period_s = {}",
+                t.plant_step_s, t.controller_period_s
+            ));
+        }
+        if let Some(p) = &self.path {
+            if !(p.speed_mps.is_finite() && p.speed_mps > 0.0) {
+                return bad(format!("path.speed_mps = {}: must be > 0", p.speed_mps));
+            }
+            if !(p.length_m.is_finite() && p.length_m >= 0.0) {
+                return bad(format!("path.length_m = {}: must be >= 0", p.length_m));
+            }
+            if !(p.start_s.is_finite() && p.start_s >= 0.0) {
+                return bad(format!("path.start_s = {}: must be >= 0", p.start_s));
+            }
+        }
+        Ok(())
+    }
+
+    /// Plant steps per controller period.
+    pub fn plant_steps_per_period(&self) -> u64 {
+        (self.timing.controller_period_s / self.timing.plant_step_s).round() as u64
+    }
+
+    /// The controller period in integer microseconds.
+    pub fn controller_period_us(&self) -> u64 {
+        (self.timing.controller_period_s * 1e6).round() as u64
+    }
+
+    /// The plant step in integer microseconds.
+    pub fn plant_step_us(&self) -> u64 {
+        (self.timing.plant_step_s * 1e6).round() as u64
+    }
+}
+
+fn set<T>(slot: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *slot = v;
+    }
+}
+
+fn load_file(path: &Path) -> Result<ScenarioFile, ScenarioError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
+    toml::from_str(&text)
+        .map_err(|e| ScenarioError::Parse { path: path.to_path_buf(), message: e.to_string() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::Builder::new().suffix(".toml").tempfile().unwrap();
+        std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn default_is_the_paper_standby() {
+        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        assert_eq!(s.preset, Preset::Standby);
+        assert_eq!(s.controller, Law::Obrc);
+        assert_eq!(s.environment.heading_deg, 90.0);
+        assert_eq!(s.environment.tp_s, 7.0);
+        assert_eq!(
+            (s.environment.hs_m, s.environment.wind_ms, s.environment.current_ms),
+            (2.0, 15.0, 1.0)
+        );
+        assert_eq!(s.plant_steps_per_period(), 2);
+        assert!(s.path.is_none());
+    }
+
+    #[test]
+    fn file_then_flags() {
+        let f = write(
+            "preset = \"entry-stern\"\ncontroller = \"pid\"\n[environment]\nheading_deg = 45\nhs_m = 1.0\n[path]\nspeed_mps = 0.04\n",
+        );
+        let o = Overrides { hs_m: Some(1.25), ..Default::default() };
+        let s = Scenario::resolve(Some(f.path()), &o).unwrap();
+        assert_eq!(s.preset, Preset::EntryStern);
+        assert_eq!(s.controller, Law::Pid);
+        assert_eq!(s.environment.heading_deg, 45.0);
+        assert_eq!(s.environment.hs_m, 1.25, "flags override the file");
+        assert_eq!(s.path.unwrap().speed_mps, 0.04);
+        assert_eq!(s.environment.wind_ms, 10.0, "entry preset default kept");
+    }
+
+    #[test]
+    fn unknown_key_names_file_and_line() {
+        let f = write("controller = \"obrc\"\n[environment]\nhs = 2.0\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains(&f.path().display().to_string()), "{e}");
+        assert!(e.contains("line 3"), "{e}");
+        assert!(e.contains("hs"), "{e}");
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let f = write("[timing]\nplant_step_s = 0.03\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("does not divide"), "{e}");
+        let o = Overrides { drop: Some(1.5), ..Default::default() };
+        let e = Scenario::resolve(None, &o).unwrap_err().to_string();
+        assert!(e.contains("link.drop"), "{e}");
+        let o = Overrides { hs_m: Some(f64::NAN), ..Default::default() };
+        assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
+        let f = write("faults = [\"thruster-trip:x@10\"]\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("fault 0"), "{e}");
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &Overrides::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/x.toml"), "{e}");
+    }
+}
