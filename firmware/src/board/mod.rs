@@ -1,0 +1,7 @@
+//! The board layer: everything that touches registers. The rest of the firmware sees only
+//! [`Board`]'s byte I/O, its tick counter and its period timer, so adding a board (an STM32F4,
+//! say) means adding one module here that provides the same functions.
+
+pub mod mps2_an386;
+
+pub use mps2_an386 as active;
