@@ -1,0 +1,359 @@
+//! The `hil` command line (clap derive).
+//!
+//! Exit codes: 0 success; 1 the run or check failed (a replay diverged, a link broke);
+//! 2 the command line or a configuration file is wrong, or the subcommand is not implemented
+//! yet (clap's own usage errors also exit with 2).
+
+use std::fmt;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::bench::{
+    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, udp_roundtrip,
+};
+use crate::config::RunConfig;
+use crate::fixture::{ToyController, ToyPlant};
+use crate::ipc::{End, IpcEnd, unique_link_name};
+use crate::link::inproc_pair;
+use crate::lockstep::{RunSummary, run_lockstep};
+use crate::record;
+use crate::replay::replay;
+
+/// The DP hardware-in-the-loop rig.
+#[derive(Debug, Parser)]
+#[command(name = "hil", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Cmd,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Cmd {
+    /// Run one scenario: plant and controller over a link, in lockstep or real time.
+    Run(RunArgs),
+    /// Run a campaign of scenarios (headings × periods) and report the statistics.
+    Campaign(CampaignArgs),
+    /// Feed a log's sensor frames to the controller again and check its commands bit for bit.
+    Replay(ReplayArgs),
+    /// Run the plant side on its own, talking to `hil controller` over iceoryx2.
+    Plant(SideArgs),
+    /// Run the controller side on its own, talking to `hil plant` over iceoryx2.
+    Controller(SideArgs),
+    /// Measure the transports: iceoryx2 versus UDP loopback round trip.
+    Bench(BenchArgs),
+    /// Build or check the hydrodynamic database.
+    Hydro(HydroArgs),
+    /// An echo peer for `hil bench` and the tests (not for operators).
+    #[command(hide = true)]
+    Peer(PeerArgs),
+}
+
+/// The clock of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClockKind {
+    /// Virtual time: deterministic, as fast as the CPU allows.
+    Lockstep,
+    /// Wall-clock paced, the controller in its own loop.
+    Realtime,
+}
+
+/// The transport of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TransportKind {
+    /// An in-process channel.
+    Inproc,
+    /// iceoryx2 shared memory.
+    Iceoryx2,
+}
+
+/// Arguments of `hil run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The run's TOML configuration (seed, timing, link impairments).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override the configuration's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the configuration's duration (µs of simulated time).
+    #[arg(long, value_name = "US")]
+    pub duration_us: Option<u64>,
+    /// Clock.
+    #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
+    pub clock: ClockKind,
+    /// Real-time speed-up factor (realtime clock only).
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// Transport between the two sides.
+    #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
+    pub transport: TransportKind,
+    /// Log every frame that crosses the link to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Run the harness's toy plant and PD controller instead of the DP model (a self-test of
+    /// the harness; not the vessel).
+    #[arg(long)]
+    pub toy: bool,
+}
+
+/// Arguments of `hil campaign`.
+#[derive(Debug, Args)]
+pub struct CampaignArgs {
+    /// The campaign's TOML description.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+/// Arguments of `hil replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The log written by `hil run --record`.
+    pub log: PathBuf,
+    /// Replay into the toy controller (for logs of `hil run --toy`).
+    #[arg(long)]
+    pub toy: bool,
+}
+
+/// Arguments of `hil plant` and `hil controller`.
+#[derive(Debug, Args)]
+pub struct SideArgs {
+    /// The link name both sides use (unique per run).
+    #[arg(long)]
+    pub link: String,
+    /// The run's TOML configuration.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+/// Arguments of `hil bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Measure the iceoryx2 and UDP loopback round trips.
+    #[arg(long)]
+    pub roundtrip: bool,
+    /// Round trips measured per transport.
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub iterations: u64,
+    /// Round trips made first and not measured.
+    #[arg(long, default_value_t = 10_000)]
+    pub warmup: u64,
+    /// Frame length (bytes).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=263))]
+    pub frame_len: u64,
+}
+
+/// Arguments of `hil hydro`.
+#[derive(Debug, Args)]
+pub struct HydroArgs {
+    /// The database file.
+    #[arg(long, value_name = "FILE")]
+    pub database: Option<PathBuf>,
+}
+
+/// The peer's transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PeerTransport {
+    /// iceoryx2 (needs `--link`).
+    Iceoryx2,
+    /// UDP on 127.0.0.1.
+    Udp,
+}
+
+/// Arguments of the hidden `hil peer`.
+#[derive(Debug, Args)]
+pub struct PeerArgs {
+    /// Transport.
+    #[arg(long, value_enum)]
+    pub transport: PeerTransport,
+    /// Link name (iceoryx2).
+    #[arg(long, required_if_eq("transport", "iceoryx2"))]
+    pub link: Option<String>,
+    /// Heartbeat period (µs; 0 = none).
+    #[arg(long, default_value_t = 0)]
+    pub heartbeat_us: u64,
+    /// Exit after this long without input (ms).
+    #[arg(long, default_value_t = 10_000)]
+    pub idle_timeout_ms: u64,
+}
+
+/// A failure with its exit code.
+#[derive(Debug)]
+pub struct CliError {
+    /// 1: the run or check failed; 2: bad input or not implemented.
+    pub code: u8,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl CliError {
+    fn usage(message: impl Into<String>) -> Self {
+        Self { code: 2, message: message.into() }
+    }
+    fn failed(message: impl Into<String>) -> Self {
+        Self { code: 1, message: message.into() }
+    }
+    fn not_yet(what: &str) -> Self {
+        Self::usage(format!("not yet implemented: {what}"))
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for CliError {}
+
+fn print_summary(s: &RunSummary) {
+    println!("end tick          {} µs", s.end_us);
+    println!("controller steps  {}", s.controller_steps);
+    println!("frames in/out     {} / {}", s.frames_to_controller, s.frames_to_plant);
+    println!(
+        "decode errors     controller {}, plant {}",
+        s.decode_errors_at_controller, s.decode_errors_at_plant
+    );
+    println!("sensor link       {:?}", s.sensor_link);
+    println!("command link      {:?}", s.command_link);
+    println!("digest            {:#018x}", s.digest);
+}
+
+fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
+    let mut cfg = match &a.config {
+        Some(p) => RunConfig::load(p).map_err(|e| CliError::usage(e.to_string()))?,
+        None => RunConfig::default(),
+    };
+    if let Some(s) = a.seed {
+        cfg.seed = s;
+    }
+    if let Some(d) = a.duration_us {
+        cfg.duration_us = d;
+    }
+    if !a.toy {
+        return Err(CliError::not_yet(
+            "`hil run` with the DP plant and controller (the `plant` and `controller` crates are \
+             not wired in yet); `hil run --toy` runs the harness with its toy plant and PD law",
+        ));
+    }
+    if a.clock == ClockKind::Realtime {
+        return Err(CliError::not_yet(
+            "`--clock realtime` (the pacer and timing statistics exist in `hil_harness::clock`, \
+             the real-time loop does not yet)",
+        ));
+    }
+    let loop_cfg = cfg.to_loop_config();
+    let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
+    let mut ctrl = ToyController::new();
+    let mut rec = match &a.record {
+        Some(p) => Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?),
+        None => None,
+    };
+    let result = match a.transport {
+        TransportKind::Inproc => {
+            let (mut p, mut c) = inproc_pair();
+            run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
+        }
+        TransportKind::Iceoryx2 => {
+            let link = unique_link_name("run");
+            let t = Duration::from_secs(10);
+            let open = |end, name| {
+                IpcEnd::open(&link, end, name, t).map_err(|e| CliError::failed(e.to_string()))
+            };
+            let mut p = open(End::Plant, "hil-run-plant")?;
+            let mut c = open(End::Controller, "hil-run-controller")?;
+            run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
+        }
+    };
+    let summary = result.map_err(|e| CliError::failed(e.to_string()))?;
+    if let (Some(r), Some(p)) = (rec, &a.record) {
+        let n = r.records();
+        r.finish().map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+        println!("log               {} ({n} records)", p.display());
+    }
+    print_summary(&summary);
+    println!("toy plant offset  {:.4} m", plant.offset_m());
+    Ok(())
+}
+
+fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
+    let log = record::read_file(&a.log).map_err(|e| CliError::usage(e.to_string()))?;
+    if !a.toy {
+        return Err(CliError::not_yet(
+            "`hil replay` into the DP controller (the `controller` crate is not wired in yet); \
+             `--toy` replays logs of `hil run --toy`",
+        ));
+    }
+    let s = replay(&log, &mut ToyController::new())
+        .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
+    println!(
+        "replay of {} matches: {} frames in, {} steps, {} command frames identical",
+        a.log.display(),
+        s.frames_in,
+        s.steps,
+        s.frames_compared
+    );
+    Ok(())
+}
+
+fn cmd_bench(a: &BenchArgs) -> Result<(), CliError> {
+    if !a.roundtrip {
+        return Err(CliError::usage("`hil bench` needs a measurement: `--roundtrip`"));
+    }
+    let exe = std::env::current_exe().map_err(|e| CliError::failed(format!("own path: {e}")))?;
+    let o = RoundTripOptions {
+        iterations: a.iterations as usize,
+        warmup: a.warmup as usize,
+        frame_len: a.frame_len as usize,
+        timeout: Duration::from_secs(10),
+    };
+    let ipc = ipc_roundtrip(&exe, &o).map_err(CliError::failed)?;
+    let udp = udp_roundtrip(&exe, &o).map_err(CliError::failed)?;
+    println!(
+        "round trip of a {}-byte frame, {} iterations after {} warm-up, both sides busy-waiting, \
+         peer in a child process",
+        o.frame_len, o.iterations, o.warmup
+    );
+    println!("iceoryx2       {ipc}");
+    println!("udp loopback   {udp}");
+    let ratio = udp.p50.as_secs_f64() / ipc.p50.as_secs_f64().max(1e-12);
+    println!("p50 ratio udp/iceoryx2 = {ratio:.2}");
+    Ok(())
+}
+
+fn cmd_peer(a: &PeerArgs) -> Result<(), CliError> {
+    let opts = PeerOptions {
+        heartbeat_us: a.heartbeat_us,
+        idle_timeout: Duration::from_millis(a.idle_timeout_ms),
+    };
+    match a.transport {
+        PeerTransport::Udp => run_udp_peer(opts),
+        PeerTransport::Iceoryx2 => run_ipc_peer(a.link.as_deref().unwrap_or_default(), opts),
+    }
+    .map_err(CliError::failed)
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: &Cli) -> Result<(), CliError> {
+    match &cli.command {
+        Cmd::Run(a) => cmd_run(a),
+        Cmd::Campaign(_) => Err(CliError::not_yet(
+            "`hil campaign` (needs the `plant` and `controller` crates and the scenario tables)",
+        )),
+        Cmd::Replay(a) => cmd_replay(a),
+        Cmd::Plant(_) => Err(CliError::not_yet(
+            "`hil plant` (needs the `plant` crate; the iceoryx2 link it will use is \
+             `hil_harness::ipc`)",
+        )),
+        Cmd::Controller(_) => Err(CliError::not_yet(
+            "`hil controller` (needs the `controller` crate; the iceoryx2 link it will use is \
+             `hil_harness::ipc`)",
+        )),
+        Cmd::Bench(a) => cmd_bench(a),
+        Cmd::Hydro(_) => Err(CliError::not_yet("`hil hydro` (needs the `plant` crate)")),
+        Cmd::Peer(a) => cmd_peer(a),
+    }
+}

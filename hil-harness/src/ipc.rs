@@ -1,0 +1,319 @@
+//! The [`Transport`] over iceoryx2 shared memory, between threads or processes.
+//!
+//! Each link is two publish-subscribe services of `[u8]` slices, `dp-hil/<link>/to-controller`
+//! and `dp-hil/<link>/to-plant`; every frame is one sample (loaned with `loan_slice_uninit`,
+//! at most [`MAX_FRAME_LEN`] bytes, the services' `initial_max_slice_len`). A `u64` user header
+//! carries a per-direction sequence number, so that a sample iceoryx2 overwrote in a full
+//! subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing.
+//!
+//! A peer that dies is noticed two ways: [`IpcEnd::silent_for`] (no frame, heartbeat or other,
+//! for longer than the caller's timeout) and [`IpcEnd::dead_peers`] (iceoryx2's node monitoring
+//! reports the peer's node dead). [`IpcEnd::cleanup_dead_nodes`] then removes the dead node's
+//! shared memory and its ports from the services, so nothing stale stays behind.
+//!
+//! Link names must be unique per run ([`unique_link_name`]) so that parallel runs and tests do
+//! not meet on the same services.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use iceoryx2::node::NodeView;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use protocol::MAX_FRAME_LEN;
+
+use crate::link::{LinkError, LinkStats, Transport, check_frame_len};
+
+/// Samples a subscriber holds before the oldest is overwritten (and counted as lost).
+pub const SUBSCRIBER_BUFFER: usize = 256;
+
+/// Which end of a link this is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// The plant's end: publishes to the controller, subscribes to the plant.
+    Plant,
+    /// The controller's end: publishes to the plant, subscribes to the controller.
+    Controller,
+}
+
+/// A link name unique to this process and moment: process id, wall-clock nanoseconds and a
+/// counter.
+pub fn unique_link_name(prefix: &str) -> String {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("{prefix}-{}-{nanos:x}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed))
+}
+
+/// The service name of one direction of link `link`.
+pub fn service_name(link: &str, to_controller: bool) -> String {
+    format!("dp-hil/{link}/{}", if to_controller { "to-controller" } else { "to-plant" })
+}
+
+/// iceoryx2 logs warnings (such as "no config file was loaded, defaults used") to the console;
+/// the harness reports its own errors, so only iceoryx2's errors are shown unless `IOX2_LOG_LEVEL`
+/// says otherwise.
+fn quiet_logging() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| set_log_level_from_env_or(LogLevel::Error));
+}
+
+fn err(what: &str, e: impl std::fmt::Debug) -> LinkError {
+    LinkError::Transport(format!("iceoryx2: {what}: {e:?}"))
+}
+
+type Factory = PubSubFactory<ipc::Service, [u8], u64>;
+
+/// One end of an iceoryx2 link.
+pub struct IpcEnd {
+    node: Node<ipc::Service>,
+    tx_service: Factory,
+    rx_service: Factory,
+    publisher: Publisher<ipc::Service, [u8], u64>,
+    subscriber: Subscriber<ipc::Service, [u8], u64>,
+    tx_seq: u64,
+    rx_next: u64,
+    last_rx: Instant,
+    stats: LinkStats,
+}
+
+fn open_service(
+    node: &Node<ipc::Service>,
+    name: &str,
+    timeout: Duration,
+) -> Result<Factory, LinkError> {
+    let sname = ServiceName::new(name).map_err(|e| err("service name", e))?;
+    let start = Instant::now();
+    loop {
+        let r = node
+            .service_builder(&sname)
+            .publish_subscribe::<[u8]>()
+            .user_header::<u64>()
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(0)
+            .max_publishers(2)
+            .max_subscribers(2)
+            .max_nodes(4)
+            .open_or_create();
+        match r {
+            Ok(f) => return Ok(f),
+            // Both ends open the service at the same moment: one is still creating it.
+            Err(e) if start.elapsed() < timeout => {
+                let _ = e;
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err(e) => return Err(err(&format!("opening service {name}"), e)),
+        }
+    }
+}
+
+impl IpcEnd {
+    /// Opens (creating if needed) end `end` of link `link`. `node_name` names this process's
+    /// node, as the peer and `iox2 node list` see it. Waits at most `timeout` for a peer that is
+    /// creating the same services.
+    pub fn open(
+        link: &str,
+        end: End,
+        node_name: &str,
+        timeout: Duration,
+    ) -> Result<Self, LinkError> {
+        quiet_logging();
+        let name = NodeName::new(node_name).map_err(|e| err("node name", e))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .create::<ipc::Service>()
+            .map_err(|e| err("creating node", e))?;
+        let to_ctrl = open_service(&node, &service_name(link, true), timeout)?;
+        let to_plant = open_service(&node, &service_name(link, false), timeout)?;
+        let (tx_service, rx_service) = match end {
+            End::Plant => (to_ctrl, to_plant),
+            End::Controller => (to_plant, to_ctrl),
+        };
+        let publisher = tx_service
+            .publisher_builder()
+            .initial_max_slice_len(MAX_FRAME_LEN)
+            .create()
+            .map_err(|e| err("creating publisher", e))?;
+        let subscriber = rx_service
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(|e| err("creating subscriber", e))?;
+        Ok(Self {
+            node,
+            tx_service,
+            rx_service,
+            publisher,
+            subscriber,
+            tx_seq: 0,
+            rx_next: 0,
+            last_rx: Instant::now(),
+            stats: LinkStats::default(),
+        })
+    }
+
+    /// The node of this end (for `wait`, and to list nodes).
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// Whether a subscriber (the peer) is attached to the service this end publishes on.
+    pub fn peer_connected(&self) -> bool {
+        self.tx_service.dynamic_config().number_of_subscribers() > 0
+    }
+
+    /// Publishers attached to the service this end receives from (the peer's, dead or alive,
+    /// until a dead one is cleaned up).
+    pub fn peer_publishers(&self) -> usize {
+        self.rx_service.dynamic_config().number_of_publishers()
+    }
+
+    /// How long since the last frame arrived (or since the end was opened).
+    pub fn silent_for(&self) -> Duration {
+        self.last_rx.elapsed()
+    }
+
+    /// Names of the nodes attached to this link's services that iceoryx2 reports dead.
+    pub fn dead_peers(&self) -> Vec<String> {
+        let mut dead = Vec::new();
+        for svc in [&self.tx_service, &self.rx_service] {
+            let _ = svc.nodes(|state| {
+                if let NodeState::Dead(view) = &state {
+                    let name = view
+                        .details()
+                        .as_ref()
+                        .map_or_else(|| format!("{:?}", view.id()), |d| d.name().to_string());
+                    if !dead.contains(&name) {
+                        dead.push(name);
+                    }
+                }
+                CallbackProgression::Continue
+            });
+        }
+        dead
+    }
+
+    /// Removes the stale resources of every dead node iceoryx2 knows of (not only this link's)
+    /// and returns (cleaned, failed).
+    pub fn cleanup_dead_nodes(&self) -> (u64, u64) {
+        let s = self.node.try_cleanup_dead_nodes();
+        (s.cleanups, s.failed_cleanups)
+    }
+}
+
+impl Transport for IpcEnd {
+    fn send(&mut self, frame: &[u8]) -> Result<(), LinkError> {
+        check_frame_len(frame)?;
+        let mut sample =
+            self.publisher.loan_slice_uninit(frame.len()).map_err(|e| err("loan", e))?;
+        *sample.user_header_mut() = self.tx_seq;
+        let sample = sample.write_from_slice(frame);
+        sample.send().map_err(|e| err("send", e))?;
+        self.tx_seq += 1;
+        self.stats.sent += 1;
+        Ok(())
+    }
+
+    fn try_recv(&mut self, buf: &mut [u8]) -> Result<Option<usize>, LinkError> {
+        let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", e))? else {
+            return Ok(None);
+        };
+        let payload = sample.payload();
+        let Some(dst) = buf.get_mut(..payload.len()) else {
+            return Err(LinkError::BufferTooSmall { needed: payload.len() });
+        };
+        dst.copy_from_slice(payload);
+        let seq = *sample.user_header();
+        // A peer that restarted counts from 0 again: that is not a loss.
+        self.stats.lost += seq.saturating_sub(self.rx_next);
+        self.rx_next = seq + 1;
+        self.last_rx = Instant::now();
+        self.stats.received += 1;
+        Ok(Some(payload.len()))
+    }
+
+    fn stats(&self) -> LinkStats {
+        self.stats
+    }
+}
+
+/// Whether either service of link `link` still exists in the system.
+pub fn link_exists(link: &str) -> Result<bool, LinkError> {
+    quiet_logging();
+    for to_controller in [true, false] {
+        let name = ServiceName::new(&service_name(link, to_controller))
+            .map_err(|e| err("service name", e))?;
+        let exists = ipc::Service::does_exist(
+            &name,
+            Config::global_config(),
+            MessagingPattern::PublishSubscribe,
+        )
+        .map_err(|e| err("service lookup", e))?;
+        if exists {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const T: Duration = Duration::from_secs(5);
+
+    fn recv_within(end: &mut IpcEnd, buf: &mut [u8]) -> usize {
+        let start = Instant::now();
+        loop {
+            if let Some(n) = end.try_recv(buf).unwrap() {
+                return n;
+            }
+            assert!(start.elapsed() < T, "watchdog: nothing received within {T:?}");
+            std::thread::yield_now();
+        }
+    }
+
+    #[test]
+    fn frames_cross_both_ways_and_resources_go_away() {
+        let link = unique_link_name("unit");
+        {
+            let mut p = IpcEnd::open(&link, End::Plant, "unit-plant", T).unwrap();
+            let mut c = IpcEnd::open(&link, End::Controller, "unit-ctrl", T).unwrap();
+            assert!(p.peer_connected() && c.peer_connected());
+            let mut buf = [0u8; MAX_FRAME_LEN];
+            for k in 1..=10u8 {
+                p.send(&[k, k, 0]).unwrap();
+                assert_eq!(recv_within(&mut c, &mut buf), 3);
+                assert_eq!(&buf[..3], &[k, k, 0]);
+                c.send(&[k, 0]).unwrap();
+                assert_eq!(recv_within(&mut p, &mut buf), 2);
+            }
+            let big = [7u8; MAX_FRAME_LEN];
+            p.send(&big).unwrap();
+            assert_eq!(recv_within(&mut c, &mut buf), MAX_FRAME_LEN);
+            assert_eq!(p.send(&[1; MAX_FRAME_LEN + 1]), Err(LinkError::BadFrameLength(264)));
+            assert_eq!(c.stats(), LinkStats { sent: 10, received: 11, lost: 0 });
+            assert!(link_exists(&link).unwrap());
+        }
+        assert!(!link_exists(&link).unwrap(), "services must be removed when both ends close");
+    }
+
+    #[test]
+    fn overflowed_samples_are_counted_not_hidden() {
+        let link = unique_link_name("unit");
+        let mut p = IpcEnd::open(&link, End::Plant, "unit-plant", T).unwrap();
+        let mut c = IpcEnd::open(&link, End::Controller, "unit-ctrl", T).unwrap();
+        let extra = 10;
+        for k in 0..SUBSCRIBER_BUFFER + extra {
+            p.send(&[(k % 250) as u8 + 1, 0]).unwrap();
+        }
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let mut got = 0;
+        while c.try_recv(&mut buf).unwrap().is_some() {
+            got += 1;
+        }
+        assert_eq!(got, SUBSCRIBER_BUFFER);
+        assert_eq!(c.stats().lost, extra as u64, "the oldest samples were overwritten");
+    }
+}

@@ -1,0 +1,32 @@
+//! The harness of the DP hardware-in-the-loop rig: it owns the clock and the links between the
+//! plant and the controller, and nothing else.
+//!
+//! - [`clock`]: the lockstep virtual clock and the real-time pacer with its timing statistics.
+//! - [`link`]: the [`link::Transport`] trait (frames as byte slices) and the in-process channel.
+//! - [`ipc`]: the same trait over iceoryx2 shared memory, with peer liveness and dead-node cleanup.
+//! - [`impair`]: seeded delay, jitter, drops, bursts, duplicates, reordering and frozen frames,
+//!   applied in virtual time in front of any transport.
+//! - [`record`]: the versioned log of every frame that crossed the link, and its reader.
+//! - [`sides`]: the seams the loop calls: [`sides::PlantSide`] and [`sides::ControllerSide`].
+//! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
+//! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
+//! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
+//! - [`rng`]: the seeded generator behind every random draw of the harness.
+//! - [`fixture`]: a toy plant and controller that exercise the harness before the real ones exist.
+//! - [`cli`]: the `hil` command line.
+//!
+//! Time is an integer tick in microseconds (`_us`) everywhere.
+
+pub mod bench;
+pub mod cli;
+pub mod clock;
+pub mod config;
+pub mod fixture;
+pub mod impair;
+pub mod ipc;
+pub mod link;
+pub mod lockstep;
+pub mod record;
+pub mod replay;
+pub mod rng;
+pub mod sides;

@@ -1,0 +1,421 @@
+//! The lockstep loop: virtual time, deterministic, as fast as the CPU allows.
+//!
+//! One plant step at a time (see [`crate::sides`] for the order of calls within a tick). Every
+//! frame goes sender → [`Impairer`] → [`Transport`] → receiver. After handing frames to the
+//! transport the loop waits until the other end has received exactly as many, so a transport
+//! that delivers asynchronously (iceoryx2) gives the same run as the in-process channel. That
+//! wait is bounded by a wall-clock watchdog ([`LoopConfig::link_timeout`]); the wall clock is
+//! read for nothing else.
+
+use std::fmt;
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
+
+use crate::clock::{LockstepClock, TimingError};
+use crate::impair::{ImpairConfig, ImpairConfigError, ImpairStats, Impairer};
+use crate::link::{Direction, LinkError, Transport};
+use crate::record::{RecordKind, Recorder};
+use crate::rng::SplitMix64;
+use crate::sides::{ControllerSide, PlantSide};
+
+/// Random sub-stream of the sensor path (plant → controller).
+pub const STREAM_SENSOR: u64 = 1;
+/// Random sub-stream of the command path (controller → plant).
+pub const STREAM_COMMAND: u64 = 2;
+
+/// Everything that fixes a lockstep run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopConfig {
+    /// Plant step h_p (µs).
+    pub plant_step_us: u64,
+    /// Controller period h_c (µs); a multiple of the plant step.
+    pub controller_period_us: u64,
+    /// Sensor sample period (µs); a multiple of the plant step.
+    pub sample_period_us: u64,
+    /// Length of the run (µs of virtual time).
+    pub duration_us: u64,
+    /// Seed of every random draw of the harness.
+    pub seed: u64,
+    /// Impairments of the sensor path.
+    pub sensor_link: ImpairConfig,
+    /// Impairments of the command path.
+    pub command_link: ImpairConfig,
+    /// Longest wall-clock wait for a transport to deliver frames already sent (a watchdog, not
+    /// a timing requirement).
+    pub link_timeout: Duration,
+}
+
+impl Default for LoopConfig {
+    /// MODEL.md §7 defaults: h_c = 0.1 s, h_p = 0.05 s, one sample per controller period,
+    /// 60 s, seed 0, perfect links.
+    fn default() -> Self {
+        Self {
+            plant_step_us: 50_000,
+            controller_period_us: 100_000,
+            sample_period_us: 100_000,
+            duration_us: 60_000_000,
+            seed: 0,
+            sensor_link: ImpairConfig::default(),
+            command_link: ImpairConfig::default(),
+            link_timeout: Duration::from_secs(10),
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Debug)]
+pub enum RunError {
+    /// The timing configuration is unusable.
+    Timing(TimingError),
+    /// An impairment configuration is out of range.
+    Impair {
+        /// Which path.
+        direction: Direction,
+        /// What is wrong.
+        error: ImpairConfigError,
+    },
+    /// A side produced a message that cannot be framed.
+    Encode {
+        /// Tick (µs).
+        tick_us: u64,
+        /// Which path.
+        direction: Direction,
+        /// The protocol's reason.
+        error: protocol::Error,
+    },
+    /// The transport failed.
+    Link {
+        /// Tick (µs).
+        tick_us: u64,
+        /// The transport's reason.
+        error: LinkError,
+    },
+    /// Frames sent were not all received within the watchdog time.
+    Stalled {
+        /// Tick (µs).
+        tick_us: u64,
+        /// Which path.
+        direction: Direction,
+        /// Frames sent.
+        sent: usize,
+        /// Frames received.
+        received: usize,
+    },
+    /// The log could not be written.
+    Record(std::io::Error),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Timing(e) => write!(f, "timing: {e}"),
+            RunError::Impair { direction, error } => write!(f, "{direction} link: {error}"),
+            RunError::Encode { tick_us, direction, error } => {
+                write!(f, "tick {tick_us} µs: {direction} message cannot be framed: {error}")
+            }
+            RunError::Link { tick_us, error } => write!(f, "tick {tick_us} µs: {error}"),
+            RunError::Stalled { tick_us, direction, sent, received } => write!(
+                f,
+                "tick {tick_us} µs: {direction} link stalled: {sent} frames sent, {received} received"
+            ),
+            RunError::Record(e) => write!(f, "writing the log: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunSummary {
+    /// Tick at which the run ended (µs).
+    pub end_us: u64,
+    /// Controller steps run.
+    pub controller_steps: u64,
+    /// Frames the controller took in.
+    pub frames_to_controller: u64,
+    /// Frames the plant took in.
+    pub frames_to_plant: u64,
+    /// Frames that did not decode, at the controller.
+    pub decode_errors_at_controller: u64,
+    /// Frames that did not decode, at the plant.
+    pub decode_errors_at_plant: u64,
+    /// What the sensor path's impairer did.
+    pub sensor_link: ImpairStats,
+    /// What the command path's impairer did.
+    pub command_link: ImpairStats,
+    /// FNV-1a (64 bit) over every (tick, kind, frame) at the controller's boundary, the same
+    /// events a log holds: equal digests mean equal runs.
+    pub digest: u64,
+}
+
+/// Incremental FNV-1a, 64 bit.
+#[derive(Debug, Clone, Copy)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn feed(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// A log sink the loop writes to, if any.
+pub type Sink<'a, W> = Option<&'a mut Recorder<W>>;
+
+/// Sends every frame `imp` has due by `now_us` over `tx` and takes as many from `rx`, calling
+/// `deliver` with each received frame.
+#[allow(clippy::too_many_arguments)]
+fn pass_due(
+    now_us: u64,
+    direction: Direction,
+    imp: &mut Impairer,
+    tx: &mut dyn Transport,
+    rx: &mut dyn Transport,
+    timeout: Duration,
+    buf: &mut [u8; MAX_FRAME_LEN],
+    mut deliver: impl FnMut(&[u8]) -> Result<(), RunError>,
+) -> Result<(), RunError> {
+    let mut sent = 0usize;
+    while let Some(frame) = imp.pop_due(now_us) {
+        tx.send(&frame).map_err(|error| RunError::Link { tick_us: now_us, error })?;
+        sent += 1;
+    }
+    let mut received = 0usize;
+    let mut started: Option<Instant> = None;
+    while received < sent {
+        match rx.try_recv(buf).map_err(|error| RunError::Link { tick_us: now_us, error })? {
+            Some(n) => {
+                received += 1;
+                deliver(&buf[..n])?;
+            }
+            None => {
+                let t0 = *started.get_or_insert_with(Instant::now);
+                if t0.elapsed() > timeout {
+                    return Err(RunError::Stalled { tick_us: now_us, direction, sent, received });
+                }
+                std::hint::spin_loop();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs `plant` and `controller` in lockstep for `cfg.duration_us`, the plant on `plant_end`
+/// and the controller on `controller_end` (two ends of one link), logging to `record` if given.
+pub fn run_lockstep<W: Write>(
+    plant: &mut dyn PlantSide,
+    controller: &mut dyn ControllerSide,
+    plant_end: &mut dyn Transport,
+    controller_end: &mut dyn Transport,
+    cfg: &LoopConfig,
+    mut record: Sink<'_, W>,
+) -> Result<RunSummary, RunError> {
+    let mut clock =
+        LockstepClock::new(cfg.plant_step_us, cfg.controller_period_us, cfg.sample_period_us)
+            .map_err(RunError::Timing)?;
+    let mut sensor =
+        Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
+            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })?;
+    let mut command =
+        Impairer::new(cfg.command_link.clone(), SplitMix64::substream(cfg.seed, STREAM_COMMAND))
+            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })?;
+
+    let mut digest = Fnv::new();
+    let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {
+        digest.feed(&tick_us.to_le_bytes());
+        digest.feed(&[kind.code()]);
+        digest.feed(&(frame.len() as u16).to_le_bytes());
+        digest.feed(frame);
+        match rec {
+            Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
+            None => Ok(()),
+        }
+    };
+
+    let mut summary = RunSummary {
+        end_us: 0,
+        controller_steps: 0,
+        frames_to_controller: 0,
+        frames_to_plant: 0,
+        decode_errors_at_controller: 0,
+        decode_errors_at_plant: 0,
+        sensor_link: ImpairStats::default(),
+        command_link: ImpairStats::default(),
+        digest: 0,
+    };
+    let mut to_ctrl: Vec<ToController> = Vec::new();
+    let mut to_plant: Vec<ToPlant> = Vec::new();
+    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let mut scratch = [0u8; MAX_FRAME_LEN];
+
+    while clock.now_us() < cfg.duration_us {
+        let t = clock.now_us();
+        if clock.is_sample_tick() {
+            to_ctrl.clear();
+            plant.sample(t, &mut to_ctrl);
+            for m in &to_ctrl {
+                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
+                    tick_us: t,
+                    direction: Direction::ToController,
+                    error,
+                })?;
+                sensor.push(t, frame);
+            }
+        }
+        if clock.is_controller_tick() {
+            pass_due(
+                t,
+                Direction::ToController,
+                &mut sensor,
+                plant_end,
+                controller_end,
+                cfg.link_timeout,
+                &mut buf,
+                |frame| {
+                    summary.frames_to_controller += 1;
+                    log(t, RecordKind::Frame(Direction::ToController), frame, &mut record)?;
+                    scratch[..frame.len()].copy_from_slice(frame);
+                    match ToController::decode_frame(&mut scratch[..frame.len()]) {
+                        Ok(m) => controller.receive(t, &m),
+                        Err(_) => summary.decode_errors_at_controller += 1,
+                    }
+                    Ok(())
+                },
+            )?;
+            to_plant.clear();
+            controller.step(t, &mut to_plant);
+            summary.controller_steps += 1;
+            log(t, RecordKind::Step, &[], &mut record)?;
+            for m in &to_plant {
+                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
+                    tick_us: t,
+                    direction: Direction::ToPlant,
+                    error,
+                })?;
+                log(t, RecordKind::Frame(Direction::ToPlant), frame, &mut record)?;
+                command.push(t, frame);
+            }
+        }
+        pass_due(
+            t,
+            Direction::ToPlant,
+            &mut command,
+            controller_end,
+            plant_end,
+            cfg.link_timeout,
+            &mut buf,
+            |frame| {
+                summary.frames_to_plant += 1;
+                scratch[..frame.len()].copy_from_slice(frame);
+                match ToPlant::decode_frame(&mut scratch[..frame.len()]) {
+                    Ok(m) => plant.receive(t, &m),
+                    Err(_) => summary.decode_errors_at_plant += 1,
+                }
+                Ok(())
+            },
+        )?;
+        plant.step(t, cfg.plant_step_us);
+        clock.advance();
+    }
+    summary.end_us = clock.now_us();
+    summary.sensor_link = sensor.stats();
+    summary.command_link = command.stats();
+    summary.digest = digest.0;
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixture::{ToyController, ToyPlant};
+    use crate::link::inproc_pair;
+
+    fn faulty() -> LoopConfig {
+        LoopConfig {
+            duration_us: 120_000_000,
+            seed: 7,
+            sensor_link: ImpairConfig {
+                latency_us: 20_000,
+                jitter_us: 80_000,
+                drop_prob: 0.05,
+                burst_start_prob: 0.01,
+                burst_mean_len_frames: 4.0,
+                duplicate_prob: 0.03,
+                reorder_prob: 0.03,
+                reorder_extra_us: 150_000,
+                stale_start_prob: 0.01,
+                stale_len_frames: 5,
+            },
+            command_link: ImpairConfig {
+                latency_us: 10_000,
+                jitter_us: 30_000,
+                drop_prob: 0.02,
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    fn run(cfg: &LoopConfig) -> (RunSummary, Vec<u8>, ToyPlant) {
+        let (mut p, mut c) = inproc_pair();
+        let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
+        let mut ctrl = ToyController::new();
+        let mut rec = Recorder::new(Vec::new()).unwrap();
+        let s = run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, cfg, Some(&mut rec)).unwrap();
+        (s, rec.finish().unwrap(), plant)
+    }
+
+    #[test]
+    fn toy_loop_closes_and_converges() {
+        let cfg = LoopConfig { duration_us: 100_000_000, ..Default::default() };
+        let (s, _, plant) = run(&cfg);
+        assert_eq!(s.controller_steps, 1000);
+        assert_eq!(plant.handshake, Some(protocol::HandshakeResult::Accepted));
+        assert_eq!(s.decode_errors_at_controller + s.decode_errors_at_plant, 0);
+        // Hello + 1000 samples in; HelloReply + 1000 commands out, all delivered.
+        assert_eq!((s.frames_to_controller, s.frames_to_plant), (1001, 1001));
+        assert!(plant.offset_m() < 11.2 / 100.0, "offset {} m", plant.offset_m());
+        assert!(plant.heading_rad.abs() < 0.2 / 100.0, "heading {} rad", plant.heading_rad);
+    }
+
+    #[test]
+    fn same_seed_is_bit_for_bit_the_same_run() {
+        let cfg = faulty();
+        let (a, log_a, _) = run(&cfg);
+        let (b, log_b, _) = run(&cfg);
+        assert_eq!(a, b);
+        assert_eq!(log_a, log_b);
+        // The faults really happened, or this test would prove nothing.
+        let st = a.sensor_link;
+        assert!(st.dropped > 0 && st.bursts > 0 && st.duplicated > 0, "{st:?}");
+        assert!(st.reordered > 0 && st.frozen > 0, "{st:?}");
+        let other = LoopConfig { seed: 8, ..cfg };
+        let (c, log_c, _) = run(&other);
+        assert_ne!(a.digest, c.digest);
+        assert_ne!(log_a, log_c);
+    }
+
+    #[test]
+    fn bad_timing_and_bad_impairments_are_refused() {
+        let (mut p, mut c) = inproc_pair();
+        let mut plant = ToyPlant::new(0.0, 0.0, 0.0);
+        let mut ctrl = ToyController::new();
+        let cfg = LoopConfig { controller_period_us: 70_000, ..Default::default() };
+        let e =
+            run_lockstep::<Vec<u8>>(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, None).unwrap_err();
+        assert!(matches!(e, RunError::Timing(_)), "{e}");
+        let mut cfg = LoopConfig::default();
+        cfg.command_link.drop_prob = -0.1;
+        let e =
+            run_lockstep::<Vec<u8>>(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, None).unwrap_err();
+        assert!(e.to_string().contains("controller→plant link: `drop_prob`"), "{e}");
+    }
+}

@@ -1,0 +1,276 @@
+//! Replay: feed a log's frames to a controller again and check that it sends bit for bit the
+//! commands it sent when the log was written.
+//!
+//! The log holds the controller's boundary in order (see [`crate::record`]): kind-0 frames are
+//! handed to [`ControllerSide::receive`] at their tick, each kind-2 record runs
+//! [`ControllerSide::step`], and the kind-1 frames that follow a step are what that step must
+//! send, in order, byte for byte.
+
+use std::fmt;
+
+use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
+
+use crate::link::Direction;
+use crate::record::{Log, LogHeader, RecordKind};
+use crate::sides::ControllerSide;
+
+/// Where and how a replay first diverged from the log, or why it could not run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplayError {
+    /// The log was written by a build with another protocol.
+    IncompatibleLog {
+        /// The log's header.
+        log: LogHeader,
+        /// This build's.
+        ours: LogHeader,
+    },
+    /// A recorded frame to the controller does not decode.
+    BadRecordedFrame {
+        /// Record index.
+        record: usize,
+        /// Tick (µs).
+        tick_us: u64,
+        /// The protocol's reason.
+        error: protocol::Error,
+    },
+    /// A recorded command precedes any step.
+    CommandWithoutStep {
+        /// Record index.
+        record: usize,
+    },
+    /// The replayed controller sent something else than the log holds.
+    Diverged {
+        /// Tick of the step (µs): the first tick at which the commands differ.
+        tick_us: u64,
+        /// Record index of the step.
+        record: usize,
+        /// Which of the step's frames (from 0) differs first.
+        index: usize,
+        /// What the log holds there (`None`: the log has fewer frames).
+        recorded: Option<String>,
+        /// What the replay sent (`None`: the replay sent fewer frames).
+        replayed: Option<String>,
+    },
+}
+
+impl fmt::Display for ReplayError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReplayError::IncompatibleLog { log, ours } => write!(
+                f,
+                "log written with protocol v{} (schema {:#018x}), this build speaks v{} \
+                 (schema {:#018x})",
+                log.protocol_version, log.schema_hash, ours.protocol_version, ours.schema_hash
+            ),
+            ReplayError::BadRecordedFrame { record, tick_us, error } => {
+                write!(f, "record {record} (tick {tick_us} µs): frame does not decode: {error}")
+            }
+            ReplayError::CommandWithoutStep { record } => {
+                write!(f, "record {record}: a command frame before any controller step")
+            }
+            ReplayError::Diverged { tick_us, record, index, recorded, replayed } => {
+                let show = |o: &Option<String>| o.clone().unwrap_or_else(|| "nothing".into());
+                write!(
+                    f,
+                    "commands differ first at tick {tick_us} µs (step record {record}, frame \
+                     {index} of the step): recorded {}, replayed {}",
+                    show(recorded),
+                    show(replayed)
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for ReplayError {}
+
+/// What a successful replay covered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReplaySummary {
+    /// Frames fed to the controller.
+    pub frames_in: u64,
+    /// Steps run.
+    pub steps: u64,
+    /// Command frames compared (all equal).
+    pub frames_compared: u64,
+}
+
+fn describe(frame: &[u8]) -> String {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let n = frame.len().min(MAX_FRAME_LEN);
+    buf[..n].copy_from_slice(&frame[..n]);
+    match ToPlant::decode_frame(&mut buf[..n]) {
+        Ok(m) => format!("{m:?}"),
+        Err(e) => format!("undecodable frame {frame:02x?} ({e})"),
+    }
+}
+
+/// Replays `log` into `controller`.
+pub fn replay(
+    log: &Log,
+    controller: &mut dyn ControllerSide,
+) -> Result<ReplaySummary, ReplayError> {
+    let ours = LogHeader::current();
+    if log.header.protocol_version != ours.protocol_version
+        || log.header.schema_hash != ours.schema_hash
+    {
+        return Err(ReplayError::IncompatibleLog { log: log.header, ours });
+    }
+    let mut summary = ReplaySummary { frames_in: 0, steps: 0, frames_compared: 0 };
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut out: Vec<ToPlant> = Vec::new();
+    let records = &log.records;
+    let mut i = 0;
+    while i < records.len() {
+        let r = &records[i];
+        match r.kind {
+            RecordKind::Frame(Direction::ToController) => {
+                let n = r.frame.len();
+                buf[..n].copy_from_slice(&r.frame);
+                let msg = ToController::decode_frame(&mut buf[..n]).map_err(|error| {
+                    ReplayError::BadRecordedFrame { record: i, tick_us: r.tick_us, error }
+                })?;
+                controller.receive(r.tick_us, &msg);
+                summary.frames_in += 1;
+                i += 1;
+            }
+            RecordKind::Frame(Direction::ToPlant) => {
+                return Err(ReplayError::CommandWithoutStep { record: i });
+            }
+            RecordKind::Step => {
+                let step_record = i;
+                out.clear();
+                controller.step(r.tick_us, &mut out);
+                summary.steps += 1;
+                i += 1;
+                let start = i;
+                while records
+                    .get(i)
+                    .is_some_and(|x| x.kind == RecordKind::Frame(Direction::ToPlant))
+                {
+                    i += 1;
+                }
+                let recorded = &records[start..i];
+                for k in 0..recorded.len().max(out.len()) {
+                    let replayed = match out.get(k) {
+                        Some(m) => match m.encode_frame(&mut enc) {
+                            Ok(f) => Some(f.to_vec()),
+                            Err(e) => Some(format!("{e}").into_bytes()),
+                        },
+                        None => None,
+                    };
+                    let rec = recorded.get(k).map(|x| x.frame.clone());
+                    if rec != replayed {
+                        return Err(ReplayError::Diverged {
+                            tick_us: r.tick_us,
+                            record: step_record,
+                            index: k,
+                            recorded: rec.as_deref().map(describe),
+                            replayed: out.get(k).map(|m| format!("{m:?}")),
+                        });
+                    }
+                    summary.frames_compared += 1;
+                }
+            }
+        }
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixture::{ToyController, ToyPlant};
+    use crate::impair::ImpairConfig;
+    use crate::link::inproc_pair;
+    use crate::lockstep::{LoopConfig, run_lockstep};
+    use crate::record::{Recorder, parse};
+    use std::path::Path;
+
+    fn recorded_run() -> Log {
+        let cfg = LoopConfig {
+            duration_us: 30_000_000,
+            seed: 3,
+            sensor_link: ImpairConfig {
+                jitter_us: 150_000,
+                drop_prob: 0.1,
+                duplicate_prob: 0.05,
+                stale_start_prob: 0.02,
+                stale_len_frames: 3,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let (mut p, mut c) = inproc_pair();
+        let mut rec = Recorder::new(Vec::new()).unwrap();
+        run_lockstep(
+            &mut ToyPlant::new(4.0, 3.0, -0.1),
+            &mut ToyController::new(),
+            &mut p,
+            &mut c,
+            &cfg,
+            Some(&mut rec),
+        )
+        .unwrap();
+        parse(&rec.finish().unwrap(), Path::new("mem")).unwrap()
+    }
+
+    #[test]
+    fn a_recorded_run_replays_bit_for_bit() {
+        let log = recorded_run();
+        let s = replay(&log, &mut ToyController::new()).unwrap();
+        assert_eq!(s.steps, 300);
+        assert!(s.frames_compared >= 300 && s.frames_in > 200, "{s:?}");
+    }
+
+    /// A controller that differs from the recorded one from tick 1.5 s on.
+    struct Tampered(ToyController);
+    impl ControllerSide for Tampered {
+        fn receive(&mut self, now_us: u64, msg: &ToController) {
+            self.0.receive(now_us, msg)
+        }
+        fn step(&mut self, now_us: u64, out: &mut Vec<ToPlant>) {
+            self.0.step(now_us, out);
+            if now_us >= 1_500_000
+                && let Some(ToPlant::Command(c)) = out.last_mut()
+            {
+                c.tau[2] = f32::from_bits(c.tau[2].to_bits() ^ 1);
+            }
+        }
+    }
+
+    #[test]
+    fn a_divergence_names_the_first_tick() {
+        let log = recorded_run();
+        let e = replay(&log, &mut Tampered(ToyController::new())).unwrap_err();
+        match &e {
+            ReplayError::Diverged { tick_us, index, .. } => {
+                assert_eq!((*tick_us, *index), (1_500_000, 0), "{e}")
+            }
+            other => panic!("{other}"),
+        }
+        assert!(e.to_string().contains("tick 1500000 µs"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_command_is_a_divergence_too() {
+        let mut log = recorded_run();
+        let k = log
+            .records
+            .iter()
+            .position(|r| r.kind == RecordKind::Frame(Direction::ToPlant) && r.tick_us == 900_000)
+            .unwrap();
+        log.records.remove(k);
+        let e = replay(&log, &mut ToyController::new()).unwrap_err();
+        assert!(matches!(e, ReplayError::Diverged { tick_us: 900_000, recorded: None, .. }), "{e}");
+    }
+
+    #[test]
+    fn a_log_of_another_schema_is_refused() {
+        let mut log = recorded_run();
+        log.header.schema_hash ^= 1;
+        let e = replay(&log, &mut ToyController::new()).unwrap_err();
+        assert!(matches!(e, ReplayError::IncompatibleLog { .. }), "{e}");
+    }
+}
