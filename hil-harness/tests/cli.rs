@@ -1,0 +1,153 @@
+//! End-to-end tests of the `hil` binary: exit codes, error messages, record and replay.
+//! Every child process runs under a watchdog.
+
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const WATCHDOG: Duration = Duration::from_secs(60);
+
+fn hil(args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > WATCHDOG {
+            child.kill().unwrap();
+            panic!("watchdog: `hil {}` still running after {WATCHDOG:?}", args.join(" "));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    dir.join(format!("{}-{name}", std::process::id()))
+}
+
+#[test]
+fn bad_flags_exit_with_2() {
+    for args in [
+        &["run", "--no-such-flag"][..],
+        &["run", "--clock", "sundial"],
+        &["run", "--seed", "minus-one"],
+        &["bench", "--roundtrip", "--iterations", "0"],
+        &["frobnicate"],
+        &[],
+    ] {
+        let o = hil(args);
+        assert_eq!(o.status.code(), Some(2), "hil {args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).is_empty());
+    }
+}
+
+#[test]
+fn bad_toml_exits_with_2_naming_file_and_line() {
+    let p = tmp("bad.toml");
+    std::fs::write(&p, "seed = 1\n[timing]\nplant_step_us = \"fast\"\n").unwrap();
+    let o = hil(&["run", "--toy", "--config", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains(&format!("{}: line 3, column 17", p.display())), "{e}");
+
+    std::fs::write(&p, "[link.sensor]\ndrop_probability = 0.1\n").unwrap();
+    let o = hil(&["run", "--toy", "--config", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 2, column 1") && stderr(&o).contains("drop_probability"));
+
+    let o = hil(&["run", "--toy", "--config", "/no/such/file.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/no/such/file.toml"), "{}", stderr(&o));
+}
+
+#[test]
+fn unimplemented_subcommands_say_so_and_exit_with_2() {
+    for args in [
+        &["run"][..],
+        &["run", "--toy", "--clock", "realtime"],
+        &["campaign"],
+        &["plant", "--link", "x"],
+        &["controller", "--link", "x"],
+        &["hydro"],
+    ] {
+        let o = hil(args);
+        assert_eq!(o.status.code(), Some(2), "hil {args:?}");
+        assert!(stderr(&o).contains("not yet implemented"), "hil {args:?}: {}", stderr(&o));
+    }
+}
+
+fn digest(out: &str) -> String {
+    out.lines().find(|l| l.starts_with("digest")).unwrap().to_string()
+}
+
+const FAULTY: &str = "seed = 11\nduration_us = 20_000_000\n[link.sensor]\nlatency_us = 20_000\n\
+                      jitter_us = 120_000\ndrop_prob = 0.05\nduplicate_prob = 0.05\n\
+                      reorder_prob = 0.05\nreorder_extra_us = 200_000\nstale_start_prob = 0.02\n\
+                      stale_len_frames = 4\n[link.command]\nlatency_us = 30_000\ndrop_prob = 0.02\n";
+
+#[test]
+fn a_recorded_run_replays_bit_for_bit_and_a_tampered_log_is_caught() {
+    let cfg = tmp("faulty.toml");
+    std::fs::write(&cfg, FAULTY).unwrap();
+    let log = tmp("run.log");
+    let o = hil(&[
+        "run",
+        "--toy",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--record",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    let o = hil(&["replay", "--toy", log.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("matches"), "{}", stdout(&o));
+
+    // Change one byte inside the last command frame: the replay must name its tick.
+    let mut bytes = std::fs::read(&log).unwrap();
+    let n = bytes.len();
+    bytes[n - 6] ^= 0x01;
+    let bad = tmp("tampered.log");
+    std::fs::write(&bad, &bytes).unwrap();
+    let o = hil(&["replay", "--toy", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("commands differ first at tick 19900000 µs"), "{}", stderr(&o));
+
+    // A truncated log is bad input, named with its byte offset.
+    std::fs::write(&bad, &bytes[..n - 3]).unwrap();
+    let o = hil(&["replay", "--toy", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("truncated frame"), "{}", stderr(&o));
+}
+
+#[test]
+fn lockstep_runs_are_identical_across_repeats_and_transports() {
+    let cfg = tmp("faulty2.toml");
+    std::fs::write(&cfg, FAULTY).unwrap();
+    let c = cfg.to_str().unwrap();
+    let a = hil(&["run", "--toy", "--config", c]);
+    let b = hil(&["run", "--toy", "--config", c]);
+    let x = hil(&["run", "--toy", "--config", c, "--transport", "iceoryx2"]);
+    let other = hil(&["run", "--toy", "--config", c, "--seed", "12"]);
+    for o in [&a, &b, &x, &other] {
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(o));
+    }
+    assert_eq!(stdout(&a), stdout(&b));
+    assert_eq!(stdout(&a), stdout(&x), "inproc and iceoryx2 differ");
+    assert_ne!(digest(&stdout(&a)), digest(&stdout(&other)));
+}
