@@ -1,6 +1,9 @@
 //! End-to-end tests of the `hil` binary: exit codes, error messages, record and replay.
 //! Every child process runs under a watchdog.
 
+// Test helpers outside #[test] functions may unwrap and panic too.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};

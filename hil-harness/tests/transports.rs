@@ -1,6 +1,9 @@
 //! The lockstep loop gives the same run, bit for bit, over the in-process channel and over
 //! iceoryx2, with every impairment on.
 
+// Test helpers outside #[test] functions may unwrap and panic too.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::Path;
 use std::time::Duration;
 
