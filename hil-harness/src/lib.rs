@@ -1,8 +1,42 @@
-//! The `hil` harness: scenarios, faults, the loop between plant and controller, metrics and
-//! reports. The binary `hil` (src/main.rs) is its command line.
+//! The harness of the DP hardware-in-the-loop rig: it owns the clock and the links between the
+//! plant and the controller, the scenarios and faults of a run, and its results.
+//!
+//! - [`clock`]: the lockstep virtual clock and the real-time pacer with its timing statistics.
+//! - [`link`]: the [`link::Transport`] trait (frames as byte slices) and the in-process channel.
+//! - [`ipc`]: the same trait over iceoryx2 shared memory, with peer liveness and dead-node cleanup.
+//! - [`impair`]: seeded delay, jitter, drops, bursts, duplicates, reordering and frozen frames,
+//!   applied in virtual time in front of any transport.
+//! - [`record`]: the versioned log of every frame that crossed the link, and its reader.
+//! - [`sides`]: the seams the loop calls: [`sides::PlantSide`] and [`sides::ControllerSide`].
+//! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
+//! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
+//! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
+//! - [`rng`]: the seeded generator behind every random draw of the harness.
+//! - [`fixture`]: a toy plant and controller that exercise the harness before the real ones exist.
+//! - [`scenario`]: the paper's presets, the scenario TOML schema and the flag overrides.
+//! - [`faults`]: the `--fault` specifications.
+//! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
+//! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
+//! - [`plots`]: PNG figures.
+//! - [`cli`]: the `hil` command line.
+//!
+//! Time is an integer tick in microseconds (`_us`) everywhere.
 
+pub mod bench;
+pub mod cli;
+pub mod clock;
+pub mod config;
 pub mod faults;
+pub mod fixture;
+pub mod impair;
+pub mod ipc;
+pub mod link;
+pub mod lockstep;
 pub mod metrics;
 pub mod output;
 pub mod plots;
+pub mod record;
+pub mod replay;
+pub mod rng;
 pub mod scenario;
+pub mod sides;
