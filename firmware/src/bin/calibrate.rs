@@ -10,7 +10,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use firmware::board::active as board;
 
-/// A loop of exactly `4 * n + 2` instructions... plus call overhead; see the printout.
+/// A loop of `4 * n` instructions (subs, nop, nop, bne per iteration) plus a few of call overhead.
 #[inline(never)]
 fn spin(n: u32) {
     // SAFETY: a register-only countdown loop with no memory access.
@@ -42,11 +42,15 @@ fn main() -> ! {
         hprintln!("loop {} instructions {} ticks", 4 * n, board::systick_elapsed(t0, t1));
     }
     debug::exit(debug::EXIT_SUCCESS);
-    loop {}
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
 
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
     debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
