@@ -32,7 +32,9 @@ fn spin(n: u32) {
 fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else {
         debug::exit(debug::EXIT_FAILURE);
-        loop {}
+        loop {
+            cortex_m::asm::wfi();
+        }
     };
     board::init(cp.SYST, None);
     for n in [1_000u32, 10_000, 100_000] {
