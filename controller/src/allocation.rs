@@ -1,0 +1,346 @@
+//! Thrust allocation: τ (3-DOF) to N thrusters, azimuthing and fixed-direction.
+//!
+//! Method: **weighted pseudo-inverse with iterative redistribution** (a "redistributed
+//! pseudo-inverse"). Each azimuth thruster contributes two decision variables (its force
+//! components fx, fy in the body frame, the extended-thrust formulation), a fixed thruster one
+//! (its thrust along its axis). The minimum-weighted-norm solution of B f = τ,
+//! f = W⁻¹Bᵀ(BW⁻¹Bᵀ)⁻¹τ, needs one 3×3 Cholesky solve. If a thruster exceeds its limit (the
+//! thrust circle of an azimuth, the [min, max] range of a fixed one) the worst one is clipped,
+//! frozen, its force taken off the demand, and the rest re-solved; at most N rounds. What is
+//! still unmet at the end is the shortfall: the `SATURATED` status bit and the `CAPACITY` alarm
+//! are raised, every limit stays respected, and the delivered force is the best the
+//! redistribution found (graceful degradation, not a QP optimum: a QP could in some infeasible
+//! cases get closer to τ, at several times the cost).
+//!
+//! After the force split, azimuths are rate limited: each turns at most `max_rate_radps · h`
+//! towards its target and delivers the projection of its desired force on the direction it
+//! actually points (never thrust the wrong way). While an azimuth slews the delivered τ is
+//! therefore less than allocated; that transient is reported through the achieved τ (which the
+//! observers use), not as saturation. Below `hold_thrust_frac` of its rating an azimuth keeps
+//! its angle, so that near-zero demands do not spin it around.
+
+use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
+use protocol::MAX_THRUSTERS;
+
+use crate::math::{Real, clamp, wrap_pi};
+
+/// The kind of a thruster, with its kind-specific limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind<T: Real> {
+    /// An azimuth thruster: thrust 0..=max in any direction.
+    Azimuth {
+        /// Azimuth slew rate limit (rad/s).
+        max_rate_radps: T,
+    },
+    /// A fixed-direction thruster (tunnel, fixed propeller).
+    Fixed {
+        /// Direction of positive thrust in the body frame (rad, 0 = forward, + to starboard).
+        angle_rad: T,
+        /// Lowest thrust (N; negative for a reversible tunnel thruster).
+        min_thrust_n: T,
+    },
+}
+
+/// One thruster of the runtime layout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thruster<T: Real> {
+    /// Longitudinal position relative to the CoG (m, + forward).
+    pub x_m: T,
+    /// Transverse position relative to the CoG (m, + starboard).
+    pub y_m: T,
+    /// Largest thrust (N).
+    pub max_thrust_n: T,
+    /// Allocation weight (–): a larger weight makes the thruster take less of the load.
+    pub weight: T,
+    /// The kind.
+    pub kind: Kind<T>,
+}
+
+/// The allocation's output for one period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocation<T: Real> {
+    /// Commanded thrust per thruster (N), layout order.
+    pub thrust_n: [T; MAX_THRUSTERS],
+    /// Commanded azimuth per thruster (rad, body frame).
+    pub azimuth_rad: [T; MAX_THRUSTERS],
+    /// τ that the allocated forces produce before the azimuth rate limits (N, N, N·m).
+    pub tau_allocated: Vector3<T>,
+    /// τ that the commands produce as pointed (after the rate limits) (N, N, N·m).
+    pub tau_delivered: Vector3<T>,
+    /// The demand could not be met within the thruster limits.
+    pub saturated: bool,
+}
+
+/// Thrust allocator: the layout and the azimuths it last commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocator<T: Real> {
+    n: usize,
+    thrusters: [Thruster<T>; MAX_THRUSTERS],
+    azimuth_rad: [T; MAX_THRUSTERS],
+    hold_thrust_frac: T,
+    force_scale_n: T,
+    moment_scale_nm: T,
+}
+
+/// The columns of B for one thruster: (first, second, number of columns used).
+fn columns<T: Real>(t: &Thruster<T>) -> (Vector3<T>, Vector3<T>, bool) {
+    let z = T::c(0.0);
+    let o = T::c(1.0);
+    match t.kind {
+        Kind::Azimuth { .. } => (Vector3::new(o, z, -t.y_m), Vector3::new(z, o, t.x_m), true),
+        Kind::Fixed { angle_rad, .. } => {
+            let (s, c) = ComplexField::sin_cos(angle_rad);
+            (Vector3::new(c, s, t.x_m * s - t.y_m * c), Vector3::zeros(), false)
+        }
+    }
+}
+
+/// Solves G x = b for symmetric positive-definite 3×3 G; `None` when G is (near) singular.
+fn chol_solve<T: Real>(g: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
+    let tiny = T::default_epsilon() * T::c(1e3);
+    let scale = RealField::max(RealField::max(g.m11, g.m22), g.m33);
+    if scale <= T::c(0.0) || !ComplexField::is_finite(&scale) {
+        return None;
+    }
+    let piv =
+        |x: T, d: T| -> Option<T> { if x > tiny * d { Some(ComplexField::sqrt(x)) } else { None } };
+    let l11 = piv(g.m11, scale)?;
+    let l21 = g.m21 / l11;
+    let l31 = g.m31 / l11;
+    let l22 = piv(g.m22 - l21 * l21, scale)?;
+    let l32 = (g.m32 - l31 * l21) / l22;
+    let l33 = piv(g.m33 - l31 * l31 - l32 * l32, scale)?;
+    let y1 = b.x / l11;
+    let y2 = (b.y - l21 * y1) / l22;
+    let y3 = (b.z - l31 * y1 - l32 * y2) / l33;
+    let x3 = y3 / l33;
+    let x2 = (y2 - l32 * x3) / l22;
+    let x1 = (y1 - l21 * x2 - l31 * x3) / l11;
+    Some(Vector3::new(x1, x2, x3))
+}
+
+impl<T: Real> Allocator<T> {
+    /// An allocator for `thrusters` (at most [`MAX_THRUSTERS`], checked by the caller), all
+    /// azimuths starting at 0 rad (forward). `hold_thrust_frac` (–) is the fraction of a
+    /// thruster's rating below which its azimuth is held.
+    pub fn new(thrusters: &[Thruster<T>], hold_thrust_frac: T) -> Self {
+        let z = T::c(0.0);
+        let blank = Thruster {
+            x_m: z,
+            y_m: z,
+            max_thrust_n: z,
+            weight: T::c(1.0),
+            kind: Kind::Azimuth { max_rate_radps: z },
+        };
+        let mut arr = [blank; MAX_THRUSTERS];
+        let mut az = [z; MAX_THRUSTERS];
+        let mut n = 0;
+        let mut force_scale = z;
+        let mut moment_scale = z;
+        for ((slot, a), t) in arr.iter_mut().zip(az.iter_mut()).zip(thrusters.iter()) {
+            *slot = *t;
+            if let Kind::Fixed { angle_rad, .. } = t.kind {
+                *a = angle_rad;
+            }
+            force_scale += t.max_thrust_n;
+            moment_scale += t.max_thrust_n * ComplexField::sqrt(t.x_m * t.x_m + t.y_m * t.y_m);
+            n += 1;
+        }
+        Allocator {
+            n,
+            thrusters: arr,
+            azimuth_rad: az,
+            hold_thrust_frac,
+            force_scale_n: force_scale,
+            moment_scale_nm: moment_scale,
+        }
+    }
+
+    /// Number of thrusters.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// `true` when the layout has no thrusters.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The layout.
+    pub fn thrusters(&self) -> &[Thruster<T>] {
+        self.thrusters.get(..self.n).unwrap_or(&[])
+    }
+
+    /// The azimuths last commanded (rad).
+    pub fn azimuths(&self) -> &[T] {
+        self.azimuth_rad.get(..self.n).unwrap_or(&[])
+    }
+
+    /// Splits τ (N, N, N·m) over the thrusters with `available[i]`, without rate limits:
+    /// returns the per-thruster force (fx, fy for azimuths, (f, 0) for fixed ones, N), the τ
+    /// they produce, and whether τ was met.
+    pub fn split(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+    ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
+        let z = T::c(0.0);
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut free = [false; MAX_THRUSTERS];
+        for (fr, &a) in free.iter_mut().zip(available.iter()).take(self.n) {
+            *fr = a;
+        }
+        let mut resid = *tau;
+        let ths = self.thrusters.iter().take(self.n);
+        for _round in 0..=self.n {
+            let mut g = Matrix3::zeros();
+            for (t, _) in ths.clone().zip(free.iter()).filter(|(_, fr)| **fr) {
+                let (c1, c2, two) = columns(t);
+                let w = T::c(1.0) / t.weight;
+                g += c1 * c1.transpose() * w;
+                if two {
+                    g += c2 * c2.transpose() * w;
+                }
+            }
+            let Some(lam) = chol_solve(&g, &resid) else {
+                // Too few free thrusters to span 3 DOF: keep what is fixed and stop.
+                break;
+            };
+            // Free thrusters' forces and the worst violator.
+            let mut worst: Option<(usize, T)> = None;
+            for (i, ((t, fi), _)) in ths
+                .clone()
+                .zip(f.iter_mut())
+                .zip(free.iter())
+                .enumerate()
+                .filter(|(_, (_, fr))| **fr)
+            {
+                let (c1, c2, two) = columns(t);
+                let w = T::c(1.0) / t.weight;
+                *fi = Vector2::new(c1.dot(&lam) * w, if two { c2.dot(&lam) * w } else { z });
+                let excess = match t.kind {
+                    Kind::Azimuth { .. } => fi.norm() / t.max_thrust_n,
+                    Kind::Fixed { min_thrust_n, .. } => {
+                        if fi.x >= z {
+                            fi.x / t.max_thrust_n
+                        } else if min_thrust_n < z {
+                            fi.x / min_thrust_n
+                        } else {
+                            T::c(f64::INFINITY)
+                        }
+                    }
+                };
+                let tol = T::c(1.0) + T::default_epsilon() * T::c(16.0);
+                if excess > tol && worst.is_none_or(|(_, e)| excess > e) {
+                    worst = Some((i, excess));
+                }
+            }
+            let Some((wi, _)) = worst else { break };
+            if let (Some(t), Some(fw), Some(fr)) =
+                (self.thrusters.get(wi), f.get_mut(wi), free.get_mut(wi))
+            {
+                *fw = limit_force(t, *fw);
+                *fr = false;
+                let (c1, c2, _) = columns(t);
+                resid -= c1 * fw.x + c2 * fw.y;
+            }
+        }
+        // Whatever happened above, every thruster ends inside its limits.
+        let mut achieved = Vector3::zeros();
+        for ((t, fi), &a) in ths.zip(f.iter_mut()).zip(available.iter()) {
+            *fi = if a { limit_force(t, *fi) } else { Vector2::zeros() };
+            let (c1, c2, _) = columns(t);
+            achieved += c1 * fi.x + c2 * fi.y;
+        }
+        let tol = ComplexField::sqrt(T::default_epsilon());
+        let e = tau - achieved;
+        let met = ComplexField::abs(e.x) <= tol * self.force_scale_n
+            && ComplexField::abs(e.y) <= tol * self.force_scale_n
+            && ComplexField::abs(e.z) <= tol * self.moment_scale_nm
+            && e.iter().all(|x| ComplexField::is_finite(x));
+        (f, achieved, met)
+    }
+
+    /// Allocates τ (N, N, N·m) for one period of `h_s` (s): the force split, then the azimuth
+    /// rate limits. Unavailable thrusters get zero thrust and keep their azimuth.
+    pub fn allocate(
+        &mut self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        h_s: T,
+    ) -> Allocation<T> {
+        let z = T::c(0.0);
+        let (f, allocated, met) = self.split(tau, available);
+        let mut out = Allocation {
+            thrust_n: [z; MAX_THRUSTERS],
+            azimuth_rad: self.azimuth_rad,
+            tau_allocated: allocated,
+            tau_delivered: Vector3::zeros(),
+            saturated: !met,
+        };
+        for ((((t, fi), az), (thr, az_out)), &a) in self
+            .thrusters
+            .iter()
+            .take(self.n)
+            .zip(f.iter())
+            .zip(self.azimuth_rad.iter_mut())
+            .zip(out.thrust_n.iter_mut().zip(out.azimuth_rad.iter_mut()))
+            .zip(available.iter())
+        {
+            match t.kind {
+                Kind::Azimuth { max_rate_radps } => {
+                    let mag = fi.norm();
+                    if a && mag > self.hold_thrust_frac * t.max_thrust_n {
+                        let target = RealField::atan2(fi.y, fi.x);
+                        let step = max_rate_radps * h_s;
+                        *az = wrap_pi(*az + clamp(wrap_pi(target - *az), -step, step));
+                    }
+                    let (s, c) = ComplexField::sin_cos(*az);
+                    let proj = if a { fi.x * c + fi.y * s } else { z };
+                    *thr = clamp(proj, z, t.max_thrust_n);
+                    out.tau_delivered +=
+                        Vector3::new(c * *thr, s * *thr, t.x_m * s * *thr - t.y_m * c * *thr);
+                }
+                Kind::Fixed { angle_rad, .. } => {
+                    *thr = if a { fi.x } else { z };
+                    let (c1, _, _) = columns(t);
+                    *az = angle_rad;
+                    out.tau_delivered += c1 * *thr;
+                }
+            }
+            *az_out = *az;
+        }
+        out
+    }
+
+    /// The τ (N, N, N·m) that thrusts `thrust_n` at azimuths `azimuth_rad` produce.
+    pub fn tau_of(&self, thrust_n: &[T], azimuth_rad: &[T]) -> Vector3<T> {
+        let mut tau = Vector3::zeros();
+        for ((t, &f), &a) in self.thrusters.iter().take(self.n).zip(thrust_n).zip(azimuth_rad) {
+            let (s, c) = ComplexField::sin_cos(a);
+            tau += Vector3::new(c * f, s * f, (t.x_m * s - t.y_m * c) * f);
+        }
+        tau
+    }
+}
+
+/// Clips a thruster force to the thruster's limits (the thrust circle, or [min, max]).
+fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>) -> Vector2<T> {
+    let z = T::c(0.0);
+    match t.kind {
+        Kind::Azimuth { .. } => {
+            let n = f.norm();
+            if n > t.max_thrust_n && n > z {
+                f * (t.max_thrust_n / n)
+            } else if ComplexField::is_finite(&n) {
+                f
+            } else {
+                Vector2::zeros()
+            }
+        }
+        Kind::Fixed { min_thrust_n, .. } => {
+            let x = if ComplexField::is_finite(&f.x) { f.x } else { z };
+            Vector2::new(clamp(x, RealField::min(min_thrust_n, z), t.max_thrust_n), z)
+        }
+    }
+}

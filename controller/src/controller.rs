@@ -1,0 +1,941 @@
+//! The runtime controller and its fixed-period step.
+
+use heapless::Vec;
+use nalgebra::{ComplexField, Matrix3, Vector3};
+use protocol::{
+    ActuatorCommand, ControlLaw, MAX_THRUSTERS, ModeSelect, PathSegment, SensorSample, Setpoint,
+    ThrusterCommand, ThrusterFeedback, ThrusterStatus, ToController, alarm, status, valid,
+};
+
+use crate::allocation::{Allocator, Kind, Thruster};
+use crate::config::{
+    Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ThrusterKind,
+    ThrusterMonitorConfig,
+};
+use crate::math::{
+    Real, all_finite, body_to_earth, clamp, earth_to_body, mat3, to_f32x3, us_to_s, vec3, wrap_pi,
+};
+use crate::obrc::{self, DesignModel, ObrcGains, ObrcState};
+use crate::pid::{self, PidGains, PidState};
+use crate::reference::{Reference, ReferenceLimits, ReferenceModel};
+use crate::wave_filter::{self, ObserverModel, PassiveObserverGains, PassiveObserverState};
+
+/// What the controller is doing about its position input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// No sample accepted yet: zero thrust, not active.
+    WaitingForSensor,
+    /// Running on fresh samples.
+    Normal,
+    /// No fresh sample this period: the estimator predicts the position (bounded time).
+    DeadReckoning,
+    /// The dead-reckoning time ran out: zero thrust, thrusters at their azimuths.
+    FailSafe,
+}
+
+/// Counters of what the input checking did (nothing is dropped without being counted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Diagnostics {
+    /// Sensor samples accepted.
+    pub sensor_accepted: u32,
+    /// Samples rejected for non-finite, out-of-range values or missing validity flags.
+    pub sensor_invalid: u32,
+    /// Samples older than the timeout when they arrived.
+    pub sensor_stale: u32,
+    /// Samples with a repeated sequence number (ignored).
+    pub sensor_duplicate: u32,
+    /// Samples older in sequence than one already accepted (ignored).
+    pub sensor_out_of_order: u32,
+    /// Gaps in the sequence numbers (samples lost).
+    pub sensor_seq_gaps: u32,
+    /// Samples rejected for a position jump.
+    pub sensor_jumps: u32,
+    /// Thruster feedback messages rejected (wrong length, non-finite values).
+    pub feedback_rejected: u32,
+    /// Operator messages rejected.
+    pub operator_rejected: u32,
+    /// `Hello` messages seen by `step` (the handshake is the caller's; they are ignored).
+    pub hello_ignored: u32,
+    /// Steps whose tick was not one period after the previous step's.
+    pub irregular_steps: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Meas<T: Real> {
+    pos: Vector3<T>,
+    vel_body: Option<Vector3<T>>,
+    wind: Option<(T, T)>,
+    seq: u32,
+    tick_us: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WindFf<T: Real> {
+    k: T,
+    af: T,
+    al: T,
+    l: T,
+    cx: T,
+    cy: T,
+    cn: T,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ThrusterTrack<T: Real> {
+    tripped: bool,
+    dropped: bool,
+    fb_thrust_n: T,
+    fb_azimuth_rad: T,
+    exp_thrust_n: T,
+    exp_azimuth_rad: T,
+    mismatch_since_us: Option<u64>,
+}
+
+/// The runtime controller in scalar `T` (`f32` target, `f64` host). Build it with
+/// [`ControllerConfig::try_build`]; drive it with [`Controller::step`].
+#[derive(Debug, Clone)]
+pub struct Controller<T: Real> {
+    // --- parameters (never change after the build)
+    period_us: u64,
+    h_s: T,
+    dm: DesignModel<T>,
+    obrc_g: ObrcGains<T>,
+    wind_ff: Option<WindFf<T>>,
+    dist_gain: Option<(Vector3<T>, Vector3<T>)>,
+    pid_g: PidGains<T>,
+    po_g: Option<PassiveObserverGains<T>>,
+    om: ObserverModel<T>,
+    actuation: Actuation,
+    monitor: ThrusterMonitorConfig,
+    lag_alpha: T,
+    ref_lim: ReferenceLimits<T>,
+    input: InputConfig,
+    digest: u64,
+    report: DesignReport,
+    // --- state
+    alloc: Allocator<T>,
+    law: ControlLaw,
+    enabled: bool,
+    mode: Mode,
+    operator_ack: bool,
+    cmd_seq: u32,
+    first_step_us: Option<u64>,
+    last_step_us: Option<u64>,
+    last_seq: Option<u32>,
+    last_meas: Option<Meas<T>>,
+    last_good_us: Option<u64>,
+    good_count: u32,
+    heading_changed_us: u64,
+    vel_fd_earth: Vector3<T>,
+    est_pos: Vector3<T>,
+    est_vel_body: Vector3<T>,
+    po: Option<PassiveObserverState<T>>,
+    obrc: Option<ObrcState<T>>,
+    rho1: T,
+    b_hat: Vector3<T>,
+    pid: PidState<T>,
+    reference: ReferenceModel<T>,
+    last_ref: Reference<T>,
+    last_eta: Vector3<T>,
+    last_tau_applied: Vector3<T>,
+    last_saturated: bool,
+    thr: [ThrusterTrack<T>; MAX_THRUSTERS],
+    last_fb_us: Option<u64>,
+    fb_fresh: bool,
+    last_hb_us: Option<u64>,
+    event_until_us: [u64; 16],
+    diag: Diagnostics,
+}
+
+const EVENT_ALARMS: u32 =
+    alarm::SENSOR_INVALID | alarm::SENSOR_SEQ_GAP | alarm::POSITION_JUMP | alarm::OPERATOR_INVALID;
+
+impl<T: Real> Controller<T> {
+    pub(crate) fn from_checked(cfg: &ControllerConfig, report: DesignReport) -> Self {
+        let m = mat3::<T>(&cfg.vessel.mass);
+        let m_inv = m.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let d = mat3::<T>(&cfg.vessel.damping);
+        let f = mat3::<T>(&cfg.obrc.design_stiffness);
+        let dm = DesignModel { m, m_inv, d, f };
+        let o = &cfg.obrc;
+        let obrc_g = ObrcGains {
+            k: vec3(&o.k_per_s),
+            k1: vec3(&o.k1_per_s),
+            rho: T::c(o.rho_per_s),
+            alpha: T::c(o.alpha),
+            lambda: vec3(&o.stiffness_weight),
+            rho1_max: o.rho1_max_per_s.map(T::c),
+        };
+        let wind_ff = o.wind_feed_forward.map(|w| WindFf {
+            k: T::c(0.5 * w.rho_air_kgpm3 * w.gain),
+            af: T::c(w.frontal_area_m2),
+            al: T::c(w.lateral_area_m2),
+            l: T::c(w.length_m),
+            cx: T::c(w.cx),
+            cy: T::c(w.cy),
+            cn: T::c(w.cn),
+        });
+        let dist_gain = o.disturbance_estimate.map(|b| (vec3(&b.gain_per_s3), vec3(&b.limit_mps2)));
+        let p = &cfg.pid;
+        let pid_g = PidGains {
+            kp: vec3(&p.kp_per_s2),
+            ki: vec3(&p.ki_per_s3),
+            kd: vec3(&p.kd_per_s),
+            integral_limit: vec3(&p.integral_limit),
+        };
+        let mdiag = [cfg.vessel.mass[0][0], cfg.vessel.mass[1][1], cfg.vessel.mass[2][2]];
+        let po_g = match &cfg.estimator {
+            Estimator::PassThrough => None,
+            Estimator::PassiveObserver(po) => {
+                let w0: [f64; 3] = core::array::from_fn(|i| {
+                    2.0 * core::f64::consts::PI / po.wave_period_s.get(i).copied().unwrap_or(1.0)
+                });
+                let g = |f: &dyn Fn(usize) -> f64| -> Vector3<T> {
+                    Vector3::new(T::c(f(0)), T::c(f(1)), T::c(f(2)))
+                };
+                let at = |a: &[f64; 3], i: usize| a.get(i).copied().unwrap_or(0.0);
+                let w0i = |i: usize| at(&w0, i);
+                let wc = |i: usize| w0i(i) * at(&po.cutoff_ratio, i);
+                let dz = |i: usize| at(&po.zeta_notch, i) - at(&po.zeta, i);
+                Some(PassiveObserverGains {
+                    omega0: g(&w0i),
+                    zeta: vec3(&po.zeta),
+                    k11: g(&|i| -2.0 * dz(i) * wc(i) / w0i(i)),
+                    k12: g(&|i| 2.0 * w0i(i) * dz(i)),
+                    k2: g(&wc),
+                    k3: g(&|i| at(&po.k3_per_s3, i) * at(&mdiag, i)),
+                    k4: g(&|i| at(&po.k4_per_s2, i) * at(&mdiag, i)),
+                    inv_t_bias: g(&|i| 1.0 / at(&po.bias_time_constant_s, i)),
+                })
+            }
+        };
+        let mut ths: Vec<Thruster<T>, MAX_THRUSTERS> = Vec::new();
+        for t in &cfg.thrusters {
+            let kind = match t.kind {
+                ThrusterKind::Azimuth { max_rate_radps } => {
+                    Kind::Azimuth { max_rate_radps: T::c(max_rate_radps) }
+                }
+                ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
+                    Kind::Fixed { angle_rad: T::c(angle_rad), min_thrust_n: T::c(min_thrust_n) }
+                }
+            };
+            let _ = ths.push(Thruster {
+                x_m: T::c(t.x_m),
+                y_m: T::c(t.y_m),
+                max_thrust_n: T::c(t.max_thrust_n),
+                weight: T::c(t.weight),
+                kind,
+            });
+        }
+        let alloc = Allocator::new(&ths, T::c(cfg.allocation.hold_thrust_frac));
+        let h = cfg.period_s();
+        let lag = cfg.allocation.monitor.expected_lag_s;
+        let lag_alpha = if lag > 0.0 { T::c(1.0 - libm::exp(-h / lag)) } else { T::c(1.0) };
+        let z = T::c(0.0);
+        let track = ThrusterTrack {
+            tripped: false,
+            dropped: false,
+            fb_thrust_n: z,
+            fb_azimuth_rad: z,
+            exp_thrust_n: z,
+            exp_azimuth_rad: z,
+            mismatch_since_us: None,
+        };
+        let mut thr = [track; MAX_THRUSTERS];
+        for (tr, &a) in thr.iter_mut().zip(alloc.azimuths()) {
+            tr.exp_azimuth_rad = a;
+        }
+        let r = &cfg.reference;
+        Controller {
+            period_us: cfg.period_us,
+            h_s: T::c(h),
+            dm,
+            obrc_g,
+            wind_ff,
+            dist_gain,
+            pid_g,
+            po_g,
+            om: ObserverModel { m_inv, d },
+            actuation: cfg.actuation,
+            monitor: cfg.allocation.monitor,
+            lag_alpha,
+            ref_lim: ReferenceLimits {
+                accel_mps2: T::c(r.accel_mps2),
+                yaw_rate_radps: T::c(r.yaw_rate_radps),
+                yaw_accel_radps2: T::c(r.yaw_accel_radps2),
+                setpoint_speed_mps: T::c(r.setpoint_speed_mps),
+            },
+            input: cfg.input,
+            digest: cfg.digest(),
+            report,
+            alloc,
+            law: cfg.law,
+            enabled: cfg.enabled_at_start,
+            mode: Mode::WaitingForSensor,
+            operator_ack: false,
+            cmd_seq: 0,
+            first_step_us: None,
+            last_step_us: None,
+            last_seq: None,
+            last_meas: None,
+            last_good_us: None,
+            good_count: 0,
+            heading_changed_us: 0,
+            vel_fd_earth: Vector3::zeros(),
+            est_pos: Vector3::zeros(),
+            est_vel_body: Vector3::zeros(),
+            po: None,
+            obrc: None,
+            rho1: z,
+            b_hat: Vector3::zeros(),
+            pid: PidState::default(),
+            reference: ReferenceModel::new(),
+            last_ref: ReferenceModel::new().at(0),
+            last_eta: Vector3::zeros(),
+            last_tau_applied: Vector3::zeros(),
+            last_saturated: false,
+            thr,
+            last_fb_us: None,
+            fb_fresh: false,
+            last_hb_us: None,
+            event_until_us: [0; 16],
+            diag: Diagnostics::default(),
+        }
+    }
+
+    /// One controller period at tick `now_us` (µs), consuming the messages that arrived since the
+    /// previous call (in arrival order), returning the command to send.
+    ///
+    /// Call it once per period h_c. Several samples in one inbox are all checked; the newest
+    /// accepted one is used. The same code runs in `f32` and `f64`.
+    pub fn step(&mut self, now_us: u64, inbox: &[ToController]) -> ActuatorCommand {
+        let mut alarms = 0u32;
+        if let Some(prev) = self.last_step_us
+            && now_us.wrapping_sub(prev) != self.period_us
+        {
+            self.diag.irregular_steps = self.diag.irregular_steps.wrapping_add(1);
+        }
+        self.last_step_us = Some(now_us);
+        let first = *self.first_step_us.get_or_insert(now_us);
+        self.fb_fresh = false;
+
+        let mut fresh: Option<Meas<T>> = None;
+        for msg in inbox {
+            match msg {
+                ToController::Sensor(s) => {
+                    if let Some(m) = self.check_sensor(s, now_us) {
+                        fresh = Some(m);
+                    }
+                }
+                ToController::Thrusters(fb) => self.take_feedback(fb, now_us),
+                ToController::Setpoint(sp) => self.take_setpoint(sp, now_us),
+                ToController::Path(p) => self.take_path(p, now_us),
+                ToController::Mode(m) => self.take_mode(m),
+                ToController::Heartbeat(_) => self.last_hb_us = Some(now_us),
+                ToController::Hello(_) => {
+                    self.diag.hello_ignored = self.diag.hello_ignored.wrapping_add(1)
+                }
+            }
+        }
+
+        // --- position input: fresh, dead reckoning, or fail-safe.
+        let since_good = now_us.saturating_sub(self.last_good_us.unwrap_or(first));
+        if since_good > self.input.sensor_timeout_us {
+            alarms |= alarm::SENSOR_TIMEOUT;
+        }
+        match fresh {
+            Some(m) => {
+                self.good_count = self.good_count.saturating_add(1);
+                let resume = match self.mode {
+                    Mode::WaitingForSensor => true,
+                    Mode::Normal | Mode::DeadReckoning => false,
+                    Mode::FailSafe => {
+                        self.good_count >= self.input.resume_good_samples
+                            && (!self.input.failsafe_needs_operator || self.operator_ack)
+                    }
+                };
+                if resume {
+                    self.restart_estimators(&m, now_us);
+                    self.mode = Mode::Normal;
+                    self.operator_ack = false;
+                } else if self.mode != Mode::FailSafe {
+                    self.mode = Mode::Normal;
+                }
+            }
+            None => {
+                self.good_count = 0;
+                if matches!(self.mode, Mode::Normal | Mode::DeadReckoning) {
+                    self.mode = if since_good > self.input.dead_reckoning_max_us {
+                        Mode::FailSafe
+                    } else {
+                        Mode::DeadReckoning
+                    };
+                }
+            }
+        }
+        if matches!(self.mode, Mode::Normal | Mode::DeadReckoning) {
+            let y = if self.mode == Mode::Normal { fresh.as_ref() } else { None };
+            self.estimate(y);
+        }
+        if self.last_good_us.is_some()
+            && now_us.saturating_sub(self.heading_changed_us) > self.input.heading_frozen_us
+        {
+            alarms |= alarm::HEADING_FROZEN;
+        }
+
+        // --- thrusters: trips, mismatches, feedback age.
+        let thrusters_mode = self.actuation == Actuation::Thrusters;
+        if thrusters_mode {
+            alarms |= self.monitor_thrusters(now_us, first);
+        }
+        if let Some(t) = self.input.heartbeat_timeout_us
+            && now_us.saturating_sub(self.last_hb_us.unwrap_or(first)) > t
+        {
+            alarms |= alarm::LINK_LOST;
+        }
+
+        // --- the law.
+        let running = self.enabled && matches!(self.mode, Mode::Normal | Mode::DeadReckoning);
+        let mut st = 0u32;
+        let mut tau = Vector3::zeros();
+        let r = self.reference.at(now_us);
+        self.last_ref = r;
+        let eta = {
+            let mut e = self.est_pos - r.pos;
+            e.z = wrap_pi(e.z);
+            e
+        };
+        self.last_eta = eta;
+        let psi = self.est_pos.z;
+        if running {
+            st |= status::ACTIVE;
+            if r.moving {
+                st |= status::TRACKING_PATH;
+            }
+            if self.mode == Mode::DeadReckoning {
+                st |= status::DEAD_RECKONING;
+            }
+            match self.law {
+                ControlLaw::Obrc => {
+                    st |= status::LAW_OBRC;
+                    let s = *self.obrc.get_or_insert_with(|| ObrcState::at(eta));
+                    let eta_tilde = eta - s.eta_hat;
+                    self.rho1 = self.obrc_g.rho1(&s.eta_hat, &eta_tilde);
+                    let sigma = self.obrc_g.rho + self.rho1;
+                    tau = obrc::law(&self.dm, &self.obrc_g, &eta, psi, &s.nu_hat, sigma);
+                    tau += self.extensions(psi);
+                }
+                ControlLaw::Pid => {
+                    let eta_dot = body_to_earth(psi, &self.est_vel_body);
+                    tau = pid::step(
+                        &self.pid_g,
+                        &mut self.pid,
+                        &self.dm.m,
+                        &eta,
+                        &eta_dot,
+                        psi,
+                        self.h_s,
+                        self.last_saturated,
+                    );
+                }
+            }
+            if !all_finite(&tau) {
+                // Cannot happen with validated inputs; if it does, do no harm.
+                tau = Vector3::zeros();
+                st &= !status::ACTIVE;
+                st |= status::FAIL_SAFE;
+            }
+        } else if self.mode == Mode::FailSafe {
+            st |= status::FAIL_SAFE;
+        }
+
+        // --- actuation.
+        let mut cmd = ActuatorCommand {
+            seq: self.cmd_seq,
+            tick_us: now_us,
+            answers_seq: self.last_meas.map_or(0, |m| m.seq),
+            tau: [0.0; 3],
+            thrusters: Vec::new(),
+            status: 0,
+            alarms: 0,
+        };
+        self.cmd_seq = self.cmd_seq.wrapping_add(1);
+        let applied;
+        let mut saturated = false;
+        if thrusters_mode {
+            let mut avail = [false; MAX_THRUSTERS];
+            for (a, t) in avail.iter_mut().zip(self.thr.iter()).take(self.alloc.len()) {
+                *a = !t.tripped && !t.dropped && (st & status::ACTIVE) != 0;
+            }
+            if st & status::ACTIVE != 0 {
+                let out = self.alloc.allocate(&tau, &avail, self.h_s);
+                saturated = out.saturated;
+                applied = out.tau_delivered;
+                for (&f, &a) in
+                    out.thrust_n.iter().zip(out.azimuth_rad.iter()).take(self.alloc.len())
+                {
+                    let _ = cmd
+                        .thrusters
+                        .push(ThrusterCommand { thrust_n: f.to_wire(), azimuth_rad: a.to_wire() });
+                }
+            } else {
+                applied = Vector3::zeros();
+                for &a in self.alloc.azimuths() {
+                    let _ = cmd
+                        .thrusters
+                        .push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
+                }
+            }
+            // Expected thruster state for the next comparison.
+            for (tr, c) in self.thr.iter_mut().zip(cmd.thrusters.iter()) {
+                let f = T::from_wire(c.thrust_n);
+                tr.exp_thrust_n += (f - tr.exp_thrust_n) * self.lag_alpha;
+                tr.exp_azimuth_rad = T::from_wire(c.azimuth_rad);
+            }
+        } else {
+            st |= status::TAU_ONLY;
+            applied = tau;
+        }
+        if saturated {
+            st |= status::SATURATED;
+            alarms |= alarm::CAPACITY;
+        }
+        cmd.tau = to_f32x3(&tau);
+
+        // --- advance the observers over the coming period with what was commanded.
+        if st & status::ACTIVE != 0 && self.law == ControlLaw::Obrc {
+            let sigma = self.obrc_g.rho + self.rho1;
+            // The observer sees only the allocation shortfall (zero in paper actuation): the
+            // extension terms cancel disturbances the design model does not contain.
+            let delta = applied - tau;
+            if let Some(s) = self.obrc.as_mut() {
+                obrc::observer_step(&self.dm, &self.obrc_g, s, &eta, psi, sigma, &delta, self.h_s);
+                if !(all_finite(&s.eta_hat) && all_finite(&s.nu_hat)) {
+                    *s = ObrcState::at(eta);
+                }
+            }
+            if let Some((g, lim)) = self.dist_gain
+                && !saturated
+            {
+                let nb = self.b_hat + g.component_mul(&eta) * self.h_s;
+                self.b_hat = nb.zip_zip_map(&(-lim), &lim, |x, lo, hi| clamp(x, lo, hi));
+            }
+        } else {
+            self.obrc = None;
+            self.b_hat = Vector3::zeros();
+        }
+        if self.law != ControlLaw::Pid || st & status::ACTIVE == 0 {
+            self.pid = PidState::default();
+        }
+        self.last_tau_applied = applied;
+        self.last_saturated = saturated;
+
+        for (i, until) in self.event_until_us.iter().enumerate() {
+            if *until > now_us {
+                alarms |= (1u32 << i) & EVENT_ALARMS;
+            }
+        }
+        cmd.status = st;
+        cmd.alarms = alarms;
+        cmd
+    }
+
+    /// The extension terms of the OBRC law (wind feed-forward, disturbance estimate), N, N, N·m.
+    fn extensions(&self, psi: T) -> Vector3<T> {
+        let mut tau = Vector3::zeros();
+        if let (Some(w), Some((v, from))) = (self.wind_ff, self.last_meas.and_then(|m| m.wind)) {
+            let g = wrap_pi(from - psi);
+            let q = w.k * v * v;
+            let (s, c) = ComplexField::sin_cos(g);
+            let s2 = ComplexField::sin(g * T::c(2.0));
+            let f_wind =
+                Vector3::new(-w.af * w.cx * c, -w.al * w.cy * s, -w.al * w.l * w.cn * s2) * q;
+            tau -= f_wind;
+        }
+        if self.dist_gain.is_some() {
+            tau -= self.dm.m * earth_to_body(psi, &self.b_hat);
+        }
+        tau
+    }
+
+    fn restart_estimators(&mut self, m: &Meas<T>, now_us: u64) {
+        let nu = m.vel_body.unwrap_or_else(Vector3::zeros);
+        self.est_pos = m.pos;
+        self.est_vel_body = nu;
+        self.po = self.po_g.map(|_| PassiveObserverState::at(m.pos, nu));
+        self.obrc = None;
+        self.pid = PidState::default();
+        self.b_hat = Vector3::zeros();
+        if !self.reference.initialised {
+            self.reference.hold(m.pos, now_us);
+        }
+    }
+
+    /// Runs the position estimator: on the fresh measurement `y`, or on the model (dead reckoning).
+    fn estimate(&mut self, y: Option<&Meas<T>>) {
+        let tau = self.last_tau_applied;
+        if let (Some(g), Some(s)) = (self.po_g.as_ref(), self.po.as_mut()) {
+            wave_filter::step(g, &self.om, s, y.map(|m| &m.pos), &tau, self.h_s);
+            if all_finite(&s.eta) && all_finite(&s.nu) {
+                self.est_pos = s.eta;
+                self.est_vel_body = s.nu;
+            } else if let Some(m) = y {
+                *s = PassiveObserverState::at(m.pos, m.vel_body.unwrap_or_else(Vector3::zeros));
+                self.est_pos = m.pos;
+            }
+            return;
+        }
+        match y {
+            Some(m) => {
+                self.est_pos = m.pos;
+                self.est_vel_body = match m.vel_body {
+                    Some(v) => v,
+                    None => earth_to_body(m.pos.z, &self.vel_fd_earth),
+                };
+            }
+            None => {
+                // Dead reckoning on the nominal model: M ν̇ = −Dν + τ, η̇ = J ν (semi-implicit Euler).
+                let h = self.h_s;
+                let nu =
+                    self.est_vel_body + self.om.m_inv * (tau - self.om.d * self.est_vel_body) * h;
+                self.est_vel_body = nu;
+                self.est_pos += body_to_earth(self.est_pos.z, &nu) * h;
+                self.est_pos.z = wrap_pi(self.est_pos.z);
+            }
+        }
+    }
+
+    fn event(&mut self, bit: u32, now_us: u64) {
+        let i = bit.trailing_zeros() as usize;
+        if let Some(u) = self.event_until_us.get_mut(i) {
+            *u = now_us.saturating_add(self.input.event_alarm_hold_us.max(1));
+        }
+    }
+
+    /// Checks one sensor sample; returns it when accepted.
+    fn check_sensor(&mut self, s: &SensorSample, now_us: u64) -> Option<Meas<T>> {
+        // Sequence first: duplicates and old samples are ignored (and counted).
+        if let Some(l) = self.last_seq {
+            let d = s.seq.wrapping_sub(l);
+            if d == 0 {
+                self.diag.sensor_duplicate = self.diag.sensor_duplicate.wrapping_add(1);
+                return None;
+            }
+            if d > u32::MAX / 2 {
+                self.diag.sensor_out_of_order = self.diag.sensor_out_of_order.wrapping_add(1);
+                self.event(alarm::SENSOR_SEQ_GAP, now_us);
+                return None;
+            }
+            if d != 1 {
+                self.diag.sensor_seq_gaps = self.diag.sensor_seq_gaps.wrapping_add(1);
+                self.event(alarm::SENSOR_SEQ_GAP, now_us);
+            }
+        }
+        self.last_seq = Some(s.seq);
+        let inp = &self.input;
+        let need = valid::POSITION_NE | valid::HEADING;
+        let fin = |x: f32, lim: f64| x.is_finite() && f64::from(x).abs() <= lim;
+        let mut ok = s.valid & need == need
+            && fin(s.north_m, inp.max_abs_position_m)
+            && fin(s.east_m, inp.max_abs_position_m)
+            && fin(s.heading_rad, inp.max_abs_heading_rad);
+        let vel = match (s.body_velocity, s.yaw_rate_radps) {
+            (Some(bv), Some(r))
+                if s.valid & (valid::BODY_VELOCITY | valid::YAW_RATE)
+                    == (valid::BODY_VELOCITY | valid::YAW_RATE) =>
+            {
+                ok &= fin(bv.u_mps, inp.max_speed_mps)
+                    && fin(bv.v_mps, inp.max_speed_mps)
+                    && fin(r, inp.max_yaw_rate_radps);
+                Some(Vector3::new(T::from_wire(bv.u_mps), T::from_wire(bv.v_mps), T::from_wire(r)))
+            }
+            _ => None,
+        };
+        let wind = if s.valid & valid::WIND != 0 {
+            if fin(s.wind_speed_mps, inp.max_wind_mps)
+                && fin(s.wind_from_rad, inp.max_abs_heading_rad)
+            {
+                Some((T::from_wire(s.wind_speed_mps), T::from_wire(s.wind_from_rad)))
+            } else {
+                // A bad anemometer does not stop DP: only the feed-forward loses its input.
+                self.event(alarm::SENSOR_INVALID, now_us);
+                self.diag.sensor_invalid = self.diag.sensor_invalid.wrapping_add(1);
+                None
+            }
+        } else {
+            None
+        };
+        if !ok {
+            self.diag.sensor_invalid = self.diag.sensor_invalid.wrapping_add(1);
+            self.event(alarm::SENSOR_INVALID, now_us);
+            return None;
+        }
+        if now_us.saturating_sub(s.tick_us) > self.input.sensor_timeout_us
+            || s.tick_us > now_us.saturating_add(self.period_us)
+        {
+            self.diag.sensor_stale = self.diag.sensor_stale.wrapping_add(1);
+            return None;
+        }
+        let pos = Vector3::new(
+            T::from_wire(s.north_m),
+            T::from_wire(s.east_m),
+            wrap_pi(T::from_wire(s.heading_rad)),
+        );
+        let m = Meas { pos, vel_body: vel, wind, seq: s.seq, tick_us: s.tick_us };
+        if let Some(p) = self.last_meas
+            && self.mode != Mode::FailSafe
+            && self.last_good_us.is_some()
+        {
+            let dt = s.tick_us.saturating_sub(p.tick_us);
+            let dt_s: T = us_to_s(dt);
+            let dxy = Vector3::new(pos.x - p.pos.x, pos.y - p.pos.y, T::c(0.0)).norm();
+            let lim = T::c(self.input.max_speed_mps) * dt_s + T::c(self.input.position_jump_m);
+            if dxy > lim {
+                self.diag.sensor_jumps = self.diag.sensor_jumps.wrapping_add(1);
+                self.event(alarm::POSITION_JUMP, now_us);
+                return None;
+            }
+            if dt > 0 {
+                let mut de = pos - p.pos;
+                de.z = wrap_pi(de.z);
+                let v = de / dt_s;
+                let a = dt_s / (T::c(self.input.velocity_filter_s) + dt_s);
+                self.vel_fd_earth += (v - self.vel_fd_earth) * a;
+            }
+            if pos.z != p.pos.z {
+                self.heading_changed_us = now_us;
+            }
+        } else {
+            self.heading_changed_us = now_us;
+        }
+        self.diag.sensor_accepted = self.diag.sensor_accepted.wrapping_add(1);
+        self.last_meas = Some(m);
+        self.last_good_us = Some(now_us);
+        Some(m)
+    }
+
+    fn take_feedback(&mut self, fb: &ThrusterFeedback, now_us: u64) {
+        let n = self.alloc.len();
+        let ok = fb.thrusters.len() == n
+            && fb.thrusters.iter().all(|t| t.thrust_n.is_finite() && t.azimuth_rad.is_finite());
+        if !ok {
+            self.diag.feedback_rejected = self.diag.feedback_rejected.wrapping_add(1);
+            return;
+        }
+        for (tr, f) in self.thr.iter_mut().zip(fb.thrusters.iter()) {
+            tr.tripped = f.status == ThrusterStatus::Tripped;
+            tr.fb_thrust_n = T::from_wire(f.thrust_n);
+            tr.fb_azimuth_rad = T::from_wire(f.azimuth_rad);
+        }
+        self.last_fb_us = Some(now_us);
+        self.fb_fresh = true;
+    }
+
+    fn monitor_thrusters(&mut self, now_us: u64, first: u64) -> u32 {
+        let mut alarms = 0;
+        if now_us.saturating_sub(self.last_fb_us.unwrap_or(first)) > self.input.feedback_timeout_us
+        {
+            alarms |= alarm::FEEDBACK_TIMEOUT;
+        }
+        let mon = self.monitor;
+        for (tr, t) in self.thr.iter_mut().zip(self.alloc.thrusters()) {
+            if tr.tripped {
+                alarms |= alarm::THRUSTER_TRIPPED;
+                tr.mismatch_since_us = None;
+                tr.exp_thrust_n = T::c(0.0);
+            }
+            if tr.dropped {
+                alarms |= alarm::THRUSTER_MISMATCH;
+            }
+            if !self.fb_fresh || tr.tripped || tr.dropped {
+                continue;
+            }
+            let tol = T::c(mon.thrust_tol_frac) * t.max_thrust_n;
+            let mut bad = ComplexField::abs(tr.fb_thrust_n - tr.exp_thrust_n) > tol;
+            if let Kind::Azimuth { .. } = t.kind
+                && tr.exp_thrust_n > T::c(mon.azimuth_check_min_frac) * t.max_thrust_n
+            {
+                bad |= ComplexField::abs(wrap_pi(tr.fb_azimuth_rad - tr.exp_azimuth_rad))
+                    > T::c(mon.azimuth_tol_rad);
+            }
+            if bad {
+                let since = *tr.mismatch_since_us.get_or_insert(now_us);
+                if now_us.saturating_sub(since) >= mon.mismatch_time_us {
+                    tr.dropped = true;
+                    alarms |= alarm::THRUSTER_MISMATCH;
+                }
+            } else {
+                tr.mismatch_since_us = None;
+            }
+        }
+        alarms
+    }
+
+    fn take_setpoint(&mut self, sp: &Setpoint, now_us: u64) {
+        let lim = self.input.max_abs_position_m;
+        let fin = |x: f32, l: f64| x.is_finite() && f64::from(x).abs() <= l;
+        if !(fin(sp.north_m, lim)
+            && fin(sp.east_m, lim)
+            && fin(sp.heading_rad, self.input.max_abs_heading_rad))
+        {
+            self.reject_operator(now_us);
+            return;
+        }
+        let to = Vector3::new(
+            T::from_wire(sp.north_m),
+            T::from_wire(sp.east_m),
+            T::from_wire(sp.heading_rad),
+        );
+        let v = self.ref_lim.setpoint_speed_mps;
+        self.reference.move_to(to, v, &self.ref_lim, now_us);
+    }
+
+    fn take_path(&mut self, p: &PathSegment, now_us: u64) {
+        let lim = self.input.max_abs_position_m;
+        let fin = |x: f32, l: f64| x.is_finite() && f64::from(x).abs() <= l;
+        if !(fin(p.to_north_m, lim)
+            && fin(p.to_east_m, lim)
+            && fin(p.heading_rad, self.input.max_abs_heading_rad)
+            && fin(p.speed_mps, self.input.max_speed_mps)
+            && p.speed_mps > 0.0)
+        {
+            self.reject_operator(now_us);
+            return;
+        }
+        let to = Vector3::new(
+            T::from_wire(p.to_north_m),
+            T::from_wire(p.to_east_m),
+            T::from_wire(p.heading_rad),
+        );
+        self.reference.move_to(to, T::from_wire(p.speed_mps), &self.ref_lim, now_us);
+    }
+
+    fn take_mode(&mut self, m: &ModeSelect) {
+        if m.law != self.law {
+            self.obrc = None;
+            self.pid = PidState::default();
+            self.law = m.law;
+        }
+        if m.enabled {
+            self.operator_ack = true;
+        }
+        if m.enabled != self.enabled {
+            self.obrc = None;
+            self.pid = PidState::default();
+        }
+        self.enabled = m.enabled;
+    }
+
+    fn reject_operator(&mut self, now_us: u64) {
+        self.diag.operator_rejected = self.diag.operator_rejected.wrapping_add(1);
+        self.event(alarm::OPERATOR_INVALID, now_us);
+    }
+
+    // ------------------------------------------------------------------ read-only accessors
+
+    /// The position estimate the laws use: north, east (m), heading (rad), earth frame.
+    pub fn position_estimate(&self) -> Vector3<T> {
+        self.est_pos
+    }
+
+    /// The body velocity estimate (m/s, m/s, rad/s).
+    pub fn velocity_estimate(&self) -> Vector3<T> {
+        self.est_vel_body
+    }
+
+    /// The reference (desired position, heading and velocity) of the last step.
+    pub fn reference(&self) -> Reference<T> {
+        self.last_ref
+    }
+
+    /// The error η = estimate − reference of the last step (m, m, rad wrapped), earth frame.
+    pub fn error(&self) -> Vector3<T> {
+        self.last_eta
+    }
+
+    /// The OBRC observer state, when the OBRC is running.
+    pub fn obrc_state(&self) -> Option<ObrcState<T>> {
+        self.obrc
+    }
+
+    /// The OBRC gains in use.
+    pub fn obrc_gains(&self) -> &ObrcGains<T> {
+        &self.obrc_g
+    }
+
+    /// ρ1 of the last OBRC step (s⁻¹).
+    pub fn rho1(&self) -> T {
+        self.rho1
+    }
+
+    /// The passive observer's state, when selected.
+    pub fn passive_observer_state(&self) -> Option<PassiveObserverState<T>> {
+        self.po
+    }
+
+    /// τ delivered in the last step (N, N, N·m): the demand in `paper` actuation, what the
+    /// thrusters produce as pointed otherwise.
+    pub fn tau_applied(&self) -> Vector3<T> {
+        self.last_tau_applied
+    }
+
+    /// The input mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The running law.
+    pub fn law(&self) -> ControlLaw {
+        self.law
+    }
+
+    /// Input-checking counters.
+    pub fn diagnostics(&self) -> Diagnostics {
+        self.diag
+    }
+
+    /// The OBRC design conditions as evaluated at the build.
+    pub fn design_report(&self) -> &DesignReport {
+        &self.report
+    }
+
+    /// [`ControllerConfig::digest`] of the configuration this controller was built from.
+    pub fn config_digest(&self) -> u64 {
+        self.digest
+    }
+
+    /// Per thruster, `true` when it takes part in the allocation (not tripped, not dropped).
+    pub fn thruster_available(&self) -> [bool; MAX_THRUSTERS] {
+        let mut a = [false; MAX_THRUSTERS];
+        for (x, t) in a.iter_mut().zip(self.thr.iter()).take(self.alloc.len()) {
+            *x = !t.tripped && !t.dropped;
+        }
+        a
+    }
+
+    /// Returns a thruster dropped for a command/feedback mismatch to the allocation (an
+    /// operator action). Returns `false` for an index outside the layout.
+    pub fn reinstate_thruster(&mut self, index: usize) -> bool {
+        if index >= self.alloc.len() {
+            return false;
+        }
+        match self.thr.get_mut(index) {
+            Some(t) => {
+                t.dropped = false;
+                t.mismatch_since_us = None;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The allocator (layout and last azimuths).
+    pub fn allocator(&self) -> &Allocator<T> {
+        &self.alloc
+    }
+
+    /// The period h_c (µs).
+    pub fn period_us(&self) -> u64 {
+        self.period_us
+    }
+}

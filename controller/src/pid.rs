@@ -1,0 +1,131 @@
+//! The PID law of MODEL.md §5.2 (paper eq. 11, gains of its §3.2.2):
+//!
+//! ```text
+//! τ = −M̂ Jᵀ(ψ) [ KP η + KI ∫η dt + KD η̇ ]
+//! ```
+//!
+//! with mass-normalised gains (KP in s⁻², KI in s⁻³, KD in s⁻¹). η is the earth-frame error
+//! [x − x_d, y − y_d, wrap(ψ − ψ_d)] (the heading error is wrapped by the caller, see
+//! [`crate::math::wrap_pi`]). The derivative acts on the *measurement*: η̇ is the vessel's own
+//! earth-frame velocity J ν, not the rate of the error, so a setpoint change gives no kick.
+//! Anti-windup: the integral is clamped so that |KI ∫η| stays within `integral_limit`
+//! (a mass-normalised acceleration), and it is not advanced while the previous command was
+//! saturated (conditional integration).
+
+use nalgebra::{ComplexField, Matrix3, Vector3};
+
+use crate::math::{Real, clamp, earth_to_body};
+
+/// Runtime PID gains (validated, in the controller's scalar).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains<T: Real> {
+    /// KP per axis (s⁻²).
+    pub kp: Vector3<T>,
+    /// KI per axis (s⁻³).
+    pub ki: Vector3<T>,
+    /// KD per axis (s⁻¹).
+    pub kd: Vector3<T>,
+    /// Bound on |KI ∫η| per axis (m/s², m/s², rad/s²).
+    pub integral_limit: Vector3<T>,
+}
+
+/// The PID's state: the error integral ∫η dt (m·s, m·s, rad·s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidState<T: Real> {
+    /// ∫η dt (m·s, m·s, rad·s).
+    pub integral: Vector3<T>,
+}
+
+impl<T: Real> Default for PidState<T> {
+    fn default() -> Self {
+        PidState { integral: Vector3::zeros() }
+    }
+}
+
+/// One PID step of period `h_s` (s): advances the integral (unless `freeze_integral`) and
+/// returns τ (N, N, N·m).
+///
+/// `eta` is the earth-frame error (m, m, rad, heading wrapped), `eta_dot` the vessel's measured
+/// earth-frame velocity J ν (m/s, m/s, rad/s), `psi_rad` the heading, `m` the inertia M̂.
+#[allow(clippy::too_many_arguments)]
+pub fn step<T: Real>(
+    g: &PidGains<T>,
+    s: &mut PidState<T>,
+    m: &Matrix3<T>,
+    eta: &Vector3<T>,
+    eta_dot: &Vector3<T>,
+    psi_rad: T,
+    h_s: T,
+    freeze_integral: bool,
+) -> Vector3<T> {
+    if !freeze_integral {
+        s.integral += eta * h_s;
+    }
+    // Anti-windup clamp of KI·∫η to ±limit (axes with KI = 0 keep a zero integral).
+    let zero = T::c(0.0);
+    for ((i, &ki), &lim) in s.integral.iter_mut().zip(g.ki.iter()).zip(g.integral_limit.iter()) {
+        if ki > zero {
+            let bound = lim / ki;
+            *i = clamp(*i, -bound, bound);
+        } else {
+            *i = zero;
+        }
+        if !ComplexField::is_finite(i) {
+            *i = zero;
+        }
+    }
+    let acc =
+        g.kp.component_mul(eta) + g.ki.component_mul(&s.integral) + g.kd.component_mul(eta_dot);
+    -(m * earth_to_body(psi_rad, &acc))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integral_is_clamped_and_frozen() {
+        let g = PidGains {
+            kp: Vector3::repeat(0.001),
+            ki: Vector3::repeat(1e-5),
+            kd: Vector3::repeat(0.08),
+            integral_limit: Vector3::repeat(0.01),
+        };
+        let mut s = PidState::default();
+        let m = Matrix3::identity();
+        let eta = Vector3::new(100.0, -100.0, 0.0);
+        for _ in 0..100_000 {
+            step(&g, &mut s, &m, &eta, &Vector3::zeros(), 0.0, 0.1, false);
+        }
+        assert!((s.integral.x * 1e-5 - 0.01).abs() < 1e-12);
+        assert!((s.integral.y * 1e-5 + 0.01).abs() < 1e-12);
+        let before = s.integral;
+        step(&g, &mut s, &m, &Vector3::new(-5.0, 5.0, 0.1), &Vector3::zeros(), 0.0, 0.1, true);
+        assert_eq!(before, s.integral);
+    }
+
+    #[test]
+    fn force_opposes_error_in_body_frame() {
+        let g = PidGains {
+            kp: Vector3::repeat(0.001),
+            ki: Vector3::zeros(),
+            kd: Vector3::zeros(),
+            integral_limit: Vector3::repeat(0.01),
+        };
+        let mut s = PidState::default();
+        let m = Matrix3::from_diagonal(&Vector3::new(1e7, 2e7, 1e9));
+        // Heading east (ψ = π/2): the vessel north of its target needs a force to the south,
+        // which is +y (starboard) in the body frame.
+        let t = step(
+            &g,
+            &mut s,
+            &m,
+            &Vector3::new(1.0, 0.0, 0.0),
+            &Vector3::zeros(),
+            core::f64::consts::FRAC_PI_2,
+            0.1,
+            false,
+        );
+        assert!(t.x.abs() < 1e-6 && (t.y - 2e4).abs() < 1e-6, "{t}");
+    }
+}
