@@ -13,6 +13,8 @@ pub trait Real: RealField + Copy {
     fn to_wire(self) -> f32;
     /// Converts a wire value to this scalar.
     fn from_wire(x: f32) -> Self;
+    /// Converts to `f64` (for reports and host-side metrics).
+    fn to_f64(self) -> f64;
 }
 
 impl Real for f32 {
@@ -28,6 +30,10 @@ impl Real for f32 {
     fn from_wire(x: f32) -> Self {
         x
     }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
 }
 
 impl Real for f64 {
@@ -42,6 +48,10 @@ impl Real for f64 {
     #[inline]
     fn from_wire(x: f32) -> Self {
         f64::from(x)
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
     }
 }
 

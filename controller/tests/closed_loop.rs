@@ -1,0 +1,173 @@
+//! Closed loop against the nominal 3-DOF vessel of `common` (not the plant crate).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{Vessel, paper_cfg, run};
+use controller::Controller;
+use nalgebra::Vector3;
+use protocol::{ControlLaw, status};
+
+/// The paper's law converges from a 5 m offset when sampled fast enough. At 50 Hz: see the
+/// next test for the default 0.1 s.
+#[test]
+fn obrc_converges_from_an_offset() {
+    let mut cfg = paper_cfg(ControlLaw::Obrc);
+    cfg.period_us = 20_000;
+    let mut ctl: Controller<f64> = cfg.try_build().unwrap();
+    let mut v = Vessel::new(Vector3::new(5.0, -3.0, 0.05));
+    let rec = run(&mut ctl, &mut v, 30_000, |_, _, _| {});
+    let last = rec.last().unwrap();
+    assert!(last.cmd.status & status::LAW_OBRC != 0 && last.cmd.status & status::ACTIVE != 0);
+    assert!(last.eta.xy().norm() < 1e-3 && last.eta.z.abs() < 1e-4, "not converged: {}", last.eta);
+    assert!(last.nu.norm() < 1e-3, "{}", last.nu);
+}
+
+/// MODEL.md §5.1's sampled-data caution, measured: at the default h_c = 0.1 s the paper's law
+/// through a zero-order hold is unstable near the setpoint (a 5 cm offset grows) and settles
+/// in a limit cycle of a few centimetres, which ρ1's growth with ‖η̂‖‖η̃‖ bounds. This test pins
+/// that behaviour so that a change to it is noticed; it is a property of the law, not a goal.
+#[test]
+fn obrc_at_default_period_settles_in_a_small_limit_cycle() {
+    for off in [0.05, 0.5] {
+        let mut ctl: Controller<f64> = paper_cfg(ControlLaw::Obrc).try_build().unwrap();
+        let mut v = Vessel::new(Vector3::new(off, -0.6 * off, 0.01 * off));
+        let rec = run(&mut ctl, &mut v, 6000, |_, _, _| {});
+        let tail = &rec[5000..];
+        let amp = tail.iter().map(|r| r.eta.xy().norm()).fold(0.0, f64::max);
+        eprintln!("offset {off} m: limit cycle amplitude {amp:.4} m over the last 100 s");
+        assert!(amp > 0.02 && amp < 0.15, "offset {off}: amplitude {amp}");
+        assert!(tail.iter().all(|r| r.cmd.status & status::ACTIVE != 0));
+    }
+}
+
+#[test]
+fn pid_converges_from_an_offset() {
+    let mut ctl: Controller<f64> = paper_cfg(ControlLaw::Pid).try_build().unwrap();
+    let mut v = Vessel::new(Vector3::new(10.0, -6.0, 0.1));
+    let rec = run(&mut ctl, &mut v, 40_000, |_, _, _| {});
+    let last = rec.last().unwrap();
+    assert!(last.cmd.status & status::LAW_OBRC == 0 && last.cmd.status & status::ACTIVE != 0);
+    // 4000 s is about 25 time constants of the slow pair's 1/0.0063 s decay.
+    assert!(last.eta.xy().norm() < 0.01 && last.eta.z.abs() < 1e-3, "not converged: {}", last.eta);
+}
+
+/// V2 = ½(η̂ᵀη̂ + ν̂ᵀν̂) decreases along OBRC trajectories without disturbance.
+///
+/// Not step by step: V̇2 = −η̂ᵀKη̂ − (ρ+ρ1)‖ν̂‖² + η̃ᵀK1η̂ has the indefinite cross term, and
+/// with K = K1 the observer holds η̂ near half of η (η̃ ≈ η̂), so V2 rises for part of each
+/// 1 rad/s oscillation. What decreases is its envelope: the maximum of V2 over each 10 s
+/// window (longer than the 6.3 s oscillation) falls from window to window.
+#[test]
+fn obrc_v2_decreases_without_disturbance() {
+    for eta0 in [
+        Vector3::new(5.0, -3.0, 0.05),
+        Vector3::new(-20.0, 10.0, -0.3),
+        Vector3::new(0.0, 1.0, 0.0),
+    ] {
+        let mut cfg = paper_cfg(ControlLaw::Obrc);
+        cfg.period_us = 20_000;
+        let mut ctl: Controller<f64> = cfg.try_build().unwrap();
+        let mut v = Vessel::new(eta0);
+        let mut v2 = Vec::new();
+        run(&mut ctl, &mut v, 30_000, |_, c, _| {
+            let s = c.obrc_state().unwrap();
+            v2.push(s.v2(c.obrc_gains()));
+        });
+        let env: Vec<f64> = v2.chunks(500).map(|w| w.iter().copied().fold(0.0, f64::max)).collect();
+        for (k, w) in env.windows(2).enumerate() {
+            if w[0] < 1e-18 {
+                break;
+            }
+            assert!(w[1] < w[0], "η0 = {eta0}: envelope rose in window {k}: {} -> {}", w[0], w[1]);
+        }
+        assert!(v2.last().unwrap() < &(v2[0] * 1e-6), "{} -> {}", v2[0], v2.last().unwrap());
+    }
+}
+
+/// The PID closed loop has the poles §5.2 works out from the gains: a lightly damped pair near
+/// a 600 s period. Measured from a simulated surge response (zero crossings and successive
+/// extrema), then compared with the roots of s³ + (KD + d/m) s² + KP s + KI found numerically
+/// here (the vessel's own damping d/m adds to KD).
+#[test]
+fn pid_poles_from_simulated_response() {
+    let mut ctl: Controller<f64> = paper_cfg(ControlLaw::Pid).try_build().unwrap();
+    let mut v = Vessel::new(Vector3::new(10.0, 0.0, 0.0));
+    let rec = run(&mut ctl, &mut v, 30_000, |_, _, _| {});
+    let x: Vec<(f64, f64)> = rec.iter().map(|r| (r.t_s, r.eta.x)).collect();
+    // Skip the fast real pole (time constant ~15 s): look after 300 s.
+    let tail: Vec<&(f64, f64)> = x.iter().filter(|p| p.0 > 300.0).collect();
+    let mut crossings = Vec::new();
+    for w in tail.windows(2) {
+        let ((t0, x0), (t1, x1)) = (*w[0], *w[1]);
+        if x0.signum() != x1.signum() && x0 != 0.0 {
+            crossings.push(t0 + (t1 - t0) * x0 / (x0 - x1));
+        }
+    }
+    assert!(crossings.len() >= 4, "{crossings:?}");
+    let half_periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
+    let period =
+        2.0 * half_periods.iter().take(4).sum::<f64>() / 4.0_f64.min(half_periods.len() as f64);
+    // Extrema between crossings: |x| decays as exp(σ t).
+    let mut peaks = Vec::new();
+    for w in crossings.windows(2).take(4) {
+        let p = tail
+            .iter()
+            .filter(|p| p.0 > w[0] && p.0 < w[1])
+            .map(|p| (p.0, p.1.abs()))
+            .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        peaks.push(p);
+    }
+    let decay =
+        (peaks[peaks.len() - 1].1 / peaks[0].1).ln() / (peaks[peaks.len() - 1].0 - peaks[0].0);
+
+    // Roots of the per-axis polynomial, found by Newton from a real-axis bracket + deflation.
+    let (kp, ki, kd) = (0.001, 1e-5, 0.08 + common::DAMPING[0][0] / common::MASS[0][0]);
+    let p = |s: f64| s * s * s + kd * s * s + kp * s + ki;
+    let (mut lo, mut hi) = (-1.0, 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if p(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    let r = 0.5 * (lo + hi);
+    // Deflate: s² + b s + c with b = kd + r, c = ki / (−r).
+    let b = kd + r;
+    let c = -ki / r;
+    let re = -b / 2.0;
+    let im = (c - re * re).sqrt();
+    let period_pred = 2.0 * std::f64::consts::PI / im;
+    eprintln!(
+        "simulated: period {period:.1} s, decay {decay:.5} 1/s; polynomial: real root {r:.4}, pair {re:.5} ± {im:.5}i (period {period_pred:.1} s)"
+    );
+    assert!((500.0..700.0).contains(&period), "period {period}");
+    assert!((period - period_pred).abs() < 0.03 * period_pred, "{period} vs {period_pred}");
+    assert!((decay - re).abs() < 0.1 * re.abs(), "{decay} vs {re}");
+}
+
+/// f32 (target) and f64 (host) runs of the same closed loop agree. Tolerance: 1 mm in
+/// position and 10⁻⁴ rad in heading over the whole run, the resolution the wire's f32 keeps
+/// (protocol::messages docs); both controllers see the same f32 samples and send f32 τ.
+#[test]
+fn f32_and_f64_closed_loops_agree() {
+    for (law, period_us) in
+        [(ControlLaw::Obrc, 100_000), (ControlLaw::Obrc, 20_000), (ControlLaw::Pid, 100_000)]
+    {
+        let steps = if law == ControlLaw::Obrc { 3000 } else { 20_000 };
+        let eta0 = Vector3::new(5.0, -3.0, 0.05);
+        let traj = |rec: Vec<common::Rec>| rec.into_iter().map(|r| r.eta).collect::<Vec<_>>();
+        let mut cfg = paper_cfg(law);
+        cfg.period_us = period_us;
+        let mut c64: Controller<f64> = cfg.try_build().unwrap();
+        let mut c32: Controller<f32> = cfg.try_build().unwrap();
+        let a = traj(run(&mut c64, &mut Vessel::new(eta0), steps, |_, _, _| {}));
+        let b = traj(run(&mut c32, &mut Vessel::new(eta0), steps, |_, _, _| {}));
+        let (mut dpos, mut dpsi) = (0.0f64, 0.0f64);
+        for (x, y) in a.iter().zip(&b) {
+            dpos = dpos.max((x.xy() - y.xy()).norm());
+            dpsi = dpsi.max((x.z - y.z).abs());
+        }
+        eprintln!("{law:?} at {period_us} µs: max f32/f64 difference {dpos:.3e} m, {dpsi:.3e} rad");
+        assert!(dpos < 1e-3 && dpsi < 1e-4, "{law:?}: {dpos} m, {dpsi} rad");
+    }
+}
