@@ -6,11 +6,12 @@
 //! (its thrust along its axis). The minimum-weighted-norm solution of B f = τ,
 //! f = W⁻¹Bᵀ(BW⁻¹Bᵀ)⁻¹τ, needs one 3×3 Cholesky solve. If a thruster exceeds its limit (the
 //! thrust circle of an azimuth, the [min, max] range of a fixed one) the worst one is clipped,
-//! frozen, its force taken off the demand, and the rest re-solved; at most N rounds. What is
-//! still unmet at the end is the shortfall: the `SATURATED` status bit and the `CAPACITY` alarm
-//! are raised, every limit stays respected, and the delivered force is the best the
-//! redistribution found (graceful degradation, not a QP optimum: a QP could in some infeasible
-//! cases get closer to τ, at several times the cost).
+//! frozen, its force taken off the demand, and the rest re-solved; at most N rounds. If that
+//! cannot meet τ, the demand is scaled back along its own direction to the largest fraction
+//! that can be met (bisection), so the vessel is pushed the way the law asked, only less: the
+//! `SATURATED` status bit and the `CAPACITY` alarm are raised and every limit stays respected.
+//! (Not a QP optimum: the redistribution can miss a few feasible demands near the edge of the
+//! attainable set, which then count as saturated and are scaled by a few per cent.)
 //!
 //! After the force split, azimuths are rate limited: each turns at most `max_rate_radps · h`
 //! towards its target and delivers the projection of its desired force on the direction it
@@ -23,6 +24,9 @@ use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
 use crate::math::{Real, clamp, wrap_pi};
+
+/// Halvings of the scale factor when a demand is infeasible (c to 2⁻¹⁰ ≈ 0.1 %).
+pub const SCALE_BISECTIONS: usize = 10;
 
 /// The kind of a thruster, with its kind-specific limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +58,27 @@ pub struct Thruster<T: Real> {
     pub weight: T,
     /// The kind.
     pub kind: Kind<T>,
+}
+
+impl<T: Real> Thruster<T> {
+    /// The runtime thruster of a configured one.
+    pub fn from_config(t: &crate::config::ThrusterConfig) -> Self {
+        let kind = match t.kind {
+            crate::config::ThrusterKind::Azimuth { max_rate_radps } => {
+                Kind::Azimuth { max_rate_radps: T::c(max_rate_radps) }
+            }
+            crate::config::ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
+                Kind::Fixed { angle_rad: T::c(angle_rad), min_thrust_n: T::c(min_thrust_n) }
+            }
+        };
+        Thruster {
+            x_m: T::c(t.x_m),
+            y_m: T::c(t.y_m),
+            max_thrust_n: T::c(t.max_thrust_n),
+            weight: T::c(t.weight),
+            kind,
+        }
+    }
 }
 
 /// The allocation's output for one period.
@@ -179,7 +204,40 @@ impl<T: Real> Allocator<T> {
     /// Splits τ (N, N, N·m) over the thrusters with `available[i]`, without rate limits:
     /// returns the per-thruster force (fx, fy for azimuths, (f, 0) for fixed ones, N), the τ
     /// they produce, and whether τ was met.
+    ///
+    /// When the redistribution cannot meet τ, the demand is scaled down along its own direction
+    /// to the largest c·τ it can meet (bisection on c ∈ [0, 1], [`SCALE_BISECTIONS`] halvings),
+    /// so that an infeasible demand degrades without turning: the delivered force keeps the
+    /// demanded proportions of surge, sway and yaw. The result is flagged as not met.
     pub fn split(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+    ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
+        let full = self.split_rpi(tau, available);
+        if full.2 {
+            return full;
+        }
+        let (mut lo, mut hi) = (T::c(0.0), T::c(1.0));
+        let mut best: Option<([Vector2<T>; MAX_THRUSTERS], Vector3<T>)> = None;
+        for _ in 0..SCALE_BISECTIONS {
+            let c = (lo + hi) * T::c(0.5);
+            let r = self.split_rpi(&(tau * c), available);
+            if r.2 {
+                lo = c;
+                best = Some((r.0, r.1));
+            } else {
+                hi = c;
+            }
+        }
+        match best {
+            Some((f, achieved)) => (f, achieved, false),
+            None => (full.0, full.1, false),
+        }
+    }
+
+    /// The redistributed pseudo-inverse itself (see the module docs).
+    fn split_rpi(
         &self,
         tau: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],

@@ -9,8 +9,7 @@ use protocol::{
 
 use crate::allocation::{Allocator, Kind, Thruster};
 use crate::config::{
-    Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ThrusterKind,
-    ThrusterMonitorConfig,
+    Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ThrusterMonitorConfig,
 };
 use crate::math::{
     Real, all_finite, body_to_earth, clamp, earth_to_body, mat3, to_f32x3, us_to_s, vec3, wrap_pi,
@@ -211,21 +210,7 @@ impl<T: Real> Controller<T> {
         };
         let mut ths: Vec<Thruster<T>, MAX_THRUSTERS> = Vec::new();
         for t in &cfg.thrusters {
-            let kind = match t.kind {
-                ThrusterKind::Azimuth { max_rate_radps } => {
-                    Kind::Azimuth { max_rate_radps: T::c(max_rate_radps) }
-                }
-                ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
-                    Kind::Fixed { angle_rad: T::c(angle_rad), min_thrust_n: T::c(min_thrust_n) }
-                }
-            };
-            let _ = ths.push(Thruster {
-                x_m: T::c(t.x_m),
-                y_m: T::c(t.y_m),
-                max_thrust_n: T::c(t.max_thrust_n),
-                weight: T::c(t.weight),
-                kind,
-            });
+            let _ = ths.push(Thruster::from_config(t));
         }
         let alloc = Allocator::new(&ths, T::c(cfg.allocation.hold_thrust_frac));
         let h = cfg.period_s();
