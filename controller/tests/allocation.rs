@@ -97,9 +97,9 @@ fn limits_hold_for_any_demand_and_mask() {
         let prev: Vec<f64> = al.azimuths().to_vec();
         let out = al.allocate(&tau, &mask, H);
         check_limits(&al, &out.thrust_n[..6], &out.azimuth_rad[..6], &prev);
-        for i in 0..6 {
-            if !mask[i] {
-                assert_eq!(out.thrust_n[i], 0.0, "case {case}: masked thruster {i} got thrust");
+        for (i, (&m, &t)) in mask.iter().zip(out.thrust_n.iter()).take(6).enumerate() {
+            if !m {
+                assert_eq!(t, 0.0, "case {case}: masked thruster {i} got thrust");
             }
         }
         assert!(out.tau_delivered.iter().all(|x| x.is_finite()));
