@@ -1,0 +1,3 @@
+//! Plant benchmarks (placeholder until the plant step exists).
+
+fn main() {}

@@ -1,0 +1,172 @@
+//! Library side of the `hil hydro` subcommands (the `hil` binary parses arguments and calls
+//! these).
+//!
+//! - `hil hydro import-wamit PREFIX --out DB [--g G] [--ulen L] [--name NAME]
+//!   [--loading NAME=FILE.frc[,DRIFT.8]]...` → [`import_wamit`]
+//! - `hil hydro rao --db DB --heading DEG [--loading NAME] --csv` → [`rao_csv`]
+//! - `hil hydro fit --db DB [--loading NAME] [--omega-max W]` → [`fit_report`]
+
+use crate::error::{PlantError, Result};
+use crate::freq::{ExtraTerms, rao_table};
+use crate::hydrodb::{HydroDatabase, point_transform};
+use crate::radiation::{FitOptions, KernelData, fit_all};
+use crate::wamit::{self, ExtraLoading, ImportOptions, WamitConstants};
+use std::path::{Path, PathBuf};
+
+/// Parse `NAME=FILE.frc` or `NAME=FILE.frc,DRIFT` (the argument of `--loading`).
+pub fn parse_loading_spec(spec: &str) -> Result<ExtraLoading> {
+    let (name, rest) = spec.split_once('=').ok_or_else(|| {
+        PlantError::invalid(format!("--loading '{spec}': expected NAME=FILE.frc[,DRIFT.8]"))
+    })?;
+    if name.is_empty() || rest.is_empty() {
+        return Err(PlantError::invalid(format!("--loading '{spec}': empty name or file")));
+    }
+    let (frc, drift) = match rest.split_once(',') {
+        Some((f, d)) => (f, Some(PathBuf::from(d))),
+        None => (rest, None),
+    };
+    Ok(ExtraLoading { name: name.to_string(), frc: PathBuf::from(frc), drift })
+}
+
+/// Arguments of `hil hydro import-wamit`.
+#[derive(Debug, Clone)]
+pub struct ImportWamitArgs {
+    /// PREFIX: reads PREFIX.1, .3, .hst, .frc and, when present, .8 (else .9) and .12d.
+    pub prefix: PathBuf,
+    /// Output database file.
+    pub out: PathBuf,
+    /// Gravity of the WAMIT run (m/s²).
+    pub g_mps2: f64,
+    /// ULEN of the WAMIT run (m).
+    pub ulen_m: f64,
+    /// Name of PREFIX.frc's loading condition.
+    pub main_loading: String,
+    /// `--loading` arguments, already parsed with [`parse_loading_spec`].
+    pub extra_loadings: Vec<ExtraLoading>,
+}
+
+/// `hil hydro import-wamit`: import and write the database; returns a one-paragraph summary.
+pub fn import_wamit(args: &ImportWamitArgs) -> Result<String> {
+    let opt = ImportOptions {
+        constants: WamitConstants { rho_kg_m3: 1025.0, g_mps2: args.g_mps2, ulen_m: args.ulen_m },
+        main_loading_name: args.main_loading.clone(),
+        extra_loadings: args.extra_loadings.clone(),
+        ..Default::default()
+    };
+    let db = wamit::import(&args.prefix, &opt)?;
+    db.save(&args.out)?;
+    let names: Vec<&str> = db.loading_conditions.iter().map(|l| l.name.as_str()).collect();
+    Ok(format!(
+        "wrote {}: {} frequencies ({:.4}..{:.4} rad/s), {} headings, loading conditions: {}, mean drift: {}, QTF: {}\n",
+        args.out.display(),
+        db.omega_rad_s.len(),
+        db.omega_rad_s[0],
+        db.omega_rad_s[db.omega_rad_s.len() - 1],
+        db.headings_rad.len(),
+        names.join(", "),
+        db.loading_conditions.iter().filter(|l| l.mean_drift.is_some()).count(),
+        if db.qtf.is_some() { "yes" } else { "no" }
+    ))
+}
+
+/// The exact CSV header of `hil hydro rao --csv` (amplitudes), followed by phase columns.
+pub const RAO_HEADER: &str = "period_s,omega_rad_s,surge_m_per_m,sway_m_per_m,heave_m_per_m,roll_deg_per_m,pitch_deg_per_m,yaw_deg_per_m";
+
+/// `hil hydro rao --db DB --heading DEG --csv`: one row per database frequency (ascending ω),
+/// motion RAO amplitudes about the database's reference point (including the loading
+/// condition's external damping and stiffness), then phases in degrees (body axes x forward,
+/// y starboard, z down; `e^{iωt}` convention, phase lead relative to the wave crest at the
+/// reference point).
+pub fn rao_csv(db_path: &Path, heading_deg: f64, loading: Option<&str>) -> Result<String> {
+    if !heading_deg.is_finite() {
+        return Err(PlantError::invalid("--heading must be a finite number of degrees"));
+    }
+    let db = HydroDatabase::load(db_path)?;
+    let lc = match loading {
+        Some(n) => db.loading_condition(n)?,
+        None => &db.loading_conditions[0],
+    };
+    let rao = rao_table(&db, lc, heading_deg.to_radians(), &ExtraTerms::default())?;
+    let mut s = String::from(RAO_HEADER);
+    s.push_str(",surge_phase_deg,sway_phase_deg,heave_phase_deg,roll_phase_deg,pitch_phase_deg,yaw_phase_deg\n");
+    for (f, r) in rao.iter().enumerate() {
+        let w = db.omega_rad_s[f];
+        s.push_str(&format!("{:.6},{:.6}", 2.0 * std::f64::consts::PI / w, w));
+        for (i, v) in r.iter().enumerate() {
+            let a = if i >= 3 { v.norm().to_degrees() } else { v.norm() };
+            s.push_str(&format!(",{a:.6e}"));
+        }
+        for v in r {
+            s.push_str(&format!(",{:.3}", v.arg().to_degrees()));
+        }
+        s.push('\n');
+    }
+    Ok(s)
+}
+
+/// `hil hydro fit --db DB`: fit the radiation state-space about the CoG of the loading
+/// condition (default: the first) and return the fit report.
+pub fn fit_report(
+    db_path: &Path,
+    loading: Option<&str>,
+    omega_max_rad_s: Option<f64>,
+) -> Result<String> {
+    let db = HydroDatabase::load(db_path)?;
+    let lc = match loading {
+        Some(n) => db.loading_condition(n)?,
+        None => &db.loading_conditions[0],
+    };
+    // about the CoG: ν_ref = H ν_G with r = CoG relative to the reference point
+    let h = point_transform(&lc.cog());
+    let data = KernelData::from_db(&db, &h);
+    let fit = fit_all(&data, &FitOptions { omega_max_rad_s, ..Default::default() })?;
+    Ok(format!(
+        "database {} loading condition '{}' (about its CoG)\n{}",
+        db.name,
+        lc.name,
+        fit.report()
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(p: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(p)
+    }
+
+    #[test]
+    fn import_rao_and_fit_commands() {
+        let dir = std::env::temp_dir().join(format!("plant-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("tanker.json");
+        let frc = data("tanker/tanker.frc");
+        let spec = format!("second={},{}", frc.display(), data("tanker/tanker.9").display());
+        let args = ImportWamitArgs {
+            prefix: data("tanker/tanker"),
+            out: out.clone(),
+            g_mps2: 9.80665,
+            ulen_m: 1.0,
+            main_loading: "wamit".into(),
+            extra_loadings: vec![parse_loading_spec(&spec).unwrap()],
+        };
+        let summary = import_wamit(&args).unwrap();
+        assert!(summary.contains("wamit, second"), "{summary}");
+        let csv = rao_csv(&out, 180.0, None).unwrap();
+        let mut lines = csv.lines();
+        assert!(lines.next().unwrap().starts_with(RAO_HEADER));
+        let rows: Vec<Vec<f64>> =
+            lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(rows.len(), 58);
+        // head seas: heave RAO → 1 m/m at long periods; no sway, roll, yaw
+        let long = rows.iter().find(|r| r[0] > 100.0).unwrap();
+        assert!((long[4] - 1.0).abs() < 0.02, "{long:?}");
+        assert!(long[3] < 1e-6 && long[5] < 1e-6 && long[7] < 1e-6);
+        let rep = fit_report(&out, Some("second"), Some(2.8)).unwrap();
+        assert!(rep.contains("K33,"), "{rep}");
+        assert!(fit_report(&out, Some("nope"), None).is_err());
+        assert!(parse_loading_spec("noequals").is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
