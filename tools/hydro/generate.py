@@ -19,7 +19,7 @@ to x.  Capytaine uses exp(-i w t); WAMIT uses exp(+i w t): complex amplitudes ar
 (as capytaine.io.wamit does), the phase reference (incident elevation at the origin) is the same.
 
 Usage:
-  generate.py --out data/tu-barge [--work DIR] [--panel 2.7] [--chunk 6] [--threads 1]
+  generate.py --out data/tu-barge [--work DIR (default tools/hydro/work)] [--panel 2.7] [--chunk 6] [--threads 1]
               [--no-refine] [--assemble-only]
 """
 
@@ -45,6 +45,9 @@ DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 BASE_OMEGAS = np.round(np.arange(0.05, 2.0001, 0.05), 4)
 #: Offsets [rad/s] added around every detected slot/radiation peak of the base grid.
 REFINE_OFFSETS = (-0.03, -0.02, -0.01, 0.01, 0.02, 0.03)
+#: Only peaks at or below this frequency [rad/s] are refined: above it the short-wave features
+#: are denser than a local refinement resolves, and the 2.7 m panels are valid to ~1.85 rad/s.
+REFINE_MAX_OMEGA = 1.6
 
 #: Loading conditions (MODEL.md §2, paper Tables 3 and 5).  LCG from the stern [m], VCG above
 #: the still water level [m], radii of gyration about the CoG [m].  Products of inertia are
@@ -108,6 +111,18 @@ def load_results(work, panel):
     return res
 
 
+def base_grid_only(res):
+    """Restrict the per-frequency arrays to BASE_OMEGAS (the refinement is decided on the base
+    grid only, so that re-running with a filled cache reproduces the same frequency set)."""
+    keep = np.isin(np.round(res["omega"], 4), np.round(BASE_OMEGAS, 4))
+    out = dict(res)
+    for k, v in res.items():
+        if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == len(keep) and k not in (
+                "theta", "headings_deg", "slot_points_xs_y"):
+            out[k] = v[keep]
+    return out
+
+
 def local_peaks(w, y, rel=0.05):
     """Interior local maxima of y(w) that stand out by `rel` above both neighbours."""
     pk = []
@@ -138,6 +153,7 @@ def refinement(res):
             peaks |= set(local_peaks(w, amp[:, p]))
     for j in range(6):
         peaks |= set(local_peaks(w, res["damping"][:, j, j]))
+    peaks = {p for p in peaks if p <= REFINE_MAX_OMEGA + 1e-9}
     extra = set()
     for p in sorted(peaks):
         for d in REFINE_OFFSETS:
@@ -229,11 +245,16 @@ def far_field_amplitude(res, iw, kochin):
 def drift_far_field(res, xi):
     """Mean drift (Fx, Fy, Mz) [N, N, N m per m^2 of amplitude] by momentum conservation.
 
-    Derived for finite depth from the far-field momentum flux (Maruo 1960, Newman 1967):
-      F  = -(rho g n / k) [ (1/pi) int |A|^2 e_r dtheta + 2 Re A(beta) e_beta ]
-      Mz = -(2 rho g n / k^2) [ sum_m m |A_m|^2 + Im A'(beta) ]
-    with A(theta) = sum_m A_m e^{i m theta} the total (diffracted + radiated by the motions)
-    far-field elevation amplitude per unit incident amplitude, n = c_g / c_p.
+    Derived for finite depth from the far-field momentum flux (Maruo 1960, Newman 1967) with
+    A(theta) = sum_m A_m e^{i m theta} the total (diffracted + radiated by the motions) far-field
+    elevation amplitude per unit incident amplitude and n = c_g / c_p:
+      momentum form:  F  = -(rho g n / k) [ (1/pi) int |A|^2 e_r dtheta + 2 Re A(beta) e_beta ]
+      Maruo form:     F  =  (rho g n / (pi k)) int |A|^2 (e_beta - e_r) dtheta
+        (the two agree when the optical theorem int |A|^2 = -2 pi Re A(beta) holds, i.e. for a
+        lossless free-floating body; the Maruo form has no cancellation of large linear terms
+        and gives a drift along the waves that is never negative, so it is the one written)
+      yaw (Newman):   Mz = -(2 rho g n / k^2) [ sum_m m |A_m|^2 + Im A'(beta) ]
+    Returns (drift (nw, nb, 3) Maruo forces + Newman yaw, drift_momentum (nw, nb, 2)).
     """
     th = res["theta"]
     nth = len(th)
@@ -242,6 +263,7 @@ def drift_far_field(res, xi):
     hd = res["headings_deg"]
     nw, nb = len(res["omega"]), len(hd)
     drift = np.zeros((nw, nb, 3))
+    drift_mom = np.zeros((nw, nb, 2))
     for iw, w in enumerate(res["omega"]):
         k = res["wavenumber"][iw]
         _, n, _ = depth_factors(w, k)
@@ -252,13 +274,18 @@ def drift_far_field(res, xi):
             i0 = int(round(beta / dth)) % nth
             a2 = np.abs(a) ** 2
             ab = a[i0]
-            fx = -(RHO * G * n / k) * (np.sum(a2 * np.cos(th)) * dth / np.pi + 2 * ab.real * np.cos(beta))
-            fy = -(RHO * G * n / k) * (np.sum(a2 * np.sin(th)) * dth / np.pi + 2 * ab.real * np.sin(beta))
+            c = RHO * G * n / k
+            ix, iy = np.sum(a2 * np.cos(th)) * dth, np.sum(a2 * np.sin(th)) * dth
+            tot = np.sum(a2) * dth
+            drift_mom[iw, ib] = (-c * (ix / np.pi + 2 * ab.real * np.cos(beta)),
+                                 -c * (iy / np.pi + 2 * ab.real * np.sin(beta)))
+            fx = c / np.pi * (tot * np.cos(beta) - ix)
+            fy = c / np.pi * (tot * np.sin(beta) - iy)
             am = np.fft.fft(a) / nth
             dab = np.sum(1j * mvec * am * np.exp(1j * mvec * beta))
             mz = -(2 * RHO * G * n / k**2) * (np.sum(mvec * np.abs(am) ** 2) + dab.imag)
             drift[iw, ib] = (fx, fy, mz)
-    return drift
+    return drift, drift_mom
 
 
 def energy_residuals(res, xi=None):
@@ -459,6 +486,11 @@ def run_checks(res, per_lc, log):
                 wd = max(wd, np.abs(dr[:, ib, c] - s * dr[:, jb, c]).max() / np.abs(dr[:, :, c]).max())
         log(f"symmetry ({name}): max drift asymmetry / max|drift| = {wd:.3e}")
 
+    # WAMIT phase convention: long-wave surge force in following sea leads the elevation by
+    # +90 deg in exp(+i w t) (as in the MSS tanker.3: +91.1 deg at T = 164 s, beta = 0)
+    z = np.conj(x[0, hd.index(0.0), 0])
+    log(f"phase check: written X1(beta=0) at w={w[0]:.3f}: {np.degrees(np.angle(z)):.1f} deg "
+        f"(expect ~ +90); X3(beta=0): {np.degrees(np.angle(np.conj(x[0, 0, 2]))):.1f} deg (expect ~ 0)")
     # A_inf vs high-frequency A(w)
     ai = res["a_inf"]
     log("A_inf (no lid) vs A(w_max = %.3f):" % w.max())
@@ -480,7 +512,8 @@ def run_checks(res, per_lc, log):
         bff = 2 * RHO * cg * np.sum(np.abs(a) ** 2, axis=1) * dth * G / (np.pi * k)
         bh = k / (8 * np.pi * RHO * G * cg) * np.sum(np.abs(x[iw]) ** 2, axis=0) * np.radians(15.0)
         bb = np.diag(res["damping"][iw])
-        ok = bb > 1e-3 * np.abs(bb).max()
+        bmax = np.array([np.abs(res["damping"][:, j, j]).max() for j in range(6)])
+        ok = bb > 1e-3 * bmax
         r1 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bff / bb, ok))
         r2 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bh / bb, ok))
         log(f"  w={om:.3f}  farfield [{r1}]  Haskind [{r2}]")
@@ -491,6 +524,40 @@ def run_checks(res, per_lc, log):
         e = energy_residuals(res, d["xi"])
         log(f"optical theorem, free floating ({name}): max |residual| = {np.abs(e).max():.3f}, "
             f"median {np.median(np.abs(e)):.3f}")
+    for name, d in per_lc.items():
+        dr, dm = d["drift"], d["drift_mom"]
+        for c, lab in ((0, "Fx"), (1, "Fy")):
+            scale = np.abs(dr[:, :, c]).max()
+            log(f"drift ({name}) {lab}: max |Maruo - momentum form| / max|{lab}| = "
+                f"{np.abs(dr[:, :, c] - dm[:, :, c]).max() / scale:.3f}; "
+                f"max|{lab}|/(rho g) = {scale / (RHO * G):.2f} m")
+        hd_ = list(res["headings_deg"])
+        ib = hd_.index(90.0)
+        log(f"drift ({name}) beam sea (beta=90) Fy/(rho g) at w = 1.0, 1.5, 2.0 rad/s: " + ", ".join(
+            f"{np.interp(om, w, dr[:, ib, 1]) / (RHO * G):.2f}" for om in (1.0, 1.5, 2.0))
+            + f" m (full-reflection limit L/2 = 90 m)")
+    # yaw drift: transfer check. Re-evaluate Newman's Mz with the far field referred to a point
+    # x0 forward of the origin, A0(theta) = A(theta) exp(i k x0 (cos theta - cos beta)); the
+    # result must equal Mz - x0 Fy (momentum form, which does not rely on the optical theorem).
+    x0 = 50.0
+    th = res["theta"]
+    nth = len(th)
+    mvec = np.fft.fftfreq(nth, d=1.0 / nth)
+    for name, d in per_lc.items():
+        err, scale = 0.0, np.abs(d["drift"][:, :, 2]).max()
+        for iw in range(len(w)):
+            k = res["wavenumber"][iw]
+            _, n, _ = depth_factors(w[iw], k)
+            for ib, b in enumerate(hd):
+                beta = np.radians(b)
+                hp = res["kochin_diff"][iw, ib] + d["xi"][iw, ib] @ res["kochin_rad"][iw]
+                a = far_field_amplitude(res, iw, hp) * np.exp(1j * k * x0 * (np.cos(th) - np.cos(beta)))
+                am = np.fft.fft(a) / nth
+                dab = np.sum(1j * mvec * am * np.exp(1j * mvec * beta))
+                mz0 = -(2 * RHO * G * n / k**2) * (np.sum(mvec * np.abs(am) ** 2) + dab.imag)
+                err = max(err, abs(mz0 - (d["drift"][iw, ib, 2] - x0 * d["drift_mom"][iw, ib, 1])))
+        log(f"yaw drift ({name}): reference-point transfer check (x0 = {x0} m): max error / max|Mz| "
+            f"= {err / scale:.2e}; max|Mz|/(rho g) = {scale / (RHO * G):.1f} m^2")
     for name, d in per_lc.items():
         npd = natural_periods(res, d["M"], d["C"])
         log(f"natural periods ({name}): " + ", ".join(
@@ -506,7 +573,8 @@ PANEL = [2.7]
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--work", default=None, help="scratch directory (default OUT/../.tu-barge-work)")
+    ap.add_argument("--work", default=os.path.join(HERE, "work"),
+                    help="scratch directory for the per-chunk BEM results (default tools/hydro/work)")
     ap.add_argument("--panel", type=float, default=2.7, help="target panel size [m]")
     ap.add_argument("--chunk", type=int, default=6, help="frequencies per fresh solver process")
     ap.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads per process")
@@ -516,12 +584,12 @@ def main(argv=None):
     PANEL[0] = args.panel
     out = args.out
     os.makedirs(out, exist_ok=True)
-    work = args.work or os.path.join(os.path.dirname(os.path.abspath(out)), ".tu-barge-work")
+    work = args.work
     t0 = time.time()
     if not args.assemble_only:
         run_chunks(BASE_OMEGAS, work, args.panel, args.chunk, args.threads)
         if not args.no_refine:
-            res = load_results(work, args.panel)
+            res = base_grid_only(load_results(work, args.panel))
             peaks, extra = refinement(res)
             print("peaks on the base grid [rad/s]:", peaks, "-> extra", extra, flush=True)
             run_chunks(extra, work, args.panel, args.chunk, args.threads)
@@ -537,8 +605,8 @@ def main(argv=None):
         mm, rg = mass_matrix(lc)
         cc = hydrostatic_stiffness(lc)
         xi = raos(res, mm, cc)
-        drift = drift_far_field(res, xi)
-        per_lc[name] = dict(M=mm, rg=rg, C=cc, xi=xi, drift=drift)
+        drift, drift_mom = drift_far_field(res, xi)
+        per_lc[name] = dict(M=mm, rg=rg, C=cc, xi=xi, drift=drift, drift_mom=drift_mom)
 
     base = os.path.join(out, "tu_barge")
     write_1(base + ".1", res)
@@ -553,8 +621,8 @@ def main(argv=None):
                   f"{tu_hull.ORIGIN_FROM_STERN_M} m fwd of stern on SWL")
         write_4(f"{base}_{name}.4", res, d["xi"])
 
-    peaks, _ = refinement(res)
-    log(f"peaks (slot elevation, B_jj) on the final grid [rad/s]: {peaks}")
+    peaks, _ = refinement(base_grid_only(res))
+    log(f"refined around peaks (slot elevation, B_jj) of the base grid [rad/s]: {peaks}")
     amp = slot_indicators(res)
     for b, a in amp.items():
         for p in range(a.shape[1]):
