@@ -48,6 +48,9 @@ REFINE_OFFSETS = (-0.03, -0.02, -0.01, 0.01, 0.02, 0.03)
 #: Only peaks at or below this frequency [rad/s] are refined: above it the short-wave features
 #: are denser than a local refinement resolves, and the 2.7 m panels are valid to ~1.85 rad/s.
 REFINE_MAX_OMEGA = 1.6
+#: Upper end [rad/s] of the range where the 2.7 m panels resolve the waves (about 6 panels per
+#: wavelength); results above it are written but flagged in README/checks.
+VALID_MAX_OMEGA = 1.85
 
 #: Loading conditions (MODEL.md §2, paper Tables 3 and 5).  LCG from the stern [m], VCG above
 #: the still water level [m], radii of gyration about the CoG [m].  Products of inertia are
@@ -501,8 +504,10 @@ def run_checks(res, per_lc, log):
     # radiation damping: far-field energy flux and Haskind/Newman relation
     th = res["theta"]
     dth = th[1] - th[0]
-    log("damping checks: ratio to BEM B_jj of (far-field energy flux) and (Newman/Haskind "
-        "k/(8 pi rho g cg) int |X_j|^2 dbeta), diagonal j = 1..6:")
+    log("damping checks: ratio to BEM B_jj of (far-field energy flux of the radiation Kochin "
+        "function, 720 angles) and (Newman/Haskind k/(8 pi rho g cg) int |X_j|^2 dbeta, "
+        "trapezoidal over the 24 headings: undersampled once the lobes of |X_j(beta)| get "
+        "narrower than 15 deg, i.e. above ~1.1 rad/s, so only meaningful below), j = 1..6:")
     for iw in range(0, len(w), max(1, len(w) // 12)):
         om, k = w[iw], res["wavenumber"][iw]
         _, n, _ = depth_factors(om, k)
@@ -520,17 +525,30 @@ def run_checks(res, per_lc, log):
     e_fixed = energy_residuals(res)
     log(f"optical theorem, fixed body: max |residual| = {np.abs(e_fixed).max():.3f}, "
         f"median {np.median(np.abs(e_fixed)):.3f}")
+    bad = [f"{om:.2f} ({np.abs(e_fixed[i]).max():.2f})" for i, om in enumerate(w)
+           if np.abs(e_fixed[i]).max() > 0.1]
+    log(f"  frequencies with max residual > 0.1 over the headings: {', '.join(bad) or 'none'}")
+    for lo, hi in ((0.0, 1.3), (1.3, 1.85), (1.85, 2.01)):
+        sel = (w > lo) & (w <= hi)
+        if sel.any():
+            log(f"  w in ({lo}, {hi}]: max {np.abs(e_fixed[sel]).max():.3f}, "
+                f"median {np.median(np.abs(e_fixed[sel])):.3f}")
     for name, d in per_lc.items():
         e = energy_residuals(res, d["xi"])
         log(f"optical theorem, free floating ({name}): max |residual| = {np.abs(e).max():.3f}, "
             f"median {np.median(np.abs(e)):.3f}")
     for name, d in per_lc.items():
         dr, dm = d["drift"], d["drift_mom"]
-        for c, lab in ((0, "Fx"), (1, "Fy")):
-            scale = np.abs(dr[:, :, c]).max()
-            log(f"drift ({name}) {lab}: max |Maruo - momentum form| / max|{lab}| = "
-                f"{np.abs(dr[:, :, c] - dm[:, :, c]).max() / scale:.3f}; "
-                f"max|{lab}|/(rho g) = {scale / (RHO * G):.2f} m")
+        for lab_r, sel in (("all w", w > 0), (f"w <= {VALID_MAX_OMEGA}", w <= VALID_MAX_OMEGA + 1e-9)):
+            for c, lab in ((0, "Fx"), (1, "Fy"), (2, "Mz")):
+                scale = np.abs(dr[sel, :, c]).max()
+                iw, ib = np.unravel_index(np.argmax(np.abs(dr[sel, :, c])), dr[sel, :, c].shape)
+                txt = (f"drift ({name}, {lab_r}) {lab}: max|{lab}|/(rho g) = {scale / (RHO * G):.2f} "
+                       f"{'m^2' if c == 2 else 'm'} at w = {w[sel][iw]:.2f}, beta = {hd[ib]:.0f}")
+                if c < 2:
+                    txt += (f"; max |Maruo - momentum form| / max|{lab}| = "
+                            f"{np.abs(dr[sel, :, c] - dm[sel, :, c]).max() / scale:.3f}")
+                log(txt)
         hd_ = list(res["headings_deg"])
         ib = hd_.index(90.0)
         log(f"drift ({name}) beam sea (beta=90) Fy/(rho g) at w = 1.0, 1.5, 2.0 rad/s: " + ", ".join(
