@@ -413,7 +413,7 @@ def write_hst(path, cc):
 def write_frc(path, lc, mm, rg, title):
     """.frc, WAMIT alternative form 2, in the layout of tanker.frc."""
     def mat(a):
-        return ["  ".join(f"{v:.2f}" for v in row) for row in a]
+        return [" ".join(f"{(0.0 if abs(v) < 0.005 else v):.2f}" for v in row) for row in a]
     lines = [title, "1 0 1 1 0 0 0 1 0", f"{RHO:.2f}", f"{rg[0]:.3f} {rg[1]:.3f} {rg[2]:.3f}", "1"]
     lines += mat(mm)
     lines += ["1"] + mat(np.zeros((6, 6)))
