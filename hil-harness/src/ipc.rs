@@ -180,10 +180,7 @@ impl IpcEnd {
         for svc in [&self.tx_service, &self.rx_service] {
             let _ = svc.nodes(|state| {
                 if let NodeState::Dead(view) = &state {
-                    let name = view
-                        .details()
-                        .as_ref()
-                        .map_or_else(|| format!("{:?}", view.id()), |d| d.name().to_string());
+                    let name = node_label(view);
                     if !dead.contains(&name) {
                         dead.push(name);
                     }
@@ -236,6 +233,25 @@ impl Transport for IpcEnd {
     fn stats(&self) -> LinkStats {
         self.stats
     }
+}
+
+fn node_label<V: NodeView>(view: &V) -> String {
+    view.details().as_ref().map_or_else(|| format!("{:?}", view.id()), |d| d.name().to_string())
+}
+
+/// Names of every node in the system (under the global iceoryx2 configuration) that died
+/// without cleaning up, whatever services it used.
+pub fn dead_nodes_system_wide() -> Result<Vec<String>, LinkError> {
+    quiet_logging();
+    let mut dead = Vec::new();
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = &state {
+            dead.push(node_label(view));
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| err("listing nodes", e))?;
+    Ok(dead)
 }
 
 /// Whether either service of link `link` still exists in the system.
