@@ -154,3 +154,16 @@ fn lockstep_runs_are_identical_across_repeats_and_transports() {
     assert_eq!(stdout(&a), stdout(&x), "inproc and iceoryx2 differ");
     assert_ne!(digest(&stdout(&a)), digest(&stdout(&other)));
 }
+
+/// The benchmark command works end to end (a handful of iterations; the numbers themselves are
+/// not checked: timing is measured by `hil bench`, never asserted by a test).
+#[test]
+fn bench_roundtrip_measures_both_transports() {
+    let o = hil(&["bench", "--roundtrip", "--iterations", "200", "--warmup", "10"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("iceoryx2       n = 200, p50 = "), "{out}");
+    assert!(out.contains("udp loopback   n = 200, p50 = "), "{out}");
+    let o = hil(&["bench"]);
+    assert_eq!(o.status.code(), Some(2));
+}
