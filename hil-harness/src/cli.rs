@@ -146,13 +146,7 @@ pub struct BenchArgs {
     pub frame_len: u64,
 }
 
-/// Arguments of `hil hydro`.
-#[derive(Debug, Args)]
-pub struct HydroArgs {
-    /// The database file.
-    #[arg(long, value_name = "FILE")]
-    pub database: Option<PathBuf>,
-}
+pub use crate::hydro_cmd::HydroArgs;
 
 /// The peer's transport.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -353,7 +347,14 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
              `hil_harness::ipc`)",
         )),
         Cmd::Bench(a) => cmd_bench(a),
-        Cmd::Hydro(_) => Err(CliError::not_yet("`hil hydro` (needs the `plant` crate)")),
+        Cmd::Hydro(a) => match crate::hydro_cmd::run(a) {
+            Ok(text) => {
+                print!("{text}");
+                Ok(())
+            }
+            // Bad input files and arguments: the message names the file and line.
+            Err(e) => Err(CliError::usage(e.to_string())),
+        },
         Cmd::Peer(a) => cmd_peer(a),
     }
 }

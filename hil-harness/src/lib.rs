@@ -18,6 +18,7 @@
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
+//! - [`hydro_cmd`]: `hil hydro` (database import, RAO, radiation fit report).
 //! - [`cli`]: the `hil` command line.
 //!
 //! Time is an integer tick in microseconds (`_us`) everywhere.
@@ -28,6 +29,7 @@ pub mod clock;
 pub mod config;
 pub mod faults;
 pub mod fixture;
+pub mod hydro_cmd;
 pub mod impair;
 pub mod ipc;
 pub mod link;

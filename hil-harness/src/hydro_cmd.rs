@@ -1,0 +1,92 @@
+//! `hil hydro`: import a WAMIT database, print motion RAOs, print the radiation fit report.
+//! The work is done by `plant::cli`; this module only parses the arguments.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+/// Arguments of `hil hydro`.
+#[derive(Debug, Args)]
+pub struct HydroArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: HydroCmd,
+}
+
+/// The `hil hydro` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum HydroCmd {
+    /// Read PREFIX.1, .3, .hst, .frc (and .8/.9, .12d when present) into a database file.
+    ImportWamit {
+        /// Path prefix of the WAMIT files (e.g. data/tu-barge/tu_barge).
+        prefix: PathBuf,
+        /// The database file to write.
+        #[arg(long, value_name = "DB")]
+        out: PathBuf,
+        /// Gravity of the WAMIT run (m/s²).
+        #[arg(long, default_value_t = 9.80665)]
+        g: f64,
+        /// ULEN of the WAMIT run (m).
+        #[arg(long, default_value_t = 1.0)]
+        ulen: f64,
+        /// Name of the loading condition of PREFIX.frc.
+        #[arg(long, default_value = "main")]
+        name: String,
+        /// A further loading condition: NAME=FILE.frc[,DRIFT.8] (repeatable).
+        #[arg(long = "loading", value_name = "NAME=FILE.frc[,DRIFT]")]
+        loadings: Vec<String>,
+    },
+    /// Motion RAO amplitudes (and phases) about the database's reference point.
+    Rao {
+        /// The database file.
+        #[arg(long)]
+        db: PathBuf,
+        /// Wave heading β (deg, direction of propagation relative to body x).
+        #[arg(long, allow_hyphen_values = true)]
+        heading: f64,
+        /// Loading condition (default: the first).
+        #[arg(long)]
+        loading: Option<String>,
+        /// Print CSV (the only format).
+        #[arg(long)]
+        csv: bool,
+    },
+    /// Fit the radiation state-space and print the fit report.
+    Fit {
+        /// The database file.
+        #[arg(long)]
+        db: PathBuf,
+        /// Loading condition (default: the first).
+        #[arg(long)]
+        loading: Option<String>,
+        /// Highest frequency used in the fit (rad/s).
+        #[arg(long)]
+        omega_max: Option<f64>,
+    },
+}
+
+/// Runs a `hil hydro` subcommand; the error text names the file and line where one is at fault.
+pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
+    match &a.command {
+        HydroCmd::ImportWamit { prefix, out, g, ulen, name, loadings } => {
+            let extra_loadings = loadings
+                .iter()
+                .map(|s| plant::cli::parse_loading_spec(s))
+                .collect::<Result<Vec<_>, _>>()?;
+            plant::cli::import_wamit(&plant::cli::ImportWamitArgs {
+                prefix: prefix.clone(),
+                out: out.clone(),
+                g_mps2: *g,
+                ulen_m: *ulen,
+                main_loading: name.clone(),
+                extra_loadings,
+            })
+        }
+        HydroCmd::Rao { db, heading, loading, csv: _ } => {
+            plant::cli::rao_csv(db, *heading, loading.as_deref())
+        }
+        HydroCmd::Fit { db, loading, omega_max } => {
+            plant::cli::fit_report(db, loading.as_deref(), *omega_max)
+        }
+    }
+}
