@@ -18,6 +18,7 @@
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
+//! - [`qemu`]: processor-in-the-loop, the firmware in QEMU as a controller side.
 //! - [`hydro_cmd`]: `hil hydro` (database import, RAO, radiation fit report).
 //! - [`cli`]: the `hil` command line.
 //!
@@ -37,6 +38,7 @@ pub mod lockstep;
 pub mod metrics;
 pub mod output;
 pub mod plots;
+pub mod qemu;
 pub mod record;
 pub mod replay;
 pub mod rng;

@@ -32,11 +32,23 @@
 //! controller_period_s = 0.1     # h_c
 //! plant_step_s = 0.05           # h_p; must divide h_c
 //!
-//! [link]
-//! sensor_delay_ms = 0.0
-//! command_delay_ms = 0.0
-//! jitter_ms = 0.0
-//! drop = 0.0                    # Bernoulli drop probability of each frame
+//! [link]                        # shortcuts; they override the tables below
+//! sensor_delay_ms = 0.0         # latency plant → controller
+//! command_delay_ms = 0.0        # latency controller → plant
+//! jitter_ms = 0.0               # bounded uniform extra delay, both ways
+//! drop = 0.0                    # Bernoulli drop probability of each frame, both ways
+//!
+//! [link.sensor]                 # full impairments of one direction (also [link.command]):
+//! latency_us = 20_000           # fixed latency (µs)
+//! jitter_us = 5_000             # uniform extra delay up to this (µs)
+//! drop_prob = 0.01              # independent loss
+//! burst_start_prob = 0.001      # start of a burst of losses
+//! burst_mean_len_frames = 5.0
+//! duplicate_prob = 0.0
+//! reorder_prob = 0.0            # held back by reorder_extra_us
+//! reorder_extra_us = 0
+//! stale_start_prob = 0.0        # start of a run of frozen (repeated) frames
+//! stale_len_frames = 0
 //!
 //! [path]                        # entry presets only
 //! start_s = 600.0               # when the barge starts moving
@@ -51,6 +63,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::faults::FaultSpec;
+use crate::impair::ImpairConfig;
 
 /// The paper's scenarios.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -88,6 +101,16 @@ pub enum Law {
     Obrc,
     /// The PID controller (MODEL.md §5.2).
     Pid,
+}
+
+impl Law {
+    /// The name used on the command line and in the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::Obrc => "obrc",
+            Law::Pid => "pid",
+        }
+    }
 }
 
 /// How the controller's output reaches the hull.
@@ -142,18 +165,50 @@ pub struct Timing {
     pub plant_step_s: f64,
 }
 
-/// Link impairments between plant and controller (MODEL.md §7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+/// Link impairments between plant and controller (MODEL.md §7): one full
+/// [`ImpairConfig`] per direction. The `[link]` shortcuts and the `--sensor-delay-ms`,
+/// `--command-delay-ms`, `--jitter-ms` and `--drop` flags set fields of these.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct LinkSpec {
-    /// Fixed latency on the sensor path, plant → controller (ms).
-    pub sensor_delay_ms: f64,
-    /// Fixed latency on the command path, controller → plant (ms).
-    pub command_delay_ms: f64,
-    /// Bounded uniform random extra latency on both paths (ms).
-    pub jitter_ms: f64,
-    /// Probability that a frame is dropped (-), each frame independently.
-    pub drop: f64,
+    /// Plant → controller.
+    pub sensor: ImpairConfig,
+    /// Controller → plant.
+    pub command: ImpairConfig,
+}
+
+impl LinkSpec {
+    /// The sensor path's impairments.
+    pub fn sensor_impairment(&self) -> ImpairConfig {
+        self.sensor.clone()
+    }
+
+    /// The command path's impairments.
+    pub fn command_impairment(&self) -> ImpairConfig {
+        self.command.clone()
+    }
+
+    fn set_sensor_delay_ms(&mut self, ms: f64) {
+        self.sensor.latency_us = ms_to_us(ms);
+    }
+
+    fn set_command_delay_ms(&mut self, ms: f64) {
+        self.command.latency_us = ms_to_us(ms);
+    }
+
+    fn set_jitter_ms(&mut self, ms: f64) {
+        self.sensor.jitter_us = ms_to_us(ms);
+        self.command.jitter_us = ms_to_us(ms);
+    }
+
+    fn set_drop(&mut self, p: f64) {
+        self.sensor.drop_prob = p;
+        self.command.drop_prob = p;
+    }
+}
+
+/// Milliseconds (validated finite and ≥ 0) to whole microseconds.
+fn ms_to_us(ms: f64) -> u64 {
+    (ms * 1000.0).round().max(0.0) as u64
 }
 
 /// The entry path (MODEL.md §6): a straight line along the barge's x axis.
@@ -169,7 +224,7 @@ pub struct PathSpec {
 }
 
 /// A fully resolved scenario: everything one run needs besides the data files.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// The preset it started from.
     pub preset: Preset,
@@ -251,7 +306,9 @@ pub struct TimingFile {
     pub plant_step_s: Option<f64>,
 }
 
-/// Optional link fields of the TOML file.
+/// Optional link fields of the TOML file: the shortcuts, and full impairment tables per
+/// direction (`[link.sensor]`, `[link.command]`, the fields of [`ImpairConfig`]). Tables are
+/// applied first, shortcuts after them.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
@@ -260,6 +317,8 @@ pub struct LinkFile {
     pub command_delay_ms: Option<f64>,
     pub jitter_ms: Option<f64>,
     pub drop: Option<f64>,
+    pub sensor: Option<ImpairConfig>,
+    pub command: Option<ImpairConfig>,
 }
 
 /// Optional path fields of the TOML file.
@@ -425,10 +484,26 @@ impl Scenario {
             set(&mut self.timing.plant_step_s, t.plant_step_s);
         }
         if let Some(l) = f.link {
-            set(&mut self.link.sensor_delay_ms, l.sensor_delay_ms);
-            set(&mut self.link.command_delay_ms, l.command_delay_ms);
-            set(&mut self.link.jitter_ms, l.jitter_ms);
-            set(&mut self.link.drop, l.drop);
+            set(&mut self.link.sensor, l.sensor);
+            set(&mut self.link.command, l.command);
+            let shortcuts = [
+                ("link.sensor_delay_ms", l.sensor_delay_ms),
+                ("link.command_delay_ms", l.command_delay_ms),
+                ("link.jitter_ms", l.jitter_ms),
+            ];
+            for (name, v) in shortcuts {
+                if let Some(v) = v
+                    && !(v.is_finite() && v >= 0.0)
+                {
+                    return Err(ScenarioError::Invalid(format!(
+                        "{name} = {v}: must be finite and >= 0"
+                    )));
+                }
+            }
+            l.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
+            l.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
+            l.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
+            l.drop.inspect(|&v| self.link.set_drop(v));
         }
         if let Some(p) = f.path {
             let Some(path_spec) = self.path.as_mut() else {
@@ -463,10 +538,10 @@ impl Scenario {
         set(&mut self.environment.current_ms, o.current_ms);
         set(&mut self.duration_s, o.duration_s);
         set(&mut self.seed, o.seed);
-        set(&mut self.link.sensor_delay_ms, o.sensor_delay_ms);
-        set(&mut self.link.command_delay_ms, o.command_delay_ms);
-        set(&mut self.link.jitter_ms, o.jitter_ms);
-        set(&mut self.link.drop, o.drop);
+        o.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
+        o.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
+        o.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
+        o.drop.inspect(|&v| self.link.set_drop(v));
         self.faults.extend(o.faults.iter().cloned());
     }
 
@@ -479,9 +554,6 @@ impl Scenario {
             ("environment.wind_ms", e.wind_ms),
             ("environment.current_ms", e.current_ms),
             ("init_s", self.init_s),
-            ("link.sensor_delay_ms", self.link.sensor_delay_ms),
-            ("link.command_delay_ms", self.link.command_delay_ms),
-            ("link.jitter_ms", self.link.jitter_ms),
         ];
         for (name, v) in finite_nonneg {
             if !(v.is_finite() && v >= 0.0) {
@@ -503,8 +575,11 @@ impl Scenario {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return bad(format!("duration_s = {}: must be > 0", self.duration_s));
         }
-        if !(0.0..=1.0).contains(&self.link.drop) {
-            return bad(format!("link.drop = {}: must be a probability in [0, 1]", self.link.drop));
+        if let Err(e) = self.link.sensor.validate() {
+            return bad(format!("link.sensor: {e}"));
+        }
+        if let Err(e) = self.link.command.validate() {
+            return bad(format!("link.command: {e}"));
         }
         let t = &self.timing;
         if !(t.plant_step_s.is_finite() && t.plant_step_s > 0.0 && t.plant_step_s <= 1.0) {
@@ -622,7 +697,7 @@ mod tests {
         assert!(e.contains("does not divide"), "{e}");
         let o = Overrides { drop: Some(1.5), ..Default::default() };
         let e = Scenario::resolve(None, &o).unwrap_err().to_string();
-        assert!(e.contains("link.drop"), "{e}");
+        assert!(e.contains("link.sensor") && e.contains("drop_prob"), "{e}");
         let o = Overrides { hs_m: Some(f64::NAN), ..Default::default() };
         assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
         let f = write("faults = [\"thruster-trip:x@10\"]\n");

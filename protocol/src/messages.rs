@@ -213,8 +213,11 @@ pub mod alarm {
     pub const CAPACITY: u32 = 1 << 8;
     /// An operator message was rejected (non-finite or out of range).
     pub const OPERATOR_INVALID: u32 = 1 << 9;
-    /// The heartbeat of the peer was lost.
+    /// The heartbeat of the peer was lost, or messages were lost at the receiver (overload).
     pub const LINK_LOST: u32 = 1 << 10;
+    /// The controller itself failed (a firmware panic, or a configuration that fails its own
+    /// check); it sends one fail-safe command with this alarm and stops.
+    pub const INTERNAL_FAULT: u32 = 1 << 11;
 }
 
 /// The controller's output for one period.

@@ -1,0 +1,215 @@
+//! Processor-in-the-loop: the controller firmware (`firmware/`) running in QEMU's `mps2-an386`
+//! (Cortex-M4F), reached through its UART0 on a Unix socket, as a [`ControllerSide`].
+//!
+//! Lockstep: the harness owns the clock. For each controller period it writes the frames due at
+//! the controller, then a `Heartbeat` from the plant whose tick is the step time, and waits for
+//! the `ActuatorCommand` the firmware answers with (see `firmware/src/app.rs`). Every wait is
+//! bounded by a watchdog, so a hung or crashed firmware is reported, never waited on for ever.
+
+use std::io::{Read, Write};
+use std::os::unix::net::UnixStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use protocol::{
+    FrameAccumulator, HandshakeResult, Heartbeat, Hello, MAX_FRAME_LEN, Role, ToController,
+    ToPlant, decode_frame, encode_frame,
+};
+
+use crate::sides::ControllerSide;
+
+/// Where `cargo build --release` in `firmware/` puts the firmware.
+pub const DEFAULT_FIRMWARE: &str = "firmware/target/thumbv7em-none-eabihf/release/firmware";
+
+/// Longest wait for QEMU to answer (wall clock): a watchdog, not a timing requirement.
+pub const WATCHDOG: Duration = Duration::from_secs(20);
+
+/// What went wrong with the firmware or QEMU; the message says what and where.
+#[derive(Debug, thiserror::Error)]
+#[error("processor-in-the-loop: {0}")]
+pub struct QemuError(pub String);
+
+/// The firmware in QEMU.
+pub struct QemuController {
+    child: Child,
+    stream: UnixStream,
+    acc: FrameAccumulator,
+    out: Vec<u8>,
+    socket: PathBuf,
+    /// The configuration digest the firmware reported in its handshake.
+    pub config_digest: u64,
+    /// The first error met during the run, if any (the seam cannot return one).
+    pub error: Option<QemuError>,
+}
+
+impl QemuController {
+    /// Starts QEMU with `firmware` (an ELF for `thumbv7em-none-eabihf`), connects to its UART0 and
+    /// performs the handshake. `icount_shift` runs QEMU with `-icount shift=N`.
+    pub fn start(firmware: &Path, icount_shift: Option<u32>) -> Result<QemuController, QemuError> {
+        if !firmware.is_file() {
+            return Err(QemuError(format!(
+                "no firmware at {}: build it with `(cd firmware && cargo build --release)`",
+                firmware.display()
+            )));
+        }
+        let dir =
+            tempfile::tempdir().map_err(|e| QemuError(format!("temporary directory: {e}")))?;
+        let socket = dir.path().join("uart0.sock");
+        let mut cmd = Command::new("qemu-system-arm");
+        cmd.args(["-M", "mps2-an386", "-nographic", "-monitor", "none", "-no-reboot"])
+            .arg("-chardev")
+            .arg(format!("socket,id=uart0,path={},server=on,wait=on", socket.display()))
+            .args(["-serial", "chardev:uart0", "-kernel"])
+            .arg(firmware)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        if let Some(s) = icount_shift {
+            cmd.args(["-icount", &format!("shift={s}")]);
+        }
+        let mut child = cmd.spawn().map_err(|e| {
+            QemuError(format!(
+                "cannot start qemu-system-arm ({e}); install it with `apt-get install qemu-system-arm`"
+            ))
+        })?;
+        let t0 = Instant::now();
+        let stream = loop {
+            match UnixStream::connect(&socket) {
+                Ok(s) => break s,
+                Err(_) if t0.elapsed() < WATCHDOG => {
+                    if let Ok(Some(status)) = child.try_wait() {
+                        let mut err = String::new();
+                        if let Some(mut e) = child.stderr.take() {
+                            let _ = e.read_to_string(&mut err);
+                        }
+                        return Err(QemuError(format!(
+                            "qemu-system-arm exited ({status}): {}",
+                            err.trim()
+                        )));
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Err(e) => {
+                    let _ = child.kill();
+                    return Err(QemuError(format!("cannot connect to {}: {e}", socket.display())));
+                }
+            }
+        };
+        // The socket file may go once connected; the directory is removed with `dir`.
+        drop(dir);
+        stream.set_read_timeout(Some(WATCHDOG)).map_err(|e| QemuError(format!("socket: {e}")))?;
+        let mut q = QemuController {
+            child,
+            stream,
+            acc: FrameAccumulator::new(),
+            out: Vec::new(),
+            socket,
+            config_digest: 0,
+            error: None,
+        };
+        q.handshake()?;
+        Ok(q)
+    }
+
+    fn handshake(&mut self) -> Result<(), QemuError> {
+        // A leading zero flushes anything the firmware's accumulator holds.
+        self.out.push(0);
+        self.queue(&ToController::Hello(Hello::new(Role::Plant)))?;
+        self.flush()?;
+        match self.read_until(|m| matches!(m, ToPlant::HelloReply(_)))? {
+            ToPlant::HelloReply(r) => {
+                r.hello
+                    .check(Role::Controller)
+                    .map_err(|e| QemuError(format!("handshake: {e}")))?;
+                if r.result != HandshakeResult::Accepted {
+                    return Err(QemuError(format!(
+                        "the firmware refused the handshake: {:?}",
+                        r.result
+                    )));
+                }
+                self.config_digest = r.config_digest;
+                Ok(())
+            }
+            other => Err(QemuError(format!("expected a HelloReply, got {other:?}"))),
+        }
+    }
+
+    fn queue(&mut self, msg: &ToController) -> Result<(), QemuError> {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let frame = encode_frame(msg, &mut buf).map_err(|e| QemuError(format!("encode: {e}")))?;
+        self.out.extend_from_slice(frame);
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), QemuError> {
+        self.stream
+            .write_all(&self.out)
+            .map_err(|e| QemuError(format!("write to {}: {e}", self.socket.display())))?;
+        self.out.clear();
+        Ok(())
+    }
+
+    /// Reads frames until one satisfies `want`; frames that do not decode are errors.
+    fn read_until(&mut self, want: impl Fn(&ToPlant) -> bool) -> Result<ToPlant, QemuError> {
+        let t0 = Instant::now();
+        let mut buf = [0u8; 512];
+        loop {
+            if t0.elapsed() > WATCHDOG {
+                return Err(QemuError(format!("no answer from the firmware within {WATCHDOG:?}")));
+            }
+            let n = match self.stream.read(&mut buf) {
+                Ok(0) => return Err(QemuError("the firmware's UART closed (QEMU exited)".into())),
+                Ok(n) => n,
+                Err(e) => return Err(QemuError(format!("read from the firmware: {e}"))),
+            };
+            let mut rest = &buf[..n];
+            let mut found = None;
+            while let Some(frame) = self.acc.feed(&mut rest) {
+                let msg = frame
+                    .and_then(decode_frame::<ToPlant>)
+                    .map_err(|e| QemuError(format!("bad frame from the firmware: {e}")))?;
+                if found.is_none() && want(&msg) {
+                    found = Some(msg);
+                }
+            }
+            if let Some(m) = found {
+                return Ok(m);
+            }
+        }
+    }
+}
+
+impl ControllerSide for QemuController {
+    fn receive(&mut self, _now_us: u64, msg: &ToController) {
+        // The handshake is done at start; a later Hello would only be answered again.
+        if matches!(msg, ToController::Hello(_)) {
+            return;
+        }
+        if let Err(e) = self.queue(msg) {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn step(&mut self, now_us: u64, out: &mut Vec<ToPlant>) {
+        if self.error.is_some() {
+            return;
+        }
+        let trigger = ToController::Heartbeat(Heartbeat { role: Role::Plant, tick_us: now_us });
+        let r = self
+            .queue(&trigger)
+            .and_then(|()| self.flush())
+            .and_then(|()| self.read_until(|m| matches!(m, ToPlant::Command(_))));
+        match r {
+            Ok(cmd) => out.push(cmd),
+            Err(e) => self.error = Some(e),
+        }
+    }
+}
+
+impl Drop for QemuController {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
