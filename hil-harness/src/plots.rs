@@ -152,3 +152,197 @@ mod tests {
         assert_eq!(&bytes[1..4], b"PNG");
     }
 }
+
+/// One curve of a polar plot: its legend name and (angle in degrees, radius) points.
+pub struct PolarSeries<'a> {
+    /// Legend text.
+    pub name: &'a str,
+    /// (angle deg, radius) points, drawn as a line in the given order.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A polar plot (angle measured from the top, clockwise, as a heading) of one quantity.
+pub fn polar(
+    path: &Path,
+    title: &str,
+    unit: &str,
+    series: &[PolarSeries],
+    size: u32,
+) -> Result<(), PlotError> {
+    ensure_font();
+    let perr = |e: &dyn std::fmt::Display| PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let rmax = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|r| r.is_finite())
+        .fold(0.0f64, f64::max)
+        .max(1e-12)
+        * 1.1;
+    let root = BitMapBackend::new(path, (size, size)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| perr(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title} ({unit})"), (FontFamily::Name(FAMILY), 20))
+        .margin(20)
+        .build_cartesian_2d(-rmax..rmax, -rmax..rmax)
+        .map_err(|e| perr(&e))?;
+    let xy = |deg: f64, r: f64| {
+        let a = deg.to_radians();
+        (r * a.sin(), r * a.cos())
+    };
+    let grid = RGBColor(200, 200, 200);
+    for k in 1..=4 {
+        let r = rmax / 1.1 * f64::from(k) / 4.0;
+        let ring: Vec<(f64, f64)> = (0..=72).map(|i| xy(f64::from(i) * 5.0, r)).collect();
+        chart.draw_series(LineSeries::new(ring, grid.stroke_width(1))).map_err(|e| perr(&e))?;
+        let (lx, ly) = xy(0.0, r);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{:.3}", r),
+                (lx, ly),
+                (FontFamily::Name(FAMILY), 12).into_font().color(&BLACK.mix(0.6)),
+            )))
+            .map_err(|e| perr(&e))?;
+    }
+    for deg in (0..360).step_by(45) {
+        let d = f64::from(deg);
+        chart
+            .draw_series(LineSeries::new(vec![(0.0, 0.0), xy(d, rmax / 1.1)], grid.stroke_width(1)))
+            .map_err(|e| perr(&e))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{deg}°"),
+                xy(d, rmax * 1.02),
+                (FontFamily::Name(FAMILY), 13).into_font(),
+            )))
+            .map_err(|e| perr(&e))?;
+    }
+    for (i, s) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, r)| xy(a, r)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|e| perr(&e))?
+            .label(s.name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+            .map_err(|e| perr(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FontFamily::Name(FAMILY), 13))
+        .draw()
+        .map_err(|e| perr(&e))?;
+    root.present().map_err(|e| perr(&e))?;
+    Ok(())
+}
+
+/// Grouped bars: one group per category, one bar per series in each group.
+pub fn bars(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    categories: &[String],
+    series: &[(&str, Vec<f64>)],
+    size: (u32, u32),
+) -> Result<(), PlotError> {
+    ensure_font();
+    let perr = |e: &dyn std::fmt::Display| PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let ymax = series
+        .iter()
+        .flat_map(|s| s.1.iter())
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max)
+        .max(1e-12)
+        * 1.15;
+    let n = categories.len().max(1);
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| perr(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FontFamily::Name(FAMILY), 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..n as f64, 0.0..ymax)
+        .map_err(|e| perr(&e))?;
+    let cats = categories.to_vec();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n)
+        .x_label_formatter(&move |x: &f64| {
+            let i = x.floor() as usize;
+            if (x - x.floor() - 0.5).abs() < 0.26 {
+                cats.get(i).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc(y_label)
+        .label_style((FontFamily::Name(FAMILY), 14))
+        .draw()
+        .map_err(|e| perr(&e))?;
+    let k = series.len().max(1) as f64;
+    let w = 0.8 / k;
+    for (j, (name, vals)) in series.iter().enumerate() {
+        let color = Palette99::pick(j).to_rgba();
+        chart
+            .draw_series(vals.iter().enumerate().map(|(i, &v)| {
+                let x0 = i as f64 + 0.1 + j as f64 * w;
+                Rectangle::new([(x0, 0.0), (x0 + w * 0.9, v)], color.filled())
+            }))
+            .map_err(|e| perr(&e))?
+            .label(*name)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FontFamily::Name(FAMILY), 13))
+        .draw()
+        .map_err(|e| perr(&e))?;
+    root.present().map_err(|e| perr(&e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod more_tests {
+    use super::*;
+
+    #[test]
+    fn draws_polar_and_bars() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("p.png");
+        let s = PolarSeries {
+            name: "Tp 7 s",
+            points: vec![(0.0, 1.0), (45.0, 2.0), (90.0, 3.0), (135.0, 2.0), (180.0, 1.0)],
+        };
+        polar(&p, "max offset", "m", &[s], 500).unwrap();
+        let b = dir.path().join("b.png");
+        bars(
+            &b,
+            "entry",
+            "m",
+            &["0°".into(), "90°".into()],
+            &[("bow", vec![1.0, 2.0]), ("stern", vec![1.5, 0.5])],
+            (600, 400),
+        )
+        .unwrap();
+        for f in [p, b] {
+            assert_eq!(&std::fs::read(&f).unwrap()[1..4], b"PNG");
+        }
+    }
+}
