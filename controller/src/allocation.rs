@@ -101,23 +101,42 @@ pub struct Allocation<T: Real> {
 pub struct Allocator<T: Real> {
     n: usize,
     thrusters: [Thruster<T>; MAX_THRUSTERS],
+    cols: [Cols<T>; MAX_THRUSTERS],
     azimuth_rad: [T; MAX_THRUSTERS],
+    /// cos and sin of `azimuth_rad`, kept with it so that the step needs no trigonometry.
+    dir: [Vector2<T>; MAX_THRUSTERS],
+    /// Per thruster (rate·h, cos, sin, tan of it) for the period `slew_h_s`.
+    slew: [[T; 4]; MAX_THRUSTERS],
+    slew_h_s: T,
     hold_thrust_frac: T,
     force_scale_n: T,
     moment_scale_nm: T,
 }
 
-/// The columns of B for one thruster: (first, second, number of columns used).
-fn columns<T: Real>(t: &Thruster<T>) -> (Vector3<T>, Vector3<T>, bool) {
+/// The columns of B for one thruster, precomputed: c1 (and c2 for an azimuth), the weight's
+/// inverse, and the thruster's contribution w⁻¹(c1c1ᵀ + c2c2ᵀ) to BW⁻¹Bᵀ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cols<T: Real> {
+    c1: Vector3<T>,
+    c2: Vector3<T>,
+    two: bool,
+    w_inv: T,
+    g: Matrix3<T>,
+}
+
+fn columns<T: Real>(t: &Thruster<T>) -> Cols<T> {
     let z = T::c(0.0);
     let o = T::c(1.0);
-    match t.kind {
+    let (c1, c2, two) = match t.kind {
         Kind::Azimuth { .. } => (Vector3::new(o, z, -t.y_m), Vector3::new(z, o, t.x_m), true),
         Kind::Fixed { angle_rad, .. } => {
             let (s, c) = ComplexField::sin_cos(angle_rad);
             (Vector3::new(c, s, t.x_m * s - t.y_m * c), Vector3::zeros(), false)
         }
-    }
+    };
+    let w_inv = o / t.weight;
+    let g = (c1 * c1.transpose() + c2 * c2.transpose()) * w_inv;
+    Cols { c1, c2, two, w_inv, g }
 }
 
 /// Solves G x = b for symmetric positive-definite 3×3 G; `None` when G is (near) singular.
@@ -171,10 +190,19 @@ impl<T: Real> Allocator<T> {
             moment_scale += t.max_thrust_n * ComplexField::sqrt(t.x_m * t.x_m + t.y_m * t.y_m);
             n += 1;
         }
+        let cols = arr.map(|t| columns(&t));
+        let dir = az.map(|a| {
+            let (s, c) = ComplexField::sin_cos(a);
+            Vector2::new(c, s)
+        });
         Allocator {
             n,
             thrusters: arr,
+            cols,
             azimuth_rad: az,
+            dir,
+            slew: [[z; 4]; MAX_THRUSTERS],
+            slew_h_s: T::c(-1.0),
             hold_thrust_frac,
             force_scale_n: force_scale,
             moment_scale_nm: moment_scale,
@@ -249,16 +277,11 @@ impl<T: Real> Allocator<T> {
             *fr = a;
         }
         let mut resid = *tau;
-        let ths = self.thrusters.iter().take(self.n);
+        let ths = self.thrusters.iter().zip(self.cols.iter()).take(self.n);
         for _round in 0..=self.n {
             let mut g = Matrix3::zeros();
-            for (t, _) in ths.clone().zip(free.iter()).filter(|(_, fr)| **fr) {
-                let (c1, c2, two) = columns(t);
-                let w = T::c(1.0) / t.weight;
-                g += c1 * c1.transpose() * w;
-                if two {
-                    g += c2 * c2.transpose() * w;
-                }
+            for ((_, c), _) in ths.clone().zip(free.iter()).filter(|(_, fr)| **fr) {
+                g += c.g;
             }
             let Some(lam) = chol_solve(&g, &resid) else {
                 // Too few free thrusters to span 3 DOF: keep what is fixed and stop.
@@ -266,16 +289,17 @@ impl<T: Real> Allocator<T> {
             };
             // Free thrusters' forces and the worst violator.
             let mut worst: Option<(usize, T)> = None;
-            for (i, ((t, fi), _)) in ths
+            for (i, (((t, c), fi), _)) in ths
                 .clone()
                 .zip(f.iter_mut())
                 .zip(free.iter())
                 .enumerate()
                 .filter(|(_, (_, fr))| **fr)
             {
-                let (c1, c2, two) = columns(t);
-                let w = T::c(1.0) / t.weight;
-                *fi = Vector2::new(c1.dot(&lam) * w, if two { c2.dot(&lam) * w } else { z });
+                *fi = Vector2::new(
+                    c.c1.dot(&lam) * c.w_inv,
+                    if c.two { c.c2.dot(&lam) * c.w_inv } else { z },
+                );
                 let excess = match t.kind {
                     Kind::Azimuth { .. } => fi.norm() / t.max_thrust_n,
                     Kind::Fixed { min_thrust_n, .. } => {
@@ -294,21 +318,19 @@ impl<T: Real> Allocator<T> {
                 }
             }
             let Some((wi, _)) = worst else { break };
-            if let (Some(t), Some(fw), Some(fr)) =
-                (self.thrusters.get(wi), f.get_mut(wi), free.get_mut(wi))
+            if let (Some(t), Some(c), Some(fw), Some(fr)) =
+                (self.thrusters.get(wi), self.cols.get(wi), f.get_mut(wi), free.get_mut(wi))
             {
                 *fw = limit_force(t, *fw);
                 *fr = false;
-                let (c1, c2, _) = columns(t);
-                resid -= c1 * fw.x + c2 * fw.y;
+                resid -= c.c1 * fw.x + c.c2 * fw.y;
             }
         }
         // Whatever happened above, every thruster ends inside its limits.
         let mut achieved = Vector3::zeros();
-        for ((t, fi), &a) in ths.zip(f.iter_mut()).zip(available.iter()) {
+        for (((t, c), fi), &a) in ths.zip(f.iter_mut()).zip(available.iter()) {
             *fi = if a { limit_force(t, *fi) } else { Vector2::zeros() };
-            let (c1, c2, _) = columns(t);
-            achieved += c1 * fi.x + c2 * fi.y;
+            achieved += c.c1 * fi.x + c.c2 * fi.y;
         }
         let tol = ComplexField::sqrt(T::default_epsilon());
         let e = tau - achieved;
@@ -328,6 +350,17 @@ impl<T: Real> Allocator<T> {
         h_s: T,
     ) -> Allocation<T> {
         let z = T::c(0.0);
+        if h_s != self.slew_h_s {
+            for (sl, t) in self.slew.iter_mut().zip(self.thrusters.iter()) {
+                let step = match t.kind {
+                    Kind::Azimuth { max_rate_radps } => max_rate_radps * h_s,
+                    Kind::Fixed { .. } => z,
+                };
+                let (s, c) = ComplexField::sin_cos(step);
+                *sl = [step, c, s, ComplexField::tan(RealField::min(step, T::c(1.5)))];
+            }
+            self.slew_h_s = h_s;
+        }
         let (f, allocated, met) = self.split(tau, available);
         let mut out = Allocation {
             thrust_n: [z; MAX_THRUSTERS],
@@ -336,34 +369,31 @@ impl<T: Real> Allocator<T> {
             tau_delivered: Vector3::zeros(),
             saturated: !met,
         };
-        for ((((t, fi), az), (thr, az_out)), &a) in self
+        let n = self.n;
+        let per = self
             .thrusters
             .iter()
-            .take(self.n)
+            .zip(self.cols.iter())
+            .zip(self.slew.iter())
             .zip(f.iter())
-            .zip(self.azimuth_rad.iter_mut())
+            .zip(self.azimuth_rad.iter_mut().zip(self.dir.iter_mut()))
             .zip(out.thrust_n.iter_mut().zip(out.azimuth_rad.iter_mut()))
             .zip(available.iter())
-        {
+            .take(n);
+        for ((((((t, c), sl), fi), (az, dir)), (thr, az_out)), &a) in per {
             match t.kind {
-                Kind::Azimuth { max_rate_radps } => {
+                Kind::Azimuth { .. } => {
                     let mag = fi.norm();
                     if a && mag > self.hold_thrust_frac * t.max_thrust_n {
-                        let target = RealField::atan2(fi.y, fi.x);
-                        let step = max_rate_radps * h_s;
-                        *az = wrap_pi(*az + clamp(wrap_pi(target - *az), -step, step));
+                        slew(az, dir, fi, mag, sl);
                     }
-                    let (s, c) = ComplexField::sin_cos(*az);
-                    let proj = if a { fi.x * c + fi.y * s } else { z };
+                    let proj = if a { fi.dot(dir) } else { z };
                     *thr = clamp(proj, z, t.max_thrust_n);
-                    out.tau_delivered +=
-                        Vector3::new(c * *thr, s * *thr, t.x_m * s * *thr - t.y_m * c * *thr);
+                    out.tau_delivered += (c.c1 * dir.x + c.c2 * dir.y) * *thr;
                 }
-                Kind::Fixed { angle_rad, .. } => {
+                Kind::Fixed { .. } => {
                     *thr = if a { fi.x } else { z };
-                    let (c1, _, _) = columns(t);
-                    *az = angle_rad;
-                    out.tau_delivered += c1 * *thr;
+                    out.tau_delivered += c.c1 * *thr;
                 }
             }
             *az_out = *az;
@@ -379,6 +409,37 @@ impl<T: Real> Allocator<T> {
             tau += Vector3::new(c * f, s * f, (t.x_m * s - t.y_m * c) * f);
         }
         tau
+    }
+}
+
+/// Turns an azimuth (angle `az`, unit direction `dir`) towards force `f` of norm `mag` by at
+/// most `sl[0]` = rate·h, without trigonometric calls: within reach it lands on f's direction
+/// (angle by the odd series of atan, exact to 10⁻¹² rad at the ≤ 0.05 rad steps it is used
+/// for), beyond it turns by exactly ±rate·h with the precomputed cos and sin (the short way).
+fn slew<T: Real>(az: &mut T, dir: &mut Vector2<T>, f: &Vector2<T>, mag: T, sl: &[T; 4]) {
+    let [step, cs, ss, ts] = *sl;
+    let z = T::c(0.0);
+    let u = *f / mag;
+    let cross = dir.x * u.y - dir.y * u.x;
+    let dot = dir.x * u.x + dir.y * u.y;
+    let series_ok = ts <= T::c(0.05);
+    if dot > z && ComplexField::abs(cross) <= dot * ts {
+        let d = if series_ok {
+            let t = cross / dot;
+            let t2 = t * t;
+            t * (T::c(1.0) - t2 * (T::c(1.0 / 3.0) - t2 * (T::c(0.2) - t2 * T::c(1.0 / 7.0))))
+        } else {
+            RealField::atan2(cross, dot)
+        };
+        *az = wrap_pi(*az + d);
+        *dir = u;
+    } else {
+        let sgn = if cross < z { T::c(-1.0) } else { T::c(1.0) };
+        *az = wrap_pi(*az + sgn * step);
+        let s = ss * sgn;
+        let nd = Vector2::new(dir.x * cs - dir.y * s, dir.x * s + dir.y * cs);
+        // Renormalise so that rounding does not accumulate over many slews.
+        *dir = nd / nd.norm();
     }
 }
 
