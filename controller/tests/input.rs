@@ -70,7 +70,8 @@ fn heading_error_wraps_at_pi() {
 #[test]
 fn bad_values_are_rejected_without_panic() {
     let (mut c, mut seq) = started(&paper_cfg(ControlLaw::Obrc));
-    let bad: Vec<Box<dyn Fn(&mut SensorSample)>> = vec![
+    type Edit = Box<dyn Fn(&mut SensorSample)>;
+    let bad: Vec<Edit> = vec![
         Box::new(|s| s.north_m = f32::NAN),
         Box::new(|s| s.east_m = f32::INFINITY),
         Box::new(|s| s.heading_rad = f32::NEG_INFINITY),
@@ -152,7 +153,7 @@ fn random_inputs_never_panic() {
                 f(&mut rng),
                 f(&mut rng),
             );
-            if rng.next_u64() % 3 == 0 {
+            if rng.next_u64().is_multiple_of(3) {
                 s.body_velocity = Some(protocol::BodyVelocity {
                     u_mps: f(&mut rng),
                     v_mps: f(&mut rng),
@@ -163,7 +164,7 @@ fn random_inputs_never_panic() {
             s.wind_speed_mps = f(&mut rng);
             s.wind_from_rad = f(&mut rng);
             s.valid = rng.next_u64() as u16;
-            s.tick_us = if rng.next_u64() % 8 == 0 { rng.next_u64() } else { k * H_US };
+            s.tick_us = if rng.next_u64().is_multiple_of(8) { rng.next_u64() } else { k * H_US };
             inbox.push(ToController::Sensor(s));
             let mut fb = ThrusterFeedback {
                 seq: k as u32,
@@ -196,8 +197,12 @@ fn random_inputs_never_panic() {
                     speed_mps: f(&mut rng),
                 })),
                 2 => inbox.push(ToController::Mode(ModeSelect {
-                    law: if rng.next_u64() % 2 == 0 { ControlLaw::Obrc } else { ControlLaw::Pid },
-                    enabled: rng.next_u64() % 4 != 0,
+                    law: if rng.next_u64().is_multiple_of(2) {
+                        ControlLaw::Obrc
+                    } else {
+                        ControlLaw::Pid
+                    },
+                    enabled: !rng.next_u64().is_multiple_of(4),
                 })),
                 _ => {}
             }
@@ -225,12 +230,10 @@ fn sequence_gaps_duplicates_and_reordering() {
     let d = c.diagnostics();
     assert_eq!((d.sensor_seq_gaps, d.sensor_duplicate, d.sensor_out_of_order), (1, 1, 1));
     // The alarm is an event: it clears after the hold time (5 s) when no new gap occurs.
-    let mut seq = 4;
     let mut last = None;
-    for k in 4..70u64 {
-        last =
-            Some(c.step(k * H_US, &[ToController::Sensor(sample(seq, k * H_US, 0.0, 0.0, 0.0))]));
-        seq += 1;
+    for k in 4..70u32 {
+        let t = u64::from(k) * H_US;
+        last = Some(c.step(t, &[ToController::Sensor(sample(k, t, 0.0, 0.0, 0.0))]));
     }
     assert!(last.unwrap().alarms & alarm::SENSOR_SEQ_GAP == 0);
 }
