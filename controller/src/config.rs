@@ -59,7 +59,10 @@ pub struct DesignBounds {
     pub disturbance: [f64; 3],
     /// Diagonal of the positive-definite H of the conditions. `None`: H = h I with
     /// h = λmin(sym Â2)/(3β), half of the largest h for which condition (19) can hold, so that
-    /// the other conditions get the largest H that leaves (19) a margin.
+    /// the other conditions get the largest H that leaves (19) a margin. When sym Â2 is not
+    /// positive definite (a sway–yaw coupling in M can make it so), (19) cannot hold for any H,
+    /// and h is taken from the smallest eigenvalue of M⁻¹D instead, so that (18), (20) and (21)
+    /// are still evaluated at a sensible H.
     pub h_diag: Option<[f64; 3]>,
 }
 
@@ -904,7 +907,8 @@ pub struct DesignCondition {
 ///
 /// The norms are spectral norms. With only a bound on ‖ΔA1‖ (and ‖ΔA2‖) the terms
 /// ‖(1/2β)ΔAᵀH⁻¹ΔA‖ are evaluated by their upper bound ‖ΔA‖²/(2β λmin(H)); λmin(Â2) is the
-/// smallest eigenvalue of the symmetric part of Â2 = M⁻¹D (what bounds ν̃ᵀÂ2ν̃).
+/// smallest eigenvalue of the symmetric part of Â2 = M⁻¹D (what bounds ν̃ᵀÂ2ν̃). The
+/// conditions mix units (m and rad), as the paper's do; they are evaluated in SI as they stand.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DesignReport {
     /// (18) λmin(K1) > ‖(1/2β)ΔA1ᵀH⁻¹ΔA1‖, (19) λmin(Â2) > ‖(3β/2)H‖,
@@ -921,6 +925,21 @@ pub struct DesignReport {
     /// Largest discrete observer pole magnitude over the axes and over ρ1 up to 10⁹ s⁻¹ (or the
     /// cap), at h_c.
     pub observer_radius_worst: f64,
+    /// Per axis (surge, sway, yaw), the largest pole magnitude of the *sampled-data* OBRC loop
+    /// linearised at the setpoint (ρ1 = 0): the vessel axis m ẍ = −d ẋ + u (diagonals of M and
+    /// D, the sway–yaw coupling neglected) driven through a zero-order hold at h_c by the law
+    /// and the discrete observer. Above 1 the paper's law cannot settle at the setpoint at this
+    /// period (MODEL.md §5.1's sampled-data caution): it ends in a limit cycle that the growth
+    /// of ρ1 bounds, or diverges from large offsets. Reported, not rejected, so that the paper's
+    /// set-up stays runnable.
+    pub sampled_loop_radius: [f64; 3],
+}
+
+impl DesignReport {
+    /// `true` when the linearised sampled-data OBRC loop is stable on every axis.
+    pub fn sampled_loop_stable(&self) -> bool {
+        self.sampled_loop_radius.iter().all(|&r| r < 1.0)
+    }
 }
 
 impl DesignReport {
@@ -941,17 +960,27 @@ fn design_report(
     d: &Matrix3<f64>,
     _f: &Matrix3<f64>,
 ) -> Result<DesignReport, ConfigError> {
-    let _ = m;
     let o = &cfg.obrc;
     let a2 = m_inv * d;
     let lam_min_a2 = ((a2 + a2.transpose()) * 0.5).symmetric_eigenvalues().min();
     let beta = o.beta;
+    // The eigenvalues of M⁻¹D (those of L⁻¹DL⁻ᵀ with M = LLᵀ) are real and positive; the
+    // symmetric part of M⁻¹D, which the proof needs, can be indefinite when M couples sway and
+    // yaw (its off-diagonal terms mix m/s and rad/s). The default H falls back on the former.
+    let gen_min = m
+        .cholesky()
+        .and_then(|c| {
+            let li = c.l().try_inverse()?;
+            Some((li * d * li.transpose()).symmetric_eigenvalues().min())
+        })
+        .unwrap_or(lam_min_a2);
+    let h_ref = if lam_min_a2 > 0.0 { lam_min_a2 } else { gen_min };
     let h_diag = match o.bounds.h_diag {
         Some(h) => {
             pos3(&h, "obrc.bounds.h_diag")?;
             h
         }
-        None => [(lam_min_a2 / (3.0 * beta)).max(f64::MIN_POSITIVE); 3],
+        None => [(h_ref / (3.0 * beta)).max(f64::MIN_POSITIVE); 3],
     };
     let h_min = h_diag.iter().copied().fold(f64::INFINITY, f64::min);
     let h_max = h_diag.iter().copied().fold(0.0, f64::max);
@@ -1003,6 +1032,20 @@ fn design_report(
             worst = worst.max(r);
         }
     }
+    let mut sampled = [0.0; 3];
+    for (i, r) in sampled.iter_mut().enumerate() {
+        let at = |a: &[f64; 3]| a.get(i).copied().unwrap_or(f64::NAN);
+        *r = sampled_loop_radius(
+            m[(i, i)],
+            d[(i, i)],
+            _f[(i, i)],
+            at(&o.k_per_s),
+            at(&o.k1_per_s),
+            at(&o.stiffness_weight),
+            o.rho_per_s,
+            h,
+        );
+    }
     Ok(DesignReport {
         conditions,
         h_diag,
@@ -1010,5 +1053,47 @@ fn design_report(
         delta_d_mps2: dd,
         observer_radius_rho1_zero: r0,
         observer_radius_worst: worst,
+        sampled_loop_radius: sampled,
     })
+}
+
+/// Spectral radius of one axis of the sampled-data OBRC loop at ρ1 = 0 (see
+/// [`DesignReport::sampled_loop_radius`]). State [x, v, x̂, μ]; the plant is discretised exactly
+/// for the held u, the observer by [`AxisTransition`] as the controller runs it.
+#[allow(clippy::too_many_arguments)]
+fn sampled_loop_radius(m: f64, d: f64, f: f64, k: f64, k1: f64, lam: f64, rho: f64, h: f64) -> f64 {
+    use nalgebra::Matrix4;
+    let a = d / m;
+    let (e, g1, g2) = if a * h > 1e-9 {
+        let e = libm::exp(-a * h);
+        let g1 = (1.0 - e) / a; // ∫ e^{−a s} ds
+        (e, g1, (h - g1) / a) // ∫∫
+    } else {
+        (1.0, h, 0.5 * h * h)
+    };
+    // u/m = cx x + cv v̂ with cx = f/m − λ, cv = a − ρ (the law with J = I, ρ1 = 0).
+    let cx = f / m - lam;
+    let cv = a - rho;
+    let t = AxisTransition::<f64>::new(k + k1, lam, rho, h);
+    let (p, gm) = (t.phi, t.gamma);
+    // Rows: x⁺, v⁺, x̂⁺, μ⁺ from [x, v, x̂, μ] (μ = v̂ in one axis).
+    let mat = Matrix4::new(
+        1.0 + g2 * cx,
+        g1,
+        0.0,
+        g2 * cv,
+        g1 * cx,
+        e,
+        0.0,
+        g1 * cv,
+        gm[(0, 0)] * k1,
+        0.0,
+        p[(0, 0)],
+        p[(0, 1)],
+        gm[(1, 0)] * k1,
+        0.0,
+        p[(1, 0)],
+        p[(1, 1)],
+    );
+    mat.complex_eigenvalues().iter().map(|z| libm::hypot(z.re, z.im)).fold(0.0, f64::max)
 }
