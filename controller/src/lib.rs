@@ -22,6 +22,13 @@
 //!   scheme that can only happen through a numerical failure: positive gains make every pole
 //!   stable). The plant loop still sees τ through a zero-order hold, which is MODEL.md's
 //!   sampled-data caution and not something an observer discretisation can remove.
+//! - **Sampled-data result (measured, not assumed).** On a nominal 3-DOF barge model the
+//!   paper's law through the zero-order hold at the default h_c = 0.1 s is linearly unstable at
+//!   the setpoint (loop pole magnitude ≈ 1.0003 per axis, [`DesignReport::sampled_loop_radius`]):
+//!   from small offsets it settles in a limit cycle of about 7 cm that ρ1 bounds, and from 5 m it
+//!   diverges. At 0.05 s and below it converges. The linear analysis and the simulation agree
+//!   (tests `design.rs`, `closed_loop.rs`). The check reports this; it does not reject it, so
+//!   that the paper's set-up can be reproduced.
 //! - **Wave filter.** Fossen & Strand's passive observer (wave states, bias, notch tuning),
 //!   RK4 at h_c; or the raw measurement ([`Estimator::PassThrough`], the paper).
 //! - **Allocation: weighted pseudo-inverse with iterative redistribution** (not a QP):
