@@ -57,7 +57,13 @@ pub struct Diagnostics {
     pub hello_ignored: u32,
     /// Steps whose tick was not one period after the previous step's.
     pub irregular_steps: u32,
+    /// Steps whose demand was not finite or beyond [`MAX_TAU`] (zero thrust, `FAIL_SAFE`).
+    pub numeric_faults: u32,
 }
+
+/// Largest |τ| component accepted from a law (N or N·m): 10¹⁵, a million times any vessel's
+/// thrust, and far inside f32's range.
+pub const MAX_TAU: f64 = 1e15;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Meas<T: Real> {
@@ -424,11 +430,14 @@ impl<T: Real> Controller<T> {
                     );
                 }
             }
-            if !all_finite(&tau) {
-                // Cannot happen with validated inputs; if it does, do no harm.
+            // A demand that is not finite, or beyond anything f32 and a vessel can carry (the
+            // OBRC can get there when its sampled loop diverges), is a numerical failure: zero
+            // thrust and FAIL_SAFE for this period; the laws restart on the measurement.
+            if !all_finite(&tau) || tau.iter().any(|x| ComplexField::abs(*x) > T::c(MAX_TAU)) {
                 tau = Vector3::zeros();
                 st &= !status::ACTIVE;
                 st |= status::FAIL_SAFE;
+                self.diag.numeric_faults = self.diag.numeric_faults.wrapping_add(1);
             }
         } else if self.mode == Mode::FailSafe {
             st |= status::FAIL_SAFE;

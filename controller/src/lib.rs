@@ -98,6 +98,6 @@ pub mod reference;
 pub mod wave_filter;
 
 pub use config::*;
-pub use controller::{Controller, Diagnostics, Mode};
+pub use controller::{Controller, Diagnostics, MAX_TAU, Mode};
 pub use math::Real;
 pub use protocol;

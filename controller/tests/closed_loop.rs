@@ -42,6 +42,41 @@ fn obrc_at_default_period_settles_in_a_small_limit_cycle() {
     }
 }
 
+/// The documented extensions at the default 0.1 s: a stiffness weight Λ = 0.1 s⁻² (instead of
+/// the paper's I) makes the linearised sampled-data loop stable (the check says so), and the cap
+/// ρ1 ≤ 1 s⁻¹ keeps (ρ+ρ1)h small in large transients; together the law converges from 5 m.
+/// Without the cap the same start creeps (ρ1's damping) or, at Λ = 0.3, diverges: MODEL.md
+/// §5.1's "(ρ+ρ1)h of order 2", measured. The controller's input checks then reject the
+/// runaway samples, and no command is ever non-finite.
+#[test]
+fn obrc_extensions_converge_at_default_period() {
+    let mut cfg = paper_cfg(ControlLaw::Obrc);
+    cfg.obrc.stiffness_weight = [0.1; 3];
+    cfg.obrc.rho1_max_per_s = Some(1.0);
+    assert!(cfg.check().unwrap().sampled_loop_stable());
+    let mut ctl: Controller<f64> = cfg.try_build().unwrap();
+    let mut v = Vessel::new(Vector3::new(5.0, -3.0, 0.05));
+    let rec = run(&mut ctl, &mut v, 10_000, |_, _, _| {});
+    let last = rec.last().unwrap();
+    assert!(last.eta.xy().norm() < 1e-3 && last.eta.z.abs() < 1e-4, "not converged: {}", last.eta);
+
+    let mut cfg = paper_cfg(ControlLaw::Obrc);
+    cfg.obrc.stiffness_weight = [0.3; 3];
+    assert!(cfg.check().unwrap().sampled_loop_stable(), "linearly stable, yet:");
+    let mut ctl: Controller<f64> = cfg.try_build().unwrap();
+    let mut v = Vessel::new(Vector3::new(5.0, -3.0, 0.05));
+    let mut diverged = false;
+    for r in run(&mut ctl, &mut v, 3000, |_, _, _| {}) {
+        assert!(r.cmd.tau.iter().all(|x| x.is_finite()), "{:?}", r.cmd);
+        diverged |= !(r.eta.xy().norm() < 10.0);
+    }
+    assert!(diverged, "Λ = 0.3 without the cap was expected to diverge from 5 m");
+    eprintln!("diverging run: {:?}, mode {:?}", ctl.diagnostics(), ctl.mode());
+    // The runaway samples trip the input checks (jump, range); every command stays finite.
+    let d = ctl.diagnostics();
+    assert!(d.sensor_jumps + d.sensor_invalid + d.numeric_faults > 0);
+}
+
 #[test]
 fn pid_converges_from_an_offset() {
     let mut ctl: Controller<f64> = paper_cfg(ControlLaw::Pid).try_build().unwrap();
