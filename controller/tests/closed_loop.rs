@@ -68,7 +68,8 @@ fn obrc_extensions_converge_at_default_period() {
     let mut diverged = false;
     for r in run(&mut ctl, &mut v, 3000, |_, _, _| {}) {
         assert!(r.cmd.tau.iter().all(|x| x.is_finite()), "{:?}", r.cmd);
-        diverged |= !(r.eta.xy().norm() < 10.0);
+        let e = r.eta.xy().norm();
+        diverged |= e.is_nan() || e > 10.0;
     }
     assert!(diverged, "Λ = 0.3 without the cap was expected to diverge from 5 m");
     eprintln!("diverging run: {:?}, mode {:?}", ctl.diagnostics(), ctl.mode());
