@@ -8,15 +8,21 @@
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]
+// Index loops over fixed 6-DOF arrays read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod cli;
 pub mod error;
 pub mod freq;
 pub mod hydrodb;
+pub mod loads;
 pub mod radiation;
+pub mod sim;
 pub mod util;
 pub mod wamit;
+pub mod waves;
 
 pub use error::{PlantError, Result};
 pub use hydrodb::{HydroDatabase, LoadingCondition};
 pub use protocol;
+pub use sim::{Actuation, ControllerModel, FlowConfig, Plant, PlantConfig, ViscousDamping, Waves};

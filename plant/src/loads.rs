@@ -1,0 +1,416 @@
+//! Wind, current, thrusters and fenders (MODEL.md §3).
+//!
+//! Wind and current use the drag form `F = ½ ρ V_rel² C S` with the cosine/sine projection of
+//! DNV-RP-C205 (2010) §5.4 for wind on plane surfaces and bluff blocks (`F = C q S sin α`, α the
+//! angle between the relative flow and the surface): longitudinal
+//! `X = −½ρ V² C_x A_F cos γ |cos γ|`, lateral `Y = −½ρ V² C_y A_L sin γ |sin γ|`, γ the
+//! direction the relative flow comes *from*, measured in the body frame from the bow towards
+//! starboard, so a flow from ahead pushes aft and a flow from starboard pushes to port. The yaw
+//! moment is `N = Σ Y_part x_part` over the loaded parts (hull, topside block) at their area
+//! centres, which is how the paper's topside lever arms (33.4 m / 86.4 m) enter. Gusts are not
+//! modelled yet (mean wind only).
+
+use crate::error::{PlantError, Result};
+use crate::hydrodb::wrap_pi;
+
+/// One loaded part (a block above or below water) for wind or current.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DragPart {
+    /// Frontal projected area (m²).
+    pub frontal_area_m2: f64,
+    /// Lateral projected area (m²).
+    pub lateral_area_m2: f64,
+    /// Longitudinal drag coefficient (-).
+    pub cx: f64,
+    /// Lateral drag coefficient (-).
+    pub cy: f64,
+    /// x of the lateral area centre forward of the CoG (m).
+    pub x_from_cog_m: f64,
+    /// z of the area centre below the CoG (m, body z down), for the roll moment.
+    pub z_from_cog_m: f64,
+}
+
+/// Force and moment (body axes at the CoG) of a relative flow of speed `v_mps` coming from the
+/// body-frame direction `gamma_rad` on the parts, in a fluid of density `rho`.
+pub fn drag_load(parts: &[DragPart], rho: f64, v_mps: f64, gamma_rad: f64) -> [f64; 6] {
+    let q = 0.5 * rho * v_mps * v_mps;
+    let (s, c) = gamma_rad.sin_cos();
+    let mut f = [0.0; 6];
+    for p in parts {
+        let x = -q * p.cx * p.frontal_area_m2 * c * c.abs();
+        let y = -q * p.cy * p.lateral_area_m2 * s * s.abs();
+        f[0] += x;
+        f[1] += y;
+        // moment of (x, y, 0) applied at (x_p, 0, z_p): r × F
+        f[3] += -p.z_from_cog_m * y;
+        f[4] += p.z_from_cog_m * x;
+        f[5] += p.x_from_cog_m * y;
+    }
+    f
+}
+
+/// Relative flow seen by the barge: earth velocity of the flow `(vn, ve)` minus the barge's
+/// earth velocity, as (speed, body direction it comes from).
+pub fn relative_flow(
+    flow_n: f64,
+    flow_e: f64,
+    barge_n: f64,
+    barge_e: f64,
+    psi_rad: f64,
+) -> (f64, f64) {
+    let (rn, re) = (flow_n - barge_n, flow_e - barge_e);
+    let v = rn.hypot(re);
+    if v == 0.0 {
+        return (0.0, 0.0);
+    }
+    // direction the flow goes to, in the body frame, then "comes from" = opposite
+    let to_body = re.atan2(rn) - psi_rad;
+    (v, wrap_pi(to_body + std::f64::consts::PI))
+}
+
+/// A thruster fault (MODEL.md §7), switchable at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ThrusterFault {
+    /// Healthy.
+    #[default]
+    None,
+    /// Tripped: delivers no thrust.
+    Trip,
+    /// Azimuth frozen where it is; thrust still follows the command.
+    StuckAzimuth,
+    /// Capacity reduced to this fraction (0..1) of the rated thrust.
+    Degraded(f64),
+    /// Thrust delivered in the opposite direction to the command.
+    Reversed,
+}
+
+/// Thruster description (body axes, relative to the CoG).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrusterSpec {
+    /// x forward of the CoG (m).
+    pub x_m: f64,
+    /// y to starboard of the CoG (m).
+    pub y_m: f64,
+    /// Rated thrust (N); commands are clamped to 0..this.
+    pub max_thrust_n: f64,
+    /// First-order lag time constant of the thrust (s).
+    pub time_constant_s: f64,
+    /// Thrust rate limit (N/s).
+    pub thrust_rate_n_per_s: f64,
+    /// Azimuth rate limit (rad/s).
+    pub azimuth_rate_rad_s: f64,
+}
+
+impl ThrusterSpec {
+    /// MODEL.md §3 default layout (assumption): six 600 kN azimuth thrusters at
+    /// (x from the stern, y) = (15, ±23.5), (80, ±20), (165, ±10) m; lag 2 s (assumed),
+    /// thrust rate 120 kN/s (0→full in 5 s, assumed), azimuth rate 0.2 rad/s (≈ 11.5°/s,
+    /// assumed, typical of large azimuth thrusters). `lcg_from_stern_m` places them relative
+    /// to the CoG.
+    pub fn default_layout(lcg_from_stern_m: f64) -> Vec<ThrusterSpec> {
+        [(15.0, -23.5), (15.0, 23.5), (80.0, -20.0), (80.0, 20.0), (165.0, -10.0), (165.0, 10.0)]
+            .iter()
+            .map(|&(x, y)| ThrusterSpec {
+                x_m: x - lcg_from_stern_m,
+                y_m: y,
+                max_thrust_n: 600e3,
+                time_constant_s: 2.0,
+                thrust_rate_n_per_s: 120e3,
+                azimuth_rate_rad_s: 0.2,
+            })
+            .collect()
+    }
+}
+
+/// Runtime state of one thruster.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ThrusterState {
+    /// Delivered thrust magnitude along the azimuth (N, ≥ 0; negative when reversed).
+    pub thrust_n: f64,
+    /// Azimuth (rad): direction of the delivered force in the body frame, from x towards y.
+    pub azimuth_rad: f64,
+    /// Active fault.
+    pub fault: ThrusterFault,
+}
+
+impl ThrusterState {
+    /// Advance by `h_s` towards the command (thrust N, azimuth rad).
+    pub fn step(&mut self, spec: &ThrusterSpec, cmd_thrust_n: f64, cmd_azimuth_rad: f64, h_s: f64) {
+        let cap = match self.fault {
+            ThrusterFault::Degraded(f) => spec.max_thrust_n * f.clamp(0.0, 1.0),
+            _ => spec.max_thrust_n,
+        };
+        let cmd = if cmd_thrust_n.is_finite() { cmd_thrust_n.clamp(0.0, cap) } else { 0.0 };
+        if !matches!(self.fault, ThrusterFault::StuckAzimuth) && cmd_azimuth_rad.is_finite() {
+            let err = wrap_pi(cmd_azimuth_rad - self.azimuth_rad);
+            let max = spec.azimuth_rate_rad_s * h_s;
+            self.azimuth_rad = wrap_pi(self.azimuth_rad + err.clamp(-max, max));
+        }
+        let magnitude = self.thrust_n.abs();
+        let target = if matches!(self.fault, ThrusterFault::Trip) { 0.0 } else { cmd };
+        // exact first-order lag over the step, then the rate limit
+        let a = (-h_s / spec.time_constant_s.max(1e-9)).exp();
+        let lagged = target + (magnitude - target) * a;
+        let max_d = spec.thrust_rate_n_per_s * h_s;
+        let mut next = magnitude + (lagged - magnitude).clamp(-max_d, max_d);
+        if matches!(self.fault, ThrusterFault::Trip) {
+            next = 0.0;
+        }
+        self.thrust_n = if matches!(self.fault, ThrusterFault::Reversed) { -next } else { next };
+    }
+
+    /// Force and moment on the barge (body axes at the CoG).
+    pub fn load(&self, spec: &ThrusterSpec) -> [f64; 6] {
+        let (s, c) = self.azimuth_rad.sin_cos();
+        let fx = self.thrust_n * c;
+        let fy = self.thrust_n * s;
+        [fx, fy, 0.0, 0.0, 0.0, spec.x_m * fy - spec.y_m * fx]
+    }
+}
+
+/// Compression-only fender force law `F = k1 δ + k2 δ² + k3 δ³ + c δ̇` (N), δ ≥ 0 the
+/// compression (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FenderLaw {
+    /// N/m.
+    pub k1: f64,
+    /// N/m².
+    pub k2: f64,
+    /// N/m³.
+    pub k3: f64,
+    /// Damping while compressed (N·s/m).
+    pub c_n_s_per_m: f64,
+}
+
+impl Default for FenderLaw {
+    /// Assumption (MODEL.md §3: the paper's Figure 15 is not in the text): 2.0 MN at 0.5 m,
+    /// `k1 = 1 MN/m`, `k3 = 12 MN/m³` (0.5 MN linear + 1.5 MN cubic at 0.5 m), no damping.
+    fn default() -> Self {
+        FenderLaw { k1: 1.0e6, k2: 0.0, k3: 1.2e7, c_n_s_per_m: 0.0 }
+    }
+}
+
+impl FenderLaw {
+    /// Force (N, ≥ 0) at compression `delta_m` and compression rate `rate_mps`.
+    pub fn force(&self, delta_m: f64, rate_mps: f64) -> f64 {
+        if delta_m <= 0.0 {
+            return 0.0;
+        }
+        (self.k1 * delta_m
+            + self.k2 * delta_m * delta_m
+            + self.k3 * delta_m.powi(3)
+            + self.c_n_s_per_m * rate_mps)
+            .max(0.0)
+    }
+}
+
+/// One sway fender: a point fixed on the jacket, bearing on a hull side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fender {
+    /// Jacket-frame x of the fender (m).
+    pub jacket_x_m: f64,
+    /// Jacket-frame y of the fender (m).
+    pub jacket_y_m: f64,
+    /// Signed y of the hull side it bears on, in barge coordinates (m): negative = port side.
+    pub hull_side_y_m: f64,
+    /// The hull side exists for barge x (relative to the barge reference) in this range (m).
+    pub hull_x_range_m: (f64, f64),
+}
+
+/// A fender layout: jacket pose in the earth frame, the barge reference point, the fenders.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FenderLayout {
+    /// Jacket centre north (m).
+    pub jacket_north_m: f64,
+    /// Jacket centre east (m).
+    pub jacket_east_m: f64,
+    /// Jacket x axis heading (rad, NED).
+    pub jacket_heading_rad: f64,
+    /// Barge coordinates of the fenders' table are relative to this point, given forward of the
+    /// CoG (m) (paper Table 7: the topside centre, 120 m from the stern).
+    pub barge_ref_x_from_cog_m: f64,
+    /// Fenders.
+    pub fenders: Vec<Fender>,
+    /// Force law.
+    pub law: FenderLaw,
+}
+
+impl FenderLayout {
+    /// Paper Table 7 (bow entry), with the hull of MODEL.md §2: fenders 1–6 bear on the T-bow
+    /// sides (|y| = 16 m, bow part 88–180 m from the stern = −32..+60 m from the topside
+    /// centre), fenders 7–8 on the shoulders (|y| = 25.5 m, mid body 40–88 m = −80..−32 m,
+    /// extended to −31 m so that they bear at the end of the path, where the table puts them).
+    pub fn paper_bow_entry(
+        jacket_north_m: f64,
+        jacket_east_m: f64,
+        jacket_heading_rad: f64,
+        lcg_from_stern_m: f64,
+    ) -> Self {
+        let bow = (-32.0, 60.0);
+        // the shoulder fenders (jacket x −31.5 m) touch the shoulder face at the end of the path
+        let mid = (-80.0, -31.0);
+        let f = |x: f64, y: f64, side: f64, r: (f64, f64)| Fender {
+            jacket_x_m: x,
+            jacket_y_m: y,
+            hull_side_y_m: side,
+            hull_x_range_m: r,
+        };
+        FenderLayout {
+            jacket_north_m,
+            jacket_east_m,
+            jacket_heading_rad,
+            barge_ref_x_from_cog_m: 120.0 - lcg_from_stern_m,
+            fenders: vec![
+                f(-31.0, -16.6, -16.0, bow),
+                f(-31.0, 16.6, 16.0, bow),
+                f(0.0, -16.6, -16.0, bow),
+                f(0.0, 16.6, 16.0, bow),
+                f(31.0, -16.6, -16.0, bow),
+                f(31.0, 16.6, 16.0, bow),
+                f(-31.5, -25.5, -25.5, mid),
+                f(-31.5, 25.5, 25.5, mid),
+            ],
+            law: FenderLaw::default(),
+        }
+    }
+
+    /// Fender loads on the barge (body axes at the CoG) for the CoG at (north, east), heading
+    /// ψ, body velocities (u, v, r).
+    pub fn load(
+        &self,
+        north_m: f64,
+        east_m: f64,
+        psi_rad: f64,
+        u: f64,
+        v: f64,
+        r: f64,
+    ) -> [f64; 6] {
+        let mut out = [0.0; 6];
+        let (sj, cj) = self.jacket_heading_rad.sin_cos();
+        let (sp, cp) = psi_rad.sin_cos();
+        for fd in &self.fenders {
+            // fender in earth
+            let fe_n = self.jacket_north_m + cj * fd.jacket_x_m - sj * fd.jacket_y_m;
+            let fe_e = self.jacket_east_m + sj * fd.jacket_x_m + cj * fd.jacket_y_m;
+            // into barge body coordinates relative to the CoG
+            let (dn, de) = (fe_n - north_m, fe_e - east_m);
+            let xb = cp * dn + sp * de;
+            let yb = -sp * dn + cp * de;
+            let x_ref = xb - self.barge_ref_x_from_cog_m;
+            if x_ref < fd.hull_x_range_m.0 || x_ref > fd.hull_x_range_m.1 {
+                continue;
+            }
+            // velocity of the hull point relative to the (fixed) fender, body y component
+            let vy = v + r * xb;
+            let _ = u;
+            let (delta, rate, sign) = if fd.hull_side_y_m < 0.0 {
+                // port side: compressed when the fender point is inboard of the side
+                (yb - fd.hull_side_y_m, -vy, 1.0)
+            } else {
+                (fd.hull_side_y_m - yb, vy, -1.0)
+            };
+            let fy = sign * self.law.force(delta, rate);
+            out[1] += fy;
+            out[5] += xb * fy;
+        }
+        out
+    }
+}
+
+/// Check a list of thruster specs.
+pub fn validate_thrusters(specs: &[ThrusterSpec]) -> Result<()> {
+    for (k, s) in specs.iter().enumerate() {
+        let ok = [
+            s.x_m,
+            s.y_m,
+            s.max_thrust_n,
+            s.time_constant_s,
+            s.thrust_rate_n_per_s,
+            s.azimuth_rate_rad_s,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            && s.max_thrust_n > 0.0
+            && s.time_constant_s >= 0.0
+            && s.thrust_rate_n_per_s > 0.0
+            && s.azimuth_rate_rad_s > 0.0;
+        if !ok {
+            return Err(PlantError::invalid(format!(
+                "thruster {k}: non-finite or non-positive parameter {s:?}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drag_signs() {
+        let p = [DragPart {
+            frontal_area_m2: 10.0,
+            lateral_area_m2: 20.0,
+            cx: 1.0,
+            cy: 1.0,
+            x_from_cog_m: 5.0,
+            z_from_cog_m: 0.0,
+        }];
+        // flow from ahead pushes aft
+        let f = drag_load(&p, 1.0, 2.0, 0.0);
+        assert!((f[0] + 20.0).abs() < 1e-12 && f[1].abs() < 1e-12);
+        // flow from starboard pushes to port, moment with the lever arm
+        let f = drag_load(&p, 1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        assert!((f[1] + 40.0).abs() < 1e-9 && (f[5] + 200.0).abs() < 1e-9);
+        // wind blowing towards north, barge heading east: it comes from the barge's port side
+        let (v, g) = relative_flow(10.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        assert!((v - 10.0).abs() < 1e-12 && (g + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn thruster_lag_rate_and_faults() {
+        let spec = ThrusterSpec::default_layout(86.0)[0];
+        let mut s = ThrusterState::default();
+        for _ in 0..20 {
+            s.step(&spec, 1e9, 1.0, 0.05);
+        }
+        // rate limited: 1 s at 120 kN/s
+        assert!((s.thrust_n - 120e3).abs() < 1.0, "{}", s.thrust_n);
+        assert!((s.azimuth_rad - 0.2).abs() < 1e-9);
+        for _ in 0..2000 {
+            s.step(&spec, 1e9, 1.0, 0.05);
+        }
+        assert!((s.thrust_n - 600e3).abs() < 1.0);
+        s.fault = ThrusterFault::Degraded(0.5);
+        for _ in 0..2000 {
+            s.step(&spec, 1e9, 1.0, 0.05);
+        }
+        assert!((s.thrust_n - 300e3).abs() < 1.0);
+        s.fault = ThrusterFault::StuckAzimuth;
+        s.step(&spec, 1e9, -1.0, 0.05);
+        assert!((s.azimuth_rad - 1.0).abs() < 1e-9);
+        s.fault = ThrusterFault::Reversed;
+        s.step(&spec, 300e3, 1.0, 0.05);
+        assert!(s.thrust_n < 0.0);
+        s.fault = ThrusterFault::Trip;
+        s.step(&spec, 300e3, 1.0, 0.05);
+        assert_eq!(s.thrust_n, 0.0);
+    }
+
+    #[test]
+    fn fenders_engage_progressively_and_push_back() {
+        let lay = FenderLayout::paper_bow_entry(0.0, 0.0, 0.0, 86.422);
+        let topside_from_cog = 120.0 - 86.422;
+        // barge at the end of the path: topside centre over the jacket centre; centred → no load
+        let n_end = -topside_from_cog;
+        assert_eq!(lay.load(n_end, 0.0, 0.0, 0.0, 0.0, 0.0), [0.0; 6]);
+        // moved 0.8 m to starboard: starboard fenders 2, 4, 6 compressed 0.2 m, pushing to port
+        let f = lay.load(n_end, 0.8, 0.0, 0.0, 0.0, 0.0);
+        let per = FenderLaw::default().force(0.2, 0.0);
+        assert!((f[1] - (-3.0 * per)).abs() < 1e-6, "{f:?}");
+        // far back along the path (80 m): the T-bow is not yet alongside the aft fenders
+        let f = lay.load(n_end - 80.0, 0.8, 0.0, 0.0, 0.0, 0.0);
+        assert!(f[1].abs() < 3.0 * per, "{f:?}");
+    }
+}

@@ -1,0 +1,703 @@
+//! The plant: the constant-parameter time-domain model (CPTDM, MODEL.md §3).
+//!
+//! `(M_RB + A∞) ν̇ + (B_L + B_ext) ν + μ + G δ = τ_wave1 + τ_wave2 + τ_wind + τ_current + τ_thrust + τ_fender`,
+//! `μ` from the fitted radiation state-space ([`crate::radiation`]), `η̇ = J(η) ν` with full
+//! Euler-angle kinematics (zyx), `δ = [0, 0, z, φ, θ, 0]` (heave, roll and pitch restoring; z is
+//! the heave displacement of the CoG from its static equilibrium), classical RK4 at a fixed
+//! step with the radiation states integrated together with the body states. Everything is
+//! about the CoG in body axes (x forward, y starboard, z down); positions in NED.
+//!
+//! Load evaluation inside a step: wave loads at the step start, middle and end (exact phasors);
+//! wind, current and fenders at every RK4 stage; thrusters (lag and rate limits) advanced once
+//! per step and held over it; in `paper` mode τ is held over the step.
+//!
+//! Verified against the frequency-domain solver ([`crate::freq`], regular waves), the
+//! undamped natural periods (free decay) and the spectral mean drift, in `tests/cptdm.rs`.
+
+use crate::error::{PlantError, Result};
+use crate::hydrodb::{HydroDatabase, LoadingCondition, point_transform, to_m6, wrap_pi};
+use crate::loads::{
+    DragPart, FenderLayout, ThrusterFault, ThrusterSpec, ThrusterState, drag_load, relative_flow,
+    validate_thrusters,
+};
+use crate::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
+use crate::waves::{SeaState, WaveField};
+use nalgebra::{Matrix3, Matrix6, Vector6};
+
+/// Default radiation fit of the plant: stricter than the R² ≥ 0.99, because a fit at
+/// R² = 0.99 still leaves local errors of several per cent in B(ω) that showed up as a 6.6 %
+/// error of the tanker's heave RAO near resonance in the time domain; at 0.9995 (orders up to
+/// 16) the time domain matches the frequency domain within 1.4 % (tests/cptdm.rs).
+pub const PLANT_FIT: FitOptions = FitOptions {
+    r2_target: 0.9995,
+    max_order: 16,
+    min_order: 2,
+    significance: 0.02,
+    iterations: 30,
+    omega_max_rad_s: None,
+};
+
+/// Linear viscous damping added to the potential-flow model (all assumptions; the paper gives
+/// no values).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViscousDamping {
+    /// Surge: `B11 = (M + A∞)11 / T` with this time constant (s). Default 100 s.
+    pub surge_time_constant_s: f64,
+    /// Sway: as surge. Default 100 s.
+    pub sway_time_constant_s: f64,
+    /// Yaw: as surge. Default 100 s.
+    pub yaw_time_constant_s: f64,
+    /// Roll damping correction as a fraction of critical, `ζ · 2 √(C44 (M + A∞)44)`. Default
+    /// 0.05 (typical viscous roll damping of a barge; the paper's value is not given).
+    pub roll_fraction_critical: f64,
+    /// Artificial damping of the stern slot, as a fraction of critical heave damping. Default
+    /// 0: a database computed with a damping lid in the slot already contains it.
+    pub slot_heave_fraction_critical: f64,
+}
+
+impl Default for ViscousDamping {
+    fn default() -> Self {
+        ViscousDamping {
+            surge_time_constant_s: 100.0,
+            sway_time_constant_s: 100.0,
+            yaw_time_constant_s: 100.0,
+            roll_fraction_critical: 0.05,
+            slot_heave_fraction_critical: 0.0,
+        }
+    }
+}
+
+/// A mean flow (wind or current) and the parts it loads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowConfig {
+    /// Speed (m/s).
+    pub speed_mps: f64,
+    /// Direction the flow goes *towards* (rad, NED, clockwise from North). Note: the sensor
+    /// sample reports wind as the direction it comes from.
+    pub towards_rad: f64,
+    /// Fluid density (kg/m³).
+    pub rho_kg_m3: f64,
+    /// Loaded parts.
+    pub parts: Vec<DragPart>,
+}
+
+impl FlowConfig {
+    /// No flow.
+    pub fn none() -> Self {
+        FlowConfig { speed_mps: 0.0, towards_rad: 0.0, rho_kg_m3: 1.0, parts: Vec::new() }
+    }
+
+    /// Wind on the paper's barge (assumptions, MODEL.md §2): the topside block 62 m long, 51 m
+    /// wide, 30 m high, its area centre `topside_x_from_cog_m` forward of the CoG (33.4 m in
+    /// bow entry, −86.4 m in stern entry) and 24 m above the CoG; the hull freeboard 4.3 m
+    /// (assumed depth 12 m at 7.7 m draft) over 180 m × 51 m. Shape coefficient 1.0 for both
+    /// (DNV-RP-C205 §5.4, bluff rectangular blocks). Air density 1.226 kg/m³.
+    pub fn paper_wind(speed_mps: f64, towards_rad: f64, topside_x_from_cog_m: f64) -> Self {
+        FlowConfig {
+            speed_mps,
+            towards_rad,
+            rho_kg_m3: 1.226,
+            parts: vec![
+                DragPart {
+                    frontal_area_m2: 51.0 * 30.0,
+                    lateral_area_m2: 62.0 * 30.0,
+                    cx: 1.0,
+                    cy: 1.0,
+                    x_from_cog_m: topside_x_from_cog_m,
+                    z_from_cog_m: -24.0,
+                },
+                DragPart {
+                    frontal_area_m2: 51.0 * 4.3,
+                    lateral_area_m2: 180.0 * 4.3,
+                    cx: 1.0,
+                    cy: 1.0,
+                    x_from_cog_m: 0.0,
+                    z_from_cog_m: -6.4,
+                },
+            ],
+        }
+    }
+
+    /// Current on the paper's barge hull (assumptions): underwater frontal area 51 m × 7.7 m,
+    /// lateral 180 m × 7.7 m, `cx = 0.5`, `cy = 0.85` (the beam value puts the 1 m/s beam
+    /// current load at ≈ 0.6 MN, MODEL.md §3's estimate), area centre 12.4 m below the CoG.
+    pub fn paper_current(speed_mps: f64, towards_rad: f64) -> Self {
+        FlowConfig {
+            speed_mps,
+            towards_rad,
+            rho_kg_m3: 1025.0,
+            parts: vec![DragPart {
+                frontal_area_m2: 51.0 * 7.7,
+                lateral_area_m2: 180.0 * 7.7,
+                cx: 0.5,
+                cy: 0.85,
+                x_from_cog_m: 0.0,
+                z_from_cog_m: 12.4,
+            }],
+        }
+    }
+}
+
+/// How τ_thrust is produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Actuation {
+    /// `paper` mode: τ (surge N, sway N, yaw N·m) applied directly.
+    Paper,
+    /// `thrusters` mode: per-thruster commands drive these thrusters.
+    Thrusters(Vec<ThrusterSpec>),
+}
+
+/// Waves: a JONSWAP sea, a single regular wave, or none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Waves {
+    /// No waves.
+    None,
+    /// Irregular sea.
+    Irregular(SeaState),
+    /// Regular wave (amplitude m, ω rad/s, heading β rad).
+    Regular {
+        /// Amplitude (m).
+        amplitude_m: f64,
+        /// Frequency (rad/s).
+        omega_rad_s: f64,
+        /// Heading β (rad, WAMIT convention).
+        heading_rad: f64,
+    },
+}
+
+/// Everything needed to build a [`Plant`].
+#[derive(Debug, Clone)]
+pub struct PlantConfig {
+    /// Loading condition (mass properties).
+    pub loading: LoadingCondition,
+    /// Waves.
+    pub waves: Waves,
+    /// Wind.
+    pub wind: FlowConfig,
+    /// Current.
+    pub current: FlowConfig,
+    /// Thrust source.
+    pub actuation: Actuation,
+    /// Fenders (entry phase), if any.
+    pub fenders: Option<FenderLayout>,
+    /// Step (s); must be a whole number of microseconds.
+    pub h_s: f64,
+    /// Wave loads are ramped in over this time (s) with `½(1 − cos(π t / T))`, so that a sea
+    /// switched on at t = 0 does not leave the barge with a spurious mean velocity (a cosine
+    /// force started abruptly gives ν a constant offset of order F/(Mω)). Default 60 s; 0
+    /// disables the ramp.
+    pub wave_ramp_s: f64,
+    /// Whether second-order (slow-drift) wave loads are applied. Default true.
+    pub wave_drift: bool,
+    /// Viscous damping.
+    pub damping: ViscousDamping,
+    /// Radiation fit options.
+    pub fit: FitOptions,
+    /// Initial CoG position north, east (m) and heading ψ₀ (rad). Wave headings are relative to ψ₀.
+    pub initial_north_m: f64,
+    /// See `initial_north_m`.
+    pub initial_east_m: f64,
+    /// See `initial_north_m`.
+    pub initial_heading_rad: f64,
+}
+
+impl PlantConfig {
+    /// Calm water, paper mode, no fenders, h = 0.05 s, default damping and fit.
+    pub fn calm(loading: LoadingCondition) -> Self {
+        PlantConfig {
+            loading,
+            waves: Waves::None,
+            wind: FlowConfig::none(),
+            current: FlowConfig::none(),
+            actuation: Actuation::Paper,
+            fenders: None,
+            h_s: 0.05,
+            wave_ramp_s: 60.0,
+            wave_drift: true,
+            damping: ViscousDamping::default(),
+            fit: PLANT_FIT,
+            initial_north_m: 0.0,
+            initial_east_m: 0.0,
+            initial_heading_rad: 0.0,
+        }
+    }
+}
+
+/// The 3-DOF (surge, sway, yaw) model the controller is configured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerModel {
+    /// `M_RB + A∞` restricted to surge, sway, yaw, about the CoG (kg, kg·m, kg·m²).
+    pub mass: Matrix3<f64>,
+    /// Linear damping estimate (the plant's viscous + external damping), surge/sway/yaw
+    /// (N·s/m, N·s, N·m·s).
+    pub damping: Matrix3<f64>,
+}
+
+/// The simulator.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    h_s: f64,
+    h_us: u64,
+    ramp_s: f64,
+    drift_on: bool,
+    tick_us: u64,
+    minv: Matrix6<f64>,
+    mass: Matrix6<f64>,
+    damping: Matrix6<f64>,
+    restoring: Matrix6<f64>,
+    rad: RadiationSs,
+    fit: RadiationFit,
+    waves: Option<WaveField>,
+    wave_loads: [[f64; 6]; 3],
+    wave2_loads: [[f64; 6]; 3],
+    wind: FlowConfig,
+    current: FlowConfig,
+    fenders: Option<FenderLayout>,
+    thruster_specs: Vec<ThrusterSpec>,
+    thrusters: Vec<ThrusterState>,
+    thruster_cmd: Vec<(f64, f64)>,
+    tau_paper: [f64; 6],
+    tau_thrust: [f64; 6],
+    psi0: f64,
+    cog_from_ref: nalgebra::Vector3<f64>,
+    y: Vec<f64>,
+    k: [Vec<f64>; 4],
+    tmp: Vec<f64>,
+    accel: [f64; 6],
+    last_wave1: [f64; 6],
+    last_wave2: [f64; 6],
+}
+
+/// Euler-angle kinematics `J(η)`: body velocities → (NED position rates, Euler angle rates).
+pub fn kinematics(eta: &[f64], nu: &[f64], out: &mut [f64]) {
+    let (sphi, cphi) = eta[3].sin_cos();
+    let (sth, cth) = eta[4].sin_cos();
+    let (spsi, cpsi) = eta[5].sin_cos();
+    let (u, v, w, p, q, r) = (nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]);
+    out[0] = cpsi * cth * u
+        + (cpsi * sth * sphi - spsi * cphi) * v
+        + (cpsi * cphi * sth + spsi * sphi) * w;
+    out[1] = spsi * cth * u
+        + (spsi * sth * sphi + cpsi * cphi) * v
+        + (spsi * sth * cphi - cpsi * sphi) * w;
+    out[2] = -sth * u + cth * sphi * v + cth * cphi * w;
+    let cth = if cth.abs() < 1e-6 { 1e-6f64.copysign(cth) } else { cth };
+    let tth = sth / cth;
+    out[3] = p + sphi * tth * q + cphi * tth * r;
+    out[4] = cphi * q - sphi * r;
+    out[5] = sphi / cth * q + cphi / cth * r;
+}
+
+impl Plant {
+    /// Build a plant: fits the radiation model about the CoG of the loading condition, builds
+    /// the wave components, checks the configuration.
+    pub fn new(db: &HydroDatabase, cfg: &PlantConfig) -> Result<Plant> {
+        let lc = &cfg.loading;
+        lc.validate()?;
+        if !(cfg.h_s > 0.0 && cfg.h_s.is_finite()) {
+            return Err(PlantError::invalid("step h_s must be positive"));
+        }
+        let h_us = (cfg.h_s * 1e6).round() as u64;
+        if h_us == 0 || ((h_us as f64) * 1e-6 - cfg.h_s).abs() > 1e-12 {
+            return Err(PlantError::invalid("step h_s must be a whole number of microseconds"));
+        }
+        let h = point_transform(&lc.cog());
+        let ht = h.transpose();
+        let a_inf = ht * to_m6(&db.added_mass_inf) * h;
+        let mass = lc.mass_matrix_cog() + a_inf;
+        let minv =
+            mass.try_inverse().ok_or_else(|| PlantError::invalid("M_RB + A∞ is singular"))?;
+        let restoring_ref = db.restoring(lc) + to_m6(&lc.external_stiffness);
+        let restoring = ht * restoring_ref * h;
+        let mut damping = ht * to_m6(&lc.external_damping) * h;
+        let d = &cfg.damping;
+        for (i, t) in
+            [(0, d.surge_time_constant_s), (1, d.sway_time_constant_s), (5, d.yaw_time_constant_s)]
+        {
+            if t > 0.0 {
+                damping[(i, i)] += mass[(i, i)] / t;
+            }
+        }
+        if restoring[(3, 3)] > 0.0 {
+            damping[(3, 3)] +=
+                d.roll_fraction_critical * 2.0 * (restoring[(3, 3)] * mass[(3, 3)]).sqrt();
+        }
+        if restoring[(2, 2)] > 0.0 {
+            damping[(2, 2)] +=
+                d.slot_heave_fraction_critical * 2.0 * (restoring[(2, 2)] * mass[(2, 2)]).sqrt();
+        }
+        let data = KernelData::from_db(db, &h);
+        let fit = fit_all(&data, &cfg.fit)?;
+        let rad = fit.state_space();
+        // RK4 stability on the real axis ends at h|λ| ≈ 2.785; keep a margin
+        let fastest = rad.fastest_pole_rad_s();
+        if fastest * cfg.h_s > 2.0 {
+            return Err(PlantError::invalid(format!(
+                "radiation pole of {fastest:.2} rad/s is too fast for the step {} s (h|λ| > 2); lower the step or the fit range",
+                cfg.h_s
+            )));
+        }
+        let mut waves = match cfg.waves {
+            Waves::None => None,
+            Waves::Irregular(sea) => Some(WaveField::new(db, lc, &sea, cfg.initial_heading_rad)?),
+            Waves::Regular { amplitude_m, omega_rad_s, heading_rad } => Some(WaveField::regular(
+                db,
+                lc,
+                amplitude_m,
+                omega_rad_s,
+                heading_rad,
+                cfg.initial_heading_rad,
+            )?),
+        };
+        if let Some(w) = waves.as_mut() {
+            w.set_step(cfg.h_s);
+        }
+        let specs = match &cfg.actuation {
+            Actuation::Paper => Vec::new(),
+            Actuation::Thrusters(s) => {
+                validate_thrusters(s)?;
+                s.clone()
+            }
+        };
+        let n = 12 + rad.n_states;
+        let mut y = vec![0.0; n];
+        y[0] = cfg.initial_north_m;
+        y[1] = cfg.initial_east_m;
+        y[5] = cfg.initial_heading_rad;
+        let nthr = specs.len();
+        let mut p = Plant {
+            h_s: cfg.h_s,
+            h_us,
+            ramp_s: cfg.wave_ramp_s.max(0.0),
+            drift_on: cfg.wave_drift,
+            tick_us: 0,
+            minv,
+            mass,
+            damping,
+            restoring,
+            rad,
+            fit,
+            waves,
+            wave_loads: [[0.0; 6]; 3],
+            wave2_loads: [[0.0; 6]; 3],
+            wind: cfg.wind.clone(),
+            current: cfg.current.clone(),
+            fenders: cfg.fenders.clone(),
+            thruster_specs: specs,
+            thrusters: vec![ThrusterState::default(); nthr],
+            thruster_cmd: vec![(0.0, 0.0); nthr],
+            tau_paper: [0.0; 6],
+            tau_thrust: [0.0; 6],
+            psi0: cfg.initial_heading_rad,
+            cog_from_ref: lc.cog(),
+            y,
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            tmp: vec![0.0; n],
+            accel: [0.0; 6],
+            last_wave1: [0.0; 6],
+            last_wave2: [0.0; 6],
+        };
+        let s = p.wave_position();
+        if let Some(w) = p.waves.as_mut() {
+            w.sync(0.0, s);
+        }
+        Ok(p)
+    }
+
+    /// The radiation fit used (for its report).
+    pub fn radiation_fit(&self) -> &RadiationFit {
+        &self.fit
+    }
+
+    /// Step (s).
+    pub fn step_s(&self) -> f64 {
+        self.h_s
+    }
+
+    /// Simulated time (µs).
+    pub fn tick_us(&self) -> u64 {
+        self.tick_us
+    }
+
+    /// Set the paper-mode force (surge N, sway N, yaw N·m, body axes), held until changed.
+    pub fn set_tau(&mut self, tau: [f64; 3]) {
+        let ok = tau.iter().all(|v| v.is_finite());
+        self.tau_paper = if ok { [tau[0], tau[1], 0.0, 0.0, 0.0, tau[2]] } else { [0.0; 6] };
+    }
+
+    /// Set the per-thruster commands (thrust N, azimuth rad), held until changed. Non-finite
+    /// values command zero thrust / hold the azimuth. Errors if the count does not match.
+    pub fn set_thruster_commands(&mut self, cmds: &[(f64, f64)]) -> Result<()> {
+        if cmds.len() != self.thrusters.len() {
+            return Err(PlantError::invalid(format!(
+                "{} thruster commands for {} thrusters",
+                cmds.len(),
+                self.thrusters.len()
+            )));
+        }
+        self.thruster_cmd.copy_from_slice(cmds);
+        Ok(())
+    }
+
+    /// Inject (or clear, with [`ThrusterFault::None`]) a fault on thruster `idx`.
+    pub fn set_thruster_fault(&mut self, idx: usize, fault: ThrusterFault) -> Result<()> {
+        let t = self
+            .thrusters
+            .get_mut(idx)
+            .ok_or_else(|| PlantError::invalid(format!("no thruster {idx}")))?;
+        t.fault = fault;
+        Ok(())
+    }
+
+    /// Thruster states (delivered thrust, azimuth, fault).
+    pub fn thrusters(&self) -> &[ThrusterState] {
+        &self.thrusters
+    }
+
+    /// CoG position (north, east, down-from-equilibrium, m) and Euler angles (φ, θ, ψ rad).
+    pub fn eta(&self) -> [f64; 6] {
+        let mut e = [0.0; 6];
+        e.copy_from_slice(&self.y[..6]);
+        e
+    }
+
+    /// Body velocities (u, v, w m/s, p, q, r rad/s).
+    pub fn nu(&self) -> [f64; 6] {
+        let mut e = [0.0; 6];
+        e.copy_from_slice(&self.y[6..12]);
+        e
+    }
+
+    /// Set the CoG position/attitude and body velocities (radiation states are left alone).
+    pub fn set_state(&mut self, eta: [f64; 6], nu: [f64; 6]) {
+        self.y[..6].copy_from_slice(&eta);
+        self.y[6..12].copy_from_slice(&nu);
+        let s = self.wave_position();
+        let t = self.tick_us as f64 * 1e-6;
+        if let Some(w) = self.waves.as_mut() {
+            w.sync(t, s);
+        }
+    }
+
+    /// Body accelerations ν̇ at the start of the last step (m/s², rad/s²).
+    pub fn body_acceleration(&self) -> [f64; 6] {
+        self.accel
+    }
+
+    /// First- and second-order wave loads at the start of the last step (body axes, CoG).
+    pub fn wave_loads(&self) -> ([f64; 6], [f64; 6]) {
+        (self.last_wave1, self.last_wave2)
+    }
+
+    /// The 3-DOF model for the controller.
+    pub fn controller_model(&self) -> ControllerModel {
+        let idx = [0usize, 1, 5];
+        let m = Matrix3::from_fn(|a, b| self.mass[(idx[a], idx[b])]);
+        let d = Matrix3::from_fn(|a, b| self.damping[(idx[a], idx[b])]);
+        ControllerModel { mass: m, damping: d }
+    }
+
+    fn wave_position(&self) -> f64 {
+        // reference point of the database in the earth frame (horizontal)
+        let psi = self.y[5];
+        let (s, c) = psi.sin_cos();
+        let rx = -self.cog_from_ref.x;
+        let ry = -self.cog_from_ref.y;
+        let n = self.y[0] + c * rx - s * ry;
+        let e = self.y[1] + s * rx + c * ry;
+        self.waves.as_ref().map(|w| w.along(n, e)).unwrap_or(0.0)
+    }
+
+    fn deriv(&self, stage: usize, y: &[f64], out: &mut [f64]) {
+        let eta = &y[..6];
+        let nu_s = &y[6..12];
+        let nu = [nu_s[0], nu_s[1], nu_s[2], nu_s[3], nu_s[4], nu_s[5]];
+        let mut mu = [0.0; 6];
+        let (head, tail) = out.split_at_mut(12);
+        self.rad.eval(&y[12..], &nu, tail, &mut mu);
+        let mut tau = [0.0; 6];
+        for i in 0..6 {
+            tau[i] = self.wave_loads[stage][i]
+                + self.wave2_loads[stage][i]
+                + self.tau_paper[i]
+                + self.tau_thrust[i];
+        }
+        // barge earth velocity (horizontal) for the relative flows
+        let mut eta_dot = [0.0; 6];
+        kinematics(eta, &nu, &mut eta_dot);
+        for flow in [&self.wind, &self.current] {
+            if flow.speed_mps > 0.0 || !flow.parts.is_empty() {
+                let (sn, cs) = flow.towards_rad.sin_cos();
+                let (v, g) = relative_flow(
+                    flow.speed_mps * cs,
+                    flow.speed_mps * sn,
+                    eta_dot[0],
+                    eta_dot[1],
+                    eta[5],
+                );
+                if v > 0.0 {
+                    let f = drag_load(&flow.parts, flow.rho_kg_m3, v, g);
+                    for i in 0..6 {
+                        tau[i] += f[i];
+                    }
+                }
+            }
+        }
+        if let Some(fl) = &self.fenders {
+            let f = fl.load(eta[0], eta[1], eta[5], nu[0], nu[1], nu[5]);
+            for i in 0..6 {
+                tau[i] += f[i];
+            }
+        }
+        let delta = Vector6::new(0.0, 0.0, eta[2], eta[3], eta[4], 0.0);
+        let rhs = Vector6::from_fn(|i, _| tau[i] - mu[i])
+            - self.damping * Vector6::from_row_slice(&nu)
+            - self.restoring * delta;
+        let acc = self.minv * rhs;
+        head[..6].copy_from_slice(&eta_dot);
+        for i in 0..6 {
+            head[6 + i] = acc[i];
+        }
+    }
+
+    /// Advance one step. No allocation.
+    pub fn step(&mut self) {
+        let h = self.h_s;
+        // thrusters
+        if !self.thrusters.is_empty() {
+            let mut tau = [0.0; 6];
+            for ((st, spec), cmd) in
+                self.thrusters.iter_mut().zip(&self.thruster_specs).zip(&self.thruster_cmd)
+            {
+                st.step(spec, cmd.0, cmd.1, h);
+                let f = st.load(spec);
+                for i in 0..6 {
+                    tau[i] += f[i];
+                }
+            }
+            self.tau_thrust = tau;
+        }
+        // waves at the start, middle and end of the step
+        if let Some(w) = &self.waves {
+            let beta_rel = wrap_pi(w.beta_rad - (self.y[5] - self.psi0));
+            let t0 = self.tick_us as f64 * 1e-6;
+            for (half, (f1, f2)) in
+                self.wave_loads.iter_mut().zip(self.wave2_loads.iter_mut()).enumerate()
+            {
+                *f1 = [0.0; 6];
+                *f2 = [0.0; 6];
+                w.loads(half as u32, beta_rel, f1, f2);
+                if !self.drift_on {
+                    *f2 = [0.0; 6];
+                }
+                let t = t0 + 0.5 * h * half as f64;
+                if t < self.ramp_s {
+                    let g = 0.5 * (1.0 - (std::f64::consts::PI * t / self.ramp_s).cos());
+                    for i in 0..6 {
+                        f1[i] *= g;
+                        f2[i] *= g;
+                    }
+                }
+            }
+            self.last_wave1 = self.wave_loads[0];
+            self.last_wave2 = self.wave2_loads[0];
+        }
+        let n = self.y.len();
+        let mut k = std::mem::take(&mut self.k);
+        let mut tmp = std::mem::take(&mut self.tmp);
+        self.deriv(0, &self.y, &mut k[0]);
+        for q in 0..n {
+            tmp[q] = self.y[q] + 0.5 * h * k[0][q];
+        }
+        self.deriv(1, &tmp, &mut k[1]);
+        for q in 0..n {
+            tmp[q] = self.y[q] + 0.5 * h * k[1][q];
+        }
+        self.deriv(1, &tmp, &mut k[2]);
+        for q in 0..n {
+            tmp[q] = self.y[q] + h * k[2][q];
+        }
+        self.deriv(2, &tmp, &mut k[3]);
+        for q in 0..n {
+            self.y[q] += h / 6.0 * (k[0][q] + 2.0 * k[1][q] + 2.0 * k[2][q] + k[3][q]);
+        }
+        self.accel.copy_from_slice(&k[0][6..12]);
+        self.k = k;
+        self.tmp = tmp;
+        self.y[5] = wrap_pi(self.y[5]);
+        self.tick_us += self.h_us;
+        let s = self.wave_position();
+        let t = self.tick_us as f64 * 1e-6;
+        if let Some(w) = self.waves.as_mut() {
+            w.advance(t, s);
+        }
+    }
+
+    /// A sensor sample of the CoG state (true values, all valid), wind as measured at rest.
+    pub fn sensor_sample(&self, seq: u32, tick_us: u64) -> protocol::SensorSample {
+        let e = self.eta();
+        let v = self.nu();
+        protocol::SensorSample {
+            seq,
+            tick_us,
+            north_m: e[0] as f32,
+            east_m: e[1] as f32,
+            down_m: e[2] as f32,
+            roll_rad: e[3] as f32,
+            pitch_rad: e[4] as f32,
+            heading_rad: e[5] as f32,
+            body_velocity: Some(protocol::BodyVelocity {
+                u_mps: v[0] as f32,
+                v_mps: v[1] as f32,
+                w_mps: v[2] as f32,
+            }),
+            yaw_rate_radps: Some(v[5] as f32),
+            wind_speed_mps: self.wind.speed_mps as f32,
+            wind_from_rad: wrap_pi(self.wind.towards_rad + std::f64::consts::PI) as f32,
+            valid: protocol::valid::ALL,
+        }
+    }
+
+    /// Thruster feedback; an error if there are more than [`protocol::MAX_THRUSTERS`]
+    /// thrusters (rather than dropping some silently).
+    pub fn thruster_feedback(&self, seq: u32, tick_us: u64) -> Result<protocol::ThrusterFeedback> {
+        let mut fb = protocol::ThrusterFeedback { seq, tick_us, thrusters: Default::default() };
+        for t in &self.thrusters {
+            let status = match t.fault {
+                ThrusterFault::None => protocol::ThrusterStatus::Available,
+                ThrusterFault::Trip => protocol::ThrusterStatus::Tripped,
+                _ => protocol::ThrusterStatus::Degraded,
+            };
+            fb.thrusters
+                .push(protocol::ThrusterState {
+                    thrust_n: t.thrust_n as f32,
+                    azimuth_rad: t.azimuth_rad as f32,
+                    status,
+                })
+                .map_err(|_| {
+                    PlantError::invalid(format!("more than {} thrusters", protocol::MAX_THRUSTERS))
+                })?;
+        }
+        Ok(fb)
+    }
+
+    /// Mass matrix `M_RB + A∞` about the CoG (6×6).
+    pub fn mass_matrix(&self) -> Matrix6<f64> {
+        self.mass
+    }
+
+    /// Linear damping (viscous + external) about the CoG (6×6).
+    pub fn linear_damping(&self) -> Matrix6<f64> {
+        self.damping
+    }
+
+    /// Restoring matrix about the CoG (6×6).
+    pub fn restoring_matrix(&self) -> Matrix6<f64> {
+        self.restoring
+    }
+
+    /// The wave field, if any.
+    pub fn wave_field(&self) -> Option<&WaveField> {
+        self.waves.as_ref()
+    }
+}
