@@ -522,6 +522,17 @@ def run_checks(res, per_lc, log):
         r1 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bff / bb, ok))
         r2 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bh / bb, ok))
         log(f"  w={om:.3f}  farfield [{r1}]  Haskind [{r2}]")
+    # passivity of the radiation damping (needed by the radiation state-space fit)
+    flagged = []
+    for iw, om in enumerate(w):
+        bm = res["damping"][iw]
+        ev = np.linalg.eigvalsh(0.5 * (bm + bm.T))
+        neg = [j + 1 for j in range(6) if bm[j, j] < 0]
+        if neg or ev.min() < -1e-6 * np.abs(ev).max():
+            flagged.append(f"{om:.2f} (negative B_jj for j = {neg or '-'}, min eigenvalue "
+                           f"{ev.min():.3e} vs max {ev.max():.3e})")
+    log("damping passivity: frequencies where B(w) is not positive semi-definite: "
+        + ("; ".join(flagged) if flagged else "none"))
     e_fixed = energy_residuals(res)
     log(f"optical theorem, fixed body: max |residual| = {np.abs(e_fixed).max():.3f}, "
         f"median {np.median(np.abs(e_fixed)):.3f}")
