@@ -108,7 +108,13 @@ def load_results(work, panel):
     res["nb_lid_faces"] = int(parts[0]["nb_lid_faces"])
     res["slot_points_xs_y"] = parts[0]["slot_points_xs_y"]
     res["bem_seconds"] = float(sum(float(p["seconds"]) for p in parts))
-    inf = np.load(os.path.join(work, f"a_inf_{panel}.npz"))
+    for k in keys:
+        if not np.all(np.isfinite(res[k])):
+            raise SystemExit(f"non-finite values in BEM results '{k}' (files {files})")
+    inf_path = os.path.join(work, f"a_inf_{panel}.npz")
+    if not os.path.exists(inf_path):
+        raise SystemExit(f"missing A_inf result {inf_path}: run without --assemble-only")
+    inf = np.load(inf_path)
     res["a_inf"] = inf["a_inf"]
     res["bem_seconds"] += float(inf["seconds"])
     return res

@@ -69,6 +69,8 @@ def main(argv=None):
             j = DOFS.index(r.radiating_dof)
             for i, d in enumerate(DOFS):
                 a[i, j] = r.added_mass[d]
+        if not np.all(np.isfinite(a)):
+            raise RuntimeError(f"A_inf solve failed: {[getattr(r, 'exception', None) for r in res]}")
         np.savez(args.out, a_inf=a, panel_m=args.panel, nb_faces=body.mesh.nb_faces,
                  seconds=time.time() - t0)
         print(f"A_inf done in {time.time() - t0:.1f} s", flush=True)
@@ -99,9 +101,11 @@ def main(argv=None):
         dif = [cpt.DiffractionProblem(body=body, wave_direction=np.radians(b), omega=w, **common)
                for b in HEADINGS_DEG]
         res = solver.solve_all(rad + dif, keep_details=True, progress_bar=False)
-        for r in res:
-            if not hasattr(r, "forces") or r.forces is None:
-                raise RuntimeError(f"problem failed at omega={w}: {r}")
+        for p, r in zip(rad + dif, res):
+            # solve_all returns FailedLinearPotentialFlowResult (NaN forces) instead of raising
+            bad = getattr(r, "exception", None)
+            if bad is not None or not np.all(np.isfinite(list(r.forces.values()))):
+                raise RuntimeError(f"BEM problem failed at omega={w} rad/s ({p}): {bad}")
         out["wavenumber"][iw] = res[0].wavenumber
         for r in res[:6]:
             j = DOFS.index(r.radiating_dof)
