@@ -108,7 +108,13 @@ def load_results(work, panel):
     res["nb_lid_faces"] = int(parts[0]["nb_lid_faces"])
     res["slot_points_xs_y"] = parts[0]["slot_points_xs_y"]
     res["bem_seconds"] = float(sum(float(p["seconds"]) for p in parts))
-    inf = np.load(os.path.join(work, f"a_inf_{panel}.npz"))
+    for k in keys:
+        if not np.all(np.isfinite(res[k])):
+            raise SystemExit(f"non-finite values in BEM results '{k}' (files {files})")
+    inf_path = os.path.join(work, f"a_inf_{panel}.npz")
+    if not os.path.exists(inf_path):
+        raise SystemExit(f"missing A_inf result {inf_path}: run without --assemble-only")
+    inf = np.load(inf_path)
     res["a_inf"] = inf["a_inf"]
     res["bem_seconds"] += float(inf["seconds"])
     return res
@@ -522,6 +528,17 @@ def run_checks(res, per_lc, log):
         r1 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bff / bb, ok))
         r2 = " ".join(f"{v:6.3f}" if o else "   -  " for v, o in zip(bh / bb, ok))
         log(f"  w={om:.3f}  farfield [{r1}]  Haskind [{r2}]")
+    # passivity of the radiation damping (needed by the radiation state-space fit)
+    flagged = []
+    for iw, om in enumerate(w):
+        bm = res["damping"][iw]
+        ev = np.linalg.eigvalsh(0.5 * (bm + bm.T))
+        neg = [j + 1 for j in range(6) if bm[j, j] < 0]
+        if neg or ev.min() < -1e-6 * np.abs(ev).max():
+            flagged.append(f"{om:.2f} (negative B_jj for j = {neg or '-'}, min eigenvalue "
+                           f"{ev.min():.3e} vs max {ev.max():.3e})")
+    log("damping passivity: frequencies where B(w) is not positive semi-definite: "
+        + ("; ".join(flagged) if flagged else "none"))
     e_fixed = energy_residuals(res)
     log(f"optical theorem, fixed body: max |residual| = {np.abs(e_fixed).max():.3f}, "
         f"median {np.median(np.abs(e_fixed)):.3f}")
