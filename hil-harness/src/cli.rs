@@ -18,6 +18,7 @@ use crate::fixture::{ToyController, ToyPlant};
 use crate::ipc::{End, IpcEnd, unique_link_name};
 use crate::link::inproc_pair;
 use crate::lockstep::{RunSummary, run_lockstep};
+use crate::realtime::run_realtime;
 use crate::record;
 use crate::replay::replay;
 
@@ -239,15 +240,33 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
              not wired in yet); `hil run --toy` runs the harness with its toy plant and PD law",
         ));
     }
-    if a.clock == ClockKind::Realtime {
-        return Err(CliError::not_yet(
-            "`--clock realtime` (the pacer and timing statistics exist in `hil_harness::clock`, \
-             the real-time loop does not yet)",
-        ));
-    }
     let loop_cfg = cfg.to_loop_config();
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let mut ctrl = ToyController::new();
+    if a.clock == ClockKind::Realtime {
+        if a.record.is_some() {
+            return Err(CliError::not_yet("`--record` with `--clock realtime`"));
+        }
+        if !(a.speedup.is_finite() && a.speedup > 0.0) {
+            return Err(CliError::usage(format!("--speedup {} must be > 0", a.speedup)));
+        }
+        let summary = match a.transport {
+            TransportKind::Inproc => {
+                let (mut p, mut c) = inproc_pair();
+                run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, a.speedup)
+                    .map_err(|e| CliError::failed(e.to_string()))?
+            }
+            TransportKind::Iceoryx2 => {
+                return Err(CliError::not_yet(
+                    "`--clock realtime --transport iceoryx2` (the controller in its own process)",
+                ));
+            }
+        };
+        println!("real time ×{}, {} µs simulated", a.speedup, loop_cfg.duration_us);
+        println!("{summary}");
+        println!("toy plant offset         {:.4} m", plant.offset_m());
+        return Ok(());
+    }
     let mut rec = match &a.record {
         Some(p) => Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?),
         None => None,

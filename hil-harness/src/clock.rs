@@ -103,6 +103,11 @@ impl Pacer {
         Ok(Self { start: Instant::now(), speedup, spin })
     }
 
+    /// The speed-up factor.
+    pub fn speedup(&self) -> f64 {
+        self.speedup
+    }
+
     /// The harness tick (µs) the wall clock has reached.
     pub fn now_us(&self) -> u64 {
         (self.start.elapsed().as_secs_f64() * 1e6 * self.speedup) as u64

@@ -9,6 +9,7 @@
 //! - [`record`]: the versioned log of every frame that crossed the link, and its reader.
 //! - [`sides`]: the seams the loop calls: [`sides::PlantSide`] and [`sides::ControllerSide`].
 //! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
+//! - [`realtime`]: the wall-clock paced loop, the controller in its own thread, timing measured.
 //! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
 //! - [`rng`]: the seeded generator behind every random draw of the harness.
@@ -26,6 +27,7 @@ pub mod impair;
 pub mod ipc;
 pub mod link;
 pub mod lockstep;
+pub mod realtime;
 pub mod record;
 pub mod replay;
 pub mod rng;

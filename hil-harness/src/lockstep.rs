@@ -105,6 +105,13 @@ pub enum RunError {
     },
     /// The log could not be written.
     Record(std::io::Error),
+    /// Nothing arrived from the peer for longer than the allowed time (real-time runs).
+    PeerLost {
+        /// Tick (µs).
+        tick_us: u64,
+        /// How long the peer had been silent.
+        silent: Duration,
+    },
 }
 
 impl fmt::Display for RunError {
@@ -121,6 +128,9 @@ impl fmt::Display for RunError {
                 "tick {tick_us} µs: {direction} link stalled: {sent} frames sent, {received} received"
             ),
             RunError::Record(e) => write!(f, "writing the log: {e}"),
+            RunError::PeerLost { tick_us, silent } => {
+                write!(f, "tick {tick_us} µs: peer lost: nothing received for {silent:?}")
+            }
         }
     }
 }

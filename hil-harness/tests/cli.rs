@@ -81,7 +81,7 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
 fn unimplemented_subcommands_say_so_and_exit_with_2() {
     for args in [
         &["run"][..],
-        &["run", "--toy", "--clock", "realtime"],
+        &["run", "--toy", "--clock", "realtime", "--transport", "iceoryx2"],
         &["campaign"],
         &["plant", "--link", "x"],
         &["controller", "--link", "x"],
@@ -166,4 +166,32 @@ fn bench_roundtrip_measures_both_transports() {
     assert!(out.contains("udp loopback   n = 200, p50 = "), "{out}");
     let o = hil(&["bench"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A short real-time run reports its timing (the numbers are not checked: they depend on the
+/// machine's load).
+#[test]
+fn realtime_run_reports_latency_jitter_and_deadline_misses() {
+    let o = hil(&[
+        "run",
+        "--toy",
+        "--clock",
+        "realtime",
+        "--speedup",
+        "20",
+        "--duration-us",
+        "5000000",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for key in [
+        "latency sample→applied   n = ",
+        "controller wake lateness n = 50,",
+        "controller deadline miss ",
+        "plant wake lateness      n = 100,",
+    ] {
+        assert!(out.contains(key), "{key:?} missing in\n{out}");
+    }
+    let o = hil(&["run", "--toy", "--clock", "realtime", "--speedup", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }

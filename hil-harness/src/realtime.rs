@@ -1,0 +1,339 @@
+//! The real-time loop: paced by the wall clock (optionally ×N), the controller in its own
+//! thread and loop, and the timing measured (MODEL.md §7).
+//!
+//! The plant loop runs on the calling thread, the controller loop ([`controller_loop`]) on its
+//! own; they meet only through a [`Transport`]. Each loop wakes at its next event: its own
+//! period, or the moment the [`Impairer`] in front of its sending side has a frame due, so that
+//! injected delays are not rounded up to a period. What is measured:
+//!
+//! - **end-to-end latency**: from the wall-clock instant the plant takes a sample to the instant
+//!   it takes in the first command that answers it (`ActuatorCommand::answers_seq`), the moment
+//!   the command is applied. It includes the link delays, the controller's wait for its next
+//!   period and the plant's wait for its next step;
+//! - **controller wake-up lateness**: how late each period started against the ideal grid (the
+//!   jitter of the controller period);
+//! - **controller deadline misses**: periods whose step finished after the next period began;
+//! - **plant wake-up lateness** and overruns likewise.
+//!
+//! Ticks passed to the sides are the nominal ticks of the grid (integer µs), never wall time.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
+
+use crate::clock::{Pacer, Percentiles, TimingStats};
+use crate::impair::Impairer;
+use crate::link::{Direction, Transport};
+use crate::lockstep::{LoopConfig, RunError, STREAM_COMMAND, STREAM_SENSOR};
+use crate::rng::SplitMix64;
+use crate::sides::{ControllerSide, PlantSide};
+
+/// What the controller loop measured.
+#[derive(Debug, Clone, Default)]
+pub struct ControllerTiming {
+    /// Periods run.
+    pub steps: u64,
+    /// Lateness of each period's start against the ideal grid.
+    pub wake_lateness: TimingStats,
+    /// Wall time from wake-up to the last frame handed to the link, per period.
+    pub compute: TimingStats,
+    /// Periods whose work finished after the next period began.
+    pub deadline_misses: u64,
+    /// Frames received that did not decode.
+    pub decode_errors: u64,
+}
+
+/// What a real-time run measured.
+#[derive(Debug, Clone)]
+pub struct RealtimeSummary {
+    /// Sample → command applied, per answered sample.
+    pub latency: Option<Percentiles>,
+    /// Samples taken.
+    pub samples: u64,
+    /// Samples answered by a command that reached the plant. The rest were superseded (the
+    /// controller's period came before the sample arrived, and a newer sample was there by the
+    /// next one) or their command was lost on the link.
+    pub answered: u64,
+    /// Controller period start lateness.
+    pub controller_wake: Option<Percentiles>,
+    /// Controller work per period.
+    pub controller_compute: Option<Percentiles>,
+    /// Controller periods that overran.
+    pub controller_deadline_misses: u64,
+    /// Controller periods run.
+    pub controller_steps: u64,
+    /// Plant step start lateness.
+    pub plant_wake: Option<Percentiles>,
+    /// Plant steps that started more than one step late.
+    pub plant_overruns: u64,
+    /// Frames that did not decode, at the controller and at the plant.
+    pub decode_errors: (u64, u64),
+}
+
+impl std::fmt::Display for RealtimeSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let show = |p: &Option<Percentiles>| p.map_or_else(|| "no data".into(), |p| p.to_string());
+        writeln!(f, "latency sample→applied   {}", show(&self.latency))?;
+        writeln!(f, "samples answered         {} of {}", self.answered, self.samples)?;
+        writeln!(f, "controller wake lateness {}", show(&self.controller_wake))?;
+        writeln!(f, "controller compute       {}", show(&self.controller_compute))?;
+        writeln!(
+            f,
+            "controller deadline miss {} of {} periods",
+            self.controller_deadline_misses, self.controller_steps
+        )?;
+        writeln!(f, "plant wake lateness      {}", show(&self.plant_wake))?;
+        writeln!(f, "plant overruns           {}", self.plant_overruns)?;
+        write!(
+            f,
+            "decode errors            controller {}, plant {}",
+            self.decode_errors.0, self.decode_errors.1
+        )
+    }
+}
+
+fn next_event(grid_next_us: u64, imp: &Impairer) -> u64 {
+    imp.next_due_us().map_or(grid_next_us, |d| d.min(grid_next_us))
+}
+
+fn send_due(imp: &mut Impairer, now_us: u64, tx: &mut dyn Transport) -> Result<(), RunError> {
+    while let Some(f) = imp.pop_due(now_us) {
+        tx.send(&f).map_err(|error| RunError::Link { tick_us: now_us, error })?;
+    }
+    Ok(())
+}
+
+/// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `stop` is set.
+/// If `peer_timeout` is given and no frame arrives for that long (wall time), it stops with
+/// [`RunError::PeerLost`].
+pub fn controller_loop(
+    controller: &mut dyn ControllerSide,
+    end: &mut dyn Transport,
+    cfg: &LoopConfig,
+    pacer: &Pacer,
+    stop: &AtomicBool,
+    peer_timeout: Option<Duration>,
+) -> Result<ControllerTiming, RunError> {
+    let mut last_rx = Instant::now();
+    let h_c = cfg.controller_period_us;
+    let mut command =
+        Impairer::new(cfg.command_link.clone(), SplitMix64::substream(cfg.seed, STREAM_COMMAND))
+            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })?;
+    let mut t = ControllerTiming {
+        wake_lateness: TimingStats::with_deadline(Duration::from_secs_f64(
+            h_c as f64 * 1e-6 / pacer.speedup(),
+        )),
+        ..Default::default()
+    };
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut out = Vec::new();
+    let mut next_tick = 0u64;
+    while next_tick < cfg.duration_us && !stop.load(Ordering::Relaxed) {
+        let ev = next_event(next_tick, &command);
+        let late = pacer.wait_until(ev);
+        send_due(&mut command, ev, end)?;
+        if ev < next_tick {
+            continue;
+        }
+        let tick = next_tick;
+        let woke = Instant::now();
+        t.wake_lateness.push(late);
+        while let Some(n) =
+            end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
+        {
+            last_rx = Instant::now();
+            match ToController::decode_frame(&mut buf[..n]) {
+                Ok(m) => controller.receive(tick, &m),
+                Err(_) => t.decode_errors += 1,
+            }
+        }
+        if let Some(limit) = peer_timeout
+            && last_rx.elapsed() > limit
+        {
+            return Err(RunError::PeerLost { tick_us: tick, silent: last_rx.elapsed() });
+        }
+        out.clear();
+        controller.step(tick, &mut out);
+        for m in &out {
+            let f = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
+                tick_us: tick,
+                direction: Direction::ToPlant,
+                error,
+            })?;
+            command.push(tick, f);
+        }
+        send_due(&mut command, tick, end)?;
+        t.compute.push(woke.elapsed());
+        if Instant::now() > pacer.instant_of(tick + h_c) {
+            t.deadline_misses += 1;
+        }
+        t.steps += 1;
+        next_tick += h_c;
+    }
+    Ok(t)
+}
+
+/// Runs `plant` on this thread and `controller` on its own thread, over the two ends of one
+/// link, in real time sped up by `speedup`.
+pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send>(
+    plant: &mut dyn PlantSide,
+    controller: &mut C,
+    plant_end: &mut dyn Transport,
+    controller_end: &mut T,
+    cfg: &LoopConfig,
+    speedup: f64,
+) -> Result<RealtimeSummary, RunError> {
+    let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
+    crate::clock::LockstepClock::new(
+        cfg.plant_step_us,
+        cfg.controller_period_us,
+        cfg.sample_period_us,
+    )
+    .map_err(RunError::Timing)?;
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let ctrl =
+            s.spawn(|| controller_loop(controller, controller_end, cfg, &pacer, &stop, None));
+        let plant_result = plant_loop(plant, plant_end, cfg, &pacer);
+        // The controller runs its periods to the end on its own; it is stopped early only if the
+        // plant side failed.
+        if plant_result.is_err() {
+            stop.store(true, Ordering::Relaxed);
+        }
+        let ctrl_result = ctrl.join().unwrap_or_else(|_| {
+            Err(RunError::Link {
+                tick_us: 0,
+                error: crate::link::LinkError::Transport("controller thread panicked".into()),
+            })
+        });
+        let mut summary = plant_result?;
+        let c = ctrl_result?;
+        summary.controller_wake = c.wake_lateness.percentiles();
+        summary.controller_compute = c.compute.percentiles();
+        summary.controller_deadline_misses = c.deadline_misses;
+        summary.controller_steps = c.steps;
+        summary.decode_errors.0 = c.decode_errors;
+        Ok(summary)
+    })
+}
+
+/// Runs `plant` on `end` in real time until `cfg.duration_us` (the plant half of
+/// [`run_realtime`], for a controller in another thread or process). The controller fields of
+/// the summary are left empty.
+pub fn plant_loop(
+    plant: &mut dyn PlantSide,
+    end: &mut dyn Transport,
+    cfg: &LoopConfig,
+    pacer: &Pacer,
+) -> Result<RealtimeSummary, RunError> {
+    let h_p = cfg.plant_step_us;
+    let mut sensor =
+        Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
+            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })?;
+    let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacer.speedup());
+    let mut wake = TimingStats::with_deadline(step_wall);
+    let mut latency = TimingStats::new();
+    let mut sampled_at: HashMap<u32, Instant> = HashMap::new();
+    let mut samples = 0u64;
+    let mut decode_errors = 0u64;
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut out = Vec::new();
+    let mut next_tick = 0u64;
+    while next_tick < cfg.duration_us {
+        let ev = next_event(next_tick, &sensor);
+        let late = pacer.wait_until(ev);
+        send_due(&mut sensor, ev, end)?;
+        if ev < next_tick {
+            continue;
+        }
+        let tick = next_tick;
+        wake.push(late);
+        while let Some(n) =
+            end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
+        {
+            match ToPlant::decode_frame(&mut buf[..n]) {
+                Ok(m) => {
+                    if let ToPlant::Command(c) = &m
+                        && let Some(t0) = sampled_at.remove(&c.answers_seq)
+                    {
+                        latency.push(t0.elapsed());
+                    }
+                    plant.receive(tick, &m);
+                }
+                Err(_) => decode_errors += 1,
+            }
+        }
+        if tick.is_multiple_of(cfg.sample_period_us) {
+            out.clear();
+            plant.sample(tick, &mut out);
+            let now = Instant::now();
+            for m in &out {
+                if let ToController::Sensor(s) = m {
+                    sampled_at.insert(s.seq, now);
+                    samples += 1;
+                }
+                let f = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
+                    tick_us: tick,
+                    direction: Direction::ToController,
+                    error,
+                })?;
+                sensor.push(tick, f);
+            }
+            send_due(&mut sensor, tick, end)?;
+        }
+        plant.step(tick, h_p);
+        next_tick += h_p;
+    }
+    Ok(RealtimeSummary {
+        latency: latency.percentiles(),
+        samples,
+        answered: latency.len() as u64,
+        controller_wake: None,
+        controller_compute: None,
+        controller_deadline_misses: 0,
+        controller_steps: 0,
+        plant_wake: wake.percentiles(),
+        plant_overruns: wake.deadline_misses(),
+        decode_errors: (0, decode_errors),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixture::{ToyController, ToyPlant};
+    use crate::impair::ImpairConfig;
+    use crate::link::inproc_pair;
+
+    /// Ten seconds of toy run at ×20 (0.5 s of wall time). Only counts and orderings are
+    /// checked; no wall-clock bound is asserted, and nothing that depends on the machine's load
+    /// (how many samples a late controller skipped, how many periods overran).
+    #[test]
+    fn realtime_loop_measures_latency_and_jitter() {
+        let cfg = LoopConfig {
+            duration_us: 10_000_000,
+            command_link: ImpairConfig { latency_us: 30_000, ..Default::default() },
+            ..Default::default()
+        };
+        let (mut p, mut c) = inproc_pair();
+        let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
+        let mut ctrl = ToyController::new();
+        let s = run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, 20.0).unwrap();
+        assert_eq!(s.samples, 100);
+        assert_eq!(s.controller_steps, 100);
+        assert!(s.answered >= 1 && s.answered <= s.samples, "{s:?}");
+        assert!(plant.commands >= 1);
+        let lat = s.latency.unwrap();
+        // The command path adds 30 ms of harness time (1.5 ms of wall time at ×20): no answer
+        // can be faster.
+        assert!(lat.p50 >= Duration::from_micros(1500), "{lat}");
+        assert!(lat.p50 <= lat.p99 && lat.p99 <= lat.max);
+        assert_eq!(s.controller_wake.unwrap().count, 100);
+        assert_eq!(s.plant_wake.unwrap().count, 200);
+        assert_eq!(s.decode_errors, (0, 0));
+    }
+}
