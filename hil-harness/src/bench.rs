@@ -120,30 +120,59 @@ impl Drop for ChildGuard {
     }
 }
 
+/// A child process with its stdin and its stdout lines.
+pub struct Spawned {
+    /// The process (killed on drop if still running).
+    pub child: ChildGuard,
+    /// Its stdin.
+    pub stdin: Option<std::process::ChildStdin>,
+    /// Its stdout, line by line, as a reader thread receives them.
+    pub lines: mpsc::Receiver<String>,
+}
+
+impl Spawned {
+    /// The next stdout line, waiting at most `timeout`.
+    pub fn next_line(&self, timeout: Duration) -> Result<String, BenchError> {
+        self.lines
+            .recv_timeout(timeout)
+            .map(|l| l.trim_end().to_string())
+            .map_err(|_| format!("child printed no line within {timeout:?}"))
+    }
+}
+
+/// Spawns `exe` with `args`, stdin piped, stdout read line by line on a thread.
+pub fn spawn_child(exe: &Path, args: &[&str]) -> Result<Spawned, BenchError> {
+    let mut child = Command::new(exe)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .map_err(|e| format!("spawning {}: {e}", exe.display()))?;
+    let stdout = child.stdout.take().ok_or("child has no stdout")?;
+    let stdin = child.stdin.take();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    Ok(Spawned { child: ChildGuard(child), stdin, lines: rx })
+}
+
 /// Spawns `exe` with `args` and waits (at most `timeout`) for its first stdout line.
 pub fn spawn_peer(
     exe: &Path,
     args: &[&str],
     timeout: Duration,
 ) -> Result<(ChildGuard, String), BenchError> {
-    let mut child = Command::new(exe)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .map_err(|e| format!("spawning {}: {e}", exe.display()))?;
-    let stdout = child.stdout.take().ok_or("child has no stdout")?;
-    let guard = ChildGuard(child);
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        let _ = BufReader::new(stdout).read_line(&mut line);
-        let _ = tx.send(line);
-    });
+    let s = spawn_child(exe, args)?;
     let line =
-        rx.recv_timeout(timeout).map_err(|_| format!("peer printed nothing within {timeout:?}"))?;
-    Ok((guard, line.trim().to_string()))
+        s.next_line(timeout).map_err(|_| format!("peer printed nothing within {timeout:?}"))?;
+    Ok((s.child, line))
 }
 
 /// A representative frame of `len` bytes (non-zero bytes, then the delimiter).

@@ -10,15 +10,21 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use std::io::Write;
+use std::sync::atomic::AtomicBool;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
 use crate::bench::{
-    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, udp_roundtrip,
+    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, spawn_child,
+    udp_roundtrip,
 };
+use crate::clock::Pacer;
 use crate::config::RunConfig;
 use crate::fixture::{ToyController, ToyPlant};
 use crate::ipc::{End, IpcEnd, unique_link_name};
 use crate::link::inproc_pair;
 use crate::lockstep::{RunSummary, run_lockstep};
-use crate::realtime::run_realtime;
+use crate::realtime::{controller_loop, plant_loop, run_realtime};
 use crate::record;
 use crate::replay::replay;
 
@@ -128,6 +134,21 @@ pub struct SideArgs {
     /// The run's TOML configuration.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Override the configuration's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the configuration's duration (µs of simulated time).
+    #[arg(long, value_name = "US")]
+    pub duration_us: Option<u64>,
+    /// Real-time speed-up factor.
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// Give up when the peer has sent nothing for this long (ms of wall time).
+    #[arg(long, default_value_t = 2_000)]
+    pub peer_timeout_ms: u64,
+    /// Run the toy side (the harness self-test fixture) instead of the DP model.
+    #[arg(long)]
+    pub toy: bool,
 }
 
 /// Arguments of `hil bench`.
@@ -223,17 +244,137 @@ fn print_summary(s: &RunSummary) {
     println!("digest            {:#018x}", s.digest);
 }
 
-fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
-    let mut cfg = match &a.config {
+fn load_config(
+    path: &Option<PathBuf>,
+    seed: Option<u64>,
+    duration_us: Option<u64>,
+) -> Result<RunConfig, CliError> {
+    let mut cfg = match path {
         Some(p) => RunConfig::load(p).map_err(|e| CliError::usage(e.to_string()))?,
         None => RunConfig::default(),
     };
-    if let Some(s) = a.seed {
+    if let Some(s) = seed {
         cfg.seed = s;
     }
-    if let Some(d) = a.duration_us {
+    if let Some(d) = duration_us {
         cfg.duration_us = d;
     }
+    Ok(cfg)
+}
+
+fn check_speedup(speedup: f64) -> Result<(), CliError> {
+    if speedup.is_finite() && speedup > 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::usage(format!("--speedup {speedup} must be a finite number > 0")))
+    }
+}
+
+const SPIN: Duration = Duration::from_micros(200);
+
+/// The real-time run with the toy controller in a child process (`hil controller --toy`) over
+/// iceoryx2.
+fn realtime_two_processes(
+    a: &RunArgs,
+    cfg: &crate::lockstep::LoopConfig,
+    plant: &mut ToyPlant,
+) -> Result<(), CliError> {
+    let failed = |e: String| CliError::failed(e);
+    let link = unique_link_name("rt");
+    let t = Duration::from_secs(10);
+    let mut end =
+        IpcEnd::open(&link, End::Plant, "hil-plant", t).map_err(|e| failed(e.to_string()))?;
+    let exe = std::env::current_exe().map_err(|e| failed(format!("own path: {e}")))?;
+    let seed = cfg.seed.to_string();
+    let dur = cfg.duration_us.to_string();
+    let speedup = a.speedup.to_string();
+    let mut args = vec!["controller", "--toy", "--link", &link, "--seed", &seed];
+    args.extend(["--duration-us", &dur, "--speedup", &speedup]);
+    let cfg_path;
+    if let Some(p) = &a.config {
+        cfg_path = p.to_string_lossy().into_owned();
+        args.extend(["--config", &cfg_path]);
+    }
+    let mut child = spawn_child(&exe, &args).map_err(failed)?;
+    let ready = child.next_line(t).map_err(failed)?;
+    if ready != "ready" {
+        return Err(failed(format!("controller process said {ready:?}")));
+    }
+    let t0 = Instant::now();
+    while !end.peer_connected() {
+        if t0.elapsed() > t {
+            return Err(failed("controller process never connected".into()));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    // Both pacers start on one wall-clock instant a little ahead, told over stdin.
+    let start_ns =
+        SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos()) + 50_000_000;
+    let mut stdin = child.stdin.take().ok_or_else(|| failed("controller has no stdin".into()))?;
+    writeln!(stdin, "start {start_ns}").map_err(|e| failed(format!("controller stdin: {e}")))?;
+    let pacer =
+        Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
+    let summary = plant_loop(plant, &mut end, cfg, &pacer).map_err(|e| failed(e.to_string()))?;
+    let wall = Duration::from_secs_f64(cfg.duration_us as f64 * 1e-6 / a.speedup);
+    let mut controller_lines = Vec::new();
+    while let Ok(l) = child.next_line(wall + t) {
+        let last = l.starts_with("controller decode errors");
+        controller_lines.push(l);
+        if last {
+            break;
+        }
+    }
+    let status = child.child.0.wait().map_err(|e| failed(format!("controller process: {e}")))?;
+    if !status.success() {
+        return Err(failed(format!("controller process failed ({status})")));
+    }
+    println!("real time ×{}, {} µs simulated, controller in process", a.speedup, cfg.duration_us);
+    println!("{summary}");
+    for l in controller_lines {
+        println!("{l}");
+    }
+    println!("toy plant offset         {:.4} m", plant.offset_m());
+    Ok(())
+}
+
+fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
+    let cfg = load_config(&a.config, a.seed, a.duration_us)?.to_loop_config();
+    check_speedup(a.speedup)?;
+    if !a.toy {
+        return Err(CliError::not_yet(
+            "`hil controller` with the DP controller (needs the `controller` crate); `--toy` \
+             runs the harness's toy controller",
+        ));
+    }
+    let failed = |e: String| CliError::failed(e);
+    let mut end = IpcEnd::open(&a.link, End::Controller, "hil-controller", Duration::from_secs(10))
+        .map_err(|e| failed(e.to_string()))?;
+    println!("ready");
+    std::io::stdout().flush().map_err(|e| failed(e.to_string()))?;
+    let mut line = String::new();
+    std::io::stdin().read_line(&mut line).map_err(|e| failed(format!("stdin: {e}")))?;
+    let start_ns: u128 =
+        line.trim().strip_prefix("start ").and_then(|n| n.parse().ok()).ok_or_else(|| {
+            CliError::usage(format!("expected `start <unix ns>` on stdin, got {line:?}"))
+        })?;
+    let pacer =
+        Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
+    let stop = AtomicBool::new(false);
+    let timing = controller_loop(
+        &mut ToyController::new(),
+        &mut end,
+        &cfg,
+        &pacer,
+        &stop,
+        Some(Duration::from_millis(a.peer_timeout_ms)),
+    )
+    .map_err(|e| failed(e.to_string()))?;
+    println!("{timing}");
+    Ok(())
+}
+
+fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
+    let cfg = load_config(&a.config, a.seed, a.duration_us)?;
     if !a.toy {
         return Err(CliError::not_yet(
             "`hil run` with the DP plant and controller (the `plant` and `controller` crates are \
@@ -247,20 +388,14 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
         if a.record.is_some() {
             return Err(CliError::not_yet("`--record` with `--clock realtime`"));
         }
-        if !(a.speedup.is_finite() && a.speedup > 0.0) {
-            return Err(CliError::usage(format!("--speedup {} must be > 0", a.speedup)));
-        }
+        check_speedup(a.speedup)?;
         let summary = match a.transport {
             TransportKind::Inproc => {
                 let (mut p, mut c) = inproc_pair();
                 run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, a.speedup)
                     .map_err(|e| CliError::failed(e.to_string()))?
             }
-            TransportKind::Iceoryx2 => {
-                return Err(CliError::not_yet(
-                    "`--clock realtime --transport iceoryx2` (the controller in its own process)",
-                ));
-            }
+            TransportKind::Iceoryx2 => return realtime_two_processes(a, &loop_cfg, &mut plant),
         };
         println!("real time ×{}, {} µs simulated", a.speedup, loop_cfg.duration_us);
         println!("{summary}");
@@ -367,10 +502,7 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
             "`hil plant` (needs the `plant` crate; the iceoryx2 link it will use is \
              `hil_harness::ipc`)",
         )),
-        Cmd::Controller(_) => Err(CliError::not_yet(
-            "`hil controller` (needs the `controller` crate; the iceoryx2 link it will use is \
-             `hil_harness::ipc`)",
-        )),
+        Cmd::Controller(a) => cmd_controller(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Hydro(_) => Err(CliError::not_yet("`hil hydro` (needs the `plant` crate)")),
         Cmd::Peer(a) => cmd_peer(a),

@@ -7,7 +7,7 @@
 //! - [`TimingStats`]: p50 / p99 / max of a series of durations, and deadline misses.
 
 use std::fmt;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// Why a timing configuration is unusable.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -101,6 +101,26 @@ impl Pacer {
             return Err(TimingError(format!("speed-up {speedup} must be a finite number > 0")));
         }
         Ok(Self { start: Instant::now(), speedup, spin })
+    }
+
+    /// A pacer whose tick 0 is the wall-clock moment `unix_ns` (ns since the Unix epoch), so
+    /// that pacers in two processes share one grid (to within how far the system clock and the
+    /// monotonic clock are read apart, about a microsecond).
+    pub fn starting_at_unix_ns(
+        unix_ns: u128,
+        speedup: f64,
+        spin: Duration,
+    ) -> Result<Self, TimingError> {
+        let mut p = Self::new(speedup, spin)?;
+        let now_ns = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let now = Instant::now();
+        p.start = if unix_ns >= now_ns {
+            now + Duration::from_nanos(u64::try_from(unix_ns - now_ns).unwrap_or(u64::MAX))
+        } else {
+            now.checked_sub(Duration::from_nanos(u64::try_from(now_ns - unix_ns).unwrap_or(0)))
+                .ok_or_else(|| TimingError("start time too far in the past".into()))?
+        };
+        Ok(p)
     }
 
     /// The speed-up factor.

@@ -72,25 +72,39 @@ pub struct RealtimeSummary {
     pub decode_errors: (u64, u64),
 }
 
-impl std::fmt::Display for RealtimeSummary {
+fn show(p: &Option<Percentiles>) -> String {
+    p.map_or_else(|| "no data".into(), |p| p.to_string())
+}
+
+impl std::fmt::Display for ControllerTiming {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let show = |p: &Option<Percentiles>| p.map_or_else(|| "no data".into(), |p| p.to_string());
+        writeln!(f, "controller wake lateness {}", show(&self.wake_lateness.percentiles()))?;
+        writeln!(f, "controller compute       {}", show(&self.compute.percentiles()))?;
+        writeln!(f, "controller deadline miss {} of {} periods", self.deadline_misses, self.steps)?;
+        write!(f, "controller decode errors {}", self.decode_errors)
+    }
+}
+
+impl std::fmt::Display for RealtimeSummary {
+    /// The plant's lines, and the controller's if it ran in this process.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "latency sample→applied   {}", show(&self.latency))?;
         writeln!(f, "samples answered         {} of {}", self.answered, self.samples)?;
-        writeln!(f, "controller wake lateness {}", show(&self.controller_wake))?;
-        writeln!(f, "controller compute       {}", show(&self.controller_compute))?;
-        writeln!(
-            f,
-            "controller deadline miss {} of {} periods",
-            self.controller_deadline_misses, self.controller_steps
-        )?;
         writeln!(f, "plant wake lateness      {}", show(&self.plant_wake))?;
         writeln!(f, "plant overruns           {}", self.plant_overruns)?;
-        write!(
-            f,
-            "decode errors            controller {}, plant {}",
-            self.decode_errors.0, self.decode_errors.1
-        )
+        write!(f, "plant decode errors      {}", self.decode_errors.1)?;
+        if self.controller_steps > 0 {
+            writeln!(f)?;
+            writeln!(f, "controller wake lateness {}", show(&self.controller_wake))?;
+            writeln!(f, "controller compute       {}", show(&self.controller_compute))?;
+            writeln!(
+                f,
+                "controller deadline miss {} of {} periods",
+                self.controller_deadline_misses, self.controller_steps
+            )?;
+            write!(f, "controller decode errors {}", self.decode_errors.0)?;
+        }
+        Ok(())
     }
 }
 

@@ -81,7 +81,6 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
 fn unimplemented_subcommands_say_so_and_exit_with_2() {
     for args in [
         &["run"][..],
-        &["run", "--toy", "--clock", "realtime", "--transport", "iceoryx2"],
         &["campaign"],
         &["plant", "--link", "x"],
         &["controller", "--link", "x"],
@@ -194,4 +193,59 @@ fn realtime_run_reports_latency_jitter_and_deadline_misses() {
     }
     let o = hil(&["run", "--toy", "--clock", "realtime", "--speedup", "0"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// `--transport iceoryx2` in real time runs the controller as its own process (`hil controller`)
+/// and reports both sides' timing.
+#[test]
+fn realtime_run_with_the_controller_in_its_own_process() {
+    let o = hil(&[
+        "run",
+        "--toy",
+        "--clock",
+        "realtime",
+        "--transport",
+        "iceoryx2",
+        "--speedup",
+        "20",
+        "--duration-us",
+        "5000000",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for key in [
+        "controller in process",
+        "latency sample→applied   n = ",
+        "plant wake lateness      n = 100,",
+        "controller wake lateness n = 50,",
+        "controller deadline miss ",
+        "controller decode errors 0",
+    ] {
+        assert!(out.contains(key), "{key:?} missing in\n{out}");
+    }
+}
+
+/// A `hil controller` whose plant never starts it says what it expected, with exit code 2.
+#[test]
+fn controller_process_rejects_a_bad_start_line() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(["controller", "--toy", "--link", &format!("badstart-{}", std::process::id())])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(b"go\n").unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > WATCHDOG {
+            child.kill().unwrap();
+            panic!("watchdog");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("expected `start <unix ns>`"), "{}", stderr(&o));
 }
