@@ -193,11 +193,22 @@ fn pass_due(
     mut deliver: impl FnMut(&[u8]) -> Result<(), RunError>,
 ) -> Result<(), RunError> {
     let mut sent = 0usize;
+    let mut received = 0usize;
+    // Take in what has arrived after every send, so that a burst of due frames larger than a
+    // transport's buffer (iceoryx2's subscriber queue) cannot overflow it.
     while let Some(frame) = imp.pop_due(now_us) {
         tx.send(&frame).map_err(|error| RunError::Link { tick_us: now_us, error })?;
         sent += 1;
+        while received < sent {
+            match rx.try_recv(buf).map_err(|error| RunError::Link { tick_us: now_us, error })? {
+                Some(n) => {
+                    received += 1;
+                    deliver(&buf[..n])?;
+                }
+                None => break,
+            }
+        }
     }
-    let mut received = 0usize;
     let mut started: Option<Instant> = None;
     while received < sent {
         match rx.try_recv(buf).map_err(|error| RunError::Link { tick_us: now_us, error })? {
