@@ -35,6 +35,18 @@ pub enum HydroCmd {
         /// A further loading condition: NAME=FILE.frc[,DRIFT.8] (repeatable).
         #[arg(long = "loading", value_name = "NAME=FILE.frc[,DRIFT]")]
         loadings: Vec<String>,
+        /// Water depth of the run (m); infinite when not given.
+        #[arg(long)]
+        depth: Option<f64>,
+        /// Distance of WAMIT's origin forward of the stern (m), to place "LCG from stern" data.
+        #[arg(long, allow_hyphen_values = true)]
+        ref_from_stern: Option<f64>,
+        /// Height of WAMIT's origin above the still-water level (m).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        ref_above_swl: f64,
+        /// Free-text description of WAMIT's origin, kept in the database.
+        #[arg(long, default_value = "WAMIT body origin")]
+        ref_description: String,
     },
     /// Motion RAO amplitudes (and phases) about the database's reference point.
     Rao {
@@ -68,7 +80,23 @@ pub enum HydroCmd {
 /// Runs a `hil hydro` subcommand; the error text names the file and line where one is at fault.
 pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
     match &a.command {
-        HydroCmd::ImportWamit { prefix, out, g, ulen, name, loadings } => {
+        HydroCmd::ImportWamit {
+            prefix,
+            out,
+            g,
+            ulen,
+            name,
+            loadings,
+            depth,
+            ref_from_stern,
+            ref_above_swl,
+            ref_description,
+        } => {
+            if let Some(d) = depth
+                && !(d.is_finite() && *d > 0.0)
+            {
+                return Err(plant::PlantError::invalid(format!("--depth {d}: must be > 0 m")));
+            }
             let extra_loadings = loadings
                 .iter()
                 .map(|s| plant::cli::parse_loading_spec(s))
@@ -80,6 +108,12 @@ pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
                 ulen_m: *ulen,
                 main_loading: name.clone(),
                 extra_loadings,
+                reference: plant::hydrodb::ReferencePoint {
+                    description: ref_description.clone(),
+                    x_from_stern_m: *ref_from_stern,
+                    z_above_swl_m: *ref_above_swl,
+                },
+                water_depth_m: *depth,
             })
         }
         HydroCmd::Rao { db, heading, loading, csv: _ } => {

@@ -14,6 +14,8 @@
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
 //! - [`rng`]: the seeded generator behind every random draw of the harness.
 //! - [`fixture`]: a toy plant and controller that exercise the harness before the real ones exist.
+//! - [`dp`]: the DP plant and controller behind the seams, configured from a scenario.
+//! - [`run`]: one DP run and its outputs; [`campaign`]: the paper's sweeps in parallel.
 //! - [`scenario`]: the paper's presets, the scenario TOML schema and the flag overrides.
 //! - [`faults`]: the `--fault` specifications.
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
@@ -26,9 +28,11 @@
 //! Time is an integer tick in microseconds (`_us`) everywhere.
 
 pub mod bench;
+pub mod campaign;
 pub mod cli;
 pub mod clock;
 pub mod config;
+pub mod dp;
 pub mod faults;
 pub mod fixture;
 pub mod hydro_cmd;
@@ -44,5 +48,6 @@ pub mod realtime;
 pub mod record;
 pub mod replay;
 pub mod rng;
+pub mod run;
 pub mod scenario;
 pub mod sides;

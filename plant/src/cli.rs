@@ -43,6 +43,10 @@ pub struct ImportWamitArgs {
     pub main_loading: String,
     /// `--loading` arguments, already parsed with [`parse_loading_spec`].
     pub extra_loadings: Vec<ExtraLoading>,
+    /// Where WAMIT's origin is on the vessel.
+    pub reference: crate::hydrodb::ReferencePoint,
+    /// Water depth (m), `None` for infinite.
+    pub water_depth_m: Option<f64>,
 }
 
 /// `hil hydro import-wamit`: import and write the database; returns a one-paragraph summary.
@@ -51,7 +55,8 @@ pub fn import_wamit(args: &ImportWamitArgs) -> Result<String> {
         constants: WamitConstants { rho_kg_m3: 1025.0, g_mps2: args.g_mps2, ulen_m: args.ulen_m },
         main_loading_name: args.main_loading.clone(),
         extra_loadings: args.extra_loadings.clone(),
-        ..Default::default()
+        reference: args.reference.clone(),
+        water_depth_m: args.water_depth_m,
     };
     let db = wamit::import(&args.prefix, &opt)?;
     db.save(&args.out)?;
@@ -150,6 +155,8 @@ mod tests {
             ulen_m: 1.0,
             main_loading: "wamit".into(),
             extra_loadings: vec![parse_loading_spec(&spec).unwrap()],
+            reference: ImportOptions::default().reference,
+            water_depth_m: None,
         };
         let summary = import_wamit(&args).unwrap();
         assert!(summary.contains("wamit, second"), "{summary}");

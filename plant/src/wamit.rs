@@ -600,6 +600,9 @@ pub struct ImportOptions {
     pub extra_loadings: Vec<ExtraLoading>,
     /// Description of the reference point (WAMIT's origin).
     pub reference: ReferencePoint,
+    /// Water depth of the run (m); `None` for infinite depth. WAMIT's output files do not
+    /// state it, so the user gives it (it fixes the wave numbers of the time-domain waves).
+    pub water_depth_m: Option<f64>,
 }
 
 impl Default for ImportOptions {
@@ -613,6 +616,7 @@ impl Default for ImportOptions {
                 x_from_stern_m: None,
                 z_above_swl_m: 0.0,
             },
+            water_depth_m: None,
         }
     }
 }
@@ -735,7 +739,7 @@ pub fn import(prefix: &Path, opt: &ImportOptions) -> Result<HydroDatabase> {
         ),
         rho_kg_m3: k.rho_kg_m3,
         g_mps2: k.g_mps2,
-        water_depth_m: None,
+        water_depth_m: opt.water_depth_m,
         displaced_volume_m3: loadings[0].mass_kg / k.rho_kg_m3,
         reference: opt.reference.clone(),
         omega_rad_s: omega,

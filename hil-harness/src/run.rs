@@ -1,0 +1,390 @@
+//! `hil run` for the DP plant and controller: set the scenario up, run the loop, write the
+//! results (`summary.json`, `timeseries.csv`, PNG plots) and return the summary.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::dp::{DpController, DpPlant, SetupError, restart_times};
+use crate::lockstep::{LoopConfig, RunSummary, run_lockstep};
+use crate::metrics::{StatsSummary, TopsideLimits};
+use crate::output::{atomic_write, timeseries_csv};
+use crate::plots::{Panel, Series, line_panels};
+use crate::scenario::{Actuation, Scenario};
+use crate::sides::ControllerSide;
+
+/// The database the presets use, relative to the repository root.
+pub const DEFAULT_DB: &str = "data/tu-barge/tu_barge.db.json";
+
+/// Finds the default database: relative to the working directory, else to the source tree the
+/// binary was built from.
+pub fn default_db() -> PathBuf {
+    let here = PathBuf::from(DEFAULT_DB);
+    if here.is_file() {
+        return here;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_DB)
+}
+
+/// Which controller runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerKind {
+    /// `controller::Controller<f64>` in this process.
+    Native,
+    /// The firmware in QEMU (processor in the loop), from this ELF file.
+    Qemu(PathBuf),
+}
+
+/// Everything one run needs.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The hydrodynamic database file.
+    pub db: PathBuf,
+    /// Where to write the results (`None`: nothing written).
+    pub out: Option<PathBuf>,
+    /// Log every frame to this file.
+    pub record: Option<PathBuf>,
+    /// Interval of the rows of `timeseries.csv` and of the plotted points (s).
+    pub output_every_s: f64,
+    /// Which controller.
+    pub controller: ControllerKind,
+    /// Whether to draw the PNG plots.
+    pub plots: bool,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFailure {
+    /// The scenario or data could not be set up (bad input: exit code 2).
+    #[error("{0}")]
+    Setup(String),
+    /// The run itself failed (exit code 1).
+    #[error("{0}")]
+    Run(String),
+}
+
+impl From<SetupError> for RunFailure {
+    fn from(e: SetupError) -> Self {
+        RunFailure::Setup(e.0)
+    }
+}
+
+/// An alarm raised during the run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct AlarmEntry {
+    /// Its name in `protocol::alarm`.
+    pub alarm: &'static str,
+    /// When it first showed (s).
+    pub first_t_s: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummaryFile {
+    /// Control law.
+    pub controller: &'static str,
+    /// Preset.
+    pub preset: &'static str,
+    /// Actuation mode.
+    pub actuation: &'static str,
+    /// Wave, wind and current heading β (deg).
+    pub heading_deg: f64,
+    /// Significant wave height (m).
+    pub hs_m: f64,
+    /// Peak period (s).
+    pub tp_s: f64,
+    /// Wind speed (m/s).
+    pub wind_ms: f64,
+    /// Current speed (m/s).
+    pub current_ms: f64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Initialisation time excluded from the statistics (s).
+    pub init_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Statistics after the initialisation.
+    #[serde(flatten)]
+    pub stats: StatsSummary,
+    /// Alarms raised, with the time each first showed.
+    pub alarms: Vec<AlarmEntry>,
+    /// Controller steps.
+    pub steps: u64,
+    /// Wall-clock time of the loop (s).
+    pub wall_time_s: f64,
+    /// Simulated time over wall-clock time.
+    pub realtime_factor: f64,
+    /// Faults injected, as given.
+    pub faults: Vec<String>,
+    /// Where the controller ran: `native` or `qemu`.
+    pub controller_host: &'static str,
+    /// FNV-1a digest of every frame at the controller's boundary: equal digests, equal runs.
+    pub digest: String,
+    /// Frames the links dropped (sensor path, command path).
+    pub frames_dropped: [u64; 2],
+    /// Problems met during the run (refused handshake, rejected commands); empty when clean.
+    pub problems: Vec<String>,
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    /// The summary (also in `summary.json`).
+    pub summary: RunSummaryFile,
+    /// The loop's own summary.
+    pub loop_summary: RunSummary,
+    /// Decimated history for campaign figures: [t (s), offset (m), heading error (deg),
+    /// along-path error (m), north (m), east (m)].
+    pub series: Vec<[f64; 6]>,
+}
+
+/// Names of the alarm bits of `protocol::alarm`.
+pub fn alarm_name(bit: u32) -> &'static str {
+    use protocol::alarm::*;
+    match bit {
+        SENSOR_INVALID => "SENSOR_INVALID",
+        SENSOR_TIMEOUT => "SENSOR_TIMEOUT",
+        SENSOR_SEQ_GAP => "SENSOR_SEQ_GAP",
+        THRUSTER_TRIPPED => "THRUSTER_TRIPPED",
+        THRUSTER_MISMATCH => "THRUSTER_MISMATCH",
+        FEEDBACK_TIMEOUT => "FEEDBACK_TIMEOUT",
+        POSITION_JUMP => "POSITION_JUMP",
+        HEADING_FROZEN => "HEADING_FROZEN",
+        CAPACITY => "CAPACITY",
+        OPERATOR_INVALID => "OPERATOR_INVALID",
+        LINK_LOST => "LINK_LOST",
+        INTERNAL_FAULT => "INTERNAL_FAULT",
+        _ => "UNKNOWN",
+    }
+}
+
+/// The loop configuration of a scenario.
+pub fn loop_config(s: &Scenario) -> LoopConfig {
+    LoopConfig {
+        plant_step_us: s.plant_step_us(),
+        controller_period_us: s.controller_period_us(),
+        sample_period_us: s.controller_period_us(),
+        duration_us: (s.duration_s * 1e6).round() as u64,
+        seed: s.seed,
+        sensor_link: s.link.sensor_impairment(),
+        command_link: s.link.command_impairment(),
+        ..LoopConfig::default()
+    }
+}
+
+/// Runs one scenario in lockstep over the in-process channel.
+pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
+    let s = &opts.scenario;
+    let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
+    let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
+    let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
+    let mut native = None;
+    let mut qemu = None;
+    match &opts.controller {
+        ControllerKind::Native => native = Some(DpController::new(ccfg.clone(), restart_times(s))?),
+        ControllerKind::Qemu(elf) => {
+            let q = crate::qemu::QemuController::start(elf, None)
+                .map_err(|e| RunFailure::Setup(e.to_string()))?;
+            let want = ccfg.digest();
+            if q.config_digest != want {
+                return Err(RunFailure::Setup(format!(
+                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
+                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
+                     vessel` and rebuild it, or pick the scenario it was built for",
+                    q.config_digest
+                )));
+            }
+            qemu = Some(q);
+        }
+    }
+    let ctrl: &mut dyn ControllerSide = if let Some(n) = native.as_mut() {
+        n
+    } else if let Some(q) = qemu.as_mut() {
+        q
+    } else {
+        return Err(RunFailure::Setup("no controller".into()));
+    };
+    let cfg = loop_config(s);
+    let (mut pe, mut ce) = crate::link::inproc_pair();
+    let mut rec = match &opts.record {
+        Some(p) => {
+            Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?)
+        }
+        None => None,
+    };
+    let t0 = Instant::now();
+    let loop_summary = run_lockstep(&mut plant, ctrl, &mut pe, &mut ce, &cfg, rec.as_mut())
+        .map_err(|e| RunFailure::Run(e.to_string()))?;
+    let wall_time_s = t0.elapsed().as_secs_f64();
+    if let (Some(r), Some(p)) = (rec, &opts.record) {
+        r.finish().map_err(|e| RunFailure::Run(format!("{}: {e}", p.display())))?;
+    }
+    if let Some(e) = qemu.as_ref().and_then(|q| q.error.as_ref()) {
+        return Err(RunFailure::Run(e.to_string()));
+    }
+    let stats = plant.stats.summary(&TopsideLimits::default());
+    let alarms = plant
+        .stats
+        .alarms()
+        .iter()
+        .map(|&(bit, t)| AlarmEntry { alarm: alarm_name(bit), first_t_s: t })
+        .collect();
+    let summary = RunSummaryFile {
+        controller: s.controller.name(),
+        preset: s.preset.name(),
+        actuation: match s.actuation {
+            Actuation::Paper => "paper",
+            Actuation::Thrusters => "thrusters",
+        },
+        heading_deg: s.environment.heading_deg,
+        hs_m: s.environment.hs_m,
+        tp_s: s.environment.tp_s,
+        wind_ms: s.environment.wind_ms,
+        current_ms: s.environment.current_ms,
+        duration_s: s.duration_s,
+        init_s: s.init_s,
+        seed: s.seed,
+        stats,
+        alarms,
+        steps: loop_summary.controller_steps,
+        wall_time_s,
+        realtime_factor: s.duration_s / wall_time_s.max(1e-9),
+        faults: s.faults.iter().map(|f| f.text.clone()).collect(),
+        controller_host: match opts.controller {
+            ControllerKind::Native => "native",
+            ControllerKind::Qemu(_) => "qemu",
+        },
+        digest: format!("{:016x}", loop_summary.digest),
+        frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
+        problems: plant.problems.clone(),
+    };
+    if let Some(dir) = &opts.out {
+        write_outputs(dir, &summary, &plant, opts.plots)?;
+    }
+    let series = plant
+        .samples
+        .iter()
+        .map(|x| {
+            [
+                x.t_s,
+                x.offset_m(),
+                x.heading_error_rad().to_degrees(),
+                x.along_path_error_m(),
+                x.eta[0],
+                x.eta[1],
+            ]
+        })
+        .collect();
+    Ok(RunOutcome { summary, loop_summary, series })
+}
+
+/// Writes `summary.json`, `timeseries.csv` and the plots into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    summary: &RunSummaryFile,
+    plant: &DpPlant,
+    plots: bool,
+) -> Result<(), RunFailure> {
+    let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
+    let json = serde_json::to_string_pretty(summary).map_err(|e| fail(&e))?;
+    atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())
+        .map_err(|e| fail(&e))?;
+    if plots {
+        draw_run_plots(dir, plant).map_err(|e| fail(&e))?;
+    }
+    // The summary last: its presence means the run's outputs are complete.
+    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
+        .map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+fn draw_run_plots(dir: &Path, plant: &DpPlant) -> Result<(), crate::plots::PlotError> {
+    let s = &plant.samples;
+    let pts = |f: &dyn Fn(&crate::metrics::Sample) -> f64| -> Vec<(f64, f64)> {
+        s.iter().map(|x| (x.t_s, f(x))).collect()
+    };
+    line_panels(
+        &dir.join("offset.png"),
+        &[
+            Panel {
+                title: "Offset radius from the reference",
+                x_label: "t (s)",
+                y_label: "offset (m)",
+                series: vec![Series { name: "offset", points: pts(&|x| x.offset_m()) }],
+            },
+            Panel {
+                title: "Heading error",
+                x_label: "t (s)",
+                y_label: "heading error (deg)",
+                series: vec![Series {
+                    name: "heading error",
+                    points: pts(&|x| x.heading_error_rad().to_degrees()),
+                }],
+            },
+        ],
+        1000,
+        350,
+    )?;
+    let n_thr = s.iter().map(|x| x.thrusters.len()).max().unwrap_or(0);
+    let names: Vec<String> = (1..=n_thr).map(|k| format!("thruster {k}")).collect();
+    let mut thrust_panels = vec![Panel {
+        title: "Demanded generalised force",
+        x_label: "t (s)",
+        y_label: "X, Y (MN); N (100 MN·m)",
+        series: vec![
+            Series { name: "X", points: pts(&|x| x.tau[0] * 1e-6) },
+            Series { name: "Y", points: pts(&|x| x.tau[1] * 1e-6) },
+            Series { name: "N", points: pts(&|x| x.tau[2] * 1e-8) },
+        ],
+    }];
+    if n_thr > 0 {
+        thrust_panels.push(Panel {
+            title: "Delivered thrust per thruster",
+            x_label: "t (s)",
+            y_label: "thrust (kN)",
+            series: names
+                .iter()
+                .enumerate()
+                .map(|(k, name)| Series {
+                    name,
+                    points: pts(&|x| x.thrusters.get(k).map_or(0.0, |t| t.thrust_n * 1e-3)),
+                })
+                .collect(),
+        });
+    }
+    line_panels(&dir.join("thrust.png"), &thrust_panels, 1000, 350)?;
+    line_panels(
+        &dir.join("motions.png"),
+        &[
+            Panel {
+                title: "Roll and pitch",
+                x_label: "t (s)",
+                y_label: "angle (deg)",
+                series: vec![
+                    Series { name: "roll", points: pts(&|x| x.eta[3].to_degrees()) },
+                    Series { name: "pitch", points: pts(&|x| x.eta[4].to_degrees()) },
+                ],
+            },
+            Panel {
+                title: "Heave (down) of the CoG",
+                x_label: "t (s)",
+                y_label: "heave (m)",
+                series: vec![Series { name: "heave", points: pts(&|x| x.eta[2]) }],
+            },
+            Panel {
+                title: "Horizontal position of the CoG",
+                x_label: "t (s)",
+                y_label: "m",
+                series: vec![
+                    Series { name: "north", points: pts(&|x| x.eta[0]) },
+                    Series { name: "east", points: pts(&|x| x.eta[1]) },
+                ],
+            },
+        ],
+        1000,
+        300,
+    )?;
+    Ok(())
+}
