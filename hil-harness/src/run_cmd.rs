@@ -1,0 +1,159 @@
+//! The scenario flags of `hil run` (and of `hil controller`, which must build the same
+//! controller), and `hil campaign`'s arguments.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::campaign::CampaignPreset;
+use crate::faults::FaultSpec;
+use crate::scenario::{Actuation, Estimator, Law, Overrides, Preset, Scenario, ScenarioError};
+
+/// Everything that fixes the scenario of a run: preset, TOML file, then flags.
+#[derive(Debug, Args, Clone, Default)]
+pub struct ScenarioArgs {
+    /// The paper's scenario to start from [default: standby].
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// A scenario file (TOML, schema in `hil_harness::scenario`); flags override it.
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Wave, wind and current heading β (deg; 0 following, 90 beam, 180 head sea).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub heading: Option<f64>,
+    /// Significant wave height (m).
+    #[arg(long, value_name = "M")]
+    pub hs: Option<f64>,
+    /// Peak period (s).
+    #[arg(long, value_name = "S")]
+    pub tp: Option<f64>,
+    /// Mean wind speed (m/s).
+    #[arg(long, value_name = "MS")]
+    pub wind: Option<f64>,
+    /// Current speed (m/s).
+    #[arg(long, value_name = "MS")]
+    pub current: Option<f64>,
+    /// Simulated time (s), initialisation included.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Seed of every random process.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Control law [default: obrc].
+    #[arg(long, value_enum)]
+    pub controller: Option<Law>,
+    /// Actuation: τ applied directly (the paper) or through the thrusters [default: paper].
+    #[arg(long, value_enum)]
+    pub actuation: Option<Actuation>,
+    /// Position source of the law [default: passthrough].
+    #[arg(long, value_enum)]
+    pub estimator: Option<Estimator>,
+    /// Latency plant → controller (ms).
+    #[arg(long, value_name = "MS")]
+    pub sensor_delay_ms: Option<f64>,
+    /// Latency controller → plant (ms).
+    #[arg(long, value_name = "MS")]
+    pub command_delay_ms: Option<f64>,
+    /// Bounded uniform random extra latency, both ways (ms).
+    #[arg(long, value_name = "MS")]
+    pub jitter_ms: Option<f64>,
+    /// Probability that a frame is dropped, both ways.
+    #[arg(long, value_name = "P")]
+    pub drop: Option<f64>,
+    /// A fault, e.g. `thruster-trip:3@600` (repeatable; syntax in `hil_harness::faults`).
+    #[arg(long = "fault", value_name = "SPEC")]
+    pub faults: Vec<FaultSpec>,
+    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
+    #[arg(long, value_name = "DB")]
+    pub db: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    /// The resolved scenario.
+    pub fn resolve(&self) -> Result<Scenario, ScenarioError> {
+        let o = Overrides {
+            preset: self.preset,
+            controller: self.controller,
+            actuation: self.actuation,
+            estimator: self.estimator,
+            heading_deg: self.heading,
+            hs_m: self.hs,
+            tp_s: self.tp,
+            wind_ms: self.wind,
+            current_ms: self.current,
+            duration_s: self.duration,
+            seed: self.seed,
+            sensor_delay_ms: self.sensor_delay_ms,
+            command_delay_ms: self.command_delay_ms,
+            jitter_ms: self.jitter_ms,
+            drop: self.drop,
+            faults: self.faults.clone(),
+        };
+        Scenario::resolve(self.scenario.as_deref(), &o)
+    }
+
+    /// The database to use.
+    pub fn db(&self) -> PathBuf {
+        self.db.clone().unwrap_or_else(crate::run::default_db)
+    }
+
+    /// The flags again, for a child process that must build the same scenario.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let mut push = |flag: &str, value: Option<String>| {
+            if let Some(x) = value {
+                v.push(format!("--{flag}"));
+                v.push(x);
+            }
+        };
+        use clap::ValueEnum;
+        let name = |p: Option<clap::builder::PossibleValue>| p.map(|p| p.get_name().to_string());
+        push("preset", self.preset.and_then(|p| name(p.to_possible_value())));
+        push("scenario", self.scenario.as_ref().map(|p| p.display().to_string()));
+        push("heading", self.heading.map(|x| x.to_string()));
+        push("hs", self.hs.map(|x| x.to_string()));
+        push("tp", self.tp.map(|x| x.to_string()));
+        push("wind", self.wind.map(|x| x.to_string()));
+        push("current", self.current.map(|x| x.to_string()));
+        push("duration", self.duration.map(|x| x.to_string()));
+        push("seed", self.seed.map(|x| x.to_string()));
+        push("controller", self.controller.and_then(|p| name(p.to_possible_value())));
+        push("actuation", self.actuation.and_then(|p| name(p.to_possible_value())));
+        push("estimator", self.estimator.and_then(|p| name(p.to_possible_value())));
+        push("sensor-delay-ms", self.sensor_delay_ms.map(|x| x.to_string()));
+        push("command-delay-ms", self.command_delay_ms.map(|x| x.to_string()));
+        push("jitter-ms", self.jitter_ms.map(|x| x.to_string()));
+        push("drop", self.drop.map(|x| x.to_string()));
+        for f in &self.faults {
+            push("fault", Some(f.text.clone()));
+        }
+        push("db", self.db.as_ref().map(|p| p.display().to_string()));
+        v
+    }
+}
+
+/// Arguments of `hil campaign`.
+#[derive(Debug, Args)]
+pub struct CampaignArgs {
+    /// Which of the paper's sweeps.
+    #[arg(long, value_enum)]
+    pub preset: CampaignPreset,
+    /// Parallel runs [default: the number of cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Actuation of every run [default: paper].
+    #[arg(long, value_enum, default_value_t = Actuation::Paper)]
+    pub actuation: Actuation,
+    /// Shorten every run to this simulated time (s), for a quick look.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Seed of every run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
+    #[arg(long, value_name = "DB")]
+    pub db: Option<PathBuf>,
+}
