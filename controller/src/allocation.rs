@@ -130,7 +130,7 @@ fn columns<T: Real>(t: &Thruster<T>) -> Cols<T> {
     let (c1, c2, two) = match t.kind {
         Kind::Azimuth { .. } => (Vector3::new(o, z, -t.y_m), Vector3::new(z, o, t.x_m), true),
         Kind::Fixed { angle_rad, .. } => {
-            let (s, c) = ComplexField::sin_cos(angle_rad);
+            let (s, c) = angle_rad.sin_cos_fast();
             (Vector3::new(c, s, t.x_m * s - t.y_m * c), Vector3::zeros(), false)
         }
     };
@@ -192,7 +192,7 @@ impl<T: Real> Allocator<T> {
         }
         let cols = arr.map(|t| columns(&t));
         let dir = az.map(|a| {
-            let (s, c) = ComplexField::sin_cos(a);
+            let (s, c) = a.sin_cos_fast();
             Vector2::new(c, s)
         });
         Allocator {
@@ -356,7 +356,7 @@ impl<T: Real> Allocator<T> {
                     Kind::Azimuth { max_rate_radps } => max_rate_radps * h_s,
                     Kind::Fixed { .. } => z,
                 };
-                let (s, c) = ComplexField::sin_cos(step);
+                let (s, c) = step.sin_cos_fast();
                 *sl = [step, c, s, ComplexField::tan(RealField::min(step, T::c(1.5)))];
             }
             self.slew_h_s = h_s;
@@ -405,7 +405,7 @@ impl<T: Real> Allocator<T> {
     pub fn tau_of(&self, thrust_n: &[T], azimuth_rad: &[T]) -> Vector3<T> {
         let mut tau = Vector3::zeros();
         for ((t, &f), &a) in self.thrusters.iter().take(self.n).zip(thrust_n).zip(azimuth_rad) {
-            let (s, c) = ComplexField::sin_cos(a);
+            let (s, c) = a.sin_cos_fast();
             tau += Vector3::new(c * f, s * f, (t.x_m * s - t.y_m * c) * f);
         }
         tau

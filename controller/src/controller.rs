@@ -540,8 +540,8 @@ impl<T: Real> Controller<T> {
         if let (Some(w), Some((v, from))) = (self.wind_ff, self.last_meas.and_then(|m| m.wind)) {
             let g = wrap_pi(from - psi);
             let q = w.k * v * v;
-            let (s, c) = ComplexField::sin_cos(g);
-            let s2 = ComplexField::sin(g * T::c(2.0));
+            let (s, c) = g.sin_cos_fast();
+            let s2 = T::c(2.0) * s * c;
             let f_wind =
                 Vector3::new(-w.af * w.cx * c, -w.al * w.cy * s, -w.al * w.l * w.cn * s2) * q;
             tau -= f_wind;

@@ -15,6 +15,10 @@ pub trait Real: RealField + Copy {
     fn from_wire(x: f32) -> Self;
     /// Converts to `f64` (for reports and host-side metrics).
     fn to_f64(self) -> f64;
+    /// (sin, cos) of an angle (rad). For `f32` a single-precision implementation
+    /// ([`sin_cos_f32`]): `libm::sinf`/`cosf` compute through `f64`, which is soft-float on the
+    /// Cortex-M4F and costs about 2,500 instructions a pair there against about 60.
+    fn sin_cos_fast(self) -> (Self, Self);
 }
 
 impl Real for f32 {
@@ -33,6 +37,10 @@ impl Real for f32 {
     #[inline]
     fn to_f64(self) -> f64 {
         f64::from(self)
+    }
+    #[inline]
+    fn sin_cos_fast(self) -> (Self, Self) {
+        sin_cos_f32(self)
     }
 }
 
@@ -53,6 +61,52 @@ impl Real for f64 {
     fn to_f64(self) -> f64 {
         self
     }
+    #[inline]
+    fn sin_cos_fast(self) -> (Self, Self) {
+        ComplexField::sin_cos(self)
+    }
+}
+
+/// (sin x, cos x) in single precision throughout: Cody–Waite reduction by π/4 in three parts
+/// and the minimax polynomials of Cephes' `sinf`/`cosf` (S. L. Moshier), accurate to about
+/// 1 ulp for |x| ≤ 8192 rad. Larger or non-finite arguments fall back to `libm`.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    const FOPI: f32 = 1.273_239_5; // 4/π
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_5e-4;
+    const DP3: f32 = 3.774_895e-8;
+    let ax = if x < 0.0 { -x } else { x };
+    if !(ax <= 8192.0) {
+        return (libm::sinf(x), libm::cosf(x));
+    }
+    let mut j = (ax * FOPI) as u32;
+    let mut y = j as f32;
+    if j & 1 == 1 {
+        j += 1;
+        y += 1.0;
+    }
+    let octant = j & 7;
+    let r = ((ax - y * DP1) - y * DP2) - y * DP3;
+    let z = r * r;
+    let sin_p = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
+    let cos_p = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    // Octants 0, 2, 4, 6 after rounding j up to even.
+    let (mut s, mut c) = match octant {
+        0 => (sin_p, cos_p),
+        2 => (cos_p, -sin_p),
+        4 => (-sin_p, -cos_p),
+        _ => (-cos_p, sin_p),
+    };
+    if x < 0.0 {
+        s = -s;
+    }
+    if s == 0.0 {
+        s = 0.0 * x; // keep the sign of zero: sin(−0) = −0
+    }
+    if c == -0.0 {
+        c = 0.0;
+    }
+    (s, c)
 }
 
 /// Wraps an angle (rad) to (−π, π].
@@ -80,7 +134,7 @@ pub fn wrap_pi<T: Real>(a: T) -> T {
 /// The 3-DOF yaw rotation J(ψ) of MODEL.md §5 (body to earth), ψ in rad.
 #[inline]
 pub fn rot<T: Real>(psi_rad: T) -> Matrix3<T> {
-    let (s, c) = ComplexField::sin_cos(psi_rad);
+    let (s, c) = psi_rad.sin_cos_fast();
     let z = T::c(0.0);
     let o = T::c(1.0);
     Matrix3::new(c, -s, z, s, c, z, z, z, o)
@@ -89,14 +143,14 @@ pub fn rot<T: Real>(psi_rad: T) -> Matrix3<T> {
 /// Rotates a body vector to earth: J(ψ)·v.
 #[inline]
 pub fn body_to_earth<T: Real>(psi_rad: T, v: &Vector3<T>) -> Vector3<T> {
-    let (s, c) = ComplexField::sin_cos(psi_rad);
+    let (s, c) = psi_rad.sin_cos_fast();
     Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
 }
 
 /// Rotates an earth vector to body: Jᵀ(ψ)·v.
 #[inline]
 pub fn earth_to_body<T: Real>(psi_rad: T, v: &Vector3<T>) -> Vector3<T> {
-    let (s, c) = ComplexField::sin_cos(psi_rad);
+    let (s, c) = psi_rad.sin_cos_fast();
     Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
 }
 
@@ -172,5 +226,34 @@ mod tests {
         let v = Vector3::new(1.0, -2.0, 0.3);
         assert!((body_to_earth(0.7, &v) - j * v).norm() < 1e-15);
         assert!((earth_to_body(0.7, &v) - j.transpose() * v).norm() < 1e-15);
+    }
+}
+
+#[cfg(test)]
+mod sin_cos_tests {
+    use super::*;
+
+    /// Against `f64` sin/cos over ±8192 rad: the single-precision version is within a few ulp.
+    #[test]
+    fn f32_sin_cos_matches_f64() {
+        let mut worst = 0.0f64;
+        let mut x = -8192.0f32;
+        while x <= 8192.0 {
+            let (s, c) = sin_cos_f32(x);
+            let (s64, c64) = f64::from(x).sin_cos();
+            worst = worst.max((f64::from(s) - s64).abs()).max((f64::from(c) - c64).abs());
+            x += 0.0137;
+        }
+        for &x in &[0.0f32, -0.0, core::f32::consts::FRAC_PI_4, core::f32::consts::PI, -core::f32::consts::PI, 1e-6] {
+            let (s, c) = sin_cos_f32(x);
+            let (s64, c64) = f64::from(x).sin_cos();
+            worst = worst.max((f64::from(s) - s64).abs()).max((f64::from(c) - c64).abs());
+        }
+        assert!(worst < 4e-7, "worst error {worst:e}");
+        assert!(sin_cos_f32(-0.0).0.is_sign_negative());
+        let (s, c) = sin_cos_f32(f32::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = sin_cos_f32(1e9);
+        assert!((f64::from(s) - 1e9f64.sin()).abs() < 1e-3 && c.is_finite());
     }
 }

@@ -216,7 +216,7 @@ impl<T: Real> AxisTransition<T> {
         } else {
             let w = root;
             let em = ComplexField::exp(m0 * h);
-            let (s, c) = ComplexField::sin_cos(w * h);
+            let (s, c) = (w * h).sin_cos_fast();
             let phi = id * (em * c) + a_m0 * (em * s / w);
             // (e^{λh} − 1)/λ for λ = m0 + iw.
             let nr = em * c - one;

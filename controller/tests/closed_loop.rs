@@ -184,6 +184,10 @@ fn pid_poles_from_simulated_response() {
 /// f32 (target) and f64 (host) runs of the same closed loop agree. Tolerance: 1 mm in
 /// position and 10⁻⁴ rad in heading over the whole run, the resolution the wire's f32 keeps
 /// (protocol::messages docs); both controllers see the same f32 samples and send f32 τ.
+/// The paper OBRC at 0.1 s is unstable on this barge (its sampled-data poles are just outside
+/// the unit circle, see the design report) and its excursion grows from 5 m to about 180 m over
+/// the run, which amplifies every rounding difference with it; so the position tolerance also
+/// allows 10⁻⁵ of the largest excursion (f32 has 6·10⁻⁸ relative precision per operation).
 #[test]
 fn f32_and_f64_closed_loops_agree() {
     for (law, period_us) in
@@ -198,12 +202,14 @@ fn f32_and_f64_closed_loops_agree() {
         let mut c32: Controller<f32> = cfg.try_build().unwrap();
         let a = traj(run(&mut c64, &mut Vessel::new(eta0), steps, |_, _, _| {}));
         let b = traj(run(&mut c32, &mut Vessel::new(eta0), steps, |_, _, _| {}));
-        let (mut dpos, mut dpsi) = (0.0f64, 0.0f64);
+        let (mut dpos, mut dpsi, mut excursion) = (0.0f64, 0.0f64, 0.0f64);
         for (x, y) in a.iter().zip(&b) {
             dpos = dpos.max((x.xy() - y.xy()).norm());
             dpsi = dpsi.max((x.z - y.z).abs());
+            excursion = excursion.max(x.xy().norm());
         }
         eprintln!("{law:?} at {period_us} µs: max f32/f64 difference {dpos:.3e} m, {dpsi:.3e} rad");
-        assert!(dpos < 1e-3 && dpsi < 1e-4, "{law:?}: {dpos} m, {dpsi} rad");
+        let tol = 1e-3 + 1e-5 * excursion;
+        assert!(dpos < tol && dpsi < 1e-4, "{law:?}: {dpos} m (tolerance {tol}), {dpsi} rad");
     }
 }
