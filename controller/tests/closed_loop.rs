@@ -78,6 +78,37 @@ fn obrc_extensions_converge_at_default_period() {
     assert!(d.sensor_jumps + d.sensor_invalid + d.numeric_faults > 0);
 }
 
+/// Thrusters actuation on the default layout (ideal thrusters that follow their commands): the
+/// PID's demands stay within capacity and it converges as in `paper` actuation once the
+/// azimuths have turned, except for the residual that the azimuth hold leaves: below
+/// `hold_thrust_frac` (1 % = 6 kN) an azimuth keeps its angle, so near the setpoint the small
+/// demands are delivered only in projection. With the hold off it converges as in `paper` mode.
+#[test]
+fn pid_with_thrusters_converges() {
+    for hold in [0.01, 0.0] {
+        let mut cfg = controller::ControllerConfig::with_thrusters(
+            common::MASS,
+            common::DAMPING,
+            ControlLaw::Pid,
+            controller::default_layout(86.422, 0.0),
+        );
+        cfg.allocation.hold_thrust_frac = hold;
+        let mut ctl: Controller<f64> = cfg.try_build().unwrap();
+        let mut v = Vessel::new(Vector3::new(3.0, -2.0, 0.02));
+        let rec = run(&mut ctl, &mut v, 40_000, |_, _, _| {});
+        assert!(
+            rec.iter().all(|r| r.cmd.status & status::SATURATED == 0 && r.cmd.thrusters.len() == 6)
+        );
+        let last = rec.last().unwrap();
+        eprintln!("hold {hold}: error after 4000 s {:?}", last.eta);
+        if hold > 0.0 {
+            assert!(last.eta.xy().norm() < 0.05 && last.eta.z.abs() < 5e-3, "{}", last.eta);
+        } else {
+            assert!(last.eta.xy().norm() < 0.01 && last.eta.z.abs() < 1e-3, "{}", last.eta);
+        }
+    }
+}
+
 #[test]
 fn pid_converges_from_an_offset() {
     let mut ctl: Controller<f64> = paper_cfg(ControlLaw::Pid).try_build().unwrap();
