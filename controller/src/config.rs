@@ -326,7 +326,9 @@ impl Default for ThrusterMonitorConfig {
 /// Allocation settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AllocationConfig {
-    /// Below this fraction of its rating an azimuth holds its angle (–). Default 0.01.
+    /// Below this fraction of its rating an azimuth holds its angle (–), so that near-zero
+    /// demands do not spin it. Default 0.001 (600 N of 600 kN): at 0.01 the held azimuths leave
+    /// a PID residual of a few cm and 2.6 mrad on the test barge (test `pid_with_thrusters_converges`).
     pub hold_thrust_frac: f64,
     /// Thruster feedback monitoring.
     pub monitor: ThrusterMonitorConfig,
@@ -334,7 +336,7 @@ pub struct AllocationConfig {
 
 impl Default for AllocationConfig {
     fn default() -> Self {
-        AllocationConfig { hold_thrust_frac: 0.01, monitor: ThrusterMonitorConfig::default() }
+        AllocationConfig { hold_thrust_frac: 0.001, monitor: ThrusterMonitorConfig::default() }
     }
 }
 

@@ -80,12 +80,13 @@ fn obrc_extensions_converge_at_default_period() {
 
 /// Thrusters actuation on the default layout (ideal thrusters that follow their commands): the
 /// PID's demands stay within capacity and it converges as in `paper` actuation once the
-/// azimuths have turned, except for the residual that the azimuth hold leaves: below
-/// `hold_thrust_frac` (1 % = 6 kN) an azimuth keeps its angle, so near the setpoint the small
-/// demands are delivered only in projection. With the hold off it converges as in `paper` mode.
+/// azimuths have turned. A coarse azimuth hold (below `hold_thrust_frac` of its rating an
+/// azimuth keeps its angle) leaves a residual: at 1 % (6 kN) the small demands near the
+/// setpoint are delivered only in projection; at the default 0.1 % and with no hold the loop
+/// converges as in `paper` mode.
 #[test]
 fn pid_with_thrusters_converges() {
-    for hold in [0.01, 0.0] {
+    for hold in [0.01, 0.001, 0.0] {
         let mut cfg = controller::ControllerConfig::with_thrusters(
             common::MASS,
             common::DAMPING,
@@ -101,7 +102,7 @@ fn pid_with_thrusters_converges() {
         );
         let last = rec.last().unwrap();
         eprintln!("hold {hold}: error after 4000 s {:?}", last.eta);
-        if hold > 0.0 {
+        if hold >= 0.01 {
             assert!(last.eta.xy().norm() < 0.05 && last.eta.z.abs() < 5e-3, "{}", last.eta);
         } else {
             assert!(last.eta.xy().norm() < 0.01 && last.eta.z.abs() < 1e-3, "{}", last.eta);
