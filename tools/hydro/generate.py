@@ -116,6 +116,8 @@ def load_results(work, panel):
         raise SystemExit(f"missing A_inf result {inf_path}: run without --assemble-only")
     inf = np.load(inf_path)
     res["a_inf"] = inf["a_inf"]
+    res["a_inf_samples"] = inf["a_inf_samples"] if "a_inf_samples" in inf else inf["a_inf"][None]
+    res["a_inf_deep"] = inf["a_inf_deep"] if "a_inf_deep" in inf else np.full((6, 6), np.nan)
     res["bem_seconds"] += float(inf["seconds"])
     return res
 
@@ -502,6 +504,12 @@ def run_checks(res, per_lc, log):
         f"(expect ~ +90); X3(beta=0): {np.degrees(np.angle(np.conj(x[0, 0, 2]))):.1f} deg (expect ~ 0)")
     # A_inf vs high-frequency A(w)
     ai = res["a_inf"]
+    smp = res["a_inf_samples"]
+    log(f"A_inf: mean of {len(smp)} seeded Prony decompositions; spread (max - min)/mean of the "
+        "diagonal: " + " ".join(f"{(smp[:, j, j].max() - smp[:, j, j].min()) / ai[j, j]:.4f}"
+                                for j in range(6)))
+    log("A_inf finite depth / A_inf infinite depth (diagonal): " + " ".join(
+        f"{ai[j, j] / res['a_inf_deep'][j, j]:.4f}" for j in range(6)))
     log("A_inf (no lid) vs A(w_max = %.3f):" % w.max())
     for j in range(6):
         log(f"  A{j + 1}{j + 1}: A_inf = {ai[j, j]:.4e}, A(w_max) = {res['added_mass'][-1, j, j]:.4e}, "

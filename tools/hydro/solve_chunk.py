@@ -31,6 +31,24 @@ N_THETA = 720
 SLOT_POINTS_XS_Y = [(15.0, 0.0), (15.0, 12.0), (25.0, 0.0), (5.0, 12.0)]
 
 
+#: Number of seeded Prony decompositions averaged for A_inf (see main, --infinite).
+N_PRONY_SEEDS = 8
+
+
+def _a_inf(solver, body, common):
+    import capytaine as cpt
+    pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=np.inf, **common) for d in DOFS]
+    res = solver.solve_all(pbs, keep_details=False, progress_bar=False)
+    a = np.full((6, 6), np.nan)
+    for r in res:
+        if getattr(r, "exception", None) is not None:
+            raise RuntimeError(f"A_inf problem failed: {r.exception}")
+        j = DOFS.index(r.radiating_dof)
+        for i, d in enumerate(DOFS):
+            a[i, j] = r.added_mass[d]
+    return a
+
+
 def make_body(panel_m, with_lid):
     import capytaine as cpt
     hull, lid = tu_hull.capytaine_meshes(panel_m)
@@ -56,23 +74,28 @@ def main(argv=None):
     t0 = time.time()
     common = dict(water_depth=tu_hull.WATER_DEPTH_M, rho=tu_hull.RHO_KG_M3, g=tu_hull.G_MPS2)
     if args.infinite:
-        # A_inf: no lid (the lid is only there to remove irregular frequencies, and its
-        # phi = 0 limit problem is ill-posed at infinite frequency).  The Fortran Prony
-        # decomposition does not support infinite frequency; the default (Python) one uses
-        # the asymptotic form for large kh there.
+        # A_inf: no lid (the lid is only there to remove irregular frequencies; at infinite
+        # frequency the interior problem has none).  The Fortran Prony decomposition does not
+        # support infinite frequency; the default (Python) one uses the asymptotic form for large
+        # kh, but Capytaine 3.0.0 randomises its fitting interval (unseeded RNG in
+        # capytaine.tools.prony_decomposition), which moves A_inf by up to ~1.5 % (heave) from
+        # run to run.  So: N_PRONY_SEEDS seeded decompositions, A_inf = their mean (deterministic),
+        # spread recorded.  Also the infinite-depth A_inf for comparison (bottom effect).
+        import capytaine.tools.prony_decomposition as prony
         body = make_body(args.panel, with_lid=False)
-        solver = cpt.BEMSolver(green_function=cpt.Delhommeau())
-        pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=np.inf, **common) for d in DOFS]
-        res = solver.solve_all(pbs, keep_details=False, progress_bar=False)
-        a = np.zeros((6, 6))
-        for r in res:
-            j = DOFS.index(r.radiating_dof)
-            for i, d in enumerate(DOFS):
-                a[i, j] = r.added_mass[d]
-        if not np.all(np.isfinite(a)):
-            raise RuntimeError(f"A_inf solve failed: {[getattr(r, 'exception', None) for r in res]}")
-        np.savez(args.out, a_inf=a, panel_m=args.panel, nb_faces=body.mesh.nb_faces,
-                 seconds=time.time() - t0)
+        samples = []
+        for seed in range(N_PRONY_SEEDS):
+            prony.RNG = np.random.default_rng(seed)
+            solver = cpt.BEMSolver(green_function=cpt.Delhommeau())
+            samples.append(_a_inf(solver, body, common))
+        deep = dict(common, water_depth=np.inf)
+        a_deep = _a_inf(cpt.BEMSolver(green_function=cpt.Delhommeau()), body, deep)
+        samples = np.array(samples)
+        a = samples.mean(axis=0)
+        if not np.all(np.isfinite(samples)) or not np.all(np.isfinite(a_deep)):
+            raise RuntimeError("A_inf solve failed (non-finite added mass)")
+        np.savez(args.out, a_inf=a, a_inf_samples=samples, a_inf_deep=a_deep, panel_m=args.panel,
+                 nb_faces=body.mesh.nb_faces, seconds=time.time() - t0)
         print(f"A_inf done in {time.time() - t0:.1f} s", flush=True)
         return 0
 
