@@ -659,10 +659,13 @@ def main(argv=None):
     write_hst(base + "_stern.hst", per_lc["stern"]["C"])
     write_8(base + "_stern.8", res, per_lc["stern"]["drift"])
     for name, d in per_lc.items():
-        write_frc(f"{base}_{name}.frc", LOADING[name], d["M"], d["rg"],
+        # The standby condition is the one of PREFIX.hst and PREFIX.8, so it is PREFIX.frc and
+        # PREFIX.4 (one WAMIT run's file set); the stern-entry files carry the suffix.
+        stem = base if name == "standby" else f"{base}_{name}"
+        write_frc(f"{stem}.frc", LOADING[name], d["M"], d["rg"],
                   f"T-U barge reference hull, {LOADING[name]['title']}, origin "
                   f"{tu_hull.ORIGIN_FROM_STERN_M} m fwd of stern on SWL")
-        write_4(f"{base}_{name}.4", res, d["xi"])
+        write_4(f"{stem}.4", res, d["xi"])
 
     peaks, _ = refinement(base_grid_only(res))
     log(f"refined around peaks (slot elevation, B_jj) of the base grid [rad/s]: {peaks}")
