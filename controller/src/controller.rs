@@ -115,6 +115,9 @@ pub struct Controller<T: Real> {
     lag_alpha: T,
     ref_lim: ReferenceLimits<T>,
     input: InputConfig,
+    /// The range limits of `input` in the wire's precision, so that checking a sample costs no
+    /// double-precision (soft-float on the M4F) arithmetic.
+    wire_lim: WireLimits,
     digest: u64,
     report: DesignReport,
     // --- state
@@ -257,6 +260,7 @@ impl<T: Real> Controller<T> {
                 setpoint_speed_mps: T::c(r.setpoint_speed_mps),
             },
             input: cfg.input,
+            wire_lim: WireLimits::from(&cfg.input),
             digest: cfg.digest(),
             report,
             alloc,
@@ -626,9 +630,9 @@ impl<T: Real> Controller<T> {
             }
         }
         self.last_seq = Some(s.seq);
-        let inp = &self.input;
+        let inp = &self.wire_lim;
         let need = valid::POSITION_NE | valid::HEADING;
-        let fin = |x: f32, lim: f64| x.is_finite() && f64::from(x).abs() <= lim;
+        let fin = |x: f32, lim: f32| x.is_finite() && x.abs() <= lim;
         let mut ok = s.valid & need == need
             && fin(s.north_m, inp.max_abs_position_m)
             && fin(s.east_m, inp.max_abs_position_m)
@@ -766,11 +770,11 @@ impl<T: Real> Controller<T> {
     }
 
     fn take_setpoint(&mut self, sp: &Setpoint, now_us: u64) {
-        let lim = self.input.max_abs_position_m;
-        let fin = |x: f32, l: f64| x.is_finite() && f64::from(x).abs() <= l;
+        let lim = self.wire_lim.max_abs_position_m;
+        let fin = |x: f32, l: f32| x.is_finite() && x.abs() <= l;
         if !(fin(sp.north_m, lim)
             && fin(sp.east_m, lim)
-            && fin(sp.heading_rad, self.input.max_abs_heading_rad))
+            && fin(sp.heading_rad, self.wire_lim.max_abs_heading_rad))
         {
             self.reject_operator(now_us);
             return;
@@ -785,12 +789,12 @@ impl<T: Real> Controller<T> {
     }
 
     fn take_path(&mut self, p: &PathSegment, now_us: u64) {
-        let lim = self.input.max_abs_position_m;
-        let fin = |x: f32, l: f64| x.is_finite() && f64::from(x).abs() <= l;
+        let lim = self.wire_lim.max_abs_position_m;
+        let fin = |x: f32, l: f32| x.is_finite() && x.abs() <= l;
         if !(fin(p.to_north_m, lim)
             && fin(p.to_east_m, lim)
-            && fin(p.heading_rad, self.input.max_abs_heading_rad)
-            && fin(p.speed_mps, self.input.max_speed_mps)
+            && fin(p.heading_rad, self.wire_lim.max_abs_heading_rad)
+            && fin(p.speed_mps, self.wire_lim.max_speed_mps)
             && p.speed_mps > 0.0)
         {
             self.reject_operator(now_us);
@@ -931,5 +935,27 @@ impl<T: Real> Controller<T> {
     /// The period h_c (µs).
     pub fn period_us(&self) -> u64 {
         self.period_us
+    }
+}
+
+/// The range limits of [`InputConfig`] as `f32`, the precision of the wire values they bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WireLimits {
+    max_abs_position_m: f32,
+    max_abs_heading_rad: f32,
+    max_speed_mps: f32,
+    max_yaw_rate_radps: f32,
+    max_wind_mps: f32,
+}
+
+impl From<&InputConfig> for WireLimits {
+    fn from(c: &InputConfig) -> Self {
+        WireLimits {
+            max_abs_position_m: c.max_abs_position_m as f32,
+            max_abs_heading_rad: c.max_abs_heading_rad as f32,
+            max_speed_mps: c.max_speed_mps as f32,
+            max_yaw_rate_radps: c.max_yaw_rate_radps as f32,
+            max_wind_mps: c.max_wind_mps as f32,
+        }
     }
 }

@@ -76,7 +76,7 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
     const DP2: f32 = 2.418_756_5e-4;
     const DP3: f32 = 3.774_895e-8;
     let ax = if x < 0.0 { -x } else { x };
-    if !(ax <= 8192.0) {
+    if ax.is_nan() || ax > 8192.0 {
         return (libm::sinf(x), libm::cosf(x));
     }
     let mut j = (ax * FOPI) as u32;

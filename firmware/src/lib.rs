@@ -4,5 +4,7 @@
 //! The application logic is board-independent; see [`board`] for what a board provides.
 #![no_std]
 
+pub mod app;
 pub mod board;
 pub mod link;
+pub mod vessel;

@@ -1,48 +1,39 @@
-//! The firmware binary: handshake, then one controller step per sensor frame (lockstep) or per
-//! SysTick period (`timer` feature), over UART0.
+//! The firmware binary: handshake, then one controller step per step trigger from the host
+//! (lockstep, see [`firmware::app`]) or per SysTick period (`timer` feature), over UART0.
 #![no_std]
 #![no_main]
 
 use core::panic::PanicInfo;
 
 use cortex_m_rt::entry;
+use firmware::app::App;
 use firmware::board::active as board;
 use firmware::link::{Link, send_blocking};
-use protocol::{
-    ActuatorCommand, HandshakeResult, Hello, HelloReply, Role, ToController, ToPlant, alarm, status,
-};
+use protocol::{ActuatorCommand, ToPlant, alarm, status};
 
 #[entry]
 fn main() -> ! {
-    let Some(cp) = cortex_m::Peripherals::take() else {
-        // Taken twice can only mean a reset loop gone wrong: declare the fail-safe.
-        fail_safe(alarm::LINK_LOST)
-    };
+    let Some(cp) = cortex_m::Peripherals::take() else { fail_safe(alarm::INTERNAL_FAULT) };
+    // A configuration that fails its own check is a build defect: refuse to run DP with it.
+    let Ok(mut app) = App::new() else { fail_safe(alarm::INTERNAL_FAULT) };
     board::init(cp.SYST, None);
     let mut link = Link::new();
     loop {
         match link.poll() {
-            Some(Ok(ToController::Hello(h))) => {
-                let check = h.check(Role::Plant);
-                link.send(&ToPlant::HelloReply(HelloReply {
-                    hello: Hello::new(Role::Controller),
-                    result: HandshakeResult::from_check(check),
-                    config_digest: 0,
-                }));
+            Some(Ok(msg)) => {
+                if let Some(now_us) = app.on_message(msg, &mut link) {
+                    app.step(now_us, &mut link);
+                }
             }
-            Some(Ok(ToController::Heartbeat(hb))) => {
-                link.send(&ToPlant::Heartbeat(protocol::Heartbeat {
-                    role: Role::Controller,
-                    tick_us: hb.tick_us,
-                }));
-            }
-            Some(_) => {}
+            // Bad frames are counted by the link; the controller's input checks see the gap.
+            Some(Err(_)) => {}
             None => board::idle(),
         }
     }
 }
 
-/// Sends the declared fail-safe command (zero thrust, thrusters left at their azimuth) and halts.
+/// Sends the declared fail-safe command (zero thrust, thrusters left at their azimuth, see
+/// `protocol::status::FAIL_SAFE`) and halts with interrupts off.
 fn fail_safe(alarms: u32) -> ! {
     cortex_m::interrupt::disable();
     send_blocking(&ToPlant::Command(ActuatorCommand {
@@ -61,5 +52,5 @@ fn fail_safe(alarms: u32) -> ! {
 
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
-    fail_safe(alarm::LINK_LOST)
+    fail_safe(alarm::INTERNAL_FAULT)
 }

@@ -1,0 +1,79 @@
+//! Instructions per controller step on the target, for docs/PERFORMANCE.md. Runs the built-in
+//! configuration with each law over a synthetic slowly moving barge, times every step with
+//! SysTick, prints over semihosting and exits. Run under QEMU with `-icount shift=N`: one
+//! SysTick tick is then 40 / 2^N instructions (the calibrate binary checks this), so the
+//! counts are exact and repeatable. `hil firmware perf` runs it.
+#![no_std]
+#![no_main]
+
+use core::panic::PanicInfo;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use firmware::board::active as board;
+use firmware::vessel;
+use protocol::{ControlLaw, SensorSample, Setpoint, ToController, valid};
+
+const STEPS: u32 = 2000;
+
+fn halt(code: debug::ExitStatus) -> ! {
+    debug::exit(code);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+fn sample(k: u32) -> SensorSample {
+    // A 1 m, 120 s surge/sway oscillation and a 1° heading swing: every term of the laws works.
+    let t = k as f32 * 0.1;
+    let w = 2.0 * core::f32::consts::PI / 120.0;
+    SensorSample {
+        seq: k,
+        tick_us: u64::from(k) * 100_000,
+        north_m: libm::sinf(w * t),
+        east_m: 0.5 * libm::cosf(w * t),
+        down_m: 0.0,
+        roll_rad: 0.0,
+        pitch_rad: 0.0,
+        heading_rad: 0.017 * libm::sinf(0.5 * w * t),
+        body_velocity: None,
+        yaw_rate_radps: None,
+        wind_speed_mps: 15.0,
+        wind_from_rad: 1.5,
+        valid: valid::POSITION_NE | valid::HEADING | valid::WIND,
+    }
+}
+
+fn run(name: &str, law: ControlLaw) {
+    let mut cfg = vessel::config();
+    cfg.law = law;
+    let Ok(mut ctl) = cfg.try_build::<f32>() else { halt(debug::EXIT_FAILURE) };
+    let sp = ToController::Setpoint(Setpoint { north_m: 0.0, east_m: 0.0, heading_rad: 0.0 });
+    let _ = ctl.step(0, &[sp]);
+    let (mut total, mut max) = (0u64, 0u32);
+    for k in 1..=STEPS {
+        let inbox = [ToController::Sensor(sample(k))];
+        let t0 = board::systick_now();
+        let cmd = ctl.step(u64::from(k) * 100_000, &inbox);
+        let t1 = board::systick_now();
+        core::hint::black_box(&cmd);
+        let d = board::systick_elapsed(t0, t1);
+        total += u64::from(d);
+        max = max.max(d);
+    }
+    hprintln!("{} steps {} ticks_total {} ticks_max {}", name, STEPS, total, max);
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(cp) = cortex_m::Peripherals::take() else { halt(debug::EXIT_FAILURE) };
+    board::init(cp.SYST, None);
+    run("obrc", ControlLaw::Obrc);
+    run("pid", ControlLaw::Pid);
+    halt(debug::EXIT_SUCCESS)
+}
+
+#[panic_handler]
+fn panic(_: &PanicInfo) -> ! {
+    halt(debug::EXIT_FAILURE)
+}
