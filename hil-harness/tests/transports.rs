@@ -73,3 +73,32 @@ fn inproc_and_iceoryx2_give_the_same_run() {
     assert!(st.dropped > 0 && st.dropped_in_burst > 0 && st.duplicated > 0, "{st:?}");
     assert!(st.reordered > 0 && st.frozen > 0, "{st:?}");
 }
+
+/// Regression: a thousand frames due at one controller tick, four times iceoryx2's subscriber
+/// buffer, cross without loss (the loop takes frames in after every send).
+#[test]
+fn a_burst_larger_than_the_subscriber_buffer_is_not_lost() {
+    let cfg = LoopConfig {
+        plant_step_us: 1_000,
+        sample_period_us: 1_000,
+        controller_period_us: 1_000_000,
+        duration_us: 3_000_000,
+        ..Default::default()
+    };
+    let run = |p: &mut dyn Transport, c: &mut dyn Transport| {
+        let mut plant = ToyPlant::new(1.0, 0.0, 0.0);
+        let mut ctrl = ToyController::new();
+        run_lockstep::<Vec<u8>>(&mut plant, &mut ctrl, p, c, &cfg, None).unwrap()
+    };
+    let (mut a, mut b) = inproc_pair();
+    let inproc = run(&mut a, &mut b);
+    let link = unique_link_name("burst");
+    let t = Duration::from_secs(10);
+    let mut p = IpcEnd::open(&link, End::Plant, "b-plant", t).unwrap();
+    let mut c = IpcEnd::open(&link, End::Controller, "b-ctrl", t).unwrap();
+    let ipc = run(&mut p, &mut c);
+    assert!(hil_harness::ipc::SUBSCRIBER_BUFFER < 1000);
+    assert_eq!(c.stats().lost, 0);
+    assert_eq!(ipc.frames_to_controller, 3001, "Hello + 3000 samples");
+    assert_eq!(inproc, ipc);
+}
