@@ -97,8 +97,10 @@ fn a_burst_larger_than_the_subscriber_buffer_is_not_lost() {
     let mut p = IpcEnd::open(&link, End::Plant, "b-plant", t).unwrap();
     let mut c = IpcEnd::open(&link, End::Controller, "b-ctrl", t).unwrap();
     let ipc = run(&mut p, &mut c);
-    assert!(hil_harness::ipc::SUBSCRIBER_BUFFER < 1000);
+    const { assert!(hil_harness::ipc::SUBSCRIBER_BUFFER < 1000) };
     assert_eq!(c.stats().lost, 0);
-    assert_eq!(ipc.frames_to_controller, 3001, "Hello + 3000 samples");
+    // Controller ticks at 0, 1 and 2 s: Hello and sample 0, then 1000 samples at each of the
+    // other two (the samples after 2 s are still waiting when the run ends at 3 s).
+    assert_eq!(ipc.frames_to_controller, 2002);
     assert_eq!(inproc, ipc);
 }
