@@ -249,3 +249,33 @@ fn controller_process_rejects_a_bad_start_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("expected `start <unix ns>`"), "{}", stderr(&o));
 }
+
+/// A `hil controller` whose plant goes silent (here: never sends) stops with "peer lost" and
+/// exit code 1 after its peer timeout, instead of running on blind.
+#[test]
+fn controller_process_detects_a_silent_plant() {
+    let link = hil_harness::ipc::unique_link_name("silent");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(["controller", "--toy", "--link", &link, "--peer-timeout-ms", "300"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let now_ns =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(format!("start {now_ns}\n").as_bytes()).unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > WATCHDOG {
+            child.kill().unwrap();
+            panic!("watchdog");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("peer lost: nothing received for"), "{}", stderr(&o));
+    assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "the controller cleaned up on exit");
+}
