@@ -149,6 +149,9 @@ pub struct SideArgs {
     /// Run the toy side (the harness self-test fixture) instead of the DP model.
     #[arg(long)]
     pub toy: bool,
+    /// Log the controller's boundary to FILE (`hil controller` only).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
 }
 
 /// Arguments of `hil bench`.
@@ -295,6 +298,11 @@ fn realtime_two_processes(
         cfg_path = p.to_string_lossy().into_owned();
         args.extend(["--config", &cfg_path]);
     }
+    let rec_path;
+    if let Some(p) = &a.record {
+        rec_path = p.to_string_lossy().into_owned();
+        args.extend(["--record", &rec_path]);
+    }
     let mut child = spawn_child(&exe, &args).map_err(failed)?;
     let ready = child.next_line(t).map_err(failed)?;
     if ready != "ready" {
@@ -359,6 +367,10 @@ fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
         })?;
     let pacer =
         Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
+    let mut rec = match &a.record {
+        Some(p) => Some(record::create_file(p).map_err(|e| failed(e.to_string()))?),
+        None => None,
+    };
     let stop = AtomicBool::new(false);
     let timing = controller_loop(
         &mut ToyController::new(),
@@ -367,8 +379,12 @@ fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
         &pacer,
         &stop,
         Some(Duration::from_millis(a.peer_timeout_ms)),
+        rec.as_mut(),
     )
     .map_err(|e| failed(e.to_string()))?;
+    if let (Some(r), Some(p)) = (rec, &a.record) {
+        r.finish().map_err(|e| failed(format!("{}: {e}", p.display())))?;
+    }
     println!("{timing}");
     Ok(())
 }
@@ -385,15 +401,30 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let mut ctrl = ToyController::new();
     if a.clock == ClockKind::Realtime {
-        if a.record.is_some() {
-            return Err(CliError::not_yet("`--record` with `--clock realtime`"));
-        }
         check_speedup(a.speedup)?;
         let summary = match a.transport {
             TransportKind::Inproc => {
+                let mut rec = match &a.record {
+                    Some(p) => {
+                        Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?)
+                    }
+                    None => None,
+                };
                 let (mut p, mut c) = inproc_pair();
-                run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, a.speedup)
-                    .map_err(|e| CliError::failed(e.to_string()))?
+                let s = run_realtime(
+                    &mut plant,
+                    &mut ctrl,
+                    &mut p,
+                    &mut c,
+                    &loop_cfg,
+                    a.speedup,
+                    rec.as_mut(),
+                )
+                .map_err(|e| CliError::failed(e.to_string()))?;
+                if let (Some(r), Some(p)) = (rec, &a.record) {
+                    r.finish().map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+                }
+                s
             }
             TransportKind::Iceoryx2 => return realtime_two_processes(a, &loop_cfg, &mut plant),
         };

@@ -18,6 +18,7 @@
 //! Ticks passed to the sides are the nominal ticks of the grid (integer µs), never wall time.
 
 use std::collections::HashMap;
+use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -26,7 +27,8 @@ use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 use crate::clock::{Pacer, Percentiles, TimingStats};
 use crate::impair::Impairer;
 use crate::link::{Direction, Transport};
-use crate::lockstep::{LoopConfig, RunError, STREAM_COMMAND, STREAM_SENSOR};
+use crate::lockstep::{LoopConfig, RunError, STREAM_COMMAND, STREAM_SENSOR, Sink};
+use crate::record::RecordKind;
 use crate::rng::SplitMix64;
 use crate::sides::{ControllerSide, PlantSide};
 
@@ -121,15 +123,22 @@ fn send_due(imp: &mut Impairer, now_us: u64, tx: &mut dyn Transport) -> Result<(
 
 /// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `stop` is set.
 /// If `peer_timeout` is given and no frame arrives for that long (wall time), it stops with
-/// [`RunError::PeerLost`].
-pub fn controller_loop(
+/// [`RunError::PeerLost`]. With `record`, the controller's boundary is logged as in lockstep
+/// (see [`crate::record`]), so a real-time run can be replayed.
+#[allow(clippy::too_many_arguments)]
+pub fn controller_loop<W: Write>(
     controller: &mut dyn ControllerSide,
     end: &mut dyn Transport,
     cfg: &LoopConfig,
     pacer: &Pacer,
     stop: &AtomicBool,
     peer_timeout: Option<Duration>,
+    mut record: Sink<'_, W>,
 ) -> Result<ControllerTiming, RunError> {
+    let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8]| match record.as_mut() {
+        Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
+        None => Ok(()),
+    };
     let mut last_rx = Instant::now();
     let h_c = cfg.controller_period_us;
     let mut command =
@@ -159,6 +168,7 @@ pub fn controller_loop(
             end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
         {
             last_rx = Instant::now();
+            log(tick, RecordKind::Frame(Direction::ToController), &buf[..n])?;
             match ToController::decode_frame(&mut buf[..n]) {
                 Ok(m) => controller.receive(tick, &m),
                 Err(_) => t.decode_errors += 1,
@@ -171,12 +181,14 @@ pub fn controller_loop(
         }
         out.clear();
         controller.step(tick, &mut out);
+        log(tick, RecordKind::Step, &[])?;
         for m in &out {
             let f = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
                 tick_us: tick,
                 direction: Direction::ToPlant,
                 error,
             })?;
+            log(tick, RecordKind::Frame(Direction::ToPlant), f)?;
             command.push(tick, f);
         }
         send_due(&mut command, tick, end)?;
@@ -191,14 +203,15 @@ pub fn controller_loop(
 }
 
 /// Runs `plant` on this thread and `controller` on its own thread, over the two ends of one
-/// link, in real time sped up by `speedup`.
-pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send>(
+/// link, in real time sped up by `speedup`, logging the controller's boundary to `record`.
+pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Send>(
     plant: &mut dyn PlantSide,
     controller: &mut C,
     plant_end: &mut dyn Transport,
     controller_end: &mut T,
     cfg: &LoopConfig,
     speedup: f64,
+    record: Sink<'_, W>,
 ) -> Result<RealtimeSummary, RunError> {
     let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
     crate::clock::LockstepClock::new(
@@ -209,8 +222,9 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send>(
     .map_err(RunError::Timing)?;
     let stop = AtomicBool::new(false);
     std::thread::scope(|s| {
-        let ctrl =
-            s.spawn(|| controller_loop(controller, controller_end, cfg, &pacer, &stop, None));
+        let ctrl = s.spawn(|| {
+            controller_loop(controller, controller_end, cfg, &pacer, &stop, None, record)
+        });
         let plant_result = plant_loop(plant, plant_end, cfg, &pacer);
         // The controller runs its periods to the end on its own; it is stopped early only if the
         // plant side failed.
@@ -336,7 +350,13 @@ mod tests {
         let (mut p, mut c) = inproc_pair();
         let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
         let mut ctrl = ToyController::new();
-        let s = run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, 20.0).unwrap();
+        let mut rec = crate::record::Recorder::new(Vec::new()).unwrap();
+        let s = run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, 20.0, Some(&mut rec))
+            .unwrap();
+        // Whatever the timing did, the log of the run replays bit for bit.
+        let log = crate::record::parse(&rec.finish().unwrap(), std::path::Path::new("rt")).unwrap();
+        let r = crate::replay::replay(&log, &mut ToyController::new()).unwrap();
+        assert_eq!(r.steps, 100);
         assert_eq!(s.samples, 100);
         assert_eq!(s.controller_steps, 100);
         assert!(s.answered >= 1 && s.answered <= s.samples, "{s:?}");

@@ -196,9 +196,10 @@ fn realtime_run_reports_latency_jitter_and_deadline_misses() {
 }
 
 /// `--transport iceoryx2` in real time runs the controller as its own process (`hil controller`)
-/// and reports both sides' timing.
+/// and reports both sides' timing; its log replays bit for bit, whatever the timing was.
 #[test]
 fn realtime_run_with_the_controller_in_its_own_process() {
+    let log = tmp("rt-process.log");
     let o = hil(&[
         "run",
         "--toy",
@@ -210,6 +211,8 @@ fn realtime_run_with_the_controller_in_its_own_process() {
         "20",
         "--duration-us",
         "5000000",
+        "--record",
+        log.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
@@ -223,6 +226,9 @@ fn realtime_run_with_the_controller_in_its_own_process() {
     ] {
         assert!(out.contains(key), "{key:?} missing in\n{out}");
     }
+    let o = hil(&["replay", "--toy", log.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("50 steps"), "{}", stdout(&o));
 }
 
 /// A `hil controller` whose plant never starts it says what it expected, with exit code 2.
