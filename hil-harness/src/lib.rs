@@ -17,6 +17,15 @@
 //! - [`cli`]: the `hil` command line.
 //!
 //! Time is an integer tick in microseconds (`_us`) everywhere.
+//!
+//! # Wiring in the real plant and controller
+//!
+//! Implement [`sides::PlantSide`] for the simulator and [`sides::ControllerSide`] for the
+//! firmware core, then use them where the command line now builds the toy fixture
+//! (`cli::cmd_run`, `cli::cmd_replay`, `cli::cmd_controller`, each behind `--toy`). Nothing
+//! else changes: [`lockstep::run_lockstep`], [`realtime::run_realtime`],
+//! [`realtime::plant_loop`] / [`realtime::controller_loop`] (two processes) and
+//! [`replay::replay`] take `&mut dyn` sides and any [`link::Transport`].
 
 pub mod bench;
 pub mod cli;
