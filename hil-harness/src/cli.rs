@@ -475,9 +475,11 @@ fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
     let s = replay(&log, &mut ToyController::new())
         .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
     println!(
-        "replay of {} matches: {} frames in, {} steps, {} command frames identical",
+        "replay of {} matches: {} frames in ({} undecodable, skipped), {} steps, {} command \
+         frames identical",
         a.log.display(),
         s.frames_in,
+        s.undecodable_in,
         s.steps,
         s.frames_compared
     );

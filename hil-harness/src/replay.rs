@@ -24,15 +24,6 @@ pub enum ReplayError {
         /// This build's.
         ours: LogHeader,
     },
-    /// A recorded frame to the controller does not decode.
-    BadRecordedFrame {
-        /// Record index.
-        record: usize,
-        /// Tick (µs).
-        tick_us: u64,
-        /// The protocol's reason.
-        error: protocol::Error,
-    },
     /// A recorded command precedes any step.
     CommandWithoutStep {
         /// Record index.
@@ -62,9 +53,6 @@ impl fmt::Display for ReplayError {
                  (schema {:#018x})",
                 log.protocol_version, log.schema_hash, ours.protocol_version, ours.schema_hash
             ),
-            ReplayError::BadRecordedFrame { record, tick_us, error } => {
-                write!(f, "record {record} (tick {tick_us} µs): frame does not decode: {error}")
-            }
             ReplayError::CommandWithoutStep { record } => {
                 write!(f, "record {record}: a command frame before any controller step")
             }
@@ -89,6 +77,9 @@ impl std::error::Error for ReplayError {}
 pub struct ReplaySummary {
     /// Frames fed to the controller.
     pub frames_in: u64,
+    /// Recorded frames to the controller that did not decode: skipped, as the live loop
+    /// skipped (and counted) them.
+    pub undecodable_in: u64,
     /// Steps run.
     pub steps: u64,
     /// Command frames compared (all equal).
@@ -116,7 +107,8 @@ pub fn replay(
     {
         return Err(ReplayError::IncompatibleLog { log: log.header, ours });
     }
-    let mut summary = ReplaySummary { frames_in: 0, steps: 0, frames_compared: 0 };
+    let mut summary =
+        ReplaySummary { frames_in: 0, undecodable_in: 0, steps: 0, frames_compared: 0 };
     let mut buf = [0u8; MAX_FRAME_LEN];
     let mut enc = [0u8; MAX_FRAME_LEN];
     let mut out: Vec<ToPlant> = Vec::new();
@@ -128,11 +120,13 @@ pub fn replay(
             RecordKind::Frame(Direction::ToController) => {
                 let n = r.frame.len();
                 buf[..n].copy_from_slice(&r.frame);
-                let msg = ToController::decode_frame(&mut buf[..n]).map_err(|error| {
-                    ReplayError::BadRecordedFrame { record: i, tick_us: r.tick_us, error }
-                })?;
-                controller.receive(r.tick_us, &msg);
-                summary.frames_in += 1;
+                match ToController::decode_frame(&mut buf[..n]) {
+                    Ok(msg) => {
+                        controller.receive(r.tick_us, &msg);
+                        summary.frames_in += 1;
+                    }
+                    Err(_) => summary.undecodable_in += 1,
+                }
                 i += 1;
             }
             RecordKind::Frame(Direction::ToPlant) => {
@@ -264,6 +258,23 @@ mod tests {
         log.records.remove(k);
         let e = replay(&log, &mut ToyController::new()).unwrap_err();
         assert!(matches!(e, ReplayError::Diverged { tick_us: 900_000, recorded: None, .. }), "{e}");
+    }
+
+    /// A corrupt input frame is skipped and counted, as the live loop does with one; the
+    /// commands then differ from the recording, since the live controller did see that frame.
+    #[test]
+    fn a_corrupt_input_frame_is_counted_and_the_divergence_named() {
+        let mut log = recorded_run();
+        let k = log
+            .records
+            .iter()
+            .position(|r| {
+                r.kind == RecordKind::Frame(Direction::ToController) && r.tick_us == 500_000
+            })
+            .unwrap();
+        log.records[k].frame[2] ^= 0x10;
+        let e = replay(&log, &mut ToyController::new()).unwrap_err();
+        assert!(matches!(e, ReplayError::Diverged { tick_us: 500_000, .. }), "{e}");
     }
 
     #[test]
