@@ -196,9 +196,10 @@ fn realtime_run_reports_latency_jitter_and_deadline_misses() {
 }
 
 /// `--transport iceoryx2` in real time runs the controller as its own process (`hil controller`)
-/// and reports both sides' timing.
+/// and reports both sides' timing; its log replays bit for bit, whatever the timing was.
 #[test]
 fn realtime_run_with_the_controller_in_its_own_process() {
+    let log = tmp("rt-process.log");
     let o = hil(&[
         "run",
         "--toy",
@@ -210,6 +211,8 @@ fn realtime_run_with_the_controller_in_its_own_process() {
         "20",
         "--duration-us",
         "5000000",
+        "--record",
+        log.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
@@ -223,6 +226,9 @@ fn realtime_run_with_the_controller_in_its_own_process() {
     ] {
         assert!(out.contains(key), "{key:?} missing in\n{out}");
     }
+    let o = hil(&["replay", "--toy", log.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("50 steps"), "{}", stdout(&o));
 }
 
 /// A `hil controller` whose plant never starts it says what it expected, with exit code 2.
@@ -248,4 +254,34 @@ fn controller_process_rejects_a_bad_start_line() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("expected `start <unix ns>`"), "{}", stderr(&o));
+}
+
+/// A `hil controller` whose plant goes silent (here: never sends) stops with "peer lost" and
+/// exit code 1 after its peer timeout, instead of running on blind.
+#[test]
+fn controller_process_detects_a_silent_plant() {
+    let link = hil_harness::ipc::unique_link_name("silent");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(["controller", "--toy", "--link", &link, "--peer-timeout-ms", "300"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let now_ns =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(format!("start {now_ns}\n").as_bytes()).unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > WATCHDOG {
+            child.kill().unwrap();
+            panic!("watchdog");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("peer lost: nothing received for"), "{}", stderr(&o));
+    assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "the controller cleaned up on exit");
 }
