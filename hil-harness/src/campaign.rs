@@ -137,6 +137,8 @@ pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailu
                     output_every_s: 1.0,
                     controller: ControllerKind::Native,
                     plots: false,
+                    link: crate::run::LinkKind::Inproc,
+                    clock: crate::run::ClockChoice::Lockstep,
                 };
                 let r = run(&o).map_err(|e| match e {
                     RunFailure::Setup(m) => RunFailure::Setup(format!("{name}: {m}")),

@@ -75,19 +75,34 @@ pub enum TransportKind {
     Inproc,
     /// iceoryx2 shared memory.
     Iceoryx2,
+    /// The controller firmware in QEMU's mps2-an386 (Cortex-M4F) over its UART: processor in
+    /// the loop, lockstep.
+    Qemu,
 }
 
 /// Arguments of `hil run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The run's TOML configuration (seed, timing, link impairments).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override the configuration's seed.
+    /// The scenario: preset, file and flags.
+    #[command(flatten)]
+    pub scenario: crate::run_cmd::ScenarioArgs,
+    /// Write summary.json, timeseries.csv and the PNG plots into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Interval of the rows of timeseries.csv (s).
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub output_every: f64,
+    /// Skip the PNG plots.
     #[arg(long)]
-    pub seed: Option<u64>,
-    /// Override the configuration's duration (µs of simulated time).
-    #[arg(long, value_name = "US")]
+    pub no_plots: bool,
+    /// The firmware ELF for `--transport qemu`.
+    #[arg(long, value_name = "ELF", default_value = crate::qemu::DEFAULT_FIRMWARE)]
+    pub firmware: PathBuf,
+    /// With `--toy`: the harness's own TOML configuration (seed, timing, link impairments).
+    #[arg(long, value_name = "FILE", requires = "toy")]
+    pub config: Option<PathBuf>,
+    /// With `--toy`: the run's duration (µs of simulated time).
+    #[arg(long, value_name = "US", requires = "toy")]
     pub duration_us: Option<u64>,
     /// Clock.
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
@@ -107,19 +122,17 @@ pub struct RunArgs {
     pub toy: bool,
 }
 
-/// Arguments of `hil campaign`.
-#[derive(Debug, Args)]
-pub struct CampaignArgs {
-    /// The campaign's TOML description.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-}
+pub use crate::run_cmd::CampaignArgs;
 
 /// Arguments of `hil replay`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
     /// The log written by `hil run --record`.
     pub log: PathBuf,
+    /// The scenario the log was recorded with (the same flags as `hil run`): it fixes the
+    /// controller's configuration.
+    #[command(flatten)]
+    pub scenario: crate::run_cmd::ScenarioArgs,
     /// Replay into the toy controller (for logs of `hil run --toy`).
     #[arg(long)]
     pub toy: bool,
@@ -384,12 +397,12 @@ fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
 }
 
 fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
-    let cfg = load_config(&a.config, a.seed, a.duration_us)?;
     if !a.toy {
-        return Err(CliError::not_yet(
-            "`hil run` with the DP plant and controller (the `plant` and `controller` crates are \
-             not wired in yet); `hil run --toy` runs the harness with its toy plant and PD law",
-        ));
+        return cmd_run_dp(a);
+    }
+    let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
+    if a.transport == TransportKind::Qemu {
+        return Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"));
     }
     let loop_cfg = cfg.to_loop_config();
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
@@ -421,6 +434,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
                 s
             }
             TransportKind::Iceoryx2 => return realtime_two_processes(a, &loop_cfg, &mut plant),
+            TransportKind::Qemu => unreachable_qemu()?,
         };
         println!("real time ×{}, {} µs simulated", a.speedup, loop_cfg.duration_us);
         println!("{summary}");
@@ -446,6 +460,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
             let mut c = open(End::Controller, "hil-run-controller")?;
             run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
         }
+        TransportKind::Qemu => unreachable_qemu()?,
     };
     let summary = result.map_err(|e| CliError::failed(e.to_string()))?;
     if let (Some(r), Some(p)) = (rec, &a.record) {
@@ -460,14 +475,18 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
 
 fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
     let log = record::read_file(&a.log).map_err(|e| CliError::usage(e.to_string()))?;
-    if !a.toy {
-        return Err(CliError::not_yet(
-            "`hil replay` into the DP controller (the `controller` crate is not wired in yet); \
-             `--toy` replays logs of `hil run --toy`",
-        ));
+    let s = if a.toy {
+        replay(&log, &mut ToyController::new())
+    } else {
+        let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
+        let db = plant::HydroDatabase::load(&a.scenario.db()).map_err(|e| CliError::usage(e.to_string()))?;
+        let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000)
+            .map_err(|e| CliError::usage(e.to_string()))?;
+        let mut ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
+            .map_err(|e| CliError::usage(e.to_string()))?;
+        replay(&log, &mut ctl)
     }
-    let s = replay(&log, &mut ToyController::new())
-        .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
+    .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
     println!(
         "replay of {} matches: {} frames in ({} undecodable, skipped), {} steps, {} command \
          frames identical",
@@ -517,13 +536,132 @@ fn cmd_peer(a: &PeerArgs) -> Result<(), CliError> {
     .map_err(CliError::failed)
 }
 
+/// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
+fn unreachable_qemu<T>() -> Result<T, CliError> {
+    Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"))
+}
+
+fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
+    use crate::run::{ClockChoice, ControllerKind, LinkKind, RunFailure, RunOptions};
+    let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
+    if !(a.output_every.is_finite() && a.output_every > 0.0) {
+        return Err(CliError::usage(format!("--output-every {}: must be > 0 s", a.output_every)));
+    }
+    let clock = match a.clock {
+        ClockKind::Lockstep => ClockChoice::Lockstep,
+        ClockKind::Realtime => {
+            check_speedup(a.speedup)?;
+            ClockChoice::Realtime { speedup: a.speedup }
+        }
+    };
+    let (link, controller) = match a.transport {
+        TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native),
+        TransportKind::Iceoryx2 if a.clock == ClockKind::Realtime => {
+            return Err(CliError::not_yet(
+                "`--clock realtime --transport iceoryx2` with the DP model (the two-process \
+                 real-time run exists for `--toy`; lockstep over iceoryx2 works)",
+            ));
+        }
+        TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native),
+        TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone())),
+    };
+    let opts = RunOptions {
+        scenario,
+        db: a.scenario.db(),
+        out: a.out.clone(),
+        record: a.record.clone(),
+        output_every_s: a.output_every,
+        controller,
+        plots: !a.no_plots,
+        link,
+        clock,
+    };
+    let long = opts.scenario.duration_s > 1800.0;
+    if long {
+        eprintln!(
+            "hil: running {} s of simulated time ({} {}, β = {}°)…",
+            opts.scenario.duration_s,
+            opts.scenario.preset.name(),
+            opts.scenario.controller.name(),
+            opts.scenario.environment.heading_deg
+        );
+    }
+    let outcome = crate::run::run(&opts).map_err(|e| match e {
+        RunFailure::Setup(m) => CliError::usage(m),
+        RunFailure::Run(m) => CliError::failed(m),
+    })?;
+    let s = &outcome.summary;
+    let st = &s.stats;
+    println!("{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated", s.preset, s.controller, s.heading_deg, s.hs_m, s.tp_s, s.duration_s);
+    println!("offset          max {:.3} m   rms {:.3} m", st.max_offset_m, st.rms_offset_m);
+    println!("heading error   max {:.3}°   rms {:.3}°", st.max_heading_error_deg, st.rms_heading_error_deg);
+    println!(
+        "acceleration    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max)",
+        st.max_surge_acc_ms2, st.max_sway_acc_ms2, st.max_heave_acc_ms2
+    );
+    println!("roll / pitch    {:.3}° / {:.3}° (max)", st.max_roll_deg, st.max_pitch_deg);
+    if let (Some(m), Some(r)) = (st.max_path_error_m, st.rms_path_error_m) {
+        println!("path error      max {m:.3} m   rms {r:.3} m");
+    }
+    if let Some(u) = st.max_thrust_utilisation {
+        println!("thrust          max utilisation {:.1} %", 100.0 * u);
+    }
+    for e in &st.exceedances {
+        println!("LIMIT EXCEEDED  {e}");
+    }
+    for al in &s.alarms {
+        println!("alarm           {} from t = {:.1} s", al.alarm, al.first_t_s);
+    }
+    for p in &s.problems {
+        println!("problem         {p}");
+    }
+    println!("steps {}  wall {:.2} s  ×{:.0} real time  digest {}", s.steps, s.wall_time_s, s.realtime_factor, s.digest);
+    if let Some(dir) = &a.out {
+        println!("results in {}", dir.display());
+    }
+    if !s.problems.is_empty() {
+        return Err(CliError::failed("the run had problems (listed above)".to_string()));
+    }
+    Ok(())
+}
+
+fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
+    use crate::run::RunFailure;
+    let opts = crate::campaign::CampaignOptions {
+        preset: a.preset,
+        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: a.out.clone(),
+        db: a.db.clone().unwrap_or_else(crate::run::default_db),
+        actuation: a.actuation,
+        duration_s: a.duration,
+        seed: a.seed,
+        base: None,
+    };
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
+    }
+    let t0 = std::time::Instant::now();
+    let runs = crate::campaign::run_campaign(&opts).map_err(|e| match e {
+        RunFailure::Setup(m) => CliError::usage(m),
+        RunFailure::Run(m) => CliError::failed(m),
+    })?;
+    println!(
+        "{} runs in {:.1} s; {} and figures in {}",
+        runs.len(),
+        t0.elapsed().as_secs_f64(),
+        a.out.join("summary.csv").display(),
+        a.out.display()
+    );
+    Ok(())
+}
+
 /// Runs one parsed command line.
 pub fn run(cli: &Cli) -> Result<(), CliError> {
     match &cli.command {
         Cmd::Run(a) => cmd_run(a),
-        Cmd::Campaign(_) => Err(CliError::not_yet(
-            "`hil campaign` (needs the `plant` and `controller` crates and the scenario tables)",
-        )),
+        Cmd::Campaign(a) => cmd_campaign(a),
         Cmd::Replay(a) => cmd_replay(a),
         Cmd::Plant(_) => Err(CliError::not_yet(
             "`hil plant` (needs the `plant` crate; the iceoryx2 link it will use is \

@@ -12,6 +12,7 @@ use crate::metrics::{StatsSummary, TopsideLimits};
 use crate::output::{atomic_write, timeseries_csv};
 use crate::plots::{Panel, Series, line_panels};
 use crate::scenario::{Actuation, Scenario};
+use crate::link::Transport;
 use crate::sides::ControllerSide;
 
 /// The database the presets use, relative to the repository root.
@@ -36,6 +37,64 @@ pub enum ControllerKind {
     Qemu(PathBuf),
 }
 
+/// The link between the two sides of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkKind {
+    /// An in-process channel.
+    Inproc,
+    /// iceoryx2 shared memory (both ends in this process in lockstep).
+    Iceoryx2,
+}
+
+/// The clock of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ClockChoice {
+    /// Virtual time, deterministic.
+    Lockstep,
+    /// Wall-clock paced at `speedup` × real time, the controller in its own thread.
+    Realtime {
+        /// Speed-up over real time.
+        speedup: f64,
+    },
+}
+
+/// p50/p99/max of a timing (µs), as `summary.json` holds them.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingFile {
+    /// Number of values.
+    pub count: usize,
+    /// Median (µs).
+    pub p50_us: f64,
+    /// 99th percentile (µs).
+    pub p99_us: f64,
+    /// Largest (µs).
+    pub max_us: f64,
+}
+
+impl From<&crate::clock::Percentiles> for TimingFile {
+    fn from(p: &crate::clock::Percentiles) -> Self {
+        let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
+        TimingFile { count: p.count, p50_us: us(p.p50), p99_us: us(p.p99), max_us: us(p.max) }
+    }
+}
+
+/// The real-time measurements of a run (MODEL.md §7).
+#[derive(Debug, Clone, Serialize)]
+pub struct RealtimeFile {
+    /// Speed-up over real time.
+    pub speedup: f64,
+    /// End-to-end latency, sample taken → command applied at the plant.
+    pub latency: Option<TimingFile>,
+    /// Lateness of each controller period's start (the jitter of the period).
+    pub controller_jitter: Option<TimingFile>,
+    /// Compute time of a controller period.
+    pub controller_compute: Option<TimingFile>,
+    /// Controller periods that finished after the next one began.
+    pub deadline_misses: u64,
+    /// Plant steps that overran.
+    pub plant_overruns: u64,
+}
+
 /// Everything one run needs.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -53,6 +112,10 @@ pub struct RunOptions {
     pub controller: ControllerKind,
     /// Whether to draw the PNG plots.
     pub plots: bool,
+    /// The link between the sides.
+    pub link: LinkKind,
+    /// The clock.
+    pub clock: ClockChoice,
 }
 
 /// Why a run failed.
@@ -127,6 +190,12 @@ pub struct RunSummaryFile {
     pub frames_dropped: [u64; 2],
     /// Problems met during the run (refused handshake, rejected commands); empty when clean.
     pub problems: Vec<String>,
+    /// `lockstep` or `realtime`.
+    pub clock: &'static str,
+    /// `inproc`, `iceoryx2` (the link) .
+    pub transport: &'static str,
+    /// Real-time measurements (`null` in lockstep).
+    pub realtime: Option<RealtimeFile>,
 }
 
 /// What a run produced.
@@ -207,16 +276,64 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         return Err(RunFailure::Setup("no controller".into()));
     };
     let cfg = loop_config(s);
-    let (mut pe, mut ce) = crate::link::inproc_pair();
     let mut rec = match &opts.record {
-        Some(p) => {
-            Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?)
-        }
+        Some(p) => Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?),
         None => None,
     };
+    let (mut pe, mut ce): (Box<dyn Transport>, Box<dyn Transport>) = match opts.link {
+        LinkKind::Inproc => {
+            let (p, c) = crate::link::inproc_pair();
+            (Box::new(p), Box::new(c))
+        }
+        LinkKind::Iceoryx2 => {
+            let link = crate::ipc::unique_link_name("run");
+            let t = std::time::Duration::from_secs(10);
+            let open = |end, name| {
+                crate::ipc::IpcEnd::open(&link, end, name, t).map_err(|e| RunFailure::Setup(e.to_string()))
+            };
+            let p = open(crate::ipc::End::Plant, "hil-run-plant")?;
+            let c = open(crate::ipc::End::Controller, "hil-run-controller")?;
+            (Box::new(p), Box::new(c))
+        }
+    };
     let t0 = Instant::now();
-    let loop_summary = run_lockstep(&mut plant, ctrl, &mut pe, &mut ce, &cfg, rec.as_mut())
-        .map_err(|e| RunFailure::Run(e.to_string()))?;
+    let mut realtime = None;
+    let loop_summary = match opts.clock {
+        ClockChoice::Lockstep => run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
+            .map_err(|e| RunFailure::Run(e.to_string()))?,
+        ClockChoice::Realtime { speedup } => {
+            let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
+                return Err(RunFailure::Setup(
+                    "--clock realtime runs in one process over --transport inproc with the host-native \
+                     controller (the two-process iceoryx2 and the QEMU runs are lockstep only for now)"
+                        .into(),
+                ));
+            };
+            drop((pe, ce));
+            let (mut p, mut c) = crate::link::inproc_pair();
+            let r = crate::realtime::run_realtime(&mut plant, n, &mut p, &mut c, &cfg, speedup, rec.as_mut())
+                .map_err(|e| RunFailure::Run(e.to_string()))?;
+            realtime = Some(RealtimeFile {
+                speedup,
+                latency: r.latency.as_ref().map(TimingFile::from),
+                controller_jitter: r.controller_wake.as_ref().map(TimingFile::from),
+                controller_compute: r.controller_compute.as_ref().map(TimingFile::from),
+                deadline_misses: r.controller_deadline_misses,
+                plant_overruns: r.plant_overruns,
+            });
+            RunSummary {
+                end_us: cfg.duration_us,
+                controller_steps: r.controller_steps,
+                frames_to_controller: 0,
+                frames_to_plant: 0,
+                decode_errors_at_controller: r.decode_errors.0,
+                decode_errors_at_plant: r.decode_errors.1,
+                sensor_link: Default::default(),
+                command_link: Default::default(),
+                digest: 0,
+            }
+        }
+    };
     let wall_time_s = t0.elapsed().as_secs_f64();
     if let (Some(r), Some(p)) = (rec, &opts.record) {
         r.finish().map_err(|e| RunFailure::Run(format!("{}: {e}", p.display())))?;
@@ -259,6 +376,16 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         digest: format!("{:016x}", loop_summary.digest),
         frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
         problems: plant.problems.clone(),
+        clock: match opts.clock {
+            ClockChoice::Lockstep => "lockstep",
+            ClockChoice::Realtime { .. } => "realtime",
+        },
+        transport: match (&opts.controller, opts.link) {
+            (ControllerKind::Qemu(_), _) => "qemu",
+            (_, LinkKind::Inproc) => "inproc",
+            (_, LinkKind::Iceoryx2) => "iceoryx2",
+        },
+        realtime,
     };
     if let Some(dir) = &opts.out {
         write_outputs(dir, &summary, &plant, opts.plots)?;
