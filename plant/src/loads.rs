@@ -363,9 +363,10 @@ mod tests {
         // flow from starboard pushes to port, moment with the lever arm
         let f = drag_load(&p, 1.0, 2.0, std::f64::consts::FRAC_PI_2);
         assert!((f[1] + 40.0).abs() < 1e-9 && (f[5] + 200.0).abs() < 1e-9);
-        // wind blowing towards north, barge heading east: it comes from the barge's port side
+        // wind blowing towards north (from the south), barge heading east: it comes from the
+        // barge's starboard side
         let (v, g) = relative_flow(10.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
-        assert!((v - 10.0).abs() < 1e-12 && (g + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((v - 10.0).abs() < 1e-12 && (g - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{g}");
     }
 
     #[test]
@@ -405,10 +406,13 @@ mod tests {
         // barge at the end of the path: topside centre over the jacket centre; centred → no load
         let n_end = -topside_from_cog;
         assert_eq!(lay.load(n_end, 0.0, 0.0, 0.0, 0.0, 0.0), [0.0; 6]);
-        // moved 0.8 m to starboard: starboard fenders 2, 4, 6 compressed 0.2 m, pushing to port
+        // moved 0.8 m to starboard: starboard fenders 2, 4, 6 compressed 0.2 m, and shoulder
+        // fender 8 (no clearance in Table 7: 25.5 m against the 25.5 m half-width) 0.8 m, all
+        // pushing to port
         let f = lay.load(n_end, 0.8, 0.0, 0.0, 0.0, 0.0);
-        let per = FenderLaw::default().force(0.2, 0.0);
-        assert!((f[1] - (-3.0 * per)).abs() < 1e-6, "{f:?}");
+        let law = FenderLaw::default();
+        let per = law.force(0.2, 0.0);
+        assert!((f[1] - (-3.0 * per - law.force(0.8, 0.0))).abs() < 1e-6, "{f:?}");
         // far back along the path (80 m): the T-bow is not yet alongside the aft fenders
         let f = lay.load(n_end - 80.0, 0.8, 0.0, 0.0, 0.0, 0.0);
         assert!(f[1].abs() < 3.0 * per, "{f:?}");

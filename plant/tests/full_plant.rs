@@ -1,0 +1,117 @@
+//! The whole plant with every load on: determinism, finiteness, thruster faults at run time,
+//! sensor/feedback messages, and the controller model.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use plant::hydrodb::ReferencePoint;
+use plant::loads::{FenderLayout, ThrusterFault, ThrusterSpec};
+use plant::radiation::FitOptions;
+use plant::wamit::{self, ImportOptions};
+use plant::waves::SeaState;
+use plant::{Actuation, FlowConfig, HydroDatabase, LoadingCondition, Plant, PlantConfig, Waves};
+use std::path::Path;
+
+fn tanker() -> HydroDatabase {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
+    wamit::import(&p, &ImportOptions::default()).unwrap()
+}
+
+fn full_config(db: &HydroDatabase) -> PlantConfig {
+    let lc = db.loading_conditions[0].clone();
+    let beta = 135f64.to_radians();
+    let mut c = PlantConfig::calm(lc);
+    c.fit = FitOptions { omega_max_rad_s: Some(2.8), ..plant::sim::PLANT_FIT };
+    c.waves = Waves::Irregular(SeaState::jonswap(2.0, 8.0, 1.4, beta, 120, 42));
+    // collinear wind and current, going the way the waves go (χ = ψ0 − β)
+    let chi = -beta;
+    c.wind = FlowConfig::paper_wind(15.0, chi, 33.4);
+    c.current = FlowConfig::paper_current(1.0, chi);
+    c.actuation = Actuation::Thrusters(ThrusterSpec::default_layout(123.0));
+    c.fenders = Some(FenderLayout::paper_bow_entry(500.0, 0.0, 0.0, 86.422));
+    c
+}
+
+#[test]
+fn full_plant_is_deterministic_and_finite_with_faults() {
+    let db = tanker();
+    let cfg = full_config(&db);
+    let run = || {
+        let mut p = Plant::new(&db, &cfg).unwrap();
+        let cmds = vec![(200e3, 0.0); 6];
+        p.set_thruster_commands(&cmds).unwrap();
+        for k in 0..4000 {
+            if k == 1000 {
+                p.set_thruster_fault(0, ThrusterFault::Trip).unwrap();
+                p.set_thruster_fault(1, ThrusterFault::StuckAzimuth).unwrap();
+                p.set_thruster_fault(2, ThrusterFault::Degraded(0.5)).unwrap();
+                p.set_thruster_fault(3, ThrusterFault::Reversed).unwrap();
+            }
+            p.step();
+        }
+        p
+    };
+    let a = run();
+    let b = run();
+    assert_eq!(a.eta(), b.eta(), "same seed, same record");
+    assert!(a.eta().iter().chain(a.nu().iter()).all(|v| v.is_finite()));
+    assert_eq!(a.tick_us(), 4000 * 50_000);
+    let th = a.thrusters();
+    assert_eq!(th[0].thrust_n, 0.0);
+    assert!(th[3].thrust_n < 0.0);
+    assert!((th[2].thrust_n - 200e3).abs() < 1.0, "degraded to 300 kN still delivers 200 kN");
+    // the surge thrust of the healthy thrusters moved the barge forward
+    assert!(a.eta()[0] > 1.0, "{:?}", a.eta());
+    let s = a.sensor_sample(7, 123);
+    assert_eq!((s.seq, s.tick_us), (7, 123));
+    assert!((s.north_m as f64 - a.eta()[0]).abs() < 1e-3);
+    let fb = a.thruster_feedback(8, 124).unwrap();
+    assert_eq!(fb.thrusters.len(), 6);
+    assert_eq!(fb.thrusters[0].status, plant::protocol::ThrusterStatus::Tripped);
+    // another seed gives another record
+    let mut cfg2 = cfg.clone();
+    cfg2.waves = Waves::Irregular(SeaState::jonswap(2.0, 8.0, 1.4, 135f64.to_radians(), 120, 43));
+    let mut c = Plant::new(&db, &cfg2).unwrap();
+    for _ in 0..400 {
+        c.step();
+    }
+    let mut d = Plant::new(&db, &cfg).unwrap();
+    for _ in 0..400 {
+        d.step();
+    }
+    assert_ne!(c.eta(), d.eta());
+}
+
+#[test]
+fn wrong_command_count_and_bad_step_rejected() {
+    let db = tanker();
+    let cfg = full_config(&db);
+    let mut p = Plant::new(&db, &cfg).unwrap();
+    assert!(p.set_thruster_commands(&[(0.0, 0.0)]).is_err());
+    assert!(p.set_thruster_fault(9, ThrusterFault::Trip).is_err());
+    let mut bad = cfg.clone();
+    bad.h_s = 0.0;
+    assert!(Plant::new(&db, &bad).is_err());
+}
+
+#[test]
+fn paper_loading_condition_and_controller_model() {
+    let mut db = tanker();
+    db.reference = ReferencePoint {
+        description: "test".into(),
+        x_from_stern_m: Some(123.0),
+        z_above_swl_m: 0.0,
+    };
+    let lc = LoadingCondition::paper_bow_entry(&db.reference).unwrap();
+    assert_eq!(lc.mass_kg, 52_507e3);
+    assert!((lc.cog_m[0] - (86.422 - 123.0)).abs() < 1e-9);
+    assert!((lc.cog_m[2] + 8.56).abs() < 1e-9, "VCG above SWL is negative z (down)");
+    assert!((lc.inertia_cog_kgm2[0][0] - 52_507e3 * 26.91f64.powi(2)).abs() < 1.0);
+    let mut c = PlantConfig::calm(db.loading_conditions[0].clone());
+    c.fit = FitOptions { omega_max_rad_s: Some(2.8), ..Default::default() };
+    let p = Plant::new(&db, &c).unwrap();
+    let m = p.controller_model();
+    // surge mass = m + A∞11
+    let a11 = db.added_mass_inf[0][0];
+    assert!((m.mass[(0, 0)] - (db.loading_conditions[0].mass_kg + a11)).abs() < 1.0);
+    assert!(m.damping[(0, 0)] > 0.0 && m.damping[(1, 1)] > 0.0 && m.damping[(2, 2)] > 0.0);
+}
