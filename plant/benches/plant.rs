@@ -1,3 +1,100 @@
-//! Plant benchmarks (placeholder until the plant step exists).
+//! Plant benchmarks (criterion, release):
+//!
+//! - `plant_step/full_h0.05`: one step of the full plant at h = 0.05 s (6 DOF, every fitted
+//!   radiation block, first- and second-order waves with 120 components, wind, current,
+//!   thrusters). Real-time factor = 0.05 s / (time per step).
+//! - `radiation/{state_space,convolution}/h{0.05,0.001}`: the radiation force for one step, by
+//!   the state-space model (one RK4 step of its states, four evaluations) and by the
+//!   convolution reference (100 s memory), on the same couplings. Speed-up = ratio of times.
+//!
+//! Run: `cargo bench -p plant --bench plant`.
 
-fn main() {}
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use plant::loads::ThrusterSpec;
+use plant::radiation::{FitOptions, KernelData, RadiationConvolution, fit_all};
+use plant::wamit::{self, ImportOptions};
+use plant::waves::SeaState;
+use plant::{Actuation, FlowConfig, Plant, PlantConfig, Waves};
+use std::hint::black_box;
+use std::path::Path;
+
+fn tanker() -> plant::HydroDatabase {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
+    wamit::import(&p, &ImportOptions::default()).unwrap()
+}
+
+fn bench_plant(c: &mut Criterion) {
+    let db = tanker();
+    let beta = 135f64.to_radians();
+    let mut cfg = PlantConfig::calm(db.loading_conditions[0].clone());
+    cfg.fit = FitOptions { omega_max_rad_s: Some(2.8), ..plant::sim::PLANT_FIT };
+    cfg.waves = Waves::Irregular(SeaState::jonswap(2.0, 8.0, 1.4, beta, 120, 1));
+    cfg.wind = FlowConfig::paper_wind(15.0, -beta, 33.4);
+    cfg.current = FlowConfig::paper_current(1.0, -beta);
+    cfg.actuation = Actuation::Thrusters(ThrusterSpec::default_layout(123.0));
+    let mut p = Plant::new(&db, &cfg).unwrap();
+    p.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+    eprintln!(
+        "full plant: {} radiation states, {} wave components",
+        p.radiation_fit().n_states(),
+        120
+    );
+    c.bench_function("plant_step/full_h0.05", |b| b.iter(|| black_box(&mut p).step()));
+}
+
+fn bench_radiation(c: &mut Criterion) {
+    let db = tanker();
+    let data = KernelData::from_db(&db, &nalgebra::Matrix6::identity());
+    let opts = FitOptions { omega_max_rad_s: Some(2.8), ..plant::sim::PLANT_FIT };
+    let fit = fit_all(&data, &opts).unwrap();
+    let ss = fit.state_space();
+    let pairs: Vec<(usize, usize)> = fit.couplings.iter().map(|c| (c.i, c.j)).collect();
+    eprintln!("radiation: {} couplings, {} states", pairs.len(), ss.n_states);
+    let mut g = c.benchmark_group("radiation");
+    g.sample_size(20);
+    for dt in [0.05, 0.001] {
+        let n = ss.n_states;
+        let mut z = vec![0.0; n];
+        let mut k = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut tmp = vec![0.0; n];
+        let nu = [0.1, 0.05, 0.02, 0.001, 0.002, 0.001];
+        g.bench_function(format!("state_space/h{dt}"), |b| {
+            b.iter(|| {
+                let mut mu = [0.0; 6];
+                ss.eval(&z, &nu, &mut k[0], &mut mu);
+                for q in 0..n {
+                    tmp[q] = z[q] + 0.5 * dt * k[0][q];
+                }
+                let mut d = [0.0; 6];
+                ss.eval(&tmp, &nu, &mut k[1], &mut d);
+                for q in 0..n {
+                    tmp[q] = z[q] + 0.5 * dt * k[1][q];
+                }
+                ss.eval(&tmp, &nu, &mut k[2], &mut d);
+                for q in 0..n {
+                    tmp[q] = z[q] + dt * k[2][q];
+                }
+                ss.eval(&tmp, &nu, &mut k[3], &mut d);
+                for q in 0..n {
+                    z[q] += dt / 6.0 * (k[0][q] + 2.0 * k[1][q] + 2.0 * k[2][q] + k[3][q]);
+                }
+                black_box(mu)
+            })
+        });
+        let mut conv =
+            RadiationConvolution::new(&data.fit_range(&opts), &pairs, 100.0, dt, None).unwrap();
+        // fill the memory so that every lag is used
+        for _ in 0..((100.0 / dt) as usize + 2) {
+            conv.push(&nu);
+        }
+        g.bench_function(format!("convolution/h{dt}"), |b| {
+            b.iter(|| black_box(conv.push(black_box(&nu))))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_plant, bench_radiation);
+criterion_main!(benches);

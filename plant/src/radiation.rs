@@ -712,30 +712,41 @@ impl RadiationConvolution {
                 (i, j, ks)
             })
             .collect();
-        Ok(RadiationConvolution { dt, kernels, history: vec![[0.0; 6]; n], head: 0, count: 0 })
+        Ok(RadiationConvolution { dt, kernels, history: vec![[0.0; 6]; 2 * n], head: 0, count: 0 })
     }
 
     /// Append the velocity at the current time and return μ at the current time. No
     /// allocation.
     pub fn push(&mut self, nu: &[f64; 6]) -> [f64; 6] {
-        let n = self.history.len();
+        // the history is stored twice (at p and p + n) so that the lags read one contiguous
+        // slice, newest last
+        let n = self.history.len() / 2;
         self.head = (self.head + 1) % n;
         self.history[self.head] = *nu;
+        self.history[self.head + n] = *nu;
         self.count = (self.count + 1).min(n);
         self.current()
     }
 
     /// μ at the current time from the stored history.
     pub fn current(&self) -> [f64; 6] {
-        let n = self.history.len();
-        let mut mu = [0.0; 6];
+        let n = self.history.len() / 2;
         let m = self.count;
+        let mut mu = [0.0; 6];
+        if m == 0 {
+            return mu;
+        }
+        let newest = self.head + n;
+        let window = &self.history[newest + 1 - m..=newest];
         for (i, j, k) in &self.kernels {
             let mut acc = 0.0;
-            for (lag, kk) in k.iter().enumerate().take(m) {
-                let idx = (self.head + n - lag) % n;
-                let w = if lag == 0 || lag + 1 == m { 0.5 } else { 1.0 };
-                acc += w * kk * self.history[idx][*j];
+            for (kk, h) in k.iter().zip(window.iter().rev()) {
+                acc += kk * h[*j];
+            }
+            // trapezoid: half weight at both ends
+            acc -= 0.5 * k[0] * window[m - 1][*j];
+            if m > 1 {
+                acc -= 0.5 * k[m - 1] * window[0][*j];
             }
             mu[*i] += acc * self.dt;
         }

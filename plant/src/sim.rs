@@ -581,21 +581,17 @@ impl Plant {
         if let Some(w) = &self.waves {
             let beta_rel = wrap_pi(w.beta_rad - (self.y[5] - self.psi0));
             let t0 = self.tick_us as f64 * 1e-6;
-            for (half, (f1, f2)) in
-                self.wave_loads.iter_mut().zip(self.wave2_loads.iter_mut()).enumerate()
-            {
-                *f1 = [0.0; 6];
-                *f2 = [0.0; 6];
-                w.loads(half as u32, beta_rel, f1, f2);
+            w.loads3(beta_rel, &mut self.wave_loads, &mut self.wave2_loads);
+            for half in 0..3 {
                 if !self.drift_on {
-                    *f2 = [0.0; 6];
+                    self.wave2_loads[half] = [0.0; 6];
                 }
                 let t = t0 + 0.5 * h * half as f64;
                 if t < self.ramp_s {
                     let g = 0.5 * (1.0 - (std::f64::consts::PI * t / self.ramp_s).cos());
                     for i in 0..6 {
-                        f1[i] *= g;
-                        f2[i] *= g;
+                        self.wave_loads[half][i] *= g;
+                        self.wave2_loads[half][i] *= g;
                     }
                 }
             }

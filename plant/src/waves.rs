@@ -362,6 +362,51 @@ impl WaveField {
         }
     }
 
+    /// [`WaveField::loads`] at the step start, middle and end in one pass (what the plant's
+    /// RK4 needs): `f1[s]`, `f2[s]` are overwritten for s = 0, 1, 2 half steps.
+    pub fn loads3(&self, beta_rel_rad: f64, f1: &mut [[f64; 6]; 3], f2: &mut [[f64; 6]; 3]) {
+        let (i0, i1, w, mirror) = heading_weights(&self.headings, beta_rel_rad);
+        let (j0, j1, wd, mirror_d) = heading_weights(&self.drift_headings, beta_rel_rad);
+        let mut acc1 = [[0.0; 6]; 3];
+        let mut p = [[Complex::new(0.0, 0.0); 6]; 3];
+        let mut q = [Complex::new(0.0, 0.0); 3];
+        for c in 0..self.omega.len() {
+            let r = self.rot_half[c];
+            let e0 = self.e_t[c] * self.e_s[c] * self.amp[c];
+            let es = [e0, e0 * r, e0 * r * r];
+            let xa = &self.x[c][i0];
+            let xb = &self.x[c][i1];
+            for dof in 0..6 {
+                let x = xa[dof] * (1.0 - w) + xb[dof] * w;
+                for st in 0..3 {
+                    acc1[st][dof] += (x * es[st]).re;
+                }
+            }
+            if self.has_drift {
+                let da = &self.d[c][j0];
+                let db = &self.d[c][j1];
+                for dof in 0..6 {
+                    let d = da[dof] * (1.0 - wd) + db[dof] * wd;
+                    for st in 0..3 {
+                        p[st][dof] += es[st] * d;
+                    }
+                }
+                for st in 0..3 {
+                    q[st] += es[st];
+                }
+            }
+        }
+        for st in 0..3 {
+            for dof in 0..6 {
+                let m1 = if mirror { MIRROR_SIGN[dof] } else { 1.0 };
+                f1[st][dof] = acc1[st][dof] * m1;
+                let m2 = if mirror_d { MIRROR_SIGN[dof] } else { 1.0 };
+                f2[st][dof] =
+                    if self.has_drift { (p[st][dof] * q[st].conj()).re * m2 } else { 0.0 };
+            }
+        }
+    }
+
     /// Mean drift predicted from the spectrum, `Σ a_k² D_k(β_rel)` at the CoG (N, N·m): the
     /// discrete form of `∫ 2 S(ω) D(ω) dω`.
     pub fn mean_drift(&self, beta_rel_rad: f64) -> [f64; 6] {

@@ -115,3 +115,25 @@ fn paper_loading_condition_and_controller_model() {
     assert!((m.mass[(0, 0)] - (db.loading_conditions[0].mass_kg + a11)).abs() < 1.0);
     assert!(m.damping[(0, 0)] > 0.0 && m.damping[(1, 1)] > 0.0 && m.damping[(2, 2)] > 0.0);
 }
+
+#[test]
+fn three_stage_wave_loads_equal_single_stage_loads() {
+    let db = tanker();
+    let lc = &db.loading_conditions[0];
+    let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, 50, 3);
+    let mut wf = plant::waves::WaveField::new(&db, lc, &sea, 0.0).unwrap();
+    wf.set_step(0.05);
+    wf.advance(0.05, 3.0);
+    for beta in [0.3, -0.4, 2.5] {
+        let (mut a1, mut a2) = ([[0.0; 6]; 3], [[0.0; 6]; 3]);
+        wf.loads3(beta, &mut a1, &mut a2);
+        for s in 0..3 {
+            let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
+            wf.loads(s as u32, beta, &mut f1, &mut f2);
+            for i in 0..6 {
+                assert!((f1[i] - a1[s][i]).abs() <= 1e-9 * (1.0 + f1[i].abs()));
+                assert!((f2[i] - a2[s][i]).abs() <= 1e-9 * (1.0 + f2[i].abs()));
+            }
+        }
+    }
+}
