@@ -1,10 +1,33 @@
-//! Host simulator of the float-over barge (MODEL.md §3, §4): hydrodynamic database and WAMIT
-//! reader ([`hydrodb`], [`wamit`]), frequency-domain motion solver ([`freq`]), radiation
-//! state-space fit and convolution reference ([`radiation`]), and the CLI functions behind
-//! `hil hydro` ([`cli`]).
+//! Host simulator of the float-over barge (MODEL.md §3, §4).
 //!
-//! Frames and units: SI; body axes x forward, y starboard, z down; earth frame NED. See
-//! [`hydrodb`] for the database conventions.
+//! Frames and units: SI; body axes x forward, y starboard, z down, about the CoG; earth frame
+//! NED. See [`hydrodb`] for the database conventions (reference point, axes, units, phases).
+//!
+//! # Public API (what the harness uses)
+//!
+//! - Load a database: [`HydroDatabase::load`] (JSON, versioned, validated; errors name file and
+//!   line); import WAMIT output: [`wamit::import`]; CLI helpers behind `hil hydro`:
+//!   [`cli::import_wamit`], [`cli::rao_csv`], [`cli::fit_report`].
+//! - Pick a loading condition: [`HydroDatabase::loading_condition`], or build one from the
+//!   paper's data: [`LoadingCondition::paper_bow_entry`], [`LoadingCondition::paper_stern_entry`].
+//! - Build a plant: [`Plant::new`] from a [`PlantConfig`] (loading condition, [`Waves`]
+//!   (JONSWAP [`waves::SeaState`] with seed and component count, or a regular wave), wind and
+//!   current ([`FlowConfig`], directions *towards*, NED), [`Actuation`] (`Paper` τ or
+//!   `Thrusters` with [`loads::ThrusterSpec::default_layout`]), fenders
+//!   ([`loads::FenderLayout::paper_bow_entry`]), step `h_s`, viscous damping, radiation fit
+//!   options ([`sim::PLANT_FIT`])).
+//! - Drive it: [`Plant::set_tau`] (paper mode) or [`Plant::set_thruster_commands`], then
+//!   [`Plant::step`] (no allocation). Faults: [`Plant::set_thruster_fault`] with
+//!   [`loads::ThrusterFault`] (trip, stuck azimuth, degraded, reversed).
+//! - Read it: [`Plant::eta`] (CoG NED position, Euler angles), [`Plant::nu`],
+//!   [`Plant::body_acceleration`], [`Plant::thrusters`], [`Plant::tick_us`],
+//!   [`Plant::sensor_sample`] and [`Plant::thruster_feedback`] (protocol messages),
+//!   [`Plant::controller_model`] (3×3 surge/sway/yaw `M_RB + A∞` and linear damping).
+//! - Verify it: [`freq`] (frequency-domain RAO), [`radiation`] (fit report, convolution
+//!   reference).
+//!
+//! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
+//! stored but the time domain uses Newman's approximation only; stern-entry fender layout.
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]

@@ -142,3 +142,32 @@ fn database_file_errors() {
     let e = HydroDatabase::load(&p).unwrap_err();
     assert!(e.to_string().contains("version 99"), "{e}");
 }
+
+#[test]
+fn qtf_reader_fills_the_hermitian_half_and_scales() {
+    let t = TmpDir::new("qtf");
+    let p = t.0.join("x.12d");
+    let mut s = String::new();
+    for (p1, p2) in [(10.0, 10.0), (10.0, 8.0), (8.0, 8.0)] {
+        for i in 1..=6 {
+            s.push_str(&format!("{p1} {p2} 0.0 0.0 {i} 1.0 0.0 {} {}\n", i as f64, 0.5 * i as f64));
+        }
+    }
+    std::fs::write(&p, &s).unwrap();
+    let k = WamitConstants::default();
+    let q = wamit::read_12d(&p, &k).unwrap();
+    assert_eq!(q.omega_rad_s.len(), 2);
+    assert!(q.omega_rad_s[0] < q.omega_rad_s[1]);
+    // (8 s, 10 s) pair missing in the file: filled as the conjugate of (10 s, 8 s)
+    let rg = 1025.0 * 9.80665;
+    let v = q.values[0][0][1]; // ω(10 s) row, ω(8 s) column, as written
+    let w = q.values[0][1][0];
+    assert!((v[0][0] - rg).abs() < 1e-6 && (v[0][1] - 0.5 * rg).abs() < 1e-6, "{v:?}");
+    assert!((w[0][0] - v[0][0]).abs() < 1e-6 && (w[0][1] + v[0][1]).abs() < 1e-6);
+    // heave flips sign into z-down axes; moments carry one more length (ULEN = 1 here)
+    assert!((v[2][0] + 3.0 * rg).abs() < 1e-6);
+    // a truncated line names the file and line
+    std::fs::write(&p, "10.0 10.0 0.0 0.0 1 1.0\n").unwrap();
+    let e = wamit::read_12d(&p, &k).unwrap_err();
+    assert!(e.to_string().contains("x.12d:1"), "{e}");
+}
