@@ -27,7 +27,7 @@
 //!   reference).
 //!
 //! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only; stern-entry fender layout.
+//! stored but the time domain uses Newman's approximation only.
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]

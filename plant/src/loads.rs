@@ -213,6 +213,10 @@ pub struct Fender {
     pub jacket_y_m: f64,
     /// Signed y of the hull side it bears on, in barge coordinates (m): negative = port side.
     pub hull_side_y_m: f64,
+    /// y component (±1) of the hull surface's outward normal at the contact, pointing into the
+    /// water towards the fender: `sign(hull_side_y_m)` for the outer sides, the opposite for
+    /// the inner walls of the stern slot.
+    pub normal_y: f64,
     /// The hull side exists for barge x (relative to the barge reference) in this range (m).
     pub hull_x_range_m: (f64, f64),
 }
@@ -253,6 +257,7 @@ impl FenderLayout {
             jacket_x_m: x,
             jacket_y_m: y,
             hull_side_y_m: side,
+            normal_y: side.signum(),
             hull_x_range_m: r,
         };
         FenderLayout {
@@ -270,6 +275,35 @@ impl FenderLayout {
                 f(-31.5, -25.5, -25.5, mid),
                 f(-31.5, 25.5, 25.5, mid),
             ],
+            law: FenderLaw::default(),
+        }
+    }
+
+    /// Stern entry (assumption, MODEL.md §3; Table 7 covers bow entry only): four fenders on
+    /// the jacket at jacket (x, y) = (±12, ±17.4) m bear on the stern slot's inner walls
+    /// (|y| = 18 m, slot 0–30 m from the stern). Barge coordinates are relative to the point
+    /// 15 m from the stern, which is over the jacket centre at the end of the path; the barge
+    /// x axis is aligned with the jacket x axis.
+    pub fn paper_stern_entry(
+        jacket_north_m: f64,
+        jacket_east_m: f64,
+        jacket_heading_rad: f64,
+        lcg_from_stern_m: f64,
+    ) -> Self {
+        let slot = (-15.0, 15.0);
+        let f = |x: f64, y: f64| Fender {
+            jacket_x_m: x,
+            jacket_y_m: y,
+            hull_side_y_m: 18.0 * y.signum(),
+            normal_y: -y.signum(),
+            hull_x_range_m: slot,
+        };
+        FenderLayout {
+            jacket_north_m,
+            jacket_east_m,
+            jacket_heading_rad,
+            barge_ref_x_from_cog_m: 15.0 - lcg_from_stern_m,
+            fenders: vec![f(-12.0, -17.4), f(-12.0, 17.4), f(12.0, -17.4), f(12.0, 17.4)],
             law: FenderLaw::default(),
         }
     }
@@ -300,16 +334,13 @@ impl FenderLayout {
             if x_ref < fd.hull_x_range_m.0 || x_ref > fd.hull_x_range_m.1 {
                 continue;
             }
-            // velocity of the hull point relative to the (fixed) fender, body y component
+            // velocity of the hull point (body y component); the fender is fixed in the earth
             let vy = v + r * xb;
             let _ = u;
-            let (delta, rate, sign) = if fd.hull_side_y_m < 0.0 {
-                // port side: compressed when the fender point is inboard of the side
-                (yb - fd.hull_side_y_m, -vy, 1.0)
-            } else {
-                (fd.hull_side_y_m - yb, vy, -1.0)
-            };
-            let fy = sign * self.law.force(delta, rate);
+            // compression: how far the fender point is inside the hull surface, along −normal
+            let delta = (fd.hull_side_y_m - yb) * fd.normal_y;
+            let rate = fd.normal_y * vy;
+            let fy = -fd.normal_y * self.law.force(delta, rate);
             out[1] += fy;
             out[5] += xb * fy;
         }
@@ -416,5 +447,21 @@ mod tests {
         // far back along the path (80 m): the T-bow is not yet alongside the aft fenders
         let f = lay.load(n_end - 80.0, 0.8, 0.0, 0.0, 0.0, 0.0);
         assert!(f[1].abs() < 3.0 * per, "{f:?}");
+    }
+
+    #[test]
+    fn stern_entry_slot_walls_push_back_from_inside() {
+        let lcg = 86.41;
+        let lay = FenderLayout::paper_stern_entry(0.0, 0.0, 0.0, lcg);
+        // end of the path: the point 15 m from the stern over the jacket centre
+        let n_end = -(15.0 - lcg);
+        assert_eq!(lay.load(n_end, 0.0, 0.0, 0.0, 0.0, 0.0), [0.0; 6]);
+        // barge 0.8 m to port: the starboard slot wall hits the starboard fenders (0.2 m),
+        // which push the barge back to starboard
+        let f = lay.load(n_end, -0.8, 0.0, 0.0, 0.0, 0.0);
+        let per = FenderLaw::default().force(0.2, 0.0);
+        assert!((f[1] - 2.0 * per).abs() < 1e-6, "{f:?}");
+        // 40 m before the end the slot is not yet around the jacket
+        assert_eq!(lay.load(n_end + 40.0, -0.8, 0.0, 0.0, 0.0, 0.0), [0.0; 6]);
     }
 }
