@@ -115,6 +115,9 @@ pub struct Controller<T: Real> {
     lag_alpha: T,
     ref_lim: ReferenceLimits<T>,
     input: InputConfig,
+    /// The last operator move accepted (setpoint or path). A repeat of it is a no-op, so an
+    /// operator station may resend its command for robustness without restarting the move.
+    last_move: Option<LastMove>,
     /// The range limits of `input` in the wire's precision, so that checking a sample costs no
     /// double-precision (soft-float on the M4F) arithmetic.
     wire_lim: WireLimits,
@@ -260,6 +263,7 @@ impl<T: Real> Controller<T> {
                 setpoint_speed_mps: T::c(r.setpoint_speed_mps),
             },
             input: cfg.input,
+            last_move: None,
             wire_lim: WireLimits::from(&cfg.input),
             digest: cfg.digest(),
             report,
@@ -779,6 +783,10 @@ impl<T: Real> Controller<T> {
             self.reject_operator(now_us);
             return;
         }
+        if self.last_move == Some(LastMove::Setpoint(*sp)) {
+            return;
+        }
+        self.last_move = Some(LastMove::Setpoint(*sp));
         let to = Vector3::new(
             T::from_wire(sp.north_m),
             T::from_wire(sp.east_m),
@@ -800,6 +808,10 @@ impl<T: Real> Controller<T> {
             self.reject_operator(now_us);
             return;
         }
+        if self.last_move == Some(LastMove::Path(*p)) {
+            return;
+        }
+        self.last_move = Some(LastMove::Path(*p));
         let to = Vector3::new(
             T::from_wire(p.to_north_m),
             T::from_wire(p.to_east_m),
@@ -958,4 +970,11 @@ impl From<&InputConfig> for WireLimits {
             max_wind_mps: c.max_wind_mps as f32,
         }
     }
+}
+
+/// An operator move, kept to recognise a repeat.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LastMove {
+    Setpoint(Setpoint),
+    Path(PathSegment),
 }

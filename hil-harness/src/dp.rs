@@ -117,10 +117,15 @@ pub fn lcg_from_stern_m(db: &HydroDatabase, lc: &LoadingCondition) -> Result<f64
     Ok(x + lc.cog_m[0])
 }
 
+/// Distance from the stern at which the jacket centre sits in the slot at the end of a stern
+/// entry (m), MODEL.md §3 (assumption).
+pub const STERN_ENTRY_JACKET_FROM_STERN_M: f64 = 15.0;
+
+/// Highest wave-component frequency (rad/s): the shipped database is not valid above 1.85 rad/s
+/// (data/tu-barge/README.md: flagged frequencies at 1.95 rad/s, panels of 2.7 m).
+pub const WAVE_OMEGA_MAX_RAD_S: f64 = 1.85;
+
 /// Builds the plant configuration of a scenario; `lcg` is the CoG's distance from the stern (m).
-///
-/// Stern entry runs without fenders for now: the plant's fender model describes fenders bearing
-/// on outer hull faces, and the stern entry's fenders bear on the slot's inner walls.
 pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim::PlantConfig {
     use plant::sim::{FlowConfig, PlantConfig, Waves};
     let e = &s.environment;
@@ -136,14 +141,10 @@ pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim
     cfg.initial_east_m = start[1];
     cfg.initial_heading_rad = psi0;
     cfg.waves = if e.hs_m > 0.0 {
-        Waves::Irregular(plant::waves::SeaState::jonswap(
-            e.hs_m,
-            e.tp_s,
-            e.gamma,
-            beta,
-            e.wave_components,
-            s.seed,
-        ))
+        let mut sea =
+            plant::waves::SeaState::jonswap(e.hs_m, e.tp_s, e.gamma, beta, e.wave_components, s.seed);
+        sea.omega_max_rad_s = sea.omega_max_rad_s.min(WAVE_OMEGA_MAX_RAD_S);
+        Waves::Irregular(sea)
     } else {
         Waves::None
     };
@@ -161,7 +162,12 @@ pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim
             psi0,
             lcg,
         )),
-        Preset::EntryStern => None,
+        Preset::EntryStern => Some(plant::loads::FenderLayout::paper_stern_entry(
+            -(lcg - STERN_ENTRY_JACKET_FROM_STERN_M),
+            0.0,
+            psi0,
+            lcg,
+        )),
     };
     cfg
 }
