@@ -89,7 +89,8 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
     let r = ((ax - y * DP1) - y * DP2) - y * DP3;
     let z = r * r;
     let sin_p = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
-    let cos_p = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    let cos_p =
+        ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
     // Octants 0, 2, 4, 6 after rounding j up to even.
     let (mut s, mut c) = match octant {
         0 => (sin_p, cos_p),
@@ -244,7 +245,14 @@ mod sin_cos_tests {
             worst = worst.max((f64::from(s) - s64).abs()).max((f64::from(c) - c64).abs());
             x += 0.0137;
         }
-        for &x in &[0.0f32, -0.0, core::f32::consts::FRAC_PI_4, core::f32::consts::PI, -core::f32::consts::PI, 1e-6] {
+        for &x in &[
+            0.0f32,
+            -0.0,
+            core::f32::consts::FRAC_PI_4,
+            core::f32::consts::PI,
+            -core::f32::consts::PI,
+            1e-6,
+        ] {
             let (s, c) = sin_cos_f32(x);
             let (s64, c64) = f64::from(x).sin_cos();
             worst = worst.max((f64::from(s) - s64).abs()).max((f64::from(c) - c64).abs());

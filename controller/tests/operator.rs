@@ -12,7 +12,12 @@ fn run(repeat_every_steps: Option<u64>) -> f64 {
     let mut ctl: Controller<f64> = cfg.try_build().unwrap();
     let mut v = common::Vessel::new(Vector3::zeros());
     let sp = ToController::Setpoint(Setpoint { north_m: 0.0, east_m: 0.0, heading_rad: 0.0 });
-    let path = ToController::Path(PathSegment { to_north_m: 80.0, to_east_m: 0.0, heading_rad: 0.0, speed_mps: 0.02 });
+    let path = ToController::Path(PathSegment {
+        to_north_m: 80.0,
+        to_east_m: 0.0,
+        heading_rad: 0.0,
+        speed_mps: 0.02,
+    });
     let h = 100_000u64;
     for k in 0..6000u64 {
         let now = k * h;

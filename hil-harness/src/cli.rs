@@ -402,7 +402,9 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     }
     let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
     if a.transport == TransportKind::Qemu {
-        return Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"));
+        return Err(CliError::usage(
+            "`--toy` has no firmware: use `--transport inproc` or `iceoryx2`",
+        ));
     }
     let loop_cfg = cfg.to_loop_config();
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
@@ -479,7 +481,8 @@ fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
         replay(&log, &mut ToyController::new())
     } else {
         let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
-        let db = plant::HydroDatabase::load(&a.scenario.db()).map_err(|e| CliError::usage(e.to_string()))?;
+        let db = plant::HydroDatabase::load(&a.scenario.db())
+            .map_err(|e| CliError::usage(e.to_string()))?;
         let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000)
             .map_err(|e| CliError::usage(e.to_string()))?;
         let mut ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
@@ -592,9 +595,15 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
     })?;
     let s = &outcome.summary;
     let st = &s.stats;
-    println!("{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated", s.preset, s.controller, s.heading_deg, s.hs_m, s.tp_s, s.duration_s);
+    println!(
+        "{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated",
+        s.preset, s.controller, s.heading_deg, s.hs_m, s.tp_s, s.duration_s
+    );
     println!("offset          max {:.3} m   rms {:.3} m", st.max_offset_m, st.rms_offset_m);
-    println!("heading error   max {:.3}°   rms {:.3}°", st.max_heading_error_deg, st.rms_heading_error_deg);
+    println!(
+        "heading error   max {:.3}°   rms {:.3}°",
+        st.max_heading_error_deg, st.rms_heading_error_deg
+    );
     println!(
         "acceleration    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max)",
         st.max_surge_acc_ms2, st.max_sway_acc_ms2, st.max_heave_acc_ms2
@@ -615,7 +624,10 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
     for p in &s.problems {
         println!("problem         {p}");
     }
-    println!("steps {}  wall {:.2} s  ×{:.0} real time  digest {}", s.steps, s.wall_time_s, s.realtime_factor, s.digest);
+    println!(
+        "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",
+        s.steps, s.wall_time_s, s.realtime_factor, s.digest
+    );
     if let Some(dir) = &a.out {
         println!("results in {}", dir.display());
     }

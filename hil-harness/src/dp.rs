@@ -141,8 +141,14 @@ pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim
     cfg.initial_east_m = start[1];
     cfg.initial_heading_rad = psi0;
     cfg.waves = if e.hs_m > 0.0 {
-        let mut sea =
-            plant::waves::SeaState::jonswap(e.hs_m, e.tp_s, e.gamma, beta, e.wave_components, s.seed);
+        let mut sea = plant::waves::SeaState::jonswap(
+            e.hs_m,
+            e.tp_s,
+            e.gamma,
+            beta,
+            e.wave_components,
+            s.seed,
+        );
         sea.omega_max_rad_s = sea.omega_max_rad_s.min(WAVE_OMEGA_MAX_RAD_S);
         Waves::Irregular(sea)
     } else {
@@ -423,14 +429,15 @@ impl DpPlant {
 impl PlantSide for DpPlant {
     fn sample(&mut self, now_us: u64, out: &mut Vec<ToController>) {
         let t_s = now_us as f64 * 1e-6;
-        let link_lost = self.active(t_s).any(|f| matches!(f.kind, FaultKind::LinkLoss));
-        if link_lost {
+        let mut s = self.plant.sensor_sample(self.sample_seq, now_us);
+        self.sample_seq = self.sample_seq.wrapping_add(1);
+        // A lost link loses what was sent: the sequence numbers go on, so the gap shows.
+        if self.active(t_s).any(|f| matches!(f.kind, FaultKind::LinkLoss)) {
+            self.feedback_seq = self.feedback_seq.wrapping_add(1);
             return;
         }
         self.operator(now_us, out);
         let dropout = self.active(t_s).any(|f| matches!(f.kind, FaultKind::PosrefDropout));
-        let mut s = self.plant.sensor_sample(self.sample_seq, now_us);
-        self.sample_seq = self.sample_seq.wrapping_add(1);
         for f in self.scenario.faults.iter().filter(|f| f.active(t_s)) {
             match f.kind {
                 FaultKind::PosrefJump { metres, direction_deg } => {

@@ -7,12 +7,12 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::dp::{DpController, DpPlant, SetupError, restart_times};
+use crate::link::Transport;
 use crate::lockstep::{LoopConfig, RunSummary, run_lockstep};
 use crate::metrics::{StatsSummary, TopsideLimits};
 use crate::output::{atomic_write, timeseries_csv};
 use crate::plots::{Panel, Series, line_panels};
 use crate::scenario::{Actuation, Scenario};
-use crate::link::Transport;
 use crate::sides::ControllerSide;
 
 /// The database the presets use, relative to the repository root.
@@ -277,7 +277,9 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     };
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
-        Some(p) => Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?),
+        Some(p) => {
+            Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?)
+        }
         None => None,
     };
     let (mut pe, mut ce): (Box<dyn Transport>, Box<dyn Transport>) = match opts.link {
@@ -289,7 +291,8 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             let link = crate::ipc::unique_link_name("run");
             let t = std::time::Duration::from_secs(10);
             let open = |end, name| {
-                crate::ipc::IpcEnd::open(&link, end, name, t).map_err(|e| RunFailure::Setup(e.to_string()))
+                crate::ipc::IpcEnd::open(&link, end, name, t)
+                    .map_err(|e| RunFailure::Setup(e.to_string()))
             };
             let p = open(crate::ipc::End::Plant, "hil-run-plant")?;
             let c = open(crate::ipc::End::Controller, "hil-run-controller")?;
@@ -299,8 +302,10 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let t0 = Instant::now();
     let mut realtime = None;
     let loop_summary = match opts.clock {
-        ClockChoice::Lockstep => run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
-            .map_err(|e| RunFailure::Run(e.to_string()))?,
+        ClockChoice::Lockstep => {
+            run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
+                .map_err(|e| RunFailure::Run(e.to_string()))?
+        }
         ClockChoice::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
                 return Err(RunFailure::Setup(
@@ -311,8 +316,16 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             };
             drop((pe, ce));
             let (mut p, mut c) = crate::link::inproc_pair();
-            let r = crate::realtime::run_realtime(&mut plant, n, &mut p, &mut c, &cfg, speedup, rec.as_mut())
-                .map_err(|e| RunFailure::Run(e.to_string()))?;
+            let r = crate::realtime::run_realtime(
+                &mut plant,
+                n,
+                &mut p,
+                &mut c,
+                &cfg,
+                speedup,
+                rec.as_mut(),
+            )
+            .map_err(|e| RunFailure::Run(e.to_string()))?;
             realtime = Some(RealtimeFile {
                 speedup,
                 latency: r.latency.as_ref().map(TimingFile::from),

@@ -30,16 +30,23 @@ fn committed_database_is_the_import_of_the_wamit_files() {
     let committed: serde_json::Value =
         serde_json::from_slice(&std::fs::read(root().join(hil_harness::run::DEFAULT_DB)).unwrap())
             .unwrap();
-    assert!(fresh == committed, "data/tu-barge/tu_barge.db.json is stale: re-run the import in data/tu-barge/README.md");
+    assert!(
+        fresh == committed,
+        "data/tu-barge/tu_barge.db.json is stale: re-run the import in data/tu-barge/README.md"
+    );
 }
 
 #[test]
 fn firmware_vessel_model_is_generated_from_the_database() {
-    let text = hil_harness::firmware_cfg::vessel_rs(&root().join(hil_harness::run::DEFAULT_DB)).unwrap();
+    let text =
+        hil_harness::firmware_cfg::vessel_rs(&root().join(hil_harness::run::DEFAULT_DB)).unwrap();
     let path = root().join("firmware/src/vessel.rs");
     if std::env::var_os("UPDATE_FIRMWARE_VESSEL").is_some() {
         std::fs::write(&path, &text).unwrap();
     }
     let committed = std::fs::read_to_string(&path).unwrap();
-    assert!(committed == text, "firmware/src/vessel.rs is stale: run UPDATE_FIRMWARE_VESSEL=1 cargo test -p hil-harness --test committed_data");
+    assert!(
+        committed == text,
+        "firmware/src/vessel.rs is stale: run UPDATE_FIRMWARE_VESSEL=1 cargo test -p hil-harness --test committed_data"
+    );
 }

@@ -1,0 +1,338 @@
+//! End-to-end runs of `hil` with the DP plant and controller on the shipped database: short
+//! durations, checked for sane values, determinism, transport equivalence, faults, replay and
+//! processor-in-the-loop. No test asserts a wall-clock time.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn hil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hil"))
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = hil(args);
+    assert!(
+        o.status.success(),
+        "hil {args:?}: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn out(dir: &tempfile::TempDir, name: &str) -> PathBuf {
+    dir.path().join(name)
+}
+
+fn alarms(s: &serde_json::Value) -> Vec<String> {
+    s["alarms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["alarm"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn standby_run_writes_sane_results() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "run");
+    let text = ok(&["run", "--duration", "900", "--out", o.to_str().unwrap()]);
+    assert!(text.contains("standby obrc"), "{text}");
+    let s = summary(&o);
+    for key in [
+        "controller",
+        "preset",
+        "heading_deg",
+        "hs_m",
+        "tp_s",
+        "wind_ms",
+        "current_ms",
+        "duration_s",
+        "seed",
+        "max_offset_m",
+        "rms_offset_m",
+        "max_heading_error_deg",
+        "rms_heading_error_deg",
+        "max_surge_acc_ms2",
+        "max_sway_acc_ms2",
+        "max_heave_acc_ms2",
+        "max_roll_deg",
+        "max_pitch_deg",
+        "max_thrust_utilisation",
+        "alarms",
+        "steps",
+        "wall_time_s",
+        "realtime_factor",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}: {s}");
+    }
+    assert_eq!((s["controller"].as_str(), s["preset"].as_str()), (Some("obrc"), Some("standby")));
+    assert_eq!(s["heading_deg"], 90.0);
+    assert!(s["max_thrust_utilisation"].is_null(), "paper actuation has no thrusters");
+    let max = s["max_offset_m"].as_f64().unwrap();
+    let rms = s["rms_offset_m"].as_f64().unwrap();
+    // Beam sea, Hs 2 m, 15 m/s wind, 1 m/s current: the paper's OBRC holds within decimetres to
+    // a metre or so; zero would mean no environment, tens of metres a lost position.
+    assert!(rms > 0.01 && rms < max && max < 5.0, "offset max {max} rms {rms}");
+    assert!(s["max_heave_acc_ms2"].as_f64().unwrap() > 0.01, "waves act");
+    assert_eq!(s["steps"], 9000);
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    assert!(csv.starts_with(
+        "t_s,north_m,east_m,down_m,roll_deg,pitch_deg,heading_deg,offset_m,heading_error_deg,"
+    ));
+    assert_eq!(csv.lines().count(), 901);
+    for png in ["offset.png", "thrust.png", "motions.png"] {
+        assert_eq!(&std::fs::read(o.join(png)).unwrap()[1..4], b"PNG", "{png}");
+    }
+}
+
+#[test]
+fn lockstep_runs_are_identical_and_iceoryx2_gives_the_same_run() {
+    let d = tempfile::tempdir().unwrap();
+    let args = |dir: &Path, t: &str| {
+        vec![
+            "run".to_string(),
+            "--duration".into(),
+            "300".into(),
+            "--no-plots".into(),
+            "--seed".into(),
+            "7".into(),
+            "--drop".into(),
+            "0.05".into(),
+            "--jitter-ms".into(),
+            "30".into(),
+            "--transport".into(),
+            t.into(),
+            "--out".into(),
+            dir.display().to_string(),
+        ]
+    };
+    let (a, b, c) = (out(&d, "a"), out(&d, "b"), out(&d, "c"));
+    for (dir, t) in [(&a, "inproc"), (&b, "inproc"), (&c, "iceoryx2")] {
+        let v = args(dir, t);
+        ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    let ts = |p: &Path| std::fs::read(p.join("timeseries.csv")).unwrap();
+    assert_eq!(ts(&a), ts(&b), "same seed, same bytes");
+    assert_eq!(ts(&a), ts(&c), "iceoryx2 and inproc give the same run");
+    assert_eq!(summary(&a)["digest"], summary(&c)["digest"]);
+    assert!(
+        summary(&a)["frames_dropped"][0].as_u64().unwrap() > 0,
+        "the link really dropped frames"
+    );
+}
+
+#[test]
+fn thruster_trip_shows_and_the_demand_is_reallocated() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "trip");
+    ok(&[
+        "run",
+        "--duration",
+        "900",
+        "--controller",
+        "pid",
+        "--actuation",
+        "thrusters",
+        "--fault",
+        "thruster-trip:3@700",
+        "--no-plots",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    let s = summary(&o);
+    assert!(alarms(&s).contains(&"THRUSTER_TRIPPED".to_string()), "{s}");
+    let u = s["max_thrust_utilisation"].as_f64().unwrap();
+    assert!(u > 0.0 && u <= 1.0 + 1e-9, "utilisation {u}");
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let (t, t3, t3cmd) = (col("t_s"), col("t3_thrust_n"), col("t3_cmd_thrust_n"));
+    let after: Vec<&Vec<f64>> = rows.iter().filter(|r| r[t] > 720.0).collect();
+    assert!(after.iter().all(|r| r[t3] == 0.0), "tripped thruster delivers nothing");
+    assert!(after.iter().all(|r| r[t3cmd] == 0.0), "and the controller no longer commands it");
+    let others: f64 =
+        after.iter().map(|r| r[col("t1_thrust_n")].abs() + r[col("t5_thrust_n")].abs()).sum();
+    assert!(others > 0.0, "the remaining thrusters carry the load");
+}
+
+#[test]
+fn every_fault_kind_runs_and_raises_its_alarm() {
+    let d = tempfile::tempdir().unwrap();
+    for (fault, alarm) in [
+        ("thruster-trip:3@100", Some("THRUSTER_TRIPPED")),
+        ("thruster-reversed:1@100", Some("THRUSTER_MISMATCH")),
+        ("posref-dropout@100-130", Some("SENSOR_TIMEOUT")),
+        ("posref-jump:5@100", Some("POSITION_JUMP")),
+        ("heading-freeze@100", Some("HEADING_FROZEN")),
+        ("sensor-nonfinite@100-110", Some("SENSOR_INVALID")),
+        ("link-loss@100-105", Some("SENSOR_SEQ_GAP")),
+        // No alarm by design: a stuck azimuth shows only once the commanded azimuth moves away
+        // (not in 300 s of standby), a degraded thruster stays in the allocation, a slow drift
+        // of the position reference is not detectable from one reference, and a restart is
+        // silent. These must still run cleanly.
+        ("thruster-stuck:2@100", None),
+        ("thruster-degraded:4:0.3@100", None),
+        ("posref-drift:0.05@100", None),
+        ("controller-restart@100", None),
+    ] {
+        let o = out(&d, fault.split('@').next().unwrap());
+        ok(&[
+            "run",
+            "--duration",
+            "400",
+            "--controller",
+            "pid",
+            "--actuation",
+            "thrusters",
+            "--fault",
+            fault,
+            "--no-plots",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        let s = summary(&o);
+        if let Some(a) = alarm {
+            assert!(alarms(&s).contains(&a.to_string()), "{fault}: alarms {:?}", alarms(&s));
+        }
+        assert!(s["problems"].as_array().unwrap().is_empty(), "{fault}: {s}");
+    }
+}
+
+#[test]
+fn bad_flags_and_files_exit_2_with_a_clear_message() {
+    let d = tempfile::tempdir().unwrap();
+    let toml = d.path().join("bad.toml");
+    std::fs::write(&toml, "controller = \"obrc\"\n[environment]\nhs = 2.0\n").unwrap();
+    for (args, needle) in [
+        (vec!["run", "--scenario", toml.to_str().unwrap()], "line 3"),
+        (
+            vec!["run", "--fault", "thruster-trip:9@10", "--actuation", "thrusters"],
+            "thruster 9 does not exist",
+        ),
+        (vec!["run", "--db", "/nonexistent/db.json"], "/nonexistent/db.json"),
+        (vec!["run", "--tp=-3"], "tp_s"),
+        (vec!["run", "--preset", "sideways"], "sideways"),
+    ] {
+        let o = hil(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_recorded_dp_run_replays_bit_for_bit() {
+    let d = tempfile::tempdir().unwrap();
+    let log = out(&d, "run.log");
+    let flags = [
+        "--duration",
+        "200",
+        "--controller",
+        "pid",
+        "--actuation",
+        "thrusters",
+        "--drop",
+        "0.02",
+        "--seed",
+        "3",
+    ];
+    let mut run = vec!["run", "--no-plots", "--record", log.to_str().unwrap()];
+    run.extend(flags);
+    ok(&run);
+    let mut rep = vec!["replay", log.to_str().unwrap()];
+    rep.extend(flags);
+    let text = ok(&rep);
+    assert!(text.contains("matches"), "{text}");
+    // Replayed into another controller configuration, it must diverge and say where.
+    let mut other = vec!["replay", log.to_str().unwrap()];
+    other.extend([
+        "--duration",
+        "200",
+        "--controller",
+        "obrc",
+        "--actuation",
+        "thrusters",
+        "--drop",
+        "0.02",
+        "--seed",
+        "3",
+    ]);
+    let o = hil(&other);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Processor in the loop: the firmware in QEMU against the host-native controller. Needs
+/// `qemu-system-arm` and the built firmware; `.ci/run` provides both and sets
+/// `DP_HIL_REQUIRE_QEMU=1`, which turns a missing one into a failure instead of a skip.
+#[test]
+fn firmware_in_qemu_agrees_with_the_native_controller() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let elf = root.join(hil_harness::qemu::DEFAULT_FIRMWARE);
+    let qemu =
+        Command::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !(qemu && elf.is_file()) {
+        assert!(
+            std::env::var_os("DP_HIL_REQUIRE_QEMU").is_none(),
+            "qemu-system-arm or {} missing",
+            elf.display()
+        );
+        eprintln!("NOT RUN: needs qemu-system-arm and `(cd firmware && cargo build --release)`");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let (p, n) = (out(&d, "pil"), out(&d, "native"));
+    ok(&[
+        "run",
+        "--transport",
+        "qemu",
+        "--duration",
+        "60",
+        "--no-plots",
+        "--out",
+        p.to_str().unwrap(),
+    ]);
+    ok(&["run", "--duration", "60", "--no-plots", "--out", n.to_str().unwrap()]);
+    assert_eq!(summary(&p)["controller_host"], "qemu");
+    let read = |dir: &Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (a, b) = (read(&p), read(&n));
+    assert_eq!(a.len(), b.len());
+    // Tolerance (f32 firmware against f64 host, both on the f32 wire): 1 mm in position, 1e-3°
+    // in heading, 1e-4 relative in τ over 60 s. Measured: identical positions at the CSV's
+    // 0.1 mm resolution, τ within 2e-6 relative.
+    for (x, y) in a.iter().zip(&b) {
+        assert!(
+            (x[1] - y[1]).abs() <= 1e-3 && (x[2] - y[2]).abs() <= 1e-3,
+            "t = {}: {x:?} vs {y:?}",
+            x[0]
+        );
+        assert!((x[6] - y[6]).abs() <= 1e-3);
+        for k in 22..25 {
+            assert!(
+                (x[k] - y[k]).abs() <= 1e-4 * y[k].abs().max(1e4),
+                "t = {} column {k}: {} vs {}",
+                x[0],
+                x[k],
+                y[k]
+            );
+        }
+    }
+}
