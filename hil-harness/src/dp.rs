@@ -125,6 +125,13 @@ pub const STERN_ENTRY_JACKET_FROM_STERN_M: f64 = 15.0;
 /// (data/tu-barge/README.md: flagged frequencies at 1.95 rad/s, panels of 2.7 m).
 pub const WAVE_OMEGA_MAX_RAD_S: f64 = 1.85;
 
+/// Highest frequency the radiation state-space is fitted to (rad/s). Fitted up to the database's
+/// end, the kernel picks up the flagged frequencies at 1.65–1.70 rad/s (negative damping,
+/// data/tu-barge/README.md) and is not passive: the real part of the fitted 6×6 K(jω) has a
+/// negative eigenvalue (−6·10⁶ at 0.1 rad/s, −4·10¹⁰ at 1.67 rad/s), and the free barge drifts
+/// away in sway and roll over hours (tests/plant_stability.rs). Fitted to 1.5 rad/s it decays.
+pub const RADIATION_FIT_OMEGA_MAX_RAD_S: f64 = 1.5;
+
 /// Builds the plant configuration of a scenario; `lcg` is the CoG's distance from the stern (m).
 pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim::PlantConfig {
     use plant::sim::{FlowConfig, PlantConfig, Waves};
@@ -136,6 +143,7 @@ pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim
     let start = path.map_or([0.0, 0.0], |p| p.from);
     let wind_arm = if s.preset == Preset::EntryStern { WIND_ARM_STERN_M } else { WIND_ARM_BOW_M };
     let mut cfg = PlantConfig::calm(lc.clone());
+    cfg.fit.omega_max_rad_s = Some(RADIATION_FIT_OMEGA_MAX_RAD_S);
     cfg.h_s = s.timing.plant_step_s;
     cfg.initial_north_m = start[0];
     cfg.initial_east_m = start[1];
