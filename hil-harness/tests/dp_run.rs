@@ -336,3 +336,37 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
         }
     }
 }
+
+#[test]
+fn campaign_table6_writes_one_summary_row_per_run_and_the_figures() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "t6");
+    let text = ok(&[
+        "campaign",
+        "--preset",
+        "table6",
+        "--duration",
+        "700",
+        "--jobs",
+        "2",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(text.contains("10 runs"), "{text}");
+    let csv = std::fs::read_to_string(o.join("summary.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 10);
+    assert!(
+        rows.iter().filter(|r| r.contains(",entry-bow,")).count() == 5
+            && rows.iter().filter(|r| r.contains(",entry-stern,")).count() == 5
+    );
+    for f in [
+        "entry_max_offset.png",
+        "entry_max_path_error.png",
+        "entry_bow_path_error.png",
+        "entry_stern_path_error.png",
+    ] {
+        assert_eq!(&std::fs::read(o.join(f)).unwrap()[1..4], b"PNG", "{f}");
+    }
+    assert!(o.join("runs/bow-obrc-b090/summary.json").is_file());
+}
