@@ -80,11 +80,9 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
 #[test]
 fn unimplemented_subcommands_say_so_and_exit_with_2() {
     for args in [
-        &["run"][..],
-        &["campaign"],
-        &["plant", "--link", "x"],
+        &["plant", "--link", "x"][..],
         &["controller", "--link", "x"],
-        &["hydro"],
+        &["run", "--clock", "realtime", "--transport", "iceoryx2"],
     ] {
         let o = hil(args);
         assert_eq!(o.status.code(), Some(2), "hil {args:?}");
