@@ -144,13 +144,13 @@ pub struct SideArgs {
     /// The link name both sides use (unique per run).
     #[arg(long)]
     pub link: String,
-    /// The run's TOML configuration.
+    /// The scenario (the same flags as `hil run`): it fixes the DP controller's configuration.
+    #[command(flatten)]
+    pub scenario: crate::run_cmd::ScenarioArgs,
+    /// With `--toy`: the harness's TOML configuration.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Override the configuration's seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Override the configuration's duration (µs of simulated time).
+    /// With `--toy`: the run's duration (µs of simulated time).
     #[arg(long, value_name = "US")]
     pub duration_us: Option<u64>,
     /// Real-time speed-up factor.
@@ -289,22 +289,42 @@ fn realtime_two_processes(
     cfg: &crate::lockstep::LoopConfig,
     plant: &mut ToyPlant,
 ) -> Result<(), CliError> {
+    let seed = cfg.seed.to_string();
+    let dur = cfg.duration_us.to_string();
+    let mut args: Vec<String> =
+        ["--toy", "--seed", &seed, "--duration-us", &dur].iter().map(|s| s.to_string()).collect();
+    if let Some(p) = &a.config {
+        args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
+    }
+    let (summary, controller_lines) = realtime_plant_process(a, cfg, plant, &args)?;
+    println!("real time ×{}, {} µs simulated, controller in process", a.speedup, cfg.duration_us);
+    println!("{summary}");
+    for l in controller_lines {
+        println!("{l}");
+    }
+    println!("toy plant offset         {:.4} m", plant.offset_m());
+    Ok(())
+}
+
+/// The plant side of a two-process real-time run: opens the iceoryx2 link, starts `hil
+/// controller` with `controller_args` (plus the link, speed-up and record flags), starts both
+/// pacers on one instant and runs the plant loop. Returns the plant's timing summary and the
+/// controller process's report lines.
+fn realtime_plant_process(
+    a: &RunArgs,
+    cfg: &crate::lockstep::LoopConfig,
+    plant: &mut dyn crate::sides::PlantSide,
+    controller_args: &[String],
+) -> Result<(crate::realtime::RealtimeSummary, Vec<String>), CliError> {
     let failed = |e: String| CliError::failed(e);
     let link = unique_link_name("rt");
     let t = Duration::from_secs(10);
     let mut end =
         IpcEnd::open(&link, End::Plant, "hil-plant", t).map_err(|e| failed(e.to_string()))?;
     let exe = std::env::current_exe().map_err(|e| failed(format!("own path: {e}")))?;
-    let seed = cfg.seed.to_string();
-    let dur = cfg.duration_us.to_string();
     let speedup = a.speedup.to_string();
-    let mut args = vec!["controller", "--toy", "--link", &link, "--seed", &seed];
-    args.extend(["--duration-us", &dur, "--speedup", &speedup]);
-    let cfg_path;
-    if let Some(p) = &a.config {
-        cfg_path = p.to_string_lossy().into_owned();
-        args.extend(["--config", &cfg_path]);
-    }
+    let mut args: Vec<&str> = vec!["controller", "--link", &link, "--speedup", &speedup];
+    args.extend(controller_args.iter().map(String::as_str));
     let rec_path;
     if let Some(p) = &a.record {
         rec_path = p.to_string_lossy().into_owned();
@@ -343,24 +363,27 @@ fn realtime_two_processes(
     if !status.success() {
         return Err(failed(format!("controller process failed ({status})")));
     }
-    println!("real time ×{}, {} µs simulated, controller in process", a.speedup, cfg.duration_us);
-    println!("{summary}");
-    for l in controller_lines {
-        println!("{l}");
-    }
-    println!("toy plant offset         {:.4} m", plant.offset_m());
-    Ok(())
+    Ok((summary, controller_lines))
 }
 
 fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
-    let cfg = load_config(&a.config, a.seed, a.duration_us)?.to_loop_config();
     check_speedup(a.speedup)?;
-    if !a.toy {
-        return Err(CliError::not_yet(
-            "`hil controller` with the DP controller (needs the `controller` crate); `--toy` \
-             runs the harness's toy controller",
-        ));
-    }
+    let (cfg, mut side): (crate::lockstep::LoopConfig, Box<dyn crate::sides::ControllerSide>) =
+        if a.toy {
+            (
+                load_config(&a.config, a.scenario.seed, a.duration_us)?.to_loop_config(),
+                Box::new(ToyController::new()),
+            )
+        } else {
+            let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
+            let db = plant::HydroDatabase::load(&a.scenario.db())
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000)
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            (crate::run::loop_config(&scenario), Box::new(ctl))
+        };
     let failed = |e: String| CliError::failed(e);
     let mut end = IpcEnd::open(&a.link, End::Controller, "hil-controller", Duration::from_secs(10))
         .map_err(|e| failed(e.to_string()))?;
@@ -380,7 +403,7 @@ fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
     };
     let stop = AtomicBool::new(false);
     let timing = controller_loop(
-        &mut ToyController::new(),
+        side.as_mut(),
         &mut end,
         &cfg,
         &pacer,
@@ -539,6 +562,21 @@ fn cmd_peer(a: &PeerArgs) -> Result<(), CliError> {
     .map_err(CliError::failed)
 }
 
+/// Reads "… n = 300, p50 = 0.0 µs, p99 = 1.3 µs, max = 21.4 µs" (the controller process's
+/// report, `clock::Percentiles`' display) back into numbers.
+fn parse_timing_line(l: &str) -> Option<crate::run::TimingFile> {
+    let field = |key: &str| -> Option<f64> {
+        let rest = &l[l.find(key)? + key.len()..];
+        rest.split([',', ' ']).find(|w| !w.is_empty())?.parse().ok()
+    };
+    Some(crate::run::TimingFile {
+        count: field("n = ")? as usize,
+        p50_us: field("p50 = ")?,
+        p99_us: field("p99 = ")?,
+        max_us: field("max = ")?,
+    })
+}
+
 /// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
 fn unreachable_qemu<T>() -> Result<T, CliError> {
     Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"))
@@ -560,10 +598,7 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
     let (link, controller) = match a.transport {
         TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native),
         TransportKind::Iceoryx2 if a.clock == ClockKind::Realtime => {
-            return Err(CliError::not_yet(
-                "`--clock realtime --transport iceoryx2` with the DP model (the two-process \
-                 real-time run exists for `--toy`; lockstep over iceoryx2 works)",
-            ));
+            (LinkKind::Iceoryx2, ControllerKind::Native)
         }
         TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native),
         TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone())),
@@ -589,11 +624,61 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
             opts.scenario.environment.heading_deg
         );
     }
-    let outcome = crate::run::run(&opts).map_err(|e| match e {
+    let to_cli = |e: RunFailure| match e {
         RunFailure::Setup(m) => CliError::usage(m),
         RunFailure::Run(m) => CliError::failed(m),
-    })?;
-    let s = &outcome.summary;
+    };
+    let summary =
+        if let (ClockChoice::Realtime { speedup }, LinkKind::Iceoryx2) = (opts.clock, opts.link) {
+            // The controller in its own process (`hil controller`, same scenario flags).
+            let db =
+                plant::HydroDatabase::load(&opts.db).map_err(|e| CliError::usage(e.to_string()))?;
+            let every_us = ((opts.output_every_s * 1e6).round() as u64)
+                .max(opts.scenario.controller_period_us());
+            let (mut plant, _) = crate::dp::DpPlant::new(&db, &opts.scenario, every_us)
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            let cfg = crate::run::loop_config(&opts.scenario);
+            let t0 = Instant::now();
+            let (rt, lines) = realtime_plant_process(a, &cfg, &mut plant, &a.scenario.to_args())?;
+            let wall = t0.elapsed().as_secs_f64();
+            let mut ctrl_steps = 0;
+            let mut ctrl_misses = 0;
+            let mut ctrl_jitter = None;
+            for l in &lines {
+                eprintln!("controller process: {l}");
+                if let Some(rest) = l.strip_prefix("controller deadline miss") {
+                    // "controller deadline miss M of N periods"
+                    let w: Vec<&str> = rest.split_whitespace().collect();
+                    ctrl_misses = w.first().and_then(|x| x.parse().ok()).unwrap_or(0);
+                    ctrl_steps = w.get(2).and_then(|x| x.parse().ok()).unwrap_or(0);
+                }
+                if l.starts_with("controller wake lateness") {
+                    ctrl_jitter = parse_timing_line(l);
+                }
+            }
+            let loop_summary = RunSummary {
+                end_us: cfg.duration_us,
+                controller_steps: ctrl_steps,
+                frames_to_controller: 0,
+                frames_to_plant: 0,
+                decode_errors_at_controller: rt.decode_errors.0,
+                decode_errors_at_plant: rt.decode_errors.1,
+                sensor_link: Default::default(),
+                command_link: Default::default(),
+                digest: 0,
+            };
+            let mut rtf = crate::run::realtime_file(speedup, &rt);
+            rtf.controller_jitter = ctrl_jitter;
+            rtf.deadline_misses = ctrl_misses;
+            let summary = crate::run::summary_file(&opts, &plant, &loop_summary, wall, Some(rtf));
+            if let Some(dir) = &opts.out {
+                crate::run::write_outputs(dir, &summary, &plant, opts.plots).map_err(to_cli)?;
+            }
+            summary
+        } else {
+            crate::run::run(&opts).map_err(to_cli)?.summary
+        };
+    let s = &summary;
     let st = &s.stats;
     println!(
         "{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated",
@@ -623,6 +708,16 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
     }
     for p in &s.problems {
         println!("problem         {p}");
+    }
+    if let Some(rt) = &s.realtime {
+        let f = |t: &Option<crate::run::TimingFile>| {
+            t.as_ref().map_or("-".to_string(), |t| {
+                format!("p50 {:.0} µs  p99 {:.0} µs  max {:.0} µs", t.p50_us, t.p99_us, t.max_us)
+            })
+        };
+        println!("latency         {}", f(&rt.latency));
+        println!("period jitter   {}", f(&rt.controller_jitter));
+        println!("deadline misses {}", rt.deadline_misses);
     }
     println!(
         "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",

@@ -326,14 +326,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
                 rec.as_mut(),
             )
             .map_err(|e| RunFailure::Run(e.to_string()))?;
-            realtime = Some(RealtimeFile {
-                speedup,
-                latency: r.latency.as_ref().map(TimingFile::from),
-                controller_jitter: r.controller_wake.as_ref().map(TimingFile::from),
-                controller_compute: r.controller_compute.as_ref().map(TimingFile::from),
-                deadline_misses: r.controller_deadline_misses,
-                plant_overruns: r.plant_overruns,
-            });
+            realtime = Some(realtime_file(speedup, &r));
             RunSummary {
                 end_us: cfg.duration_us,
                 controller_steps: r.controller_steps,
@@ -354,6 +347,48 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     if let Some(e) = qemu.as_ref().and_then(|q| q.error.as_ref()) {
         return Err(RunFailure::Run(e.to_string()));
     }
+    let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime);
+    if let Some(dir) = &opts.out {
+        write_outputs(dir, &summary, &plant, opts.plots)?;
+    }
+    let series = plant
+        .samples
+        .iter()
+        .map(|x| {
+            [
+                x.t_s,
+                x.offset_m(),
+                x.heading_error_rad().to_degrees(),
+                x.along_path_error_m(),
+                x.eta[0],
+                x.eta[1],
+            ]
+        })
+        .collect();
+    Ok(RunOutcome { summary, loop_summary, series })
+}
+
+/// The real-time measurements of a run as `summary.json` holds them.
+pub fn realtime_file(speedup: f64, r: &crate::realtime::RealtimeSummary) -> RealtimeFile {
+    RealtimeFile {
+        speedup,
+        latency: r.latency.as_ref().map(TimingFile::from),
+        controller_jitter: r.controller_wake.as_ref().map(TimingFile::from),
+        controller_compute: r.controller_compute.as_ref().map(TimingFile::from),
+        deadline_misses: r.controller_deadline_misses,
+        plant_overruns: r.plant_overruns,
+    }
+}
+
+/// `summary.json` of a finished run.
+pub fn summary_file(
+    opts: &RunOptions,
+    plant: &DpPlant,
+    loop_summary: &RunSummary,
+    wall_time_s: f64,
+    realtime: Option<RealtimeFile>,
+) -> RunSummaryFile {
+    let s = &opts.scenario;
     let stats = plant.stats.summary(&TopsideLimits::default());
     let alarms = plant
         .stats
@@ -361,7 +396,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         .iter()
         .map(|&(bit, t)| AlarmEntry { alarm: alarm_name(bit), first_t_s: t })
         .collect();
-    let summary = RunSummaryFile {
+    RunSummaryFile {
         controller: s.controller.name(),
         preset: s.preset.name(),
         actuation: match s.actuation {
@@ -399,25 +434,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             (_, LinkKind::Iceoryx2) => "iceoryx2",
         },
         realtime,
-    };
-    if let Some(dir) = &opts.out {
-        write_outputs(dir, &summary, &plant, opts.plots)?;
     }
-    let series = plant
-        .samples
-        .iter()
-        .map(|x| {
-            [
-                x.t_s,
-                x.offset_m(),
-                x.heading_error_rad().to_degrees(),
-                x.along_path_error_m(),
-                x.eta[0],
-                x.eta[1],
-            ]
-        })
-        .collect();
-    Ok(RunOutcome { summary, loop_summary, series })
 }
 
 /// Writes `summary.json`, `timeseries.csv` and the plots into `dir`.

@@ -79,15 +79,10 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
 
 #[test]
 fn unimplemented_subcommands_say_so_and_exit_with_2() {
-    for args in [
-        &["plant", "--link", "x"][..],
-        &["controller", "--link", "x"],
-        &["run", "--clock", "realtime", "--transport", "iceoryx2"],
-    ] {
-        let o = hil(args);
-        assert_eq!(o.status.code(), Some(2), "hil {args:?}");
-        assert!(stderr(&o).contains("not yet implemented"), "hil {args:?}: {}", stderr(&o));
-    }
+    let args = ["plant", "--link", "x"];
+    let o = hil(&args);
+    assert_eq!(o.status.code(), Some(2), "hil {args:?}");
+    assert!(stderr(&o).contains("not yet implemented"), "hil {args:?}: {}", stderr(&o));
 }
 
 fn digest(out: &str) -> String {

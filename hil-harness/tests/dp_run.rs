@@ -370,3 +370,32 @@ fn campaign_table6_writes_one_summary_row_per_run_and_the_figures() {
     }
     assert!(o.join("runs/bow-obrc-b090/summary.json").is_file());
 }
+
+#[test]
+fn realtime_runs_measure_latency_in_one_process_and_in_two() {
+    let d = tempfile::tempdir().unwrap();
+    for transport in ["inproc", "iceoryx2"] {
+        let o = out(&d, transport);
+        ok(&[
+            "run",
+            "--clock",
+            "realtime",
+            "--speedup",
+            "50",
+            "--transport",
+            transport,
+            "--duration",
+            "20",
+            "--no-plots",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        let s = summary(&o);
+        assert_eq!(s["clock"], "realtime");
+        assert_eq!(s["steps"], 200, "{transport}");
+        let rt = &s["realtime"];
+        assert!(rt["latency"]["count"].as_u64().unwrap() > 100, "{transport}: {rt}");
+        assert!(rt["latency"]["p50_us"].as_f64().unwrap() > 0.0);
+        assert!(rt["controller_jitter"]["count"].as_u64().unwrap() >= 199, "{transport}: {rt}");
+    }
+}
