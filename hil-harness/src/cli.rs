@@ -54,9 +54,22 @@ pub enum Cmd {
     Bench(BenchArgs),
     /// Build or check the hydrodynamic database.
     Hydro(HydroArgs),
+    /// Measure the firmware: flash, static RAM, instructions per step in QEMU.
+    Firmware(FirmwareArgs),
     /// An echo peer for `hil bench` and the tests (not for operators).
     #[command(hide = true)]
     Peer(PeerArgs),
+}
+
+/// Arguments of `hil firmware`.
+#[derive(Debug, Args)]
+pub struct FirmwareArgs {
+    /// What to measure (`perf`: the table of docs/PERFORMANCE.md).
+    #[arg(value_parser = ["perf"])]
+    pub what: String,
+    /// The firmware's directory (built with `cargo build --release` there).
+    #[arg(long, default_value = "firmware")]
+    pub dir: PathBuf,
 }
 
 /// The clock of a run.
@@ -776,6 +789,11 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         )),
         Cmd::Controller(a) => cmd_controller(a),
         Cmd::Bench(a) => cmd_bench(a),
+        Cmd::Firmware(a) => {
+            let p = crate::firmware_perf::measure(&a.dir).map_err(CliError::usage)?;
+            print!("{}", p.table());
+            Ok(())
+        }
         Cmd::Hydro(a) => match crate::hydro_cmd::run(a) {
             Ok(text) => {
                 print!("{text}");

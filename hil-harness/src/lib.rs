@@ -44,6 +44,7 @@ pub mod config;
 pub mod dp;
 pub mod faults;
 pub mod firmware_cfg;
+pub mod firmware_perf;
 pub mod fixture;
 pub mod hydro_cmd;
 pub mod impair;

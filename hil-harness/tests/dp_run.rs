@@ -399,3 +399,26 @@ fn realtime_runs_measure_latency_in_one_process_and_in_two() {
         assert!(rt["controller_jitter"]["count"].as_u64().unwrap() >= 199, "{transport}: {rt}");
     }
 }
+
+/// `hil firmware perf` measures the built firmware (same QEMU requirement as the PIL test).
+#[test]
+fn firmware_perf_reports_size_and_instructions() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let bench = root.join("firmware/target/thumbv7em-none-eabihf/release/bench");
+    let qemu =
+        Command::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !(qemu && bench.is_file()) {
+        assert!(
+            std::env::var_os("DP_HIL_REQUIRE_QEMU").is_none(),
+            "qemu-system-arm or {} missing",
+            bench.display()
+        );
+        eprintln!("NOT RUN: needs qemu-system-arm and `(cd firmware && cargo build --release)`");
+        return;
+    }
+    let p = hil_harness::firmware_perf::measure(&root.join("firmware")).unwrap();
+    assert!(p.flash_bytes < 128 * 1024 && p.static_ram_bytes < 32 * 1024, "{p:?}");
+    // A step is thousands of instructions: far below would mean the bench measured nothing.
+    assert!(p.obrc_instructions > 500.0 && p.pid_instructions > 500.0, "{p:?}");
+    assert!(p.table().contains("| instructions per OBRC step |"));
+}
