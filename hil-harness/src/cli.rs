@@ -388,13 +388,7 @@ fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
                 Box::new(ToyController::new()),
             )
         } else {
-            let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
-            let db = plant::HydroDatabase::load(&a.scenario.db())
-                .map_err(|e| CliError::usage(e.to_string()))?;
-            let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000)
-                .map_err(|e| CliError::usage(e.to_string()))?;
-            let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
-                .map_err(|e| CliError::usage(e.to_string()))?;
+            let (scenario, ctl) = dp_controller(&a.scenario)?;
             (crate::run::loop_config(&scenario), Box::new(ctl))
         };
     let failed = |e: String| CliError::failed(e);
@@ -511,18 +505,26 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The host-native DP controller of a scenario, configured exactly as `hil run` configures it
+/// (the plant is built once to derive the controller's vessel model from the database).
+fn dp_controller(
+    args: &crate::run_cmd::ScenarioArgs,
+) -> Result<(crate::scenario::Scenario, crate::dp::DpController), CliError> {
+    let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
+    let scenario = args.resolve().map_err(|e| usage(&e))?;
+    let db = plant::HydroDatabase::load(&args.db()).map_err(|e| usage(&e))?;
+    let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
+        .map_err(|e| usage(&e))?;
+    Ok((scenario, ctl))
+}
+
 fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
     let log = record::read_file(&a.log).map_err(|e| CliError::usage(e.to_string()))?;
     let s = if a.toy {
         replay(&log, &mut ToyController::new())
     } else {
-        let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
-        let db = plant::HydroDatabase::load(&a.scenario.db())
-            .map_err(|e| CliError::usage(e.to_string()))?;
-        let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000)
-            .map_err(|e| CliError::usage(e.to_string()))?;
-        let mut ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
-            .map_err(|e| CliError::usage(e.to_string()))?;
+        let (_, mut ctl) = dp_controller(&a.scenario)?;
         replay(&log, &mut ctl)
     }
     .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;

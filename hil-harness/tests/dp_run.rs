@@ -273,22 +273,31 @@ fn a_recorded_dp_run_replays_bit_for_bit() {
     assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Whether `qemu-system-arm` and the built firmware file `elf` are there. Missing, the test is
+/// skipped with a NOT RUN line, unless `DP_HIL_REQUIRE_QEMU` is set (as `.ci/run` does), when it
+/// fails.
+fn qemu_and(elf: &Path) -> bool {
+    let qemu =
+        Command::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success());
+    if qemu && elf.is_file() {
+        return true;
+    }
+    assert!(
+        std::env::var_os("DP_HIL_REQUIRE_QEMU").is_none(),
+        "qemu-system-arm or {} missing",
+        elf.display()
+    );
+    eprintln!("NOT RUN: needs qemu-system-arm and `(cd firmware && cargo build --release)`");
+    false
+}
+
 /// Processor in the loop: the firmware in QEMU against the host-native controller. Needs
 /// `qemu-system-arm` and the built firmware; `.ci/run` provides both and sets
 /// `DP_HIL_REQUIRE_QEMU=1`, which turns a missing one into a failure instead of a skip.
 #[test]
 fn firmware_in_qemu_agrees_with_the_native_controller() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let elf = root.join(hil_harness::qemu::DEFAULT_FIRMWARE);
-    let qemu =
-        Command::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !(qemu && elf.is_file()) {
-        assert!(
-            std::env::var_os("DP_HIL_REQUIRE_QEMU").is_none(),
-            "qemu-system-arm or {} missing",
-            elf.display()
-        );
-        eprintln!("NOT RUN: needs qemu-system-arm and `(cd firmware && cargo build --release)`");
+    if !qemu_and(&root.join(hil_harness::qemu::DEFAULT_FIRMWARE)) {
         return;
     }
     let d = tempfile::tempdir().unwrap();
@@ -404,16 +413,7 @@ fn realtime_runs_measure_latency_in_one_process_and_in_two() {
 #[test]
 fn firmware_perf_reports_size_and_instructions() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let bench = root.join("firmware/target/thumbv7em-none-eabihf/release/bench");
-    let qemu =
-        Command::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !(qemu && bench.is_file()) {
-        assert!(
-            std::env::var_os("DP_HIL_REQUIRE_QEMU").is_none(),
-            "qemu-system-arm or {} missing",
-            bench.display()
-        );
-        eprintln!("NOT RUN: needs qemu-system-arm and `(cd firmware && cargo build --release)`");
+    if !qemu_and(&root.join("firmware/target/thumbv7em-none-eabihf/release/bench")) {
         return;
     }
     let p = hil_harness::firmware_perf::measure(&root.join("firmware")).unwrap();
