@@ -4,6 +4,9 @@
 //! - `table4` (standby): OBRC at β ∈ {0, 45, 90, 135, 180}° × Tp ∈ {5, …, 10} s, and PID at the
 //!   same headings with Tp = 7 s: 35 runs.
 //! - `table6` (entry): OBRC, bow and stern entry, β ∈ {0, 45, 90, 135, 180}°: 10 runs.
+//! - `thrusters`: beyond the paper, the same laws on the thrusters ([`crate::thruster_study`]).
+//! - `validation`: all three into `OUT/table4`, `OUT/table6`, `OUT/thrusters`, then
+//!   `OUT/results.md` ([`crate::validation`]): the numbers of docs/VALIDATION.md.
 //!
 //! The polar figures show the five computed headings and their mirror images (360° − β): the
 //! hull is symmetric port/starboard, so a sea from the other side gives the same maxima.
@@ -26,6 +29,10 @@ pub enum CampaignPreset {
     Table4,
     /// Entry, paper Table 6.
     Table6,
+    /// Beyond the paper: thrusters, a tuned OBRC, thruster losses, delay margins.
+    Thrusters,
+    /// Everything docs/VALIDATION.md reports: table4, table6, thrusters and `results.md`.
+    Validation,
 }
 
 /// The headings of both campaigns (deg).
@@ -99,6 +106,8 @@ pub fn runs(opts: &CampaignOptions) -> Vec<(String, Scenario)> {
                 }
             }
         }
+        // Built in stages by their own modules.
+        CampaignPreset::Thrusters | CampaignPreset::Validation => {}
     }
     v
 }
@@ -115,16 +124,41 @@ pub struct CampaignRun {
 
 /// Runs the campaign: every run into `out/runs/NAME/`, then `out/summary.csv` and the figures.
 pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
-    let list = runs(opts);
+    match opts.preset {
+        CampaignPreset::Table4 | CampaignPreset::Table6 => {}
+        CampaignPreset::Thrusters => return crate::thruster_study::run_study(opts),
+        CampaignPreset::Validation => return crate::validation::run_validation(opts),
+    }
+    let runs = execute(opts, &runs(opts), "")?;
+    write_summary_csv(&opts.out.join("summary.csv"), &runs.iter().collect::<Vec<_>>())?;
+    let fig = |e: crate::plots::PlotError| RunFailure::Run(e.to_string());
+    match opts.preset {
+        CampaignPreset::Table4 => table4_figures(&opts.out, &runs).map_err(fig)?,
+        CampaignPreset::Table6 => table6_figures(&opts.out, &runs).map_err(fig)?,
+        CampaignPreset::Thrusters | CampaignPreset::Validation => {}
+    }
+    Ok(runs)
+}
+
+/// Runs `list` in parallel (`opts.jobs`), each into `opts.out/runs/NAME/`, with a progress bar
+/// labelled `stage`. The results come back in the order of `list`; the first failure fails all.
+pub fn execute(
+    opts: &CampaignOptions,
+    list: &[(String, Scenario)],
+    stage: &str,
+) -> Result<Vec<CampaignRun>, RunFailure> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.max(1))
         .build()
         .map_err(|e| RunFailure::Setup(format!("thread pool: {e}")))?;
     let bar = indicatif::ProgressBar::new(list.len() as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} {prefix} [{bar:40}] {pos}/{len} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    bar.set_prefix(stage.to_string());
     let done = AtomicUsize::new(0);
     let results: Vec<Result<CampaignRun, RunFailure>> = pool.install(|| {
         list.par_iter()
@@ -152,27 +186,27 @@ pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailu
             .collect()
     });
     bar.finish_and_clear();
-    let runs: Vec<CampaignRun> = results.into_iter().collect::<Result<_, _>>()?;
-    write_summary_csv(&opts.out.join("summary.csv"), &runs)?;
-    let fig = |e: crate::plots::PlotError| RunFailure::Run(e.to_string());
-    match opts.preset {
-        CampaignPreset::Table4 => table4_figures(&opts.out, &runs).map_err(fig)?,
-        CampaignPreset::Table6 => table6_figures(&opts.out, &runs).map_err(fig)?,
-    }
-    Ok(runs)
+    results.into_iter().collect()
 }
 
 /// The columns of `summary.csv`.
 pub const SUMMARY_HEAD: &str = "run,preset,controller,actuation,heading_deg,tp_s,hs_m,wind_ms,current_ms,\
 max_offset_m,rms_offset_m,max_heading_error_deg,rms_heading_error_deg,max_surge_acc_ms2,\
 max_sway_acc_ms2,max_heave_acc_ms2,max_roll_deg,max_pitch_deg,max_thrust_utilisation,\
-max_path_error_m,rms_path_error_m,exceedances,alarms,wall_time_s";
+mean_thrust_utilisation,saturated_fraction,max_path_error_m,rms_path_error_m,obrc_lambda,\
+obrc_rho1_max_per_s,obrc_disturbance_gain_per_s3,sensor_delay_ms,faults,exceedances,alarms,\
+wall_time_s";
+
+fn triple(t: &[f64; 3]) -> String {
+    format!("{} {} {}", t[0], t[1], t[2])
+}
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x:.5}"))
 }
 
-fn write_summary_csv(path: &Path, runs: &[CampaignRun]) -> Result<(), RunFailure> {
+/// Writes `summary.csv` of `runs` (columns [`SUMMARY_HEAD`]).
+pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFailure> {
     let mut out = String::from(SUMMARY_HEAD);
     out.push('\n');
     for r in runs {
@@ -181,7 +215,7 @@ fn write_summary_csv(path: &Path, runs: &[CampaignRun]) -> Result<(), RunFailure
         let alarms: Vec<&str> = s.alarms.iter().map(|a| a.alarm).collect();
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},\"{}\",\"{}\",{:.3}",
+            "{},{},{},{},{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},{},{},\"{}\",{},\"{}\",{},\"{}\",\"{}\",\"{}\",{:.3}",
             r.name,
             s.preset,
             s.controller,
@@ -201,8 +235,15 @@ fn write_summary_csv(path: &Path, runs: &[CampaignRun]) -> Result<(), RunFailure
             st.max_roll_deg,
             st.max_pitch_deg,
             opt(st.max_thrust_utilisation),
+            opt(st.mean_thrust_utilisation),
+            opt(st.saturated_fraction),
             opt(st.max_path_error_m),
             opt(st.rms_path_error_m),
+            triple(&s.obrc.stiffness_weight),
+            opt(s.obrc.rho1_max_per_s),
+            s.obrc.disturbance_gain_per_s3.as_ref().map_or(String::new(), triple),
+            s.sensor_delay_ms,
+            s.faults.join(" "),
             st.exceedances.join("; "),
             alarms.join(" "),
             s.wall_time_s

@@ -769,11 +769,15 @@ fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         RunFailure::Setup(m) => CliError::usage(m),
         RunFailure::Run(m) => CliError::failed(m),
     })?;
+    let table = match a.preset {
+        crate::campaign::CampaignPreset::Validation => a.out.join("results.md"),
+        _ => a.out.join("summary.csv"),
+    };
     println!(
         "{} runs in {:.1} s; {} and figures in {}",
         runs.len(),
         t0.elapsed().as_secs_f64(),
-        a.out.join("summary.csv").display(),
+        table.display(),
         a.out.display()
     );
     Ok(())

@@ -217,6 +217,25 @@ pub fn controller_config(
         ),
     };
     cfg.period_us = s.controller_period_us();
+    // The documented OBRC extensions (MODEL.md §5.1); the paper's law when `s.obrc` is default.
+    cfg.obrc.stiffness_weight = s.obrc.stiffness_weight;
+    cfg.obrc.rho1_max_per_s = s.obrc.rho1_max_per_s;
+    cfg.obrc.disturbance_estimate =
+        s.obrc.disturbance_gain_per_s3.map(|g| controller::DisturbanceEstimate {
+            gain_per_s3: g,
+            // The same bound as the PID's integral: about what the thrusters can give.
+            limit_mps2: cfg.pid.integral_limit,
+        });
+    // The position reference's fixed latency is part of the configuration, as a DP system is
+    // set up for its position reference: a sample is stale once it is older than the default
+    // timeout on top of the link's fixed sensor latency. Without this, any fixed delay above
+    // 0.5 s would read as a sensor timeout (dead reckoning, then the fail-safe), and a delay
+    // sweep would measure the input check instead of the control law.
+    // The same for the thruster feedback, which travels in the sensor frame. (The thruster
+    // monitor still compares the delayed feedback with the undelayed expectation, so a long
+    // delay can raise THRUSTER_MISMATCH; the outputs list the alarm.)
+    cfg.input.sensor_timeout_us += s.link.sensor.latency_us;
+    cfg.input.feedback_timeout_us += s.link.sensor.latency_us;
     cfg.estimator = match s.estimator {
         Estimator::Passthrough => controller::Estimator::PassThrough,
         Estimator::PassiveObserver => {
@@ -618,4 +637,48 @@ pub fn restart_times(s: &Scenario) -> Vec<f64> {
         .collect();
     v.sort_by(f64::total_cmp);
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{ObrcTuning, Overrides};
+
+    fn model() -> plant::sim::ControllerModel {
+        plant::sim::ControllerModel {
+            mass: nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(6e7, 8e7, 2e11)),
+            damping: nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1e5, 2e5, 1e9)),
+        }
+    }
+
+    #[test]
+    fn paper_scenario_gives_the_paper_obrc() {
+        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        let c = controller_config(&s, &model(), 90.0);
+        assert_eq!(c.obrc, controller::ObrcConfig::paper());
+        assert_eq!(c.input.sensor_timeout_us, controller::InputConfig::default().sensor_timeout_us);
+    }
+
+    #[test]
+    fn obrc_tuning_and_known_latency_reach_the_controller() {
+        let o = Overrides {
+            obrc_stiffness_weight: Some([0.01, 0.01, 0.008]),
+            obrc_rho1_max_per_s: Some(0.05),
+            obrc_disturbance_gain_per_s3: Some([1e-4, 1e-4, 4e-5]),
+            sensor_delay_ms: Some(2000.0),
+            ..Default::default()
+        };
+        let s = Scenario::resolve(None, &o).unwrap();
+        assert_ne!(s.obrc, ObrcTuning::paper());
+        let c = controller_config(&s, &model(), 90.0);
+        assert_eq!(c.obrc.stiffness_weight, [0.01, 0.01, 0.008]);
+        assert_eq!(c.obrc.rho1_max_per_s, Some(0.05));
+        let b = c.obrc.disturbance_estimate.unwrap();
+        assert_eq!(b.gain_per_s3, [1e-4, 1e-4, 4e-5]);
+        assert_eq!(b.limit_mps2, c.pid.integral_limit);
+        let d = controller::InputConfig::default();
+        assert_eq!(c.input.sensor_timeout_us, d.sensor_timeout_us + 2_000_000);
+        assert_eq!(c.input.feedback_timeout_us, d.feedback_timeout_us + 2_000_000);
+        assert!(c.check().is_ok(), "{:?}", c.check());
+    }
 }

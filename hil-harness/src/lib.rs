@@ -16,6 +16,8 @@
 //! - [`fixture`]: a toy plant and controller that exercise the harness before the real ones exist.
 //! - [`dp`]: the DP plant and controller behind the seams, configured from a scenario.
 //! - [`run`]: one DP run and its outputs; [`campaign`]: the paper's sweeps in parallel.
+//! - [`thruster_study`]: beyond the paper, the laws on the thrusters (saturation, thruster loss,
+//!   delay margin); [`validation`]: every run of docs/VALIDATION.md and its `results.md`.
 //! - [`scenario`]: the paper's presets, the scenario TOML schema and the flag overrides.
 //! - [`faults`]: the `--fault` specifications.
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
@@ -63,3 +65,5 @@ pub mod run;
 pub mod run_cmd;
 pub mod scenario;
 pub mod sides;
+pub mod thruster_study;
+pub mod validation;

@@ -104,6 +104,9 @@ impl Sample {
     }
 }
 
+/// A thruster at or above this fraction of its rating counts as saturated (-).
+pub const SATURATED_UTILISATION: f64 = 0.99;
+
 /// Running maxima and sums over the samples after the initialisation period.
 #[derive(Debug, Clone)]
 pub struct Stats {
@@ -117,6 +120,8 @@ pub struct Stats {
     max_roll_rad: f64,
     max_pitch_rad: f64,
     max_utilisation: Option<f64>,
+    sum_utilisation: f64,
+    n_saturated: u64,
     max_path_error_m: f64,
     sum_sq_path_error: f64,
     alarms_seen: Vec<(u32, f64)>,
@@ -146,6 +151,12 @@ pub struct StatsSummary {
     pub max_pitch_deg: f64,
     /// Largest delivered/rated thrust of any thruster (-); `null` in paper actuation.
     pub max_thrust_utilisation: Option<f64>,
+    /// Mean over the samples of the most loaded thruster's delivered/rated thrust (-); `null`
+    /// in paper actuation.
+    pub mean_thrust_utilisation: Option<f64>,
+    /// Fraction of the samples in which some thruster delivered at least
+    /// [`SATURATED_UTILISATION`] of its rating (-); `null` in paper actuation.
+    pub saturated_fraction: Option<f64>,
     /// Entry presets: largest absolute along-path (surge) error (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_path_error_m: Option<f64>,
@@ -172,6 +183,8 @@ impl Stats {
             max_roll_rad: 0.0,
             max_pitch_rad: 0.0,
             max_utilisation: None,
+            sum_utilisation: 0.0,
+            n_saturated: 0,
             max_path_error_m: 0.0,
             sum_sq_path_error: 0.0,
             alarms_seen: Vec::new(),
@@ -204,6 +217,10 @@ impl Stats {
         self.max_pitch_rad = self.max_pitch_rad.max(s.eta[4].abs());
         if let Some(u) = s.thrust_utilisation() {
             self.max_utilisation = Some(self.max_utilisation.map_or(u, |m| m.max(u)));
+            self.sum_utilisation += u;
+            if u >= SATURATED_UTILISATION {
+                self.n_saturated += 1;
+            }
         }
         let pe = s.along_path_error_m();
         self.max_path_error_m = self.max_path_error_m.max(pe.abs());
@@ -248,6 +265,8 @@ impl Stats {
             max_roll_deg: deg(self.max_roll_rad),
             max_pitch_deg: deg(self.max_pitch_rad),
             max_thrust_utilisation: self.max_utilisation,
+            mean_thrust_utilisation: self.max_utilisation.map(|_| self.sum_utilisation / n),
+            saturated_fraction: self.max_utilisation.map(|_| self.n_saturated as f64 / n),
             max_path_error_m: self.entry.then_some(self.max_path_error_m),
             rms_path_error_m: self.entry.then(|| (self.sum_sq_path_error / n).sqrt()),
             samples: self.n,
@@ -292,6 +311,26 @@ mod tests {
         assert_eq!(s.max_path_error_m, Some(4.0));
         assert_eq!(s.max_heading_error_deg, 0.0);
         assert_eq!(s.max_thrust_utilisation, None);
+        assert_eq!(s.saturated_fraction, None);
+    }
+
+    #[test]
+    fn utilisation_and_saturation() {
+        let mut st = Stats::new(0.0, false);
+        let rec = |thrust_n: f64| ThrusterRecord { thrust_n, rated_n: 100.0, ..Default::default() };
+        for (k, pair) in
+            [[10.0, -50.0], [100.0, 20.0], [-30.0, 99.5], [0.0, 0.0]].iter().enumerate()
+        {
+            let mut s = sample(k as f64, 0.0, 0.0);
+            s.thrusters = pair.iter().map(|&t| rec(t)).collect();
+            st.add(&s);
+        }
+        let s = st.summary(&TopsideLimits::default());
+        assert_eq!(s.max_thrust_utilisation, Some(1.0));
+        assert!(
+            (s.mean_thrust_utilisation.unwrap() - (0.5 + 1.0 + 0.995 + 0.0) / 4.0).abs() < 1e-12
+        );
+        assert_eq!(s.saturated_fraction, Some(0.5));
     }
 
     #[test]

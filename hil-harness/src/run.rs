@@ -169,6 +169,12 @@ pub struct RunSummaryFile {
     pub init_s: f64,
     /// Seed.
     pub seed: u64,
+    /// OBRC extensions in force (the paper's law: Λ = [1, 1, 1], no cap, no estimate).
+    pub obrc: crate::scenario::ObrcTuning,
+    /// Fixed latency injected on the sensor path (ms).
+    pub sensor_delay_ms: f64,
+    /// Fixed latency injected on the command path (ms).
+    pub command_delay_ms: f64,
     /// Statistics after the initialisation.
     #[serde(flatten)]
     pub stats: StatsSummary,
@@ -411,6 +417,9 @@ pub fn summary_file(
         duration_s: s.duration_s,
         init_s: s.init_s,
         seed: s.seed,
+        obrc: s.obrc,
+        sensor_delay_ms: s.link.sensor.latency_us as f64 * 1e-3,
+        command_delay_ms: s.link.command.latency_us as f64 * 1e-3,
         stats,
         alarms,
         steps: loop_summary.controller_steps,

@@ -63,9 +63,30 @@ pub struct ScenarioArgs {
     /// A fault, e.g. `thruster-trip:3@600` (repeatable; syntax in `hil_harness::faults`).
     #[arg(long = "fault", value_name = "SPEC")]
     pub faults: Vec<FaultSpec>,
+    /// OBRC stiffness weight Λ, surge,sway,yaw (s⁻²) [default: 1,1,1, the paper's law].
+    #[arg(long, value_name = "X,Y,N", value_parser = parse_triple)]
+    pub obrc_lambda: Option<[f64; 3]>,
+    /// OBRC cap on ρ1 (s⁻¹) [default: none, the paper's law].
+    #[arg(long, value_name = "PER_S")]
+    pub obrc_rho1_max: Option<f64>,
+    /// OBRC integral disturbance estimate gain k_b, surge,sway,yaw (s⁻³) [default: off].
+    #[arg(long, value_name = "X,Y,N", value_parser = parse_triple)]
+    pub obrc_disturbance_gain: Option<[f64; 3]>,
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
+}
+
+/// `A,B,C` → three numbers.
+fn parse_triple(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<&str> = s.split(',').collect();
+    let [a, b, c] = v.as_slice() else {
+        return Err(format!(
+            "`{s}`: expected three comma-separated numbers, e.g. 0.004,0.004,0.004"
+        ));
+    };
+    let num = |t: &str| t.trim().parse::<f64>().map_err(|e| format!("`{t}` in `{s}`: {e}"));
+    Ok([num(a)?, num(b)?, num(c)?])
 }
 
 impl ScenarioArgs {
@@ -88,6 +109,9 @@ impl ScenarioArgs {
             jitter_ms: self.jitter_ms,
             drop: self.drop,
             faults: self.faults.clone(),
+            obrc_stiffness_weight: self.obrc_lambda,
+            obrc_rho1_max_per_s: self.obrc_rho1_max,
+            obrc_disturbance_gain_per_s3: self.obrc_disturbance_gain,
         };
         Scenario::resolve(self.scenario.as_deref(), &o)
     }
@@ -127,6 +151,10 @@ impl ScenarioArgs {
         for f in &self.faults {
             push("fault", Some(f.text.clone()));
         }
+        let triple = |t: &[f64; 3]| format!("{},{},{}", t[0], t[1], t[2]);
+        push("obrc-lambda", self.obrc_lambda.as_ref().map(triple));
+        push("obrc-rho1-max", self.obrc_rho1_max.map(|x| x.to_string()));
+        push("obrc-disturbance-gain", self.obrc_disturbance_gain.as_ref().map(triple));
         push("db", self.db.as_ref().map(|p| p.display().to_string()));
         v
     }
@@ -144,7 +172,8 @@ pub struct CampaignArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Actuation of every run [default: paper].
+    /// Actuation of every run of table4 and table6 [default: paper]; `thrusters` and
+    /// `validation` set their own.
     #[arg(long, value_enum, default_value_t = Actuation::Paper)]
     pub actuation: Actuation,
     /// Shorten every run to this simulated time (s), for a quick look.

@@ -17,6 +17,7 @@
 //! duration_s = 11400.0          # total simulated time, initialisation included
 //! init_s = 600.0                # initialisation period excluded from the statistics
 //! seed = 1
+//! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
 //!
 //! [environment]
 //! heading_deg = 90.0            # wave propagation direction relative to the barge x axis (β)
@@ -55,8 +56,14 @@
 //! length_m = 80.0
 //! speed_mps = 0.02
 //!
-//! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
+//! [obrc]                        # documented OBRC extensions (MODEL.md §5.1); absent = the paper's law
+//! stiffness_weight = [0.004, 0.004, 0.004]   # Λ diagonal (s⁻²): surge, sway, yaw; paper [1, 1, 1]
+//! rho1_max_per_s = 0.2          # cap on ρ1 (s⁻¹); paper: none
+//! disturbance_gain_per_s3 = [2e-5, 2e-5, 2e-5]  # integral disturbance estimate k_b (s⁻³); paper: none
 //! ```
+//!
+//! TOML puts a key after a `[table]` header into that table, so top-level keys (`faults` too)
+//! come before the first table.
 
 use std::path::{Path, PathBuf};
 
@@ -223,6 +230,46 @@ pub struct PathSpec {
     pub speed_mps: f64,
 }
 
+/// The documented OBRC extensions of MODEL.md §5.1 (stiffness weight Λ, cap on ρ1, integral
+/// disturbance estimate). [`ObrcTuning::paper`] is the paper's law: Λ = I, no cap, no estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObrcTuning {
+    /// Diagonal of the stiffness weight Λ (s⁻²): surge, sway, yaw. The law's position
+    /// stiffness is M·Λ, so Λ = ω_n² of each axis; the paper's law has Λ = I (ω_n = 1 rad/s).
+    pub stiffness_weight: [f64; 3],
+    /// Cap on ρ1 (s⁻¹); `None` (the paper) leaves it uncapped.
+    pub rho1_max_per_s: Option<f64>,
+    /// Gain k_b of the integral disturbance estimate per axis (s⁻³); `None` (the paper): off.
+    pub disturbance_gain_per_s3: Option<[f64; 3]>,
+}
+
+impl ObrcTuning {
+    /// The paper's law.
+    pub fn paper() -> Self {
+        ObrcTuning {
+            stiffness_weight: [1.0; 3],
+            rho1_max_per_s: None,
+            disturbance_gain_per_s3: None,
+        }
+    }
+
+    /// Whether this is the paper's law.
+    pub fn is_paper(&self) -> bool {
+        *self == Self::paper()
+    }
+}
+
+/// Optional OBRC fields of the TOML file (`[obrc]`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ObrcFile {
+    pub stiffness_weight: Option<[f64; 3]>,
+    pub rho1_max_per_s: Option<f64>,
+    pub disturbance_gain_per_s3: Option<[f64; 3]>,
+}
+
 /// A fully resolved scenario: everything one run needs besides the data files.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -250,6 +297,8 @@ pub struct Scenario {
     pub seed: u64,
     /// Injected faults.
     pub faults: Vec<FaultSpec>,
+    /// OBRC extensions (ignored by the PID).
+    pub obrc: ObrcTuning,
 }
 
 /// The TOML file: every field optional, applied over the preset.
@@ -280,6 +329,8 @@ pub struct ScenarioFile {
     pub path: Option<PathFile>,
     /// Faults, in the `--fault` syntax.
     pub faults: Option<Vec<String>>,
+    /// OBRC extensions.
+    pub obrc: Option<ObrcFile>,
 }
 
 /// Optional environment fields of the TOML file.
@@ -352,6 +403,12 @@ pub struct Overrides {
     pub drop: Option<f64>,
     /// Added to the file's faults.
     pub faults: Vec<FaultSpec>,
+    /// Λ diagonal (s⁻²).
+    pub obrc_stiffness_weight: Option<[f64; 3]>,
+    /// Cap on ρ1 (s⁻¹).
+    pub obrc_rho1_max_per_s: Option<f64>,
+    /// Disturbance estimate gain (s⁻³).
+    pub obrc_disturbance_gain_per_s3: Option<[f64; 3]>,
 }
 
 /// A scenario that cannot be built, with the reason (and the file, where one is involved).
@@ -439,6 +496,7 @@ impl Scenario {
             init_s: 600.0,
             seed: 1,
             faults: Vec::new(),
+            obrc: ObrcTuning::paper(),
         }
     }
 
@@ -516,6 +574,12 @@ impl Scenario {
             set(&mut path_spec.length_m, p.length_m);
             set(&mut path_spec.speed_mps, p.speed_mps);
         }
+        if let Some(o) = f.obrc {
+            set(&mut self.obrc.stiffness_weight, o.stiffness_weight);
+            self.obrc.rho1_max_per_s = o.rho1_max_per_s.or(self.obrc.rho1_max_per_s);
+            self.obrc.disturbance_gain_per_s3 =
+                o.disturbance_gain_per_s3.or(self.obrc.disturbance_gain_per_s3);
+        }
         for (index, text) in f.faults.unwrap_or_default().iter().enumerate() {
             let spec = text.parse().map_err(|source| ScenarioError::Fault {
                 path: path.to_path_buf(),
@@ -543,6 +607,13 @@ impl Scenario {
         o.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
         o.drop.inspect(|&v| self.link.set_drop(v));
         self.faults.extend(o.faults.iter().cloned());
+        set(&mut self.obrc.stiffness_weight, o.obrc_stiffness_weight);
+        if o.obrc_rho1_max_per_s.is_some() {
+            self.obrc.rho1_max_per_s = o.obrc_rho1_max_per_s;
+        }
+        if o.obrc_disturbance_gain_per_s3.is_some() {
+            self.obrc.disturbance_gain_per_s3 = o.obrc_disturbance_gain_per_s3;
+        }
     }
 
     /// Checks every value's range; the message names the field.
@@ -597,6 +668,23 @@ impl Scenario {
                 "timing.plant_step_s = {} does not divide controller_period_s = {}",
                 t.plant_step_s, t.controller_period_s
             ));
+        }
+        let ob = &self.obrc;
+        if !ob.stiffness_weight.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return bad(format!(
+                "obrc.stiffness_weight = {:?}: must be finite and > 0",
+                ob.stiffness_weight
+            ));
+        }
+        if let Some(c) = ob.rho1_max_per_s
+            && !(c.is_finite() && c >= 0.0)
+        {
+            return bad(format!("obrc.rho1_max_per_s = {c}: must be finite and >= 0"));
+        }
+        if let Some(g) = ob.disturbance_gain_per_s3
+            && !g.iter().all(|x| x.is_finite() && *x >= 0.0)
+        {
+            return bad(format!("obrc.disturbance_gain_per_s3 = {g:?}: must be finite and >= 0"));
         }
         if let Some(p) = &self.path {
             if !(p.speed_mps.is_finite() && p.speed_mps > 0.0) {
@@ -703,6 +791,25 @@ mod tests {
         let f = write("faults = [\"thruster-trip:x@10\"]\n");
         let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
         assert!(e.contains("fault 0"), "{e}");
+    }
+
+    #[test]
+    fn obrc_table_then_flags() {
+        let f = write("[obrc]\nstiffness_weight = [0.004, 0.004, 0.002]\nrho1_max_per_s = 0.2\n");
+        let s = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap();
+        assert_eq!(s.obrc.stiffness_weight, [0.004, 0.004, 0.002]);
+        assert_eq!(s.obrc.rho1_max_per_s, Some(0.2));
+        assert_eq!(s.obrc.disturbance_gain_per_s3, None);
+        let o = Overrides { obrc_rho1_max_per_s: Some(0.5), ..Default::default() };
+        let s = Scenario::resolve(Some(f.path()), &o).unwrap();
+        assert_eq!(s.obrc.rho1_max_per_s, Some(0.5), "flags override the file");
+        assert!(Scenario::resolve(None, &Overrides::default()).unwrap().obrc.is_paper());
+        let f = write("[obrc]\nstiffness_weight = [0.004, -1, 0.002]\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("obrc.stiffness_weight"), "{e}");
+        let f = write("[obrc]\nlambda = 1\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("lambda") && e.contains("line 2"), "{e}");
     }
 
     #[test]

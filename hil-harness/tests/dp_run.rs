@@ -422,3 +422,64 @@ fn firmware_perf_reports_size_and_instructions() {
     assert!(p.obrc_instructions > 500.0 && p.pid_instructions > 500.0, "{p:?}");
     assert!(p.table().contains("| instructions per OBRC step |"));
 }
+
+/// The validation campaign end to end, shortened: every section of `results.md`, every figure,
+/// one row per run, the delay sweep sorted into a margin, and the paper's OBRC on the thrusters
+/// flagged as saturating while the PID and the tuned OBRC are not.
+#[test]
+fn validation_campaign_writes_results_and_figures() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "val");
+    let text = ok(&[
+        "campaign",
+        "--preset",
+        "validation",
+        "--duration",
+        "700",
+        "--jobs",
+        "2",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(text.contains("114 runs") && text.contains("results.md"), "{text}");
+    let md = std::fs::read_to_string(o.join("results.md")).unwrap();
+    for section in [
+        "## Table 4",
+        "### OBRC against PID at Tp = 7 s",
+        "## Paper trends",
+        "## Table 6",
+        "## Beyond the paper: the thrusters",
+        "### One thruster lost",
+        "### Delay margin",
+        "## Topside limit exceedances",
+    ] {
+        assert!(md.contains(section), "{section} missing");
+    }
+    for f in [
+        "table4/polar_offset.png",
+        "table4/offset_obrc_vs_pid.png",
+        "table6/entry_bow_path_error.png",
+        "thrusters/thr_max_offset.png",
+        "thrusters/thr_loss_max_offset.png",
+        "thrusters/thr_delay_margin.png",
+        "thrusters/thr_offset_history.png",
+    ] {
+        assert_eq!(&std::fs::read(o.join(f)).unwrap()[1..4], b"PNG", "{f}");
+    }
+    let csv = std::fs::read_to_string(o.join("thrusters/summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 15 + 12 + 42);
+    let row = |name: &str| -> Vec<String> {
+        let line = csv.lines().find(|l| l.starts_with(&format!("{name},"))).unwrap();
+        line.split(',').map(str::to_string).collect()
+    };
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let sat = col("saturated_fraction");
+    let paper: f64 = row("thr-obrc-paper-b090")[sat].parse().unwrap();
+    let pid: f64 = row("thr-pid-b090")[sat].parse().unwrap();
+    let tuned: f64 = row("thr-obrc-tuned-b090")[sat].parse().unwrap();
+    assert!(paper > 0.2 && pid < 0.01 && tuned < 0.01, "{paper} {pid} {tuned}");
+    // The trips happen half-way through the shortened runs and name the thruster.
+    assert!(row("loss-pid-t3")[col("faults")].contains("thruster-trip:3@650"));
+    assert!(md.contains("| OBRC paper gains, τ direct |"), "{md}");
+}

@@ -1,0 +1,384 @@
+//! `hil campaign --preset thrusters`: beyond the paper, the standby case on the real thrusters
+//! (issue "validation report", part 2). Three stages, each run in parallel:
+//!
+//! 1. **Saturation**: PID, the paper's OBRC and the tuned OBRC ([`tuned_obrc`]) on the thrusters
+//!    at the five headings, Tp = 7 s: offsets, thrust utilisation, time at saturation.
+//! 2. **Thruster loss**: at the worst heading of stage 1 (the largest maximum offset of the tuned
+//!    OBRC), each thruster in turn trips at [`LOSS_AT_S`] (the plant tells the controller, which
+//!    reallocates), for the tuned OBRC and the PID.
+//! 3. **Delay margin**: at the same heading, a fixed sensor latency from [`DELAYS_MS`] for the
+//!    tuned OBRC and the PID on the thrusters, and for the paper's OBRC in paper actuation. The
+//!    margin is the largest grid delay such that it and every smaller one keep the maximum offset
+//!    below [`DELAY_MARGIN_OFFSET_M`]; the true margin lies between it and the next grid value.
+//!
+//! Every run is a standby run of the usual length (600 s + 3 h) unless `--duration` shortens it.
+
+use std::path::Path;
+
+use crate::campaign::{CampaignOptions, CampaignRun, HEADINGS_DEG, execute, write_summary_csv};
+use crate::plots::{Panel, Series, bars, line_panels};
+use crate::run::RunFailure;
+use crate::scenario::{Actuation, Law, ObrcTuning, Preset, Scenario};
+
+/// Peak period of the study (s): the paper's PID comparison period.
+pub const TP_S: f64 = 7.0;
+/// When the thruster trips in stage 2 (s): 600 s into the statistics window (or half-way
+/// through a run shortened below 1800 s).
+pub const LOSS_AT_S: f64 = 1200.0;
+
+/// The trip time of stage 2 in a run of `s`'s length (s).
+pub fn loss_at_s(s: &Scenario) -> f64 {
+    LOSS_AT_S.min(0.5 * (s.init_s + s.duration_s)).round()
+}
+/// The offset limit of the delay margin (m).
+pub const DELAY_MARGIN_OFFSET_M: f64 = 5.0;
+/// The sensor latencies of stage 3 (ms).
+pub const DELAYS_MS: [f64; 14] = [
+    0.0, 100.0, 200.0, 300.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0, 7500.0, 10000.0,
+    15000.0, 20000.0,
+];
+/// Number of thrusters of the default layout (`controller::default_layout`).
+pub const THRUSTERS: usize = 6;
+
+/// The tuned OBRC (MODEL.md §5.1 extensions), chosen to fit within the default layout's
+/// 6 × 600 kN in the standby environment at β = 90°, Tp = 7 s (3000 s trial runs of
+/// `hil run --actuation thrusters`, seed 1; the trials are in docs/VALIDATION.md):
+/// - Λ = [0.01, 0.01, 0.008] s⁻²: the law's position stiffness is M·Λ, so surge and sway have
+///   ω_n = √Λ = 0.1 rad/s (a 63 s natural period, against the paper's 6.3 s) and yaw 0.089 rad/s;
+///   with ρ = 0.0853 s⁻¹ the damping ratio is ρ/(2ω_n) ≈ 0.43–0.48 before ρ1 adds to it. A
+///   stiffer yaw (0.01) saturated the thrusters and lost the heading; Λ = 0.02 in surge and sway
+///   used 93–100 % of the rating;
+/// - ρ1 capped at 0.05 s⁻¹: the adaptive damping −M ρ1 ν̂ grows with ‖η̂‖‖η̃‖, and uncapped it
+///   saturated the thrusters and lost the heading; caps of 0.2 and 0.1 gave larger offsets;
+/// - the integral disturbance estimate, k_b = [1e-4, 1e-4, 4e-5] s⁻³ (closed-loop integral pole
+///   near −0.01 s⁻¹, slower than the loop), which removes the mean offset that a stiffness this
+///   low would leave under the mean wind, current and drift.
+pub fn tuned_obrc() -> ObrcTuning {
+    ObrcTuning {
+        stiffness_weight: [0.01, 0.01, 0.008],
+        rho1_max_per_s: Some(0.05),
+        disturbance_gain_per_s3: Some([1e-4, 1e-4, 4e-5]),
+    }
+}
+
+/// The laws of the study: tag, law, tuning, actuation.
+pub fn laws() -> [(&'static str, Law, ObrcTuning, Actuation); 3] {
+    [
+        ("pid", Law::Pid, ObrcTuning::paper(), Actuation::Thrusters),
+        ("obrc-paper", Law::Obrc, ObrcTuning::paper(), Actuation::Thrusters),
+        ("obrc-tuned", Law::Obrc, tuned_obrc(), Actuation::Thrusters),
+    ]
+}
+
+fn base(opts: &CampaignOptions, law: Law, tuning: ObrcTuning, act: Actuation, b: f64) -> Scenario {
+    let mut s = Scenario::preset(Preset::Standby);
+    s.controller = law;
+    s.obrc = tuning;
+    s.actuation = act;
+    s.environment.heading_deg = b;
+    s.environment.tp_s = TP_S;
+    if let Some(d) = opts.duration_s {
+        s.duration_s = d;
+    }
+    s.seed = opts.seed;
+    s
+}
+
+/// Stage 1: the runs.
+pub fn saturation_runs(opts: &CampaignOptions) -> Vec<(String, Scenario)> {
+    let mut v = Vec::new();
+    for (tag, law, tuning, act) in laws() {
+        for &b in &HEADINGS_DEG {
+            v.push((format!("thr-{tag}-b{b:03.0}"), base(opts, law, tuning, act, b)));
+        }
+    }
+    v
+}
+
+/// The worst heading of stage 1: the largest maximum offset of the tuned OBRC.
+pub fn worst_heading(stage1: &[CampaignRun]) -> f64 {
+    stage1
+        .iter()
+        .filter(|r| r.name.starts_with("thr-obrc-tuned-"))
+        .max_by(|a, b| {
+            a.outcome.summary.stats.max_offset_m.total_cmp(&b.outcome.summary.stats.max_offset_m)
+        })
+        .map_or(90.0, |r| r.scenario.environment.heading_deg)
+}
+
+/// Stage 2: each thruster lost in turn at heading `b`.
+pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(String, Scenario)>, RunFailure> {
+    let mut v = Vec::new();
+    for (tag, law, tuning, act) in laws() {
+        if tag == "obrc-paper" {
+            continue;
+        }
+        for k in 1..=THRUSTERS {
+            let mut s = base(opts, law, tuning, act, b);
+            let spec = format!("thruster-trip:{k}@{}", loss_at_s(&s));
+            s.faults.push(spec.parse().map_err(|e| RunFailure::Setup(format!("{spec}: {e}")))?);
+            v.push((format!("loss-{tag}-t{k}"), s));
+        }
+    }
+    Ok(v)
+}
+
+/// Stage 3: the delay grid at heading `b`.
+pub fn delay_runs(opts: &CampaignOptions, b: f64) -> Vec<(String, Scenario)> {
+    let mut v = Vec::new();
+    let cases = [
+        ("pid", Law::Pid, ObrcTuning::paper(), Actuation::Thrusters),
+        ("obrc-tuned", Law::Obrc, tuned_obrc(), Actuation::Thrusters),
+        ("obrc-paper-tau", Law::Obrc, ObrcTuning::paper(), Actuation::Paper),
+    ];
+    for (tag, law, tuning, act) in cases {
+        for &ms in &DELAYS_MS {
+            let mut s = base(opts, law, tuning, act, b);
+            s.link.sensor.latency_us = (ms * 1000.0).round() as u64;
+            v.push((format!("delay-{tag}-{ms:05.0}ms"), s));
+        }
+    }
+    v
+}
+
+/// The delay margin of the runs named `delay-{tag}-…` (ms): see [`margin`].
+pub fn delay_margin(stage3: &[CampaignRun], tag: &str) -> (Option<f64>, Option<f64>) {
+    let prefix = format!("delay-{tag}-");
+    let points: Vec<(f64, f64)> = stage3
+        .iter()
+        .filter(|r| r.name.starts_with(&prefix))
+        .map(|r| (r.outcome.summary.sensor_delay_ms, r.outcome.summary.stats.max_offset_m))
+        .collect();
+    margin(points)
+}
+
+/// From (delay, maximum offset) points: the largest delay such that it and every smaller one
+/// keep the offset below [`DELAY_MARGIN_OFFSET_M`] (`None` if even the smallest fails), and the
+/// first delay that does not (`None` if every delay held). A non-finite offset fails.
+pub fn margin(mut points: Vec<(f64, f64)>) -> (Option<f64>, Option<f64>) {
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut held = None;
+    for (delay, offset) in points {
+        if offset.is_finite() && offset < DELAY_MARGIN_OFFSET_M {
+            held = Some(delay);
+        } else {
+            return (held, Some(delay));
+        }
+    }
+    (held, None)
+}
+
+/// The three stages' results.
+pub struct Study {
+    /// Stage 1.
+    pub saturation: Vec<CampaignRun>,
+    /// The heading of stages 2 and 3 (deg).
+    pub worst_heading_deg: f64,
+    /// Stage 2.
+    pub loss: Vec<CampaignRun>,
+    /// Stage 3.
+    pub delay: Vec<CampaignRun>,
+}
+
+/// Runs the three stages into `opts.out`.
+pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
+    let saturation = execute(opts, &saturation_runs(opts), "saturation")?;
+    let worst = worst_heading(&saturation);
+    let loss = execute(opts, &loss_runs(opts, worst)?, "thruster loss")?;
+    let delay = execute(opts, &delay_runs(opts, worst), "delay")?;
+    let study = Study { saturation, worst_heading_deg: worst, loss, delay };
+    let all: Vec<&CampaignRun> =
+        study.saturation.iter().chain(&study.loss).chain(&study.delay).collect();
+    write_summary_csv(&opts.out.join("summary.csv"), &all)?;
+    figures(&opts.out, &study).map_err(|e| RunFailure::Run(e.to_string()))?;
+    Ok(study)
+}
+
+/// `hil campaign --preset thrusters`.
+pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
+    let s = run_stages(opts)?;
+    Ok(s.saturation.into_iter().chain(s.loss).chain(s.delay).collect())
+}
+
+/// Plotted offsets are clipped here (m) so that a diverging run does not flatten the others; the
+/// figure titles say so.
+const CLIP_M: f64 = 20.0;
+
+fn figures(dir: &Path, st: &Study) -> Result<(), crate::plots::PlotError> {
+    let cats: Vec<String> = HEADINGS_DEG.iter().map(|b| format!("{b:.0}°")).collect();
+    let per_heading = |tag: &str, f: &dyn Fn(&CampaignRun) -> f64| -> Vec<f64> {
+        HEADINGS_DEG
+            .iter()
+            .map(|&b| {
+                st.saturation
+                    .iter()
+                    .find(|r| r.name == format!("thr-{tag}-b{b:03.0}"))
+                    .map_or(f64::NAN, f)
+            })
+            .collect()
+    };
+    let util = |r: &CampaignRun| r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN);
+    let sat = |r: &CampaignRun| r.outcome.summary.stats.saturated_fraction.unwrap_or(f64::NAN);
+    let off = |r: &CampaignRun| r.outcome.summary.stats.max_offset_m.min(CLIP_M);
+    for (file, title, unit, f) in [
+        (
+            "thr_max_offset.png",
+            "Thrusters: maximum offset (clipped at 20 m)",
+            "m",
+            &off as &dyn Fn(&CampaignRun) -> f64,
+        ),
+        (
+            "thr_saturated_fraction.png",
+            "Thrusters: fraction of time a thruster is saturated",
+            "-",
+            &sat,
+        ),
+        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "-", &util),
+    ] {
+        bars(
+            &dir.join(file),
+            title,
+            unit,
+            &cats,
+            &[
+                ("PID", per_heading("pid", f)),
+                ("OBRC, paper gains", per_heading("obrc-paper", f)),
+                ("OBRC, tuned", per_heading("obrc-tuned", f)),
+            ],
+            (800, 450),
+        )?;
+    }
+    // Offset histories at the worst heading.
+    let b = st.worst_heading_deg;
+    let title = format!("Thrusters, β = {b:.0}°: offset radius (clipped at 20 m)");
+    let names = ["PID", "OBRC, paper gains", "OBRC, tuned"];
+    let series = ["pid", "obrc-paper", "obrc-tuned"]
+        .iter()
+        .zip(names)
+        .filter_map(|(tag, name)| {
+            st.saturation.iter().find(|r| r.name == format!("thr-{tag}-b{b:03.0}")).map(|r| {
+                Series {
+                    name,
+                    points: r.outcome.series.iter().map(|p| (p[0], p[1].min(CLIP_M))).collect(),
+                }
+            })
+        })
+        .collect();
+    line_panels(
+        &dir.join("thr_offset_history.png"),
+        &[Panel { title: &title, x_label: "t (s)", y_label: "offset (m)", series }],
+        1100,
+        380,
+    )?;
+    // Thruster loss.
+    let tcats: Vec<String> = (1..=THRUSTERS).map(|k| format!("T{k}")).collect();
+    let loss = |tag: &str| -> Vec<f64> {
+        (1..=THRUSTERS)
+            .map(|k| {
+                st.loss
+                    .iter()
+                    .find(|r| r.name == format!("loss-{tag}-t{k}"))
+                    .map_or(f64::NAN, |r| r.outcome.summary.stats.max_offset_m.min(CLIP_M))
+            })
+            .collect()
+    };
+    bars(
+        &dir.join("thr_loss_max_offset.png"),
+        &format!("One thruster lost, β = {b:.0}°: maximum offset"),
+        "m",
+        &tcats,
+        &[("PID", loss("pid")), ("OBRC, tuned", loss("obrc-tuned"))],
+        (800, 450),
+    )?;
+    // Delay sweep.
+    let names = ["PID (thrusters)", "OBRC tuned (thrusters)", "OBRC paper (τ direct)"];
+    let series = ["pid", "obrc-tuned", "obrc-paper-tau"]
+        .iter()
+        .zip(names)
+        .map(|(tag, name)| {
+            let mut pts: Vec<(f64, f64)> = st
+                .delay
+                .iter()
+                .filter(|r| r.name.starts_with(&format!("delay-{tag}-")))
+                .map(|r| {
+                    let s = &r.outcome.summary;
+                    let m = s.stats.max_offset_m;
+                    (s.sensor_delay_ms * 1e-3, if m.is_finite() { m.min(CLIP_M) } else { CLIP_M })
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series { name, points: pts }
+        })
+        .chain(std::iter::once(Series {
+            name: "5 m",
+            points: vec![
+                (0.0, DELAY_MARGIN_OFFSET_M),
+                (DELAYS_MS[DELAYS_MS.len() - 1] * 1e-3, DELAY_MARGIN_OFFSET_M),
+            ],
+        }))
+        .collect();
+    let title = format!("Maximum offset against sensor delay, β = {b:.0}° (clipped at 20 m)");
+    line_panels(
+        &dir.join("thr_delay_margin.png"),
+        &[Panel { title: &title, x_label: "sensor delay (s)", y_label: "max offset (m)", series }],
+        1100,
+        420,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts() -> CampaignOptions {
+        CampaignOptions {
+            preset: crate::campaign::CampaignPreset::Thrusters,
+            jobs: 1,
+            out: "unused".into(),
+            db: "unused".into(),
+            actuation: Actuation::Paper,
+            duration_s: None,
+            seed: 1,
+            base: None,
+        }
+    }
+
+    #[test]
+    fn stages_have_the_runs_the_report_describes() {
+        let o = opts();
+        let s1 = saturation_runs(&o);
+        assert_eq!(s1.len(), 15);
+        assert!(
+            s1.iter()
+                .all(|(_, s)| s.actuation == Actuation::Thrusters && s.environment.tp_s == 7.0)
+        );
+        let loss = loss_runs(&o, 90.0).unwrap();
+        assert_eq!(loss.len(), 2 * THRUSTERS);
+        assert!(loss.iter().all(|(_, s)| s.faults.len() == 1 && s.faults[0].start_s == LOSS_AT_S));
+        let delay = delay_runs(&o, 90.0);
+        assert_eq!(delay.len(), 3 * DELAYS_MS.len());
+        let d = delay.iter().find(|(n, _)| n == "delay-pid-01500ms").unwrap();
+        assert_eq!(d.1.link.sensor.latency_us, 1_500_000);
+        let p = delay.iter().find(|(n, _)| n == "delay-obrc-paper-tau-00000ms").unwrap();
+        assert_eq!(p.1.actuation, Actuation::Paper);
+        assert!(p.1.obrc.is_paper());
+    }
+
+    #[test]
+    fn margin_is_the_last_delay_before_the_first_failure() {
+        // Unsorted input; a later recovery does not count (the margin is the first failure).
+        let pts = vec![(300.0, 6.0), (0.0, 1.0), (200.0, 4.9), (100.0, 2.0), (500.0, 3.0)];
+        assert_eq!(margin(pts), (Some(200.0), Some(300.0)));
+        assert_eq!(margin(vec![(0.0, 1.0), (100.0, 2.0)]), (Some(100.0), None));
+        assert_eq!(margin(vec![(0.0, 7.0)]), (None, Some(0.0)));
+        assert_eq!(margin(vec![(0.0, 1.0), (100.0, f64::NAN)]), (Some(0.0), Some(100.0)));
+    }
+
+    #[test]
+    fn loss_time_moves_into_short_runs() {
+        let mut s = Scenario::preset(Preset::Standby);
+        assert_eq!(loss_at_s(&s), LOSS_AT_S);
+        s.duration_s = 700.0;
+        assert_eq!(loss_at_s(&s), 650.0);
+    }
+}

@@ -1,0 +1,558 @@
+//! `hil campaign --preset validation --out DIR`: every run behind docs/VALIDATION.md, its figures,
+//! and `DIR/results.md`, the generated tables the report quotes.
+//!
+//! - `DIR/table4/`: the paper's Table 4 campaign (standby, paper actuation), figures 4–14;
+//! - `DIR/table6/`: Table 6 (entry, paper actuation), figures 17–19;
+//! - `DIR/thrusters/`: beyond the paper ([`crate::thruster_study`]);
+//! - `DIR/results.md`: every run's statistics with its topside-limit exceedances marked, the
+//!   trends of MODEL.md §6 computed from the runs, the thruster study's tables and delay margins.
+//!
+//! The runs are lockstep and seeded, so the command reproduces `results.md` byte for byte (the
+//! wall-clock times are left out of it for that reason).
+
+use std::fmt::Write as _;
+
+use crate::campaign::{
+    CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, TABLE4_TP_S, run_campaign,
+};
+use crate::metrics::{StatsSummary, TopsideLimits};
+use crate::output::atomic_write;
+use crate::run::RunFailure;
+use crate::scenario::{Actuation, Law, Preset};
+use crate::thruster_study::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
+
+/// Runs the three campaigns and writes `results.md`.
+pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
+    let sub = |preset: CampaignPreset, dir: &str| CampaignOptions {
+        preset,
+        out: opts.out.join(dir),
+        actuation: Actuation::Paper,
+        ..opts.clone()
+    };
+    let t4 = run_campaign(&sub(CampaignPreset::Table4, "table4"))?;
+    let t6 = run_campaign(&sub(CampaignPreset::Table6, "table6"))?;
+    let study = thruster_study::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
+    let md = results_md(opts, &t4, &t6, &study);
+    atomic_write(&opts.out.join("results.md"), md.as_bytes())
+        .map_err(|e| RunFailure::Run(e.to_string()))?;
+    Ok(t4
+        .into_iter()
+        .chain(t6)
+        .chain(study.saturation)
+        .chain(study.loss)
+        .chain(study.delay)
+        .collect())
+}
+
+fn st(r: &CampaignRun) -> &StatsSummary {
+    &r.outcome.summary.stats
+}
+
+/// `⚠ what` for a run over a topside limit, empty otherwise.
+fn marks(r: &CampaignRun) -> String {
+    let e = &st(r).exceedances;
+    if e.is_empty() { String::new() } else { format!("⚠ {}", e.join("; ")) }
+}
+
+fn find<'a>(runs: &'a [CampaignRun], name: &str) -> Option<&'a CampaignRun> {
+    runs.iter().find(|r| r.name == name)
+}
+
+fn f(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        Some(_) => "non-finite".into(),
+        None => "—".into(),
+    }
+}
+
+/// The heading (deg) of the largest `pick` among `(heading, value)`.
+fn argmax(points: &[(f64, f64)]) -> f64 {
+    points.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)).map_or(f64::NAN, |p| p.0)
+}
+
+/// Dominant period of the slow horizontal motion (s): the position component (north or east)
+/// with the larger variance after `init_s`, smoothed by a 61 s moving average (which removes the
+/// wave-frequency motion), then 2 × (record length) / (number of crossings of its mean). `None`
+/// when it never crosses.
+pub fn slow_period_s(series: &[[f64; 6]], init_s: f64) -> Option<f64> {
+    let pts: Vec<&[f64; 6]> = series.iter().filter(|p| p[0] >= init_s).collect();
+    if pts.len() < 200 {
+        return None;
+    }
+    let var = |k: usize| {
+        let m = pts.iter().map(|p| p[k]).sum::<f64>() / pts.len() as f64;
+        pts.iter().map(|p| (p[k] - m).powi(2)).sum::<f64>()
+    };
+    let k = if var(4) >= var(5) { 4 } else { 5 };
+    let w = 30;
+    let smooth: Vec<f64> = (w..pts.len() - w)
+        .map(|i| pts[i - w..=i + w].iter().map(|p| p[k]).sum::<f64>() / (2 * w + 1) as f64)
+        .collect();
+    let mean = smooth.iter().sum::<f64>() / smooth.len() as f64;
+    let crossings =
+        smooth.windows(2).filter(|p| (p[0] - mean).signum() != (p[1] - mean).signum()).count();
+    let span = pts[pts.len() - 1 - w][0] - pts[w][0];
+    (crossings > 0).then(|| 2.0 * span / crossings as f64)
+}
+
+/// Mean along-path error while the barge moves (m), and its standard deviation.
+fn moving_path_error(r: &CampaignRun) -> (f64, f64) {
+    let (t0, t1) =
+        r.scenario.path.map_or((0.0, 0.0), |p| (p.start_s, p.start_s + p.length_m / p.speed_mps));
+    let v: Vec<f64> =
+        r.outcome.series.iter().filter(|p| p[0] >= t0 && p[0] <= t1).map(|p| p[3]).collect();
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
+    (m, sd)
+}
+
+fn results_md(
+    opts: &CampaignOptions,
+    t4: &[CampaignRun],
+    t6: &[CampaignRun],
+    th: &Study,
+) -> String {
+    let mut o = String::new();
+    let lim = TopsideLimits::default();
+    let _ = writeln!(
+        o,
+        "# Validation results (generated)\n\nWritten by `hil campaign --preset validation --out {}` \
+         (seed {}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
+         numbers. Statistics are over the time after each run's 600 s initialisation. Topside \
+         limits (paper §3.2.3): {:.3} m/s² (0.1 g) acceleration, {}° roll, {}° pitch; ⚠ marks \
+         every run over one.\n",
+        opts.out.display(),
+        opts.seed,
+        opts.duration_s.map_or(String::new(), |d| format!(", every run shortened to {d} s")),
+        lim.acc_ms2,
+        lim.roll_deg,
+        lim.pitch_deg
+    );
+    table4(&mut o, t4);
+    trends(&mut o, t4, t6);
+    table6(&mut o, t6);
+    thrusters(&mut o, th);
+    let all: Vec<&CampaignRun> =
+        t4.iter().chain(t6).chain(&th.saturation).chain(&th.loss).chain(&th.delay).collect();
+    let over: Vec<&&CampaignRun> = all.iter().filter(|r| !st(r).exceedances.is_empty()).collect();
+    let _ = writeln!(
+        o,
+        "## Topside limit exceedances\n\n{} of {} runs exceed a limit.\n",
+        over.len(),
+        all.len()
+    );
+    if !over.is_empty() {
+        let _ = writeln!(o, "| run | exceedance |\n|---|---|");
+        for r in over {
+            let _ = writeln!(o, "| {} | {} |", r.name, st(r).exceedances.join("; "));
+        }
+        o.push('\n');
+    }
+    o
+}
+
+fn table4(o: &mut String, t4: &[CampaignRun]) {
+    let _ = writeln!(
+        o,
+        "## Table 4: standby, paper actuation (τ applied directly)\n\nHs 2 m, wind 15 m/s, current \
+         1 m/s, collinear; β is the direction the waves travel relative to the barge's x axis \
+         (0° following, 90° beam, 180° head).\n\n\
+         | run | β (°) | Tp (s) | max offset (m) | RMS offset (m) | max heading err (°) | surge acc (m/s²) | sway acc (m/s²) | heave acc (m/s²) | roll (°) | pitch (°) | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+    );
+    for r in t4 {
+        let s = st(r);
+        let _ = writeln!(
+            o,
+            "| {} | {:.0} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {} |",
+            r.name,
+            r.scenario.environment.heading_deg,
+            r.scenario.environment.tp_s,
+            s.max_offset_m,
+            s.rms_offset_m,
+            s.max_heading_error_deg,
+            s.max_surge_acc_ms2,
+            s.max_sway_acc_ms2,
+            s.max_heave_acc_ms2,
+            s.max_roll_deg,
+            s.max_pitch_deg,
+            marks(r)
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\n### OBRC against PID at Tp = 7 s\n\n| β (°) | OBRC max / RMS offset (m) | PID max / RMS offset (m) | PID/OBRC RMS | OBRC slow period (s) | PID slow period (s) |\n|---:|---:|---:|---:|---:|---:|"
+    );
+    for &b in &HEADINGS_DEG {
+        let (Some(a), Some(p)) =
+            (find(t4, &format!("obrc-b{b:03.0}-tp07")), find(t4, &format!("pid-b{b:03.0}-tp07")))
+        else {
+            continue;
+        };
+        let init = a.scenario.init_s;
+        let _ = writeln!(
+            o,
+            "| {b:.0} | {:.3} / {:.3} | {:.3} / {:.3} | {:.1} | {} | {} |",
+            st(a).max_offset_m,
+            st(a).rms_offset_m,
+            st(p).max_offset_m,
+            st(p).rms_offset_m,
+            st(p).rms_offset_m / st(a).rms_offset_m,
+            f(slow_period_s(&a.outcome.series, init), 0),
+            f(slow_period_s(&p.outcome.series, init), 0),
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nSlow period: the dominant period of the horizontal position after a 61 s moving \
+         average (2 × record length / mean crossings); MODEL.md §5.2 predicts about 600 s for the \
+         PID's lightly damped pair.\n"
+    );
+}
+
+/// The trends of MODEL.md §6, each beside what the runs show.
+fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
+    let obrc = |tp: f64| -> Vec<&CampaignRun> {
+        t4.iter()
+            .filter(|r| r.scenario.controller == Law::Obrc && r.scenario.environment.tp_s == tp)
+            .collect()
+    };
+    let by_heading = |tp: f64, pick: &dyn Fn(&StatsSummary) -> f64| -> Vec<(f64, f64)> {
+        obrc(tp).iter().map(|r| (r.scenario.environment.heading_deg, pick(st(r)))).collect()
+    };
+    let _ = writeln!(o, "## Paper trends (MODEL.md §6) against the runs\n");
+    let _ = writeln!(o, "| trend (paper) | what the runs show | agrees |\n|---|---|---|");
+    // Heading of the maximum, per Tp.
+    let heading_of_max =
+        |name: &str, pick: &dyn Fn(&StatsSummary) -> f64, want: &[f64], o: &mut String| {
+            let per: Vec<(f64, f64)> =
+                TABLE4_TP_S.iter().map(|&tp| (tp, argmax(&by_heading(tp, pick)))).collect();
+            let hits = per.iter().filter(|(_, b)| want.contains(b)).count();
+            let list: Vec<String> =
+                per.iter().map(|(tp, b)| format!("Tp {tp:.0}: {b:.0}°")).collect();
+            let _ = writeln!(
+                o,
+                "| {name} | heading of the maximum: {} | {} of 6 periods |",
+                list.join(", "),
+                hits
+            );
+        };
+    heading_of_max(
+        "surge acceleration largest in following seas (0°)",
+        &|s| s.max_surge_acc_ms2,
+        &[0.0],
+        o,
+    );
+    heading_of_max(
+        "sway acceleration largest in beam seas (90°)",
+        &|s| s.max_sway_acc_ms2,
+        &[90.0],
+        o,
+    );
+    // Heave acceleration with Tp.
+    let heave: Vec<String> = TABLE4_TP_S
+        .iter()
+        .map(|&tp| {
+            let m =
+                by_heading(tp, &|s| s.max_heave_acc_ms2).iter().map(|p| p.1).fold(0.0, f64::max);
+            format!("{m:.2}")
+        })
+        .collect();
+    let heave_v: Vec<f64> = heave.iter().filter_map(|x| x.parse().ok()).collect();
+    let grows = heave_v.windows(2).all(|w| w[1] >= w[0]);
+    let _ = writeln!(
+        o,
+        "| heave acceleration grows with Tp, about 0.8 m/s² at Tp 10 s | max over headings at Tp 5…10 s: {} m/s² | {} |",
+        heave.join(", "),
+        if grows { "grows: yes" } else { "not monotonic" }
+    );
+    // Roll.
+    let roll10 = by_heading(10.0, &|s| s.max_roll_deg);
+    let roll_beam: Vec<String> = TABLE4_TP_S
+        .iter()
+        .map(|&tp| {
+            let r = by_heading(tp, &|s| s.max_roll_deg);
+            f(r.iter().find(|p| p.0 == 90.0).map(|p| p.1), 2)
+        })
+        .collect();
+    let fmt_h = |v: &[(f64, f64)], d: usize| -> String {
+        v.iter().map(|(b, x)| format!("{b:.0}°: {x:.d$}")).collect::<Vec<_>>().join(", ")
+    };
+    let _ = writeln!(
+        o,
+        "| roll small in head/following seas, grows sharply at Tp 9–10 s in beam seas, largest in stern quartering (45°) | Tp 10 s by heading (°): {}; beam sea at Tp 5…10 s: {} | largest at {:.0}° |",
+        fmt_h(&roll10, 2),
+        roll_beam.join(", "),
+        argmax(&roll10)
+    );
+    // Pitch.
+    let pitch10 = by_heading(10.0, &|s| s.max_pitch_deg);
+    let pitch_max: Vec<String> = TABLE4_TP_S
+        .iter()
+        .map(|&tp| {
+            format!(
+                "{:.2}",
+                by_heading(tp, &|s| s.max_pitch_deg).iter().map(|p| p.1).fold(0.0, f64::max)
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        o,
+        "| pitch grows with Tp, largest in quartering seas (1.9° at 45°, 1.6° at 135°, Tp 10 s) | Tp 10 s by heading (°): {}; max over headings at Tp 5…10 s: {} | largest at {:.0}° |",
+        fmt_h(&pitch10, 2),
+        pitch_max.join(", "),
+        argmax(&pitch10)
+    );
+    // Offset ranking.
+    let want = [90.0, 135.0, 45.0, 0.0, 180.0];
+    let mut same = 0;
+    let mut ranks = Vec::new();
+    for &tp in &TABLE4_TP_S {
+        let mut v = by_heading(tp, &|s| s.max_offset_m);
+        v.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let order: Vec<f64> = v.iter().map(|p| p.0).collect();
+        if order == want {
+            same += 1;
+        }
+        ranks.push(format!(
+            "Tp {tp:.0}: {}",
+            order.iter().map(|b| format!("{b:.0}")).collect::<Vec<_>>().join(" > ")
+        ));
+    }
+    let top_beam = TABLE4_TP_S
+        .iter()
+        .filter(|&&tp| argmax(&by_heading(tp, &|s| s.max_offset_m)) == 90.0)
+        .count();
+    let _ = writeln!(
+        o,
+        "| offset radius largest in beam seas, then bow quartering (135°), stern quartering (45°), following, head: 90 > 135 > 45 > 0 > 180 | {} | order exact at {same} of 6 periods; beam largest at {top_beam} of 6 |",
+        ranks.join("; ")
+    );
+    let beam: Vec<f64> = TABLE4_TP_S
+        .iter()
+        .map(|&tp| by_heading(tp, &|s| s.max_offset_m).iter().map(|p| p.1).fold(0.0, f64::max))
+        .collect();
+    let _ = writeln!(
+        o,
+        "| offset radius grows with Tp | max over headings at Tp 5…10 s: {} m | {} |",
+        beam.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
+        if beam.windows(2).all(|w| w[1] >= w[0]) { "grows: yes" } else { "not monotonic" }
+    );
+    // PID against OBRC.
+    let mut ratios = Vec::new();
+    for &b in &HEADINGS_DEG {
+        if let (Some(a), Some(p)) =
+            (find(t4, &format!("obrc-b{b:03.0}-tp07")), find(t4, &format!("pid-b{b:03.0}-tp07")))
+        {
+            ratios.push((b, st(p).rms_offset_m / st(a).rms_offset_m));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "| PID oscillates about the target; OBRC holds it closer with a bounded error | PID/OBRC RMS offset at Tp 7 s: {} (periods in the table above) | OBRC closer at {} of {} headings |",
+        fmt_h(&ratios, 1),
+        ratios.iter().filter(|r| r.1 > 1.0).count(),
+        ratios.len()
+    );
+    // Entry.
+    for (preset, tag) in [(Preset::EntryBow, "bow"), (Preset::EntryStern, "stern")] {
+        let rs: Vec<&CampaignRun> = t6.iter().filter(|r| r.scenario.preset == preset).collect();
+        let means: Vec<(f64, f64)> = rs
+            .iter()
+            .map(|r| (r.scenario.environment.heading_deg, moving_path_error(r).0))
+            .collect();
+        let ok45 = means.iter().any(|p| p.0 == 45.0 && p.1 > 0.0);
+        let ok135 = means.iter().any(|p| p.0 == 135.0 && p.1 < 0.0);
+        let _ = writeln!(
+            o,
+            "| {tag} entry: surge path error oscillates about 0 at 0/90/180°, settles positive at 45°, negative at 135° | mean path error while moving (m): {} | 45° positive: {}; 135° negative: {} |",
+            fmt_h(&means, 3),
+            if ok45 { "yes" } else { "no" },
+            if ok135 { "yes" } else { "no" }
+        );
+        let off: Vec<(f64, f64)> =
+            rs.iter().map(|r| (r.scenario.environment.heading_deg, st(r).max_offset_m)).collect();
+        let hdg: Vec<(f64, f64)> = rs
+            .iter()
+            .map(|r| (r.scenario.environment.heading_deg, st(r).max_heading_error_deg))
+            .collect();
+        let big = |v: &[(f64, f64)]| [45.0, 90.0, 135.0].contains(&argmax(v));
+        let _ = writeln!(
+            o,
+            "| {tag} entry: offset radius and heading error largest at 90° and the quartering seas | max offset (m): {}; max heading error (°): {} | offset: {}; heading: {} |",
+            fmt_h(&off, 3),
+            fmt_h(&hdg, 3),
+            if big(&off) { "yes" } else { "no" },
+            if big(&hdg) { "yes" } else { "no" }
+        );
+    }
+    o.push('\n');
+}
+
+fn table6(o: &mut String, t6: &[CampaignRun]) {
+    let _ = writeln!(
+        o,
+        "## Table 6: entry, paper actuation\n\nHs 1.5 m, Tp 7 s, wind 10 m/s, current 0.6 m/s; 600 s \
+         at the start point, 80 m at 0.02 m/s, then holding (5000 s); fenders active.\n\n\
+         | run | β (°) | max offset (m) | RMS offset (m) | max path err (m) | RMS path err (m) | mean / SD path err moving (m) | max heading err (°) | surge / sway / heave acc (m/s²) | roll (°) | pitch (°) | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+    );
+    for r in t6 {
+        let s = st(r);
+        let (m, sd) = moving_path_error(r);
+        let _ = writeln!(
+            o,
+            "| {} | {:.0} | {:.3} | {:.3} | {} | {} | {m:.3} / {sd:.3} | {:.3} | {:.3} / {:.3} / {:.3} | {:.2} | {:.2} | {} |",
+            r.name,
+            r.scenario.environment.heading_deg,
+            s.max_offset_m,
+            s.rms_offset_m,
+            f(s.max_path_error_m, 3),
+            f(s.rms_path_error_m, 3),
+            s.max_heading_error_deg,
+            s.max_surge_acc_ms2,
+            s.max_sway_acc_ms2,
+            s.max_heave_acc_ms2,
+            s.max_roll_deg,
+            s.max_pitch_deg,
+            marks(r)
+        );
+    }
+    o.push('\n');
+}
+
+fn thrusters(o: &mut String, th: &Study) {
+    let t = thruster_study::tuned_obrc();
+    let _ = writeln!(
+        o,
+        "## Beyond the paper: the thrusters\n\nStandby, Tp 7 s, six azimuth thrusters of 600 kN \
+         (`controller::default_layout`). Tuned OBRC: Λ = {:?} s⁻², ρ1 ≤ {} s⁻¹, disturbance \
+         estimate k_b = {:?} s⁻³ (`thruster_study::tuned_obrc`). Saturated: a thruster at ≥ 99 % \
+         of its rating.\n\n\
+         | run | β (°) | max offset (m) | RMS offset (m) | max heading err (°) | max utilisation | mean utilisation | time saturated | alarms | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---|---|",
+        t.stiffness_weight,
+        f(t.rho1_max_per_s, 2),
+        t.disturbance_gain_per_s3.unwrap_or_default()
+    );
+    let row = |o: &mut String, r: &CampaignRun| {
+        let s = st(r);
+        let alarms: Vec<&str> = r.outcome.summary.alarms.iter().map(|a| a.alarm).collect();
+        let _ = writeln!(
+            o,
+            "| {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.scenario.environment.heading_deg,
+            f(Some(s.max_offset_m), 3),
+            f(Some(s.rms_offset_m), 3),
+            f(Some(s.max_heading_error_deg), 2),
+            f(s.max_thrust_utilisation, 3),
+            f(s.mean_thrust_utilisation, 3),
+            s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
+            alarms.join(" "),
+            marks(r)
+        );
+    };
+    for r in &th.saturation {
+        row(o, r);
+    }
+    let _ = writeln!(
+        o,
+        "\nWorst heading (largest maximum offset of the tuned OBRC): **β = {:.0}°**.\n\n\
+         ### One thruster lost (tripped, the controller told), β = {:.0}°\n\n\
+         Trip time: the `faults` column of `thrusters/summary.csv` ({LOSS_AT_S:.0} s in a full-length run).\n\n\
+         | run | β (°) | max offset (m) | RMS offset (m) | max heading err (°) | max utilisation | mean utilisation | time saturated | alarms | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---|---|",
+        th.worst_heading_deg, th.worst_heading_deg
+    );
+    for r in &th.loss {
+        row(o, r);
+    }
+    let _ = writeln!(
+        o,
+        "\n| run | trip at (s) | max offset before (m) | max offset after (m) | max heading err after (°) |\n|---|---:|---:|---:|---:|"
+    );
+    for r in &th.loss {
+        let t_trip = r.scenario.faults.first().map_or(f64::INFINITY, |f| f.start_s);
+        let init = r.scenario.init_s;
+        let max_in = |lo: f64, hi: f64, k: usize| {
+            r.outcome
+                .series
+                .iter()
+                .filter(|p| p[0] >= lo && p[0] < hi)
+                .map(|p| p[k].abs())
+                .fold(0.0, f64::max)
+        };
+        let _ = writeln!(
+            o,
+            "| {} | {t_trip:.0} | {:.3} | {:.3} | {:.2} |",
+            r.name,
+            max_in(init, t_trip, 1),
+            max_in(t_trip, f64::INFINITY, 1),
+            max_in(t_trip, f64::INFINITY, 2),
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\n### Delay margin, β = {:.0}°\n\nA fixed sensor latency (plant → controller) from t = 0. \
+         Margin: the largest grid delay that, with every smaller one, keeps the maximum offset \
+         below {DELAY_MARGIN_OFFSET_M} m; the true margin lies below the first delay that fails.\n\n\
+         | law | margin (held) | first failing delay |\n|---|---:|---:|",
+        th.worst_heading_deg
+    );
+    for (tag, name) in [
+        ("pid", "PID, thrusters"),
+        ("obrc-tuned", "OBRC tuned, thrusters"),
+        ("obrc-paper-tau", "OBRC paper gains, τ direct"),
+    ] {
+        let (held, fail) = thruster_study::delay_margin(&th.delay, tag);
+        let ms = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.0} ms"));
+        let _ = writeln!(o, "| {name} | {} | {} |", ms(held), ms(fail));
+    }
+    let _ = writeln!(
+        o,
+        "\n| run | delay (ms) | max offset (m) | RMS offset (m) | max utilisation | time saturated | alarms |\n|---|---:|---:|---:|---:|---:|---|"
+    );
+    for r in &th.delay {
+        let s = st(r);
+        let _ = writeln!(
+            o,
+            "| {} | {:.0} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.outcome.summary.sensor_delay_ms,
+            f(Some(s.max_offset_m), 3),
+            f(Some(s.rms_offset_m), 3),
+            f(s.max_thrust_utilisation, 3),
+            s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
+            r.outcome.summary.alarms.iter().map(|a| a.alarm).collect::<Vec<_>>().join(" "),
+        );
+    }
+    o.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slow_period_of_a_sinusoid_with_wave_motion() {
+        // 500 s slow oscillation in east plus an 8 s "wave" motion of larger frequency.
+        let series: Vec<[f64; 6]> = (0..12000)
+            .map(|i| {
+                let t = i as f64;
+                let e = 2.0 * (std::f64::consts::TAU * t / 500.0).sin()
+                    + 0.5 * (std::f64::consts::TAU * t / 8.0).sin();
+                [t, 0.0, 0.0, 0.0, 0.01 * (t / 7.0).sin(), e]
+            })
+            .collect();
+        let p = slow_period_s(&series, 600.0).unwrap();
+        assert!((p - 500.0).abs() < 25.0, "{p}");
+    }
+
+    #[test]
+    fn argmax_picks_the_heading() {
+        assert_eq!(argmax(&[(0.0, 1.0), (90.0, 3.0), (180.0, 2.0)]), 90.0);
+    }
+}
