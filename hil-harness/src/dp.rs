@@ -266,6 +266,25 @@ pub struct DpPlant {
     /// Problems met during the run (a refused handshake, a bad command); reported at the end.
     pub problems: Vec<String>,
     rated_n: Vec<f64>,
+    /// When the plant diverged (s), if it did: see [`divergence`].
+    pub diverged_at_s: Option<f64>,
+}
+
+/// Roll or pitch beyond this (deg) ends the simulation: the linear hydrostatics and radiation of
+/// the CPTDM mean nothing there (the barge would have capsized).
+pub const DIVERGED_ANGLE_DEG: f64 = 45.0;
+
+/// Why the plant's state is no longer a simulation of the barge, if it is not: a non-finite
+/// position, attitude or velocity, or roll or pitch beyond [`DIVERGED_ANGLE_DEG`].
+pub fn divergence(eta: &[f64; 6], nu: &[f64; 6]) -> Option<String> {
+    if !eta.iter().chain(nu).all(|x| x.is_finite()) {
+        return Some("non-finite state".into());
+    }
+    let (roll, pitch) = (eta[3].to_degrees(), eta[4].to_degrees());
+    if roll.abs() > DIVERGED_ANGLE_DEG || pitch.abs() > DIVERGED_ANGLE_DEG {
+        return Some(format!("roll {roll:.1}°, pitch {pitch:.1}°: beyond ±{DIVERGED_ANGLE_DEG}°"));
+    }
+    None
 }
 
 impl DpPlant {
@@ -315,6 +334,7 @@ impl DpPlant {
                 output_every_us: output_every_us.max(1),
                 problems: Vec::new(),
                 rated_n,
+                diverged_at_s: None,
             },
             ccfg,
         ))
@@ -555,7 +575,13 @@ impl PlantSide for DpPlant {
         }
     }
 
-    fn step(&mut self, now_us: u64, _dt_us: u64) {
+    /// Once the plant has diverged ([`divergence`]) it is no longer stepped nor recorded: the
+    /// statistics end there, the loop runs out the scenario's time, and the run reports it
+    /// (`diverged_at_s` in `summary.json` and a problem).
+    fn step(&mut self, now_us: u64, dt_us: u64) {
+        if self.diverged_at_s.is_some() {
+            return;
+        }
         let t_s = now_us as f64 * 1e-6;
         if !self.rated_n.is_empty() {
             self.apply_thruster_faults(t_s);
@@ -564,6 +590,13 @@ impl PlantSide for DpPlant {
             self.record(now_us);
         }
         self.plant.step();
+        if let Some(why) = divergence(&self.plant.eta(), &self.plant.nu()) {
+            let t = (now_us + dt_us) as f64 * 1e-6;
+            self.diverged_at_s = Some(t);
+            self.problems.push(format!(
+                "t = {t:.2} s: the plant diverged ({why}); the statistics end there"
+            ));
+        }
     }
 }
 
@@ -649,6 +682,21 @@ mod tests {
             mass: nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(6e7, 8e7, 2e11)),
             damping: nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1e5, 2e5, 1e9)),
         }
+    }
+
+    #[test]
+    fn divergence_is_named() {
+        let ok = [0.0; 6];
+        assert_eq!(divergence(&ok, &ok), None);
+        let mut eta = ok;
+        eta[0] = f64::NAN;
+        assert!(divergence(&eta, &ok).unwrap().contains("non-finite"));
+        eta[0] = 0.0;
+        eta[4] = 50f64.to_radians();
+        assert!(divergence(&eta, &ok).unwrap().contains("pitch 50.0°"));
+        let mut nu = ok;
+        nu[5] = f64::INFINITY;
+        assert!(divergence(&ok, &nu).is_some());
     }
 
     #[test]

@@ -194,8 +194,12 @@ pub struct RunSummaryFile {
     pub digest: String,
     /// Frames the links dropped (sensor path, command path).
     pub frames_dropped: [u64; 2],
-    /// Problems met during the run (refused handshake, rejected commands); empty when clean.
+    /// Problems met during the run (refused handshake, rejected commands, a diverged plant);
+    /// empty when clean.
     pub problems: Vec<String>,
+    /// When the plant diverged (s): non-finite, or capsized (`dp::divergence`); the statistics
+    /// end there. `null` when it did not.
+    pub diverged_at_s: Option<f64>,
     /// `lockstep` or `realtime`.
     pub clock: &'static str,
     /// `inproc`, `iceoryx2` (the link) .
@@ -433,6 +437,7 @@ pub fn summary_file(
         digest: format!("{:016x}", loop_summary.digest),
         frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
         problems: plant.problems.clone(),
+        diverged_at_s: plant.diverged_at_s,
         clock: match opts.clock {
             ClockChoice::Lockstep => "lockstep",
             ClockChoice::Realtime { .. } => "realtime",

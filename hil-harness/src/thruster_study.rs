@@ -6,7 +6,7 @@
 //! 2. **Thruster loss**: at the worst heading of stage 1 (the largest maximum offset of the tuned
 //!    OBRC), each thruster in turn trips at [`LOSS_AT_S`] (the plant tells the controller, which
 //!    reallocates), for the tuned OBRC and the PID.
-//! 3. **Delay margin**: at the same heading, a fixed sensor latency from [`DELAYS_MS`] for the
+//! 3. **Delay margin**: at the heading of [`delay_heading`], a fixed sensor latency from [`DELAYS_MS`] for the
 //!    tuned OBRC and the PID on the thrusters, and for the paper's OBRC in paper actuation. The
 //!    margin is the largest grid delay such that it and every smaller one keep the maximum offset
 //!    below [`DELAY_MARGIN_OFFSET_M`]; the true margin lies between it and the next grid value.
@@ -106,6 +106,27 @@ pub fn worst_heading(stage1: &[CampaignRun]) -> f64 {
         .map_or(90.0, |r| r.scenario.environment.heading_deg)
 }
 
+/// The heading of stage 3: the one with the largest maximum offset of the tuned OBRC at which
+/// both the PID and the tuned OBRC hold [`DELAY_MARGIN_OFFSET_M`] without delay (a margin is
+/// meaningless where the zero-delay run already fails); the worst heading if there is none.
+pub fn delay_heading(stage1: &[CampaignRun]) -> f64 {
+    let max_off = |name: String| {
+        stage1.iter().find(|r| r.name == name).map_or(f64::INFINITY, |r| {
+            let s = &r.outcome.summary;
+            if s.diverged_at_s.is_some() { f64::INFINITY } else { s.stats.max_offset_m }
+        })
+    };
+    let mut hs: Vec<(f64, f64)> =
+        HEADINGS_DEG.iter().map(|&b| (b, max_off(format!("thr-obrc-tuned-b{b:03.0}")))).collect();
+    hs.sort_by(|a, b| b.1.total_cmp(&a.1));
+    hs.iter()
+        .find(|(b, tuned)| {
+            *tuned < DELAY_MARGIN_OFFSET_M
+                && max_off(format!("thr-pid-b{b:03.0}")) < DELAY_MARGIN_OFFSET_M
+        })
+        .map_or_else(|| worst_heading(stage1), |p| p.0)
+}
+
 /// Stage 2: each thruster lost in turn at heading `b`.
 pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(String, Scenario)>, RunFailure> {
     let mut v = Vec::new();
@@ -147,7 +168,12 @@ pub fn delay_margin(stage3: &[CampaignRun], tag: &str) -> (Option<f64>, Option<f
     let points: Vec<(f64, f64)> = stage3
         .iter()
         .filter(|r| r.name.starts_with(&prefix))
-        .map(|r| (r.outcome.summary.sensor_delay_ms, r.outcome.summary.stats.max_offset_m))
+        .map(|r| {
+            let s = &r.outcome.summary;
+            // A diverged run fails whatever its statistics up to the divergence say.
+            let off = if s.diverged_at_s.is_some() { f64::INFINITY } else { s.stats.max_offset_m };
+            (s.sensor_delay_ms, off)
+        })
         .collect();
     margin(points)
 }
@@ -172,8 +198,10 @@ pub fn margin(mut points: Vec<(f64, f64)>) -> (Option<f64>, Option<f64>) {
 pub struct Study {
     /// Stage 1.
     pub saturation: Vec<CampaignRun>,
-    /// The heading of stages 2 and 3 (deg).
+    /// The heading of stage 2 (deg).
     pub worst_heading_deg: f64,
+    /// The heading of stage 3 (deg).
+    pub delay_heading_deg: f64,
     /// Stage 2.
     pub loss: Vec<CampaignRun>,
     /// Stage 3.
@@ -185,8 +213,10 @@ pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
     let saturation = execute(opts, &saturation_runs(opts), "saturation")?;
     let worst = worst_heading(&saturation);
     let loss = execute(opts, &loss_runs(opts, worst)?, "thruster loss")?;
-    let delay = execute(opts, &delay_runs(opts, worst), "delay")?;
-    let study = Study { saturation, worst_heading_deg: worst, loss, delay };
+    let delay_b = delay_heading(&saturation);
+    let delay = execute(opts, &delay_runs(opts, delay_b), "delay")?;
+    let study =
+        Study { saturation, worst_heading_deg: worst, delay_heading_deg: delay_b, loss, delay };
     let all: Vec<&CampaignRun> =
         study.saturation.iter().chain(&study.loss).chain(&study.delay).collect();
     write_summary_csv(&opts.out.join("summary.csv"), &all)?;
@@ -303,7 +333,8 @@ fn figures(dir: &Path, st: &Study) -> Result<(), crate::plots::PlotError> {
                 .map(|r| {
                     let s = &r.outcome.summary;
                     let m = s.stats.max_offset_m;
-                    (s.sensor_delay_ms * 1e-3, if m.is_finite() { m.min(CLIP_M) } else { CLIP_M })
+                    let fail = !m.is_finite() || s.diverged_at_s.is_some();
+                    (s.sensor_delay_ms * 1e-3, if fail { CLIP_M } else { m.min(CLIP_M) })
                 })
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -317,7 +348,10 @@ fn figures(dir: &Path, st: &Study) -> Result<(), crate::plots::PlotError> {
             ],
         }))
         .collect();
-    let title = format!("Maximum offset against sensor delay, β = {b:.0}° (clipped at 20 m)");
+    let title = format!(
+        "Maximum offset against sensor delay, β = {:.0}° (clipped at 20 m; diverged runs at 20 m)",
+        st.delay_heading_deg
+    );
     line_panels(
         &dir.join("thr_delay_margin.png"),
         &[Panel { title: &title, x_label: "sensor delay (s)", y_label: "max offset (m)", series }],

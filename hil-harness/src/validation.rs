@@ -50,7 +50,10 @@ fn st(r: &CampaignRun) -> &StatsSummary {
 
 /// `⚠ what` for a run over a topside limit, empty otherwise.
 fn marks(r: &CampaignRun) -> String {
-    let e = &st(r).exceedances;
+    let mut e = st(r).exceedances.clone();
+    if let Some(t) = r.outcome.summary.diverged_at_s {
+        e.insert(0, format!("diverged at {t:.1} s"));
+    }
     if e.is_empty() { String::new() } else { format!("⚠ {}", e.join("; ")) }
 }
 
@@ -136,7 +139,10 @@ fn results_md(
     thrusters(&mut o, th);
     let all: Vec<&CampaignRun> =
         t4.iter().chain(t6).chain(&th.saturation).chain(&th.loss).chain(&th.delay).collect();
-    let over: Vec<&&CampaignRun> = all.iter().filter(|r| !st(r).exceedances.is_empty()).collect();
+    let over: Vec<&&CampaignRun> = all
+        .iter()
+        .filter(|r| !st(r).exceedances.is_empty() || r.outcome.summary.diverged_at_s.is_some())
+        .collect();
     let _ = writeln!(
         o,
         "## Topside limit exceedances\n\n{} of {} runs exceed a limit.\n",
@@ -146,7 +152,7 @@ fn results_md(
     if !over.is_empty() {
         let _ = writeln!(o, "| run | exceedance |\n|---|---|");
         for r in over {
-            let _ = writeln!(o, "| {} | {} |", r.name, st(r).exceedances.join("; "));
+            let _ = writeln!(o, "| {} | {} |", r.name, marks(r).trim_start_matches("⚠ "));
         }
         o.push('\n');
     }
@@ -496,11 +502,13 @@ fn thrusters(o: &mut String, th: &Study) {
     }
     let _ = writeln!(
         o,
-        "\n### Delay margin, β = {:.0}°\n\nA fixed sensor latency (plant → controller) from t = 0. \
-         Margin: the largest grid delay that, with every smaller one, keeps the maximum offset \
-         below {DELAY_MARGIN_OFFSET_M} m; the true margin lies below the first delay that fails.\n\n\
+        "\n### Delay margin, β = {:.0}°\n\nA fixed sensor latency (plant → controller) from t = 0, \
+         at the heading with the largest tuned-OBRC offset where both the PID and the tuned OBRC \
+         hold {DELAY_MARGIN_OFFSET_M} m without delay. Margin: the largest grid delay that, with \
+         every smaller one, keeps the maximum offset below {DELAY_MARGIN_OFFSET_M} m (a diverged \
+         run fails); the true margin lies below the first delay that fails.\n\n\
          | law | margin (held) | first failing delay |\n|---|---:|---:|",
-        th.worst_heading_deg
+        th.delay_heading_deg
     );
     for (tag, name) in [
         ("pid", "PID, thrusters"),
@@ -513,13 +521,13 @@ fn thrusters(o: &mut String, th: &Study) {
     }
     let _ = writeln!(
         o,
-        "\n| run | delay (ms) | max offset (m) | RMS offset (m) | max utilisation | time saturated | alarms |\n|---|---:|---:|---:|---:|---:|---|"
+        "\n| run | delay (ms) | max offset (m) | RMS offset (m) | max utilisation | time saturated | alarms | limits |\n|---|---:|---:|---:|---:|---:|---|---|"
     );
     for r in &th.delay {
         let s = st(r);
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {} | {} | {} | {} | {} |",
+            "| {} | {:.0} | {} | {} | {} | {} | {} | {} |",
             r.name,
             r.outcome.summary.sensor_delay_ms,
             f(Some(s.max_offset_m), 3),
@@ -527,6 +535,7 @@ fn thrusters(o: &mut String, th: &Study) {
             f(s.max_thrust_utilisation, 3),
             s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
             r.outcome.summary.alarms.iter().map(|a| a.alarm).collect::<Vec<_>>().join(" "),
+            marks(r),
         );
     }
     o.push('\n');
