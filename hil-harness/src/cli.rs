@@ -362,7 +362,7 @@ fn realtime_plant_process(
     writeln!(stdin, "start {start_ns}").map_err(|e| failed(format!("controller stdin: {e}")))?;
     let pacer =
         Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
-    let summary = plant_loop(plant, &mut end, cfg, &pacer).map_err(|e| failed(e.to_string()))?;
+    let summary = plant_loop(plant, &mut end, cfg, &pacer, None).map_err(|e| failed(e.to_string()))?;
     let wall = Duration::from_secs_f64(cfg.duration_us as f64 * 1e-6 / a.speedup);
     let mut controller_lines = Vec::new();
     while let Ok(l) = child.next_line(wall + t) {

@@ -3,8 +3,12 @@
 //! Each link is two publish-subscribe services of `[u8]` slices, `dp-hil/<link>/to-controller`
 //! and `dp-hil/<link>/to-plant`; every frame is one sample (loaned with `loan_slice_uninit`,
 //! at most [`MAX_FRAME_LEN`] bytes, the services' `initial_max_slice_len`). A `u64` user header
-//! carries a per-direction sequence number, so that a sample iceoryx2 overwrote in a full
-//! subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing.
+//! carries a per-direction sequence number (low 56 bits), so that a sample iceoryx2 overwrote in a
+//! full subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing, and a kind (top
+//! 8 bits): 0 for a protocol frame, anything else for a harness control message
+//! ([`IpcEnd::send_control`]: the two-process session's handshake, tick barriers and reports, see
+//! [`crate::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
+//! only frames and queues control messages for [`IpcEnd::recv_control`].
 //!
 //! A peer that dies is noticed two ways: [`IpcEnd::silent_for`] (no frame, heartbeat or other,
 //! for longer than the caller's timeout) and [`IpcEnd::dead_peers`] (iceoryx2's node monitoring
@@ -14,6 +18,7 @@
 //! Link names must be unique per run ([`unique_link_name`]) so that parallel runs and tests do
 //! not meet on the same services.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -65,6 +70,18 @@ fn err(what: &str, e: impl std::fmt::Debug) -> LinkError {
 
 type Factory = PubSubFactory<ipc::Service, [u8], u64>;
 
+/// Bits of the user header that hold the sequence number; the top byte holds the kind.
+const SEQ_MASK: u64 = (1 << 56) - 1;
+
+/// What [`IpcEnd::try_recv_any`] took from the link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Incoming {
+    /// A protocol frame of this many bytes.
+    Frame(usize),
+    /// A control message of kind `.0` (never 0) with `.1` bytes of payload.
+    Control(u8, usize),
+}
+
 /// One end of an iceoryx2 link.
 pub struct IpcEnd {
     node: Node<ipc::Service>,
@@ -76,6 +93,10 @@ pub struct IpcEnd {
     rx_next: u64,
     last_rx: Instant,
     stats: LinkStats,
+    /// Control messages [`Transport::try_recv`] met, in arrival order.
+    controls: VecDeque<(u8, Vec<u8>)>,
+    /// Frames [`IpcEnd::recv_control`] met, in arrival order; `try_recv` returns them first.
+    frames: VecDeque<Vec<u8>>,
 }
 
 fn open_service(
@@ -150,6 +171,8 @@ impl IpcEnd {
             rx_next: 0,
             last_rx: Instant::now(),
             stats: LinkStats::default(),
+            controls: VecDeque::new(),
+            frames: VecDeque::new(),
         })
     }
 
@@ -199,35 +222,104 @@ impl IpcEnd {
     }
 }
 
+impl IpcEnd {
+    fn publish(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
+        let mut sample =
+            self.publisher.loan_slice_uninit(payload.len()).map_err(|e| err("loan", e))?;
+        *sample.user_header_mut() = (u64::from(kind) << 56) | (self.tx_seq & SEQ_MASK);
+        let sample = sample.write_from_slice(payload);
+        sample.send().map_err(|e| err("send", e))?;
+        self.tx_seq += 1;
+        Ok(())
+    }
+
+    /// Sends a control message of `kind` (1..=255) with `payload` (1..=[`MAX_FRAME_LEN`] bytes).
+    /// It travels in order with the frames and counts in the same sequence, but not in
+    /// [`LinkStats::sent`].
+    pub fn send_control(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
+        if kind == 0 {
+            return Err(LinkError::Transport("control kind 0 is reserved for frames".into()));
+        }
+        check_frame_len(payload)?;
+        self.publish(kind, payload)
+    }
+
+    /// Takes the oldest waiting sample, frame or control message, into `buf` (queued ones
+    /// first). Does not block.
+    pub fn try_recv_any(&mut self, buf: &mut [u8]) -> Result<Option<Incoming>, LinkError> {
+        if let Some(f) = self.frames.pop_front() {
+            return copy_out(buf, &f).map(|n| Some(Incoming::Frame(n)));
+        }
+        if let Some((k, p)) = self.controls.pop_front() {
+            return copy_out(buf, &p).map(|n| Some(Incoming::Control(k, n)));
+        }
+        self.receive_sample(buf)
+    }
+
+    fn receive_sample(&mut self, buf: &mut [u8]) -> Result<Option<Incoming>, LinkError> {
+        let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", e))? else {
+            return Ok(None);
+        };
+        let n = copy_out(buf, sample.payload())?;
+        let header = *sample.user_header();
+        let seq = header & SEQ_MASK;
+        // A peer that restarted counts from 0 again: that is not a loss.
+        self.stats.lost += seq.saturating_sub(self.rx_next);
+        self.rx_next = seq + 1;
+        self.last_rx = Instant::now();
+        let kind = (header >> 56) as u8;
+        if kind == 0 {
+            self.stats.received += 1;
+            Ok(Some(Incoming::Frame(n)))
+        } else {
+            Ok(Some(Incoming::Control(kind, n)))
+        }
+    }
+
+    /// Takes the oldest waiting control message (kind, payload), keeping any frames met on the
+    /// way for [`Transport::try_recv`]. Does not block.
+    pub fn recv_control(&mut self) -> Result<Option<(u8, Vec<u8>)>, LinkError> {
+        if let Some(c) = self.controls.pop_front() {
+            return Ok(Some(c));
+        }
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        loop {
+            match self.receive_sample(&mut buf)? {
+                None => return Ok(None),
+                Some(Incoming::Frame(n)) => self.frames.push_back(buf[..n].to_vec()),
+                Some(Incoming::Control(k, n)) => return Ok(Some((k, buf[..n].to_vec()))),
+            }
+        }
+    }
+}
+
+fn copy_out(buf: &mut [u8], payload: &[u8]) -> Result<usize, LinkError> {
+    let Some(dst) = buf.get_mut(..payload.len()) else {
+        return Err(LinkError::BufferTooSmall { needed: payload.len() });
+    };
+    dst.copy_from_slice(payload);
+    Ok(payload.len())
+}
+
 impl Transport for IpcEnd {
     fn send(&mut self, frame: &[u8]) -> Result<(), LinkError> {
         check_frame_len(frame)?;
-        let mut sample =
-            self.publisher.loan_slice_uninit(frame.len()).map_err(|e| err("loan", e))?;
-        *sample.user_header_mut() = self.tx_seq;
-        let sample = sample.write_from_slice(frame);
-        sample.send().map_err(|e| err("send", e))?;
-        self.tx_seq += 1;
+        self.publish(0, frame)?;
         self.stats.sent += 1;
         Ok(())
     }
 
     fn try_recv(&mut self, buf: &mut [u8]) -> Result<Option<usize>, LinkError> {
-        let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", e))? else {
-            return Ok(None);
-        };
-        let payload = sample.payload();
-        let Some(dst) = buf.get_mut(..payload.len()) else {
-            return Err(LinkError::BufferTooSmall { needed: payload.len() });
-        };
-        dst.copy_from_slice(payload);
-        let seq = *sample.user_header();
-        // A peer that restarted counts from 0 again: that is not a loss.
-        self.stats.lost += seq.saturating_sub(self.rx_next);
-        self.rx_next = seq + 1;
-        self.last_rx = Instant::now();
-        self.stats.received += 1;
-        Ok(Some(payload.len()))
+        if let Some(f) = self.frames.pop_front() {
+            return copy_out(buf, &f).map(Some);
+        }
+        loop {
+            match self.receive_sample(buf)? {
+                None => return Ok(None),
+                Some(Incoming::Frame(n)) => return Ok(Some(n)),
+                Some(Incoming::Control(k, n)) => self.controls.push_back((k, buf[..n].to_vec())),
+            }
+        }
     }
 
     fn stats(&self) -> LinkStats {

@@ -10,6 +10,8 @@
 //! - [`sides`]: the seams the loop calls: [`sides::PlantSide`] and [`sides::ControllerSide`].
 //! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
 //! - [`realtime`]: the wall-clock paced loop, the controller in its own thread, timing measured.
+//! - [`session`]: one run in two processes (`hil plant`, `hil controller`) over iceoryx2: start
+//!   handshake, lockstep by tick barriers, the controller's report, lost-peer detection.
 //! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
 //! - [`rng`]: the seeded generator behind every random draw of the harness.
@@ -33,7 +35,7 @@
 //! firmware core, then use them where the command line now builds the toy fixture
 //! (`cli::cmd_run`, `cli::cmd_replay`, `cli::cmd_controller`, each behind `--toy`). Nothing
 //! else changes: [`lockstep::run_lockstep`], [`realtime::run_realtime`],
-//! [`realtime::plant_loop`] / [`realtime::controller_loop`] (two processes) and
+//! [`session::run_plant_side`] / [`session::run_controller_side`] (two processes) and
 //! [`replay::replay`] take `&mut dyn` sides and any [`link::Transport`].
 
 pub mod bench;
@@ -62,4 +64,5 @@ pub mod rng;
 pub mod run;
 pub mod run_cmd;
 pub mod scenario;
+pub mod session;
 pub mod sides;

@@ -163,16 +163,23 @@ pub struct RunSummary {
 
 /// Incremental FNV-1a, 64 bit.
 #[derive(Debug, Clone, Copy)]
-struct Fnv(u64);
+pub(crate) struct Fnv(pub(crate) u64);
 
 impl Fnv {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Fnv(0xcbf2_9ce4_8422_2325)
     }
-    fn feed(&mut self, bytes: &[u8]) {
+    pub(crate) fn feed(&mut self, bytes: &[u8]) {
         for &b in bytes {
             self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
         }
+    }
+    /// One event at the controller's boundary, as [`RunSummary::digest`] covers it.
+    pub(crate) fn feed_event(&mut self, tick_us: u64, kind: RecordKind, frame: &[u8]) {
+        self.feed(&tick_us.to_le_bytes());
+        self.feed(&[kind.code()]);
+        self.feed(&(frame.len() as u16).to_le_bytes());
+        self.feed(frame);
     }
 }
 
@@ -250,10 +257,7 @@ pub fn run_lockstep<W: Write>(
 
     let mut digest = Fnv::new();
     let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {
-        digest.feed(&tick_us.to_le_bytes());
-        digest.feed(&[kind.code()]);
-        digest.feed(&(frame.len() as u16).to_le_bytes());
-        digest.feed(frame);
+        digest.feed_event(tick_us, kind, frame);
         match rec {
             Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
             None => Ok(()),

@@ -225,7 +225,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
         let ctrl = s.spawn(|| {
             controller_loop(controller, controller_end, cfg, &pacer, &stop, None, record)
         });
-        let plant_result = plant_loop(plant, plant_end, cfg, &pacer);
+        let plant_result = plant_loop(plant, plant_end, cfg, &pacer, None);
         // The controller runs its periods to the end on its own; it is stopped early only if the
         // plant side failed.
         if plant_result.is_err() {
@@ -250,13 +250,16 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
 
 /// Runs `plant` on `end` in real time until `cfg.duration_us` (the plant half of
 /// [`run_realtime`], for a controller in another thread or process). The controller fields of
-/// the summary are left empty.
+/// the summary are left empty. If `peer_timeout` is given and no frame arrives for that long
+/// (wall time), it stops with [`RunError::PeerLost`].
 pub fn plant_loop(
     plant: &mut dyn PlantSide,
     end: &mut dyn Transport,
     cfg: &LoopConfig,
     pacer: &Pacer,
+    peer_timeout: Option<Duration>,
 ) -> Result<RealtimeSummary, RunError> {
+    let mut last_rx = Instant::now();
     let h_p = cfg.plant_step_us;
     let mut sensor =
         Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
@@ -283,6 +286,7 @@ pub fn plant_loop(
         while let Some(n) =
             end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
         {
+            last_rx = Instant::now();
             match ToPlant::decode_frame(&mut buf[..n]) {
                 Ok(m) => {
                     if let ToPlant::Command(c) = &m
@@ -294,6 +298,11 @@ pub fn plant_loop(
                 }
                 Err(_) => decode_errors += 1,
             }
+        }
+        if let Some(limit) = peer_timeout
+            && last_rx.elapsed() > limit
+        {
+            return Err(RunError::PeerLost { tick_us: tick, silent: last_rx.elapsed() });
         }
         if tick.is_multiple_of(cfg.sample_period_us) {
             out.clear();
