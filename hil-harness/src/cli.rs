@@ -10,21 +10,17 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use std::io::Write;
-use std::sync::atomic::AtomicBool;
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use crate::bench::{
-    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, spawn_child,
+    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer,
     udp_roundtrip,
 };
-use crate::clock::Pacer;
 use crate::config::RunConfig;
 use crate::fixture::{ToyController, ToyPlant};
-use crate::ipc::{End, IpcEnd, unique_link_name};
+use crate::ipc::unique_link_name;
 use crate::link::inproc_pair;
 use crate::lockstep::{RunSummary, run_lockstep};
-use crate::realtime::{controller_loop, plant_loop, run_realtime};
+use crate::realtime::run_realtime;
 use crate::record;
 use crate::replay::replay;
 
@@ -47,9 +43,9 @@ pub enum Cmd {
     /// Feed a log's sensor frames to the controller again and check its commands bit for bit.
     Replay(ReplayArgs),
     /// Run the plant side on its own, talking to `hil controller` over iceoryx2.
-    Plant(SideArgs),
+    Plant(crate::side_cmd::PlantArgs),
     /// Run the controller side on its own, talking to `hil plant` over iceoryx2.
-    Controller(SideArgs),
+    Controller(crate::side_cmd::ControllerArgs),
     /// Measure the transports: iceoryx2 versus UDP loopback round trip.
     Bench(BenchArgs),
     /// Build or check the hydrodynamic database.
@@ -151,34 +147,7 @@ pub struct ReplayArgs {
     pub toy: bool,
 }
 
-/// Arguments of `hil plant` and `hil controller`.
-#[derive(Debug, Args)]
-pub struct SideArgs {
-    /// The link name both sides use (unique per run).
-    #[arg(long)]
-    pub link: String,
-    /// The scenario (the same flags as `hil run`): it fixes the DP controller's configuration.
-    #[command(flatten)]
-    pub scenario: crate::run_cmd::ScenarioArgs,
-    /// With `--toy`: the harness's TOML configuration.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// With `--toy`: the run's duration (µs of simulated time).
-    #[arg(long, value_name = "US")]
-    pub duration_us: Option<u64>,
-    /// Real-time speed-up factor.
-    #[arg(long, default_value_t = 1.0)]
-    pub speedup: f64,
-    /// Give up when the peer has sent nothing for this long (ms of wall time).
-    #[arg(long, default_value_t = 2_000)]
-    pub peer_timeout_ms: u64,
-    /// Run the toy side (the harness self-test fixture) instead of the DP model.
-    #[arg(long)]
-    pub toy: bool,
-    /// Log the controller's boundary to FILE (`hil controller` only).
-    #[arg(long, value_name = "FILE")]
-    pub record: Option<PathBuf>,
-}
+pub use crate::side_cmd::{ControllerArgs, PlantArgs, SideArgs};
 
 /// Arguments of `hil bench`.
 #[derive(Debug, Args)]
@@ -241,9 +210,6 @@ impl CliError {
     fn failed(message: impl Into<String>) -> Self {
         Self { code: 1, message: message.into() }
     }
-    fn not_yet(what: &str) -> Self {
-        Self::usage(format!("not yet implemented: {what}"))
-    }
 }
 
 impl fmt::Display for CliError {
@@ -254,7 +220,7 @@ impl fmt::Display for CliError {
 
 impl std::error::Error for CliError {}
 
-fn print_summary(s: &RunSummary) {
+pub(crate) fn print_summary(s: &RunSummary) {
     println!("end tick          {} µs", s.end_us);
     println!("controller steps  {}", s.controller_steps);
     println!("frames in/out     {} / {}", s.frames_to_controller, s.frames_to_plant);
@@ -267,7 +233,7 @@ fn print_summary(s: &RunSummary) {
     println!("digest            {:#018x}", s.digest);
 }
 
-fn load_config(
+pub(crate) fn load_config(
     path: &Option<PathBuf>,
     seed: Option<u64>,
     duration_us: Option<u64>,
@@ -285,145 +251,12 @@ fn load_config(
     Ok(cfg)
 }
 
-fn check_speedup(speedup: f64) -> Result<(), CliError> {
+pub(crate) fn check_speedup(speedup: f64) -> Result<(), CliError> {
     if speedup.is_finite() && speedup > 0.0 {
         Ok(())
     } else {
         Err(CliError::usage(format!("--speedup {speedup} must be a finite number > 0")))
     }
-}
-
-const SPIN: Duration = Duration::from_micros(200);
-
-/// The real-time run with the toy controller in a child process (`hil controller --toy`) over
-/// iceoryx2.
-fn realtime_two_processes(
-    a: &RunArgs,
-    cfg: &crate::lockstep::LoopConfig,
-    plant: &mut ToyPlant,
-) -> Result<(), CliError> {
-    let seed = cfg.seed.to_string();
-    let dur = cfg.duration_us.to_string();
-    let mut args: Vec<String> =
-        ["--toy", "--seed", &seed, "--duration-us", &dur].iter().map(|s| s.to_string()).collect();
-    if let Some(p) = &a.config {
-        args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
-    }
-    let (summary, controller_lines) = realtime_plant_process(a, cfg, plant, &args)?;
-    println!("real time ×{}, {} µs simulated, controller in process", a.speedup, cfg.duration_us);
-    println!("{summary}");
-    for l in controller_lines {
-        println!("{l}");
-    }
-    println!("toy plant offset         {:.4} m", plant.offset_m());
-    Ok(())
-}
-
-/// The plant side of a two-process real-time run: opens the iceoryx2 link, starts `hil
-/// controller` with `controller_args` (plus the link, speed-up and record flags), starts both
-/// pacers on one instant and runs the plant loop. Returns the plant's timing summary and the
-/// controller process's report lines.
-fn realtime_plant_process(
-    a: &RunArgs,
-    cfg: &crate::lockstep::LoopConfig,
-    plant: &mut dyn crate::sides::PlantSide,
-    controller_args: &[String],
-) -> Result<(crate::realtime::RealtimeSummary, Vec<String>), CliError> {
-    let failed = |e: String| CliError::failed(e);
-    let link = unique_link_name("rt");
-    let t = Duration::from_secs(10);
-    let mut end =
-        IpcEnd::open(&link, End::Plant, "hil-plant", t).map_err(|e| failed(e.to_string()))?;
-    let exe = std::env::current_exe().map_err(|e| failed(format!("own path: {e}")))?;
-    let speedup = a.speedup.to_string();
-    let mut args: Vec<&str> = vec!["controller", "--link", &link, "--speedup", &speedup];
-    args.extend(controller_args.iter().map(String::as_str));
-    let rec_path;
-    if let Some(p) = &a.record {
-        rec_path = p.to_string_lossy().into_owned();
-        args.extend(["--record", &rec_path]);
-    }
-    let mut child = spawn_child(&exe, &args).map_err(failed)?;
-    let ready = child.next_line(t).map_err(failed)?;
-    if ready != "ready" {
-        return Err(failed(format!("controller process said {ready:?}")));
-    }
-    let t0 = Instant::now();
-    while !end.peer_connected() {
-        if t0.elapsed() > t {
-            return Err(failed("controller process never connected".into()));
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    // Both pacers start on one wall-clock instant a little ahead, told over stdin.
-    let start_ns =
-        SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos()) + 50_000_000;
-    let mut stdin = child.stdin.take().ok_or_else(|| failed("controller has no stdin".into()))?;
-    writeln!(stdin, "start {start_ns}").map_err(|e| failed(format!("controller stdin: {e}")))?;
-    let pacer =
-        Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
-    let summary = plant_loop(plant, &mut end, cfg, &pacer, None).map_err(|e| failed(e.to_string()))?;
-    let wall = Duration::from_secs_f64(cfg.duration_us as f64 * 1e-6 / a.speedup);
-    let mut controller_lines = Vec::new();
-    while let Ok(l) = child.next_line(wall + t) {
-        let last = l.starts_with("controller decode errors");
-        controller_lines.push(l);
-        if last {
-            break;
-        }
-    }
-    let status = child.child.0.wait().map_err(|e| failed(format!("controller process: {e}")))?;
-    if !status.success() {
-        return Err(failed(format!("controller process failed ({status})")));
-    }
-    Ok((summary, controller_lines))
-}
-
-fn cmd_controller(a: &SideArgs) -> Result<(), CliError> {
-    check_speedup(a.speedup)?;
-    let (cfg, mut side): (crate::lockstep::LoopConfig, Box<dyn crate::sides::ControllerSide>) =
-        if a.toy {
-            (
-                load_config(&a.config, a.scenario.seed, a.duration_us)?.to_loop_config(),
-                Box::new(ToyController::new()),
-            )
-        } else {
-            let (scenario, ctl) = dp_controller(&a.scenario)?;
-            (crate::run::loop_config(&scenario), Box::new(ctl))
-        };
-    let failed = |e: String| CliError::failed(e);
-    let mut end = IpcEnd::open(&a.link, End::Controller, "hil-controller", Duration::from_secs(10))
-        .map_err(|e| failed(e.to_string()))?;
-    println!("ready");
-    std::io::stdout().flush().map_err(|e| failed(e.to_string()))?;
-    let mut line = String::new();
-    std::io::stdin().read_line(&mut line).map_err(|e| failed(format!("stdin: {e}")))?;
-    let start_ns: u128 =
-        line.trim().strip_prefix("start ").and_then(|n| n.parse().ok()).ok_or_else(|| {
-            CliError::usage(format!("expected `start <unix ns>` on stdin, got {line:?}"))
-        })?;
-    let pacer =
-        Pacer::starting_at_unix_ns(start_ns, a.speedup, SPIN).map_err(|e| failed(e.to_string()))?;
-    let mut rec = match &a.record {
-        Some(p) => Some(record::create_file(p).map_err(|e| failed(e.to_string()))?),
-        None => None,
-    };
-    let stop = AtomicBool::new(false);
-    let timing = controller_loop(
-        side.as_mut(),
-        &mut end,
-        &cfg,
-        &pacer,
-        &stop,
-        Some(Duration::from_millis(a.peer_timeout_ms)),
-        rec.as_mut(),
-    )
-    .map_err(|e| failed(e.to_string()))?;
-    if let (Some(r), Some(p)) = (rec, &a.record) {
-        r.finish().map_err(|e| failed(format!("{}: {e}", p.display())))?;
-    }
-    println!("{timing}");
-    Ok(())
 }
 
 fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
@@ -437,6 +270,9 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
         ));
     }
     let loop_cfg = cfg.to_loop_config();
+    if a.transport == TransportKind::Iceoryx2 {
+        return toy_two_processes(a, &loop_cfg);
+    }
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let mut ctrl = ToyController::new();
     if a.clock == ClockKind::Realtime {
@@ -465,8 +301,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
                 }
                 s
             }
-            TransportKind::Iceoryx2 => return realtime_two_processes(a, &loop_cfg, &mut plant),
-            TransportKind::Qemu => unreachable_qemu()?,
+            TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
         };
         println!("real time ×{}, {} µs simulated", a.speedup, loop_cfg.duration_us);
         println!("{summary}");
@@ -482,17 +317,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
             let (mut p, mut c) = inproc_pair();
             run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
         }
-        TransportKind::Iceoryx2 => {
-            let link = unique_link_name("run");
-            let t = Duration::from_secs(10);
-            let open = |end, name| {
-                IpcEnd::open(&link, end, name, t).map_err(|e| CliError::failed(e.to_string()))
-            };
-            let mut p = open(End::Plant, "hil-run-plant")?;
-            let mut c = open(End::Controller, "hil-run-controller")?;
-            run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
-        }
-        TransportKind::Qemu => unreachable_qemu()?,
+        TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
     };
     let summary = result.map_err(|e| CliError::failed(e.to_string()))?;
     if let (Some(r), Some(p)) = (rec, &a.record) {
@@ -505,18 +330,48 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `hil run --toy --transport iceoryx2`: the toy controller in a `hil controller` process, the
+/// toy plant in this one ([`crate::side_cmd`]).
+fn toy_two_processes(a: &RunArgs, cfg: &crate::lockstep::LoopConfig) -> Result<(), CliError> {
+    use crate::side_cmd::{session_clock, spawn_controller, toy_plant_side, wait_controller};
+    let seed = cfg.seed.to_string();
+    let dur = cfg.duration_us.to_string();
+    let mut args: Vec<String> =
+        ["--toy", "--seed", &seed, "--duration-us", &dur].iter().map(|s| s.to_string()).collect();
+    if let Some(p) = &a.config {
+        args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
+    }
+    let session = crate::session::Session {
+        link: unique_link_name("run"),
+        clock: session_clock(a.clock, a.speedup)?,
+        scenario_digest: crate::session::scenario_digest(&"toy", cfg),
+        config_digest: 0,
+        connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
+        peer_timeout: Duration::from_secs(2),
+    };
+    let child = spawn_controller(&session.link, a.clock, a.speedup, a.record.as_ref(), &args)?;
+    toy_plant_side(cfg, &session)?;
+    wait_controller(child)?;
+    if let Some(p) = &a.record {
+        println!("log               {} (written by the controller process)", p.display());
+    }
+    Ok(())
+}
+
 /// The host-native DP controller of a scenario, configured exactly as `hil run` configures it
-/// (the plant is built once to derive the controller's vessel model from the database).
-fn dp_controller(
+/// (the plant is built once to derive the controller's vessel model from the database), and
+/// the digest of its configuration.
+pub(crate) fn dp_controller(
     args: &crate::run_cmd::ScenarioArgs,
-) -> Result<(crate::scenario::Scenario, crate::dp::DpController), CliError> {
+) -> Result<(crate::scenario::Scenario, crate::dp::DpController, u64), CliError> {
     let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
     let scenario = args.resolve().map_err(|e| usage(&e))?;
     let db = plant::HydroDatabase::load(&args.db()).map_err(|e| usage(&e))?;
     let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let digest = ccfg.digest();
     let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
         .map_err(|e| usage(&e))?;
-    Ok((scenario, ctl))
+    Ok((scenario, ctl, digest))
 }
 
 fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
@@ -524,7 +379,7 @@ fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
     let s = if a.toy {
         replay(&log, &mut ToyController::new())
     } else {
-        let (_, mut ctl) = dp_controller(&a.scenario)?;
+        let (_, mut ctl, _) = dp_controller(&a.scenario)?;
         replay(&log, &mut ctl)
     }
     .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
@@ -575,21 +430,6 @@ fn cmd_peer(a: &PeerArgs) -> Result<(), CliError> {
         PeerTransport::Iceoryx2 => run_ipc_peer(a.link.as_deref().unwrap_or_default(), opts),
     }
     .map_err(CliError::failed)
-}
-
-/// Reads "… n = 300, p50 = 0.0 µs, p99 = 1.3 µs, max = 21.4 µs" (the controller process's
-/// report, `clock::Percentiles`' display) back into numbers.
-fn parse_timing_line(l: &str) -> Option<crate::run::TimingFile> {
-    let field = |key: &str| -> Option<f64> {
-        let rest = &l[l.find(key)? + key.len()..];
-        rest.split([',', ' ']).find(|w| !w.is_empty())?.parse().ok()
-    };
-    Some(crate::run::TimingFile {
-        count: field("n = ")? as usize,
-        p50_us: field("p50 = ")?,
-        p99_us: field("p99 = ")?,
-        max_us: field("max = ")?,
-    })
 }
 
 /// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
@@ -643,57 +483,40 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
         RunFailure::Setup(m) => CliError::usage(m),
         RunFailure::Run(m) => CliError::failed(m),
     };
-    let summary =
-        if let (ClockChoice::Realtime { speedup }, LinkKind::Iceoryx2) = (opts.clock, opts.link) {
-            // The controller in its own process (`hil controller`, same scenario flags).
-            let db =
-                plant::HydroDatabase::load(&opts.db).map_err(|e| CliError::usage(e.to_string()))?;
-            let every_us = ((opts.output_every_s * 1e6).round() as u64)
-                .max(opts.scenario.controller_period_us());
-            let (mut plant, _) = crate::dp::DpPlant::new(&db, &opts.scenario, every_us)
-                .map_err(|e| CliError::usage(e.to_string()))?;
-            let cfg = crate::run::loop_config(&opts.scenario);
-            let t0 = Instant::now();
-            let (rt, lines) = realtime_plant_process(a, &cfg, &mut plant, &a.scenario.to_args())?;
-            let wall = t0.elapsed().as_secs_f64();
-            let mut ctrl_steps = 0;
-            let mut ctrl_misses = 0;
-            let mut ctrl_jitter = None;
-            for l in &lines {
-                eprintln!("controller process: {l}");
-                if let Some(rest) = l.strip_prefix("controller deadline miss") {
-                    // "controller deadline miss M of N periods"
-                    let w: Vec<&str> = rest.split_whitespace().collect();
-                    ctrl_misses = w.first().and_then(|x| x.parse().ok()).unwrap_or(0);
-                    ctrl_steps = w.get(2).and_then(|x| x.parse().ok()).unwrap_or(0);
-                }
-                if l.starts_with("controller wake lateness") {
-                    ctrl_jitter = parse_timing_line(l);
-                }
-            }
-            let loop_summary = RunSummary {
-                end_us: cfg.duration_us,
-                controller_steps: ctrl_steps,
-                frames_to_controller: 0,
-                frames_to_plant: 0,
-                decode_errors_at_controller: rt.decode_errors.0,
-                decode_errors_at_plant: rt.decode_errors.1,
-                sensor_link: Default::default(),
-                command_link: Default::default(),
-                digest: 0,
-            };
-            let mut rtf = crate::run::realtime_file(speedup, &rt);
-            rtf.controller_jitter = ctrl_jitter;
-            rtf.deadline_misses = ctrl_misses;
-            let summary = crate::run::summary_file(&opts, &plant, &loop_summary, wall, Some(rtf));
-            if let Some(dir) = &opts.out {
-                crate::run::write_outputs(dir, &summary, &plant, opts.plots).map_err(to_cli)?;
-            }
-            summary
-        } else {
-            crate::run::run(&opts).map_err(to_cli)?.summary
+    let summary = if opts.link == LinkKind::Iceoryx2 {
+        // The controller in its own process (`hil controller`, same scenario flags), the plant
+        // side here: the code of `hil plant`.
+        use crate::side_cmd::{dp_plant_side, session_clock, spawn_controller, wait_controller};
+        let session = crate::session::Session {
+            link: unique_link_name("run"),
+            clock: session_clock(a.clock, a.speedup)?,
+            scenario_digest: 0,
+            config_digest: 0,
+            connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
+            peer_timeout: Duration::from_secs(2),
         };
-    let s = &summary;
+        let child = spawn_controller(
+            &session.link,
+            a.clock,
+            a.speedup,
+            a.record.as_ref(),
+            &a.scenario.to_args(),
+        )?;
+        let summary = dp_plant_side(&opts, session)?;
+        wait_controller(child)?;
+        summary
+    } else {
+        crate::run::run(&opts).map_err(to_cli)?.summary
+    };
+    print_run_summary(&summary, a.out.as_deref())
+}
+
+/// Prints a DP run's summary to stdout; a run with problems is an error (exit code 1).
+pub(crate) fn print_run_summary(
+    summary: &crate::run::RunSummaryFile,
+    out: Option<&std::path::Path>,
+) -> Result<(), CliError> {
+    let s = summary;
     let st = &s.stats;
     println!(
         "{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated",
@@ -738,7 +561,7 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
         "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",
         s.steps, s.wall_time_s, s.realtime_factor, s.digest
     );
-    if let Some(dir) = &a.out {
+    if let Some(dir) = out {
         println!("results in {}", dir.display());
     }
     if !s.problems.is_empty() {
@@ -785,11 +608,8 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Cmd::Run(a) => cmd_run(a),
         Cmd::Campaign(a) => cmd_campaign(a),
         Cmd::Replay(a) => cmd_replay(a),
-        Cmd::Plant(_) => Err(CliError::not_yet(
-            "`hil plant` (needs the `plant` crate; the iceoryx2 link it will use is \
-             `hil_harness::ipc`)",
-        )),
-        Cmd::Controller(a) => cmd_controller(a),
+        Cmd::Plant(a) => crate::side_cmd::cmd_plant(a),
+        Cmd::Controller(a) => crate::side_cmd::cmd_controller(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Firmware(a) => {
             let p = crate::firmware_perf::measure(&a.dir).map_err(CliError::usage)?;

@@ -25,6 +25,7 @@
 //! - [`plots`]: PNG figures.
 //! - [`qemu`]: processor-in-the-loop, the firmware in QEMU as a controller side.
 //! - [`hydro_cmd`]: `hil hydro` (database import, RAO, radiation fit report).
+//! - [`side_cmd`]: `hil plant` and `hil controller`, the two sides as processes of their own.
 //! - [`cli`]: the `hil` command line.
 //!
 //! Time is an integer tick in microseconds (`_us`) everywhere.
@@ -65,4 +66,5 @@ pub mod run;
 pub mod run_cmd;
 pub mod scenario;
 pub mod session;
+pub mod side_cmd;
 pub mod sides;

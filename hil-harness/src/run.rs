@@ -446,14 +446,27 @@ pub fn write_outputs(
 ) -> Result<(), RunFailure> {
     let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
     let json = serde_json::to_string_pretty(summary).map_err(|e| fail(&e))?;
+    write_partial_outputs(dir, plant, plots)?;
+    // The summary last: its presence means the run's outputs are complete.
+    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
+        .map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+/// Writes `timeseries.csv` and the plots of what `plant` ran into `dir`, and removes a
+/// `summary.json` an earlier run left there: without a summary the outputs are those of a run
+/// that did not finish.
+pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result<(), RunFailure> {
+    let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
+    let old = dir.join("summary.json");
+    if old.exists() {
+        std::fs::remove_file(&old).map_err(|e| fail(&format!("{}: {e}", old.display())))?;
+    }
     atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())
         .map_err(|e| fail(&e))?;
     if plots {
         draw_run_plots(dir, plant).map_err(|e| fail(&e))?;
     }
-    // The summary last: its presence means the run's outputs are complete.
-    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
-        .map_err(|e| fail(&e))?;
     Ok(())
 }
 

@@ -370,12 +370,15 @@ struct Watch {
     timeout: Duration,
     since: Instant,
     last_look: Instant,
+    /// Samples counted lost before the run: the announces sent before the plant's end
+    /// subscribed, which nobody was meant to see.
+    lost_before: u64,
 }
 
 impl Watch {
-    fn new(peer: &'static str, timeout: Duration) -> Self {
+    fn new(peer: &'static str, timeout: Duration, end: &IpcEnd) -> Self {
         let now = Instant::now();
-        Self { peer, timeout, since: now, last_look: now }
+        Self { peer, timeout, since: now, last_look: now, lost_before: end.stats().lost }
     }
 
     /// Called whenever nothing was waiting; errs if the peer is gone.
@@ -422,12 +425,12 @@ fn next(
     let mut spins = 0u32;
     loop {
         if let Some(i) = end.try_recv_any(buf)? {
-            if end.stats().lost > 0 {
+            let lost = end.stats().lost - watch.lost_before;
+            if lost > 0 {
                 return Err(SessionError::Run(format!(
-                    "tick {tick_us} µs: {} sample(s) from the {} were overwritten in the \
+                    "tick {tick_us} µs: {lost} sample(s) from the {} were overwritten in the \
                      subscriber buffer ({} samples): too many frames due at one tick for a \
                      two-process run",
-                    end.stats().lost,
                     watch.peer,
                     crate::ipc::SUBSCRIBER_BUFFER
                 )));
@@ -589,7 +592,7 @@ pub fn run_plant_side(
 ) -> Result<PlantOutcome, SessionError> {
     let mut end = open(s, End::Plant, "hil-plant")?;
     let start_ns = plant_handshake(&mut end, s)?;
-    let mut watch = Watch::new("controller", s.peer_timeout);
+    let mut watch = Watch::new("controller", s.peer_timeout, &end);
     let (mut loop_summary, realtime) = match s.clock {
         SessionClock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
         SessionClock::Realtime { speedup } => {
@@ -733,7 +736,7 @@ pub fn run_controller_side<W: Write>(
 ) -> Result<ControllerReport, SessionError> {
     let mut end = open(s, End::Controller, "hil-controller")?;
     let start_ns = controller_handshake(&mut end, s)?;
-    let mut watch = Watch::new("plant", s.peer_timeout);
+    let mut watch = Watch::new("plant", s.peer_timeout, &end);
     let report = match s.clock {
         SessionClock::Lockstep => controller_lockstep(controller, &mut end, cfg, &mut watch, record)?,
         SessionClock::Realtime { speedup } => {
@@ -770,10 +773,11 @@ pub fn run_controller_side<W: Write>(
             None => {
                 let mut buf = [0u8; MAX_FRAME_LEN];
                 while end.try_recv(&mut buf)?.is_some() {}
-                if end.peer_publishers() == 0 {
-                    break;
+                match watch.check(&end, cfg.duration_us) {
+                    // The plant closed its end: it has the report.
+                    _ if end.peer_publishers() == 0 => break,
+                    r => r?,
                 }
-                watch.check(&end, cfg.duration_us)?;
                 std::thread::sleep(Duration::from_micros(100));
             }
         }
