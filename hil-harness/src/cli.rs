@@ -10,10 +10,8 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-
 use crate::bench::{
-    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer,
-    udp_roundtrip,
+    PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, udp_roundtrip,
 };
 use crate::config::RunConfig;
 use crate::fixture::{ToyController, ToyPlant};
@@ -348,6 +346,7 @@ fn toy_two_processes(a: &RunArgs, cfg: &crate::lockstep::LoopConfig) -> Result<(
         config_digest: 0,
         connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
         peer_timeout: Duration::from_secs(2),
+        announce_start: false,
     };
     let child = spawn_controller(&session.link, a.clock, a.speedup, a.record.as_ref(), &args)?;
     toy_plant_side(cfg, &session)?;
@@ -494,6 +493,7 @@ fn cmd_run_dp(a: &RunArgs) -> Result<(), CliError> {
             config_digest: 0,
             connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
             peer_timeout: Duration::from_secs(2),
+            announce_start: false,
         };
         let child = spawn_controller(
             &session.link,

@@ -132,6 +132,8 @@ pub struct Session {
     pub connect_timeout: Duration,
     /// Longest silence of the peer during and at the end of the run.
     pub peer_timeout: Duration,
+    /// Say on stderr when the handshake is done and the run begins.
+    pub announce_start: bool,
 }
 
 /// FNV-1a of the debug form of what fixes a run (the resolved scenario or the toy's settings)
@@ -592,6 +594,9 @@ pub fn run_plant_side(
 ) -> Result<PlantOutcome, SessionError> {
     let mut end = open(s, End::Plant, "hil-plant")?;
     let start_ns = plant_handshake(&mut end, s)?;
+    if s.announce_start {
+        eprintln!("hil plant: started with `hil controller` on link `{}`", s.link);
+    }
     let mut watch = Watch::new("controller", s.peer_timeout, &end);
     let (mut loop_summary, realtime) = match s.clock {
         SessionClock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
@@ -659,6 +664,10 @@ fn lost_or(end: &IpcEnd, e: RunError) -> SessionError {
             "{e}: lost the peer: iceoryx2 reports node {} dead (removed {cleaned} dead node(s))",
             dead.join(", ")
         ));
+    }
+    if matches!(e, RunError::PeerLost { .. }) && end.peer_publishers() == 0 {
+        // Another process's start-up may have removed the dead node's resources already.
+        return SessionError::PeerLost(format!("{e}: lost the peer: it left the link"));
     }
     SessionError::from(e)
 }
@@ -736,9 +745,14 @@ pub fn run_controller_side<W: Write>(
 ) -> Result<ControllerReport, SessionError> {
     let mut end = open(s, End::Controller, "hil-controller")?;
     let start_ns = controller_handshake(&mut end, s)?;
+    if s.announce_start {
+        eprintln!("hil controller: started with `hil plant` on link `{}`", s.link);
+    }
     let mut watch = Watch::new("plant", s.peer_timeout, &end);
     let report = match s.clock {
-        SessionClock::Lockstep => controller_lockstep(controller, &mut end, cfg, &mut watch, record)?,
+        SessionClock::Lockstep => {
+            controller_lockstep(controller, &mut end, cfg, &mut watch, record)?
+        }
         SessionClock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)
                 .map_err(|e| SessionError::Run(e.to_string()))?;
@@ -867,6 +881,7 @@ mod tests {
             config_digest: 2,
             connect_timeout: Duration::from_secs(10),
             peer_timeout: Duration::from_secs(10),
+            announce_start: false,
         }
     }
 

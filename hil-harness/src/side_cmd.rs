@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use crate::bench::{Spawned, spawn_child};
-use crate::cli::{ClockKind, CliError, check_speedup, dp_controller, load_config, print_summary};
+use crate::cli::{CliError, ClockKind, check_speedup, dp_controller, load_config, print_summary};
 use crate::fixture::{ToyController, ToyPlant};
 use crate::run::{RunOptions, RunSummaryFile};
 use crate::session::{
@@ -126,6 +126,7 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
         config_digest,
         connect_timeout: Duration::from_secs_f64(t),
         peer_timeout: Duration::from_millis(a.peer_timeout_ms),
+        announce_start: !a.quiet,
     })
 }
 
@@ -151,8 +152,8 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
         Some(p) => Some(crate::record::create_file(p).map_err(|e| failed(e.to_string()))?),
         None => None,
     };
-    let r = run_controller_side(side.as_mut(), &cfg, &session, rec.as_mut())
-        .map_err(session_error)?;
+    let r =
+        run_controller_side(side.as_mut(), &cfg, &session, rec.as_mut()).map_err(session_error)?;
     if let (Some(w), Some(p)) = (rec, &a.record) {
         w.finish().map_err(|e| failed(format!("{}: {e}", p.display())))?;
     }
@@ -178,12 +179,16 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
     if s.toy {
         let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
         let session = session(s, scenario_digest(&"toy", &cfg), 0)?;
-        eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
+        if !s.quiet {
+            eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
+        }
         return toy_plant_side(&cfg, &session);
     }
     let opts = plant_options(s, a)?;
     let session = session(s, 0, 0)?;
-    eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
+    if !s.quiet {
+        eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
+    }
     let summary = dp_plant_side(&opts, session)?;
     crate::cli::print_run_summary(&summary, opts.out.as_deref())
 }

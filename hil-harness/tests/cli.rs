@@ -10,6 +10,14 @@ use std::time::{Duration, Instant};
 
 const WATCHDOG: Duration = Duration::from_secs(60);
 
+/// The tests that run `hil plant` / `hil controller` sessions, one at a time: a side's start-up
+/// removes every dead node it finds, which must not be the one another test is about to detect.
+static SESSIONS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SESSIONS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn hil(args: &[&str]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
         .args(args)
@@ -77,12 +85,16 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
     assert!(stderr(&o).contains("/no/such/file.toml"), "{}", stderr(&o));
 }
 
+/// A `hil controller` whose plant never shows up says what it waited for, with exit code 1.
 #[test]
-fn unimplemented_subcommands_say_so_and_exit_with_2() {
-    let args = ["plant", "--link", "x"];
-    let o = hil(&args);
-    assert_eq!(o.status.code(), Some(2), "hil {args:?}");
-    assert!(stderr(&o).contains("not yet implemented"), "hil {args:?}: {}", stderr(&o));
+fn a_controller_without_plant_times_out_naming_it() {
+    let _serial = serial();
+    let link = hil_harness::ipc::unique_link_name("noplant");
+    let o = hil(&["controller", "--toy", "--link", &link, "--connect-timeout-s", "0.3"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let want = format!("no `hil plant` on link `{link}` within 300ms");
+    assert!(stderr(&o).contains(&want), "{}", stderr(&o));
+    assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "nothing left behind");
 }
 
 fn digest(out: &str) -> String {
@@ -132,6 +144,7 @@ fn a_recorded_run_replays_bit_for_bit_and_a_tampered_log_is_caught() {
 
 #[test]
 fn lockstep_runs_are_identical_across_repeats_and_transports() {
+    let _serial = serial();
     let cfg = tmp("faulty2.toml");
     std::fs::write(&cfg, FAULTY).unwrap();
     let c = cfg.to_str().unwrap();
@@ -192,6 +205,7 @@ fn realtime_run_reports_latency_jitter_and_deadline_misses() {
 /// and reports both sides' timing; its log replays bit for bit, whatever the timing was.
 #[test]
 fn realtime_run_with_the_controller_in_its_own_process() {
+    let _serial = serial();
     let log = tmp("rt-process.log");
     let o = hil(&[
         "run",
@@ -224,47 +238,36 @@ fn realtime_run_with_the_controller_in_its_own_process() {
     assert!(stdout(&o).contains("50 steps"), "{}", stdout(&o));
 }
 
-/// A `hil controller` whose plant never starts it says what it expected, with exit code 2.
+/// Two sides started with different scenarios (here the toy's seed) refuse each other at the
+/// handshake, both with exit code 2 and a message naming what differs.
 #[test]
-fn controller_process_rejects_a_bad_start_line() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
-        .args(["controller", "--toy", "--link", &format!("badstart-{}", std::process::id())])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    use std::io::Write;
-    child.stdin.take().unwrap().write_all(b"go\n").unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > WATCHDOG {
-            child.kill().unwrap();
-            panic!("watchdog");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("expected `start <unix ns>`"), "{}", stderr(&o));
+fn sides_with_different_scenarios_refuse_each_other() {
+    let _serial = serial();
+    let link = hil_harness::ipc::unique_link_name("mismatch");
+    let side = |what: &str, seed: &str| {
+        Command::new(env!("CARGO_BIN_EXE_hil"))
+            .args([what, "--toy", "--link", &link, "--seed", seed, "--connect-timeout-s", "20"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let plant = side("plant", "1");
+    let controller = side("controller", "2");
+    let (p, c) = (finish(plant), finish(controller));
+    assert_eq!(p.status.code(), Some(2), "{}", stderr(&p));
+    assert!(
+        stderr(&p)
+            .contains("refused the controller: the controller was started with another scenario"),
+        "{}",
+        stderr(&p)
+    );
+    assert_eq!(c.status.code(), Some(2), "{}", stderr(&c));
+    assert!(stderr(&c).contains("the plant refused this controller"), "{}", stderr(&c));
 }
 
-/// A `hil controller` whose plant goes silent (here: never sends) stops with "peer lost" and
-/// exit code 1 after its peer timeout, instead of running on blind.
-#[test]
-fn controller_process_detects_a_silent_plant() {
-    let link = hil_harness::ipc::unique_link_name("silent");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hil"))
-        .args(["controller", "--toy", "--link", &link, "--peer-timeout-ms", "300"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let now_ns =
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
-    use std::io::Write;
-    child.stdin.take().unwrap().write_all(format!("start {now_ns}\n").as_bytes()).unwrap();
+fn finish(mut child: std::process::Child) -> Output {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > WATCHDOG {
@@ -273,8 +276,43 @@ fn controller_process_detects_a_silent_plant() {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let o = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// A `hil controller` whose plant process dies mid-run (SIGKILL, so it cleans up nothing)
+/// stops with "lost the plant" and exit code 1, instead of running on blind, and leaves
+/// nothing of the link behind.
+#[test]
+fn controller_process_detects_a_killed_plant() {
+    let _serial = serial();
+    let link = hil_harness::ipc::unique_link_name("killedplant");
+    let side = |what: &str| {
+        Command::new(env!("CARGO_BIN_EXE_hil"))
+            .args([what, "--toy", "--link", &link, "--clock", "realtime", "--duration-us"])
+            .args(["600000000", "--peer-timeout-ms", "300"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut plant = side("plant");
+    let mut controller = side("controller");
+    // Wait for the start on the plant's stderr, then kill it.
+    use std::io::BufRead;
+    let mut lines = std::io::BufReader::new(plant.stderr.take().unwrap()).lines();
+    let started = lines.find(|l| l.as_ref().unwrap().contains("started with")).is_some();
+    assert!(started, "the plant never started");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(controller.try_wait().unwrap().is_none(), "the controller stopped on its own");
+    plant.kill().unwrap();
+    plant.wait().unwrap();
+    let o = finish(controller);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("peer lost: nothing received for"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("lost the peer: iceoryx2 reports node hil-plant dead"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "the controller cleaned up on exit");
 }
