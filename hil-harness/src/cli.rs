@@ -1,8 +1,8 @@
 //! The `hil` command line (clap derive).
 //!
 //! Exit codes: 0 success; 1 the run or check failed (a replay diverged, a link broke);
-//! 2 the command line or a configuration file is wrong, or the subcommand is not implemented
-//! yet (clap's own usage errors also exit with 2).
+//! 2 the command line or a configuration file is wrong, or the two sides of a two-process run
+//! disagree (clap's own usage errors also exit with 2).
 
 use std::fmt;
 use std::path::PathBuf;
@@ -195,7 +195,7 @@ pub struct PeerArgs {
 /// A failure with its exit code.
 #[derive(Debug)]
 pub struct CliError {
-    /// 1: the run or check failed; 2: bad input or not implemented.
+    /// 1: the run or check failed; 2: bad input.
     pub code: u8,
     /// What went wrong.
     pub message: String,

@@ -42,7 +42,9 @@ pub enum ControllerKind {
 pub enum LinkKind {
     /// An in-process channel.
     Inproc,
-    /// iceoryx2 shared memory (both ends in this process in lockstep).
+    /// iceoryx2 shared memory. [`run`] opens both ends in this process (lockstep only); `hil run
+    /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
+    /// ([`crate::side_cmd::dp_plant_side`]).
     Iceoryx2,
 }
 
@@ -243,7 +245,8 @@ pub fn loop_config(s: &Scenario) -> LoopConfig {
     }
 }
 
-/// Runs one scenario in lockstep over the in-process channel.
+/// Runs one scenario in this process: lockstep over `opts.link`, or real time over the in-process
+/// channel.
 pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
@@ -309,8 +312,10 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         ClockChoice::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
                 return Err(RunFailure::Setup(
-                    "--clock realtime runs in one process over --transport inproc with the host-native \
-                     controller (the two-process iceoryx2 and the QEMU runs are lockstep only for now)"
+                    "--clock realtime runs here in one process over the in-process link with the \
+                     host-native controller (over iceoryx2 it runs in two processes: \
+                     `hil run --transport iceoryx2` or `hil plant` with `hil controller`; the QEMU \
+                     run is lockstep only)"
                         .into(),
                 ));
             };

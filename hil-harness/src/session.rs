@@ -276,6 +276,8 @@ pub struct PlantOutcome {
     pub realtime: Option<RealtimeSummary>,
     /// The controller side's report.
     pub report: ControllerReport,
+    /// Wall time from the end of the handshake to the controller's report.
+    pub wall: Duration,
 }
 
 fn role_code(r: Role) -> u8 {
@@ -594,6 +596,7 @@ pub fn run_plant_side(
 ) -> Result<PlantOutcome, SessionError> {
     let mut end = open(s, End::Plant, "hil-plant")?;
     let start_ns = plant_handshake(&mut end, s)?;
+    let t0 = Instant::now();
     if s.announce_start {
         eprintln!("hil plant: started with `hil controller` on link `{}`", s.link);
     }
@@ -652,7 +655,7 @@ pub fn run_plant_side(
         r.decode_errors.0 = report.decode_errors;
         r
     });
-    Ok(PlantOutcome { loop_summary, realtime, report })
+    Ok(PlantOutcome { loop_summary, realtime, report, wall: t0.elapsed() })
 }
 
 /// A real-time loop's error, named as a lost peer if the peer is in fact gone.

@@ -16,7 +16,7 @@
 //! and runs the same plant side ([`dp_plant_side`]) in its own.
 
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use clap::Args;
 
@@ -255,7 +255,6 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let cfg = crate::run::loop_config(s);
     session.config_digest = ccfg.digest();
     session.scenario_digest = scenario_digest(s, &cfg);
-    let t0 = Instant::now();
     let outcome = match run_plant_side(&mut plant, &cfg, &session) {
         Ok(o) => o,
         Err(SessionError::PeerLost(m)) => {
@@ -272,7 +271,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
         }
         Err(e) => return Err(session_error(e)),
     };
-    let wall = t0.elapsed().as_secs_f64();
+    let wall = outcome.wall.as_secs_f64();
     let rt = match (opts.clock, &outcome.realtime) {
         (crate::run::ClockChoice::Realtime { speedup }, Some(r)) => {
             Some(crate::run::realtime_file(speedup, r))
