@@ -990,6 +990,26 @@ mod tests {
     }
 
     #[test]
+    fn a_mismatched_clock_is_refused_naming_both() {
+        let link = unique_link_name("clock");
+        let plant_s = session(&link);
+        let ctrl_s = Session { clock: SessionClock::Realtime { speedup: 4.0 }, ..session(&link) };
+        let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
+        let p = std::thread::scope(|sc| {
+            let c = sc.spawn(|| {
+                run_controller_side::<Vec<u8>>(&mut ToyController::new(), &cfg, &ctrl_s, None)
+            });
+            let p = run_plant_side(&mut ToyPlant::new(1.0, 0.0, 0.0), &cfg, &plant_s);
+            assert!(matches!(c.join().unwrap(), Err(SessionError::Mismatch(_))));
+            p
+        });
+        let e = p.unwrap_err().to_string();
+        let want = "the controller runs with --clock realtime --speedup 4, this plant with \
+                    --clock lockstep";
+        assert!(e.contains(want), "{e}");
+    }
+
+    #[test]
     fn a_missing_controller_times_out_naming_it() {
         let s = Session { connect_timeout: Duration::from_millis(200), ..session("nobody") };
         let s = Session { link: unique_link_name("nobody"), ..s };
