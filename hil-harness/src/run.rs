@@ -42,7 +42,9 @@ pub enum ControllerKind {
 pub enum LinkKind {
     /// An in-process channel.
     Inproc,
-    /// iceoryx2 shared memory (both ends in this process in lockstep).
+    /// iceoryx2 shared memory. [`run`] opens both ends in this process (lockstep only); `hil run
+    /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
+    /// ([`crate::side_cmd::dp_plant_side`]).
     Iceoryx2,
 }
 
@@ -253,7 +255,8 @@ pub fn loop_config(s: &Scenario) -> LoopConfig {
     }
 }
 
-/// Runs one scenario in lockstep over the in-process channel.
+/// Runs one scenario in this process: lockstep over `opts.link`, or real time over the in-process
+/// channel.
 pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
@@ -319,8 +322,10 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         ClockChoice::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
                 return Err(RunFailure::Setup(
-                    "--clock realtime runs in one process over --transport inproc with the host-native \
-                     controller (the two-process iceoryx2 and the QEMU runs are lockstep only for now)"
+                    "--clock realtime runs here in one process over the in-process link with the \
+                     host-native controller (over iceoryx2 it runs in two processes: \
+                     `hil run --transport iceoryx2` or `hil plant` with `hil controller`; the QEMU \
+                     run is lockstep only)"
                         .into(),
                 ));
             };
@@ -460,14 +465,27 @@ pub fn write_outputs(
 ) -> Result<(), RunFailure> {
     let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
     let json = serde_json::to_string_pretty(summary).map_err(|e| fail(&e))?;
+    write_partial_outputs(dir, plant, plots)?;
+    // The summary last: its presence means the run's outputs are complete.
+    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
+        .map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+/// Writes `timeseries.csv` and the plots of what `plant` ran into `dir`, and removes a
+/// `summary.json` an earlier run left there: without a summary the outputs are those of a run
+/// that did not finish.
+pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result<(), RunFailure> {
+    let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
+    let old = dir.join("summary.json");
+    if old.exists() {
+        std::fs::remove_file(&old).map_err(|e| fail(&format!("{}: {e}", old.display())))?;
+    }
     atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())
         .map_err(|e| fail(&e))?;
     if plots {
         draw_run_plots(dir, plant).map_err(|e| fail(&e))?;
     }
-    // The summary last: its presence means the run's outputs are complete.
-    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
-        .map_err(|e| fail(&e))?;
     Ok(())
 }
 
