@@ -12,7 +12,7 @@ use crate::config::{
     Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ThrusterMonitorConfig,
 };
 use crate::math::{
-    Real, all_finite, body_to_earth, clamp, earth_to_body, mat3, to_f32x3, us_to_s, vec3, wrap_pi,
+    Real, Yaw, all_finite, clamp, mat_vec, mat3, norm3, to_f32x3, us_to_s, vec3, wrap_pi,
 };
 use crate::obrc::{self, DesignModel, ObrcGains, ObrcState};
 use crate::pid::{self, PidGains, PidState};
@@ -115,6 +115,9 @@ pub struct Controller<T: Real> {
     lag_alpha: T,
     ref_lim: ReferenceLimits<T>,
     input: InputConfig,
+    /// The `f64` settings the step uses, in `T` once at the build (a conversion in the step is
+    /// soft-float on the M4F).
+    step_lim: StepLimits<T>,
     /// The last operator move accepted (setpoint or path). A repeat of it is a no-op, so an
     /// operator station may resend its command for robustness without restarting the move.
     last_move: Option<LastMove>,
@@ -143,6 +146,9 @@ pub struct Controller<T: Real> {
     po: Option<PassiveObserverState<T>>,
     obrc: Option<ObrcState<T>>,
     rho1: T,
+    /// J(ψ) of the last heading rotated by: the estimator, the law and the observer of one
+    /// step rotate by the same heading, so they share one (sin, cos).
+    yaw: Yaw<T>,
     b_hat: Vector3<T>,
     pid: PidState<T>,
     reference: ReferenceModel<T>,
@@ -158,8 +164,21 @@ pub struct Controller<T: Real> {
     diag: Diagnostics,
 }
 
-const EVENT_ALARMS: u32 =
-    alarm::SENSOR_INVALID | alarm::SENSOR_SEQ_GAP | alarm::POSITION_JUMP | alarm::OPERATOR_INVALID;
+/// The alarms raised by an event and held for `event_alarm_hold_us` (see `Controller::event`).
+const EVENT_ALARMS: [u32; 4] =
+    [alarm::SENSOR_INVALID, alarm::SENSOR_SEQ_GAP, alarm::POSITION_JUMP, alarm::OPERATOR_INVALID];
+
+/// The configuration values the step uses, converted once to the controller's scalar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StepLimits<T: Real> {
+    max_speed_mps: T,
+    position_jump_m: T,
+    velocity_filter_s: T,
+    thrust_tol_frac: T,
+    azimuth_check_min_frac: T,
+    azimuth_tol_rad: T,
+    max_tau: T,
+}
 
 impl<T: Real> Controller<T> {
     pub(crate) fn from_checked(cfg: &ControllerConfig, report: DesignReport) -> Self {
@@ -263,6 +282,15 @@ impl<T: Real> Controller<T> {
                 setpoint_speed_mps: T::c(r.setpoint_speed_mps),
             },
             input: cfg.input,
+            step_lim: StepLimits {
+                max_speed_mps: T::c(cfg.input.max_speed_mps),
+                position_jump_m: T::c(cfg.input.position_jump_m),
+                velocity_filter_s: T::c(cfg.input.velocity_filter_s),
+                thrust_tol_frac: T::c(cfg.allocation.monitor.thrust_tol_frac),
+                azimuth_check_min_frac: T::c(cfg.allocation.monitor.azimuth_check_min_frac),
+                azimuth_tol_rad: T::c(cfg.allocation.monitor.azimuth_tol_rad),
+                max_tau: T::c(MAX_TAU),
+            },
             last_move: None,
             wire_lim: WireLimits::from(&cfg.input),
             digest: cfg.digest(),
@@ -286,6 +314,7 @@ impl<T: Real> Controller<T> {
             po: None,
             obrc: None,
             rho1: z,
+            yaw: Yaw::new(z),
             b_hat: Vector3::zeros(),
             pid: PidState::default(),
             reference: ReferenceModel::new(),
@@ -406,6 +435,7 @@ impl<T: Real> Controller<T> {
         };
         self.last_eta = eta;
         let psi = self.est_pos.z;
+        let yaw = self.yaw(psi);
         if running {
             st |= status::ACTIVE;
             if r.moving {
@@ -421,18 +451,18 @@ impl<T: Real> Controller<T> {
                     let eta_tilde = eta - s.eta_hat;
                     self.rho1 = self.obrc_g.rho1(&s.eta_hat, &eta_tilde);
                     let sigma = self.obrc_g.rho + self.rho1;
-                    tau = obrc::law(&self.dm, &self.obrc_g, &eta, psi, &s.nu_hat, sigma);
-                    tau += self.extensions(psi);
+                    tau = obrc::law_yaw(&self.dm, &self.obrc_g, &eta, &yaw, &s.nu_hat, sigma);
+                    tau += self.extensions(&yaw);
                 }
                 ControlLaw::Pid => {
-                    let eta_dot = body_to_earth(psi, &self.est_vel_body);
-                    tau = pid::step(
+                    let eta_dot = yaw.body_to_earth(&self.est_vel_body);
+                    tau = pid::step_yaw(
                         &self.pid_g,
                         &mut self.pid,
                         &self.dm.m,
                         &eta,
                         &eta_dot,
-                        psi,
+                        &yaw,
                         self.h_s,
                         self.last_saturated,
                     );
@@ -441,7 +471,9 @@ impl<T: Real> Controller<T> {
             // A demand that is not finite, or beyond anything f32 and a vessel can carry (the
             // OBRC can get there when its sampled loop diverges), is a numerical failure: zero
             // thrust and FAIL_SAFE for this period; the laws restart on the measurement.
-            if !all_finite(&tau) || tau.iter().any(|x| ComplexField::abs(*x) > T::c(MAX_TAU)) {
+            let max = self.step_lim.max_tau;
+            let abs = |x: T| ComplexField::abs(x);
+            if !all_finite(&tau) || abs(tau.x) > max || abs(tau.y) > max || abs(tau.z) > max {
                 tau = Vector3::zeros();
                 st &= !status::ACTIVE;
                 st |= status::FAIL_SAFE;
@@ -511,7 +543,8 @@ impl<T: Real> Controller<T> {
             // extension terms cancel disturbances the design model does not contain.
             let delta = applied - tau;
             if let Some(s) = self.obrc.as_mut() {
-                obrc::observer_step(&self.dm, &self.obrc_g, s, &eta, psi, sigma, &delta, self.h_s);
+                let (dm, g, h) = (&self.dm, &self.obrc_g, self.h_s);
+                obrc::observer_step_yaw(dm, g, s, &eta, &yaw, sigma, &delta, h);
                 if !(all_finite(&s.eta_hat) && all_finite(&s.nu_hat)) {
                     *s = ObrcState::at(eta);
                 }
@@ -532,9 +565,9 @@ impl<T: Real> Controller<T> {
         self.last_tau_applied = applied;
         self.last_saturated = saturated;
 
-        for (i, until) in self.event_until_us.iter().enumerate() {
-            if *until > now_us {
-                alarms |= (1u32 << i) & EVENT_ALARMS;
+        for bit in EVENT_ALARMS {
+            if self.event_until_us.get(bit.trailing_zeros() as usize).is_some_and(|&u| u > now_us) {
+                alarms |= bit;
             }
         }
         cmd.status = st;
@@ -543,10 +576,10 @@ impl<T: Real> Controller<T> {
     }
 
     /// The extension terms of the OBRC law (wind feed-forward, disturbance estimate), N, N, N·m.
-    fn extensions(&self, psi: T) -> Vector3<T> {
+    fn extensions(&self, yaw: &Yaw<T>) -> Vector3<T> {
         let mut tau = Vector3::zeros();
         if let (Some(w), Some((v, from))) = (self.wind_ff, self.last_meas.and_then(|m| m.wind)) {
-            let g = wrap_pi(from - psi);
+            let g = wrap_pi(from - yaw.psi_rad);
             let q = w.k * v * v;
             let (s, c) = g.sin_cos_fast();
             let s2 = T::c(2.0) * s * c;
@@ -555,9 +588,17 @@ impl<T: Real> Controller<T> {
             tau -= f_wind;
         }
         if self.dist_gain.is_some() {
-            tau -= self.dm.m * earth_to_body(psi, &self.b_hat);
+            tau -= mat_vec(&self.dm.m, &yaw.earth_to_body(&self.b_hat));
         }
         tau
+    }
+
+    /// J(ψ), from the last one when ψ is the same (the step's rotations share one (sin, cos)).
+    fn yaw(&mut self, psi_rad: T) -> Yaw<T> {
+        if self.yaw.psi_rad != psi_rad {
+            self.yaw = Yaw::new(psi_rad);
+        }
+        self.yaw
     }
 
     fn restart_estimators(&mut self, m: &Meas<T>, now_us: u64) {
@@ -577,7 +618,16 @@ impl<T: Real> Controller<T> {
     fn estimate(&mut self, y: Option<&Meas<T>>) {
         let tau = self.last_tau_applied;
         if let (Some(g), Some(s)) = (self.po_g.as_ref(), self.po.as_mut()) {
-            wave_filter::step(g, &self.om, s, y.map(|m| &m.pos), &tau, self.h_s);
+            let psi = match y {
+                Some(m) => m.pos.z,
+                None => s.eta.z,
+            };
+            // (Borrowing `self.yaw` by hand: `self.po` is borrowed.)
+            if self.yaw.psi_rad != psi {
+                self.yaw = Yaw::new(psi);
+            }
+            let yaw = self.yaw;
+            wave_filter::step_yaw(g, &self.om, s, y.map(|m| &m.pos), &yaw, &tau, self.h_s);
             if all_finite(&s.eta) && all_finite(&s.nu) {
                 self.est_pos = s.eta;
                 self.est_vel_body = s.nu;
@@ -592,7 +642,7 @@ impl<T: Real> Controller<T> {
                 self.est_pos = m.pos;
                 self.est_vel_body = match m.vel_body {
                     Some(v) => v,
-                    None => earth_to_body(m.pos.z, &self.vel_fd_earth),
+                    None => self.yaw(m.pos.z).earth_to_body(&self.vel_fd_earth),
                 };
             }
             None => {
@@ -601,7 +651,8 @@ impl<T: Real> Controller<T> {
                 let nu =
                     self.est_vel_body + self.om.m_inv * (tau - self.om.d * self.est_vel_body) * h;
                 self.est_vel_body = nu;
-                self.est_pos += body_to_earth(self.est_pos.z, &nu) * h;
+                let moved = self.yaw(self.est_pos.z).body_to_earth(&nu) * h;
+                self.est_pos += moved;
                 self.est_pos.z = wrap_pi(self.est_pos.z);
             }
         }
@@ -690,8 +741,8 @@ impl<T: Real> Controller<T> {
         {
             let dt = s.tick_us.saturating_sub(p.tick_us);
             let dt_s: T = us_to_s(dt);
-            let dxy = Vector3::new(pos.x - p.pos.x, pos.y - p.pos.y, T::c(0.0)).norm();
-            let lim = T::c(self.input.max_speed_mps) * dt_s + T::c(self.input.position_jump_m);
+            let dxy = norm3(&Vector3::new(pos.x - p.pos.x, pos.y - p.pos.y, T::c(0.0)));
+            let lim = self.step_lim.max_speed_mps * dt_s + self.step_lim.position_jump_m;
             if dxy > lim {
                 self.diag.sensor_jumps = self.diag.sensor_jumps.wrapping_add(1);
                 self.event(alarm::POSITION_JUMP, now_us);
@@ -701,8 +752,13 @@ impl<T: Real> Controller<T> {
                 let mut de = pos - p.pos;
                 de.z = wrap_pi(de.z);
                 let v = de / dt_s;
-                let a = dt_s / (T::c(self.input.velocity_filter_s) + dt_s);
-                self.vel_fd_earth += (v - self.vel_fd_earth) * a;
+                let a = dt_s / (self.step_lim.velocity_filter_s + dt_s);
+                let f = &mut self.vel_fd_earth;
+                *f = Vector3::new(
+                    f.x + (v.x - f.x) * a,
+                    f.y + (v.y - f.y) * a,
+                    f.z + (v.z - f.z) * a,
+                );
             }
             if pos.z != p.pos.z {
                 self.heading_changed_us = now_us;
@@ -740,6 +796,7 @@ impl<T: Real> Controller<T> {
             alarms |= alarm::FEEDBACK_TIMEOUT;
         }
         let mon = self.monitor;
+        let lim = self.step_lim;
         for (tr, t) in self.thr.iter_mut().zip(self.alloc.thrusters()) {
             if tr.tripped {
                 alarms |= alarm::THRUSTER_TRIPPED;
@@ -752,13 +809,13 @@ impl<T: Real> Controller<T> {
             if !self.fb_fresh || tr.tripped || tr.dropped {
                 continue;
             }
-            let tol = T::c(mon.thrust_tol_frac) * t.max_thrust_n;
+            let tol = lim.thrust_tol_frac * t.max_thrust_n;
             let mut bad = ComplexField::abs(tr.fb_thrust_n - tr.exp_thrust_n) > tol;
             if let Kind::Azimuth { .. } = t.kind
-                && tr.exp_thrust_n > T::c(mon.azimuth_check_min_frac) * t.max_thrust_n
+                && tr.exp_thrust_n > lim.azimuth_check_min_frac * t.max_thrust_n
             {
                 bad |= ComplexField::abs(wrap_pi(tr.fb_azimuth_rad - tr.exp_azimuth_rad))
-                    > T::c(mon.azimuth_tol_rad);
+                    > lim.azimuth_tol_rad;
             }
             if bad {
                 let since = *tr.mismatch_since_us.get_or_insert(now_us);

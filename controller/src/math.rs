@@ -19,6 +19,13 @@ pub trait Real: RealField + Copy {
     /// ([`sin_cos_f32`]): `libm::sinf`/`cosf` compute through `f64`, which is soft-float on the
     /// Cortex-M4F and costs about 2,500 instructions a pair there against about 60.
     fn sin_cos_fast(self) -> (Self, Self);
+    /// √x, IEEE correctly rounded in either precision. For `f32` on hard-float ARM the FPU's
+    /// `vsqrt.f32` ([`sqrt_f32`]) instead of `libm::sqrtf`'s integer algorithm (about 75
+    /// instructions on the Cortex-M4F); the result is the same.
+    fn sqrt_fast(self) -> Self;
+    /// Seconds from a tick difference (µs), computed from the integer difference so that it
+    /// keeps its precision in `f32`. See [`us_to_s`].
+    fn from_us(dt_us: u64) -> Self;
 }
 
 impl Real for f32 {
@@ -42,6 +49,21 @@ impl Real for f32 {
     fn sin_cos_fast(self) -> (Self, Self) {
         sin_cos_f32(self)
     }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        sqrt_f32(self)
+    }
+    #[inline]
+    fn from_us(dt_us: u64) -> Self {
+        match u32::try_from(dt_us) {
+            // Single precision (the M4F's FPU) up to 71 min: the conversion is exact below
+            // 2²⁴ µs (16.8 s), where the quotient is then correctly rounded, as the f64 path
+            // below rounds it; above, the conversion adds at most half an ulp.
+            Ok(u) => u as f32 / 1e6,
+            // Soft-float f64 on the M4F (about 150 instructions), only for longer intervals.
+            Err(_) => (dt_us as f64 * 1e-6) as f32,
+        }
+    }
 }
 
 impl Real for f64 {
@@ -64,6 +86,45 @@ impl Real for f64 {
     #[inline]
     fn sin_cos_fast(self) -> (Self, Self) {
         ComplexField::sin_cos(self)
+    }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        ComplexField::sqrt(self)
+    }
+    #[inline]
+    fn from_us(dt_us: u64) -> Self {
+        dt_us as f64 * 1e-6
+    }
+}
+
+/// √x in single precision: the FPU's `vsqrt.f32` on hard-float ARM (the Cortex-M4F), else
+/// `libm::sqrtf`. Both are IEEE 754 square roots, correctly rounded, so the result does not
+/// depend on which one ran (the M4F takes 14 cycles for the instruction).
+#[inline]
+pub fn sqrt_f32(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        // The value travels in a core register and the instruction works on s0, named as
+        // clobbered: stable Rust does not give inline assembly the `sreg` class on this target.
+        let mut v = x.to_bits();
+        // SAFETY: FPU register moves and one FPU instruction; no memory, no stack; s0 is
+        // declared clobbered.
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::asm!(
+                "vmov s0, {v}",
+                "vsqrt.f32 s0, s0",
+                "vmov {v}, s0",
+                v = inout(reg) v,
+                out("s0") _,
+                options(pure, nomem, nostack)
+            );
+        }
+        f32::from_bits(v)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        libm::sqrtf(x)
     }
 }
 
@@ -144,15 +205,74 @@ pub fn rot<T: Real>(psi_rad: T) -> Matrix3<T> {
 /// Rotates a body vector to earth: J(ψ)·v.
 #[inline]
 pub fn body_to_earth<T: Real>(psi_rad: T, v: &Vector3<T>) -> Vector3<T> {
-    let (s, c) = psi_rad.sin_cos_fast();
-    Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    Yaw::new(psi_rad).body_to_earth(v)
 }
 
 /// Rotates an earth vector to body: Jᵀ(ψ)·v.
 #[inline]
 pub fn earth_to_body<T: Real>(psi_rad: T, v: &Vector3<T>) -> Vector3<T> {
-    let (s, c) = psi_rad.sin_cos_fast();
-    Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    Yaw::new(psi_rad).earth_to_body(v)
+}
+
+/// The yaw rotation J(ψ) of MODEL.md §5 held as ψ, sin ψ and cos ψ, so that the step rotates
+/// all its vectors by one heading with one evaluation of (sin, cos).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Yaw<T: Real> {
+    /// ψ (rad).
+    pub psi_rad: T,
+    /// sin ψ.
+    pub sin: T,
+    /// cos ψ.
+    pub cos: T,
+}
+
+impl<T: Real> Yaw<T> {
+    /// J(ψ) for the heading `psi_rad` (rad).
+    #[inline]
+    pub fn new(psi_rad: T) -> Self {
+        let (sin, cos) = psi_rad.sin_cos_fast();
+        Yaw { psi_rad, sin, cos }
+    }
+
+    /// J(ψ)·v: body to earth. Equal to `rot(ψ) * v` (up to the sign of a zero component).
+    #[inline]
+    pub fn body_to_earth(&self, v: &Vector3<T>) -> Vector3<T> {
+        let (s, c) = (self.sin, self.cos);
+        Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    }
+
+    /// Jᵀ(ψ)·v: earth to body. Equal to `rot(ψ).transpose() * v` (up to the sign of a zero).
+    #[inline]
+    pub fn earth_to_body(&self, v: &Vector3<T>) -> Vector3<T> {
+        let (s, c) = (self.sin, self.cos);
+        Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    }
+}
+
+/// M·v written out: nine products and six sums in nalgebra's own order (column by column,
+/// (m₀v₀ + m₁v₁) + m₂v₂), so the result is bit for bit that of `m * v` for finite values. At the
+/// firmware's `opt-level = "s"` nalgebra's generic loop does not unroll and costs about four
+/// times as many instructions.
+#[inline]
+pub fn mat_vec<T: Real>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        m.m11 * v.x + m.m12 * v.y + m.m13 * v.z,
+        m.m21 * v.x + m.m22 * v.y + m.m23 * v.z,
+        m.m31 * v.x + m.m32 * v.y + m.m33 * v.z,
+    )
+}
+
+/// ‖v‖, written out as nalgebra's `norm` computes it (√(x² + y² + z²)) with [`Real::sqrt_fast`].
+#[inline]
+pub fn norm3<T: Real>(v: &Vector3<T>) -> T {
+    (v.x * v.x + v.y * v.y + v.z * v.z).sqrt_fast()
+}
+
+/// `max(acc, b)` for a running maximum `acc` that is not NaN: a NaN `b` is ignored, as `fmax`
+/// does. Written out because `f32::max` is a library call on the Cortex-M4F (no `vmaxnm`).
+#[inline]
+pub fn max_acc<T: Real>(acc: T, b: T) -> T {
+    if b > acc { b } else { acc }
 }
 
 /// Converts a row-major `[[f64; 3]; 3]` to a matrix of `T`.
@@ -182,8 +302,9 @@ pub fn to_f32x3<T: Real>(v: &Vector3<T>) -> [f32; 3] {
 }
 
 /// `true` when every component is finite.
+#[inline]
 pub fn all_finite<T: Real>(v: &Vector3<T>) -> bool {
-    v.iter().all(|x| ComplexField::is_finite(x))
+    ComplexField::is_finite(&v.x) && ComplexField::is_finite(&v.y) && ComplexField::is_finite(&v.z)
 }
 
 /// `max(lo, min(hi, x))`.
@@ -193,10 +314,12 @@ pub fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
 }
 
 /// Seconds from a tick difference (µs), computed from the integer difference so that it keeps
-/// its precision in `f32`.
+/// its precision in `f32`: in `f64` as `dt · 10⁻⁶`; in `f32` as `dt / 10⁶` in single precision
+/// when `dt` fits in 32 bits (up to 71 min), the same value up to one rounding, without the
+/// soft-float `f64` arithmetic the M4F would otherwise run every step.
 #[inline]
 pub fn us_to_s<T: Real>(dt_us: u64) -> T {
-    T::c(dt_us as f64 * 1e-6)
+    T::from_us(dt_us)
 }
 
 #[cfg(test)]

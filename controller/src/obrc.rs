@@ -33,9 +33,9 @@
 //! applied τ contains −M(ρ+ρ1)ν̂ held for a period, which is the sampled-data caution of
 //! MODEL.md §5.1 and the reason for the optional cap `rho1_max`.
 
-use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector2, Vector3};
+use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector3};
 
-use crate::math::{Real, earth_to_body, rot};
+use crate::math::{Real, Yaw, mat_vec, max_acc, norm3, rot};
 
 /// Runtime OBRC gains (validated, in the controller's scalar).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,13 +57,13 @@ pub struct ObrcGains<T: Real> {
 impl<T: Real> ObrcGains<T> {
     /// ‖K + K1‖ (spectral norm of the diagonal matrix, s⁻¹).
     pub fn kc_norm(&self) -> T {
-        let kc = self.k + self.k1;
-        kc.iter().fold(T::c(0.0), |a, &x| RealField::max(a, ComplexField::abs(x)))
+        let a = |i: usize| ComplexField::abs(self.k[i] + self.k1[i]);
+        max_acc(max_acc(max_acc(T::c(0.0), a(0)), a(1)), a(2))
     }
 
     /// ρ1 = α‖K + K1‖‖η̂‖‖η̃‖ (s⁻¹), capped when a cap is configured.
     pub fn rho1(&self, eta_hat: &Vector3<T>, eta_tilde: &Vector3<T>) -> T {
-        let r = self.alpha * self.kc_norm() * eta_hat.norm() * eta_tilde.norm();
+        let r = self.alpha * self.kc_norm() * norm3(eta_hat) * norm3(eta_tilde);
         match self.rho1_max {
             Some(cap) => RealField::min(r, cap),
             None => r,
@@ -118,8 +118,29 @@ pub fn law<T: Real>(
     nu_hat: &Vector3<T>,
     sigma: T,
 ) -> Vector3<T> {
-    let jt_l_eta = earth_to_body(psi_rad, &eta.component_mul(&g.lambda));
-    dm.f * eta + dm.d * nu_hat - dm.m * (jt_l_eta + nu_hat * sigma)
+    law_yaw(dm, g, eta, &Yaw::new(psi_rad), nu_hat, sigma)
+}
+
+/// [`law`] for a heading whose (sin, cos) the caller already has. Written out component by
+/// component (the same operations in the same order as [`law`]'s matrix form, so the same
+/// value): at the firmware's `opt-level = "s"` nalgebra's generic loops do not unroll.
+pub fn law_yaw<T: Real>(
+    dm: &DesignModel<T>,
+    g: &ObrcGains<T>,
+    eta: &Vector3<T>,
+    yaw: &Yaw<T>,
+    nu_hat: &Vector3<T>,
+    sigma: T,
+) -> Vector3<T> {
+    let l_eta = Vector3::new(eta.x * g.lambda.x, eta.y * g.lambda.y, eta.z * g.lambda.z);
+    let jt_l_eta = yaw.earth_to_body(&l_eta);
+    let inner = Vector3::new(
+        jt_l_eta.x + nu_hat.x * sigma,
+        jt_l_eta.y + nu_hat.y * sigma,
+        jt_l_eta.z + nu_hat.z * sigma,
+    );
+    let (fe, dn, mi) = (mat_vec(&dm.f, eta), mat_vec(&dm.d, nu_hat), mat_vec(&dm.m, &inner));
+    Vector3::new(fe.x + dn.x - mi.x, fe.y + dn.y - mi.y, fe.z + dn.z - mi.z)
 }
 
 /// The law written literally as in MODEL.md §5.1 (with Λ), for the tests of the identities:
@@ -180,51 +201,61 @@ impl<T: Real> AxisTransition<T> {
     /// f = (exp − 1)/λ (through `expm1`, so that the slow pole keeps its digits in `f32`); the
     /// complex pair uses the real form, and a (near) double pole the confluent form.
     pub fn new(kc: T, lambda: T, sigma: T, h: T) -> Self {
-        let z = T::c(0.0);
+        // Written out element by element (the 2×2 matrix expressions in the comments, the same
+        // operations in the same order): nalgebra's generic loops do not unroll on the firmware.
         let one = T::c(1.0);
         let half = T::c(0.5);
         // Beyond 10¹⁵ s⁻¹ the fast pole's exp(−σh) is zero in either precision for any
         // h ≥ 1 µs, so clamping changes nothing but keeps σ² and kc·σ finite in f32.
         let sigma = RealField::min(sigma, T::c(1e15));
-        let a = Matrix2::new(-kc, one, -lambda, -sigma);
+        // A = [[−kc, 1], [−λ, −σ]]
+        let (a11, a12, a21, a22) = (-kc, one, -lambda, -sigma);
         let m0 = -(kc + sigma) * half;
         let det = kc * sigma + lambda;
         let hd = (kc - sigma) * half;
         let disc = hd * hd - lambda;
-        let root = ComplexField::sqrt(ComplexField::abs(disc));
+        let root = ComplexField::abs(disc).sqrt_fast();
         let small = T::c(1e-2);
-        let id = Matrix2::identity();
-        let a_m0 = a - id * m0;
+        // f·I + (A − m0·I)·g
+        let id_plus_am0 =
+            |f: T, g: T| Matrix2::new(f + (a11 - m0) * g, a12 * g, a21 * g, f + (a22 - m0) * g);
         if root * h <= small {
             // Confluent (double pole at m0): f(A) = f(m0) I + f'(m0) (A − m0 I).
             let e = ComplexField::exp(m0 * h);
             let g = ComplexField::exp_m1(m0 * h) / m0;
             let gp = (h * e - g) / m0;
-            return AxisTransition { phi: id * e + a_m0 * (e * h), gamma: id * g + a_m0 * gp };
+            return AxisTransition { phi: id_plus_am0(e, e * h), gamma: id_plus_am0(g, gp) };
         }
-        if disc > z {
+        if disc > T::c(0.0) {
             let l2 = m0 - root; // the fast pole
             let l1 = det / l2; // the slow pole, from the product of the roots (no cancellation)
             let e1 = ComplexField::exp_m1(l1 * h);
             let e2 = ComplexField::exp_m1(l2 * h);
-            let p1 = a - id * l2;
-            let p2 = a - id * l1;
             let inv = one / (l1 - l2);
-            let phi = (p1 * (one + e1) - p2 * (one + e2)) * inv;
-            let gamma = (p1 * (e1 / l1) - p2 * (e2 / l2)) * inv;
+            // (P1·x − P2·y)·inv with P1 = A − l2·I, P2 = A − l1·I.
+            let comb = |x: T, y: T| {
+                Matrix2::new(
+                    ((a11 - l2) * x - (a11 - l1) * y) * inv,
+                    (a12 * x - a12 * y) * inv,
+                    (a21 * x - a21 * y) * inv,
+                    ((a22 - l2) * x - (a22 - l1) * y) * inv,
+                )
+            };
+            let phi = comb(one + e1, one + e2);
+            let gamma = comb(e1 / l1, e2 / l2);
             AxisTransition { phi, gamma }
         } else {
             let w = root;
             let em = ComplexField::exp(m0 * h);
             let (s, c) = (w * h).sin_cos_fast();
-            let phi = id * (em * c) + a_m0 * (em * s / w);
+            let phi = id_plus_am0(em * c, em * s / w);
             // (e^{λh} − 1)/λ for λ = m0 + iw.
             let nr = em * c - one;
             let ni = em * s;
             let mag2 = m0 * m0 + w * w;
             let re = (nr * m0 + ni * w) / mag2;
             let im = (ni * m0 - nr * w) / mag2;
-            AxisTransition { phi, gamma: id * re + a_m0 * (im / w) }
+            AxisTransition { phi, gamma: id_plus_am0(re, im / w) }
         }
     }
 
@@ -257,10 +288,25 @@ pub fn observer_step<T: Real>(
     delta_tau: &Vector3<T>,
     h: T,
 ) {
-    let kc = g.k + g.k1;
-    let j = rot(psi_rad);
-    let mu = j * s.nu_hat;
-    let w = j * (dm.m_inv * delta_tau);
+    observer_step_yaw(dm, g, s, eta, &Yaw::new(psi_rad), sigma, delta_tau, h);
+}
+
+/// [`observer_step`] for a heading whose (sin, cos) the caller already has, written out
+/// component by component (the same value; see [`law_yaw`]).
+#[allow(clippy::too_many_arguments)]
+pub fn observer_step_yaw<T: Real>(
+    dm: &DesignModel<T>,
+    g: &ObrcGains<T>,
+    s: &mut ObrcState<T>,
+    eta: &Vector3<T>,
+    yaw: &Yaw<T>,
+    sigma: T,
+    delta_tau: &Vector3<T>,
+    h: T,
+) {
+    // μ = J ν̂ and J M⁻¹ δτ, earth frame.
+    let mu = yaw.body_to_earth(&s.nu_hat);
+    let w = yaw.body_to_earth(&mat_vec(&dm.m_inv, delta_tau));
     let mut cached: Option<(T, T, AxisTransition<T>)> = None;
     let mut axis = |kci: T, li: T, eta_hat_i: T, mu_i: T, u0: T, u1: T| -> (T, T) {
         let tr = match cached {
@@ -271,21 +317,25 @@ pub fn observer_step<T: Real>(
                 t
             }
         };
-        let zn = tr.phi * Vector2::new(eta_hat_i, mu_i) + tr.gamma * Vector2::new(u0, u1);
-        (zn.x, zn.y)
+        // Φ [η̂ᵢ, μᵢ] + Γ [u0, u1]
+        let (p, q) = (&tr.phi, &tr.gamma);
+        (
+            (p.m11 * eta_hat_i + p.m12 * mu_i) + (q.m11 * u0 + q.m12 * u1),
+            (p.m21 * eta_hat_i + p.m22 * mu_i) + (q.m21 * u0 + q.m22 * u1),
+        )
     };
-    let u0 = g.k1.component_mul(eta);
-    let (ex, mx) = axis(kc.x, g.lambda.x, s.eta_hat.x, mu.x, u0.x, w.x);
-    let (ey, my) = axis(kc.y, g.lambda.y, s.eta_hat.y, mu.y, u0.y, w.y);
-    let (ez, mz) = axis(kc.z, g.lambda.z, s.eta_hat.z, mu.z, u0.z, w.z);
+    let (k, k1, l) = (&g.k, &g.k1, &g.lambda);
+    let (ex, mx) = axis(k.x + k1.x, l.x, s.eta_hat.x, mu.x, k1.x * eta.x, w.x);
+    let (ey, my) = axis(k.y + k1.y, l.y, s.eta_hat.y, mu.y, k1.y * eta.y, w.y);
+    let (ez, mz) = axis(k.z + k1.z, l.z, s.eta_hat.z, mu.z, k1.z * eta.z, w.z);
     s.eta_hat = Vector3::new(ex, ey, ez);
-    let mu_next = Vector3::new(mx, my, mz);
-    s.nu_hat = j.transpose() * mu_next;
+    s.nu_hat = yaw.earth_to_body(&Vector3::new(mx, my, mz));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector2;
 
     fn gains() -> ObrcGains<f64> {
         ObrcGains {

@@ -14,7 +14,7 @@
 
 use nalgebra::{ComplexField, Matrix3, Vector3};
 
-use crate::math::{Real, clamp, earth_to_body};
+use crate::math::{Real, Yaw, clamp, mat_vec};
 
 /// Runtime PID gains (validated, in the controller's scalar).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,25 +58,50 @@ pub fn step<T: Real>(
     h_s: T,
     freeze_integral: bool,
 ) -> Vector3<T> {
+    step_yaw(g, s, m, eta, eta_dot, &Yaw::new(psi_rad), h_s, freeze_integral)
+}
+
+/// [`step`] for a heading whose (sin, cos) the caller already has. Written out component by
+/// component, the same operations in the same order (nalgebra's generic loops do not unroll at
+/// the firmware's `opt-level = "s"`).
+#[allow(clippy::too_many_arguments)]
+pub fn step_yaw<T: Real>(
+    g: &PidGains<T>,
+    s: &mut PidState<T>,
+    m: &Matrix3<T>,
+    eta: &Vector3<T>,
+    eta_dot: &Vector3<T>,
+    yaw: &Yaw<T>,
+    h_s: T,
+    freeze_integral: bool,
+) -> Vector3<T> {
+    let i = &mut s.integral;
     if !freeze_integral {
-        s.integral += eta * h_s;
+        *i = Vector3::new(i.x + eta.x * h_s, i.y + eta.y * h_s, i.z + eta.z * h_s);
     }
-    // Anti-windup clamp of KI·∫η to ±limit (axes with KI = 0 keep a zero integral).
     let zero = T::c(0.0);
-    for ((i, &ki), &lim) in s.integral.iter_mut().zip(g.ki.iter()).zip(g.integral_limit.iter()) {
-        if ki > zero {
+    let bounded = |i: T, ki: T, lim: T| -> T {
+        let i = if ki > zero {
             let bound = lim / ki;
-            *i = clamp(*i, -bound, bound);
+            clamp(i, -bound, bound)
         } else {
-            *i = zero;
-        }
-        if !ComplexField::is_finite(i) {
-            *i = zero;
-        }
-    }
-    let acc =
-        g.kp.component_mul(eta) + g.ki.component_mul(&s.integral) + g.kd.component_mul(eta_dot);
-    -(m * earth_to_body(psi_rad, &acc))
+            zero
+        };
+        if ComplexField::is_finite(&i) { i } else { zero }
+    };
+    let (ki, lim) = (&g.ki, &g.integral_limit);
+    *i = Vector3::new(
+        bounded(i.x, ki.x, lim.x),
+        bounded(i.y, ki.y, lim.y),
+        bounded(i.z, ki.z, lim.z),
+    );
+    let (kp, kd) = (&g.kp, &g.kd);
+    let acc = Vector3::new(
+        kp.x * eta.x + ki.x * i.x + kd.x * eta_dot.x,
+        kp.y * eta.y + ki.y * i.y + kd.y * eta_dot.y,
+        kp.z * eta.z + ki.z * i.z + kd.z * eta_dot.z,
+    );
+    -mat_vec(m, &yaw.earth_to_body(&acc))
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::math::{Real, body_to_earth, earth_to_body, wrap_pi};
+use crate::math::{Real, Yaw, wrap_pi};
 
 /// Runtime gains of the passive observer (per DOF: surge/north, sway/east, yaw).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,7 +95,7 @@ fn rhs<T: Real>(
     vm: &ObserverModel<T>,
     s: &PassiveObserverState<T>,
     y: Option<&Vector3<T>>,
-    psi_rad: T,
+    yaw: &Yaw<T>,
     tau: &Vector3<T>,
 ) -> PassiveObserverState<T> {
     let ytilde = match y {
@@ -113,12 +113,12 @@ fn rhs<T: Real>(
     let xi2_dot = -w2.component_mul(&s.xi1)
         - (g.zeta.component_mul(&g.omega0) * two).component_mul(&s.xi2)
         + g.k12.component_mul(&ytilde);
-    let eta_dot = body_to_earth(psi_rad, &s.nu) + g.k2.component_mul(&ytilde);
+    let eta_dot = yaw.body_to_earth(&s.nu) + g.k2.component_mul(&ytilde);
     let bias_dot = -g.inv_t_bias.component_mul(&s.bias) + g.k3.component_mul(&ytilde);
     let force = -(vm.d * s.nu)
-        + earth_to_body(psi_rad, &s.bias)
+        + yaw.earth_to_body(&s.bias)
         + tau
-        + earth_to_body(psi_rad, &g.k4.component_mul(&ytilde));
+        + yaw.earth_to_body(&g.k4.component_mul(&ytilde));
     let nu_dot = vm.m_inv * force;
     PassiveObserverState { xi1: xi1_dot, xi2: xi2_dot, eta: eta_dot, bias: bias_dot, nu: nu_dot }
 }
@@ -138,11 +138,26 @@ pub fn step<T: Real>(
         Some(y) => y.z,
         None => s.eta.z,
     };
+    step_yaw(g, vm, s, y, &Yaw::new(psi), tau, h_s);
+}
+
+/// [`step`] with J given: `yaw` must be J of `y`'s heading, or of the estimate's when `y` is
+/// `None` (the controller passes the one it rotates by in the same step). One (sin, cos) for
+/// the twelve rotations of the four RK4 stages.
+pub fn step_yaw<T: Real>(
+    g: &PassiveObserverGains<T>,
+    vm: &ObserverModel<T>,
+    s: &mut PassiveObserverState<T>,
+    y: Option<&Vector3<T>>,
+    yaw: &Yaw<T>,
+    tau: &Vector3<T>,
+    h_s: T,
+) {
     let half = T::c(0.5);
-    let k1 = rhs(g, vm, s, y, psi, tau);
-    let k2 = rhs(g, vm, &s.axpy(&k1, h_s * half), y, psi, tau);
-    let k3 = rhs(g, vm, &s.axpy(&k2, h_s * half), y, psi, tau);
-    let k4 = rhs(g, vm, &s.axpy(&k3, h_s), y, psi, tau);
+    let k1 = rhs(g, vm, s, y, yaw, tau);
+    let k2 = rhs(g, vm, &s.axpy(&k1, h_s * half), y, yaw, tau);
+    let k3 = rhs(g, vm, &s.axpy(&k2, h_s * half), y, yaw, tau);
+    let k4 = rhs(g, vm, &s.axpy(&k3, h_s), y, yaw, tau);
     let sixth = h_s / T::c(6.0);
     let two = T::c(2.0);
     let next = PassiveObserverState {
