@@ -484,15 +484,11 @@ impl<T: Real> Controller<T> {
         }
 
         // --- actuation.
-        let mut cmd = ActuatorCommand {
-            seq: self.cmd_seq,
-            tick_us: now_us,
-            answers_seq: self.last_meas.map_or(0, |m| m.seq),
-            tau: [0.0; 3],
-            thrusters: Vec::new(),
-            status: 0,
-            alarms: 0,
-        };
+        // The command is put together at the end: moving a finished 104-byte `ActuatorCommand`
+        // out of the step was a `memcpy` of all of it; now only the thruster list is moved.
+        let seq = self.cmd_seq;
+        let answers_seq = self.last_meas.map_or(0, |m| m.seq);
+        let mut thrusters: Vec<ThrusterCommand, MAX_THRUSTERS> = Vec::new();
         self.cmd_seq = self.cmd_seq.wrapping_add(1);
         let applied;
         let mut saturated = false;
@@ -508,20 +504,18 @@ impl<T: Real> Controller<T> {
                 for (&f, &a) in
                     out.thrust_n.iter().zip(out.azimuth_rad.iter()).take(self.alloc.len())
                 {
-                    let _ = cmd
-                        .thrusters
+                    let _ = thrusters
                         .push(ThrusterCommand { thrust_n: f.to_wire(), azimuth_rad: a.to_wire() });
                 }
             } else {
                 applied = Vector3::zeros();
                 for &a in self.alloc.azimuths() {
-                    let _ = cmd
-                        .thrusters
-                        .push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
+                    let _ =
+                        thrusters.push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
                 }
             }
             // Expected thruster state for the next comparison.
-            for (tr, c) in self.thr.iter_mut().zip(cmd.thrusters.iter()) {
+            for (tr, c) in self.thr.iter_mut().zip(thrusters.iter()) {
                 let f = T::from_wire(c.thrust_n);
                 tr.exp_thrust_n += (f - tr.exp_thrust_n) * self.lag_alpha;
                 tr.exp_azimuth_rad = T::from_wire(c.azimuth_rad);
@@ -534,7 +528,6 @@ impl<T: Real> Controller<T> {
             st |= status::SATURATED;
             alarms |= alarm::CAPACITY;
         }
-        cmd.tau = to_f32x3(&tau);
 
         // --- advance the observers over the coming period with what was commanded.
         if st & status::ACTIVE != 0 && self.law == ControlLaw::Obrc {
@@ -570,9 +563,15 @@ impl<T: Real> Controller<T> {
                 alarms |= bit;
             }
         }
-        cmd.status = st;
-        cmd.alarms = alarms;
-        cmd
+        ActuatorCommand {
+            seq,
+            tick_us: now_us,
+            answers_seq,
+            tau: to_f32x3(&tau),
+            thrusters,
+            status: st,
+            alarms,
+        }
     }
 
     /// The extension terms of the OBRC law (wind feed-forward, disturbance estimate), N, N, N·m.

@@ -307,10 +307,13 @@ pub fn all_finite<T: Real>(v: &Vector3<T>) -> bool {
     ComplexField::is_finite(&v.x) && ComplexField::is_finite(&v.y) && ComplexField::is_finite(&v.z)
 }
 
-/// `max(lo, min(hi, x))`.
+/// `max(lo, min(hi, x))` with IEEE 754 minNum/maxNum (`fminf`/`fmaxf`): a NaN operand loses,
+/// so a NaN `x` gives `hi`. Written out: `f32::min`/`max` are library calls on the Cortex-M4F.
 #[inline]
 pub fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
-    RealField::max(lo, RealField::min(hi, x))
+    let is_nan = |v: T| v.partial_cmp(&v).is_none();
+    let m = if x < hi || is_nan(hi) { x } else { hi };
+    if m > lo || is_nan(lo) { m } else { lo }
 }
 
 /// Seconds from a tick difference (µs), computed from the integer difference so that it keeps

@@ -70,6 +70,10 @@ pub struct FirmwareArgs {
     /// The firmware's directory (built with `cargo build --release` there).
     #[arg(long, default_value = "firmware")]
     pub dir: PathBuf,
+    /// A second firmware directory (another checkout, built the same way) measured by the same
+    /// command: prints both and their ratio after the table.
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
 }
 
 /// The clock of a run.
@@ -794,6 +798,11 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Cmd::Firmware(a) => {
             let p = crate::firmware_perf::measure(&a.dir).map_err(CliError::usage)?;
             print!("{}", p.table());
+            if let Some(b) = &a.baseline {
+                let base = crate::firmware_perf::measure(b).map_err(CliError::usage)?;
+                println!("\nagainst the baseline in {}:\n", b.display());
+                print!("{}", p.comparison(&base));
+            }
             Ok(())
         }
         Cmd::Hydro(a) => match crate::hydro_cmd::run(a) {

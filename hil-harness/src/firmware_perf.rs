@@ -8,6 +8,9 @@ use std::process::Command;
 /// `-icount shift` used: one SysTick tick of the 25 MHz clock is then 40 / 2^4 = 2.5 instructions.
 pub const ICOUNT_SHIFT: u32 = 4;
 
+/// The OBRC step budget at 168 MHz (s): 20 µs (issue #7).
+pub const OBRC_STEP_BUDGET_S: f64 = 20e-6;
+
 /// The measured figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FirmwarePerf {
@@ -27,6 +30,11 @@ impl FirmwarePerf {
         self.obrc_instructions / hz
     }
 
+    /// Whether the implied OBRC step at 168 MHz is within [`OBRC_STEP_BUDGET_S`].
+    pub fn obrc_budget_met(&self) -> bool {
+        self.obrc_step_s_at(168e6) < OBRC_STEP_BUDGET_S
+    }
+
     /// The table of docs/PERFORMANCE.md.
     pub fn table(&self) -> String {
         format!(
@@ -35,13 +43,59 @@ impl FirmwarePerf {
              | static RAM (`size`: data + bss) | {} B | < 32768 B |\n\
              | instructions per OBRC step | {:.0} | — |\n\
              | instructions per PID step | {:.0} | — |\n\
-             | implied OBRC step at 168 MHz (1 instruction per cycle) | {:.1} µs | < 20 µs |\n",
+             | implied OBRC step at 168 MHz (1 instruction per cycle) | {:.1} µs | < 20 µs{} |\n",
             self.flash_bytes,
             self.static_ram_bytes,
             self.obrc_instructions,
             self.pid_instructions,
-            self.obrc_step_s_at(168e6) * 1e6
+            self.obrc_step_s_at(168e6) * 1e6,
+            if self.obrc_budget_met() { "" } else { ": **not met**" }
         )
+    }
+
+    /// This build against a `baseline` build, measured by the same command: each figure of
+    /// both and their ratio (this / baseline).
+    pub fn comparison(&self, baseline: &FirmwarePerf) -> String {
+        let row = |name: &str, b: f64, n: f64, unit: &str, digits: usize| {
+            format!("| {name} | {b:.digits$}{unit} | {n:.digits$}{unit} | {:.3} |\n", n / b)
+        };
+        let mut t = String::from("| figure | baseline | this build | ratio |\n|---|---|---|---|\n");
+        t += &row(
+            "flash (`size`: text + data)",
+            baseline.flash_bytes as f64,
+            self.flash_bytes as f64,
+            " B",
+            0,
+        );
+        t += &row(
+            "static RAM (`size`: data + bss)",
+            baseline.static_ram_bytes as f64,
+            self.static_ram_bytes as f64,
+            " B",
+            0,
+        );
+        t += &row(
+            "instructions per OBRC step",
+            baseline.obrc_instructions,
+            self.obrc_instructions,
+            "",
+            0,
+        );
+        t += &row(
+            "instructions per PID step",
+            baseline.pid_instructions,
+            self.pid_instructions,
+            "",
+            0,
+        );
+        t += &row(
+            "implied OBRC step at 168 MHz (1 instruction per cycle)",
+            baseline.obrc_step_s_at(168e6) * 1e6,
+            self.obrc_step_s_at(168e6) * 1e6,
+            " µs",
+            1,
+        );
+        t
     }
 }
 
@@ -98,4 +152,26 @@ pub fn measure(dir: &Path) -> Result<FirmwarePerf, String> {
         obrc_instructions: law("obrc")?,
         pid_instructions: law("pid")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_flags_a_missed_budget_and_comparison_gives_ratios() {
+        let over = FirmwarePerf {
+            flash_bytes: 98496,
+            static_ram_bytes: 2088,
+            obrc_instructions: 4677.0,
+            pid_instructions: 2732.0,
+        };
+        assert!(!over.obrc_budget_met());
+        assert!(over.table().contains("| 27.8 µs | < 20 µs: **not met** |"), "{}", over.table());
+        let under = FirmwarePerf { obrc_instructions: 2338.4, ..over.clone() };
+        assert!(under.obrc_budget_met() && !under.table().contains("not met"));
+        let c = under.comparison(&over);
+        assert!(c.contains("| instructions per OBRC step | 4677 | 2338 | 0.500 |"), "{c}");
+        assert!(c.contains("| flash (`size`: text + data) | 98496 B | 98496 B | 1.000 |"), "{c}");
+    }
 }
