@@ -307,13 +307,29 @@ pub fn all_finite<T: Real>(v: &Vector3<T>) -> bool {
     ComplexField::is_finite(&v.x) && ComplexField::is_finite(&v.y) && ComplexField::is_finite(&v.z)
 }
 
-/// `max(lo, min(hi, x))` with IEEE 754 minNum/maxNum (`fminf`/`fmaxf`): a NaN operand loses,
-/// so a NaN `x` gives `hi`. Written out: `f32::min`/`max` are library calls on the Cortex-M4F.
+/// IEEE 754 minNum (`fminf`/`fmin`): the smaller of `a` and `b`, and a NaN operand loses.
+/// Written out: `f32::min` is a library call on the Cortex-M4F (no `vminnm`).
+#[inline]
+pub fn min_num<T: Real>(a: T, b: T) -> T {
+    if a < b || is_nan(b) { a } else { b }
+}
+
+/// IEEE 754 maxNum (`fmaxf`/`fmax`): the larger of `a` and `b`, and a NaN operand loses.
+/// Written out: `f32::max` is a library call on the Cortex-M4F.
+#[inline]
+pub fn max_num<T: Real>(a: T, b: T) -> T {
+    if a > b || is_nan(b) { a } else { b }
+}
+
+#[inline]
+fn is_nan<T: Real>(v: T) -> bool {
+    v.partial_cmp(&v).is_none()
+}
+
+/// `max(lo, min(hi, x))` with [`min_num`] and [`max_num`]: a NaN `x` gives `hi`.
 #[inline]
 pub fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
-    let is_nan = |v: T| v.partial_cmp(&v).is_none();
-    let m = if x < hi || is_nan(hi) { x } else { hi };
-    if m > lo || is_nan(lo) { m } else { lo }
+    max_num(lo, min_num(hi, x))
 }
 
 /// Seconds from a tick difference (µs), computed from the integer difference so that it keeps

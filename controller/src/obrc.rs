@@ -35,7 +35,7 @@
 
 use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector3};
 
-use crate::math::{Real, Yaw, mat_vec, max_acc, norm3, rot};
+use crate::math::{Real, Yaw, mat_vec, max_acc, min_num, norm3, rot};
 
 /// Runtime OBRC gains (validated, in the controller's scalar).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,7 +65,7 @@ impl<T: Real> ObrcGains<T> {
     pub fn rho1(&self, eta_hat: &Vector3<T>, eta_tilde: &Vector3<T>) -> T {
         let r = self.alpha * self.kc_norm() * norm3(eta_hat) * norm3(eta_tilde);
         match self.rho1_max {
-            Some(cap) => RealField::min(r, cap),
+            Some(cap) => min_num(r, cap),
             None => r,
         }
     }
@@ -207,7 +207,7 @@ impl<T: Real> AxisTransition<T> {
         let half = T::c(0.5);
         // Beyond 10¹⁵ s⁻¹ the fast pole's exp(−σh) is zero in either precision for any
         // h ≥ 1 µs, so clamping changes nothing but keeps σ² and kc·σ finite in f32.
-        let sigma = RealField::min(sigma, T::c(1e15));
+        let sigma = min_num(sigma, T::c(1e15));
         // A = [[−kc, 1], [−λ, −σ]]
         let (a11, a12, a21, a22) = (-kc, one, -lambda, -sigma);
         let m0 = -(kc + sigma) * half;

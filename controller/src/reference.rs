@@ -8,9 +8,9 @@
 //! in `f32` too. A new command while moving starts a new move from the current reference (the
 //! reference velocity steps to the new profile's, which starts from rest).
 
-use nalgebra::{ComplexField, RealField, Vector2, Vector3};
+use nalgebra::{ComplexField, Vector2, Vector3};
 
-use crate::math::{Real, us_to_s, wrap_pi};
+use crate::math::{Real, max_num, min_num, us_to_s, wrap_pi};
 
 /// Limits of the reference model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,14 +39,14 @@ impl<T: Real> Trapezoid<T> {
         let z = T::c(0.0);
         let half = T::c(0.5);
         if self.len <= z || self.v <= z {
-            return (RealField::max(self.len, z), z, false);
+            return (max_num(self.len, z), z, false);
         }
         if self.a <= z {
             let s = self.v * t;
             return if s >= self.len { (self.len, z, false) } else { (s, self.v, true) };
         }
         // Peak speed: v, or √(aL) for a triangle.
-        let vp = RealField::min(self.v, ComplexField::sqrt(self.a * self.len));
+        let vp = min_num(self.v, (self.a * self.len).sqrt_fast());
         let ta = vp / self.a;
         let sa = half * vp * ta;
         let tc = (self.len - sa * T::c(2.0)) / vp;
