@@ -403,7 +403,12 @@ fn realtime_runs_measure_latency_in_one_process_and_in_two() {
         assert_eq!(s["clock"], "realtime");
         assert_eq!(s["steps"], 200, "{transport}");
         let rt = &s["realtime"];
-        assert!(rt["latency"]["count"].as_u64().unwrap() > 100, "{transport}: {rt}");
+        // How many of the 200 samples get answered depends on the scheduling race between the
+        // plant's sampling and the controller's period (docs/PERFORMANCE.md): a sample superseded
+        // before the controller runs is never answered. On a loaded machine half of them can
+        // be (99 of 200 seen), so this checks that latency is measured, not how often.
+        let answered = rt["latency"]["count"].as_u64().unwrap();
+        assert!((20..=200).contains(&answered), "{transport}: {rt}");
         assert!(rt["latency"]["p50_us"].as_f64().unwrap() > 0.0);
         assert!(rt["controller_jitter"]["count"].as_u64().unwrap() >= 199, "{transport}: {rt}");
     }
