@@ -3,6 +3,12 @@
 //! - `plant_step/full_h0.05`: one step of the full plant at h = 0.05 s (6 DOF, every fitted
 //!   radiation block, first- and second-order waves with 120 components, wind, current,
 //!   thrusters). Real-time factor = 0.05 s / (time per step).
+//! - `plant_step/tu_barge_h0.05`: the plant as the harness assembles it (`hil-harness/src/dp.rs`,
+//!   `plant_config`): the shipped T-U barge database, standby loading, radiation fitted to
+//!   1.5 rad/s, 200 JONSWAP components up to 1.85 rad/s with slow drift, 15 m/s wind and 1 m/s
+//!   current at 135°, six thrusters.
+//! - `..._exact_stages`: the same plants with [`plant::sim::WaveStages::Exact`] (wave loads
+//!   evaluated at all three RK4 stage times instead of extrapolated), in the same run.
 //! - `radiation/{state_space,convolution}/h{0.05,0.001}`: the radiation force for one step, by
 //!   the state-space model (one RK4 step of its states, four evaluations) and by the
 //!   convolution reference (100 s memory), on the same couplings. Speed-up = ratio of times.
@@ -42,6 +48,48 @@ fn bench_plant(c: &mut Criterion) {
         120
     );
     c.bench_function("plant_step/full_h0.05", |b| b.iter(|| black_box(&mut p).step()));
+    let mut cfg_exact = cfg.clone();
+    cfg_exact.wave_stages = plant::sim::WaveStages::Exact;
+    let mut q = Plant::new(&db, &cfg_exact).unwrap();
+    q.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+    c.bench_function("plant_step/full_h0.05_exact_stages", |b| b.iter(|| black_box(&mut q).step()));
+}
+
+fn tu_barge_config() -> (plant::HydroDatabase, PlantConfig) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/tu-barge/tu_barge.db.json");
+    let db = plant::HydroDatabase::load(&p).unwrap();
+    let lc = db.loading_condition("standby").unwrap().clone();
+    let lcg = db.reference.x_from_stern_m.unwrap() + lc.cog_m[0];
+    let beta = 135f64.to_radians();
+    let mut cfg = PlantConfig::calm(lc);
+    // as hil-harness/src/dp.rs: RADIATION_FIT_OMEGA_MAX_RAD_S, WAVE_OMEGA_MAX_RAD_S
+    cfg.fit.omega_max_rad_s = Some(1.5);
+    let mut sea = SeaState::jonswap(2.0, 8.0, 1.4, beta, 200, 1);
+    sea.omega_max_rad_s = 1.85;
+    cfg.waves = Waves::Irregular(sea);
+    cfg.wind = FlowConfig::paper_wind(15.0, beta, 33.4);
+    cfg.current = FlowConfig::paper_current(1.0, beta);
+    cfg.actuation = Actuation::Thrusters(ThrusterSpec::default_layout(lcg));
+    (db, cfg)
+}
+
+fn bench_tu_barge(c: &mut Criterion) {
+    let (db, cfg) = tu_barge_config();
+    let mut p = Plant::new(&db, &cfg).unwrap();
+    p.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+    eprintln!(
+        "T-U barge plant: {} radiation states, 200 wave components",
+        p.radiation_fit().n_states()
+    );
+    c.bench_function("plant_step/tu_barge_h0.05", |b| b.iter(|| black_box(&mut p).step()));
+    // the same plant with the wave loads evaluated exactly at all three RK4 stage times
+    let mut cfg_exact = cfg.clone();
+    cfg_exact.wave_stages = plant::sim::WaveStages::Exact;
+    let mut q = Plant::new(&db, &cfg_exact).unwrap();
+    q.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+    c.bench_function("plant_step/tu_barge_h0.05_exact_stages", |b| {
+        b.iter(|| black_box(&mut q).step())
+    });
 }
 
 fn bench_radiation(c: &mut Criterion) {
@@ -96,5 +144,5 @@ fn bench_radiation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_plant, bench_radiation);
+criterion_group!(benches, bench_plant, bench_tu_barge, bench_radiation);
 criterion_main!(benches);

@@ -48,4 +48,6 @@ pub mod waves;
 pub use error::{PlantError, Result};
 pub use hydrodb::{HydroDatabase, LoadingCondition};
 pub use protocol;
-pub use sim::{Actuation, ControllerModel, FlowConfig, Plant, PlantConfig, ViscousDamping, Waves};
+pub use sim::{
+    Actuation, ControllerModel, FlowConfig, Plant, PlantConfig, ViscousDamping, WaveStages, Waves,
+};

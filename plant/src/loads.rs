@@ -49,6 +49,27 @@ pub fn drag_load(parts: &[DragPart], rho: f64, v_mps: f64, gamma_rad: f64) -> [f
     f
 }
 
+/// [`drag_load`] of the relative flow whose velocity *towards* which it goes is `(ub, vb)` in
+/// body axes (m/s): algebraically the same load as
+/// `drag_load(parts, rho, relative_flow(..))` (with γ the direction it comes from,
+/// `V² cos γ |cos γ| = −ub |ub|` and `V² sin γ |sin γ| = −vb |vb|`), without angles or square
+/// roots: `X = ½ρ C_x A_F ub|ub|`, `Y = ½ρ C_y A_L vb|vb|`.
+pub fn drag_load_body(parts: &[DragPart], rho: f64, ub: f64, vb: f64) -> [f64; 6] {
+    let qx = 0.5 * rho * ub * ub.abs();
+    let qy = 0.5 * rho * vb * vb.abs();
+    let mut f = [0.0; 6];
+    for p in parts {
+        let x = qx * p.cx * p.frontal_area_m2;
+        let y = qy * p.cy * p.lateral_area_m2;
+        f[0] += x;
+        f[1] += y;
+        f[3] += -p.z_from_cog_m * y;
+        f[4] += p.z_from_cog_m * x;
+        f[5] += p.x_from_cog_m * y;
+    }
+    f
+}
+
 /// Relative flow seen by the barge: earth velocity of the flow `(vn, ve)` minus the barge's
 /// earth velocity, as (speed, body direction it comes from).
 pub fn relative_flow(
@@ -136,6 +157,20 @@ pub struct ThrusterState {
 impl ThrusterState {
     /// Advance by `h_s` towards the command (thrust N, azimuth rad).
     pub fn step(&mut self, spec: &ThrusterSpec, cmd_thrust_n: f64, cmd_azimuth_rad: f64, h_s: f64) {
+        let decay = (-h_s / spec.time_constant_s.max(1e-9)).exp();
+        self.step_with_decay(spec, cmd_thrust_n, cmd_azimuth_rad, h_s, decay);
+    }
+
+    /// [`ThrusterState::step`] with the lag's `exp(−h_s / time_constant_s)` given (the plant
+    /// computes it once).
+    pub fn step_with_decay(
+        &mut self,
+        spec: &ThrusterSpec,
+        cmd_thrust_n: f64,
+        cmd_azimuth_rad: f64,
+        h_s: f64,
+        decay: f64,
+    ) {
         let cap = match self.fault {
             ThrusterFault::Degraded(f) => spec.max_thrust_n * f.clamp(0.0, 1.0),
             _ => spec.max_thrust_n,
@@ -149,8 +184,7 @@ impl ThrusterState {
         let magnitude = self.thrust_n.abs();
         let target = if matches!(self.fault, ThrusterFault::Trip) { 0.0 } else { cmd };
         // exact first-order lag over the step, then the rate limit
-        let a = (-h_s / spec.time_constant_s.max(1e-9)).exp();
-        let lagged = target + (magnitude - target) * a;
+        let lagged = target + (magnitude - target) * decay;
         let max_d = spec.thrust_rate_n_per_s * h_s;
         let mut next = magnitude + (lagged - magnitude).clamp(-max_d, max_d);
         if matches!(self.fault, ThrusterFault::Trip) {
@@ -398,6 +432,43 @@ mod tests {
         // barge's starboard side
         let (v, g) = relative_flow(10.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
         assert!((v - 10.0).abs() < 1e-12 && (g - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{g}");
+    }
+
+    #[test]
+    fn body_frame_drag_equals_angle_form() {
+        let p = [
+            DragPart {
+                frontal_area_m2: 10.0,
+                lateral_area_m2: 20.0,
+                cx: 0.7,
+                cy: 1.1,
+                x_from_cog_m: 5.0,
+                z_from_cog_m: -3.0,
+            },
+            DragPart {
+                frontal_area_m2: 3.0,
+                lateral_area_m2: 40.0,
+                cx: 0.5,
+                cy: 0.9,
+                x_from_cog_m: -8.0,
+                z_from_cog_m: 2.0,
+            },
+        ];
+        for (fn_, fe, bn, be, psi) in [
+            (3.0, -4.0, 0.1, 0.2, 0.3),
+            (-1.0, 0.5, -0.3, 0.0, -2.9),
+            (0.0, 0.0, 0.0, 0.0, 1.0),
+            (10.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2),
+        ] {
+            let (v, g) = relative_flow(fn_, fe, bn, be, psi);
+            let a = drag_load(&p, 1.2, v, g);
+            let (s, c) = f64::sin_cos(psi);
+            let (rn, re) = (fn_ - bn, fe - be);
+            let b = drag_load_body(&p, 1.2, c * rn + s * re, -s * rn + c * re);
+            for i in 0..6 {
+                assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + a[i].abs()), "{i}: {a:?} {b:?}");
+            }
+        }
     }
 
     #[test]

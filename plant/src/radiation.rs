@@ -568,19 +568,20 @@ impl RadiationFit {
         s
     }
 
-    /// Build the runtime state-space model.
+    /// Build the runtime state-space model: the real blocks first, then the complex pairs,
+    /// each grouped by coupling (see [`RadiationSs`] for the state layout).
     pub fn state_space(&self) -> RadiationSs {
         let mut blocks = Vec::new();
-        for c in &self.couplings {
-            for b in &c.blocks {
-                blocks.push(SsBlock { i: c.i, j: c.j, block: *b });
+        for real in [true, false] {
+            for c in &self.couplings {
+                for b in &c.blocks {
+                    if matches!(b, ModalBlock::Real { .. }) == real {
+                        blocks.push(SsBlock { i: c.i, j: c.j, block: *b });
+                    }
+                }
             }
         }
-        let n = blocks
-            .iter()
-            .map(|b| if matches!(b.block, ModalBlock::Real { .. }) { 1 } else { 2 })
-            .sum();
-        RadiationSs { blocks, n_states: n }
+        RadiationSs::new(blocks)
     }
 }
 
@@ -595,37 +596,132 @@ pub struct SsBlock {
     pub block: ModalBlock,
 }
 
-/// Runtime radiation state-space: all blocks, with a flat state vector layout.
+/// A run of consecutive blocks of one coupling (velocity `j` → force `i`), indices `start..end`
+/// into the real or the pair arrays of [`RadiationSs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    i: usize,
+    j: usize,
+    start: usize,
+    end: usize,
+}
+
+/// Runtime radiation state-space: all blocks, with a flat state vector.
+///
+/// State layout: one state per real block, in `blocks` order, then the first components `x1`
+/// of the complex pairs (in `blocks` order), then their second components `x2`. The
+/// coefficients are kept as flat arrays per block kind and the blocks grouped by coupling, so
+/// that [`RadiationSs::eval`] runs straight loops without branching or index look-ups.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RadiationSs {
-    /// Blocks in state order.
+    /// Blocks: the real ones, then the pairs.
     pub blocks: Vec<SsBlock>,
     /// Total number of states.
     pub n_states: usize,
+    n_real: usize,
+    n_pair: usize,
+    real_segments: Vec<Segment>,
+    pair_segments: Vec<Segment>,
+    /// real blocks: pole, residue
+    real_p: Vec<f64>,
+    real_r: Vec<f64>,
+    /// pairs: pole (re, im), twice the residue (re, im)
+    pair_re: Vec<f64>,
+    pair_im: Vec<f64>,
+    pair_r2re: Vec<f64>,
+    pair_r2im: Vec<f64>,
 }
 
 impl RadiationSs {
-    /// State derivative `ż` for states `z` and body velocity `nu`, and the radiation force
-    /// `μ = C z` (N, N·m). No allocation.
-    pub fn eval(&self, z: &[f64], nu: &[f64; 6], dz: &mut [f64], mu: &mut [f64; 6]) {
-        *mu = [0.0; 6];
-        let mut k = 0;
-        for b in &self.blocks {
-            match b.block {
-                ModalBlock::Real { p, r } => {
-                    let x = z[k];
-                    dz[k] = p * x + nu[b.j];
-                    mu[b.i] += r * x;
-                    k += 1;
-                }
-                ModalBlock::Pair { re, im, r_re, r_im } => {
-                    let (x1, x2) = (z[k], z[k + 1]);
-                    dz[k] = re * x1 - im * x2 + nu[b.j];
-                    dz[k + 1] = im * x1 + re * x2;
-                    mu[b.i] += 2.0 * (r_re * x1 - r_im * x2);
-                    k += 2;
+    /// From blocks; reorders them (real blocks first, stable) as the state layout requires.
+    pub fn new(blocks: Vec<SsBlock>) -> Self {
+        let (mut reals, mut pairs) = (Vec::new(), Vec::new());
+        for b in blocks {
+            if matches!(b.block, ModalBlock::Real { .. }) { reals.push(b) } else { pairs.push(b) }
+        }
+        let segments = |list: &[SsBlock]| {
+            let mut segs: Vec<Segment> = Vec::new();
+            for (k, b) in list.iter().enumerate() {
+                match segs.last_mut() {
+                    Some(s) if s.i == b.i && s.j == b.j && s.end == k => s.end = k + 1,
+                    _ => segs.push(Segment { i: b.i, j: b.j, start: k, end: k + 1 }),
                 }
             }
+            segs
+        };
+        let mut ss = RadiationSs {
+            blocks: Vec::new(),
+            n_states: reals.len() + 2 * pairs.len(),
+            n_real: reals.len(),
+            n_pair: pairs.len(),
+            real_segments: segments(&reals),
+            pair_segments: segments(&pairs),
+            real_p: Vec::new(),
+            real_r: Vec::new(),
+            pair_re: Vec::new(),
+            pair_im: Vec::new(),
+            pair_r2re: Vec::new(),
+            pair_r2im: Vec::new(),
+        };
+        for b in &reals {
+            if let ModalBlock::Real { p, r } = b.block {
+                ss.real_p.push(p);
+                ss.real_r.push(r);
+            }
+        }
+        for b in &pairs {
+            if let ModalBlock::Pair { re, im, r_re, r_im } = b.block {
+                ss.pair_re.push(re);
+                ss.pair_im.push(im);
+                ss.pair_r2re.push(2.0 * r_re);
+                ss.pair_r2im.push(2.0 * r_im);
+            }
+        }
+        reals.extend(pairs);
+        ss.blocks = reals;
+        ss
+    }
+
+    /// State derivative `ż` for states `z` and body velocity `nu`, and the radiation force
+    /// `μ = C z` (N, N·m): per real block `ż = p z + ν_j`, `μ_i += r z`; per pair
+    /// `ẋ1 = Re p x1 − Im p x2 + ν_j`, `ẋ2 = Im p x1 + Re p x2`, `μ_i += 2 (Re r x1 − Im r x2)`.
+    /// No allocation.
+    pub fn eval(&self, z: &[f64], nu: &[f64; 6], dz: &mut [f64], mu: &mut [f64; 6]) {
+        *mu = [0.0; 6];
+        let (nr, np) = (self.n_real, self.n_pair);
+        let (zr, zp) = z[..nr + 2 * np].split_at(nr);
+        let (z1, z2) = zp.split_at(np);
+        let (dr, dp) = dz[..nr + 2 * np].split_at_mut(nr);
+        let (d1, d2) = dp.split_at_mut(np);
+        for s in &self.real_segments {
+            let u = nu[s.j];
+            let r = s.start..s.end;
+            let (x, d) = (&zr[r.clone()], &mut dr[r.clone()]);
+            let (p, rr) = (&self.real_p[r.clone()], &self.real_r[r]);
+            let mut acc = 0.0;
+            for q in 0..x.len().min(d.len()).min(p.len()).min(rr.len()) {
+                d[q] = p[q] * x[q] + u;
+                acc += rr[q] * x[q];
+            }
+            mu[s.i] += acc;
+        }
+        for s in &self.pair_segments {
+            let u = nu[s.j];
+            let r = s.start..s.end;
+            let (x1, x2) = (&z1[r.clone()], &z2[r.clone()]);
+            let (e1, e2) = (&mut d1[r.clone()], &mut d2[r.clone()]);
+            let (re, im) = (&self.pair_re[r.clone()], &self.pair_im[r.clone()]);
+            let (cr, ci) = (&self.pair_r2re[r.clone()], &self.pair_r2im[r]);
+            let m = x1.len().min(x2.len()).min(e1.len()).min(e2.len()).min(re.len());
+            let m = m.min(im.len()).min(cr.len()).min(ci.len());
+            let mut acc = 0.0;
+            for q in 0..m {
+                let (a, b) = (x1[q], x2[q]);
+                e1[q] = re[q] * a - im[q] * b + u;
+                e2[q] = im[q] * a + re[q] * b;
+                acc += cr[q] * a - ci[q] * b;
+            }
+            mu[s.i] += acc;
         }
     }
 

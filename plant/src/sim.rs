@@ -7,9 +7,11 @@
 //! step with the radiation states integrated together with the body states. Everything is
 //! about the CoG in body axes (x forward, y starboard, z down); positions in NED.
 //!
-//! Load evaluation inside a step: wave loads at the step start, middle and end (exact phasors);
-//! wind, current and fenders at every RK4 stage; thrusters (lag and rate limits) advanced once
-//! per step and held over it; in `paper` mode τ is held over the step.
+//! Load evaluation inside a step: wave loads at the step start, middle and end, either all
+//! three evaluated exactly ([`WaveStages::Exact`]) or, the default, exactly at the step start
+//! and extrapolated to the middle and end ([`WaveStages::Extrapolated`], see there for the
+//! error); wind, current and fenders at every RK4 stage; thrusters (lag and rate limits)
+//! advanced once per step and held over it; in `paper` mode τ is held over the step.
 //!
 //! Verified against the frequency-domain solver ([`crate::freq`], regular waves), the
 //! undamped natural periods (free decay) and the spectral mean drift, in `tests/cptdm.rs`.
@@ -17,7 +19,7 @@
 use crate::error::{PlantError, Result};
 use crate::hydrodb::{HydroDatabase, LoadingCondition, point_transform, to_m6, wrap_pi};
 use crate::loads::{
-    DragPart, FenderLayout, ThrusterFault, ThrusterSpec, ThrusterState, drag_load, relative_flow,
+    DragPart, FenderLayout, ThrusterFault, ThrusterSpec, ThrusterState, drag_load_body,
     validate_thrusters,
 };
 use crate::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
@@ -165,6 +167,32 @@ pub enum Waves {
     },
 }
 
+/// How the wave loads at the RK4 stage times (step start, middle, end) are obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WaveStages {
+    /// All three evaluated exactly from the wave components (three sums over the components
+    /// per step). The reference.
+    Exact,
+    /// Evaluated exactly at the step start only; the middle and end values are the cubic
+    /// (Lagrange) extrapolation through the exact values at the last four step starts. The
+    /// extrapolation error of a sinusoid of frequency ω is below `(ωh)⁴` of its amplitude at
+    /// the step end and `0.28 (ωh)⁴` at the middle: at h = 0.05 s, 7·10⁻⁵ at 1.85 rad/s (the
+    /// highest wave frequency of the shipped database) and 3·10⁻⁶ at a 0.8 rad/s peak; the
+    /// slow drift, at difference frequencies, is far smoother still. Because each history
+    /// value is exact at its own time, position and heading, the extrapolation also follows
+    /// the barge's motion within the step, which the exact mode holds at the step start.
+    /// The first three steps after the start (or after [`Plant::set_state`]) use the exact
+    /// form. Three times cheaper than [`WaveStages::Exact`]; the default.
+    #[default]
+    Extrapolated,
+}
+
+/// Cubic Lagrange weights through the step starts `t0, t0 − h, t0 − 2h, t0 − 3h` for the times
+/// `t0 + h/2` and `t0 + h`.
+const EXTRAPOLATE_HALF: [f64; 4] = [2.1875, -2.1875, 1.3125, -0.3125];
+/// See [`EXTRAPOLATE_HALF`].
+const EXTRAPOLATE_FULL: [f64; 4] = [4.0, -6.0, 4.0, -1.0];
+
 /// Everything needed to build a [`Plant`].
 #[derive(Debug, Clone)]
 pub struct PlantConfig {
@@ -189,6 +217,9 @@ pub struct PlantConfig {
     pub wave_ramp_s: f64,
     /// Whether second-order (slow-drift) wave loads are applied. Default true.
     pub wave_drift: bool,
+    /// How the wave loads at the RK4 stages are obtained. Default
+    /// [`WaveStages::Extrapolated`].
+    pub wave_stages: WaveStages,
     /// Viscous damping.
     pub damping: ViscousDamping,
     /// Radiation fit options.
@@ -214,6 +245,7 @@ impl PlantConfig {
             h_s: 0.05,
             wave_ramp_s: 60.0,
             wave_drift: true,
+            wave_stages: WaveStages::default(),
             damping: ViscousDamping::default(),
             fit: PLANT_FIT,
             initial_north_m: 0.0,
@@ -248,10 +280,20 @@ pub struct Plant {
     rad: RadiationSs,
     fit: RadiationFit,
     waves: Option<WaveField>,
+    wave_stages: WaveStages,
     wave_loads: [[f64; 6]; 3],
     wave2_loads: [[f64; 6]; 3],
+    /// exact (un-ramped) wave loads at the last four step starts, newest first, and how many
+    /// of them are valid
+    wave_history: [([f64; 6], [f64; 6]); 4],
+    wave_history_len: usize,
     wind: FlowConfig,
     current: FlowConfig,
+    /// earth (north, east) velocity of the wind and of the current (m/s)
+    flow_ne: [[f64; 2]; 2],
+    /// per thruster: exp(−h/T) of the lag, and the azimuth whose (sin, cos) is cached
+    thruster_decay: Vec<f64>,
+    thruster_trig: Vec<(f64, f64, f64)>,
     fenders: Option<FenderLayout>,
     thruster_specs: Vec<ThrusterSpec>,
     thrusters: Vec<ThrusterState>,
@@ -270,6 +312,11 @@ pub struct Plant {
 
 /// Euler-angle kinematics `J(η)`: body velocities → (NED position rates, Euler angle rates).
 pub fn kinematics(eta: &[f64], nu: &[f64], out: &mut [f64]) {
+    kinematics_sc(eta, nu, out);
+}
+
+/// [`kinematics`], returning `(sin ψ, cos ψ)` as well.
+fn kinematics_sc(eta: &[f64], nu: &[f64], out: &mut [f64]) -> (f64, f64) {
     let (sphi, cphi) = eta[3].sin_cos();
     let (sth, cth) = eta[4].sin_cos();
     let (spsi, cpsi) = eta[5].sin_cos();
@@ -286,6 +333,7 @@ pub fn kinematics(eta: &[f64], nu: &[f64], out: &mut [f64]) {
     out[3] = p + sphi * tth * q + cphi * tth * r;
     out[4] = cphi * q - sphi * r;
     out[5] = sphi / cth * q + cphi / cth * r;
+    (spsi, cpsi)
 }
 
 impl Plant {
@@ -378,10 +426,22 @@ impl Plant {
             rad,
             fit,
             waves,
+            wave_stages: cfg.wave_stages,
             wave_loads: [[0.0; 6]; 3],
             wave2_loads: [[0.0; 6]; 3],
+            wave_history: [([0.0; 6], [0.0; 6]); 4],
+            wave_history_len: 0,
             wind: cfg.wind.clone(),
             current: cfg.current.clone(),
+            flow_ne: [&cfg.wind, &cfg.current].map(|f| {
+                let (sn, cs) = f.towards_rad.sin_cos();
+                [f.speed_mps * cs, f.speed_mps * sn]
+            }),
+            thruster_decay: specs
+                .iter()
+                .map(|t| (-cfg.h_s / t.time_constant_s.max(1e-9)).exp())
+                .collect(),
+            thruster_trig: vec![(0.0, 0.0, 1.0); nthr],
             fenders: cfg.fenders.clone(),
             thruster_specs: specs,
             thrusters: vec![ThrusterState::default(); nthr],
@@ -477,6 +537,7 @@ impl Plant {
         if let Some(w) = self.waves.as_mut() {
             w.sync(t, s);
         }
+        self.wave_history_len = 0;
     }
 
     /// Body accelerations ν̇ at the start of the last step (m/s², rad/s²).
@@ -524,22 +585,17 @@ impl Plant {
         }
         // barge earth velocity (horizontal) for the relative flows
         let mut eta_dot = [0.0; 6];
-        kinematics(eta, &nu, &mut eta_dot);
-        for flow in [&self.wind, &self.current] {
-            if flow.speed_mps > 0.0 || !flow.parts.is_empty() {
-                let (sn, cs) = flow.towards_rad.sin_cos();
-                let (v, g) = relative_flow(
-                    flow.speed_mps * cs,
-                    flow.speed_mps * sn,
-                    eta_dot[0],
-                    eta_dot[1],
-                    eta[5],
-                );
-                if v > 0.0 {
-                    let f = drag_load(&flow.parts, flow.rho_kg_m3, v, g);
-                    for i in 0..6 {
-                        tau[i] += f[i];
-                    }
+        let (spsi, cpsi) = kinematics_sc(eta, &nu, &mut eta_dot);
+        for (flow, ne) in [&self.wind, &self.current].into_iter().zip(&self.flow_ne) {
+            if !flow.parts.is_empty() {
+                // relative flow (flow minus barge), in body axes: the same load as
+                // `drag_load(relative_flow(..))` without its angles (see `drag_load_body`)
+                let (rn, re) = (ne[0] - eta_dot[0], ne[1] - eta_dot[1]);
+                let ub = cpsi * rn + spsi * re;
+                let vb = -spsi * rn + cpsi * re;
+                let f = drag_load_body(&flow.parts, flow.rho_kg_m3, ub, vb);
+                for i in 0..6 {
+                    tau[i] += f[i];
                 }
             }
         }
@@ -566,26 +622,60 @@ impl Plant {
         // thrusters
         if !self.thrusters.is_empty() {
             let mut tau = [0.0; 6];
-            for ((st, spec), cmd) in
-                self.thrusters.iter_mut().zip(&self.thruster_specs).zip(&self.thruster_cmd)
+            for ((((st, spec), cmd), decay), trig) in self
+                .thrusters
+                .iter_mut()
+                .zip(&self.thruster_specs)
+                .zip(&self.thruster_cmd)
+                .zip(&self.thruster_decay)
+                .zip(self.thruster_trig.iter_mut())
             {
-                st.step(spec, cmd.0, cmd.1, h);
-                let f = st.load(spec);
-                for i in 0..6 {
-                    tau[i] += f[i];
+                st.step_with_decay(spec, cmd.0, cmd.1, h, *decay);
+                // ThrusterState::load with the azimuth's (sin, cos) kept while it is unchanged
+                if trig.0 != st.azimuth_rad {
+                    let (sn, cs) = st.azimuth_rad.sin_cos();
+                    *trig = (st.azimuth_rad, sn, cs);
                 }
+                let fx = st.thrust_n * trig.2;
+                let fy = st.thrust_n * trig.1;
+                tau[0] += fx;
+                tau[1] += fy;
+                tau[5] += spec.x_m * fy - spec.y_m * fx;
             }
             self.tau_thrust = tau;
         }
         // waves at the start, middle and end of the step
-        if let Some(w) = &self.waves {
+        if let Some(w) = self.waves.as_mut() {
             let beta_rel = wrap_pi(w.beta_rad - (self.y[5] - self.psi0));
             let t0 = self.tick_us as f64 * 1e-6;
-            w.loads3(beta_rel, &mut self.wave_loads, &mut self.wave2_loads);
-            for half in 0..3 {
-                if !self.drift_on {
-                    self.wave2_loads[half] = [0.0; 6];
+            let hist = &mut self.wave_history;
+            let extrapolate =
+                self.wave_stages == WaveStages::Extrapolated && self.wave_history_len >= 3;
+            if extrapolate {
+                let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
+                w.loads1(beta_rel, self.drift_on, &mut f1, &mut f2);
+                hist.rotate_right(1);
+                hist[0] = (f1, f2);
+                self.wave_loads[0] = f1;
+                self.wave2_loads[0] = f2;
+                for (stage, wts) in [(1, &EXTRAPOLATE_HALF), (2, &EXTRAPOLATE_FULL)] {
+                    let (mut g1, mut g2) = ([0.0; 6], [0.0; 6]);
+                    for (wt, (a1, a2)) in wts.iter().zip(hist.iter()) {
+                        for i in 0..6 {
+                            g1[i] += wt * a1[i];
+                            g2[i] += wt * a2[i];
+                        }
+                    }
+                    self.wave_loads[stage] = g1;
+                    self.wave2_loads[stage] = g2;
                 }
+            } else {
+                w.loads3(beta_rel, self.drift_on, &mut self.wave_loads, &mut self.wave2_loads);
+                hist.rotate_right(1);
+                hist[0] = (self.wave_loads[0], self.wave2_loads[0]);
+            }
+            self.wave_history_len = (self.wave_history_len + 1).min(4);
+            for half in 0..3 {
                 let t = t0 + 0.5 * h * half as f64;
                 if t < self.ramp_s {
                     let g = 0.5 * (1.0 - (std::f64::consts::PI * t / self.ramp_s).cos());
@@ -601,21 +691,21 @@ impl Plant {
         let n = self.y.len();
         let mut k = std::mem::take(&mut self.k);
         let mut tmp = std::mem::take(&mut self.tmp);
+        let axpy = |out: &mut [f64], y: &[f64], a: f64, k: &[f64]| {
+            for ((o, y), k) in out.iter_mut().zip(y).zip(k) {
+                *o = y + a * k;
+            }
+        };
         self.deriv(0, &self.y, &mut k[0]);
-        for q in 0..n {
-            tmp[q] = self.y[q] + 0.5 * h * k[0][q];
-        }
+        axpy(&mut tmp, &self.y, 0.5 * h, &k[0]);
         self.deriv(1, &tmp, &mut k[1]);
-        for q in 0..n {
-            tmp[q] = self.y[q] + 0.5 * h * k[1][q];
-        }
+        axpy(&mut tmp, &self.y, 0.5 * h, &k[1]);
         self.deriv(1, &tmp, &mut k[2]);
-        for q in 0..n {
-            tmp[q] = self.y[q] + h * k[2][q];
-        }
+        axpy(&mut tmp, &self.y, h, &k[2]);
         self.deriv(2, &tmp, &mut k[3]);
-        for q in 0..n {
-            self.y[q] += h / 6.0 * (k[0][q] + 2.0 * k[1][q] + 2.0 * k[2][q] + k[3][q]);
+        let [k0, k1, k2, k3] = &k;
+        for ((((y, a), b), c), d) in self.y[..n].iter_mut().zip(k0).zip(k1).zip(k2).zip(k3) {
+            *y += h / 6.0 * (a + 2.0 * b + 2.0 * c + d);
         }
         self.accel.copy_from_slice(&k[0][6..12]);
         self.k = k;
@@ -695,5 +785,32 @@ impl Plant {
     /// The wave field, if any.
     pub fn wave_field(&self) -> Option<&WaveField> {
         self.waves.as_ref()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extrapolation_weights_are_cubic_lagrange_and_accurate_for_waves() {
+        // exact for cubics through the nodes 0, −1, −2, −3 (step units)
+        for (wts, tau) in [(&EXTRAPOLATE_HALF, 0.5), (&EXTRAPOLATE_FULL, 1.0)] {
+            for p in 0..4 {
+                let f = |t: f64| t.powi(p);
+                let e: f64 = wts.iter().enumerate().map(|(m, w)| w * f(-(m as f64))).sum();
+                assert!((e - f(tau)).abs() < 1e-12, "degree {p}");
+            }
+        }
+        // a sinusoid at ω h = 0.0925 (1.85 rad/s at h = 0.05 s): error below (ωh)⁴ of the
+        // amplitude at the step end and below 0.28 (ωh)⁴ at the middle (the WaveStages docs)
+        let wh: f64 = 0.0925;
+        for (wts, tau, bound) in [(&EXTRAPOLATE_HALF, 0.5, 0.28), (&EXTRAPOLATE_FULL, 1.0, 1.0)] {
+            for phase in [0.0, 0.7, 2.1] {
+                let f = |t: f64| (wh * t + phase).cos();
+                let e: f64 = wts.iter().enumerate().map(|(m, w)| w * f(-(m as f64))).sum();
+                assert!((e - f(tau)).abs() < bound * wh.powi(4), "{tau} {phase}: {}", e - f(tau));
+            }
+        }
     }
 }

@@ -116,6 +116,45 @@ fn paper_loading_condition_and_controller_model() {
     assert!(m.damping[(0, 0)] > 0.0 && m.damping[(1, 1)] > 0.0 && m.damping[(2, 2)] > 0.0);
 }
 
+/// The default extrapolated stage loads against the exact three-stage evaluation
+/// ([`plant::sim::WaveStages`]): the same full plant (waves with drift, wind, current,
+/// thrusters) run 600 s both ways gives the same motions to a small fraction of their range.
+#[test]
+fn extrapolated_stage_loads_match_exact_stages() {
+    let db = tanker();
+    let mut cfg = full_config(&db);
+    cfg.fenders = None;
+    let run = |stages: plant::sim::WaveStages| {
+        let mut c = cfg.clone();
+        c.wave_stages = stages;
+        let mut p = Plant::new(&db, &c).unwrap();
+        p.set_thruster_commands(&[(100e3, 0.5); 6]).unwrap();
+        let mut rec = Vec::new();
+        for _ in 0..12_000 {
+            p.step();
+            rec.push(p.eta());
+        }
+        rec
+    };
+    let a = run(plant::sim::WaveStages::Exact);
+    let b = run(plant::sim::WaveStages::Extrapolated);
+    let mut worst: f64 = 0.0;
+    for dof in 0..6 {
+        let (lo, hi) = a
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| (l.min(e[dof]), h.max(e[dof])));
+        let range = hi - lo;
+        let diff = a.iter().zip(&b).map(|(x, y)| (x[dof] - y[dof]).abs()).fold(0.0, f64::max);
+        eprintln!(
+            "DOF {}: range {range:.4e}, max difference {diff:.3e} ({:.2e} of the range)",
+            dof + 1,
+            diff / range
+        );
+        worst = worst.max(diff / range);
+    }
+    assert!(worst <= 1e-3, "{worst}");
+}
+
 #[test]
 fn three_stage_wave_loads_equal_single_stage_loads() {
     let db = tanker();
@@ -126,7 +165,7 @@ fn three_stage_wave_loads_equal_single_stage_loads() {
     wf.advance(0.05, 3.0);
     for beta in [0.3, -0.4, 2.5] {
         let (mut a1, mut a2) = ([[0.0; 6]; 3], [[0.0; 6]; 3]);
-        wf.loads3(beta, &mut a1, &mut a2);
+        wf.loads3(beta, true, &mut a1, &mut a2);
         for s in 0..3 {
             let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
             wf.loads(s as u32, beta, &mut f1, &mut f2);
