@@ -26,8 +26,13 @@
 //! - Verify it: [`freq`] (frequency-domain RAO), [`radiation`] (fit report, convolution
 //!   reference).
 //!
+//! - Check the radiation fit's passivity: [`radiation::RadiationFit::passivity`] (also a line
+//!   of the fit report, `hil hydro fit`).
+//!
 //! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only.
+//! stored but the time domain uses Newman's approximation only; passivity is checked, not
+//! enforced (the shipped database's 1.5 rad/s fit is not passive, see
+//! `tests/radiation_fit.rs`).
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]

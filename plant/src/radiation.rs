@@ -529,7 +529,95 @@ pub fn fit_all(data: &KernelData, opt: &FitOptions) -> Result<RadiationFit> {
     })
 }
 
+/// Passivity check of a fitted 6×6 kernel (MODEL.md §4: "stable, passive blocks"): the
+/// radiation force must not put energy into the body, i.e. the Hermitian part
+/// `H(ω) = ½ (K(jω) + K(jω)ᴴ)` of the fitted frequency response must be positive
+/// semi-definite at every frequency. Its eigenvalues are taken after the diagonal scaling
+/// `S⁻¹ H S⁻¹`, `S_ii = √(max_ω Re K_ii(jω))` over the grid, so that DOFs of different units
+/// compare and the largest diagonal term is 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Passivity {
+    /// Smallest scaled eigenvalue over the grid (dimensionless; ≥ 0 for a passive fit).
+    pub min_eigenvalue: f64,
+    /// Frequency of the smallest eigenvalue (rad/s).
+    pub omega_at_min_rad_s: f64,
+    /// Frequencies checked.
+    pub n_frequencies: usize,
+    /// Grid range (rad/s).
+    pub omega_range_rad_s: (f64, f64),
+    /// Whether `min_eigenvalue ≥ −`[`Passivity::TOLERANCE`].
+    pub passive: bool,
+}
+
+impl Passivity {
+    /// Round-off allowance on the scaled eigenvalues.
+    pub const TOLERANCE: f64 = 1e-6;
+}
+
 impl RadiationFit {
+    /// The fitted 6×6 frequency response `K(jω)` (skipped couplings are zero).
+    pub fn response_matrix(&self, w: f64) -> Matrix6<Complex<f64>> {
+        let mut k = Matrix6::from_element(Complex::new(0.0, 0.0));
+        for c in &self.couplings {
+            k[(c.i, c.j)] += c.response(w);
+        }
+        k
+    }
+
+    /// The default passivity grid: `n` log-spaced frequencies from a tenth of the fitted
+    /// range's lowest frequency to ten times its highest (the fitted model responds beyond
+    /// the data too).
+    pub fn passivity_grid(&self, n: usize) -> Vec<f64> {
+        let (lo, hi) = (0.1 * self.omega_range_rad_s.0, 10.0 * self.omega_range_rad_s.1);
+        let n = n.max(2);
+        (0..n).map(|q| lo * (hi / lo).powf(q as f64 / (n - 1) as f64)).collect()
+    }
+
+    /// [`Passivity`] on [`RadiationFit::passivity_grid`]`(n)`.
+    pub fn passivity(&self, n: usize) -> Passivity {
+        self.passivity_on(&self.passivity_grid(n))
+    }
+
+    /// Hermitian part `½ (K + Kᴴ)` of the fitted response at `w`.
+    fn hermitian_part(&self, w: f64) -> Matrix6<Complex<f64>> {
+        let k = self.response_matrix(w);
+        (k + k.adjoint()) * Complex::new(0.5, 0.0)
+    }
+
+    /// [`Passivity`] on the given frequencies (rad/s, at least one); the diagonal scaling is
+    /// always taken over [`RadiationFit::passivity_grid`]`(400)`, so that results on
+    /// different grids compare.
+    pub fn passivity_on(&self, grid: &[f64]) -> Passivity {
+        let mut scale = [0.0f64; 6];
+        for w in self.passivity_grid(400) {
+            let h = self.hermitian_part(w);
+            for i in 0..6 {
+                scale[i] = scale[i].max(h[(i, i)].re);
+            }
+        }
+        let inv: Vec<f64> =
+            scale.iter().map(|&s| if s > 0.0 { 1.0 / s.sqrt() } else { 1.0 }).collect();
+        let mut best = (f64::INFINITY, f64::NAN);
+        for &w in grid {
+            let h = self.hermitian_part(w);
+            let m = Matrix6::from_fn(|i, j| h[(i, j)] * (inv[i] * inv[j]));
+            let lam = m.symmetric_eigenvalues().min();
+            if lam < best.0 {
+                best = (lam, w);
+            }
+        }
+        Passivity {
+            min_eigenvalue: best.0,
+            omega_at_min_rad_s: best.1,
+            n_frequencies: grid.len(),
+            omega_range_rad_s: (
+                grid.iter().copied().fold(f64::INFINITY, f64::min),
+                grid.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+            passive: best.0 >= -Passivity::TOLERANCE,
+        }
+    }
+
     /// Total number of states.
     pub fn n_states(&self) -> usize {
         self.couplings.iter().map(|c| c.order).sum()
@@ -562,6 +650,17 @@ impl RadiationFit {
             ));
         }
         s.push_str(&format!("total states: {}\n", self.n_states()));
+        let p = self.passivity(400);
+        s.push_str(&format!(
+            "passivity: min eigenvalue of the scaled Hermitian part of K(jw) {:.3e} at {:.4} rad/s \
+             ({} frequencies {:.4}..{:.3} rad/s): {}\n",
+            p.min_eigenvalue,
+            p.omega_at_min_rad_s,
+            p.n_frequencies,
+            p.omega_range_rad_s.0,
+            p.omega_range_rad_s.1,
+            if p.passive { "passive" } else { "NOT PASSIVE" }
+        ));
         for (i, j, rel) in &self.skipped {
             s.push_str(&format!("skipped K{}{} (relative size {:.2e})\n", i + 1, j + 1, rel));
         }

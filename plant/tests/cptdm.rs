@@ -43,16 +43,18 @@ fn period(x: &[f64], dt: f64) -> f64 {
 
 /// Coupled undamped natural frequency of the mode dominated by `dof`: the eigenvalue ω² of
 /// `(M + A(ω))⁻¹ C` (6×6 about the CoG) whose eigenvector is largest in `dof`, iterated so
-/// that A is taken at that ω (linear interpolation in ω).
-fn coupled_natural_frequency(
+/// that A is taken at that ω (linear interpolation in ω). Returns ω and the mode shape
+/// (normalised to 1 in `dof`).
+fn coupled_mode(
     db: &HydroDatabase,
     m_rb: &Matrix6<f64>,
     c: &Matrix6<f64>,
     h: &Matrix6<f64>,
     dof: usize,
     w0: f64,
-) -> f64 {
+) -> (f64, [f64; 6]) {
     let mut w = w0;
+    let mut shape = [0.0; 6];
     for _ in 0..100 {
         let a = Matrix6::from_fn(|i, j| {
             let y: Vec<f64> =
@@ -75,6 +77,9 @@ fn coupled_natural_frequency(
             let share = v[dof].abs() / v.norm();
             if share > best.0 {
                 best = (share, lam.re.sqrt());
+                for q in 0..6 {
+                    shape[q] = v[q] / v[dof];
+                }
             }
         }
         if (best.1 - w).abs() < 1e-10 {
@@ -82,7 +87,7 @@ fn coupled_natural_frequency(
         }
         w = best.1;
     }
-    w
+    (w, shape)
 }
 
 #[test]
@@ -94,15 +99,39 @@ fn free_decay_periods_match_natural_periods() {
     let mut plant = Plant::new(&db, &c).unwrap();
     let mass_rb = lc.mass_matrix_cog();
     let restoring = plant.restoring_matrix();
-    // Pitch is run and printed but not asserted: the tanker's pitch decays within about one
-    // cycle and its record is then dominated by the coupled heave mode, so its zero crossings
-    // do not measure the pitch period (measured: 9.98 s against 8.93 s coupled, 9.05 s single-DOF).
-    for (dof, x0, t_end, assert_it) in
-        [(2usize, 0.5, 120.0, true), (3, 0.05, 240.0, true), (4, 0.005, 120.0, false)]
+    // Pitch is run and printed but not asserted. Released from pure pitch, the tanker's pitch
+    // decays within about one cycle and its record is then dominated by the coupled heave mode
+    // that the release also excites (zero crossings: 9.98 s against 8.93 s coupled). Released
+    // here in its own undamped mode shape (heave 23.5 m/rad, surge 6.2 m/rad with the pitch),
+    // measured by the half periods between successive crossings, it rings at 9.54 s: +6.9 %
+    // from the undamped coupled period and +4.0 % from the damped coupled period of the
+    // frequency-domain matrices (`damped_mode_frequency`), which brings heave and roll within
+    // 0.5 %. The pitch mode is so heavily damped (ζ ≈ 0.35) that a fixed-frequency A, B does not
+    // capture its memory; not asserted until an independent estimate that does (e.g. the
+    // convolution form) is compared.
+    for (dof, x0, t_end, mode_start) in
+        [(2usize, 0.5, 120.0, false), (3, 0.05, 240.0, false), (4, 0.005, 60.0, true)]
     {
+        let assert_it = !mode_start;
         let mut p = plant.clone();
         let mut eta = [0.0; 6];
         eta[dof] = x0;
+        if mode_start {
+            let a_ii: Vec<f64> =
+                db.added_mass.iter().map(|a| (h.transpose() * to_m6(a) * h)[(dof, dof)]).collect();
+            let wn = natural_frequency(
+                &db.omega_rad_s,
+                &a_ii,
+                mass_rb[(dof, dof)],
+                restoring[(dof, dof)],
+            )
+            .unwrap();
+            let (_, shape) = coupled_mode(&db, &mass_rb, &restoring, &h, dof, wn);
+            eprintln!("pitch mode shape {shape:?}");
+            for q in 0..6 {
+                eta[q] = x0 * shape[q];
+            }
+        }
         p.set_state(eta, [0.0; 6]);
         let n = (t_end / p.step_s()) as usize;
         let mut rec = Vec::with_capacity(n);
@@ -110,7 +139,8 @@ fn free_decay_periods_match_natural_periods() {
             p.step();
             rec.push(p.eta()[dof]);
         }
-        let t_sim = period(&rec, p.step_s());
+        let t_sim =
+            if mode_start { half_period(&rec, p.step_s()) } else { period(&rec, p.step_s()) };
         // independent: ω = √(C / (M + A(ω))) iterated, A about the CoG
         let a_ii: Vec<f64> =
             db.added_mass.iter().map(|a| (h.transpose() * to_m6(a) * h)[(dof, dof)]).collect();
@@ -118,19 +148,97 @@ fn free_decay_periods_match_natural_periods() {
             natural_frequency(&db.omega_rad_s, &a_ii, mass_rb[(dof, dof)], restoring[(dof, dof)])
                 .unwrap();
         let t_nat = 2.0 * std::f64::consts::PI / wn;
-        let wc = coupled_natural_frequency(&db, &mass_rb, &restoring, &h, dof, wn);
+        let (wc, _) = coupled_mode(&db, &mass_rb, &restoring, &h, dof, wn);
         let t_cpl = 2.0 * std::f64::consts::PI / wc;
+        let wd =
+            damped_mode_frequency(&db, &mass_rb, &restoring, &plant.linear_damping(), &h, dof, wc);
+        let t_damped = 2.0 * std::f64::consts::PI / wd;
         eprintln!(
             "DOF {}: decay period {t_sim:.3} s; single-DOF natural period {t_nat:.3} s ({:+.2} %); coupled {t_cpl:.3} s ({:+.2} %)",
             dof + 1,
             100.0 * (t_sim - t_nat) / t_nat,
             100.0 * (t_sim - t_cpl) / t_cpl
         );
+        eprintln!(
+            "        damped coupled period (frequency domain, A and B at the ringing frequency) {t_damped:.3} s ({:+.2} %)",
+            100.0 * (t_sim - t_damped) / t_damped
+        );
         if assert_it {
             assert!((t_sim - t_cpl).abs() / t_cpl < 0.02, "DOF {}: {t_sim} vs {t_cpl}", dof + 1);
         }
     }
     plant.step();
+}
+
+/// Damped natural frequency (rad/s) of the mode dominated by `dof`: the imaginary part of the
+/// eigenvalue λ of `[[0, I], [−M⁻¹C, −M⁻¹B]]`, `M = M_RB + A(ω)`, `B = B(ω) + B_lin`, whose
+/// eigenvector is largest in `dof`, iterated so that A and B are taken at ω = Im λ (the
+/// frequency-domain matrices at the frequency the mode rings at). Independent of the time
+/// domain: database tables, no radiation fit.
+fn damped_mode_frequency(
+    db: &HydroDatabase,
+    m_rb: &Matrix6<f64>,
+    c: &Matrix6<f64>,
+    b_lin: &Matrix6<f64>,
+    h: &Matrix6<f64>,
+    dof: usize,
+    w0: f64,
+) -> f64 {
+    let at = |tab: &Vec<[[f64; 6]; 6]>, w: f64| {
+        Matrix6::from_fn(|i, j| {
+            let y: Vec<f64> = tab.iter().map(|a| (h.transpose() * to_m6(a) * h)[(i, j)]).collect();
+            plant::util::interp1(&db.omega_rad_s, &y, w)
+        })
+    };
+    let mut w = w0;
+    for _ in 0..100 {
+        let minv = (m_rb + at(&db.added_mass, w)).try_inverse().unwrap();
+        let b = at(&db.damping, w) + b_lin;
+        let mut sys = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+        for i in 0..6 {
+            sys[(i, 6 + i)] = 1.0;
+        }
+        let k = -minv * c;
+        let d = -minv * b;
+        for i in 0..6 {
+            for j in 0..6 {
+                sys[(6 + i, j)] = k[(i, j)];
+                sys[(6 + i, 6 + j)] = d[(i, j)];
+            }
+        }
+        let eig = sys.complex_eigenvalues();
+        let sysc = sys.map(|e| Complex::new(e, 0.0));
+        let mut best = (0.0, w);
+        for lam in eig.iter().filter(|l| l.im > 1e-6) {
+            let shifted = sysc - nalgebra::SMatrix::<Complex<f64>, 12, 12>::identity() * *lam;
+            let svd = shifted.svd(false, true);
+            let vt = svd.v_t.unwrap();
+            let (kk, _) = svd.singular_values.argmin();
+            let v = vt.row(kk);
+            let norm: f64 = (0..6).map(|q| v[q].norm_sqr()).sum::<f64>().sqrt();
+            let share = v[dof].norm() / norm;
+            if share > best.0 {
+                best = (share, lam.im);
+            }
+        }
+        if (best.1 - w).abs() < 1e-10 {
+            break;
+        }
+        w = best.1;
+    }
+    w
+}
+
+/// Twice the mean spacing of successive zero crossings (either direction), from the first.
+fn half_period(x: &[f64], dt: f64) -> f64 {
+    let mut zc = Vec::new();
+    for k in 1..x.len() {
+        if (x[k - 1] < 0.0) != (x[k] < 0.0) {
+            zc.push((k - 1) as f64 * dt + dt * (-x[k - 1]) / (x[k] - x[k - 1]));
+        }
+    }
+    assert!(zc.len() >= 3, "only {} crossings", zc.len());
+    2.0 * (zc[zc.len() - 1] - zc[0]) / (zc.len() - 1) as f64
 }
 
 /// Least-squares amplitude of `x` at frequency `w` (known), samples `t`.

@@ -122,3 +122,81 @@ fn state_space_matches_convolution_in_time_domain() {
         assert!(rel < 0.02, "DOF {}: {rel}", i + 1);
     }
 }
+
+/// The shipped T-U barge database about the standby CoG, as the plant fits it.
+fn tu_barge_kernel() -> KernelData {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/tu-barge/tu_barge.db.json");
+    let db = plant::HydroDatabase::load(&p).unwrap();
+    let lc = db.loading_condition("standby").unwrap();
+    KernelData::from_db(&db, &plant::hydrodb::point_transform(&lc.cog()))
+}
+
+/// Largest diagonal damping per DOF of a fit, over its passivity grid (the scaling of
+/// [`plant::radiation::Passivity`]).
+fn diagonal_scale(fit: &plant::radiation::RadiationFit) -> [f64; 6] {
+    let mut sc = [0.0f64; 6];
+    for w in fit.passivity_grid(400) {
+        let k = fit.response_matrix(w);
+        for i in 0..6 {
+            sc[i] = sc[i].max(k[(i, i)].re);
+        }
+    }
+    sc
+}
+
+/// Passivity check on the shipped database. The data themselves (the symmetric part of B(ω),
+/// scaled as the check scales the fit) are passive up to 1.5 rad/s and not at the flagged
+/// frequency 1.65 rad/s (data/tu-barge/README.md); fitted to the database's end, through that
+/// frequency, the fit is not passive and both the check and the fit report say so.
+#[test]
+fn tu_barge_passivity_check_flags_the_full_range_fit() {
+    let data = tu_barge_kernel();
+    let harness = FitOptions { omega_max_rad_s: Some(1.5), ..plant::sim::PLANT_FIT };
+    let fit = fit_all(&data, &harness).unwrap();
+    let sc = diagonal_scale(&fit);
+    let mut worst_in_range = f64::INFINITY;
+    let mut at_flagged = f64::INFINITY;
+    for (w, b) in data.omega_rad_s.iter().zip(&data.damping) {
+        let m = nalgebra::Matrix6::from_fn(|i, j| {
+            0.5 * (b[(i, j)] + b[(j, i)]) / (sc[i].sqrt() * sc[j].sqrt())
+        });
+        let lam = m.symmetric_eigenvalues().min();
+        if *w <= 1.5 {
+            worst_in_range = worst_in_range.min(lam);
+        }
+        if (w - 1.65).abs() < 1e-3 {
+            at_flagged = lam;
+        }
+    }
+    eprintln!(
+        "data: min scaled eigenvalue of B up to 1.5 rad/s {worst_in_range:.3e}, at 1.65 rad/s {at_flagged:.3e}"
+    );
+    assert!(worst_in_range > -1e-5, "{worst_in_range}");
+    assert!(at_flagged < -0.1, "{at_flagged}");
+    let full = FitOptions { omega_max_rad_s: None, ..plant::sim::PLANT_FIT };
+    let fit_full = fit_all(&data, &full).unwrap();
+    let q = fit_full.passivity(400);
+    eprintln!("fit to the end ({:?}): {q:?}", fit_full.omega_range_rad_s);
+    assert!(!q.passive && q.min_eigenvalue < -0.1, "{q:?}");
+    assert!(fit_full.report().contains("NOT PASSIVE"), "{}", fit_full.report());
+}
+
+/// The fit the harness uses (`hil-harness/src/dp.rs`, RADIATION_FIT_OMEGA_MAX_RAD_S =
+/// 1.5 rad/s, the plant's fit options) should be passive on the shipped database. It is not
+/// yet: measured −0.096 (scaled) at 1.61 rad/s, just above its fitted range, where lightly
+/// damped poles of the slot resonance (ζ ≈ 0.002 at 1.62 rad/s in K26/K62) are not matched by
+/// the diagonal terms, and −2·10⁻³ at 0.39 rad/s inside it. Ignored until passivity is
+/// enforced (issue 4); run with `--ignored` to see the numbers.
+#[test]
+#[ignore = "known: the 1.5 rad/s fit of the shipped database is not passive (issue 4)"]
+fn tu_barge_harness_fit_is_passive() {
+    let data = tu_barge_kernel();
+    let harness = FitOptions { omega_max_rad_s: Some(1.5), ..plant::sim::PLANT_FIT };
+    let fit = fit_all(&data, &harness).unwrap();
+    for (a, b) in [(0.005, 0.05), (0.05, 1.5), (1.5, 1.7), (1.7, 3.0), (3.0, 15.0)] {
+        let g: Vec<f64> = (0..200).map(|q| a + (b - a) * q as f64 / 199.0).collect();
+        eprintln!("{a}..{b} rad/s: {:?}", fit.passivity_on(&g));
+    }
+    let p = fit.passivity(400);
+    assert!(p.passive, "{p:?}");
+}
