@@ -232,10 +232,14 @@ pub fn controller_config(
     // 0.5 s would read as a sensor timeout (dead reckoning, then the fail-safe), and a delay
     // sweep would measure the input check instead of the control law.
     // The same for the thruster feedback, which travels in the sensor frame. (The thruster
-    // monitor still compares the delayed feedback with the undelayed expectation, so a long
-    // delay can raise THRUSTER_MISMATCH; the outputs list the alarm.)
+    // monitor still compares the delayed feedback with its undelayed expectation, so a delay of
+    // a few seconds makes it drop healthy thrusters, THRUSTER_MISMATCH; docs/VALIDATION.md.)
     cfg.input.sensor_timeout_us += s.link.sensor.latency_us;
     cfg.input.feedback_timeout_us += s.link.sensor.latency_us;
+    if !s.thruster_monitor {
+        // Never long enough to drop a thruster: the monitor is off.
+        cfg.allocation.monitor.mismatch_time_us = u64::MAX / 4;
+    }
     cfg.estimator = match s.estimator {
         Estimator::Passthrough => controller::Estimator::PassThrough,
         Estimator::PassiveObserver => {
@@ -727,6 +731,10 @@ mod tests {
         let d = controller::InputConfig::default();
         assert_eq!(c.input.sensor_timeout_us, d.sensor_timeout_us + 2_000_000);
         assert_eq!(c.input.feedback_timeout_us, d.feedback_timeout_us + 2_000_000);
+        assert_eq!(c.allocation.monitor, controller::ThrusterMonitorConfig::default());
+        let s = Scenario::resolve(None, &Overrides { thruster_monitor: Some(false), ..o }).unwrap();
+        let c = controller_config(&s, &model(), 90.0);
+        assert!(c.allocation.monitor.mismatch_time_us > 1_000_000 * 1_000_000_000);
         assert!(c.check().is_ok(), "{:?}", c.check());
     }
 }

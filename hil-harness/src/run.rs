@@ -175,6 +175,8 @@ pub struct RunSummaryFile {
     pub obrc: crate::scenario::ObrcTuning,
     /// Fixed latency injected on the sensor path (ms).
     pub sensor_delay_ms: f64,
+    /// Whether the controller's thruster monitor could drop thrusters.
+    pub thruster_monitor: bool,
     /// Fixed latency injected on the command path (ms).
     pub command_delay_ms: f64,
     /// Statistics after the initialisation.
@@ -428,6 +430,7 @@ pub fn summary_file(
         seed: s.seed,
         obrc: s.obrc,
         sensor_delay_ms: s.link.sensor.latency_us as f64 * 1e-3,
+        thruster_monitor: s.thruster_monitor,
         command_delay_ms: s.link.command.latency_us as f64 * 1e-3,
         stats,
         alarms,

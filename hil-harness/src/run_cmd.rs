@@ -72,6 +72,10 @@ pub struct ScenarioArgs {
     /// OBRC integral disturbance estimate gain k_b, surge,sway,yaw (s⁻³) [default: off].
     #[arg(long, value_name = "X,Y,N", value_parser = parse_triple)]
     pub obrc_disturbance_gain: Option<[f64; 3]>,
+    /// Turn the thruster monitor off: the controller never drops a thruster whose feedback
+    /// disagrees with its command (a diagnostic setting).
+    #[arg(long)]
+    pub no_thruster_monitor: bool,
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
@@ -112,6 +116,7 @@ impl ScenarioArgs {
             obrc_stiffness_weight: self.obrc_lambda,
             obrc_rho1_max_per_s: self.obrc_rho1_max,
             obrc_disturbance_gain_per_s3: self.obrc_disturbance_gain,
+            thruster_monitor: self.no_thruster_monitor.then_some(false),
         };
         Scenario::resolve(self.scenario.as_deref(), &o)
     }
@@ -156,6 +161,9 @@ impl ScenarioArgs {
         push("obrc-rho1-max", self.obrc_rho1_max.map(|x| x.to_string()));
         push("obrc-disturbance-gain", self.obrc_disturbance_gain.as_ref().map(triple));
         push("db", self.db.as_ref().map(|p| p.display().to_string()));
+        if self.no_thruster_monitor {
+            v.push("--no-thruster-monitor".into());
+        }
         v
     }
 }

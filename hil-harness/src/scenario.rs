@@ -18,6 +18,8 @@
 //! init_s = 600.0                # initialisation period excluded from the statistics
 //! seed = 1
 //! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
+//! thruster_monitor = true       # false: the controller never drops a thruster whose feedback
+//!                               # disagrees with its command (a diagnostic setting)
 //!
 //! [environment]
 //! heading_deg = 90.0            # wave propagation direction relative to the barge x axis (β)
@@ -27,7 +29,7 @@
 //! wind_ms = 15.0                # mean wind speed (10 m), collinear with the waves
 //! current_ms = 1.0              # current speed, collinear with the waves
 //! wave_components = 200         # first-order wave components
-//! wind_gusts = false            # NPD gust spectrum on top of the mean wind
+//! wind_gusts = false            # gusts on the mean wind: not implemented yet, `true` is refused
 //!
 //! [timing]
 //! controller_period_s = 0.1     # h_c
@@ -158,7 +160,8 @@ pub struct Environment {
     pub current_ms: f64,
     /// Number of first-order wave components.
     pub wave_components: usize,
-    /// Whether gusts are added to the mean wind.
+    /// Whether gusts are added to the mean wind. Not implemented yet: [`Scenario::validate`]
+    /// refuses `true` rather than run a mean wind the user did not ask for.
     pub wind_gusts: bool,
 }
 
@@ -299,6 +302,10 @@ pub struct Scenario {
     pub faults: Vec<FaultSpec>,
     /// OBRC extensions (ignored by the PID).
     pub obrc: ObrcTuning,
+    /// Whether the controller's thruster monitor may drop a thruster whose feedback disagrees
+    /// with its command (`true`, the default). `false` is a diagnostic setting: it separates
+    /// what the control law does from what the monitor does (docs/VALIDATION.md, delay margin).
+    pub thruster_monitor: bool,
 }
 
 /// The TOML file: every field optional, applied over the preset.
@@ -331,6 +338,8 @@ pub struct ScenarioFile {
     pub faults: Option<Vec<String>>,
     /// OBRC extensions.
     pub obrc: Option<ObrcFile>,
+    /// Thruster monitor on (default) or off.
+    pub thruster_monitor: Option<bool>,
 }
 
 /// Optional environment fields of the TOML file.
@@ -409,6 +418,8 @@ pub struct Overrides {
     pub obrc_rho1_max_per_s: Option<f64>,
     /// Disturbance estimate gain (s⁻³).
     pub obrc_disturbance_gain_per_s3: Option<[f64; 3]>,
+    /// Thruster monitor on or off.
+    pub thruster_monitor: Option<bool>,
 }
 
 /// A scenario that cannot be built, with the reason (and the file, where one is involved).
@@ -497,6 +508,7 @@ impl Scenario {
             seed: 1,
             faults: Vec::new(),
             obrc: ObrcTuning::paper(),
+            thruster_monitor: true,
         }
     }
 
@@ -526,6 +538,7 @@ impl Scenario {
         set(&mut self.duration_s, f.duration_s);
         set(&mut self.init_s, f.init_s);
         set(&mut self.seed, f.seed);
+        set(&mut self.thruster_monitor, f.thruster_monitor);
         if let Some(e) = f.environment {
             let env = &mut self.environment;
             set(&mut env.heading_deg, e.heading_deg);
@@ -607,6 +620,7 @@ impl Scenario {
         o.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
         o.drop.inspect(|&v| self.link.set_drop(v));
         self.faults.extend(o.faults.iter().cloned());
+        set(&mut self.thruster_monitor, o.thruster_monitor);
         set(&mut self.obrc.stiffness_weight, o.obrc_stiffness_weight);
         if o.obrc_rho1_max_per_s.is_some() {
             self.obrc.rho1_max_per_s = o.obrc_rho1_max_per_s;
@@ -639,6 +653,11 @@ impl Scenario {
         }
         if !(e.gamma.is_finite() && (1.0..=10.0).contains(&e.gamma)) {
             return bad(format!("environment.gamma = {}: must be in [1, 10]", e.gamma));
+        }
+        if e.wind_gusts {
+            return bad("environment.wind_gusts = true: wind gusts are not implemented yet (the \
+                        plant has the mean wind only); set it to false"
+                .into());
         }
         if e.wave_components == 0 && e.hs_m > 0.0 {
             return bad("environment.wave_components = 0 with hs_m > 0".into());
@@ -788,6 +807,9 @@ mod tests {
         assert!(e.contains("link.sensor") && e.contains("drop_prob"), "{e}");
         let o = Overrides { hs_m: Some(f64::NAN), ..Default::default() };
         assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
+        let f = write("[environment]\nwind_gusts = true\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("wind_gusts") && e.contains("not implemented"), "{e}");
         let f = write("faults = [\"thruster-trip:x@10\"]\n");
         let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
         assert!(e.contains("fault 0"), "{e}");

@@ -10,6 +10,8 @@
 //!    tuned OBRC and the PID on the thrusters, and for the paper's OBRC in paper actuation. The
 //!    margin is the largest grid delay such that it and every smaller one keep the maximum offset
 //!    below [`DELAY_MARGIN_OFFSET_M`]; the true margin lies between it and the next grid value.
+//!    The same sweep with the controller's thruster monitor off ([`DELAY_CASES`]) separates the
+//!    law's margin from the monitor's reaction to delayed thruster feedback.
 //!
 //! Every run is a standby run of the usual length (600 s + 3 h) unless `--duration` shortens it.
 
@@ -144,17 +146,26 @@ pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(String, Scenario
     Ok(v)
 }
 
+/// The cases of stage 3: tag, law, tuned OBRC (else the paper's), actuation, thruster monitor.
+/// The `-nomon` cases switch the controller's thruster monitor off, to separate what the law
+/// tolerates from what the monitor does with delayed thruster feedback.
+pub const DELAY_CASES: [(&str, Law, bool, Actuation, bool); 5] = [
+    ("pid", Law::Pid, false, Actuation::Thrusters, true),
+    ("obrc-tuned", Law::Obrc, true, Actuation::Thrusters, true),
+    ("pid-nomon", Law::Pid, false, Actuation::Thrusters, false),
+    ("obrc-tuned-nomon", Law::Obrc, true, Actuation::Thrusters, false),
+    ("obrc-paper-tau", Law::Obrc, false, Actuation::Paper, true),
+];
+
 /// Stage 3: the delay grid at heading `b`.
 pub fn delay_runs(opts: &CampaignOptions, b: f64) -> Vec<(String, Scenario)> {
     let mut v = Vec::new();
-    let cases = [
-        ("pid", Law::Pid, ObrcTuning::paper(), Actuation::Thrusters),
-        ("obrc-tuned", Law::Obrc, tuned_obrc(), Actuation::Thrusters),
-        ("obrc-paper-tau", Law::Obrc, ObrcTuning::paper(), Actuation::Paper),
-    ];
-    for (tag, law, tuning, act) in cases {
+    for (tag, law, tuning, act, monitor) in DELAY_CASES.map(|(t, l, tuned, a, m)| {
+        (t, l, if tuned { tuned_obrc() } else { ObrcTuning::paper() }, a, m)
+    }) {
         for &ms in &DELAYS_MS {
             let mut s = base(opts, law, tuning, act, b);
+            s.thruster_monitor = monitor;
             s.link.sensor.latency_us = (ms * 1000.0).round() as u64;
             v.push((format!("delay-{tag}-{ms:05.0}ms"), s));
         }
@@ -164,10 +175,9 @@ pub fn delay_runs(opts: &CampaignOptions, b: f64) -> Vec<(String, Scenario)> {
 
 /// The delay margin of the runs named `delay-{tag}-…` (ms): see [`margin`].
 pub fn delay_margin(stage3: &[CampaignRun], tag: &str) -> (Option<f64>, Option<f64>) {
-    let prefix = format!("delay-{tag}-");
     let points: Vec<(f64, f64)> = stage3
         .iter()
-        .filter(|r| r.name.starts_with(&prefix))
+        .filter(|r| is_case(&r.name, tag))
         .map(|r| {
             let s = &r.outcome.summary;
             // A diverged run fails whatever its statistics up to the divergence say.
@@ -176,6 +186,14 @@ pub fn delay_margin(stage3: &[CampaignRun], tag: &str) -> (Option<f64>, Option<f
         })
         .collect();
     margin(points)
+}
+
+/// Whether run `name` is of delay case `tag` (`delay-{tag}-NNNNNms`).
+pub fn is_case(name: &str, tag: &str) -> bool {
+    name.strip_prefix("delay-")
+        .and_then(|r| r.strip_prefix(tag))
+        .and_then(|r| r.strip_prefix('-'))
+        .is_some_and(|r| r.ends_with("ms") && r[..r.len() - 2].bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// From (delay, maximum offset) points: the largest delay such that it and every smaller one
@@ -321,15 +339,22 @@ fn figures(dir: &Path, st: &Study) -> Result<(), crate::plots::PlotError> {
         (800, 450),
     )?;
     // Delay sweep.
-    let names = ["PID (thrusters)", "OBRC tuned (thrusters)", "OBRC paper (τ direct)"];
-    let series = ["pid", "obrc-tuned", "obrc-paper-tau"]
+    let names = [
+        "PID (thrusters)",
+        "OBRC tuned (thrusters)",
+        "PID, monitor off",
+        "OBRC tuned, monitor off",
+        "OBRC paper (τ direct)",
+    ];
+    let series = DELAY_CASES
         .iter()
+        .map(|c| c.0)
         .zip(names)
         .map(|(tag, name)| {
             let mut pts: Vec<(f64, f64)> = st
                 .delay
                 .iter()
-                .filter(|r| r.name.starts_with(&format!("delay-{tag}-")))
+                .filter(|r| is_case(&r.name, tag))
                 .map(|r| {
                     let s = &r.outcome.summary;
                     let m = s.stats.max_offset_m;
@@ -390,7 +415,11 @@ mod tests {
         assert_eq!(loss.len(), 2 * THRUSTERS);
         assert!(loss.iter().all(|(_, s)| s.faults.len() == 1 && s.faults[0].start_s == LOSS_AT_S));
         let delay = delay_runs(&o, 90.0);
-        assert_eq!(delay.len(), 3 * DELAYS_MS.len());
+        assert_eq!(delay.len(), DELAY_CASES.len() * DELAYS_MS.len());
+        let n = delay.iter().find(|(n, _)| n == "delay-pid-nomon-01500ms").unwrap();
+        assert!(!n.1.thruster_monitor && d_monitor(&delay, "delay-pid-01500ms"));
+        assert!(is_case("delay-pid-01500ms", "pid") && !is_case("delay-pid-nomon-01500ms", "pid"));
+        assert!(is_case("delay-pid-nomon-01500ms", "pid-nomon"));
         let d = delay.iter().find(|(n, _)| n == "delay-pid-01500ms").unwrap();
         assert_eq!(d.1.link.sensor.latency_us, 1_500_000);
         let p = delay.iter().find(|(n, _)| n == "delay-obrc-paper-tau-00000ms").unwrap();
@@ -406,6 +435,10 @@ mod tests {
         assert_eq!(margin(vec![(0.0, 1.0), (100.0, 2.0)]), (Some(100.0), None));
         assert_eq!(margin(vec![(0.0, 7.0)]), (None, Some(0.0)));
         assert_eq!(margin(vec![(0.0, 1.0), (100.0, f64::NAN)]), (Some(0.0), Some(100.0)));
+    }
+
+    fn d_monitor(v: &[(String, Scenario)], name: &str) -> bool {
+        v.iter().find(|(n, _)| n == name).is_some_and(|(_, s)| s.thruster_monitor)
     }
 
     #[test]

@@ -57,6 +57,15 @@ fn marks(r: &CampaignRun) -> String {
     if e.is_empty() { String::new() } else { format!("⚠ {}", e.join("; ")) }
 }
 
+/// The maximum offset, or the divergence when the plant diverged (the statistics then cover only
+/// the time before it, none if that was in the initialisation).
+fn offset_cell(r: &CampaignRun) -> String {
+    match r.outcome.summary.diverged_at_s {
+        Some(t) => format!("diverged at {t:.0} s"),
+        None => f(Some(st(r).max_offset_m), 3),
+    }
+}
+
 fn find<'a>(runs: &'a [CampaignRun], name: &str) -> Option<&'a CampaignRun> {
     runs.iter().find(|r| r.name == name)
 }
@@ -451,7 +460,7 @@ fn thrusters(o: &mut String, th: &Study) {
             "| {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.name,
             r.scenario.environment.heading_deg,
-            f(Some(s.max_offset_m), 3),
+            offset_cell(r),
             f(Some(s.rms_offset_m), 3),
             f(Some(s.max_heading_error_deg), 2),
             f(s.max_thrust_utilisation, 3),
@@ -513,6 +522,8 @@ fn thrusters(o: &mut String, th: &Study) {
     for (tag, name) in [
         ("pid", "PID, thrusters"),
         ("obrc-tuned", "OBRC tuned, thrusters"),
+        ("pid-nomon", "PID, thrusters, thruster monitor off"),
+        ("obrc-tuned-nomon", "OBRC tuned, thrusters, thruster monitor off"),
         ("obrc-paper-tau", "OBRC paper gains, τ direct"),
     ] {
         let (held, fail) = thruster_study::delay_margin(&th.delay, tag);
@@ -530,7 +541,7 @@ fn thrusters(o: &mut String, th: &Study) {
             "| {} | {:.0} | {} | {} | {} | {} | {} | {} |",
             r.name,
             r.outcome.summary.sensor_delay_ms,
-            f(Some(s.max_offset_m), 3),
+            offset_cell(r),
             f(Some(s.rms_offset_m), 3),
             f(s.max_thrust_utilisation, 3),
             s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),

@@ -449,7 +449,7 @@ fn validation_campaign_writes_results_and_figures() {
         "--out",
         o.to_str().unwrap(),
     ]);
-    assert!(text.contains("114 runs") && text.contains("results.md"), "{text}");
+    assert!(text.contains("142 runs") && text.contains("results.md"), "{text}");
     let md = std::fs::read_to_string(o.join("results.md")).unwrap();
     for section in [
         "## Table 4",
@@ -475,7 +475,7 @@ fn validation_campaign_writes_results_and_figures() {
         assert_eq!(&std::fs::read(o.join(f)).unwrap()[1..4], b"PNG", "{f}");
     }
     let csv = std::fs::read_to_string(o.join("thrusters/summary.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 15 + 12 + 42);
+    assert_eq!(csv.lines().count(), 1 + 15 + 12 + 70);
     let row = |name: &str| -> Vec<String> {
         let line = csv.lines().find(|l| l.starts_with(&format!("{name},"))).unwrap();
         line.split(',').map(str::to_string).collect()
