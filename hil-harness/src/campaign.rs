@@ -13,7 +13,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -159,7 +158,6 @@ pub fn execute(
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_prefix(stage.to_string());
-    let done = AtomicUsize::new(0);
     let results: Vec<Result<CampaignRun, RunFailure>> = pool.install(|| {
         list.par_iter()
             .map(|(name, s)| {
@@ -178,7 +176,6 @@ pub fn execute(
                     RunFailure::Setup(m) => RunFailure::Setup(format!("{name}: {m}")),
                     RunFailure::Run(m) => RunFailure::Run(format!("{name}: {m}")),
                 });
-                done.fetch_add(1, Ordering::Relaxed);
                 bar.inc(1);
                 bar.set_message(name.clone());
                 r.map(|outcome| CampaignRun { name: name.clone(), scenario: s.clone(), outcome })

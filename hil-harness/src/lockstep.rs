@@ -64,6 +64,27 @@ impl Default for LoopConfig {
     }
 }
 
+impl LoopConfig {
+    /// The lockstep clock of these periods.
+    pub fn clock(&self) -> Result<LockstepClock, RunError> {
+        LockstepClock::new(self.plant_step_us, self.controller_period_us, self.sample_period_us)
+            .map_err(RunError::Timing)
+    }
+
+    /// The sensor path's impairer, on its own substream of the seed (every loop, in one
+    /// process or two, must draw the same faults).
+    pub fn sensor_impairer(&self) -> Result<Impairer, RunError> {
+        Impairer::new(self.sensor_link.clone(), SplitMix64::substream(self.seed, STREAM_SENSOR))
+            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })
+    }
+
+    /// The command path's impairer, on its own substream of the seed.
+    pub fn command_impairer(&self) -> Result<Impairer, RunError> {
+        Impairer::new(self.command_link.clone(), SplitMix64::substream(self.seed, STREAM_COMMAND))
+            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })
+    }
+}
+
 /// Why a run stopped.
 #[derive(Debug)]
 pub enum RunError {
@@ -245,15 +266,9 @@ pub fn run_lockstep<W: Write>(
     cfg: &LoopConfig,
     mut record: Sink<'_, W>,
 ) -> Result<RunSummary, RunError> {
-    let mut clock =
-        LockstepClock::new(cfg.plant_step_us, cfg.controller_period_us, cfg.sample_period_us)
-            .map_err(RunError::Timing)?;
-    let mut sensor =
-        Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
-            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })?;
-    let mut command =
-        Impairer::new(cfg.command_link.clone(), SplitMix64::substream(cfg.seed, STREAM_COMMAND))
-            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })?;
+    let mut clock = cfg.clock()?;
+    let mut sensor = cfg.sensor_impairer()?;
+    let mut command = cfg.command_impairer()?;
 
     let mut digest = Fnv::new();
     let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {

@@ -27,9 +27,8 @@ use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 use crate::clock::{Pacer, Percentiles, TimingStats};
 use crate::impair::Impairer;
 use crate::link::{Direction, Transport};
-use crate::lockstep::{LoopConfig, RunError, STREAM_COMMAND, STREAM_SENSOR, Sink};
+use crate::lockstep::{LoopConfig, RunError, Sink};
 use crate::record::RecordKind;
-use crate::rng::SplitMix64;
 use crate::sides::{ControllerSide, PlantSide};
 
 /// What the controller loop measured.
@@ -141,9 +140,7 @@ pub fn controller_loop<W: Write>(
     };
     let mut last_rx = Instant::now();
     let h_c = cfg.controller_period_us;
-    let mut command =
-        Impairer::new(cfg.command_link.clone(), SplitMix64::substream(cfg.seed, STREAM_COMMAND))
-            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })?;
+    let mut command = cfg.command_impairer()?;
     let mut t = ControllerTiming {
         wake_lateness: TimingStats::with_deadline(Duration::from_secs_f64(
             h_c as f64 * 1e-6 / pacer.speedup(),
@@ -214,12 +211,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
     record: Sink<'_, W>,
 ) -> Result<RealtimeSummary, RunError> {
     let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
-    crate::clock::LockstepClock::new(
-        cfg.plant_step_us,
-        cfg.controller_period_us,
-        cfg.sample_period_us,
-    )
-    .map_err(RunError::Timing)?;
+    cfg.clock()?;
     let stop = AtomicBool::new(false);
     std::thread::scope(|s| {
         let ctrl = s.spawn(|| {
@@ -261,9 +253,7 @@ pub fn plant_loop(
 ) -> Result<RealtimeSummary, RunError> {
     let mut last_rx = Instant::now();
     let h_p = cfg.plant_step_us;
-    let mut sensor =
-        Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
-            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })?;
+    let mut sensor = cfg.sensor_impairer()?;
     let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacer.speedup());
     let mut wake = TimingStats::with_deadline(step_wall);
     let mut latency = TimingStats::new();

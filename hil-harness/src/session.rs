@@ -56,14 +56,13 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use protocol::{Hello, MAX_FRAME_LEN, Role, ToController, ToPlant};
 
-use crate::clock::{LockstepClock, Pacer, Percentiles};
-use crate::impair::{ImpairStats, Impairer};
+use crate::clock::{Pacer, Percentiles};
+use crate::impair::ImpairStats;
 use crate::ipc::{End, Incoming, IpcEnd};
 use crate::link::{Direction, LinkError, Transport};
-use crate::lockstep::{Fnv, LoopConfig, RunError, RunSummary, STREAM_COMMAND, STREAM_SENSOR, Sink};
+use crate::lockstep::{Fnv, LoopConfig, RunError, RunSummary, Sink};
 use crate::realtime::{RealtimeSummary, controller_loop, plant_loop};
 use crate::record::RecordKind;
-use crate::rng::SplitMix64;
 use crate::sides::{ControllerSide, PlantSide};
 
 /// Control message: the controller side's announce (see the module documentation).
@@ -681,12 +680,8 @@ fn plant_lockstep(
     cfg: &LoopConfig,
     watch: &mut Watch,
 ) -> Result<RunSummary, SessionError> {
-    let mut clock =
-        LockstepClock::new(cfg.plant_step_us, cfg.controller_period_us, cfg.sample_period_us)
-            .map_err(RunError::Timing)?;
-    let mut sensor =
-        Impairer::new(cfg.sensor_link.clone(), SplitMix64::substream(cfg.seed, STREAM_SENSOR))
-            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })?;
+    let mut clock = cfg.clock()?;
+    let mut sensor = cfg.sensor_impairer()?;
     let mut summary = RunSummary {
         end_us: 0,
         controller_steps: 0,
@@ -809,12 +804,8 @@ fn controller_lockstep<W: Write>(
     watch: &mut Watch,
     mut record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
-    let mut clock =
-        LockstepClock::new(cfg.plant_step_us, cfg.controller_period_us, cfg.sample_period_us)
-            .map_err(RunError::Timing)?;
-    let mut command =
-        Impairer::new(cfg.command_link.clone(), SplitMix64::substream(cfg.seed, STREAM_COMMAND))
-            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })?;
+    let mut clock = cfg.clock()?;
+    let mut command = cfg.command_impairer()?;
     let mut digest = Fnv::new();
     let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {
         digest.feed_event(tick_us, kind, frame);

@@ -237,6 +237,17 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
     let by_heading = |tp: f64, pick: &dyn Fn(&StatsSummary) -> f64| -> Vec<(f64, f64)> {
         obrc(tp).iter().map(|r| (r.scenario.environment.heading_deg, pick(st(r)))).collect()
     };
+    // The largest value over the headings, at each Tp of Table 4.
+    let per_tp_max = |pick: &dyn Fn(&StatsSummary) -> f64| -> Vec<f64> {
+        TABLE4_TP_S
+            .iter()
+            .map(|&tp| by_heading(tp, pick).iter().map(|p| p.1).fold(0.0, f64::max))
+            .collect()
+    };
+    let list2 = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
+    let grows = |v: &[f64]| {
+        if v.windows(2).all(|w| w[1] >= w[0]) { "grows: yes" } else { "not monotonic" }
+    };
     let _ = writeln!(o, "## Paper trends (MODEL.md §6) against the runs\n");
     let _ = writeln!(o, "| trend (paper) | what the runs show | agrees |\n|---|---|---|");
     // Heading of the maximum, per Tp.
@@ -267,21 +278,12 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         o,
     );
     // Heave acceleration with Tp.
-    let heave: Vec<String> = TABLE4_TP_S
-        .iter()
-        .map(|&tp| {
-            let m =
-                by_heading(tp, &|s| s.max_heave_acc_ms2).iter().map(|p| p.1).fold(0.0, f64::max);
-            format!("{m:.2}")
-        })
-        .collect();
-    let heave_v: Vec<f64> = heave.iter().filter_map(|x| x.parse().ok()).collect();
-    let grows = heave_v.windows(2).all(|w| w[1] >= w[0]);
+    let heave = per_tp_max(&|s| s.max_heave_acc_ms2);
     let _ = writeln!(
         o,
         "| heave acceleration grows with Tp, about 0.8 m/s² at Tp 10 s | max over headings at Tp 5…10 s: {} m/s² | {} |",
-        heave.join(", "),
-        if grows { "grows: yes" } else { "not monotonic" }
+        list2(&heave),
+        grows(&heave)
     );
     // Roll.
     let roll10 = by_heading(10.0, &|s| s.max_roll_deg);
@@ -304,20 +306,12 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
     );
     // Pitch.
     let pitch10 = by_heading(10.0, &|s| s.max_pitch_deg);
-    let pitch_max: Vec<String> = TABLE4_TP_S
-        .iter()
-        .map(|&tp| {
-            format!(
-                "{:.2}",
-                by_heading(tp, &|s| s.max_pitch_deg).iter().map(|p| p.1).fold(0.0, f64::max)
-            )
-        })
-        .collect();
+    let pitch_max = per_tp_max(&|s| s.max_pitch_deg);
     let _ = writeln!(
         o,
         "| pitch grows with Tp, largest in quartering seas (1.9° at 45°, 1.6° at 135°, Tp 10 s) | Tp 10 s by heading (°): {}; max over headings at Tp 5…10 s: {} | largest at {:.0}° |",
         fmt_h(&pitch10, 2),
-        pitch_max.join(", "),
+        list2(&pitch_max),
         argmax(&pitch10)
     );
     // Offset ranking.
@@ -345,15 +339,12 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         "| offset radius largest in beam seas, then bow quartering (135°), stern quartering (45°), following, head: 90 > 135 > 45 > 0 > 180 | {} | order exact at {same} of 6 periods; beam largest at {top_beam} of 6 |",
         ranks.join("; ")
     );
-    let beam: Vec<f64> = TABLE4_TP_S
-        .iter()
-        .map(|&tp| by_heading(tp, &|s| s.max_offset_m).iter().map(|p| p.1).fold(0.0, f64::max))
-        .collect();
+    let offset = per_tp_max(&|s| s.max_offset_m);
     let _ = writeln!(
         o,
         "| offset radius grows with Tp | max over headings at Tp 5…10 s: {} m | {} |",
-        beam.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
-        if beam.windows(2).all(|w| w[1] >= w[0]) { "grows: yes" } else { "not monotonic" }
+        list2(&offset),
+        grows(&offset)
     );
     // PID against OBRC.
     let mut ratios = Vec::new();
