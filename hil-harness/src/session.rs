@@ -21,7 +21,7 @@
 //!
 //! # Lockstep over two processes
 //!
-//! Both sides step the same virtual clock ([`LockstepClock`]). The plant side owns the sensor
+//! Both sides step the same virtual clock ([`crate::clock::LockstepClock`]). The plant side owns the sensor
 //! path's impairer, the controller side the command path's. At every controller tick the plant
 //! side sends the sensor frames due and then a *barrier* with the tick; the controller side takes
 //! frames until that barrier, so it steps on exactly the frames a one-process run hands it. At
