@@ -131,13 +131,20 @@ fn bench_radiation(c: &mut Criterion) {
                 black_box(mu)
             })
         });
-        let mut conv =
-            RadiationConvolution::new(&data.fit_range(&opts), &pairs, 100.0, dt, None).unwrap();
-        // fill the memory so that every lag is used
-        for _ in 0..((100.0 / dt) as usize + 2) {
-            conv.push(&nu);
-        }
+        // built on first use only, so that a filtered run (`-- plant_step`) skips the slow
+        // filling of 100 s of memory
+        let mut conv: Option<RadiationConvolution> = None;
         g.bench_function(format!("convolution/h{dt}"), |b| {
+            let conv = conv.get_or_insert_with(|| {
+                let mut conv =
+                    RadiationConvolution::new(&data.fit_range(&opts), &pairs, 100.0, dt, None)
+                        .unwrap();
+                // fill the memory so that every lag is used
+                for _ in 0..((100.0 / dt) as usize + 2) {
+                    conv.push(&nu);
+                }
+                conv
+            });
             b.iter(|| black_box(conv.push(black_box(&nu))))
         });
     }

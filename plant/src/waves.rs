@@ -107,110 +107,57 @@ pub fn wave_number(omega: f64, g: f64, depth_m: Option<f64>) -> f64 {
     }
 }
 
-/// Σ_c Re(x_c w_c) over split real/imaginary slices, with four independent partial sums (so
-/// that the compiler can keep them in vector registers; the order of summation therefore
-/// differs from a plain left-to-right sum by round-off only).
-#[inline]
-fn re_dot(xr: &[f64], xi: &[f64], wr: &[f64], wi: &[f64]) -> f64 {
-    let n = wr.len().min(wi.len()).min(xr.len()).min(xi.len());
-    let (xr, xi, wr, wi) = (&xr[..n], &xi[..n], &wr[..n], &wi[..n]);
-    let mut acc = [0.0f64; 4];
-    let m = n - n % 4;
-    for (((a, b), c), d) in xr[..m]
-        .chunks_exact(4)
-        .zip(xi[..m].chunks_exact(4))
-        .zip(wr[..m].chunks_exact(4))
-        .zip(wi[..m].chunks_exact(4))
-    {
-        for l in 0..4 {
-            acc[l] += a[l] * c[l] - b[l] * d[l];
+/// Components per chunk of the chunked tables (the lanes of the partial sums).
+const LANES: usize = 4;
+
+/// One chunk of four components of the excitation table at one heading: `[dof * 8 + l]` is the
+/// real part for component l of the chunk, `[dof * 8 + 4 + l]` the imaginary part.
+type XChunk = [f64; 48];
+
+/// One chunk of four components of the drift table at one heading: `[slot * 4 + l]`, slot k
+/// the k-th drift DOF (padded to 6 by repeating the last).
+type DChunk = [f64; 24];
+
+/// Adds `Re(x w)` of one chunk into the partial sums of the 6 DOFs (lane l: components
+/// c ≡ l mod 4).
+#[inline(always)]
+fn acc_excitation(acc: &mut [[f64; LANES]; 6], t: &XChunk, a: &[f64; LANES], b: &[f64; LANES]) {
+    for (d, acc) in acc.iter_mut().enumerate() {
+        for l in 0..LANES {
+            acc[l] += t[d * 8 + l] * a[l] - t[d * 8 + 4 + l] * b[l];
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for c in m..n {
-        s += xr[c] * wr[c] - xi[c] * wi[c];
-    }
-    s
 }
 
-/// [`re_dot`] of two tables against the same phasors, in one pass.
-#[inline]
-fn re_dot2(ar: &[f64], ai: &[f64], br: &[f64], bi: &[f64], wr: &[f64], wi: &[f64]) -> (f64, f64) {
-    let n = wr.len().min(wi.len()).min(ar.len()).min(ai.len()).min(br.len()).min(bi.len());
-    let (ar, ai, br, bi, wr, wi) = (&ar[..n], &ai[..n], &br[..n], &bi[..n], &wr[..n], &wi[..n]);
-    let (mut sa, mut sb) = ([0.0f64; 4], [0.0f64; 4]);
-    let m = n - n % 4;
-    for (((((a1, a2), b1), b2), c), d) in ar[..m]
-        .chunks_exact(4)
-        .zip(ai[..m].chunks_exact(4))
-        .zip(br[..m].chunks_exact(4))
-        .zip(bi[..m].chunks_exact(4))
-        .zip(wr[..m].chunks_exact(4))
-        .zip(wi[..m].chunks_exact(4))
-    {
-        for l in 0..4 {
-            sa[l] += a1[l] * c[l] - a2[l] * d[l];
-            sb[l] += b1[l] * c[l] - b2[l] * d[l];
+/// Adds `d w` (complex) of one chunk into the partial sums of the first `D` drift slots.
+#[inline(always)]
+fn acc_drift<const D: usize>(
+    sr: &mut [[f64; LANES]; D],
+    si: &mut [[f64; LANES]; D],
+    t: &DChunk,
+    a: &[f64; LANES],
+    b: &[f64; LANES],
+) {
+    for k in 0..D {
+        for l in 0..LANES {
+            sr[k][l] += t[k * 4 + l] * a[l];
+            si[k][l] += t[k * 4 + l] * b[l];
         }
     }
-    let mut ra = (sa[0] + sa[1]) + (sa[2] + sa[3]);
-    let mut rb = (sb[0] + sb[1]) + (sb[2] + sb[3]);
-    for c in m..n {
-        ra += ar[c] * wr[c] - ai[c] * wi[c];
-        rb += br[c] * wr[c] - bi[c] * wi[c];
-    }
-    (ra, rb)
 }
 
-/// (Σ_c d_c w_c) for real weights `d` and complex `w` (split), four partial sums.
-#[inline]
-fn real_weighted_sum(d: &[f64], wr: &[f64], wi: &[f64]) -> (f64, f64) {
-    let n = wr.len().min(wi.len()).min(d.len());
-    let (d, wr, wi) = (&d[..n], &wr[..n], &wi[..n]);
-    let (mut ar, mut ai) = ([0.0f64; 4], [0.0f64; 4]);
-    let m = n - n % 4;
-    for ((a, c), e) in
-        d[..m].chunks_exact(4).zip(wr[..m].chunks_exact(4)).zip(wi[..m].chunks_exact(4))
-    {
-        for l in 0..4 {
-            ar[l] += a[l] * c[l];
-            ai[l] += a[l] * e[l];
-        }
-    }
-    let mut sr = (ar[0] + ar[1]) + (ar[2] + ar[3]);
-    let mut si = (ai[0] + ai[1]) + (ai[2] + ai[3]);
-    for c in m..n {
-        sr += d[c] * wr[c];
-        si += d[c] * wi[c];
-    }
-    (sr, si)
-}
-
-/// Σ_c w_c (split), four partial sums.
-#[inline]
-fn complex_sum(wr: &[f64], wi: &[f64]) -> (f64, f64) {
-    let n = wr.len().min(wi.len());
-    let (mut ar, mut ai) = ([0.0f64; 4], [0.0f64; 4]);
-    let m = n - n % 4;
-    for (c, e) in wr[..m].chunks_exact(4).zip(wi[..m].chunks_exact(4)) {
-        for l in 0..4 {
-            ar[l] += c[l];
-            ai[l] += e[l];
-        }
-    }
-    let mut sr = (ar[0] + ar[1]) + (ar[2] + ar[3]);
-    let mut si = (ai[0] + ai[1]) + (ai[2] + ai[3]);
-    for c in m..n {
-        sr += wr[c];
-        si += wi[c];
-    }
-    (sr, si)
+/// The partial sums folded in the fixed order `(s₀ + s₁) + (s₂ + s₃)`.
+#[inline(always)]
+fn fold(s: &[f64; LANES]) -> f64 {
+    (s[0] + s[1]) + (s[2] + s[3])
 }
 
 /// Precomputed wave components and their loads at the CoG.
 ///
-/// Layout for speed (issue 4 benchmark): tables and phasors are stored as separate real and
-/// imaginary arrays over the components (struct of arrays); the phasor of component c is
+/// Layout for speed (issue 4 benchmark): the phasors are stored as separate real and
+/// imaginary arrays over the components (struct of arrays), the tables also in chunks of four
+/// components with all six DOFs of a chunk side by side, so that one pass over the chunks per
+/// heading sums every DOF with the partial sums in (vector) registers; the phasor of component c is
 /// `w_c = a_c e^{i(ω_c t + φ_c − k_c s)}`, advanced from step to step by multiplication with
 /// the precomputed rotor `e^{iω_c h}` and the position increment `e^{−i k_c Δs}` (third-order
 /// series in the small `k_c Δs` of one step), and recomputed exactly every
@@ -234,6 +181,11 @@ pub struct WaveField {
     tab_xi: Vec<f64>,
     /// Mean drift at the CoG per m²: `[(h * 6 + dof) * n + c]`, drift heading h.
     tab_d: Vec<f64>,
+    /// The excitation table in chunks of [`LANES`] components, `[h * (n / 4) + chunk]`; the
+    /// components past the last whole chunk are summed from the flat tables.
+    chunk_x: Vec<XChunk>,
+    /// The drift table of the drift DOFs in chunks, `[h * (n / 4) + chunk]`.
+    chunk_d: Vec<DChunk>,
     headings: Vec<f64>,
     drift_headings: Vec<f64>,
     /// DOFs whose drift coefficient is not identically zero.
@@ -399,6 +351,31 @@ impl WaveField {
         } else {
             Vec::new()
         };
+        let nc = n / LANES;
+        let mut chunk_x = vec![[0.0; 48]; nh * nc];
+        for hh in 0..nh {
+            for (q, ch) in chunk_x[hh * nc..][..nc].iter_mut().enumerate() {
+                for d in 0..6 {
+                    for l in 0..LANES {
+                        ch[d * 8 + l] = tab_xr[(hh * 6 + d) * n + q * LANES + l];
+                        ch[d * 8 + 4 + l] = tab_xi[(hh * 6 + d) * n + q * LANES + l];
+                    }
+                }
+            }
+        }
+        let mut chunk_d = vec![[0.0; 24]; if drift_dofs.is_empty() { 0 } else { nd * nc }];
+        if let Some(&last) = drift_dofs.last() {
+            for hh in 0..nd {
+                for (q, ch) in chunk_d[hh * nc..][..nc].iter_mut().enumerate() {
+                    for slot in 0..6 {
+                        let dof = drift_dofs.get(slot).copied().unwrap_or(last);
+                        for l in 0..LANES {
+                            ch[slot * 4 + l] = tab_d[(hh * 6 + dof) * n + q * LANES + l];
+                        }
+                    }
+                }
+            }
+        }
         let k = omega.iter().map(|&w| wave_number(w, db.g_mps2, db.water_depth_m)).collect();
         let chi_rad = psi0_rad - beta_rad;
         let mut wf = WaveField {
@@ -410,6 +387,8 @@ impl WaveField {
             tab_xr,
             tab_xi,
             tab_d,
+            chunk_x,
+            chunk_d,
             headings: db.headings_rad.clone(),
             drift_headings,
             drift_dofs,
@@ -477,12 +456,36 @@ impl WaveField {
     /// Move the phasors on by one full step and to the new position coordinate `s_m`; exact
     /// re-synchronisation every [`WaveField::RESYNC_STEPS`] steps bounds the round-off. No
     /// allocation, no trigonometry except at re-synchronisation.
+    /// Compiled for AVX2 where the CPU has it (the result is the same bit for bit; see
+    /// [`WaveField::eval_phasors`]).
     pub fn advance(&mut self, t_next_s: f64, s_m: f64) {
         self.steps_since_sync += 1;
         if self.steps_since_sync >= Self::RESYNC_STEPS {
             self.sync(t_next_s, s_m);
             return;
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked on the line above).
+            #[allow(unsafe_code)]
+            unsafe {
+                self.rotate_avx2(s_m)
+            };
+            return;
+        }
+        self.rotate(s_m);
+    }
+
+    /// [`WaveField::rotate`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn rotate_avx2(&mut self, s_m: f64) {
+        self.rotate(s_m);
+    }
+
+    /// The phasors rotated by one step and moved to the position coordinate `s_m`.
+    #[inline(always)]
+    fn rotate(&mut self, s_m: f64) {
         let ds = s_m - self.s_m;
         let n = self.omega.len();
         let (wr, wi) = (&mut self.wr[..n], &mut self.wi[..n]);
@@ -509,6 +512,10 @@ impl WaveField {
 
     /// Loads of the phasors `(wr, wi)` at the relative heading `beta_rel_rad`: overwrites
     /// `f1`, `f2`.
+    ///
+    /// On x86-64 CPUs with AVX2 (checked at run time) the sums are compiled for AVX2: the same
+    /// operations in the same order (no fused multiply-add), so the same result bit for bit,
+    /// on four lanes at once instead of two.
     fn eval_phasors(
         &self,
         beta_rel_rad: f64,
@@ -518,44 +525,181 @@ impl WaveField {
         f1: &mut [f64; 6],
         f2: &mut [f64; 6],
     ) {
-        let n = self.omega.len();
-        let (i0, i1, w, mirror) = heading_weights(&self.headings, beta_rel_rad);
-        let single = i0 == i1 || w == 0.0;
-        for dof in 0..6 {
-            let (ar, ai) =
-                (&self.tab_xr[(i0 * 6 + dof) * n..][..n], &self.tab_xi[(i0 * 6 + dof) * n..][..n]);
-            let v = if single {
-                re_dot(ar, ai, wr, wi)
-            } else {
-                let (br, bi) = (
-                    &self.tab_xr[(i1 * 6 + dof) * n..][..n],
-                    &self.tab_xi[(i1 * 6 + dof) * n..][..n],
-                );
-                let (sa, sb) = re_dot2(ar, ai, br, bi, wr, wi);
-                (1.0 - w) * sa + w * sb
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked on the line above).
+            #[allow(unsafe_code)]
+            unsafe {
+                self.eval_phasors_avx2(beta_rel_rad, wr, wi, drift, f1, f2)
             };
-            f1[dof] = if mirror { v * MIRROR_SIGN[dof] } else { v };
+            return;
+        }
+        self.eval_phasors_body(beta_rel_rad, wr, wi, drift, f1, f2);
+    }
+
+    /// [`WaveField::eval_phasors_body`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn eval_phasors_avx2(
+        &self,
+        beta_rel_rad: f64,
+        wr: &[f64],
+        wi: &[f64],
+        drift: bool,
+        f1: &mut [f64; 6],
+        f2: &mut [f64; 6],
+    ) {
+        self.eval_phasors_body(beta_rel_rad, wr, wi, drift, f1, f2);
+    }
+
+    /// What [`WaveField::eval_phasors`] computes.
+    #[inline(always)]
+    fn eval_phasors_body(
+        &self,
+        beta_rel_rad: f64,
+        wr: &[f64],
+        wi: &[f64],
+        drift: bool,
+        f1: &mut [f64; 6],
+        f2: &mut [f64; 6],
+    ) {
+        let (i0, i1, w, mirror) = heading_weights(&self.headings, beta_rel_rad);
+        let v: [f64; 6] = if i0 == i1 || w == 0.0 {
+            self.excitation_sums([i0], wr, wi)[0]
+        } else {
+            let [sa, sb] = self.excitation_sums([i0, i1], wr, wi);
+            core::array::from_fn(|dof| (1.0 - w) * sa[dof] + w * sb[dof])
+        };
+        for dof in 0..6 {
+            f1[dof] = if mirror { v[dof] * MIRROR_SIGN[dof] } else { v[dof] };
         }
         *f2 = [0.0; 6];
         if drift && self.has_drift && !self.drift_dofs.is_empty() {
             // Newman: F₂ = Re{P Q̄}, P = Σ a D e^{iθ}, Q = Σ a e^{iθ}
             let (j0, j1, wd, mirror_d) = heading_weights(&self.drift_headings, beta_rel_rad);
             let single = j0 == j1 || wd == 0.0;
-            let (qr, qi) = complex_sum(wr, wi);
-            for &dof in &self.drift_dofs {
-                let da = &self.tab_d[(j0 * 6 + dof) * n..][..n];
-                let (pr, pi) = if single {
-                    real_weighted_sum(da, wr, wi)
-                } else {
-                    let db = &self.tab_d[(j1 * 6 + dof) * n..][..n];
-                    let (ra, ia) = real_weighted_sum(da, wr, wi);
-                    let (rb, ib) = real_weighted_sum(db, wr, wi);
-                    ((1.0 - wd) * ra + wd * rb, (1.0 - wd) * ia + wd * ib)
-                };
-                let v = pr * qr + pi * qi;
+            let mix = |a: (f64, f64), b: (f64, f64)| {
+                ((1.0 - wd) * a.0 + wd * b.0, (1.0 - wd) * a.1 + wd * b.1)
+            };
+            let pad = |s: [(f64, f64); 3]| {
+                core::array::from_fn(|k| s.get(k).copied().unwrap_or_default())
+            };
+            // P for each drift DOF, and Q
+            let (p, q): ([(f64, f64); 6], (f64, f64)) = match (self.drift_dofs.len() <= 3, single) {
+                (true, true) => {
+                    let ([s], q) = self.drift_sums::<1, 3>([j0], wr, wi);
+                    (pad(s), q)
+                }
+                (true, false) => {
+                    let ([sa, sb], q) = self.drift_sums::<2, 3>([j0, j1], wr, wi);
+                    (pad(core::array::from_fn(|k| mix(sa[k], sb[k]))), q)
+                }
+                (false, true) => {
+                    let ([s], q) = self.drift_sums::<1, 6>([j0], wr, wi);
+                    (s, q)
+                }
+                (false, false) => {
+                    let ([sa, sb], q) = self.drift_sums::<2, 6>([j0, j1], wr, wi);
+                    (core::array::from_fn(|k| mix(sa[k], sb[k])), q)
+                }
+            };
+            for (k, &dof) in self.drift_dofs.iter().enumerate() {
+                let v = p[k].0 * q.0 + p[k].1 * q.1;
                 f2[dof] = if mirror_d { v * MIRROR_SIGN[dof] } else { v };
             }
         }
+    }
+
+    /// `Re Σ_c X_c w_c` of the 6 DOFs at each database heading in `hs`, in one pass over the
+    /// chunks (then the components past the last whole chunk, in order, from the flat tables).
+    /// Four partial sums per DOF over the lanes, folded in a fixed order: the result differs
+    /// from a plain left-to-right sum by round-off only.
+    #[inline(always)]
+    fn excitation_sums<const H: usize>(
+        &self,
+        hs: [usize; H],
+        wr: &[f64],
+        wi: &[f64],
+    ) -> [[f64; 6]; H] {
+        let n = self.omega.len();
+        let nc = n / LANES;
+        let (a4, b4) = (wr.as_chunks::<LANES>().0, wi.as_chunks::<LANES>().0);
+        let tabs: [&[XChunk]; H] = core::array::from_fn(|h| &self.chunk_x[hs[h] * nc..][..nc]);
+        // one pass per heading keeps the 6 × 4 partial sums in registers
+        let mut acc = [[[0.0; LANES]; 6]; H];
+        for h in 0..H {
+            let mut s = [[0.0; LANES]; 6];
+            for ((t, a), b) in tabs[h].iter().zip(a4).zip(b4) {
+                acc_excitation(&mut s, t, a, b);
+            }
+            acc[h] = s;
+        }
+        core::array::from_fn(|h| {
+            core::array::from_fn(|dof| {
+                let (xr, xi) = (
+                    &self.tab_xr[(hs[h] * 6 + dof) * n..][..n],
+                    &self.tab_xi[(hs[h] * 6 + dof) * n..][..n],
+                );
+                let mut v = fold(&acc[h][dof]);
+                for c in nc * LANES..n {
+                    v += xr[c] * wr[c] - xi[c] * wi[c];
+                }
+                v
+            })
+        })
+    }
+
+    /// `Σ_c D_c w_c` (complex, `(re, im)`) of the first `D` drift slots at each drift heading
+    /// in `hs`, and `Σ_c w_c`, in one pass; the summation order of
+    /// [`WaveField::excitation_sums`].
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn drift_sums<const H: usize, const D: usize>(
+        &self,
+        hs: [usize; H],
+        wr: &[f64],
+        wi: &[f64],
+    ) -> ([[(f64, f64); D]; H], (f64, f64)) {
+        let n = self.omega.len();
+        let nc = n / LANES;
+        let (a4, b4) = (wr.as_chunks::<LANES>().0, wi.as_chunks::<LANES>().0);
+        let tabs: [&[DChunk]; H] = core::array::from_fn(|h| &self.chunk_d[hs[h] * nc..][..nc]);
+        // one pass per heading keeps the partial sums in registers
+        let mut sr = [[[0.0; LANES]; D]; H];
+        let mut si = [[[0.0; LANES]; D]; H];
+        for h in 0..H {
+            let (mut pr, mut pi) = ([[0.0; LANES]; D], [[0.0; LANES]; D]);
+            for ((t, a), b) in tabs[h].iter().zip(a4).zip(b4) {
+                acc_drift(&mut pr, &mut pi, t, a, b);
+            }
+            (sr[h], si[h]) = (pr, pi);
+        }
+        let (mut qr, mut qi) = ([0.0; LANES], [0.0; LANES]);
+        for (a, b) in a4.iter().zip(b4).take(nc) {
+            for l in 0..LANES {
+                qr[l] += a[l];
+                qi[l] += b[l];
+            }
+        }
+        let dofs = &self.drift_dofs;
+        let out = core::array::from_fn(|h| {
+            core::array::from_fn(|k| {
+                let dof = dofs[k.min(dofs.len() - 1)];
+                let t = &self.tab_d[(hs[h] * 6 + dof) * n..][..n];
+                let (mut r, mut i) = (fold(&sr[h][k]), fold(&si[h][k]));
+                for c in nc * LANES..n {
+                    r += t[c] * wr[c];
+                    i += t[c] * wi[c];
+                }
+                (r, i)
+            })
+        });
+        let (mut r, mut i) = (fold(&qr), fold(&qi));
+        for c in nc * LANES..n {
+            r += wr[c];
+            i += wi[c];
+        }
+        (out, (r, i))
     }
 
     /// First- and second-order loads at the CoG at the current step time plus `half_steps`
@@ -674,6 +818,36 @@ mod tests {
         let dw = 6.0 / n as f64;
         let m0: f64 = (1..n).map(|k| jonswap(k as f64 * dw, hs, tp, g) * dw).sum();
         assert!((4.0 * m0.sqrt() - hs).abs() / hs < 0.01, "Hs from m0: {}", 4.0 * m0.sqrt());
+    }
+
+    /// The AVX2 build of the sums gives the portable build's result bit for bit (same
+    /// operations, same order), at headings on and between database headings.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_sums_equal_portable_sums_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
+        let db = crate::wamit::import(&p, &crate::wamit::ImportOptions::default()).unwrap();
+        let lc = &db.loading_conditions[0];
+        for n in [7, 120] {
+            let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, n, 5);
+            let wf = WaveField::new(&db, lc, &sea, 0.0).unwrap();
+            for beta in [0.0, 0.3, -1.2, 3.0] {
+                let (mut a1, mut a2, mut b1, mut b2) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
+                #[allow(unsafe_code)]
+                // SAFETY: AVX2 is present (checked above).
+                unsafe {
+                    wf.eval_phasors_avx2(beta, &wf.wr, &wf.wi, true, &mut a1, &mut a2)
+                };
+                wf.eval_phasors_body(beta, &wf.wr, &wf.wi, true, &mut b1, &mut b2);
+                assert_eq!(a1.map(f64::to_bits), b1.map(f64::to_bits), "n {n} β {beta}");
+                assert_eq!(a2.map(f64::to_bits), b2.map(f64::to_bits), "n {n} β {beta}");
+                assert!(a1.iter().any(|v| *v != 0.0) && a2.iter().any(|v| *v != 0.0));
+            }
+        }
     }
 
     #[test]

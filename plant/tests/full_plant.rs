@@ -155,23 +155,46 @@ fn extrapolated_stage_loads_match_exact_stages() {
     assert!(worst <= 1e-3, "{worst}");
 }
 
+/// The chunked, vectorised sums of the step loads (`loads3`, `loads1`) against the straight
+/// per-component sums of `WaveField::loads`: 50 components (whole chunks and a remainder), 3
+/// (less than one chunk) and 120; the tanker's drift (surge, sway, yaw) and the same with heave
+/// and roll drift added (more than three drift DOFs: the six-slot path).
 #[test]
 fn three_stage_wave_loads_equal_single_stage_loads() {
     let db = tanker();
-    let lc = &db.loading_conditions[0];
-    let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, 50, 3);
-    let mut wf = plant::waves::WaveField::new(&db, lc, &sea, 0.0).unwrap();
-    wf.set_step(0.05);
-    wf.advance(0.05, 3.0);
-    for beta in [0.3, -0.4, 2.5] {
-        let (mut a1, mut a2) = ([[0.0; 6]; 3], [[0.0; 6]; 3]);
-        wf.loads3(beta, true, &mut a1, &mut a2);
-        for s in 0..3 {
-            let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
-            wf.loads(s as u32, beta, &mut f1, &mut f2);
-            for i in 0..6 {
-                assert!((f1[i] - a1[s][i]).abs() <= 1e-9 * (1.0 + f1[i].abs()));
-                assert!((f2[i] - a2[s][i]).abs() <= 1e-9 * (1.0 + f2[i].abs()));
+    let lc3 = db.loading_conditions[0].clone();
+    let mut lc5 = lc3.clone();
+    let md = lc5.mean_drift.as_mut().unwrap();
+    for (f, row) in md.coefficients.iter_mut().enumerate() {
+        for (h, d) in row.iter_mut().enumerate() {
+            d[2] = 1e4 * (1.0 + f as f64) * (h as f64 - 3.0);
+            d[3] = -2e5 * (f as f64).sin();
+        }
+    }
+    for lc in [&lc3, &lc5] {
+        for n in [50, 3, 120] {
+            let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, n, 3);
+            let mut wf = plant::waves::WaveField::new(&db, lc, &sea, 0.0).unwrap();
+            wf.set_step(0.05);
+            wf.advance(0.05, 3.0);
+            for beta in [0.3, -0.4, 2.5, 0.0] {
+                let (mut a1, mut a2) = ([[0.0; 6]; 3], [[0.0; 6]; 3]);
+                wf.loads3(beta, true, &mut a1, &mut a2);
+                let (mut b1, mut b2) = ([0.0; 6], [0.0; 6]);
+                wf.loads1(beta, true, &mut b1, &mut b2);
+                assert_eq!((b1, b2), (a1[0], a2[0]), "loads1 = loads3 at the step start");
+                for s in 0..3 {
+                    let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
+                    wf.loads(s as u32, beta, &mut f1, &mut f2);
+                    for i in 0..6 {
+                        let (tol1, tol2) = (1e-9 * (1.0 + f1[i].abs()), 1e-9 * (1.0 + f2[i].abs()));
+                        assert!((f1[i] - a1[s][i]).abs() <= tol1, "n {n} β {beta} F1[{i}]");
+                        assert!((f2[i] - a2[s][i]).abs() <= tol2, "n {n} β {beta} F2[{i}]");
+                    }
+                    if lc.mean_drift.as_ref().unwrap().coefficients[0][0][2] != 0.0 {
+                        assert!(f2[2] != 0.0 && f2[3] != 0.0, "the added drift DOFs are used");
+                    }
+                }
             }
         }
     }
