@@ -456,8 +456,8 @@ impl WaveField {
     /// Move the phasors on by one full step and to the new position coordinate `s_m`; exact
     /// re-synchronisation every [`WaveField::RESYNC_STEPS`] steps bounds the round-off. No
     /// allocation, no trigonometry except at re-synchronisation.
-    /// Compiled for AVX2 where the CPU has it (the result is the same bit for bit; see
-    /// [`WaveField::eval_phasors`]).
+    /// Compiled for AVX2 where the CPU has it (a run-time check; the same operations in the
+    /// same order, so the same result bit for bit).
     pub fn advance(&mut self, t_next_s: f64, s_m: f64) {
         self.steps_since_sync += 1;
         if self.steps_since_sync >= Self::RESYNC_STEPS {
