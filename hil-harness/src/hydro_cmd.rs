@@ -74,6 +74,10 @@ pub enum HydroCmd {
         /// Highest frequency used in the fit (rad/s).
         #[arg(long)]
         omega_max: Option<f64>,
+        /// Enforce passivity by residue perturbation (kept only if every coupling keeps
+        /// R² ≥ 0.99; the report says what it did).
+        #[arg(long)]
+        enforce_passivity: bool,
     },
 }
 
@@ -119,8 +123,8 @@ pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
         HydroCmd::Rao { db, heading, loading, csv: _ } => {
             plant::cli::rao_csv(db, *heading, loading.as_deref())
         }
-        HydroCmd::Fit { db, loading, omega_max } => {
-            plant::cli::fit_report(db, loading.as_deref(), *omega_max)
+        HydroCmd::Fit { db, loading, omega_max, enforce_passivity } => {
+            plant::cli::fit_report(db, loading.as_deref(), *omega_max, *enforce_passivity)
         }
     }
 }

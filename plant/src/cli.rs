@@ -110,11 +110,13 @@ pub fn rao_csv(db_path: &Path, heading_deg: f64, loading: Option<&str>) -> Resul
 }
 
 /// `hil hydro fit --db DB`: fit the radiation state-space about the CoG of the loading
-/// condition (default: the first) and return the fit report.
+/// condition (default: the first) and return the fit report; `enforce_passivity`: see
+/// [`FitOptions::enforce_passivity`].
 pub fn fit_report(
     db_path: &Path,
     loading: Option<&str>,
     omega_max_rad_s: Option<f64>,
+    enforce_passivity: bool,
 ) -> Result<String> {
     let db = HydroDatabase::load(db_path)?;
     let lc = match loading {
@@ -124,7 +126,8 @@ pub fn fit_report(
     // about the CoG: ν_ref = H ν_G with r = CoG relative to the reference point
     let h = point_transform(&lc.cog());
     let data = KernelData::from_db(&db, &h);
-    let fit = fit_all(&data, &FitOptions { omega_max_rad_s, ..Default::default() })?;
+    let fit =
+        fit_all(&data, &FitOptions { omega_max_rad_s, enforce_passivity, ..Default::default() })?;
     Ok(format!(
         "database {} loading condition '{}' (about its CoG)\n{}",
         db.name,
@@ -170,9 +173,9 @@ mod tests {
         let long = rows.iter().find(|r| r[0] > 100.0).unwrap();
         assert!((long[4] - 1.0).abs() < 0.02, "{long:?}");
         assert!(long[3] < 1e-6 && long[5] < 1e-6 && long[7] < 1e-6);
-        let rep = fit_report(&out, Some("second"), Some(2.8)).unwrap();
+        let rep = fit_report(&out, Some("second"), Some(2.8), false).unwrap();
         assert!(rep.contains("K33,"), "{rep}");
-        assert!(fit_report(&out, Some("nope"), None).is_err());
+        assert!(fit_report(&out, Some("nope"), None, false).is_err());
         assert!(parse_loading_spec("noequals").is_err());
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -27,12 +27,14 @@
 //!   reference).
 //!
 //! - Check the radiation fit's passivity: [`radiation::RadiationFit::passivity`] (also a line
-//!   of the fit report, `hil hydro fit`).
+//!   of the fit report, `hil hydro fit`); enforce it (opt-in,
+//!   [`radiation::FitOptions::enforce_passivity`], `hil hydro fit --enforce-passivity`):
+//!   [`passivity`].
 //!
 //! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only; passivity is checked, not
-//! enforced (the shipped database's 1.5 rad/s fit is not passive, see
-//! `tests/radiation_fit.rs`).
+//! stored but the time domain uses Newman's approximation only. Passivity enforcement is not
+//! the default: the shipped database's 1.5 rad/s fit is not passive (−1.12 scaled at
+//! 1.619 rad/s), and enforcing it would cost R² 0.76 in B55 (`tests/radiation_fit.rs`).
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]
@@ -44,6 +46,7 @@ pub mod error;
 pub mod freq;
 pub mod hydrodb;
 pub mod loads;
+pub mod passivity;
 pub mod radiation;
 pub mod sim;
 pub mod util;

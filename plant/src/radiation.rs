@@ -40,6 +40,16 @@ pub struct FitOptions {
     /// `B_ii` is negative (below −10⁻³ of its peak), which only happens at BEM irregular
     /// frequencies (unphysical data).
     pub omega_max_rad_s: Option<f64>,
+    /// Whether [`fit_all`] enforces passivity ([`crate::passivity::enforce`]) when the fit is
+    /// not passive. Default false (opt-in): it is not yet good enough to be the default (on the
+    /// shipped T-U barge database it would cost R² 0.76 in B55 and is rejected by the floor
+    /// below; on the tanker it is accepted but the state-space response then differs from the
+    /// convolution of the data by 3.7 % RMS in heave, against 1.1 % unenforced).
+    pub enforce_passivity: bool,
+    /// The enforced fit is kept only if every coupling still has R² ≥ this in A and in B;
+    /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99 (the
+    /// issue's goodness of fit).
+    pub enforcement_r2_floor: f64,
 }
 
 impl Default for FitOptions {
@@ -51,6 +61,8 @@ impl Default for FitOptions {
             significance: 0.02,
             iterations: 30,
             omega_max_rad_s: None,
+            enforce_passivity: false,
+            enforcement_r2_floor: 0.99,
         }
     }
 }
@@ -138,6 +150,8 @@ pub struct RadiationFit {
     pub omega_range_rad_s: (f64, f64),
     /// Number of frequencies fitted.
     pub n_frequencies: usize,
+    /// What passivity enforcement did, when [`FitOptions::enforce_passivity`] asked for it.
+    pub enforcement: Option<crate::passivity::Enforcement>,
 }
 
 /// Retardation data of one 6×6 kernel: frequencies, A(ω), B(ω), A∞ (all in the same frame).
@@ -388,7 +402,8 @@ fn modal(p: &[f64], q: &[f64], ws: f64, ks: f64) -> Option<(Vec<ModalBlock>, Vec
     Some((blocks, poles))
 }
 
-fn fit_quality(data: &KernelData, i: usize, j: usize, cf: &CouplingFit) -> (f64, f64) {
+/// R² of the fitted A_ij and B_ij against the data.
+pub(crate) fn fit_quality(data: &KernelData, i: usize, j: usize, cf: &CouplingFit) -> (f64, f64) {
     let w = &data.omega_rad_s;
     let b: Vec<f64> = (0..w.len()).map(|k| data.damping[k][(i, j)]).collect();
     let a: Vec<f64> = (0..w.len()).map(|k| data.added_mass[k][(i, j)]).collect();
@@ -520,13 +535,24 @@ pub fn fit_all(data: &KernelData, opt: &FitOptions) -> Result<RadiationFit> {
     let couplings =
         sig.iter().map(|&(i, j)| fit_coupling(data, i, j, opt)).collect::<Result<Vec<_>>>()?;
     let w = &data.omega_rad_s;
-    Ok(RadiationFit {
+    let mut fit = RadiationFit {
         couplings,
         skipped,
         options: *opt,
         omega_range_rad_s: (w[0], w[w.len() - 1]),
         n_frequencies: w.len(),
-    })
+        enforcement: None,
+    };
+    if opt.enforce_passivity {
+        let mut enforced = fit.clone();
+        let mut e = crate::passivity::enforce(&mut enforced, data);
+        e.accepted = e.worst_r2 >= opt.enforcement_r2_floor;
+        if e.accepted {
+            fit = enforced;
+        }
+        fit.enforcement = Some(e);
+    }
+    Ok(fit)
 }
 
 /// Passivity check of a fitted 6×6 kernel (MODEL.md §4: "stable, passive blocks"): the
@@ -566,11 +592,40 @@ impl RadiationFit {
 
     /// The default passivity grid: `n` log-spaced frequencies from a tenth of the fitted
     /// range's lowest frequency to ten times its highest (the fitted model responds beyond
-    /// the data too).
+    /// the data too), and around every complex pole `p` the seven frequencies
+    /// `Im p + k |Re p|`, k = −3..3, inside that range (a lightly damped pole's peak can be
+    /// narrower than the log spacing). Ascending.
     pub fn passivity_grid(&self, n: usize) -> Vec<f64> {
         let (lo, hi) = (0.1 * self.omega_range_rad_s.0, 10.0 * self.omega_range_rad_s.1);
         let n = n.max(2);
-        (0..n).map(|q| lo * (hi / lo).powf(q as f64 / (n - 1) as f64)).collect()
+        let mut g: Vec<f64> =
+            (0..n).map(|q| lo * (hi / lo).powf(q as f64 / (n - 1) as f64)).collect();
+        for c in &self.couplings {
+            for p in c.poles.iter().filter(|p| p.im > 0.0) {
+                for k in -3..=3 {
+                    let w = p.im + k as f64 * p.re.abs();
+                    if w > lo && w < hi {
+                        g.push(w);
+                    }
+                }
+            }
+        }
+        g.sort_by(f64::total_cmp);
+        g.dedup();
+        g
+    }
+
+    /// The diagonal scaling of the passivity check: per DOF the largest `Re K_ii(jω)` over
+    /// [`RadiationFit::passivity_grid`]`(400)`.
+    pub fn passivity_scaling(&self) -> [f64; 6] {
+        let mut scale = [0.0f64; 6];
+        for w in self.passivity_grid(400) {
+            let h = self.hermitian_part(w);
+            for i in 0..6 {
+                scale[i] = scale[i].max(h[(i, i)].re);
+            }
+        }
+        scale
     }
 
     /// [`Passivity`] on [`RadiationFit::passivity_grid`]`(n)`.
@@ -588,13 +643,7 @@ impl RadiationFit {
     /// always taken over [`RadiationFit::passivity_grid`]`(400)`, so that results on
     /// different grids compare.
     pub fn passivity_on(&self, grid: &[f64]) -> Passivity {
-        let mut scale = [0.0f64; 6];
-        for w in self.passivity_grid(400) {
-            let h = self.hermitian_part(w);
-            for i in 0..6 {
-                scale[i] = scale[i].max(h[(i, i)].re);
-            }
-        }
+        let scale = self.passivity_scaling();
         let inv: Vec<f64> =
             scale.iter().map(|&s| if s > 0.0 { 1.0 / s.sqrt() } else { 1.0 }).collect();
         let mut best = (f64::INFINITY, f64::NAN);
@@ -661,6 +710,32 @@ impl RadiationFit {
             p.omega_range_rad_s.1,
             if p.passive { "passive" } else { "NOT PASSIVE" }
         ));
+        if let Some(e) = &self.enforcement {
+            if e.rounds == 0 {
+                s.push_str("passivity enforcement: not needed\n");
+            } else if !e.accepted {
+                s.push_str(&format!(
+                    "passivity enforcement: rejected, the fit is left as fitted: after {} rounds \
+                     of residue perturbation (min eigenvalue {:.3e} -> {:.3e}) the worst R2 of a \
+                     coupling would be {:.4} < {}\n",
+                    e.rounds,
+                    e.before.min_eigenvalue,
+                    e.after.min_eigenvalue,
+                    e.worst_r2,
+                    self.options.enforcement_r2_floor
+                ));
+            } else {
+                s.push_str(&format!(
+                    "passivity enforcement: {} rounds of residue perturbation, min eigenvalue \
+                     {:.3e} -> {:.3e}, largest change of a coupling {:.2e} of its scale (R2 above \
+                     are after it)\n",
+                    e.rounds,
+                    e.before.min_eigenvalue,
+                    e.after.min_eigenvalue,
+                    e.max_relative_change
+                ));
+            }
+        }
         for (i, j, rel) in &self.skipped {
             s.push_str(&format!("skipped K{}{} (relative size {:.2e})\n", i + 1, j + 1, rel));
         }

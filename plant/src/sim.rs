@@ -37,6 +37,8 @@ pub const PLANT_FIT: FitOptions = FitOptions {
     significance: 0.02,
     iterations: 30,
     omega_max_rad_s: None,
+    enforce_passivity: false,
+    enforcement_r2_floor: 0.99,
 };
 
 /// Linear viscous damping added to the potential-flow model (all assumptions; the paper gives
