@@ -107,8 +107,10 @@ fn free_decay_periods_match_natural_periods() {
     // from the undamped coupled period and +4.0 % from the damped coupled period of the
     // frequency-domain matrices (`damped_mode_frequency`), which brings heave and roll within
     // 0.5 %. The pitch mode is so heavily damped (ζ ≈ 0.35) that a fixed-frequency A, B does not
-    // capture its memory; not asserted until an independent estimate that does (e.g. the
-    // convolution form) is compared.
+    // capture its memory; the pitch decay is asserted instead against the exact linear solution
+    // of the frequency domain, in `pitch_free_decay_matches_the_frequency_domain_solution`
+    // (0.1 % RMS of the record, 0.14 % in period; that reference with A, B frozen at the
+    // ringing frequency is 4.8 % off, like these estimates).
     for (dof, x0, t_end, mode_start) in
         [(2usize, 0.5, 120.0, false), (3, 0.05, 240.0, false), (4, 0.005, 60.0, true)]
     {
@@ -406,4 +408,98 @@ fn mean_slow_drift_matches_spectral_integral() {
             assert!(rel < 0.05, "β {beta_deg} DOF {}", i + 1);
         }
     }
+}
+
+/// Pitch free decay against the exact linear answer of the frequency domain. The plant is
+/// released from rest at 0.005 rad of pitch. Independent reference: the Cummins equation
+/// Laplace-transformed with the body at rest before release gives the velocity
+/// `V(jω) = −Z(ω)⁻¹ C x₀`, `Z = −ω²(M_RB + A(ω)) + jω(B(ω) + B_lin) + C`, from the database's
+/// A(ω), B(ω) (about the CoG, linear interpolation; no radiation fit), and
+/// `ẋ(t) = (1/π) Re ∫₀^∞ V(jω) e^{jωt} dω` (midpoint rule, 0–40 rad/s; beyond the table A → A∞ and
+/// B → 0 smoothly, which only shapes the first instants). This captures the frequency
+/// dependence of A and B that the fixed-frequency period estimates of
+/// `free_decay_periods_match_natural_periods` cannot: the pitch mode is damped at ζ ≈ 0.35.
+/// Compared: the pitch-rate records over 2–40 s (RMS of the difference against the peak) and
+/// their zero-crossing half periods.
+#[test]
+fn pitch_free_decay_matches_the_frequency_domain_solution() {
+    let db = tanker();
+    let c = cfg(&db);
+    let lc = &c.loading;
+    let h = point_transform(&lc.cog());
+    let plant = Plant::new(&db, &c).unwrap();
+    let m_rb = lc.mass_matrix_cog();
+    let cm = plant.restoring_matrix();
+    let bl = plant.linear_damping();
+    let (dof, x0) = (4usize, 0.005);
+    let mut x = Vector6::zeros();
+    x[dof] = x0;
+    let cog = |m: &[[f64; 6]; 6]| h.transpose() * to_m6(m) * h;
+    let a_tab: Vec<Matrix6<f64>> = db.added_mass.iter().map(cog).collect();
+    let b_tab: Vec<Matrix6<f64>> = db.damping.iter().map(cog).collect();
+    let a_inf = cog(&db.added_mass_inf);
+    let wt = &db.omega_rad_s;
+    let (w_lo, w_hi) = (wt[0], wt[wt.len() - 1]);
+    let interp = |tab: &[Matrix6<f64>], w: f64| {
+        Matrix6::from_fn(|i, j| {
+            let y: Vec<f64> = tab.iter().map(|m| m[(i, j)]).collect();
+            plant::util::interp1(wt, &y, w)
+        })
+    };
+    let (a_hi, b_hi) = (interp(&a_tab, w_hi), interp(&b_tab, w_hi));
+    let (dw, w_max) = (0.0025, 40.0);
+    let n_w = (w_max / dw) as usize;
+    let mut vw: Vec<(f64, Complex<f64>)> = Vec::with_capacity(n_w + 1);
+    for k in 0..n_w {
+        let w = (k as f64 + 0.5) * dw;
+        let (a, b) = if w < w_lo {
+            (interp(&a_tab, w_lo), interp(&b_tab, w_lo) * (w / w_lo))
+        } else if w <= w_hi {
+            (interp(&a_tab, w), interp(&b_tab, w))
+        } else {
+            let r = w_hi / w;
+            (a_inf + (a_hi - a_inf) * (r * r), b_hi * r.powi(4))
+        };
+        let z: Matrix6<Complex<f64>> = Matrix6::from_fn(|i, j| {
+            Complex::new(
+                -w * w * (m_rb[(i, j)] + a[(i, j)]) + cm[(i, j)],
+                w * (b[(i, j)] + bl[(i, j)]),
+            )
+        });
+        let rhs: Vector6<Complex<f64>> = (-(cm * x)).map(|v| Complex::new(v, 0.0));
+        let v = z.lu().solve(&rhs).unwrap();
+        vw.push((w, v[dof]));
+    }
+    let reference = |t: f64| -> f64 {
+        vw.iter().map(|(w, v)| (v * Complex::new(0.0, w * t).exp()).re).sum::<f64>() * dw
+            / std::f64::consts::PI
+    };
+    // time domain
+    let mut p = plant.clone();
+    let mut eta = [0.0; 6];
+    eta[dof] = x0;
+    p.set_state(eta, [0.0; 6]);
+    let dt = p.step_s();
+    let n = (40.0 / dt) as usize;
+    let (mut td, mut fd) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for k in 1..=n {
+        p.step();
+        let t = k as f64 * dt;
+        if t >= 2.0 {
+            td.push(p.nu()[dof]);
+            fd.push(reference(t));
+        }
+    }
+    let peak = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let rms =
+        (td.iter().zip(&fd).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / td.len() as f64).sqrt();
+    let (t_td, t_fd) = (half_period(&td, dt), half_period(&fd, dt));
+    eprintln!(
+        "pitch rate 2–40 s: RMS difference {:.2} % of the peak {peak:.3e} rad/s; half-period \
+         crossings: time domain {t_td:.3} s, frequency domain {t_fd:.3} s ({:+.2} %)",
+        100.0 * rms / peak,
+        100.0 * (t_td - t_fd) / t_fd
+    );
+    assert!(rms / peak < 0.03, "RMS difference {} of the peak", rms / peak);
+    assert!((t_td - t_fd).abs() / t_fd < 0.02, "{t_td} vs {t_fd}");
 }
