@@ -82,6 +82,31 @@ pub struct Qtf {
     pub values: Vec<Vec<Vec<CVec6>>>,
 }
 
+impl Qtf {
+    /// The QTF of Newman's approximation `T_jk = ½(D_j + D_k)` (real, rank 2 per DOF) on the
+    /// frequencies and headings of a mean drift table: the same slow drift as the Newman path.
+    pub fn newman(md: &MeanDrift) -> Qtf {
+        let values = (0..md.headings_rad.len())
+            .map(|h| {
+                (0..md.omega_rad_s.len())
+                    .map(|j| {
+                        (0..md.omega_rad_s.len())
+                            .map(|k| {
+                                core::array::from_fn(|d| {
+                                    let dj = md.coefficients[j][h][d];
+                                    let dk = md.coefficients[k][h][d];
+                                    [0.5 * (dj + dk), 0.0]
+                                })
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        Qtf { omega_rad_s: md.omega_rad_s.clone(), headings_rad: md.headings_rad.clone(), values }
+    }
+}
+
 /// A loading condition: mass properties and the external (non-potential-flow) matrices.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoadingCondition {

@@ -29,8 +29,12 @@
 //! - Check the radiation fit's passivity: [`radiation::RadiationFit::passivity`] (also a line
 //!   of the fit report, `hil hydro fit`).
 //!
-//! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only; passivity is checked, not
+//! Slow drift: the database's full difference-frequency QTF ([`wamit::read_12d`],
+//! [`hydrodb::Qtf`]) when it has one, in a rank-truncated eigen-decomposition (O(rN) per
+//! evaluation), else Newman's approximation; chosen by [`PlantConfig::slow_drift`] (see
+//! [`waves`]).
+//!
+//! Not done yet: wind gusts (mean wind only); passivity is checked, not
 //! enforced (the shipped database's 1.5 rad/s fit is not passive, see
 //! `tests/radiation_fit.rs`).
 

@@ -23,7 +23,7 @@ use crate::loads::{
     validate_thrusters,
 };
 use crate::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
-use crate::waves::{SeaState, WaveField};
+use crate::waves::{SeaState, SlowDrift, WaveField};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 /// Default radiation fit of the plant: stricter than the R² ≥ 0.99, because a fit at
@@ -217,6 +217,9 @@ pub struct PlantConfig {
     pub wave_ramp_s: f64,
     /// Whether second-order (slow-drift) wave loads are applied. Default true.
     pub wave_drift: bool,
+    /// How the slow drift is computed. Default [`SlowDrift::default`]: the database's full QTF
+    /// when it has one, else Newman's approximation.
+    pub slow_drift: SlowDrift,
     /// How the wave loads at the RK4 stages are obtained. Default
     /// [`WaveStages::Extrapolated`].
     pub wave_stages: WaveStages,
@@ -245,6 +248,7 @@ impl PlantConfig {
             h_s: 0.05,
             wave_ramp_s: 60.0,
             wave_drift: true,
+            slow_drift: SlowDrift::default(),
             wave_stages: WaveStages::default(),
             damping: ViscousDamping::default(),
             fit: PLANT_FIT,
@@ -399,6 +403,7 @@ impl Plant {
         };
         if let Some(w) = waves.as_mut() {
             w.set_step(cfg.h_s);
+            w.set_slow_drift(db, lc, cfg.slow_drift)?;
         }
         let specs = match &cfg.actuation {
             Actuation::Paper => Vec::new(),

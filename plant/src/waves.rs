@@ -1,5 +1,5 @@
-//! Wave loads: JONSWAP spectrum, first-order excitation and slow drift (Newman's
-//! approximation), MODEL.md §3.
+//! Wave loads: JONSWAP spectrum, first-order excitation and slow drift (the full
+//! difference-frequency QTF, or Newman's approximation), MODEL.md §3.
 //!
 //! Wave elevation at an earth point `p` (NED, m): `η(p, t) = Σ a_k cos(ω_k t + φ_k − k_k p·d)`,
 //! `d = (cos χ, sin χ)` the propagation direction in the earth frame, `χ = ψ₀ − β` (β in the
@@ -8,16 +8,46 @@
 //! `F₁ = Σ a_k Re{X_k(β_rel) e^{i(ω_k t + φ_k − k_k s)}}` with `s = p_ref·d` (reference point
 //! of the database) and `β_rel = β − (ψ − ψ₀)`.
 //!
-//! Slow drift, Newman's approximation in its arithmetic-mean form `T_jk ≈ ½(D_j + D_k)`:
-//! `F₂ = Σ_j Σ_k a_j a_k ½(D_j + D_k) cos(θ_j − θ_k) = Re{P Q̄}`, `P = Σ a_j D_j e^{iθ_j}`,
-//! `Q = Σ a_k e^{iθ_k}`, which costs O(N) per evaluation. Its mean is `Σ a_k² D_k`
-//! = `∫ 2 S(ω) D(ω) dω` in the limit. The full QTF is not yet used by the time domain (see
-//! the crate docs).
+//! # Slow drift
+//!
+//! With the wave phasors `w_c = a_c e^{iθ_c}`, `θ_c = ω_c t + φ_c − k_c s`, the
+//! difference-frequency load is
+//! `F₂ = Σ_j Σ_k a_j a_k Re{T_jk e^{i(θ_j − θ_k)}} = Re{Σ_j Σ_k w_j T_jk w̄_k}`
+//! (MODEL.md §3). This is WAMIT's definition of the `.12d` QTF (user manual, chapter
+//! "second-order module": `F(t) = Re Σ_i Σ_j A_i A_j* F⁻_ij e^{i(ω_i − ω_j) t}` for the wave
+//! `η = Re Σ A_j e^{iω_j t}`, time dependence `e^{+iωt}` as in the rest of the database), with
+//! `T_jk = T̄_kj` (Hermitian) and `T_kk` the mean drift coefficient. Two models:
+//!
+//! - **Full QTF** ([`SlowDrift::FullQtf`], the default when the database has a
+//!   [`crate::hydrodb::Qtf`]): per QTF heading and DOF, `T` is interpolated bilinearly in
+//!   `(ω_j, ω_k)` at the component frequencies (frequencies outside the QTF's range are
+//!   *clamped* to its ends, as the mean drift table is), moved to the CoG (`Hᵀ T`), and
+//!   decomposed once at construction as a Hermitian matrix, `T = Σ_r λ_r v_r v_rᴴ`. Then
+//!   `Σ_jk w_j T_jk w̄_k = Σ_r λ_r |Σ_c v_rc w_c|²` (no conjugate on `v`: with `u = w̄`, the form
+//!   is `uᴴ T u = Σ_r λ_r |v_rᴴ u|²` and `|v_rᴴ w̄| = |Σ_c v_rc w_c|`), so one evaluation costs
+//!   `O(r N)` per DOF instead of `O(N²)`. Only the Hermitian part of `T` contributes to the
+//!   real quadratic form, so taking it is exact. The eigenpairs are truncated to the rank `r`
+//!   that keeps all but the fraction `dropped_energy` of `Σ λ²` (the squared Frobenius norm;
+//!   default [`QTF_DROPPED_ENERGY`] = 10⁻⁶, a relative Frobenius error of 10⁻³): the error of
+//!   each load is then at most `√(dropped_energy Σλ²) Σ_c a_c²`. The rank is reported by
+//!   [`WaveField::qtf_ranks`]. Verified in `tests/qtf.rs` against the direct O(N²) double sum
+//!   (10⁻⁹ relative with nothing dropped, within the bound above at the default), against
+//!   the Newman path for a QTF of Newman's form, and against the spectral mean `∫ 2 S T dω`.
+//! - **Newman's approximation** in its arithmetic-mean form `T_jk ≈ ½(D_j + D_k)` from the
+//!   loading condition's mean drift: `F₂ = Re{P Q̄}`, `P = Σ a_j D_j e^{iθ_j}`,
+//!   `Q = Σ a_k e^{iθ_k}`, which costs O(N) per evaluation. Used when the database has no QTF
+//!   or when [`SlowDrift::Newman`] is chosen.
+//!
+//! Both have the mean `Σ a_k² T_kk` = `∫ 2 S(ω) T(ω, ω) dω` in the limit. As for the
+//! excitation, the heading is interpolated linearly between the table's headings after the
+//! summation, with the port–starboard mirror for negative headings.
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{HydroDatabase, LoadingCondition, MIRROR_SIGN, heading_weights, to_c6};
+use crate::hydrodb::{
+    HydroDatabase, LoadingCondition, MIRROR_SIGN, Qtf, heading_weights, point_transform, to_c6,
+};
 use crate::util::interp1;
-use nalgebra::{Complex, Matrix6};
+use nalgebra::{Complex, DMatrix, Matrix6, SymmetricEigen, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -104,6 +134,232 @@ pub fn wave_number(omega: f64, g: f64, depth_m: Option<f64>) -> f64 {
             }
             k
         }
+    }
+}
+
+/// Default fraction of `Σ λ²` of each QTF matrix that the rank truncation may drop
+/// (see [`SlowDrift::FullQtf`]).
+pub const QTF_DROPPED_ENERGY: f64 = 1e-6;
+
+/// How the slow drift (the difference-frequency second-order load) is computed (see the
+/// module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SlowDrift {
+    /// Newman's approximation from the loading condition's mean drift, even when the database
+    /// has a full QTF.
+    Newman,
+    /// The database's full difference-frequency QTF when it has one (else Newman's
+    /// approximation), in its rank-truncated Hermitian eigen-decomposition.
+    FullQtf {
+        /// Fraction of `Σ λ²` (the squared Frobenius norm) of each (heading, DOF) QTF matrix
+        /// that the truncation may drop, in `[0, 1)`; 0 keeps every non-zero eigenvalue.
+        dropped_energy: f64,
+    },
+}
+
+impl Default for SlowDrift {
+    /// The full QTF when available, truncated at [`QTF_DROPPED_ENERGY`].
+    fn default() -> Self {
+        SlowDrift::FullQtf { dropped_energy: QTF_DROPPED_ENERGY }
+    }
+}
+
+/// Interval and weight of `x0` in the ascending `x`, clamped at the ends (the weights of
+/// [`interp1`]): the value is `(1 − w) y[i0] + w y[i1]`.
+fn bracket(x: &[f64], x0: f64) -> (usize, usize, f64) {
+    let n = x.len();
+    if n <= 1 || x0 <= x[0] {
+        return (0, 0, 0.0);
+    }
+    if x0 >= x[n - 1] {
+        return (n - 1, n - 1, 0.0);
+    }
+    let i = x.partition_point(|v| *v <= x0).clamp(1, n - 1) - 1;
+    (i, i + 1, (x0 - x[i]) / (x[i + 1] - x[i]))
+}
+
+/// `Σ_c v_c w_c` (complex) in four partial sums per part, folded in a fixed order.
+#[inline(always)]
+fn qtf_dot(vr: &[f64], vi: &[f64], wr: &[f64], wi: &[f64]) -> (f64, f64) {
+    let n = wr.len();
+    let nc = n / LANES;
+    let (mut sr, mut si) = ([0.0; LANES], [0.0; LANES]);
+    let (v4r, v4i) = (vr.as_chunks::<LANES>().0, vi.as_chunks::<LANES>().0);
+    let (w4r, w4i) = (wr.as_chunks::<LANES>().0, wi.as_chunks::<LANES>().0);
+    for (((a, b), x), y) in v4r.iter().zip(v4i).zip(w4r).zip(w4i).take(nc) {
+        for l in 0..LANES {
+            sr[l] += a[l] * x[l] - b[l] * y[l];
+            si[l] += a[l] * y[l] + b[l] * x[l];
+        }
+    }
+    let (mut r, mut i) = (fold(&sr), fold(&si));
+    for c in nc * LANES..n {
+        r += vr[c] * wr[c] - vi[c] * wi[c];
+        i += vr[c] * wi[c] + vi[c] * wr[c];
+    }
+    (r, i)
+}
+
+/// The full QTF at the component frequencies, about the CoG, as truncated Hermitian
+/// eigen-decompositions `T = Σ_r λ_r v_r v_rᴴ`, one per (QTF heading, DOF).
+#[derive(Debug, Clone)]
+struct QtfModel {
+    /// QTF headings (rad).
+    headings: Vec<f64>,
+    /// Number of components.
+    n: usize,
+    /// The fraction of `Σ λ²` the truncation was allowed to drop.
+    dropped_energy: f64,
+    /// Terms of (heading h, DOF d): `terms[h * 6 + d]` is the range of term indices.
+    terms: Vec<std::ops::Range<usize>>,
+    /// Eigenvalue of each term.
+    lambda: Vec<f64>,
+    /// Eigenvector of term t: `vr/vi[t * n + c]`.
+    vr: Vec<f64>,
+    vi: Vec<f64>,
+}
+
+impl QtfModel {
+    /// Interpolates `q` at the component frequencies `omega`, moves it to the point `cog`
+    /// (relative to the database reference point, body axes) and decomposes it.
+    fn new(q: &Qtf, cog: &Vector3<f64>, omega: &[f64], dropped_energy: f64) -> Result<Self> {
+        if !(0.0..1.0).contains(&dropped_energy) {
+            return Err(PlantError::invalid(format!(
+                "QTF dropped_energy {dropped_energy} is not in [0, 1)"
+            )));
+        }
+        let (nf, nh, n) = (q.omega_rad_s.len(), q.headings_rad.len(), omega.len());
+        if nf == 0 || nh == 0 {
+            return Err(PlantError::invalid("QTF without frequencies or headings"));
+        }
+        if q.values.len() != nh
+            || q.values.iter().any(|h| h.len() != nf || h.iter().any(|r| r.len() != nf))
+        {
+            return Err(PlantError::invalid(
+                "QTF table shape does not match its frequencies/headings",
+            ));
+        }
+        let ht = point_transform(cog).transpose();
+        let br: Vec<(usize, usize, f64)> =
+            omega.iter().map(|&w| bracket(&q.omega_rad_s, w)).collect();
+        let mut model = QtfModel {
+            headings: q.headings_rad.clone(),
+            n,
+            dropped_energy,
+            terms: Vec::with_capacity(nh * 6),
+            lambda: Vec::new(),
+            vr: Vec::new(),
+            vi: Vec::new(),
+        };
+        for table in &q.values {
+            let at =
+                |j: usize, k: usize, d: usize| Complex::new(table[j][k][d][0], table[j][k][d][1]);
+            let mut mats: Vec<DMatrix<Complex<f64>>> =
+                (0..6).map(|_| DMatrix::zeros(n, n)).collect();
+            for (j, &(j0, j1, wj)) in br.iter().enumerate() {
+                for (k, &(k0, k1, wk)) in br.iter().enumerate() {
+                    // bilinear in (ω_j, ω_k), then about the CoG: Hᵀ T
+                    let t: [Complex<f64>; 6] = core::array::from_fn(|d| {
+                        at(j0, k0, d) * ((1.0 - wj) * (1.0 - wk))
+                            + at(j0, k1, d) * ((1.0 - wj) * wk)
+                            + at(j1, k0, d) * (wj * (1.0 - wk))
+                            + at(j1, k1, d) * (wj * wk)
+                    });
+                    for (d, m) in mats.iter_mut().enumerate() {
+                        m[(j, k)] = (0..6).map(|e| t[e] * ht[(d, e)]).sum();
+                    }
+                }
+            }
+            for m in mats {
+                model.push_decomposition(m)?;
+            }
+        }
+        Ok(model)
+    }
+
+    /// Decomposes the Hermitian part of `m` and appends its kept terms as the next
+    /// (heading, DOF).
+    fn push_decomposition(&mut self, m: DMatrix<Complex<f64>>) -> Result<()> {
+        let start = self.lambda.len();
+        let n = self.n;
+        if m.iter().all(|v| v.re == 0.0 && v.im == 0.0) {
+            self.terms.push(start..start);
+            return Ok(());
+        }
+        // only the Hermitian part contributes to Re{wᵀ T w̄}
+        let h = (&m + m.adjoint()) * Complex::new(0.5, 0.0);
+        let eig = SymmetricEigen::try_new(h, f64::EPSILON, 1000 * n.max(1)).ok_or_else(|| {
+            PlantError::invalid("QTF eigen-decomposition did not converge".to_string())
+        })?;
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[b].abs().total_cmp(&eig.eigenvalues[a].abs()));
+        let total: f64 = eig.eigenvalues.iter().map(|l| l * l).sum();
+        // drop the smallest eigenvalues while their energy stays within the allowance
+        let mut keep = n;
+        let mut tail = 0.0;
+        while keep > 0 {
+            let l = eig.eigenvalues[order[keep - 1]];
+            if tail + l * l > self.dropped_energy * total {
+                break;
+            }
+            tail += l * l;
+            keep -= 1;
+        }
+        for &e in &order[..keep] {
+            self.lambda.push(eig.eigenvalues[e]);
+            let v = eig.eigenvectors.column(e);
+            self.vr.extend(v.iter().map(|c| c.re));
+            self.vi.extend(v.iter().map(|c| c.im));
+        }
+        self.terms.push(start..start + keep);
+        Ok(())
+    }
+
+    /// Ranks kept per QTF heading and DOF.
+    fn ranks(&self) -> Vec<[usize; 6]> {
+        (0..self.headings.len())
+            .map(|h| core::array::from_fn(|d| self.terms[h * 6 + d].len()))
+            .collect()
+    }
+
+    /// `Σ_r λ_r |Σ_c v_rc w_c|²` of the 6 DOFs at QTF heading `h`.
+    #[inline(always)]
+    fn heading_loads(&self, h: usize, wr: &[f64], wi: &[f64]) -> [f64; 6] {
+        let n = self.n;
+        core::array::from_fn(|d| {
+            let mut f = 0.0;
+            for t in self.terms[h * 6 + d].clone() {
+                let (re, im) = qtf_dot(&self.vr[t * n..][..n], &self.vi[t * n..][..n], wr, wi);
+                f += self.lambda[t] * (re * re + im * im);
+            }
+            f
+        })
+    }
+
+    /// Slow drift at the relative heading `beta_rel_rad` for the phasors `(wr, wi)`:
+    /// overwrites `f2`.
+    #[inline(always)]
+    fn loads(&self, beta_rel_rad: f64, wr: &[f64], wi: &[f64], f2: &mut [f64; 6]) {
+        let (h0, h1, w, mirror) = heading_weights(&self.headings, beta_rel_rad);
+        let a = self.heading_loads(h0, wr, wi);
+        let v = if h0 == h1 || w == 0.0 {
+            a
+        } else {
+            let b = self.heading_loads(h1, wr, wi);
+            core::array::from_fn(|d| (1.0 - w) * a[d] + w * b[d])
+        };
+        for d in 0..6 {
+            f2[d] = if mirror { v[d] * MIRROR_SIGN[d] } else { v[d] };
+        }
+    }
+
+    /// The diagonal `T_cc = Σ_r λ_r |v_rc|²` at QTF heading `h`, DOF `d`, component `c`.
+    fn diagonal(&self, h: usize, d: usize, c: usize) -> f64 {
+        let n = self.n;
+        self.terms[h * 6 + d]
+            .clone()
+            .map(|t| self.lambda[t] * (self.vr[t * n + c].powi(2) + self.vi[t * n + c].powi(2)))
+            .sum()
     }
 }
 
@@ -198,6 +454,8 @@ pub struct WaveField {
     pub beta_rad: f64,
     /// Whether the loading condition had drift coefficients.
     pub has_drift: bool,
+    /// The full QTF model, when the slow drift uses it (see [`WaveField::set_slow_drift`]).
+    qtf: Option<QtfModel>,
     /// phasors `a e^{iθ}` at the current step
     wr: Vec<f64>,
     wi: Vec<f64>,
@@ -397,6 +655,7 @@ impl WaveField {
             sin_chi: chi_rad.sin(),
             beta_rad,
             has_drift,
+            qtf: None,
             wr: vec![0.0; n],
             wi: vec![0.0; n],
             rhr: vec![1.0; n],
@@ -411,7 +670,47 @@ impl WaveField {
             steps_since_sync: 0,
         };
         wf.sync(0.0, 0.0);
+        wf.set_slow_drift(db, lc, SlowDrift::default())?;
         Ok(wf)
+    }
+
+    /// Chooses the slow-drift model; `db` and `lc` must be the ones the field was built
+    /// from. [`SlowDrift::FullQtf`] uses `db.qtf` when there is one (building its
+    /// decomposition, unless already built with the same `dropped_energy`) and Newman's
+    /// approximation otherwise. The constructors apply [`SlowDrift::default`].
+    pub fn set_slow_drift(
+        &mut self,
+        db: &HydroDatabase,
+        lc: &LoadingCondition,
+        slow: SlowDrift,
+    ) -> Result<()> {
+        match (slow, &db.qtf) {
+            (SlowDrift::FullQtf { dropped_energy }, Some(q)) => {
+                if self.qtf.as_ref().is_none_or(|m| m.dropped_energy != dropped_energy) {
+                    self.qtf = Some(QtfModel::new(q, &lc.cog(), &self.omega, dropped_energy)?);
+                }
+            }
+            (SlowDrift::FullQtf { dropped_energy }, None) => {
+                if !(0.0..1.0).contains(&dropped_energy) {
+                    return Err(PlantError::invalid(format!(
+                        "QTF dropped_energy {dropped_energy} is not in [0, 1)"
+                    )));
+                }
+                self.qtf = None;
+            }
+            (SlowDrift::Newman, _) => self.qtf = None,
+        }
+        Ok(())
+    }
+
+    /// Whether the slow drift uses the full QTF (else Newman's approximation).
+    pub fn uses_full_qtf(&self) -> bool {
+        self.qtf.is_some()
+    }
+
+    /// With the full QTF: the rank kept per QTF heading (outer) and DOF (inner).
+    pub fn qtf_ranks(&self) -> Option<Vec<[usize; 6]>> {
+        self.qtf.as_ref().map(QtfModel::ranks)
     }
 
     /// Number of components.
@@ -574,7 +873,9 @@ impl WaveField {
             f1[dof] = if mirror { v[dof] * MIRROR_SIGN[dof] } else { v[dof] };
         }
         *f2 = [0.0; 6];
-        if drift && self.has_drift && !self.drift_dofs.is_empty() {
+        if drift && let Some(q) = &self.qtf {
+            q.loads(beta_rel_rad, wr, wi, f2);
+        } else if drift && self.has_drift && !self.drift_dofs.is_empty() {
             // Newman: F₂ = Re{P Q̄}, P = Σ a D e^{iθ}, Q = Σ a e^{iθ}
             let (j0, j1, wd, mirror_d) = heading_weights(&self.drift_headings, beta_rel_rad);
             let single = j0 == j1 || wd == 0.0;
@@ -705,18 +1006,25 @@ impl WaveField {
     /// First- and second-order loads at the CoG at the current step time plus `half_steps`
     /// half steps (0, 1 or 2), for the relative heading `beta_rel_rad`. Adds into `f1`, `f2`.
     /// The reference single-time evaluation (straight per-component sums, tables interpolated
-    /// in heading on the fly).
+    /// in heading on the fly). With the full QTF, the slow drift is its decomposition's (the
+    /// direct double sum is the test's reference) and this allocates.
     pub fn loads(&self, half_steps: u32, beta_rel_rad: f64, f1: &mut [f64; 6], f2: &mut [f64; 6]) {
         let (i0, i1, w, mirror) = heading_weights(&self.headings, beta_rel_rad);
         let (j0, j1, wd, mirror_d) = heading_weights(&self.drift_headings, beta_rel_rad);
         let n = self.omega.len();
         let mut p = [Complex::new(0.0, 0.0); 6];
         let mut q = Complex::new(0.0, 0.0);
+        let newman = self.has_drift && self.qtf.is_none();
+        let (mut er, mut ei) = (Vec::new(), Vec::new());
         for c in 0..n {
             let mut e = Complex::new(self.wr[c], self.wi[c]);
             let r = Complex::new(self.rhr[c], self.rhi[c]);
             for _ in 0..half_steps {
                 e *= r;
+            }
+            if self.qtf.is_some() {
+                er.push(e.re);
+                ei.push(e.im);
             }
             for dof in 0..6 {
                 let xa = Complex::new(
@@ -731,7 +1039,7 @@ impl WaveField {
                 let v = (x * e).re;
                 f1[dof] += if mirror { v * MIRROR_SIGN[dof] } else { v };
             }
-            if self.has_drift {
+            if newman {
                 for dof in 0..6 {
                     let d = self.tab_d[(j0 * 6 + dof) * n + c] * (1.0 - wd)
                         + self.tab_d[(j1 * 6 + dof) * n + c] * wd;
@@ -740,10 +1048,17 @@ impl WaveField {
                 q += e;
             }
         }
-        if self.has_drift {
+        if newman {
             for dof in 0..6 {
                 let v = (p[dof] * q.conj()).re;
                 f2[dof] += if mirror_d { v * MIRROR_SIGN[dof] } else { v };
+            }
+        }
+        if let Some(m) = &self.qtf {
+            let mut v = [0.0; 6];
+            m.loads(beta_rel_rad, &er, &ei, &mut v);
+            for dof in 0..6 {
+                f2[dof] += v[dof];
             }
         }
     }
@@ -787,10 +1102,22 @@ impl WaveField {
     }
 
     /// Mean drift predicted from the spectrum, `Σ a_k² D_k(β_rel)` at the CoG (N, N·m): the
-    /// discrete form of `∫ 2 S(ω) D(ω) dω`.
+    /// discrete form of `∫ 2 S(ω) D(ω) dω`. With the full QTF, `D_k` is its diagonal `T_kk`
+    /// (of the truncated decomposition).
     pub fn mean_drift(&self, beta_rel_rad: f64) -> [f64; 6] {
-        let (j0, j1, wd, mirror) = heading_weights(&self.drift_headings, beta_rel_rad);
         let mut m = [0.0; 6];
+        if let Some(q) = &self.qtf {
+            let (h0, h1, w, mirror) = heading_weights(&q.headings, beta_rel_rad);
+            for c in 0..self.omega.len() {
+                for dof in 0..6 {
+                    let v = (1.0 - w) * q.diagonal(h0, dof, c) + w * q.diagonal(h1, dof, c);
+                    m[dof] +=
+                        self.amp[c] * self.amp[c] * if mirror { v * MIRROR_SIGN[dof] } else { v };
+                }
+            }
+            return m;
+        }
+        let (j0, j1, wd, mirror) = heading_weights(&self.drift_headings, beta_rel_rad);
         if !self.has_drift {
             return m;
         }
