@@ -7,6 +7,10 @@
 //!   `plant_config`): the shipped T-U barge database, standby loading, radiation fitted to
 //!   1.5 rad/s, 200 JONSWAP components up to 1.85 rad/s with slow drift, 15 m/s wind and 1 m/s
 //!   current at 135°, six thrusters.
+//! - `plant_step/full_h0.05_qtf_{newman_form,synthetic}`: the full plant with a full QTF in
+//!   the tanker's database instead of Newman's approximation: of Newman's form `½(D_j + D_k)`
+//!   (rank ≤ 2 per DOF), and the complex non-separable QTF of `tests/qtf.rs` (ranks printed);
+//!   ratio against `plant_step/full_h0.05` of the same run.
 //! - `..._exact_stages`: the same plants with [`plant::sim::WaveStages::Exact`] (wave loads
 //!   evaluated at all three RK4 stage times instead of extrapolated), in the same run.
 //! - `radiation/{state_space,convolution}/h{0.05,0.001}`: the radiation force for one step, by
@@ -53,6 +57,52 @@ fn bench_plant(c: &mut Criterion) {
     let mut q = Plant::new(&db, &cfg_exact).unwrap();
     q.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
     c.bench_function("plant_step/full_h0.05_exact_stages", |b| b.iter(|| black_box(&mut q).step()));
+    // the same plant with a full QTF in the database: of Newman's form (rank ≤ 2), and the
+    // complex, non-separable synthetic QTF of tests/qtf.rs (higher rank)
+    let md = db.loading_conditions[0].mean_drift.clone().unwrap();
+    for (name, qtf) in
+        [("qtf_newman_form", plant::hydrodb::Qtf::newman(&md)), ("qtf_synthetic", synthetic(&md))]
+    {
+        let mut db_q = db.clone();
+        db_q.qtf = Some(qtf);
+        let mut r = Plant::new(&db_q, &cfg).unwrap();
+        r.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+        let ranks = r.wave_field().unwrap().qtf_ranks().unwrap();
+        // the relative heading stays near 135°, between the database's 130° and 140°
+        eprintln!("{name}: ranks at 130° {:?}, at 140° {:?} (surge..yaw)", ranks[13], ranks[14]);
+        c.bench_function(&format!("plant_step/full_h0.05_{name}"), |b| {
+            b.iter(|| black_box(&mut r).step())
+        });
+    }
+}
+
+/// The complex, non-separable QTF of `tests/qtf.rs` on the mean drift grid:
+/// `T_jk = [½(D_j + D_k) e^{−(Δ/0.4)²} + 0.3 i (D_j − D_k)] e^{2iΔ}`, `Δ = ω_j − ω_k`.
+fn synthetic(md: &plant::hydrodb::MeanDrift) -> plant::hydrodb::Qtf {
+    use nalgebra::Complex;
+    let w = &md.omega_rad_s;
+    let values = (0..md.headings_rad.len())
+        .map(|h| {
+            (0..w.len())
+                .map(|j| {
+                    (0..w.len())
+                        .map(|k| {
+                            core::array::from_fn(|d| {
+                                let (dj, dk) = (md.coefficients[j][h][d], md.coefficients[k][h][d]);
+                                let dw = w[j] - w[k];
+                                let t = (Complex::new(
+                                    0.5 * (dj + dk) * (-(dw / 0.4).powi(2)).exp(),
+                                    0.3 * (dj - dk),
+                                )) * Complex::from_polar(1.0, 2.0 * dw);
+                                [t.re, t.im]
+                            })
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    plant::hydrodb::Qtf { omega_rad_s: w.clone(), headings_rad: md.headings_rad.clone(), values }
 }
 
 fn tu_barge_config() -> (plant::HydroDatabase, PlantConfig) {

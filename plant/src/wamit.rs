@@ -512,6 +512,13 @@ pub fn read_drift(path: &Path, k: &WamitConstants) -> Result<MeanDrift> {
 }
 
 /// Read a `.12d` difference-frequency QTF file (unidirectional pairs only) into body axes.
+///
+/// WAMIT's definition (user manual, second-order module): for the bichromatic wave
+/// `η = Re Σ_j A_j e^{iω_j t}`, the difference-frequency load is
+/// `F(t) = Re Σ_j Σ_k A_j A_k* F⁻_jk e^{i(ω_j − ω_k) t}` with `F⁻_kj = conj(F⁻_jk)`; the file
+/// gives `F̄⁻ = F⁻ / (ρ g L^m)` (m = 1 for forces, 2 for moments) in the `Re Im` columns, which
+/// are what is read (the modulus and phase columns repeat them). Pairs missing from the file
+/// are filled as the conjugate of the transposed pair.
 pub fn read_12d(path: &Path, k: &WamitConstants) -> Result<Qtf> {
     let text = read_text(path)?;
     let lines = numeric_lines(path, &text, 0)?;

@@ -1159,9 +1159,13 @@ mod tests {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
         let db = crate::wamit::import(&p, &crate::wamit::ImportOptions::default()).unwrap();
         let lc = &db.loading_conditions[0];
-        for n in [7, 120] {
+        // and with the full QTF (of Newman's form here)
+        let mut db_qtf = db.clone();
+        db_qtf.qtf = Some(Qtf::newman(lc.mean_drift.as_ref().unwrap()));
+        for (db, n) in [(&db, 7), (&db, 120), (&db_qtf, 7), (&db_qtf, 120)] {
             let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, n, 5);
-            let wf = WaveField::new(&db, lc, &sea, 0.0).unwrap();
+            let wf = WaveField::new(db, lc, &sea, 0.0).unwrap();
+            assert_eq!(wf.uses_full_qtf(), db.qtf.is_some());
             for beta in [0.0, 0.3, -1.2, 3.0] {
                 let (mut a1, mut a2, mut b1, mut b2) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
                 #[allow(unsafe_code)]

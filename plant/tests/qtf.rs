@@ -8,7 +8,7 @@
 use nalgebra::Complex;
 use plant::hydrodb::{MeanDrift, Qtf, heading_weights, point_transform};
 use plant::wamit::{self, ImportOptions};
-use plant::waves::{SeaState, SlowDrift, WaveField, jonswap, wave_number};
+use plant::waves::{SeaState, SlowDrift, WaveField, jonswap};
 use plant::{HydroDatabase, Plant, PlantConfig, Waves};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -91,7 +91,6 @@ fn rank_r_evaluation_equals_the_direct_double_sum() {
     let amp: Vec<f64> =
         omega.iter().map(|&w| (2.0 * jonswap(w, 3.0, 9.0, 1.4) * 0.05).sqrt()).collect();
     let phase: Vec<f64> = (0..n).map(|c| (c as f64 * 2.399).rem_euclid(2.0 * PI)).collect();
-    let k: Vec<f64> = omega.iter().map(|&w| wave_number(w, db.g_mps2, db.water_depth_m)).collect();
     let h_s = 0.7;
     for dropped in [0.0, plant::waves::QTF_DROPPED_ENERGY] {
         let mut wf = WaveField::from_components(
@@ -118,8 +117,8 @@ fn rank_r_evaluation_equals_the_direct_double_sum() {
                 wf.advance(step as f64 * h_s, 0.0);
             }
             let t = m as f64 * h_s;
-            // the tanker's phases at the reference point: θ = ωt + φ (s = 0)
-            let theta: Vec<f64> = (0..n).map(|c| omega[c] * t + phase[c] - k[c] * 0.0).collect();
+            // the phases at the reference point, which stays at s = 0: θ = ωt + φ
+            let theta: Vec<f64> = (0..n).map(|c| omega[c] * t + phase[c]).collect();
             for deg in [130.0f64, 135.0, -30.0] {
                 let (h0, h1, w, mirror) = heading_weights(&q.headings_rad, deg.to_radians());
                 let a = direct(&db, h0, &idx, &amp, &theta);
