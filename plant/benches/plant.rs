@@ -65,11 +65,19 @@ fn bench_plant(c: &mut Criterion) {
     {
         let mut db_q = db.clone();
         db_q.qtf = Some(qtf);
+        let t0 = std::time::Instant::now();
         let mut r = Plant::new(&db_q, &cfg).unwrap();
+        let built = t0.elapsed();
+        let t0 = std::time::Instant::now();
+        let _newman = Plant::new(&db, &cfg).unwrap();
+        let built_newman = t0.elapsed();
         r.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
         let ranks = r.wave_field().unwrap().qtf_ranks().unwrap();
         // the relative heading stays near 135°, between the database's 130° and 140°
-        eprintln!("{name}: ranks at 130° {:?}, at 140° {:?} (surge..yaw)", ranks[13], ranks[14]);
+        eprintln!(
+            "{name}: ranks at 130° {:?}, at 140° {:?} (surge..yaw); Plant::new {built:.2?} (without the QTF {built_newman:.2?})",
+            ranks[13], ranks[14]
+        );
         c.bench_function(&format!("plant_step/full_h0.05_{name}"), |b| {
             b.iter(|| black_box(&mut r).step())
         });
