@@ -71,6 +71,11 @@ pub struct MeanDrift {
 }
 
 /// Full difference-frequency QTF for unidirectional seas (one heading per pair).
+///
+/// Convention (WAMIT's `.12d`, see [`crate::wamit::read_12d`]): for the wave
+/// `η = Re Σ_j A_j e^{iω_j t}` at the reference point, the slow-drift load is
+/// `F(t) = Re Σ_j Σ_k A_j Ā_k T_jk e^{i(ω_j − ω_k) t}`; `T_kk` is the mean drift coefficient.
+/// The time domain uses it as described in [`crate::waves`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Qtf {
     /// Frequencies (rad/s), ascending.
@@ -80,6 +85,31 @@ pub struct Qtf {
     /// `t[h][j][k][i]`: complex difference-frequency QTF of DOF i for the pair (ω_j, ω_k), in
     /// N/m² (N·m/m²), body axes, about the reference point. Hermitian in (j, k).
     pub values: Vec<Vec<Vec<CVec6>>>,
+}
+
+impl Qtf {
+    /// The QTF of Newman's approximation `T_jk = ½(D_j + D_k)` (real, rank 2 per DOF) on the
+    /// frequencies and headings of a mean drift table: the same slow drift as the Newman path.
+    pub fn newman(md: &MeanDrift) -> Qtf {
+        let values = (0..md.headings_rad.len())
+            .map(|h| {
+                (0..md.omega_rad_s.len())
+                    .map(|j| {
+                        (0..md.omega_rad_s.len())
+                            .map(|k| {
+                                core::array::from_fn(|d| {
+                                    let dj = md.coefficients[j][h][d];
+                                    let dk = md.coefficients[k][h][d];
+                                    [0.5 * (dj + dk), 0.0]
+                                })
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        Qtf { omega_rad_s: md.omega_rad_s.clone(), headings_rad: md.headings_rad.clone(), values }
+    }
 }
 
 /// A loading condition: mass properties and the external (non-potential-flow) matrices.

@@ -31,10 +31,14 @@
 //!   [`radiation::FitOptions::enforce_passivity`], `hil hydro fit --enforce-passivity`):
 //!   [`passivity`].
 //!
-//! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only. Passivity enforcement is not
-//! the default: the shipped database's 1.5 rad/s fit is not passive (−1.12 scaled at
-//! 1.619 rad/s), and enforcing it would cost R² 0.76 in B55 (`tests/radiation_fit.rs`).
+//! Slow drift: the database's full difference-frequency QTF ([`wamit::read_12d`],
+//! [`hydrodb::Qtf`]) when it has one, in a rank-truncated eigen-decomposition (O(rN) per
+//! evaluation), else Newman's approximation; chosen by [`PlantConfig::slow_drift`] (see
+//! [`waves`]).
+//!
+//! Not done yet: wind gusts (mean wind only). Passivity enforcement is not the default: the
+//! shipped database's 1.5 rad/s fit is not passive (−1.12 scaled at 1.619 rad/s), and
+//! enforcing it would cost R² 0.76 in B55 (`tests/radiation_fit.rs`).
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]
