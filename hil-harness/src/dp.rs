@@ -272,6 +272,8 @@ pub struct DpPlant {
     rated_n: Vec<f64>,
     /// When the plant diverged (s), if it did: see [`divergence`].
     pub diverged_at_s: Option<f64>,
+    /// Measurement noise added to every sensor sample (before the sensor faults act).
+    noise: Option<crate::sensor_noise::SensorNoiseGen>,
 }
 
 /// Roll or pitch beyond this (deg) ends the simulation: the linear hydrostatics and radiation of
@@ -339,6 +341,9 @@ impl DpPlant {
                 problems: Vec::new(),
                 rated_n,
                 diverged_at_s: None,
+                noise: (!scenario.sensors.is_off()).then(|| {
+                    crate::sensor_noise::SensorNoiseGen::new(scenario.sensors, scenario.seed)
+                }),
             },
             ccfg,
         ))
@@ -481,6 +486,9 @@ impl PlantSide for DpPlant {
     fn sample(&mut self, now_us: u64, out: &mut Vec<ToController>) {
         let t_s = now_us as f64 * 1e-6;
         let mut s = self.plant.sensor_sample(self.sample_seq, now_us);
+        if let Some(n) = self.noise.as_mut() {
+            n.apply(&mut s);
+        }
         self.sample_seq = self.sample_seq.wrapping_add(1);
         // A lost link loses what was sent: the sequence numbers go on, so the gap shows.
         if self.active(t_s).any(|f| matches!(f.kind, FaultKind::LinkLoss)) {

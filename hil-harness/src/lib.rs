@@ -67,6 +67,7 @@ pub mod rng;
 pub mod run;
 pub mod run_cmd;
 pub mod scenario;
+pub mod sensor_noise;
 pub mod session;
 pub mod side_cmd;
 pub mod sides;

@@ -177,6 +177,8 @@ pub struct RunSummaryFile {
     pub sensor_delay_ms: f64,
     /// Whether the controller's thruster monitor could drop thrusters.
     pub thruster_monitor: bool,
+    /// Sensor measurement noise (all zero: perfect sensors).
+    pub sensors: crate::sensor_noise::SensorNoise,
     /// Fixed latency injected on the command path (ms).
     pub command_delay_ms: f64,
     /// Statistics after the initialisation.
@@ -431,6 +433,7 @@ pub fn summary_file(
         obrc: s.obrc,
         sensor_delay_ms: s.link.sensor.latency_us as f64 * 1e-3,
         thruster_monitor: s.thruster_monitor,
+        sensors: s.sensors,
         command_delay_ms: s.link.command.latency_us as f64 * 1e-3,
         stats,
         alarms,

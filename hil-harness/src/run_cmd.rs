@@ -76,6 +76,13 @@ pub struct ScenarioArgs {
     /// disagrees with its command (a diagnostic setting).
     #[arg(long)]
     pub no_thruster_monitor: bool,
+    /// Measurement noise: σ of the north and of the east position (m) [default: 0]; more in
+    /// the scenario's `[sensors]`.
+    #[arg(long, value_name = "M")]
+    pub position_noise_m: Option<f64>,
+    /// Measurement noise: σ of the heading (deg) [default: 0].
+    #[arg(long, value_name = "DEG")]
+    pub heading_noise_deg: Option<f64>,
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
@@ -117,6 +124,8 @@ impl ScenarioArgs {
             obrc_rho1_max_per_s: self.obrc_rho1_max,
             obrc_disturbance_gain_per_s3: self.obrc_disturbance_gain,
             thruster_monitor: self.no_thruster_monitor.then_some(false),
+            position_noise_m: self.position_noise_m,
+            heading_noise_deg: self.heading_noise_deg,
         };
         Scenario::resolve(self.scenario.as_deref(), &o)
     }
@@ -161,6 +170,8 @@ impl ScenarioArgs {
         push("obrc-rho1-max", self.obrc_rho1_max.map(|x| x.to_string()));
         push("obrc-disturbance-gain", self.obrc_disturbance_gain.as_ref().map(triple));
         push("db", self.db.as_ref().map(|p| p.display().to_string()));
+        push("position-noise-m", self.position_noise_m.map(|x| x.to_string()));
+        push("heading-noise-deg", self.heading_noise_deg.map(|x| x.to_string()));
         if self.no_thruster_monitor {
             v.push("--no-thruster-monitor".into());
         }

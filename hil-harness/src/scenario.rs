@@ -53,6 +53,12 @@
 //! stale_start_prob = 0.0        # start of a run of frozen (repeated) frames
 //! stale_len_frames = 0
 //!
+//! [sensors]                     # measurement noise (first-order Gauss–Markov; sensor_noise.rs)
+//! position_noise_m = 0.0        # σ of the north and of the east position (m); 0: perfect
+//! heading_noise_deg = 0.0       # σ of the heading (deg)
+//! yaw_rate_noise_degps = 0.0    # σ of the yaw rate (deg/s)
+//! noise_time_constant_s = 0.0   # correlation time of the errors (s); 0: white
+//!
 //! [path]                        # entry presets only
 //! start_s = 600.0               # when the barge starts moving
 //! length_m = 80.0
@@ -73,6 +79,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::faults::FaultSpec;
 use crate::impair::ImpairConfig;
+use crate::sensor_noise::SensorNoise;
 
 /// The paper's scenarios.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -306,6 +313,8 @@ pub struct Scenario {
     /// with its command (`true`, the default). `false` is a diagnostic setting: it separates
     /// what the control law does from what the monitor does (docs/VALIDATION.md, delay margin).
     pub thruster_monitor: bool,
+    /// Measurement noise of the position and heading sensors (none by default, as the paper).
+    pub sensors: SensorNoise,
 }
 
 /// The TOML file: every field optional, applied over the preset.
@@ -340,6 +349,19 @@ pub struct ScenarioFile {
     pub obrc: Option<ObrcFile>,
     /// Thruster monitor on (default) or off.
     pub thruster_monitor: Option<bool>,
+    /// Sensor noise overrides.
+    pub sensors: Option<SensorsFile>,
+}
+
+/// Optional sensor-noise fields of the TOML file (`[sensors]`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SensorsFile {
+    pub position_noise_m: Option<f64>,
+    pub heading_noise_deg: Option<f64>,
+    pub yaw_rate_noise_degps: Option<f64>,
+    pub noise_time_constant_s: Option<f64>,
 }
 
 /// Optional environment fields of the TOML file.
@@ -419,6 +441,10 @@ pub struct Overrides {
     /// Disturbance estimate gain (s⁻³).
     pub obrc_disturbance_gain_per_s3: Option<[f64; 3]>,
     /// Thruster monitor on or off.
+    /// σ of the measured north and east position (m).
+    pub position_noise_m: Option<f64>,
+    /// σ of the measured heading (deg).
+    pub heading_noise_deg: Option<f64>,
     pub thruster_monitor: Option<bool>,
 }
 
@@ -509,6 +535,7 @@ impl Scenario {
             faults: Vec::new(),
             obrc: ObrcTuning::paper(),
             thruster_monitor: true,
+            sensors: SensorNoise::default(),
         }
     }
 
@@ -587,6 +614,12 @@ impl Scenario {
             set(&mut path_spec.length_m, p.length_m);
             set(&mut path_spec.speed_mps, p.speed_mps);
         }
+        if let Some(n) = f.sensors {
+            set(&mut self.sensors.position_noise_m, n.position_noise_m);
+            set(&mut self.sensors.heading_noise_deg, n.heading_noise_deg);
+            set(&mut self.sensors.yaw_rate_noise_degps, n.yaw_rate_noise_degps);
+            set(&mut self.sensors.noise_time_constant_s, n.noise_time_constant_s);
+        }
         if let Some(o) = f.obrc {
             set(&mut self.obrc.stiffness_weight, o.stiffness_weight);
             self.obrc.rho1_max_per_s = o.rho1_max_per_s.or(self.obrc.rho1_max_per_s);
@@ -621,6 +654,8 @@ impl Scenario {
         o.drop.inspect(|&v| self.link.set_drop(v));
         self.faults.extend(o.faults.iter().cloned());
         set(&mut self.thruster_monitor, o.thruster_monitor);
+        set(&mut self.sensors.position_noise_m, o.position_noise_m);
+        set(&mut self.sensors.heading_noise_deg, o.heading_noise_deg);
         set(&mut self.obrc.stiffness_weight, o.obrc_stiffness_weight);
         if o.obrc_rho1_max_per_s.is_some() {
             self.obrc.rho1_max_per_s = o.obrc_rho1_max_per_s;
@@ -687,6 +722,9 @@ impl Scenario {
                 "timing.plant_step_s = {} does not divide controller_period_s = {}",
                 t.plant_step_s, t.controller_period_s
             ));
+        }
+        if let Err(m) = self.sensors.validate() {
+            return bad(m);
         }
         let ob = &self.obrc;
         if !ob.stiffness_weight.iter().all(|x| x.is_finite() && *x > 0.0) {

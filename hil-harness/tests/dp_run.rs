@@ -491,3 +491,46 @@ fn validation_campaign_writes_results_and_figures() {
     assert!(row("loss-pid-t3")[col("faults")].contains("thruster-trip:3@650"));
     assert!(md.contains("| OBRC paper gains, τ direct |"), "{md}");
 }
+
+/// Sensor noise (`[sensors]`, `--position-noise-m`, `--heading-noise-deg`): in a head sea with
+/// collinear wind and current nothing excites yaw, so perfect sensors report an exactly
+/// constant heading and the controller's frozen-heading alarm trips on a healthy sensor; a
+/// gyrocompass-like 0.02° of heading noise removes the false alarm. The noise shows in the
+/// summary, changes the run, and is the same for the same seed; a bad level is refused by name.
+#[test]
+fn sensor_noise_removes_the_false_frozen_heading_alarm() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let o = out(&d, name);
+        let mut args = vec![
+            "run",
+            "--duration",
+            "900",
+            "--heading",
+            "180",
+            "--no-plots",
+            "--out",
+            o.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ok(&args);
+        summary(&o)
+    };
+    let perfect = run("perfect", &[]);
+    assert!(alarms(&perfect).contains(&"HEADING_FROZEN".to_string()), "{perfect}");
+    assert_eq!(perfect["sensors"]["heading_noise_deg"], 0.0);
+    let noisy = ["--heading-noise-deg", "0.02", "--position-noise-m", "0.05"];
+    let a = run("noisy", &noisy);
+    let b = run("noisy-again", &noisy);
+    assert!(!alarms(&a).contains(&"HEADING_FROZEN".to_string()), "{a}");
+    assert_eq!(a["sensors"]["heading_noise_deg"], 0.02);
+    assert_eq!(a["sensors"]["position_noise_m"], 0.05);
+    assert_eq!(a["rms_offset_m"], b["rms_offset_m"], "same seed, same noise");
+    assert_ne!(a["rms_offset_m"], perfect["rms_offset_m"]);
+    let toml = d.path().join("bad.toml");
+    std::fs::write(&toml, "[sensors]\nheading_noise_deg = -1.0\n").unwrap();
+    let o = hil(&["run", "--scenario", toml.to_str().unwrap(), "--duration", "10"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("sensors.heading_noise_deg"), "{err}");
+}
