@@ -12,7 +12,8 @@
 //!   paper's data: [`LoadingCondition::paper_bow_entry`], [`LoadingCondition::paper_stern_entry`].
 //! - Build a plant: [`Plant::new`] from a [`PlantConfig`] (loading condition, [`Waves`]
 //!   (JONSWAP [`waves::SeaState`] with seed and component count, or a regular wave), wind and
-//!   current ([`FlowConfig`], directions *towards*, NED), [`Actuation`] (`Paper` τ or
+//!   current ([`FlowConfig`], directions *towards*, NED), optional wind gusts
+//!   ([`wind::GustConfig`], NPD spectrum), [`Actuation`] (`Paper` τ or
 //!   `Thrusters` with [`loads::ThrusterSpec::default_layout`]), fenders
 //!   ([`loads::FenderLayout::paper_bow_entry`]), step `h_s`, viscous damping, radiation fit
 //!   options ([`sim::PLANT_FIT`])).
@@ -21,6 +22,7 @@
 //!   [`loads::ThrusterFault`] (trip, stuck azimuth, degraded, reversed).
 //! - Read it: [`Plant::eta`] (CoG NED position, Euler angles), [`Plant::nu`],
 //!   [`Plant::body_acceleration`], [`Plant::thrusters`], [`Plant::tick_us`],
+//!   [`Plant::wind_speed_mps`] and [`Plant::wind_load`] (gusts included),
 //!   [`Plant::sensor_sample`] and [`Plant::thruster_feedback`] (protocol messages),
 //!   [`Plant::controller_model`] (3×3 surge/sway/yaw `M_RB + A∞` and linear damping).
 //! - Verify it: [`freq`] (frequency-domain RAO), [`radiation`] (fit report, convolution
@@ -29,8 +31,9 @@
 //! - Check the radiation fit's passivity: [`radiation::RadiationFit::passivity`] (also a line
 //!   of the fit report, `hil hydro fit`).
 //!
-//! Not done yet: wind gusts (mean wind only); the full QTF is read ([`wamit::read_12d`]) and
-//! stored but the time domain uses Newman's approximation only; passivity is checked, not
+//! Not done yet: wind gusts are longitudinal only and the same at every point of the barge
+//! ([`wind`]); the full QTF is read ([`wamit::read_12d`]) and stored but the time domain uses
+//! Newman's approximation only; passivity is checked, not
 //! enforced (the shipped database's 1.5 rad/s fit is not passive, see
 //! `tests/radiation_fit.rs`).
 
@@ -49,6 +52,7 @@ pub mod sim;
 pub mod util;
 pub mod wamit;
 pub mod waves;
+pub mod wind;
 
 pub use error::{PlantError, Result};
 pub use hydrodb::{HydroDatabase, LoadingCondition};

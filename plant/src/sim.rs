@@ -10,7 +10,8 @@
 //! Load evaluation inside a step: wave loads at the step start, middle and end, either all
 //! three evaluated exactly ([`WaveStages::Exact`]) or, the default, exactly at the step start
 //! and extrapolated to the middle and end ([`WaveStages::Extrapolated`], see there for the
-//! error); wind, current and fenders at every RK4 stage; thrusters (lag and rate limits)
+//! error); wind, current and fenders at every RK4 stage (the gust speed, if any, at the step
+//! start, middle and end, [`crate::wind`]); thrusters (lag and rate limits)
 //! advanced once per step and held over it; in `paper` mode τ is held over the step.
 //!
 //! Verified against the frequency-domain solver ([`crate::freq`], regular waves), the
@@ -24,6 +25,7 @@ use crate::loads::{
 };
 use crate::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
 use crate::waves::{SeaState, WaveField};
+use crate::wind::{GustConfig, GustField};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 /// Default radiation fit of the plant: stricter than the R² ≥ 0.99, because a fit at
@@ -200,8 +202,11 @@ pub struct PlantConfig {
     pub loading: LoadingCondition,
     /// Waves.
     pub waves: Waves,
-    /// Wind.
+    /// Wind (its speed the mean speed).
     pub wind: FlowConfig,
+    /// Gusts on the wind ([`crate::wind`], NPD spectrum, longitudinal, the same at every point
+    /// of the barge), or `None` for the mean wind only (the default).
+    pub wind_gusts: Option<GustConfig>,
     /// Current.
     pub current: FlowConfig,
     /// Thrust source.
@@ -239,6 +244,7 @@ impl PlantConfig {
             loading,
             waves: Waves::None,
             wind: FlowConfig::none(),
+            wind_gusts: None,
             current: FlowConfig::none(),
             actuation: Actuation::Paper,
             fenders: None,
@@ -291,6 +297,11 @@ pub struct Plant {
     current: FlowConfig,
     /// earth (north, east) velocity of the wind and of the current (m/s)
     flow_ne: [[f64; 2]; 2],
+    /// gusts, if any, the (north, east) unit vector of the wind, and the wind's earth velocity
+    /// at the step start, middle and end (all `flow_ne[0]` without gusts)
+    gusts: Option<GustField>,
+    wind_unit_ne: [f64; 2],
+    wind_ne: [[f64; 2]; 3],
     /// per thruster: exp(−h/T) of the lag, and the azimuth whose (sin, cos) is cached
     thruster_decay: Vec<f64>,
     thruster_trig: Vec<(f64, f64, f64)>,
@@ -400,6 +411,19 @@ impl Plant {
         if let Some(w) = waves.as_mut() {
             w.set_step(cfg.h_s);
         }
+        let gusts = match &cfg.wind_gusts {
+            None => None,
+            Some(g) => {
+                let mut f = GustField::new(cfg.wind.speed_mps, g)?;
+                f.set_step(cfg.h_s);
+                Some(f)
+            }
+        };
+        let flow_ne = [&cfg.wind, &cfg.current].map(|f| {
+            let (sn, cs) = f.towards_rad.sin_cos();
+            [f.speed_mps * cs, f.speed_mps * sn]
+        });
+        let (wind_sn, wind_cs) = cfg.wind.towards_rad.sin_cos();
         let specs = match &cfg.actuation {
             Actuation::Paper => Vec::new(),
             Actuation::Thrusters(s) => {
@@ -433,10 +457,10 @@ impl Plant {
             wave_history_len: 0,
             wind: cfg.wind.clone(),
             current: cfg.current.clone(),
-            flow_ne: [&cfg.wind, &cfg.current].map(|f| {
-                let (sn, cs) = f.towards_rad.sin_cos();
-                [f.speed_mps * cs, f.speed_mps * sn]
-            }),
+            flow_ne,
+            gusts,
+            wind_unit_ne: [wind_cs, wind_sn],
+            wind_ne: [flow_ne[0]; 3],
             thruster_decay: specs
                 .iter()
                 .map(|t| (-cfg.h_s / t.time_constant_s.max(1e-9)).exp())
@@ -586,7 +610,8 @@ impl Plant {
         // barge earth velocity (horizontal) for the relative flows
         let mut eta_dot = [0.0; 6];
         let (spsi, cpsi) = kinematics_sc(eta, &nu, &mut eta_dot);
-        for (flow, ne) in [&self.wind, &self.current].into_iter().zip(&self.flow_ne) {
+        let flow_ne = [&self.wind_ne[stage], &self.flow_ne[1]];
+        for (flow, ne) in [&self.wind, &self.current].into_iter().zip(flow_ne) {
             if !flow.parts.is_empty() {
                 // relative flow (flow minus barge), in body axes: the same load as
                 // `drag_load(relative_flow(..))` without its angles (see `drag_load_body`)
@@ -688,6 +713,13 @@ impl Plant {
             self.last_wave1 = self.wave_loads[0];
             self.last_wave2 = self.wave2_loads[0];
         }
+        // gusts at the start, middle and end of the step
+        if let Some(g) = self.gusts.as_mut() {
+            let u = g.step((self.tick_us + self.h_us) as f64 * 1e-6);
+            for (ne, u) in self.wind_ne.iter_mut().zip(u) {
+                *ne = [self.wind_unit_ne[0] * u, self.wind_unit_ne[1] * u];
+            }
+        }
         let n = self.y.len();
         let mut k = std::mem::take(&mut self.k);
         let mut tmp = std::mem::take(&mut self.tmp);
@@ -719,10 +751,37 @@ impl Plant {
         }
     }
 
-    /// A sensor sample of the CoG state (true values, all valid), wind as measured at rest.
+    /// The wind speed at the current time (m/s): the mean speed, plus the gusts if any. Negative
+    /// if a gust has reversed the wind (not with the NPD spectrum at realistic speeds).
+    pub fn wind_speed_mps(&self) -> f64 {
+        self.gusts.as_ref().map_or(self.wind.speed_mps, |g| g.now_mps())
+    }
+
+    /// The wind load at the current state and time (body axes, about the CoG; N, N·m): the
+    /// load the step applies at its start.
+    pub fn wind_load(&self) -> [f64; 6] {
+        let mut eta_dot = [0.0; 6];
+        let (spsi, cpsi) = kinematics_sc(&self.y[..6], &self.y[6..12], &mut eta_dot);
+        let u = self.wind_speed_mps();
+        let (rn, re) =
+            (self.wind_unit_ne[0] * u - eta_dot[0], self.wind_unit_ne[1] * u - eta_dot[1]);
+        let ub = cpsi * rn + spsi * re;
+        let vb = -spsi * rn + cpsi * re;
+        drag_load_body(&self.wind.parts, self.wind.rho_kg_m3, ub, vb)
+    }
+
+    /// A sensor sample of the CoG state (true values, all valid), wind as measured at rest (the
+    /// instantaneous speed, gusts included: [`Plant::wind_speed_mps`]).
     pub fn sensor_sample(&self, seq: u32, tick_us: u64) -> protocol::SensorSample {
         let e = self.eta();
         let v = self.nu();
+        let u = self.wind_speed_mps();
+        // a reversed wind is reported as a positive speed from the other side
+        let towards = if u < 0.0 {
+            self.wind.towards_rad + std::f64::consts::PI
+        } else {
+            self.wind.towards_rad
+        };
         protocol::SensorSample {
             seq,
             tick_us,
@@ -738,8 +797,8 @@ impl Plant {
                 w_mps: v[2] as f32,
             }),
             yaw_rate_radps: Some(v[5] as f32),
-            wind_speed_mps: self.wind.speed_mps as f32,
-            wind_from_rad: wrap_pi(self.wind.towards_rad + std::f64::consts::PI) as f32,
+            wind_speed_mps: u.abs() as f32,
+            wind_from_rad: wrap_pi(towards + std::f64::consts::PI) as f32,
             valid: protocol::valid::ALL,
         }
     }
@@ -780,6 +839,11 @@ impl Plant {
     /// Restoring matrix about the CoG (6×6).
     pub fn restoring_matrix(&self) -> Matrix6<f64> {
         self.restoring
+    }
+
+    /// The gusts, if any.
+    pub fn gust_field(&self) -> Option<&GustField> {
+        self.gusts.as_ref()
     }
 
     /// The wave field, if any.
