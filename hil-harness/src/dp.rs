@@ -132,6 +132,10 @@ pub const WAVE_OMEGA_MAX_RAD_S: f64 = 1.85;
 /// away in sway and roll over hours (tests/plant_stability.rs). Fitted to 1.5 rad/s it decays.
 pub const RADIATION_FIT_OMEGA_MAX_RAD_S: f64 = 1.5;
 
+/// Random sub-stream of the wind gusts (the links use 1 and 2, [`crate::lockstep`]); the
+/// waves take the run seed itself.
+pub const STREAM_GUSTS: u64 = 3;
+
 /// Builds the plant configuration of a scenario; `lcg` is the CoG's distance from the stern (m).
 pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim::PlantConfig {
     use plant::sim::{FlowConfig, PlantConfig, Waves};
@@ -163,6 +167,11 @@ pub fn plant_config(s: &Scenario, lc: &LoadingCondition, lcg: f64) -> plant::sim
         Waves::None
     };
     cfg.wind = FlowConfig::paper_wind(e.wind_ms, towards, wind_arm);
+    cfg.wind_gusts = e.wind_gusts.then(|| plant::wind::GustConfig {
+        seed: crate::rng::SplitMix64::substream(s.seed, STREAM_GUSTS).next_u64(),
+        n_components: e.wind_gust_components,
+        ..plant::wind::GustConfig::npd(0)
+    });
     cfg.current = FlowConfig::paper_current(e.current_ms, towards);
     if s.actuation == Actuation::Thrusters {
         cfg.actuation =

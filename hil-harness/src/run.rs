@@ -161,8 +161,10 @@ pub struct RunSummaryFile {
     pub hs_m: f64,
     /// Peak period (s).
     pub tp_s: f64,
-    /// Wind speed (m/s).
+    /// Wind speed (m/s): the mean speed.
     pub wind_ms: f64,
+    /// Whether gusts were added to the mean wind.
+    pub wind_gusts: bool,
     /// Current speed (m/s).
     pub current_ms: f64,
     /// Simulated time (s).
@@ -424,6 +426,7 @@ pub fn summary_file(
         hs_m: s.environment.hs_m,
         tp_s: s.environment.tp_s,
         wind_ms: s.environment.wind_ms,
+        wind_gusts: s.environment.wind_gusts,
         current_ms: s.environment.current_ms,
         duration_s: s.duration_s,
         init_s: s.init_s,

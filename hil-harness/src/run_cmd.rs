@@ -30,6 +30,9 @@ pub struct ScenarioArgs {
     /// Mean wind speed (m/s).
     #[arg(long, value_name = "MS")]
     pub wind: Option<f64>,
+    /// Gusts on the mean wind (NPD spectrum; `wind_gusts` of the scenario file).
+    #[arg(long)]
+    pub wind_gusts: bool,
     /// Current speed (m/s).
     #[arg(long, value_name = "MS")]
     pub current: Option<f64>,
@@ -105,6 +108,7 @@ impl ScenarioArgs {
             hs_m: self.hs,
             tp_s: self.tp,
             wind_ms: self.wind,
+            wind_gusts: self.wind_gusts.then_some(true),
             current_ms: self.current,
             duration_s: self.duration,
             seed: self.seed,
@@ -163,6 +167,9 @@ impl ScenarioArgs {
         push("db", self.db.as_ref().map(|p| p.display().to_string()));
         if self.no_thruster_monitor {
             v.push("--no-thruster-monitor".into());
+        }
+        if self.wind_gusts {
+            v.push("--wind-gusts".into());
         }
         v
     }

@@ -29,7 +29,9 @@
 //! wind_ms = 15.0                # mean wind speed (10 m), collinear with the waves
 //! current_ms = 1.0              # current speed, collinear with the waves
 //! wave_components = 200         # first-order wave components
-//! wind_gusts = false            # gusts on the mean wind: not implemented yet, `true` is refused
+//! wind_gusts = false            # true: NPD (Frøya) gusts on the mean wind (longitudinal, the
+//!                               # same over the barge; seeded from `seed`; plant::wind)
+//! wind_gust_components = 100    # harmonic components of the gusts (1/3600–0.5 Hz)
 //!
 //! [timing]
 //! controller_period_s = 0.1     # h_c
@@ -160,9 +162,18 @@ pub struct Environment {
     pub current_ms: f64,
     /// Number of first-order wave components.
     pub wave_components: usize,
-    /// Whether gusts are added to the mean wind. Not implemented yet: [`Scenario::validate`]
-    /// refuses `true` rather than run a mean wind the user did not ask for.
+    /// Whether gusts are added to the mean wind: the NPD (Frøya) spectrum at 10 m for the mean
+    /// speed `wind_ms` ([`plant::wind`]), longitudinal, the same at every point of the barge,
+    /// on the gust substream of the seed ([`crate::dp::STREAM_GUSTS`]).
     pub wind_gusts: bool,
+    /// Number of harmonic components of the gusts (≥ 1; used when `wind_gusts`).
+    #[serde(default = "default_gust_components")]
+    pub wind_gust_components: usize,
+}
+
+/// Default number of gust components ([`plant::wind::GustConfig::npd`]).
+fn default_gust_components() -> usize {
+    plant::wind::GustConfig::npd(0).n_components
 }
 
 /// Fixed time steps.
@@ -355,6 +366,7 @@ pub struct EnvironmentFile {
     pub current_ms: Option<f64>,
     pub wave_components: Option<usize>,
     pub wind_gusts: Option<bool>,
+    pub wind_gust_components: Option<usize>,
 }
 
 /// Optional timing fields of the TOML file.
@@ -403,6 +415,8 @@ pub struct Overrides {
     pub hs_m: Option<f64>,
     pub tp_s: Option<f64>,
     pub wind_ms: Option<f64>,
+    /// `true` turns gusts on (there is no flag to turn them off: leave it unset).
+    pub wind_gusts: Option<bool>,
     pub current_ms: Option<f64>,
     pub duration_s: Option<f64>,
     pub seed: Option<u64>,
@@ -473,6 +487,7 @@ impl Scenario {
                     current_ms: 1.0,
                     wave_components: 200,
                     wind_gusts: false,
+                    wind_gust_components: default_gust_components(),
                 },
                 None,
                 600.0 + 3.0 * 3600.0,
@@ -489,6 +504,7 @@ impl Scenario {
                     current_ms: 0.6,
                     wave_components: 200,
                     wind_gusts: false,
+                    wind_gust_components: default_gust_components(),
                 },
                 Some(PathSpec { start_s: 600.0, length_m: 80.0, speed_mps: 0.02 }),
                 5000.0,
@@ -549,6 +565,7 @@ impl Scenario {
             set(&mut env.current_ms, e.current_ms);
             set(&mut env.wave_components, e.wave_components);
             set(&mut env.wind_gusts, e.wind_gusts);
+            set(&mut env.wind_gust_components, e.wind_gust_components);
         }
         if let Some(t) = f.timing {
             set(&mut self.timing.controller_period_s, t.controller_period_s);
@@ -612,6 +629,7 @@ impl Scenario {
         set(&mut self.environment.hs_m, o.hs_m);
         set(&mut self.environment.tp_s, o.tp_s);
         set(&mut self.environment.wind_ms, o.wind_ms);
+        set(&mut self.environment.wind_gusts, o.wind_gusts);
         set(&mut self.environment.current_ms, o.current_ms);
         set(&mut self.duration_s, o.duration_s);
         set(&mut self.seed, o.seed);
@@ -654,10 +672,8 @@ impl Scenario {
         if !(e.gamma.is_finite() && (1.0..=10.0).contains(&e.gamma)) {
             return bad(format!("environment.gamma = {}: must be in [1, 10]", e.gamma));
         }
-        if e.wind_gusts {
-            return bad("environment.wind_gusts = true: wind gusts are not implemented yet (the \
-                        plant has the mean wind only); set it to false"
-                .into());
+        if e.wind_gusts && e.wind_gust_components == 0 {
+            return bad("environment.wind_gust_components = 0 with wind_gusts = true".into());
         }
         if e.wave_components == 0 && e.hs_m > 0.0 {
             return bad("environment.wave_components = 0 with hs_m > 0".into());
@@ -807,12 +823,29 @@ mod tests {
         assert!(e.contains("link.sensor") && e.contains("drop_prob"), "{e}");
         let o = Overrides { hs_m: Some(f64::NAN), ..Default::default() };
         assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
-        let f = write("[environment]\nwind_gusts = true\n");
+        let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 0\n");
         let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
-        assert!(e.contains("wind_gusts") && e.contains("not implemented"), "{e}");
+        assert!(e.contains("environment.wind_gust_components"), "{e}");
+        let f = write("[environment]\nwind_gusts = 1\n");
+        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        assert!(e.contains("wind_gusts"), "{e}");
         let f = write("faults = [\"thruster-trip:x@10\"]\n");
         let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
         assert!(e.contains("fault 0"), "{e}");
+    }
+
+    #[test]
+    fn wind_gusts_are_accepted_from_file_and_flag() {
+        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        assert!(!s.environment.wind_gusts, "off by default");
+        let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 40\n");
+        let s = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap();
+        assert!(s.environment.wind_gusts);
+        assert_eq!(s.environment.wind_gust_components, 40);
+        let o = Overrides { wind_gusts: Some(true), ..Default::default() };
+        let s = Scenario::resolve(None, &o).unwrap();
+        assert!(s.environment.wind_gusts);
+        assert_eq!(s.environment.wind_gust_components, 100);
     }
 
     #[test]

@@ -95,6 +95,42 @@ fn standby_run_writes_sane_results() {
     }
 }
 
+/// `--wind-gusts` (and `wind_gusts = true` in a scenario file) runs, records itself in the
+/// summary, and moves the barge differently from the mean wind alone; the same seed gives the
+/// same gusty run.
+#[test]
+fn wind_gusts_run_and_change_the_motion() {
+    let d = tempfile::tempdir().unwrap();
+    // calm water, statistics from t = 0, so that the wind alone moves the barge
+    let base = d.path().join("base.toml");
+    std::fs::write(&base, "init_s = 0.0\n[environment]\nhs_m = 0.0\n").unwrap();
+    let file = d.path().join("gusts.toml");
+    std::fs::write(&file, "init_s = 0.0\n[environment]\nhs_m = 0.0\nwind_gusts = true\n").unwrap();
+    let run = |name: &str, scenario: &Path, extra: &[&str]| {
+        let o = out(&d, name);
+        let mut args = vec!["run", "--duration", "120", "--no-plots", "--scenario"];
+        args.push(scenario.to_str().unwrap());
+        args.push("--out");
+        args.push(o.to_str().unwrap());
+        args.extend_from_slice(extra);
+        ok(&args);
+        let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+        (summary(&o), csv)
+    };
+    let (mean, mean_csv) = run("mean", &base, &[]);
+    let (gusty, gusty_csv) = run("gusty", &base, &["--wind-gusts"]);
+    let (from_file, file_csv) = run("file", &file, &[]);
+    assert_eq!(mean["wind_gusts"], false);
+    assert_eq!(gusty["wind_gusts"], true);
+    assert_eq!(from_file["wind_gusts"], true);
+    assert_eq!(gusty_csv, file_csv, "flag and file give the same run");
+    assert_ne!(mean_csv, gusty_csv, "gusts change the run");
+    let offset = |s: &serde_json::Value| s["rms_offset_m"].as_f64().unwrap();
+    println!("rms offset: mean wind {}, gusts {}", offset(&mean), offset(&gusty));
+    assert!(offset(&gusty) > 0.0 && offset(&gusty) < 5.0, "{gusty}");
+    assert_ne!(offset(&mean), offset(&gusty));
+}
+
 #[test]
 fn lockstep_runs_are_identical_and_iceoryx2_gives_the_same_run() {
     let d = tempfile::tempdir().unwrap();

@@ -7,8 +7,8 @@
 //! direction the relative flow comes *from*, measured in the body frame from the bow towards
 //! starboard, so a flow from ahead pushes aft and a flow from starboard pushes to port. The yaw
 //! moment is `N = Σ Y_part x_part` over the loaded parts (hull, topside block) at their area
-//! centres, which is how the paper's topside lever arms (33.4 m / 86.4 m) enter. Gusts are not
-//! modelled yet (mean wind only).
+//! centres, which is how the paper's topside lever arms (33.4 m / 86.4 m) enter. Gusts change
+//! the wind speed in time only ([`crate::wind`]); the loads here take whatever speed they get.
 
 use crate::error::{PlantError, Result};
 use crate::hydrodb::wrap_pi;
