@@ -9,6 +9,9 @@
 //!   current at 135°, six thrusters.
 //! - `..._exact_stages`: the same plants with [`plant::sim::WaveStages::Exact`] (wave loads
 //!   evaluated at all three RK4 stage times instead of extrapolated), in the same run.
+//! - `plant_step/tu_barge_h0.05_gusts`: the T-U barge plant with NPD wind gusts (100
+//!   components, [`plant::wind`]), in the same run: its ratio to `tu_barge_h0.05` is the cost
+//!   of the gusts.
 //! - `radiation/{state_space,convolution}/h{0.05,0.001}`: the radiation force for one step, by
 //!   the state-space model (one RK4 step of its states, four evaluations) and by the
 //!   convolution reference (100 s memory), on the same couplings. Speed-up = ratio of times.
@@ -90,6 +93,12 @@ fn bench_tu_barge(c: &mut Criterion) {
     c.bench_function("plant_step/tu_barge_h0.05_exact_stages", |b| {
         b.iter(|| black_box(&mut q).step())
     });
+    // the same plant with wind gusts
+    let mut cfg_gusts = cfg.clone();
+    cfg_gusts.wind_gusts = Some(plant::wind::GustConfig::npd(1));
+    let mut g = Plant::new(&db, &cfg_gusts).unwrap();
+    g.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
+    c.bench_function("plant_step/tu_barge_h0.05_gusts", |b| b.iter(|| black_box(&mut g).step()));
 }
 
 fn bench_radiation(c: &mut Criterion) {

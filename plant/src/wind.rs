@@ -110,9 +110,11 @@ pub struct GustField {
     /// phasors `a e^{i(ωt + φ)}` at the current time
     wr: Vec<f64>,
     wi: Vec<f64>,
-    /// `e^{iωh/2}` and `e^{iωh}`
-    half: Vec<(f64, f64)>,
-    full: Vec<(f64, f64)>,
+    /// `e^{iωh/2}` and `e^{iωh}`, real and imaginary parts
+    half_r: Vec<f64>,
+    half_i: Vec<f64>,
+    full_r: Vec<f64>,
+    full_i: Vec<f64>,
     now_mps: f64,
     steps_since_sync: u32,
 }
@@ -151,8 +153,10 @@ impl GustField {
             phase,
             wr: vec![0.0; n],
             wi: vec![0.0; n],
-            half: vec![(1.0, 0.0); n],
-            full: vec![(1.0, 0.0); n],
+            half_r: vec![1.0; n],
+            half_i: vec![0.0; n],
+            full_r: vec![1.0; n],
+            full_i: vec![0.0; n],
             now_mps: mean_mps,
             steps_since_sync: 0,
         };
@@ -162,11 +166,9 @@ impl GustField {
 
     /// Set the step length used by [`GustField::step`].
     pub fn set_step(&mut self, h_s: f64) {
-        for ((w, half), full) in self.omega.iter().zip(&mut self.half).zip(&mut self.full) {
-            let (s, c) = (0.5 * w * h_s).sin_cos();
-            *half = (c, s);
-            let (s, c) = (w * h_s).sin_cos();
-            *full = (c, s);
+        for c in 0..self.omega.len() {
+            (self.half_i[c], self.half_r[c]) = (0.5 * self.omega[c] * h_s).sin_cos();
+            (self.full_i[c], self.full_r[c]) = (self.omega[c] * h_s).sin_cos();
         }
     }
 
@@ -187,18 +189,24 @@ impl GustField {
     /// phasors moved on to its end (`t_next_s`, used for the periodic exact
     /// re-synchronisation). No allocation.
     pub fn step(&mut self, t_next_s: f64) -> [f64; 3] {
-        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-        for (((wr, wi), h), f) in
-            self.wr.iter_mut().zip(self.wi.iter_mut()).zip(&self.half).zip(&self.full)
-        {
-            s0 += *wr;
-            s1 += *wr * h.0 - *wi * h.1;
-            let r = *wr * f.0 - *wi * f.1;
-            let i = *wr * f.1 + *wi * f.0;
-            s2 += r;
-            *wr = r;
-            *wi = i;
+        // four partial sums per stage (lanes `c % 4`), so that the loop vectorises
+        let (mut s0, mut s1, mut s2) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let n = self.wr.len();
+        for base in (0..n).step_by(4) {
+            for l in 0..4.min(n - base) {
+                let c = base + l;
+                let (wr, wi) = (self.wr[c], self.wi[c]);
+                s0[l] += wr;
+                s1[l] += wr * self.half_r[c] - wi * self.half_i[c];
+                let r = wr * self.full_r[c] - wi * self.full_i[c];
+                let i = wr * self.full_i[c] + wi * self.full_r[c];
+                s2[l] += r;
+                self.wr[c] = r;
+                self.wi[c] = i;
+            }
         }
+        let sum = |s: [f64; 4]| (s[0] + s[1]) + (s[2] + s[3]);
+        let (s0, s1, s2) = (sum(s0), sum(s1), sum(s2));
         let u = self.mean_mps;
         let out = [u + s0, u + s1, u + s2];
         self.now_mps = u + s2;
