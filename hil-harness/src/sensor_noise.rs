@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 use crate::rng::SplitMix64;
 
 /// Seed substream of the sensor noise (the links use 1 and 2, `lockstep::STREAM_SENSOR`,
-/// `lockstep::STREAM_COMMAND`).
-pub const STREAM_SENSOR_NOISE: u64 = 3;
+/// `lockstep::STREAM_COMMAND`; the gusts 3, [`crate::dp::STREAM_GUSTS`]).
+pub const STREAM_SENSOR_NOISE: u64 = 4;
 
 /// Noise levels (standard deviations) and correlation time; all zero: perfect sensors.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -216,6 +216,19 @@ mod tests {
         };
         assert_eq!(run(1), run(1));
         assert_ne!(run(1), run(2));
+    }
+
+    /// Every random process of a run draws from its own substream of the seed.
+    #[test]
+    fn seed_substreams_are_distinct() {
+        let mut v = [
+            crate::lockstep::STREAM_SENSOR,
+            crate::lockstep::STREAM_COMMAND,
+            crate::dp::STREAM_GUSTS,
+            STREAM_SENSOR_NOISE,
+        ];
+        v.sort_unstable();
+        assert!(v.windows(2).all(|w| w[0] != w[1]), "{v:?}");
     }
 
     #[test]

@@ -12,7 +12,8 @@
 //!   paper's data: [`LoadingCondition::paper_bow_entry`], [`LoadingCondition::paper_stern_entry`].
 //! - Build a plant: [`Plant::new`] from a [`PlantConfig`] (loading condition, [`Waves`]
 //!   (JONSWAP [`waves::SeaState`] with seed and component count, or a regular wave), wind and
-//!   current ([`FlowConfig`], directions *towards*, NED), [`Actuation`] (`Paper` τ or
+//!   current ([`FlowConfig`], directions *towards*, NED), optional wind gusts
+//!   ([`wind::GustConfig`], NPD spectrum), [`Actuation`] (`Paper` τ or
 //!   `Thrusters` with [`loads::ThrusterSpec::default_layout`]), fenders
 //!   ([`loads::FenderLayout::paper_bow_entry`]), step `h_s`, viscous damping, radiation fit
 //!   options ([`sim::PLANT_FIT`])).
@@ -21,6 +22,7 @@
 //!   [`loads::ThrusterFault`] (trip, stuck azimuth, degraded, reversed).
 //! - Read it: [`Plant::eta`] (CoG NED position, Euler angles), [`Plant::nu`],
 //!   [`Plant::body_acceleration`], [`Plant::thrusters`], [`Plant::tick_us`],
+//!   [`Plant::wind_speed_mps`] and [`Plant::wind_load`] (gusts included),
 //!   [`Plant::sensor_sample`] and [`Plant::thruster_feedback`] (protocol messages),
 //!   [`Plant::controller_model`] (3×3 surge/sway/yaw `M_RB + A∞` and linear damping).
 //! - Verify it: [`freq`] (frequency-domain RAO), [`radiation`] (fit report, convolution
@@ -34,11 +36,12 @@
 //! Slow drift: the database's full difference-frequency QTF ([`wamit::read_12d`],
 //! [`hydrodb::Qtf`]) when it has one, in a rank-truncated eigen-decomposition (O(rN) per
 //! evaluation), else Newman's approximation; chosen by [`PlantConfig::slow_drift`] (see
-//! [`waves`]).
+//! [`waves`]). Wind gusts: the NPD spectrum ([`wind`]).
 //!
-//! Not done yet: wind gusts (mean wind only). Passivity enforcement is not the default: the
-//! shipped database's 1.5 rad/s fit is not passive (−1.12 scaled at 1.619 rad/s), and
-//! enforcing it would cost R² 0.76 in B55 (`tests/radiation_fit.rs`).
+//! Not done yet: wind gusts are longitudinal only and the same at every point of the barge
+//! ([`wind`]). Passivity enforcement is not the default: the shipped database's 1.5 rad/s fit
+//! is not passive (−1.12 scaled at 1.619 rad/s), and enforcing it would cost R² 0.76 in B55
+//! (`tests/radiation_fit.rs`).
 
 // Tuples of fitted coefficients are clearer inline than behind one-use type aliases.
 #![allow(clippy::type_complexity)]
@@ -56,6 +59,7 @@ pub mod sim;
 pub mod util;
 pub mod wamit;
 pub mod waves;
+pub mod wind;
 
 pub use error::{PlantError, Result};
 pub use hydrodb::{HydroDatabase, LoadingCondition};
