@@ -319,3 +319,26 @@ fn tu_barge_harness_fit_passivity_and_its_enforcement() {
     assert!(pw0 < 0.0 && pw1 > 0.0, "{pw0} {pw1}");
     assert!((pw0 - expected0).abs() <= 0.02 * expected0.abs(), "{pw0} vs {expected0}");
 }
+
+/// The fit the harness runs (shipped T-U barge database, standby CoG, 1.5 rad/s, the plant's
+/// fit options): every significant coupling reaches R² ≥ 0.99 in A and in B (the issue's
+/// goodness of fit) and is stable, except K33, heave, which is sharply peaked near the end of
+/// the fitted range (its fastest fitted pole is at 1.47 rad/s): R² 0.992 (A) and 0.988 (B) at
+/// order 16, and still only 0.990 (B) at order 21 with a max order of 24. Measured, not met;
+/// its check here guards against a regression only.
+#[test]
+fn tu_barge_harness_fit_meets_r2_except_heave() {
+    let data = tu_barge_kernel();
+    let opts = FitOptions { omega_max_rad_s: Some(1.5), ..plant::sim::PLANT_FIT };
+    let fit = fit_all(&data, &opts).unwrap();
+    assert_eq!(fit.couplings.len(), 18);
+    for c in &fit.couplings {
+        let name = format!("K{}{}", c.i + 1, c.j + 1);
+        assert!(c.poles.iter().all(|p| p.re < 0.0), "{name} unstable");
+        if (c.i, c.j) == (2, 2) {
+            assert!(c.r2_a >= 0.99 && c.r2_b >= 0.985, "{name}: {} {}", c.r2_a, c.r2_b);
+        } else {
+            assert!(c.r2_a >= 0.99 && c.r2_b >= 0.99, "{name}: {} {}", c.r2_a, c.r2_b);
+        }
+    }
+}
