@@ -43,8 +43,9 @@ pub struct FitOptions {
     /// Whether [`fit_all`] enforces passivity ([`crate::passivity::enforce`]) when the fit is
     /// not passive. Default false (opt-in): it is not yet good enough to be the default (on the
     /// shipped T-U barge database it would cost R² 0.76 in B55 and is rejected by the floor
-    /// below; on the tanker it is accepted but the state-space response then differs from the
-    /// convolution of the data by 3.7 % RMS in heave, against 1.1 % unenforced).
+    /// below; on the tanker with the plant's options it is accepted, but the state-space
+    /// response then differs from the convolution of the data by 3.7 % RMS in heave, against
+    /// 1.1 % unenforced, `tests/radiation_fit.rs`).
     pub enforce_passivity: bool,
     /// The enforced fit is kept only if every coupling still has R² ≥ this in A and in B;
     /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99 (the
