@@ -128,17 +128,15 @@ impl SensorNoiseGen {
                 self.p[k].x = a * self.p[k].x + self.p[k].sigma * b * n;
             }
         }
-        self.p.clone().map(|p| p.x)
+        core::array::from_fn(|k| self.p[k].x)
     }
 
-    /// Adds the errors at the sample's time to a sensor sample (heading wrapped to ±π).
+    /// Adds the errors at the sample's time to a sensor sample (heading wrapped to (−π, π]).
     pub fn apply(&mut self, s: &mut protocol::SensorSample) {
         let [n, e, h, r] = self.errors_at(s.tick_us);
         s.north_m = (f64::from(s.north_m) + n) as f32;
         s.east_m = (f64::from(s.east_m) + e) as f32;
-        let psi = f64::from(s.heading_rad) + h;
-        let pi = std::f64::consts::PI;
-        s.heading_rad = ((psi + pi).rem_euclid(2.0 * pi) - pi) as f32;
+        s.heading_rad = crate::metrics::wrap_pi(f64::from(s.heading_rad) + h) as f32;
         if let Some(y) = s.yaw_rate_radps.as_mut() {
             *y = (f64::from(*y) + r) as f32;
         }

@@ -301,10 +301,10 @@ pub struct Plant {
     wave_history_len: usize,
     wind: FlowConfig,
     current: FlowConfig,
-    /// earth (north, east) velocity of the wind and of the current (m/s)
-    flow_ne: [[f64; 2]; 2],
+    /// earth (north, east) velocity of the current (m/s)
+    current_ne: [f64; 2],
     /// gusts, if any, the (north, east) unit vector of the wind, and the wind's earth velocity
-    /// at the step start, middle and end (all `flow_ne[0]` without gusts)
+    /// at the step start, middle and end (all the mean wind's without gusts)
     gusts: Option<GustField>,
     wind_unit_ne: [f64; 2],
     wind_ne: [[f64; 2]; 3],
@@ -426,11 +426,9 @@ impl Plant {
                 Some(f)
             }
         };
-        let flow_ne = [&cfg.wind, &cfg.current].map(|f| {
-            let (sn, cs) = f.towards_rad.sin_cos();
-            [f.speed_mps * cs, f.speed_mps * sn]
-        });
+        let (current_sn, current_cs) = cfg.current.towards_rad.sin_cos();
         let (wind_sn, wind_cs) = cfg.wind.towards_rad.sin_cos();
+        let wind_mean_ne = [cfg.wind.speed_mps * wind_cs, cfg.wind.speed_mps * wind_sn];
         let specs = match &cfg.actuation {
             Actuation::Paper => Vec::new(),
             Actuation::Thrusters(s) => {
@@ -464,10 +462,10 @@ impl Plant {
             wave_history_len: 0,
             wind: cfg.wind.clone(),
             current: cfg.current.clone(),
-            flow_ne,
+            current_ne: [cfg.current.speed_mps * current_cs, cfg.current.speed_mps * current_sn],
             gusts,
             wind_unit_ne: [wind_cs, wind_sn],
-            wind_ne: [flow_ne[0]; 3],
+            wind_ne: [wind_mean_ne; 3],
             thruster_decay: specs
                 .iter()
                 .map(|t| (-cfg.h_s / t.time_constant_s.max(1e-9)).exp())
@@ -617,7 +615,7 @@ impl Plant {
         // barge earth velocity (horizontal) for the relative flows
         let mut eta_dot = [0.0; 6];
         let (spsi, cpsi) = kinematics_sc(eta, &nu, &mut eta_dot);
-        let flow_ne = [&self.wind_ne[stage], &self.flow_ne[1]];
+        let flow_ne = [&self.wind_ne[stage], &self.current_ne];
         for (flow, ne) in [&self.wind, &self.current].into_iter().zip(flow_ne) {
             if !flow.parts.is_empty() {
                 // relative flow (flow minus barge), in body axes: the same load as

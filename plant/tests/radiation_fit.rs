@@ -242,9 +242,7 @@ fn absorbed_power(fit: &plant::radiation::RadiationFit, w: f64, u: &[Complex<f64
             for i in 0..n {
                 tmp[i] = z[i] + h * dt * k[s - 1][i];
             }
-            let (head, tail) = k.split_at_mut(s);
-            let _ = head;
-            ss.eval(&tmp, &nu_at(t + h * dt), &mut tail[0], &mut d);
+            ss.eval(&tmp, &nu_at(t + h * dt), &mut k[s], &mut d);
         }
         for i in 0..n {
             z[i] += dt / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
