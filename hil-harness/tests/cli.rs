@@ -77,12 +77,12 @@ fn bad_toml_exits_with_2_naming_file_and_line() {
 #[test]
 fn a_controller_without_plant_times_out_naming_it() {
     let _serial = serial();
-    let link = hil_harness::ipc::unique_link_name("noplant");
+    let link = hil_harness::link::ipc::unique_link_name("noplant");
     let o = hil(&["controller", "--toy", "--link", &link, "--connect-timeout-s", "0.3"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let want = format!("no `hil plant` on link `{link}` within 300ms");
     assert!(stderr(&o).contains(&want), "{}", stderr(&o));
-    assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "nothing left behind");
+    assert!(!hil_harness::link::ipc::link_exists(&link).unwrap(), "nothing left behind");
 }
 
 fn digest(out: &str) -> String {
@@ -231,7 +231,7 @@ fn realtime_run_with_the_controller_in_its_own_process() {
 #[test]
 fn sides_with_different_scenarios_refuse_each_other() {
     let _serial = serial();
-    let link = hil_harness::ipc::unique_link_name("mismatch");
+    let link = hil_harness::link::ipc::unique_link_name("mismatch");
     let side = |what: &str, seed: &str| {
         Command::new(env!("CARGO_BIN_EXE_hil"))
             .args([what, "--toy", "--link", &link, "--seed", seed, "--connect-timeout-s", "20"])
@@ -265,7 +265,7 @@ fn finish(child: std::process::Child) -> Output {
 #[test]
 fn controller_process_detects_a_killed_plant() {
     let _serial = serial();
-    let link = hil_harness::ipc::unique_link_name("killedplant");
+    let link = hil_harness::link::ipc::unique_link_name("killedplant");
     let side = |what: &str| {
         Command::new(env!("CARGO_BIN_EXE_hil"))
             .args([what, "--toy", "--link", &link, "--clock", "realtime", "--duration-us"])
@@ -294,5 +294,8 @@ fn controller_process_detects_a_killed_plant() {
         "{}",
         stderr(&o)
     );
-    assert!(!hil_harness::ipc::link_exists(&link).unwrap(), "the controller cleaned up on exit");
+    assert!(
+        !hil_harness::link::ipc::link_exists(&link).unwrap(),
+        "the controller cleaned up on exit"
+    );
 }

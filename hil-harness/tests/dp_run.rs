@@ -315,7 +315,7 @@ fn qemu_and(elf: &Path) -> bool {
 #[test]
 fn firmware_in_qemu_agrees_with_the_native_controller() {
     let root = common::root();
-    if !qemu_and(&root.join(hil_harness::qemu::DEFAULT_FIRMWARE)) {
+    if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
         return;
     }
     let d = tempfile::tempdir().unwrap();
@@ -439,7 +439,7 @@ fn firmware_perf_reports_size_and_instructions() {
     if !qemu_and(&root.join("firmware/target/thumbv7em-none-eabihf/release/bench")) {
         return;
     }
-    let p = hil_harness::firmware_perf::measure(&root.join("firmware")).unwrap();
+    let p = hil_harness::studies::firmware_perf::measure(&root.join("firmware")).unwrap();
     assert!(p.flash_bytes < 128 * 1024 && p.static_ram_bytes < 32 * 1024, "{p:?}");
     // A step is thousands of instructions: far below would mean the bench measured nothing.
     assert!(p.obrc_instructions > 500.0 && p.pid_instructions > 500.0, "{p:?}");

@@ -9,12 +9,12 @@ mod common;
 use common::root;
 
 use hil_harness::dp;
-use hil_harness::scenario::{Overrides, Scenario};
+use hil_harness::dp::scenario::{Overrides, Scenario};
 use plant::HydroDatabase;
 use plant::sim::Plant;
 
 fn database() -> HydroDatabase {
-    HydroDatabase::load(&root().join(hil_harness::run::DEFAULT_DB)).unwrap()
+    HydroDatabase::load(&root().join(hil_harness::studies::run::DEFAULT_DB)).unwrap()
 }
 
 fn plant_for(db: &HydroDatabase, o: &Overrides) -> Plant {

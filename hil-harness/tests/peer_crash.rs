@@ -9,9 +9,9 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use hil_harness::bench::spawn_peer;
-use hil_harness::ipc::{End, IpcEnd, dead_nodes_system_wide, link_exists, unique_link_name};
 use hil_harness::link::Transport;
+use hil_harness::link::ipc::{End, IpcEnd, dead_nodes_system_wide, link_exists, unique_link_name};
+use hil_harness::studies::bench::spawn_peer;
 use protocol::{Heartbeat, MAX_FRAME_LEN, Role, ToController, ToPlant};
 
 const WATCHDOG: Duration = Duration::from_secs(20);

@@ -13,7 +13,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use hil_harness::ipc::{link_exists, unique_link_name};
+use hil_harness::link::ipc::{link_exists, unique_link_name};
 
 const WATCHDOG: Duration = Duration::from_secs(120);
 

@@ -15,7 +15,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use hil_harness::link::Direction;
-use hil_harness::record::{RecordKind, read_file};
+use hil_harness::link::record::{RecordKind, read_file};
 use protocol::ToController;
 
 fn run(cmd: &mut Command, watchdog: Duration) -> Option<Output> {

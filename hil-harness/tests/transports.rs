@@ -7,12 +7,12 @@
 use std::path::Path;
 use std::time::Duration;
 
-use hil_harness::fixture::{ToyController, ToyPlant};
-use hil_harness::impair::ImpairConfig;
-use hil_harness::ipc::{End, IpcEnd, link_exists, unique_link_name};
+use hil_harness::engine::fixture::{ToyController, ToyPlant};
+use hil_harness::engine::impair::ImpairConfig;
+use hil_harness::engine::lockstep::{LoopConfig, RunSummary, run_lockstep};
+use hil_harness::link::ipc::{End, IpcEnd, link_exists, unique_link_name};
+use hil_harness::link::record::{Recorder, parse};
 use hil_harness::link::{Transport, inproc_pair};
-use hil_harness::lockstep::{LoopConfig, RunSummary, run_lockstep};
-use hil_harness::record::{Recorder, parse};
 
 fn cfg() -> LoopConfig {
     LoopConfig {
@@ -97,7 +97,7 @@ fn a_burst_larger_than_the_subscriber_buffer_is_not_lost() {
     let mut p = IpcEnd::open(&link, End::Plant, "b-plant", t).unwrap();
     let mut c = IpcEnd::open(&link, End::Controller, "b-ctrl", t).unwrap();
     let ipc = run(&mut p, &mut c);
-    const { assert!(hil_harness::ipc::SUBSCRIBER_BUFFER < 1000) };
+    const { assert!(hil_harness::link::ipc::SUBSCRIBER_BUFFER < 1000) };
     assert_eq!(c.stats().lost, 0);
     // Controller ticks at 0, 1 and 2 s: Hello and sample 0, then 1000 samples at each of the
     // other two (the samples after 2 s are still waiting when the run ends at 3 s).

@@ -2,7 +2,10 @@
 //!
 //! A [`Transport`] is one end of a bidirectional, reliable, order-preserving frame link: whatever
 //! it loses it must report ([`LinkStats::lost`]), never hide. The faults of a real link are added
-//! in front of it by [`crate::impair`], so the same seeded faults run over every transport.
+//! in front of it by [`crate::engine::impair`], so the same seeded faults run over every transport.
+
+pub mod ipc;
+pub mod record;
 
 use std::collections::VecDeque;
 use std::fmt;
@@ -20,7 +23,7 @@ pub enum Direction {
 }
 
 impl Direction {
-    /// The byte that stands for this direction in a log file (see [`crate::record`]).
+    /// The byte that stands for this direction in a log file (see [`crate::link::record`]).
     pub const fn code(self) -> u8 {
         match self {
             Direction::ToController => 0,

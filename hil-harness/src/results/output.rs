@@ -28,7 +28,7 @@ use std::{
     path::{Path, PathBuf},
 };
 
-use crate::metrics::Sample;
+use crate::results::metrics::Sample;
 
 /// The exact first columns of `timeseries.csv` (part of the command-line contract).
 pub const CSV_HEAD: &str =
@@ -131,7 +131,7 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::ThrusterRecord;
+    use crate::results::metrics::ThrusterRecord;
 
     #[test]
     fn header_is_the_contract_and_rows_align() {

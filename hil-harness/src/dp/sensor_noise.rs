@@ -16,7 +16,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::rng::SplitMix64;
+use crate::engine::rng::SplitMix64;
 
 /// Seed substream of the sensor noise (the links use 1 and 2, `lockstep::STREAM_SENSOR`,
 /// `lockstep::STREAM_COMMAND`; the gusts 3, [`crate::dp::STREAM_GUSTS`]).
@@ -136,7 +136,7 @@ impl SensorNoiseGen {
         let [n, e, h, r] = self.errors_at(s.tick_us);
         s.north_m = (f64::from(s.north_m) + n) as f32;
         s.east_m = (f64::from(s.east_m) + e) as f32;
-        s.heading_rad = crate::metrics::wrap_pi(f64::from(s.heading_rad) + h) as f32;
+        s.heading_rad = crate::results::metrics::wrap_pi(f64::from(s.heading_rad) + h) as f32;
         if let Some(y) = s.yaw_rate_radps.as_mut() {
             *y = (f64::from(*y) + r) as f32;
         }
@@ -220,8 +220,8 @@ mod tests {
     #[test]
     fn seed_substreams_are_distinct() {
         let mut v = [
-            crate::lockstep::STREAM_SENSOR,
-            crate::lockstep::STREAM_COMMAND,
+            crate::engine::lockstep::STREAM_SENSOR,
+            crate::engine::lockstep::STREAM_COMMAND,
             crate::dp::STREAM_GUSTS,
             STREAM_SENSOR_NOISE,
         ];

@@ -6,14 +6,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::dp::scenario::{Actuation, Scenario};
 use crate::dp::{DpController, DpPlant, SetupError, restart_times};
+use crate::engine::lockstep::{LoopConfig, RunSummary, run_lockstep};
+use crate::engine::sides::ControllerSide;
 use crate::link::Transport;
-use crate::lockstep::{LoopConfig, RunSummary, run_lockstep};
-use crate::metrics::{StatsSummary, TopsideLimits};
-use crate::output::{atomic_write, timeseries_csv};
-use crate::plots::{Panel, Series, line_panels};
-use crate::scenario::{Actuation, Scenario};
-use crate::sides::ControllerSide;
+use crate::results::metrics::{StatsSummary, TopsideLimits};
+use crate::results::output::{atomic_write, timeseries_csv};
+use crate::results::plots::{Panel, Series, line_panels};
 
 /// The database the presets use, relative to the repository root.
 pub const DEFAULT_DB: &str = "data/tu-barge/tu_barge.db.json";
@@ -44,7 +44,7 @@ pub enum LinkKind {
     Inproc,
     /// iceoryx2 shared memory. [`run`] opens both ends in this process (lockstep only); `hil run
     /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
-    /// ([`crate::side_cmd::dp_plant_side`]).
+    /// ([`crate::cli::side::dp_plant_side`]).
     Iceoryx2,
 }
 
@@ -73,8 +73,8 @@ pub struct TimingFile {
     pub max_us: f64,
 }
 
-impl From<&crate::clock::Percentiles> for TimingFile {
-    fn from(p: &crate::clock::Percentiles) -> Self {
+impl From<&crate::engine::clock::Percentiles> for TimingFile {
+    fn from(p: &crate::engine::clock::Percentiles) -> Self {
         let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
         TimingFile { count: p.count, p50_us: us(p.p50), p99_us: us(p.p99), max_us: us(p.max) }
     }
@@ -180,20 +180,20 @@ pub struct RunSummaryFile {
     /// Seed.
     pub seed: u64,
     /// OBRC extensions in force (the paper's law: Λ = [1, 1, 1], no cap, no estimate).
-    pub obrc: crate::scenario::ObrcTuning,
+    pub obrc: crate::dp::scenario::ObrcTuning,
     /// Fixed latency injected on the sensor path (ms).
     pub sensor_delay_ms: f64,
     /// Whether the controller's thruster monitor could drop thrusters.
     pub thruster_monitor: bool,
     /// Sensor measurement noise (all zero: perfect sensors).
-    pub sensors: crate::sensor_noise::SensorNoise,
+    pub sensors: crate::dp::sensor_noise::SensorNoise,
     /// Fixed latency injected on the command path (ms).
     pub command_delay_ms: f64,
     /// Statistics after the initialisation.
     #[serde(flatten)]
     pub stats: StatsSummary,
     /// Means of the environmental loads over the statistics window (body axes at the CoG).
-    pub mean_loads: crate::metrics::LoadMeansSummary,
+    pub mean_loads: crate::results::metrics::LoadMeansSummary,
     /// Alarms raised, with the time each first showed.
     pub alarms: Vec<AlarmEntry>,
     /// Controller steps.
@@ -261,10 +261,10 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     match &opts.controller {
         ControllerKind::Native => native = Some(DpController::new(ccfg.clone(), restart_times(s))?),
         ControllerKind::Qemu(elf) => {
-            let q = crate::qemu::QemuController::start(elf, None)
+            let q = crate::dp::qemu::QemuController::start(elf, None)
                 .map_err(|e| RunFailure::Setup(e.to_string()))?;
             // The firmware starts in its built-in law; the plant's `Mode` selects the run's.
-            let want = crate::firmware_cfg::as_built(ccfg.clone()).digest();
+            let want = crate::dp::firmware_cfg::as_built(ccfg.clone()).digest();
             if q.config_digest != want {
                 return Err(RunFailure::Setup(format!(
                     "the firmware runs another configuration (digest {:#018x}) than this scenario \
@@ -285,9 +285,9 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     };
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
-        Some(p) => {
-            Some(crate::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?)
-        }
+        Some(p) => Some(
+            crate::link::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?,
+        ),
         None => None,
     };
     let (mut pe, mut ce): (Box<dyn Transport>, Box<dyn Transport>) = match opts.link {
@@ -296,14 +296,14 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             (Box::new(p), Box::new(c))
         }
         LinkKind::Iceoryx2 => {
-            let link = crate::ipc::unique_link_name("run");
+            let link = crate::link::ipc::unique_link_name("run");
             let t = std::time::Duration::from_secs(10);
             let open = |end, name| {
-                crate::ipc::IpcEnd::open(&link, end, name, t)
+                crate::link::ipc::IpcEnd::open(&link, end, name, t)
                     .map_err(|e| RunFailure::Setup(e.to_string()))
             };
-            let p = open(crate::ipc::End::Plant, "hil-run-plant")?;
-            let c = open(crate::ipc::End::Controller, "hil-run-controller")?;
+            let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
+            let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
             (Box::new(p), Box::new(c))
         }
     };
@@ -326,7 +326,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             };
             drop((pe, ce));
             let (mut p, mut c) = crate::link::inproc_pair();
-            let r = crate::realtime::run_realtime(
+            let r = crate::engine::realtime::run_realtime(
                 &mut plant,
                 n,
                 &mut p,
@@ -379,7 +379,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
 }
 
 /// The real-time measurements of a run as `summary.json` holds them.
-pub fn realtime_file(speedup: f64, r: &crate::realtime::RealtimeSummary) -> RealtimeFile {
+pub fn realtime_file(speedup: f64, r: &crate::engine::realtime::RealtimeSummary) -> RealtimeFile {
     RealtimeFile {
         speedup,
         latency: r.latency.as_ref().map(TimingFile::from),
@@ -491,9 +491,9 @@ pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result
     Ok(())
 }
 
-fn draw_run_plots(dir: &Path, plant: &DpPlant) -> Result<(), crate::plots::PlotError> {
+fn draw_run_plots(dir: &Path, plant: &DpPlant) -> Result<(), crate::results::plots::PlotError> {
     let s = &plant.samples;
-    let pts = |f: &dyn Fn(&crate::metrics::Sample) -> f64| -> Vec<(f64, f64)> {
+    let pts = |f: &dyn Fn(&crate::results::metrics::Sample) -> f64| -> Vec<(f64, f64)> {
         s.iter().map(|x| (x.t_s, f(x))).collect()
     };
     line_panels(

@@ -7,7 +7,7 @@
 //! full subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing, and a kind (top
 //! 8 bits): 0 for a protocol frame, anything else for a harness control message
 //! ([`IpcEnd::send_control`]: the two-process session's handshake, tick barriers and reports, see
-//! [`crate::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
+//! [`crate::engine::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
 //! only frames and queues control messages for [`IpcEnd::recv_control`].
 //!
 //! A peer that dies is noticed two ways: [`IpcEnd::silent_for`] (no frame, heartbeat or other,

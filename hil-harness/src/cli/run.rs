@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::campaign::CampaignPreset;
-use crate::faults::FaultSpec;
-use crate::scenario::{Actuation, Estimator, Law, Overrides, Preset, Scenario, ScenarioError};
+use crate::dp::faults::FaultSpec;
+use crate::dp::scenario::{Actuation, Estimator, Law, Overrides, Preset, Scenario, ScenarioError};
+use crate::studies::campaign::CampaignPreset;
 
 /// Everything that fixes the scenario of a run: preset, TOML file, then flags.
 #[derive(Debug, Args, Clone, Default)]
@@ -15,7 +15,7 @@ pub struct ScenarioArgs {
     /// The paper's scenario to start from [default: standby].
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
-    /// A scenario file (TOML, schema in `hil_harness::scenario`); flags override it.
+    /// A scenario file (TOML, schema in `hil_harness::dp::scenario`); flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
     /// Heading β of the waves, and of the wind and current unless they have their own (deg):
@@ -76,7 +76,7 @@ pub struct ScenarioArgs {
     /// Probability that a frame is dropped, both ways.
     #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub drop: Option<f64>,
-    /// A fault, e.g. `thruster-trip:3@600` (repeatable; syntax in `hil_harness::faults`).
+    /// A fault, e.g. `thruster-trip:3@600` (repeatable; syntax in `hil_harness::dp::faults`).
     #[arg(long = "fault", value_name = "SPEC")]
     pub faults: Vec<FaultSpec>,
     /// OBRC stiffness weight Λ, surge,sway,yaw (s⁻²) [default: 1,1,1, the paper's law].
@@ -157,7 +157,7 @@ impl ScenarioArgs {
 
     /// The database to use.
     pub fn db(&self) -> PathBuf {
-        self.db.clone().unwrap_or_else(crate::run::default_db)
+        self.db.clone().unwrap_or_else(crate::studies::run::default_db)
     }
 
     /// The flags again, for a child process that must build the same scenario.

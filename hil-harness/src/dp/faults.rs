@@ -12,7 +12,7 @@
 //! hides it so the controller must detect it. Each kind has a default, listed below. Only the
 //! thruster kinds have a status to report the fault in, so only they accept `/told`; a thruster
 //! may appear once per fault. The start must lie before the end of the run (checked with the
-//! scenario, [`crate::scenario::Scenario::validate`]).
+//! scenario, [`crate::dp::scenario::Scenario::validate`]).
 //!
 //! | kind | arguments | default | effect |
 //! |---|---|---|---|

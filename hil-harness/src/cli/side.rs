@@ -1,5 +1,5 @@
 //! `hil plant` and `hil controller`: the two sides of a run as processes of their own over
-//! iceoryx2 ([`crate::session`]), started in either order, in two terminals:
+//! iceoryx2 ([`crate::engine::session`]), started in either order, in two terminals:
 //!
 //! ```text
 //! hil controller --link demo --duration 600 --heading 135
@@ -20,16 +20,16 @@ use std::time::Duration;
 
 use clap::Args;
 
-use crate::bench::{Spawned, spawn_child};
 use crate::cli::{
     CliError, ClockKind, check_output_every, check_speedup, dp_controller, load_config,
     print_summary, speedup_of,
 };
-use crate::fixture::{ToyController, ToyPlant};
-use crate::run::{RunOptions, RunSummaryFile};
-use crate::session::{
+use crate::engine::fixture::{ToyController, ToyPlant};
+use crate::engine::session::{
     Session, SessionClock, SessionError, run_controller_side, run_plant_side, scenario_digest,
 };
+use crate::studies::bench::{Spawned, spawn_child};
+use crate::studies::run::{RunOptions, RunSummaryFile};
 
 /// The link name both sides use when `--link` is not given.
 pub const DEFAULT_LINK: &str = "hil";
@@ -42,7 +42,7 @@ pub struct SideArgs {
     pub link: String,
     /// The scenario (the same flags as `hil run`, on both sides).
     #[command(flatten)]
-    pub scenario: crate::run_cmd::ScenarioArgs,
+    pub scenario: crate::cli::run::ScenarioArgs,
     /// Clock (the same on both sides).
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     pub clock: ClockKind,
@@ -137,13 +137,14 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
 /// `hil controller`.
 pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
-    let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::sides::ControllerSide>) = if s.toy {
+    let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::engine::sides::ControllerSide>) = if s.toy
+    {
         let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
         let sd = scenario_digest(&"toy", &cfg);
         (cfg, sd, 0, Box::new(ToyController::new()))
     } else {
         let (scenario, ctl, cd) = dp_controller(&s.scenario)?;
-        let cfg = crate::run::loop_config(&scenario);
+        let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
         (cfg, sd, cd, Box::new(ctl))
     };
@@ -153,7 +154,7 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     }
     let failed = |m: String| CliError { code: 1, message: m };
     let mut rec = match &a.record {
-        Some(p) => Some(crate::record::create_file(p).map_err(|e| failed(e.to_string()))?),
+        Some(p) => Some(crate::link::record::create_file(p).map_err(|e| failed(e.to_string()))?),
         None => None,
     };
     let r =
@@ -161,7 +162,7 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     if let (Some(w), Some(p)) = (rec, &a.record) {
         w.finish().map_err(|e| failed(format!("{}: {e}", p.display())))?;
     }
-    let show = |p: &Option<crate::clock::Percentiles>| {
+    let show = |p: &Option<crate::engine::clock::Percentiles>| {
         p.map_or_else(|| "no data".to_string(), |p| p.to_string())
     };
     println!("controller steps         {}", r.steps);
@@ -198,7 +199,7 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
 }
 
 fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
-    use crate::run::{ClockChoice, ControllerKind, LinkKind};
+    use crate::studies::run::{ClockChoice, ControllerKind, LinkKind};
     let scenario =
         s.scenario.resolve().map_err(|e| CliError { code: 2, message: e.to_string() })?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
@@ -220,7 +221,10 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
 }
 
 /// The toy plant side: prints what `hil run --toy` prints.
-pub fn toy_plant_side(cfg: &crate::lockstep::LoopConfig, s: &Session) -> Result<(), CliError> {
+pub fn toy_plant_side(
+    cfg: &crate::engine::lockstep::LoopConfig,
+    s: &Session,
+) -> Result<(), CliError> {
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let o = run_plant_side(&mut plant, cfg, s).map_err(session_error)?;
     match (&o.realtime, s.clock) {
@@ -251,7 +255,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| usage(&e))?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = crate::dp::DpPlant::new(&db, s, every_us).map_err(|e| usage(&e))?;
-    let cfg = crate::run::loop_config(s);
+    let cfg = crate::studies::run::loop_config(s);
     session.config_digest = ccfg.digest();
     session.scenario_digest = scenario_digest(s, &cfg);
     let outcome = match run_plant_side(&mut plant, &cfg, &session) {
@@ -261,7 +265,8 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
             let Some(dir) = &opts.out else {
                 return Err(failed(&format!("{m}; the run stopped at t = {t:.1} s")));
             };
-            crate::run::write_partial_outputs(dir, &plant, opts.plots).map_err(|e| failed(&e))?;
+            crate::studies::run::write_partial_outputs(dir, &plant, opts.plots)
+                .map_err(|e| failed(&e))?;
             return Err(failed(&format!(
                 "{m}; the partial run (to t = {t:.1} s) is in {}/timeseries.csv, and no \
                  summary.json was written",
@@ -272,14 +277,15 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     };
     let wall = outcome.wall.as_secs_f64();
     let rt = match (opts.clock, &outcome.realtime) {
-        (crate::run::ClockChoice::Realtime { speedup }, Some(r)) => {
-            Some(crate::run::realtime_file(speedup, r))
+        (crate::studies::run::ClockChoice::Realtime { speedup }, Some(r)) => {
+            Some(crate::studies::run::realtime_file(speedup, r))
         }
         _ => None,
     };
-    let summary = crate::run::summary_file(opts, &plant, &outcome.loop_summary, wall, rt);
+    let summary = crate::studies::run::summary_file(opts, &plant, &outcome.loop_summary, wall, rt);
     if let Some(dir) = &opts.out {
-        crate::run::write_outputs(dir, &summary, &plant, opts.plots).map_err(|e| failed(&e))?;
+        crate::studies::run::write_outputs(dir, &summary, &plant, opts.plots)
+            .map_err(|e| failed(&e))?;
     }
     Ok(summary)
 }

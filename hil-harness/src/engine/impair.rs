@@ -33,7 +33,7 @@ use std::fmt;
 
 use serde::Deserialize;
 
-use crate::rng::SplitMix64;
+use crate::engine::rng::SplitMix64;
 
 /// The impairments of one direction of a link. All default to a perfect link.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]

@@ -1,7 +1,7 @@
 //! Replay: feed a log's frames to a controller again and check that it sends bit for bit the
 //! commands it sent when the log was written.
 //!
-//! The log holds the controller's boundary in order (see [`crate::record`]): kind-0 frames are
+//! The log holds the controller's boundary in order (see [`crate::link::record`]): kind-0 frames are
 //! handed to [`ControllerSide::receive`] at their tick, each kind-2 record runs
 //! [`ControllerSide::step`], and the kind-1 frames that follow a step are what that step must
 //! send, in order, byte for byte.
@@ -10,9 +10,9 @@ use std::fmt;
 
 use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 
+use crate::engine::sides::ControllerSide;
 use crate::link::Direction;
-use crate::record::{Log, LogHeader, RecordKind};
-use crate::sides::ControllerSide;
+use crate::link::record::{Log, LogHeader, RecordKind};
 
 /// Where and how a replay first diverged from the log, or why it could not run.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,11 +175,11 @@ pub fn replay(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixture::{ToyController, ToyPlant};
-    use crate::impair::ImpairConfig;
+    use crate::engine::fixture::{ToyController, ToyPlant};
+    use crate::engine::impair::ImpairConfig;
+    use crate::engine::lockstep::{LoopConfig, run_lockstep};
     use crate::link::inproc_pair;
-    use crate::lockstep::{LoopConfig, run_lockstep};
-    use crate::record::{Recorder, parse};
+    use crate::link::record::{Recorder, parse};
     use std::path::Path;
 
     fn recorded_run() -> Log {

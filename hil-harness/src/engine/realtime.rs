@@ -24,12 +24,12 @@ use std::time::{Duration, Instant};
 
 use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 
-use crate::clock::{Pacer, Percentiles, TimingStats};
-use crate::impair::Impairer;
+use crate::engine::clock::{Pacer, Percentiles, TimingStats};
+use crate::engine::impair::Impairer;
+use crate::engine::lockstep::{LoopConfig, RunError, Sink};
+use crate::engine::sides::{ControllerSide, PlantSide};
+use crate::link::record::RecordKind;
 use crate::link::{Direction, Transport};
-use crate::lockstep::{LoopConfig, RunError, Sink};
-use crate::record::RecordKind;
-use crate::sides::{ControllerSide, PlantSide};
 
 /// What the controller loop measured.
 #[derive(Debug, Clone, Default)]
@@ -123,7 +123,7 @@ fn send_due(imp: &mut Impairer, now_us: u64, tx: &mut dyn Transport) -> Result<(
 /// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `stop` is set.
 /// If `peer_timeout` is given and no frame arrives for that long (wall time), it stops with
 /// [`RunError::PeerLost`]. With `record`, the controller's boundary is logged as in lockstep
-/// (see [`crate::record`]), so a real-time run can be replayed.
+/// (see [`crate::link::record`]), so a real-time run can be replayed.
 #[allow(clippy::too_many_arguments)]
 pub fn controller_loop<W: Write>(
     controller: &mut dyn ControllerSide,
@@ -332,8 +332,8 @@ pub fn plant_loop(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixture::{ToyController, ToyPlant};
-    use crate::impair::ImpairConfig;
+    use crate::engine::fixture::{ToyController, ToyPlant};
+    use crate::engine::impair::ImpairConfig;
     use crate::link::inproc_pair;
 
     /// Ten seconds of toy run at ×20 (0.5 s of wall time). Only counts and orderings are
@@ -349,12 +349,13 @@ mod tests {
         let (mut p, mut c) = inproc_pair();
         let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
         let mut ctrl = ToyController::new();
-        let mut rec = crate::record::Recorder::new(Vec::new()).unwrap();
+        let mut rec = crate::link::record::Recorder::new(Vec::new()).unwrap();
         let s = run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, 20.0, Some(&mut rec))
             .unwrap();
         // Whatever the timing did, the log of the run replays bit for bit.
-        let log = crate::record::parse(&rec.finish().unwrap(), std::path::Path::new("rt")).unwrap();
-        let r = crate::replay::replay(&log, &mut ToyController::new()).unwrap();
+        let log =
+            crate::link::record::parse(&rec.finish().unwrap(), std::path::Path::new("rt")).unwrap();
+        let r = crate::engine::replay::replay(&log, &mut ToyController::new()).unwrap();
         assert_eq!(r.steps, 100);
         assert_eq!(s.samples, 100);
         assert_eq!(s.controller_steps, 100);

@@ -17,7 +17,7 @@ use protocol::{
     ToPlant, decode_frame, encode_frame,
 };
 
-use crate::sides::ControllerSide;
+use crate::engine::sides::ControllerSide;
 
 /// Where `cargo build --release` in `firmware/` puts the firmware.
 pub const DEFAULT_FIRMWARE: &str = "firmware/target/thumbv7em-none-eabihf/release/firmware";

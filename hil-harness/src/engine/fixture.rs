@@ -9,14 +9,14 @@
 //! Verification: with the PD gains below the closed loop is a damped second-order system per
 //! axis (ω_n = 0.1 rad/s, ζ = 0.7 plus the plant's own damping), so from a 10 m offset the
 //! error must decay by more than a factor of 100 within 100 s; see the test in
-//! `crate::lockstep`.
+//! `crate::engine::lockstep`.
 
 use protocol::{
     ActuatorCommand, HandshakeResult, Hello, HelloReply, Role, SensorSample, ToController, ToPlant,
     alarm, status, valid,
 };
 
-use crate::sides::{ControllerSide, PlantSide};
+use crate::engine::sides::{ControllerSide, PlantSide};
 
 /// Mass of the toy body (kg): a small barge.
 pub const TOY_MASS_KG: f64 = 1.0e6;

@@ -3,7 +3,7 @@
 //!
 //! - `DIR/table4/`: the paper's Table 4 campaign (standby, paper actuation), figures 4–14;
 //! - `DIR/table6/`: Table 6 (entry, paper actuation), figures 17–19;
-//! - `DIR/thrusters/`: beyond the paper ([`crate::thruster_study`]);
+//! - `DIR/thrusters/`: beyond the paper ([`crate::studies::thrusters`]);
 //! - `DIR/results.md`: every run's statistics with its topside-limit exceedances marked, the
 //!   trends of docs/MODEL.md §6 computed from the runs, the thruster study's tables and delay margins.
 //!
@@ -12,14 +12,14 @@
 
 use std::fmt::Write as _;
 
-use crate::campaign::{
+use crate::dp::scenario::{Actuation, Law, Preset};
+use crate::results::metrics::{StatsSummary, TopsideLimits};
+use crate::results::output::atomic_write;
+use crate::studies::campaign::{
     CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, TABLE4_TP_S, run_campaign,
 };
-use crate::metrics::{StatsSummary, TopsideLimits};
-use crate::output::atomic_write;
-use crate::run::RunFailure;
-use crate::scenario::{Actuation, Law, Preset};
-use crate::thruster_study::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
+use crate::studies::run::RunFailure;
+use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
 
 /// Runs the three campaigns and writes `results.md`.
 pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
@@ -31,7 +31,7 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
     };
     let t4 = run_campaign(&sub(CampaignPreset::Table4, "table4"))?;
     let t6 = run_campaign(&sub(CampaignPreset::Table6, "table6"))?;
-    let study = thruster_study::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
+    let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
     let md = results_md(opts, &t4, &t6, &study);
     atomic_write(&opts.out.join("results.md"), md.as_bytes())
         .map_err(|e| RunFailure::Run(e.to_string()))?;
@@ -431,12 +431,12 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
 }
 
 fn thrusters(o: &mut String, th: &Study) {
-    let t = thruster_study::tuned_obrc();
+    let t = thrusters::tuned_obrc();
     let _ = writeln!(
         o,
         "## Beyond the paper: the thrusters\n\nStandby, Tp 7 s, six azimuth thrusters of 600 kN \
          (`controller::default_layout`). Tuned OBRC: Λ = {:?} s⁻², ρ1 ≤ {} s⁻¹, disturbance \
-         estimate k_b = {:?} s⁻³ (`thruster_study::tuned_obrc`). Saturated: a thruster at ≥ 99 % \
+         estimate k_b = {:?} s⁻³ (`thrusters::tuned_obrc`). Saturated: a thruster at ≥ 99 % \
          of its rating.\n\n\
          | run | β (°) | max offset (m) | RMS offset (m) | max heading err (°) | max utilisation | mean utilisation | time saturated | alarms | limits |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---|---|",
@@ -518,7 +518,7 @@ fn thrusters(o: &mut String, th: &Study) {
         ("obrc-tuned-nomon", "OBRC tuned, thrusters, thruster monitor off"),
         ("obrc-paper-tau", "OBRC paper gains, τ direct"),
     ] {
-        let (held, fail) = thruster_study::delay_margin(&th.delay, tag);
+        let (held, fail) = thrusters::delay_margin(&th.delay, tag);
         let ms = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.0} ms"));
         let _ = writeln!(o, "| {name} | {} | {} |", ms(held), ms(fail));
     }

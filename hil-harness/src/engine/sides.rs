@@ -2,7 +2,7 @@
 //!
 //! The harness speaks to both sides in decoded [`protocol`] messages; framing, impairment and
 //! transport are the harness's business. The real simulator (`plant`) and firmware core
-//! (`controller`) are wired in by implementing these two traits; [`crate::fixture`] has a toy
+//! (`controller`) are wired in by implementing these two traits; [`crate::engine::fixture`] has a toy
 //! pair that exercises the harness meanwhile.
 //!
 //! Within one tick the loop calls, in this order: [`PlantSide::sample`] (at the sensor period),

@@ -9,7 +9,7 @@
 //!   of the position reference is the CoG, an assumption: the paper does not place its sensor).
 //! - Waves propagate, and wind and current go, towards ψ₀ − β in the earth frame (β of the
 //!   scenario in the WAMIT convention, 90° from starboard to port: [`plant::direction`]); wind
-//!   and current may have headings of their own ([`crate::scenario::Environment`]).
+//!   and current may have headings of their own ([`crate::dp::scenario::Environment`]).
 //! - Bow entry: the CoG starts 80 m south of the final point and moves north, bow first; at the
 //!   end the topside centre (120 m from the stern) is over the jacket centre.
 //! - Stern entry: the CoG starts 80 m north and moves south, stern first; at the end the jacket
@@ -23,6 +23,12 @@
 //! and the entry `Path`, over the same (impaired, recorded) link as the sensor samples, and repeats
 //! the current setpoint or path every [`OPERATOR_REPEAT_US`] so that a dropped frame only delays it.
 
+pub mod faults;
+pub mod firmware_cfg;
+pub mod qemu;
+pub mod scenario;
+pub mod sensor_noise;
+
 use controller::{Controller, ControllerConfig};
 use plant::{HydroDatabase, LoadingCondition};
 use protocol::{
@@ -30,10 +36,10 @@ use protocol::{
     Setpoint, ToController, ToPlant, status,
 };
 
-use crate::faults::{FaultKind, FaultSpec};
-use crate::metrics::{EnvironmentLoads, LoadMeans, Sample, Stats, ThrusterRecord};
-use crate::scenario::{Actuation, Estimator, Law, Preset, Scenario};
-use crate::sides::{ControllerSide, PlantSide};
+use crate::dp::faults::{FaultKind, FaultSpec};
+use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
+use crate::engine::sides::{ControllerSide, PlantSide};
+use crate::results::metrics::{EnvironmentLoads, LoadMeans, Sample, Stats, ThrusterRecord};
 
 /// How often the operator station repeats its current setpoint or path (µs).
 pub const OPERATOR_REPEAT_US: u64 = 10_000_000;
@@ -133,7 +139,7 @@ pub const WAVE_OMEGA_MAX_RAD_S: f64 = 1.85;
 /// away in sway and roll over hours (tests/plant_stability.rs). Fitted to 1.5 rad/s it decays.
 pub const RADIATION_FIT_OMEGA_MAX_RAD_S: f64 = 1.5;
 
-/// Random sub-stream of the wind gusts (the links use 1 and 2, [`crate::lockstep`]); the
+/// Random sub-stream of the wind gusts (the links use 1 and 2, [`crate::engine::lockstep`]); the
 /// waves take the run seed itself.
 pub const STREAM_GUSTS: u64 = 3;
 
@@ -195,7 +201,7 @@ pub fn plant_config(
         vcg,
     )?;
     cfg.wind_gusts = e.wind_gusts.then(|| plant::wind::GustConfig {
-        seed: crate::rng::SplitMix64::substream(s.seed, STREAM_GUSTS).next_u64(),
+        seed: crate::engine::rng::SplitMix64::substream(s.seed, STREAM_GUSTS).next_u64(),
         n_components: e.wind_gust_components,
         ..plant::wind::GustConfig::npd(0)
     });
@@ -312,7 +318,7 @@ pub struct DpPlant {
     /// When the plant diverged (s), if it did: see [`divergence`].
     pub diverged_at_s: Option<f64>,
     /// Measurement noise added to every sensor sample (before the sensor faults act).
-    noise: Option<crate::sensor_noise::SensorNoiseGen>,
+    noise: Option<crate::dp::sensor_noise::SensorNoiseGen>,
 }
 
 /// Roll or pitch beyond this (deg) ends the simulation: the linear hydrostatics and radiation of
@@ -382,7 +388,7 @@ impl DpPlant {
                 rated_n,
                 diverged_at_s: None,
                 noise: (!scenario.sensors.is_off()).then(|| {
-                    crate::sensor_noise::SensorNoiseGen::new(scenario.sensors, scenario.seed)
+                    crate::dp::sensor_noise::SensorNoiseGen::new(scenario.sensors, scenario.seed)
                 }),
             },
             ccfg,
@@ -737,7 +743,7 @@ pub fn restart_times(s: &Scenario) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{ObrcTuning, Overrides};
+    use crate::dp::scenario::{ObrcTuning, Overrides};
 
     fn model() -> plant::sim::ControllerModel {
         plant::sim::ControllerModel {

@@ -4,9 +4,9 @@
 //! - `table4` (standby): OBRC at β ∈ {0, 45, 90, 135, 180}° × Tp ∈ {5, …, 10} s, and PID at the
 //!   same headings with Tp = 7 s: 35 runs.
 //! - `table6` (entry): OBRC, bow and stern entry, β ∈ {0, 45, 90, 135, 180}°: 10 runs.
-//! - `thrusters`: beyond the paper, the same laws on the thrusters ([`crate::thruster_study`]).
+//! - `thrusters`: beyond the paper, the same laws on the thrusters ([`crate::studies::thrusters`]).
 //! - `validation`: all three into `OUT/table4`, `OUT/table6`, `OUT/thrusters`, then
-//!   `OUT/results.md` ([`crate::validation`]): the numbers of docs/VALIDATION.md.
+//!   `OUT/results.md` ([`crate::studies::validation`]): the numbers of docs/VALIDATION.md.
 //!
 //! The polar figures show the five computed headings and their mirror images (360° − β): the
 //! hull is symmetric port/starboard, so a sea from the other side gives the same maxima.
@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::output::atomic_write;
-use crate::plots::{Panel, PolarSeries, Series, bars, line_panels, polar};
-use crate::run::{ControllerKind, RunFailure, RunOptions, RunOutcome, run};
-use crate::scenario::{Actuation, Law, Preset, Scenario};
+use crate::dp::scenario::{Actuation, Law, Preset, Scenario};
+use crate::results::output::atomic_write;
+use crate::results::plots::{Panel, PolarSeries, Series, bars, line_panels, polar};
+use crate::studies::run::{ControllerKind, RunFailure, RunOptions, RunOutcome, run};
 
 /// The campaigns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -125,12 +125,12 @@ pub struct CampaignRun {
 pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
     match opts.preset {
         CampaignPreset::Table4 | CampaignPreset::Table6 => {}
-        CampaignPreset::Thrusters => return crate::thruster_study::run_study(opts),
-        CampaignPreset::Validation => return crate::validation::run_validation(opts),
+        CampaignPreset::Thrusters => return crate::studies::thrusters::run_study(opts),
+        CampaignPreset::Validation => return crate::studies::validation::run_validation(opts),
     }
     let runs = execute(opts, &runs(opts), "")?;
     write_summary_csv(&opts.out.join("summary.csv"), &runs.iter().collect::<Vec<_>>())?;
-    let fig = |e: crate::plots::PlotError| RunFailure::Run(e.to_string());
+    let fig = |e: crate::results::plots::PlotError| RunFailure::Run(e.to_string());
     match opts.preset {
         CampaignPreset::Table4 => table4_figures(&opts.out, &runs).map_err(fig)?,
         CampaignPreset::Table6 => table6_figures(&opts.out, &runs).map_err(fig)?,
@@ -169,8 +169,8 @@ pub fn execute(
                     output_every_s: 1.0,
                     controller: ControllerKind::Native,
                     plots: false,
-                    link: crate::run::LinkKind::Inproc,
-                    clock: crate::run::ClockChoice::Lockstep,
+                    link: crate::studies::run::LinkKind::Inproc,
+                    clock: crate::studies::run::ClockChoice::Lockstep,
                 };
                 let r = run(&o).map_err(|e| match e {
                     RunFailure::Setup(m) => RunFailure::Setup(format!("{name}: {m}")),
@@ -263,8 +263,11 @@ fn mirrored(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     v
 }
 
-fn table4_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), crate::plots::PlotError> {
-    type Pick = fn(&crate::metrics::StatsSummary) -> f64;
+fn table4_figures(
+    dir: &Path,
+    runs: &[CampaignRun],
+) -> Result<(), crate::results::plots::PlotError> {
+    type Pick = fn(&crate::results::metrics::StatsSummary) -> f64;
     let metrics: [(&str, &str, &str, Pick); 6] = [
         ("polar_offset.png", "Maximum offset radius", "m", |s| s.max_offset_m),
         ("polar_surge_acc.png", "Maximum surge acceleration", "m/s²", |s| s.max_surge_acc_ms2),
@@ -318,27 +321,31 @@ fn table4_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), crate::plots::
     line_panels(&dir.join("offset_obrc_vs_pid.png"), &panels, 1100, 260)
 }
 
-fn table6_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), crate::plots::PlotError> {
+fn table6_figures(
+    dir: &Path,
+    runs: &[CampaignRun],
+) -> Result<(), crate::results::plots::PlotError> {
     let cats: Vec<String> = HEADINGS_DEG.iter().map(|b| format!("{b:.0}°")).collect();
-    let pick = |preset: Preset, f: &dyn Fn(&crate::metrics::StatsSummary) -> f64| -> Vec<f64> {
-        HEADINGS_DEG
-            .iter()
-            .map(|&b| {
-                runs.iter()
-                    .find(|r| {
-                        r.scenario.preset == preset && r.scenario.environment.heading_deg == b
-                    })
-                    .map_or(f64::NAN, |r| f(&r.outcome.summary.stats))
-            })
-            .collect()
-    };
+    let pick =
+        |preset: Preset, f: &dyn Fn(&crate::results::metrics::StatsSummary) -> f64| -> Vec<f64> {
+            HEADINGS_DEG
+                .iter()
+                .map(|&b| {
+                    runs.iter()
+                        .find(|r| {
+                            r.scenario.preset == preset && r.scenario.environment.heading_deg == b
+                        })
+                        .map_or(f64::NAN, |r| f(&r.outcome.summary.stats))
+                })
+                .collect()
+        };
     for (file, title, unit, f) in [
         (
             "entry_max_offset.png",
             "Entry: maximum offset radius",
             "m",
-            &(|s: &crate::metrics::StatsSummary| s.max_offset_m)
-                as &dyn Fn(&crate::metrics::StatsSummary) -> f64,
+            &(|s: &crate::results::metrics::StatsSummary| s.max_offset_m)
+                as &dyn Fn(&crate::results::metrics::StatsSummary) -> f64,
         ),
         ("entry_max_heading_error.png", "Entry: maximum heading error", "deg", &|s| {
             s.max_heading_error_deg

@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::impair::ImpairConfig;
-use crate::lockstep::LoopConfig;
+use crate::engine::impair::ImpairConfig;
+use crate::engine::lockstep::LoopConfig;
 
 /// The `[timing]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

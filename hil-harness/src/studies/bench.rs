@@ -17,9 +17,9 @@ use std::time::{Duration, Instant};
 
 use protocol::{Heartbeat, MAX_FRAME_LEN, Role, ToPlant};
 
-use crate::clock::{Percentiles, TimingStats};
-use crate::ipc::{End, IpcEnd, unique_link_name};
+use crate::engine::clock::{Percentiles, TimingStats};
 use crate::link::Transport;
+use crate::link::ipc::{End, IpcEnd, unique_link_name};
 
 /// The frame that tells a peer to exit.
 pub const QUIT_FRAME: [u8; 1] = [0];

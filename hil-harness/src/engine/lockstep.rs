@@ -1,6 +1,6 @@
 //! The lockstep loop: virtual time, deterministic, as fast as the CPU allows.
 //!
-//! One plant step at a time (see [`crate::sides`] for the order of calls within a tick). Every
+//! One plant step at a time (see [`crate::engine::sides`] for the order of calls within a tick). Every
 //! frame goes sender → [`Impairer`] → [`Transport`] → receiver. After handing frames to the
 //! transport the loop waits until the other end has received exactly as many, so a transport
 //! that delivers asynchronously (iceoryx2) gives the same run as the in-process channel. That
@@ -13,12 +13,12 @@ use std::time::{Duration, Instant};
 
 use protocol::{Fnv1a64, MAX_FRAME_LEN, ToController, ToPlant};
 
-use crate::clock::{LockstepClock, TimingError};
-use crate::impair::{ImpairConfig, ImpairConfigError, ImpairStats, Impairer};
+use crate::engine::clock::{LockstepClock, TimingError};
+use crate::engine::impair::{ImpairConfig, ImpairConfigError, ImpairStats, Impairer};
+use crate::engine::rng::SplitMix64;
+use crate::engine::sides::{ControllerSide, PlantSide};
+use crate::link::record::{RecordKind, Recorder};
 use crate::link::{Direction, LinkError, Transport};
-use crate::record::{RecordKind, Recorder};
-use crate::rng::SplitMix64;
-use crate::sides::{ControllerSide, PlantSide};
 
 /// Random sub-stream of the sensor path (plant → controller).
 pub const STREAM_SENSOR: u64 = 1;
@@ -361,7 +361,7 @@ pub fn run_lockstep<W: Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixture::{ToyController, ToyPlant};
+    use crate::engine::fixture::{ToyController, ToyPlant};
     use crate::link::inproc_pair;
 
     fn faulty() -> LoopConfig {

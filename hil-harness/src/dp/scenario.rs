@@ -84,9 +84,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::faults::FaultSpec;
-use crate::impair::ImpairConfig;
-use crate::sensor_noise::SensorNoise;
+use crate::dp::faults::FaultSpec;
+use crate::dp::sensor_noise::SensorNoise;
+use crate::engine::impair::ImpairConfig;
 
 /// The paper's scenarios.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -534,7 +534,7 @@ pub enum ScenarioError {
         /// Index in the `faults` list (from 0).
         index: usize,
         /// Why.
-        source: crate::faults::FaultParseError,
+        source: crate::dp::faults::FaultParseError,
     },
     /// A value is out of its range.
     #[error("invalid scenario: {0}")]
@@ -914,7 +914,7 @@ fn load_file(path: &Path) -> Result<ScenarioFile, ScenarioError> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
     toml::from_str(&text).map_err(|e| {
-        let first = crate::config::first_definition(&text, &e);
+        let first = crate::engine::config::first_definition(&text, &e);
         let message = e.to_string() + &first.map_or(String::new(), |f| format!("({f})\n"));
         ScenarioError::Parse { path: path.to_path_buf(), message }
     })

@@ -21,24 +21,24 @@
 //!
 //! # Lockstep over two processes
 //!
-//! Both sides step the same virtual clock ([`crate::clock::LockstepClock`]). The plant side owns the sensor
+//! Both sides step the same virtual clock ([`crate::engine::clock::LockstepClock`]). The plant side owns the sensor
 //! path's impairer, the controller side the command path's. At every controller tick the plant
 //! side sends the sensor frames due and then a *barrier* with the tick; the controller side takes
 //! frames until that barrier, so it steps on exactly the frames a one-process run hands it. At
 //! every plant tick the controller side sends the command frames due and a barrier; the plant
 //! side applies the frames before the barrier, then steps. The order of calls is that of
-//! [`crate::lockstep::run_lockstep`], and the controller side computes the same digest over the
+//! [`crate::engine::lockstep::run_lockstep`], and the controller side computes the same digest over the
 //! same events (and writes the same log with `--record`), so the run is bit for bit the run of
 //! `hil run --transport inproc`. A side waits for a barrier at most [`Session::peer_timeout`].
 //!
-//! A limit: a barrier is not acknowledged, so at most [`crate::ipc::SUBSCRIBER_BUFFER`] − 1
+//! A limit: a barrier is not acknowledged, so at most [`crate::link::ipc::SUBSCRIBER_BUFFER`] − 1
 //! frames may be due in one direction at one tick; more and iceoryx2 overwrites the oldest,
 //! which the sequence numbers reveal and the run stops with an error (it never goes on with a
 //! lost frame).
 //!
 //! # Real time over two processes
 //!
-//! [`crate::realtime::plant_loop`] and [`crate::realtime::controller_loop`], paced from the
+//! [`crate::engine::realtime::plant_loop`] and [`crate::engine::realtime::controller_loop`], paced from the
 //! common start instant, each with the peer timeout.
 //!
 //! # End of the run and lost peers
@@ -56,14 +56,14 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use protocol::{Fnv1a64, Hello, MAX_FRAME_LEN, Role, ToController, ToPlant};
 
-use crate::clock::{Pacer, Percentiles};
-use crate::impair::ImpairStats;
-use crate::ipc::{End, Incoming, IpcEnd};
+use crate::engine::clock::{Pacer, Percentiles};
+use crate::engine::impair::ImpairStats;
+use crate::engine::lockstep::{LoopConfig, RunError, RunSummary, Sink, feed_event};
+use crate::engine::realtime::{RealtimeSummary, controller_loop, plant_loop};
+use crate::engine::sides::{ControllerSide, PlantSide};
+use crate::link::ipc::{End, Incoming, IpcEnd};
+use crate::link::record::RecordKind;
 use crate::link::{Direction, LinkError, Transport};
-use crate::lockstep::{LoopConfig, RunError, RunSummary, Sink, feed_event};
-use crate::realtime::{RealtimeSummary, controller_loop, plant_loop};
-use crate::record::RecordKind;
-use crate::sides::{ControllerSide, PlantSide};
 
 /// Control message: the controller side's announce (see the module documentation).
 pub const KIND_ANNOUNCE: u8 = 1;
@@ -435,7 +435,7 @@ fn next(
                      subscriber buffer ({} samples): too many frames due at one tick for a \
                      two-process run",
                     watch.peer,
-                    crate::ipc::SUBSCRIBER_BUFFER
+                    crate::link::ipc::SUBSCRIBER_BUFFER
                 )));
             }
             return Ok(i);
@@ -861,11 +861,11 @@ fn controller_lockstep<W: Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixture::{ToyController, ToyPlant};
-    use crate::impair::ImpairConfig;
-    use crate::ipc::unique_link_name;
-    use crate::lockstep::run_lockstep;
-    use crate::record::Recorder;
+    use crate::engine::fixture::{ToyController, ToyPlant};
+    use crate::engine::impair::ImpairConfig;
+    use crate::engine::lockstep::run_lockstep;
+    use crate::link::ipc::unique_link_name;
+    use crate::link::record::Recorder;
 
     fn session(link: &str) -> Session {
         Session {
@@ -956,7 +956,7 @@ mod tests {
         assert_eq!(two_log, one_log, "logs differ");
         assert_eq!(split_plant.north_m.to_bits(), plant.north_m.to_bits());
         assert!(one.sensor_link.dropped > 0 && one.command_link.duplicated > 0, "{one:?}");
-        assert!(!crate::ipc::link_exists(&s.link).unwrap(), "nothing left behind");
+        assert!(!crate::link::ipc::link_exists(&s.link).unwrap(), "nothing left behind");
     }
 
     #[test]

@@ -17,10 +17,12 @@
 
 use std::path::Path;
 
-use crate::campaign::{CampaignOptions, CampaignRun, HEADINGS_DEG, execute, write_summary_csv};
-use crate::plots::{Panel, Series, bars, line_panels};
-use crate::run::RunFailure;
-use crate::scenario::{Actuation, Law, ObrcTuning, Preset, Scenario};
+use crate::dp::scenario::{Actuation, Law, ObrcTuning, Preset, Scenario};
+use crate::results::plots::{Panel, Series, bars, line_panels};
+use crate::studies::campaign::{
+    CampaignOptions, CampaignRun, HEADINGS_DEG, execute, write_summary_csv,
+};
+use crate::studies::run::RunFailure;
 
 /// Peak period of the study (s): the paper's PID comparison period.
 pub const TP_S: f64 = 7.0;
@@ -252,7 +254,7 @@ pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure>
 /// figure titles say so.
 const CLIP_M: f64 = 20.0;
 
-fn figures(dir: &Path, st: &Study) -> Result<(), crate::plots::PlotError> {
+fn figures(dir: &Path, st: &Study) -> Result<(), crate::results::plots::PlotError> {
     let cats: Vec<String> = HEADINGS_DEG.iter().map(|b| format!("{b:.0}°")).collect();
     let per_heading = |tag: &str, f: &dyn Fn(&CampaignRun) -> f64| -> Vec<f64> {
         HEADINGS_DEG
@@ -393,7 +395,7 @@ mod tests {
 
     fn opts() -> CampaignOptions {
         CampaignOptions {
-            preset: crate::campaign::CampaignPreset::Thrusters,
+            preset: crate::studies::campaign::CampaignPreset::Thrusters,
             jobs: 1,
             out: "unused".into(),
             db: "unused".into(),

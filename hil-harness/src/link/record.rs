@@ -11,7 +11,7 @@
 //!
 //! Records are written at the controller's boundary, in the order things happen there: a
 //! kind-0 record when the controller takes a frame in, a kind-2 record when its step runs, and a
-//! kind-1 record for each frame that step sent. That is exactly what [`crate::replay`] needs to
+//! kind-1 record for each frame that step sent. That is exactly what [`crate::engine::replay`] needs to
 //! run the controller again. A frame is stored whole, as on the wire (COBS, CRC, delimiter).
 
 use std::fmt;

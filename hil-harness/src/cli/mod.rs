@@ -4,23 +4,27 @@
 //! 2 the command line or a configuration file is wrong, or the two sides of a two-process run
 //! disagree (clap's own usage errors also exit with 2).
 
+pub mod hydro;
+pub mod run;
+pub mod side;
+
 use std::fmt;
 use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use crate::bench::{
+use crate::engine::config::RunConfig;
+use crate::engine::fixture::{ToyController, ToyPlant};
+use crate::engine::lockstep::{RunSummary, run_lockstep};
+use crate::engine::realtime::run_realtime;
+use crate::engine::replay::replay;
+use crate::link::inproc_pair;
+use crate::link::ipc::unique_link_name;
+use crate::link::record;
+use crate::studies::bench::{
     PeerOptions, RoundTripOptions, ipc_roundtrip, run_ipc_peer, run_udp_peer, udp_roundtrip,
 };
-use crate::config::RunConfig;
-use crate::fixture::{ToyController, ToyPlant};
-use crate::ipc::unique_link_name;
-use crate::link::inproc_pair;
-use crate::lockstep::{RunSummary, run_lockstep};
-use crate::realtime::run_realtime;
-use crate::record;
-use crate::replay::replay;
 
 /// The DP hardware-in-the-loop rig.
 #[derive(Debug, Parser)]
@@ -41,9 +45,9 @@ pub enum Cmd {
     /// Feed a log's sensor frames to the controller again and check its commands bit for bit.
     Replay(ReplayArgs),
     /// Run the plant side on its own, talking to `hil controller` over iceoryx2.
-    Plant(crate::side_cmd::PlantArgs),
+    Plant(crate::cli::side::PlantArgs),
     /// Run the controller side on its own, talking to `hil plant` over iceoryx2.
-    Controller(crate::side_cmd::ControllerArgs),
+    Controller(crate::cli::side::ControllerArgs),
     /// Measure the transports: iceoryx2 versus UDP loopback round trip.
     Bench(BenchArgs),
     /// Build or check the hydrodynamic database.
@@ -96,7 +100,7 @@ pub enum TransportKind {
 pub struct RunArgs {
     /// The scenario: preset, file and flags.
     #[command(flatten)]
-    pub scenario: crate::run_cmd::ScenarioArgs,
+    pub scenario: crate::cli::run::ScenarioArgs,
     /// Write summary.json, timeseries.csv and the PNG plots into DIR.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -108,7 +112,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_plots: bool,
     /// The firmware ELF for `--transport qemu`.
-    #[arg(long, value_name = "ELF", default_value = crate::qemu::DEFAULT_FIRMWARE)]
+    #[arg(long, value_name = "ELF", default_value = crate::dp::qemu::DEFAULT_FIRMWARE)]
     pub firmware: PathBuf,
     /// With `--toy`: the harness's own TOML configuration (seed, timing, link impairments).
     #[arg(long, value_name = "FILE", requires = "toy")]
@@ -134,7 +138,7 @@ pub struct RunArgs {
     pub toy: bool,
 }
 
-pub use crate::run_cmd::CampaignArgs;
+pub use crate::cli::run::CampaignArgs;
 
 /// Arguments of `hil replay`.
 #[derive(Debug, Args)]
@@ -144,13 +148,13 @@ pub struct ReplayArgs {
     /// The scenario the log was recorded with (the same flags as `hil run`): it fixes the
     /// controller's configuration.
     #[command(flatten)]
-    pub scenario: crate::run_cmd::ScenarioArgs,
+    pub scenario: crate::cli::run::ScenarioArgs,
     /// Replay into the toy controller (for logs of `hil run --toy`).
     #[arg(long)]
     pub toy: bool,
 }
 
-pub use crate::side_cmd::{ControllerArgs, PlantArgs, SideArgs};
+pub use crate::cli::side::{ControllerArgs, PlantArgs, SideArgs};
 
 /// Arguments of `hil bench`.
 #[derive(Debug, Args)]
@@ -169,7 +173,7 @@ pub struct BenchArgs {
     pub frame_len: u64,
 }
 
-pub use crate::hydro_cmd::HydroArgs;
+pub use crate::cli::hydro::HydroArgs;
 
 /// The peer's transport.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -373,13 +377,13 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
 }
 
 /// `hil run --toy --transport iceoryx2`: the toy controller in a `hil controller` process, the
-/// toy plant in this one ([`crate::side_cmd`]).
+/// toy plant in this one ([`crate::cli::side`]).
 fn toy_two_processes(
     a: &RunArgs,
-    cfg: &crate::lockstep::LoopConfig,
+    cfg: &crate::engine::lockstep::LoopConfig,
     speedup: f64,
 ) -> Result<(), CliError> {
-    use crate::side_cmd::{session_clock, spawn_controller, toy_plant_side, wait_controller};
+    use crate::cli::side::{session_clock, spawn_controller, toy_plant_side, wait_controller};
     let seed = cfg.seed.to_string();
     let dur = cfg.duration_us.to_string();
     let mut args: Vec<String> =
@@ -387,12 +391,12 @@ fn toy_two_processes(
     if let Some(p) = &a.config {
         args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
     }
-    let session = crate::session::Session {
+    let session = crate::engine::session::Session {
         link: unique_link_name("run"),
         clock: session_clock(a.clock, speedup)?,
-        scenario_digest: crate::session::scenario_digest(&"toy", cfg),
+        scenario_digest: crate::engine::session::scenario_digest(&"toy", cfg),
         config_digest: 0,
-        connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
+        connect_timeout: crate::cli::side::RUN_CONNECT_TIMEOUT,
         peer_timeout: Duration::from_secs(2),
         announce_start: false,
     };
@@ -409,8 +413,8 @@ fn toy_two_processes(
 /// (the plant is built once to derive the controller's vessel model from the database), and
 /// the digest of its configuration.
 pub(crate) fn dp_controller(
-    args: &crate::run_cmd::ScenarioArgs,
-) -> Result<(crate::scenario::Scenario, crate::dp::DpController, u64), CliError> {
+    args: &crate::cli::run::ScenarioArgs,
+) -> Result<(crate::dp::scenario::Scenario, crate::dp::DpController, u64), CliError> {
     let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
     let scenario = args.resolve().map_err(|e| usage(&e))?;
     let db = plant::HydroDatabase::load(&args.db()).map_err(|e| usage(&e))?;
@@ -485,7 +489,7 @@ fn unreachable_qemu<T>() -> Result<T, CliError> {
 }
 
 fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
-    use crate::run::{ClockChoice, ControllerKind, LinkKind, RunFailure, RunOptions};
+    use crate::studies::run::{ClockChoice, ControllerKind, LinkKind, RunFailure, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
     let clock = match a.clock {
@@ -528,13 +532,13 @@ fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
     let summary = if opts.link == LinkKind::Iceoryx2 {
         // The controller in its own process (`hil controller`, same scenario flags), the plant
         // side here: the code of `hil plant`.
-        use crate::side_cmd::{dp_plant_side, session_clock, spawn_controller, wait_controller};
-        let session = crate::session::Session {
+        use crate::cli::side::{dp_plant_side, session_clock, spawn_controller, wait_controller};
+        let session = crate::engine::session::Session {
             link: unique_link_name("run"),
             clock: session_clock(a.clock, speedup)?,
             scenario_digest: 0,
             config_digest: 0,
-            connect_timeout: crate::side_cmd::RUN_CONNECT_TIMEOUT,
+            connect_timeout: crate::cli::side::RUN_CONNECT_TIMEOUT,
             peer_timeout: Duration::from_secs(2),
             announce_start: false,
         };
@@ -549,14 +553,14 @@ fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
         wait_controller(child)?;
         summary
     } else {
-        crate::run::run(&opts).map_err(to_cli)?.summary
+        crate::studies::run::run(&opts).map_err(to_cli)?.summary
     };
     print_run_summary(&summary, a.out.as_deref())
 }
 
 /// Prints a DP run's summary to stdout; a run with problems is an error (exit code 1).
 pub(crate) fn print_run_summary(
-    summary: &crate::run::RunSummaryFile,
+    summary: &crate::studies::run::RunSummaryFile,
     out: Option<&std::path::Path>,
 ) -> Result<(), CliError> {
     let s = summary;
@@ -591,7 +595,7 @@ pub(crate) fn print_run_summary(
         println!("problem         {p}");
     }
     if let Some(rt) = &s.realtime {
-        let f = |t: &Option<crate::run::TimingFile>| {
+        let f = |t: &Option<crate::studies::run::TimingFile>| {
             t.as_ref().map_or("-".to_string(), |t| {
                 format!("p50 {:.0} µs  p99 {:.0} µs  max {:.0} µs", t.p50_us, t.p99_us, t.max_us)
             })
@@ -614,12 +618,12 @@ pub(crate) fn print_run_summary(
 }
 
 fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
-    use crate::run::RunFailure;
-    let opts = crate::campaign::CampaignOptions {
+    use crate::studies::run::RunFailure;
+    let opts = crate::studies::campaign::CampaignOptions {
         preset: a.preset,
         jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out: a.out.clone(),
-        db: a.db.clone().unwrap_or_else(crate::run::default_db),
+        db: a.db.clone().unwrap_or_else(crate::studies::run::default_db),
         actuation: a.actuation,
         duration_s: a.duration,
         seed: a.seed,
@@ -631,12 +635,12 @@ fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
     let t0 = std::time::Instant::now();
-    let runs = crate::campaign::run_campaign(&opts).map_err(|e| match e {
+    let runs = crate::studies::campaign::run_campaign(&opts).map_err(|e| match e {
         RunFailure::Setup(m) => CliError::usage(m),
         RunFailure::Run(m) => CliError::failed(m),
     })?;
     let table = match a.preset {
-        crate::campaign::CampaignPreset::Validation => a.out.join("results.md"),
+        crate::studies::campaign::CampaignPreset::Validation => a.out.join("results.md"),
         _ => a.out.join("summary.csv"),
     };
     println!(
@@ -655,20 +659,20 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Cmd::Run(a) => cmd_run(a),
         Cmd::Campaign(a) => cmd_campaign(a),
         Cmd::Replay(a) => cmd_replay(a),
-        Cmd::Plant(a) => crate::side_cmd::cmd_plant(a),
-        Cmd::Controller(a) => crate::side_cmd::cmd_controller(a),
+        Cmd::Plant(a) => crate::cli::side::cmd_plant(a),
+        Cmd::Controller(a) => crate::cli::side::cmd_controller(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Firmware(a) => {
-            let p = crate::firmware_perf::measure(&a.dir).map_err(CliError::usage)?;
+            let p = crate::studies::firmware_perf::measure(&a.dir).map_err(CliError::usage)?;
             print!("{}", p.table());
             if let Some(b) = &a.baseline {
-                let base = crate::firmware_perf::measure(b).map_err(CliError::usage)?;
+                let base = crate::studies::firmware_perf::measure(b).map_err(CliError::usage)?;
                 println!("\nagainst the baseline in {}:\n", b.display());
                 print!("{}", p.comparison(&base));
             }
             Ok(())
         }
-        Cmd::Hydro(a) => match crate::hydro_cmd::run(a) {
+        Cmd::Hydro(a) => match crate::cli::hydro::run(a) {
             Ok(text) => {
                 print!("{text}");
                 Ok(())

@@ -7,8 +7,8 @@ use std::path::Path;
 use controller::ControllerConfig;
 use protocol::ControlLaw;
 
+use crate::dp::scenario::{Preset, Scenario};
 use crate::dp::{DpPlant, SetupError};
-use crate::scenario::{Preset, Scenario};
 
 /// The preset whose vessel model the firmware is built with.
 pub const FIRMWARE_PRESET: Preset = Preset::Standby;
@@ -57,6 +57,6 @@ pub fn vessel_rs(db_path: &Path) -> Result<String, SetupError> {
         mat(m),
         mat(d),
         preset = FIRMWARE_PRESET.name(),
-        db = crate::run::DEFAULT_DB,
+        db = crate::studies::run::DEFAULT_DB,
     ))
 }

@@ -1,0 +1,27 @@
+//! The engine of a run: virtual time, the two seams a run drives, and the loops that drive them.
+//! It knows neither the plant nor the controller, only [`sides::PlantSide`] and
+//! [`sides::ControllerSide`] and the links of [`crate::link`].
+//!
+//! - [`clock`]: the lockstep virtual clock and the real-time pacer with its timing statistics.
+//! - [`rng`]: the seeded generator behind every random draw of the harness.
+//! - [`sides`]: the seams the loop calls.
+//! - [`impair`]: seeded delay, jitter, drops, bursts, duplicates, reordering and frozen frames,
+//!   applied in virtual time in front of any transport.
+//! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
+//! - [`realtime`]: the wall-clock paced loop, the controller in its own thread, timing measured.
+//! - [`session`]: one run in two processes (`hil plant`, `hil controller`) over iceoryx2: start
+//!   handshake, lockstep by tick barriers, the controller's report, lost-peer detection.
+//! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
+//! - [`config`]: the harness's own TOML configuration of a toy run (seed, timing, impairments).
+//! - [`fixture`]: a toy plant and controller that exercise the engine without the real ones.
+
+pub mod clock;
+pub mod config;
+pub mod fixture;
+pub mod impair;
+pub mod lockstep;
+pub mod realtime;
+pub mod replay;
+pub mod rng;
+pub mod session;
+pub mod sides;

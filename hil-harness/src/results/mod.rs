@@ -1,0 +1,9 @@
+//! What a run leaves behind: the statistics of its samples, the files it writes, its figures.
+//!
+//! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
+//! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
+//! - [`plots`]: PNG figures.
+
+pub mod metrics;
+pub mod output;
+pub mod plots;
