@@ -11,7 +11,7 @@
 # - the two-process lockstep run over iceoryx2 against the one-process run of the same binary;
 # - the firmware in QEMU (if qemu-system-arm is installed and the firmware is built);
 # - with --full, every summary.csv of `hil campaign --preset validation` (all columns but the
-#   wall time, which is the only one that may differ).
+#   wall time, which is the only one that may differ), and its results.md.
 # Exits 1 on the first difference, naming it.
 set -euo pipefail
 if [ $# -lt 2 ]; then
@@ -88,5 +88,7 @@ for rel in files:
         print(f"same: validation {rel} ({len(rows[0])} runs)")
 sys.exit(1 if bad else 0)
 EOF
+  cmp -s "$work/base-val/results.md" "$work/new-val/results.md" || fail "validation results.md"
+  echo "same: validation results.md"
 fi
 echo "OK: the two binaries give the same results"
