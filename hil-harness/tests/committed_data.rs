@@ -27,10 +27,9 @@ fn committed_database_is_the_import_of_the_wamit_files() {
         .unwrap();
     assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
     let fresh: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    let committed: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(root().join(hil_harness::studies::run::DEFAULT_DB)).unwrap(),
-    )
-    .unwrap();
+    let committed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(root().join(hil_harness::dp::DEFAULT_DB)).unwrap())
+            .unwrap();
     assert!(
         fresh == committed,
         "data/tu-barge/tu_barge.db.json is stale: re-run the import in data/tu-barge/README.md"
@@ -39,10 +38,8 @@ fn committed_database_is_the_import_of_the_wamit_files() {
 
 #[test]
 fn firmware_vessel_model_is_generated_from_the_database() {
-    let text = hil_harness::dp::firmware_cfg::vessel_rs(
-        &root().join(hil_harness::studies::run::DEFAULT_DB),
-    )
-    .unwrap();
+    let text = hil_harness::dp::firmware_cfg::vessel_rs(&root().join(hil_harness::dp::DEFAULT_DB))
+        .unwrap();
     let path = root().join("firmware/src/vessel.rs");
     if std::env::var_os("UPDATE_FIRMWARE_VESSEL").is_some() {
         std::fs::write(&path, &text).unwrap();

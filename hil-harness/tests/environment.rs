@@ -14,7 +14,7 @@ use plant::HydroDatabase;
 use plant::sim::Plant;
 
 fn database() -> HydroDatabase {
-    HydroDatabase::load(&root().join(hil_harness::studies::run::DEFAULT_DB)).unwrap()
+    HydroDatabase::load(&root().join(hil_harness::dp::DEFAULT_DB)).unwrap()
 }
 
 fn plant_for(db: &HydroDatabase, o: &Overrides) -> Plant {

@@ -8,7 +8,7 @@ use plant::sim::{Plant, PlantConfig};
 #[test]
 fn perturbed_free_barge_comes_to_rest_over_three_hours() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let db = plant::HydroDatabase::load(&root.join(hil_harness::studies::run::DEFAULT_DB)).unwrap();
+    let db = plant::HydroDatabase::load(&root.join(hil_harness::dp::DEFAULT_DB)).unwrap();
     for lc_name in ["standby", "stern"] {
         let lc = db.loading_condition(lc_name).unwrap().clone();
         let mut cfg = PlantConfig::calm(lc);

@@ -623,7 +623,7 @@ fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         preset: a.preset,
         jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out: a.out.clone(),
-        db: a.db.clone().unwrap_or_else(crate::studies::run::default_db),
+        db: a.db.clone().unwrap_or_else(crate::dp::default_db),
         actuation: a.actuation,
         duration_s: a.duration,
         seed: a.seed,

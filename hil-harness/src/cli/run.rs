@@ -157,7 +157,7 @@ impl ScenarioArgs {
 
     /// The database to use.
     pub fn db(&self) -> PathBuf {
-        self.db.clone().unwrap_or_else(crate::studies::run::default_db)
+        self.db.clone().unwrap_or_else(crate::dp::default_db)
     }
 
     /// The flags again, for a child process that must build the same scenario.

@@ -57,6 +57,6 @@ pub fn vessel_rs(db_path: &Path) -> Result<String, SetupError> {
         mat(m),
         mat(d),
         preset = FIRMWARE_PRESET.name(),
-        db = crate::studies::run::DEFAULT_DB,
+        db = crate::dp::DEFAULT_DB,
     ))
 }

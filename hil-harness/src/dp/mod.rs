@@ -41,6 +41,19 @@ use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::engine::sides::{ControllerSide, PlantSide};
 use crate::results::metrics::{EnvironmentLoads, LoadMeans, Sample, Stats, ThrusterRecord};
 
+/// The database the presets use, relative to the repository root.
+pub const DEFAULT_DB: &str = "data/tu-barge/tu_barge.db.json";
+
+/// Finds the default database: relative to the working directory, else to the source tree the
+/// binary was built from.
+pub fn default_db() -> std::path::PathBuf {
+    let here = std::path::PathBuf::from(DEFAULT_DB);
+    if here.is_file() {
+        return here;
+    }
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_DB)
+}
+
 /// How often the operator station repeats its current setpoint or path (µs).
 pub const OPERATOR_REPEAT_US: u64 = 10_000_000;
 

@@ -15,19 +15,6 @@ use crate::results::metrics::{StatsSummary, TopsideLimits};
 use crate::results::output::{atomic_write, timeseries_csv};
 use crate::results::plots::{Panel, Series, line_panels};
 
-/// The database the presets use, relative to the repository root.
-pub const DEFAULT_DB: &str = "data/tu-barge/tu_barge.db.json";
-
-/// Finds the default database: relative to the working directory, else to the source tree the
-/// binary was built from.
-pub fn default_db() -> PathBuf {
-    let here = PathBuf::from(DEFAULT_DB);
-    if here.is_file() {
-        return here;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_DB)
-}
-
 /// Which controller runs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControllerKind {
