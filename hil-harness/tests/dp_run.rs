@@ -444,7 +444,7 @@ fn firmware_perf_reports_size_and_instructions() {
     // A step is thousands of instructions: far below would mean the bench measured nothing.
     assert!(p.obrc_instructions > 500.0 && p.pid_instructions > 500.0, "{p:?}");
     assert!(p.table().contains("| instructions per OBRC step |"));
-    // The 20 µs OBRC budget at 168 MHz (issue #7). QEMU's -icount counts instructions exactly,
+    // The 20 µs OBRC budget at 168 MHz (docs/PERFORMANCE.md, the firmware table). QEMU's -icount counts instructions exactly,
     // independent of the host, so this is a deterministic check, not a timing.
     assert!(p.obrc_budget_met(), "{}", p.table());
 }
