@@ -8,7 +8,7 @@
 //!   heads north (ψ = 0) throughout. The sensor reports the CoG position (the reference point
 //!   of the position reference is the CoG, an assumption: the paper does not place its sensor).
 //! - Waves propagate, and wind and current go, towards ψ₀ − β in the earth frame (β of the
-//!   scenario in the WAMIT convention, 90° from starboard to port: [`plant::direction`]); wind
+//!   scenario in the WAMIT convention, 90° from starboard to port: [`plant::env::direction`]); wind
 //!   and current may have headings of their own ([`crate::scenario::Environment`]).
 //! - Bow entry: the CoG starts 80 m south of the final point and moves north, bow first; at the
 //!   end the topside centre (120 m from the stern) is over the jacket centre.
@@ -144,7 +144,7 @@ pub fn vcg_above_swl_m(db: &HydroDatabase, lc: &LoadingCondition) -> f64 {
 }
 
 /// Builds the plant configuration of a scenario in loading condition `lc` of `db`. Every
-/// environmental heading goes to the plant as the scenario's β ([`plant::direction`]), which
+/// environmental heading goes to the plant as the scenario's β ([`plant::env::direction`]), which
 /// converts it to an earth direction the same way for every load.
 pub fn plant_config(
     s: &Scenario,
@@ -171,7 +171,7 @@ pub fn plant_config(
     cfg.initial_east_m = start[1];
     cfg.initial_heading_rad = psi0;
     cfg.waves = if e.hs_m > 0.0 {
-        let mut sea = plant::waves::SeaState::jonswap(
+        let mut sea = plant::env::waves::SeaState::jonswap(
             e.hs_m,
             e.tp_s,
             e.gamma,
@@ -184,8 +184,8 @@ pub fn plant_config(
     } else {
         Waves::None
     };
-    let blocks = plant::wind::tu_barge_wind_blocks(topside_x);
-    let profile = plant::wind::WindProfile { exponent: e.wind_profile_exponent };
+    let blocks = plant::env::wind::tu_barge_wind_blocks(topside_x);
+    let profile = plant::env::wind::WindProfile { exponent: e.wind_profile_exponent };
     cfg.wind = FlowConfig::wind(
         e.wind_ms,
         e.wind_heading_deg().to_radians(),
@@ -194,10 +194,10 @@ pub fn plant_config(
         lcg,
         vcg,
     )?;
-    cfg.wind_gusts = e.wind_gusts.then(|| plant::wind::GustConfig {
+    cfg.wind_gusts = e.wind_gusts.then(|| plant::env::wind::GustConfig {
         seed: crate::rng::SplitMix64::substream(s.seed, STREAM_GUSTS).next_u64(),
         n_components: e.wind_gust_components,
-        ..plant::wind::GustConfig::npd(0)
+        ..plant::env::wind::GustConfig::npd(0)
     });
     cfg.current =
         FlowConfig::tu_barge_current(e.current_ms, e.current_heading_deg().to_radians(), lcg, vcg);

@@ -122,7 +122,7 @@ pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
                 ulen_m: *ulen,
                 main_loading: name.clone(),
                 extra_loadings,
-                reference: plant::hydrodb::ReferencePoint {
+                reference: plant::hydro::database::ReferencePoint {
                     description: ref_description.clone(),
                     x_from_stern_m: *ref_from_stern,
                     z_above_swl_m: *ref_above_swl,

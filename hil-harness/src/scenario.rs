@@ -35,7 +35,7 @@
 //! current_ms = 1.0              # current speed, uniform over the draft
 //! wave_components = 200         # first-order wave components
 //! wind_gusts = false            # true: NPD (Frøya) gusts on the mean wind (longitudinal, the
-//!                               # same over the barge; seeded from `seed`; plant::wind)
+//!                               # same over the barge; seeded from `seed`; plant::env::wind)
 //! wind_gust_components = 100    # harmonic components of the gusts (1/3600–0.5 Hz)
 //!
 //! [timing]
@@ -159,7 +159,7 @@ pub enum Estimator {
 /// Environment: waves, wind and current, collinear by default as in the paper.
 ///
 /// Every heading is the direction the load *goes* relative to the barge's initial heading, in
-/// the WAMIT convention of the hydrodynamic database ([`plant::direction`]): 0° following
+/// the WAMIT convention of the hydrodynamic database ([`plant::env::direction`]): 0° following
 /// (going the way the bow points), 90° beam from starboard to port, 180° head, 270° beam from
 /// port to starboard. In the earth frame (NED) a heading β goes towards ψ₀ − β.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -175,7 +175,7 @@ pub struct Environment {
     /// waves' heading.
     #[serde(default)]
     pub current_heading_deg: Option<f64>,
-    /// Exponent α of the power-law wind profile `U(z) = U10 (z/10 m)^α` ([`plant::wind`]);
+    /// Exponent α of the power-law wind profile `U(z) = U10 (z/10 m)^α` ([`plant::env::wind`]);
     /// 0.12 is DNV-RP-C205's open sea with waves, 0 a uniform wind.
     #[serde(default = "default_wind_profile_exponent")]
     pub wind_profile_exponent: f64,
@@ -192,7 +192,7 @@ pub struct Environment {
     /// Number of first-order wave components.
     pub wave_components: usize,
     /// Whether gusts are added to the mean wind: the NPD (Frøya) spectrum at 10 m for the mean
-    /// speed `wind_ms` ([`plant::wind`]), longitudinal, the same at every point of the barge,
+    /// speed `wind_ms` ([`plant::env::wind`]), longitudinal, the same at every point of the barge,
     /// on the gust substream of the seed ([`crate::dp::STREAM_GUSTS`]).
     pub wind_gusts: bool,
     /// Number of harmonic components of the gusts (≥ 1; used when `wind_gusts`).
@@ -212,14 +212,14 @@ impl Environment {
     }
 }
 
-/// Default wind profile exponent ([`plant::wind::WindProfile::open_sea`]).
+/// Default wind profile exponent ([`plant::env::wind::WindProfile::open_sea`]).
 fn default_wind_profile_exponent() -> f64 {
-    plant::wind::WindProfile::open_sea().exponent
+    plant::env::wind::WindProfile::open_sea().exponent
 }
 
-/// Default number of gust components ([`plant::wind::GustConfig::npd`]).
+/// Default number of gust components ([`plant::env::wind::GustConfig::npd`]).
 fn default_gust_components() -> usize {
-    plant::wind::GustConfig::npd(0).n_components
+    plant::env::wind::GustConfig::npd(0).n_components
 }
 
 /// Fixed time steps.
@@ -800,7 +800,7 @@ impl Scenario {
                 return bad(format!("{name} = {v}: must be finite"));
             }
         }
-        let profile = plant::wind::WindProfile { exponent: e.wind_profile_exponent };
+        let profile = plant::env::wind::WindProfile { exponent: e.wind_profile_exponent };
         if let Err(err) = profile.validate("environment.wind_profile_exponent") {
             return bad(match err {
                 plant::PlantError::Invalid(m) => m,

@@ -130,7 +130,7 @@ fn pressure_integrals(u10: f64, alpha: f64, z0: f64, z1: f64) -> (f64, f64) {
 }
 
 /// The wind load of the standby scenario at β = 90° (beam) and 0° (following) equals a hand
-/// calculation from the documented inputs (docs/MODEL.md §3.6, `plant::wind`): DNV-RP-C205's
+/// calculation from the documented inputs (docs/MODEL.md §3.6, `plant::env::wind`): DNV-RP-C205's
 /// power-law profile with α = 0.12; the topside 62 × 51 m from 25.54 to 55.54 m above the
 /// water, 120 m from the stern; the hull freeboard 180 × 58 m from 0 to 4.3 m, centred 90 m
 /// from the stern; C = 1.0; ρ_air = 1.226 kg/m³; the standby CoG 86.422 m from the stern and

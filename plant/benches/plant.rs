@@ -14,7 +14,7 @@
 //! - `..._exact_stages`: the same plants with [`plant::sim::WaveStages::Exact`] (wave loads
 //!   evaluated at all three RK4 stage times instead of extrapolated), in the same run.
 //! - `plant_step/tu_barge_h0.05_gusts`: the T-U barge plant with NPD wind gusts (100
-//!   components, [`plant::wind`]), in the same run: its ratio to `tu_barge_h0.05` is the cost
+//!   components, [`plant::env::wind`]), in the same run: its ratio to `tu_barge_h0.05` is the cost
 //!   of the gusts.
 //! - `radiation/{state_space,convolution}/h{0.05,0.001}`: the radiation force for one step, by
 //!   the state-space model (one RK4 step of its states, four evaluations) and by the
@@ -25,10 +25,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use plant::env::waves::SeaState;
+use plant::hydro::radiation::{FitOptions, KernelData, RadiationConvolution, fit_all};
+use plant::hydro::wamit::{self, ImportOptions};
 use plant::loads::ThrusterSpec;
-use plant::radiation::{FitOptions, KernelData, RadiationConvolution, fit_all};
-use plant::wamit::{self, ImportOptions};
-use plant::waves::SeaState;
 use plant::{Actuation, FlowConfig, Plant, PlantConfig, Waves};
 use std::hint::black_box;
 use std::path::Path;
@@ -63,9 +63,10 @@ fn bench_plant(c: &mut Criterion) {
     // the same plant with a full QTF in the database: of Newman's form (rank ≤ 2), and the
     // complex, non-separable synthetic QTF of tests/qtf.rs (higher rank)
     let md = db.loading_conditions[0].mean_drift.clone().unwrap();
-    for (name, qtf) in
-        [("qtf_newman_form", plant::hydrodb::Qtf::newman(&md)), ("qtf_synthetic", synthetic(&md))]
-    {
+    for (name, qtf) in [
+        ("qtf_newman_form", plant::hydro::database::Qtf::newman(&md)),
+        ("qtf_synthetic", synthetic(&md)),
+    ] {
         let mut db_q = db.clone();
         db_q.qtf = Some(qtf);
         let t0 = std::time::Instant::now();
@@ -89,7 +90,7 @@ fn bench_plant(c: &mut Criterion) {
 
 /// The complex, non-separable QTF of `tests/qtf.rs` on the mean drift grid:
 /// `T_jk = [½(D_j + D_k) e^{−(Δ/0.4)²} + 0.3 i (D_j − D_k)] e^{2iΔ}`, `Δ = ω_j − ω_k`.
-fn synthetic(md: &plant::hydrodb::MeanDrift) -> plant::hydrodb::Qtf {
+fn synthetic(md: &plant::hydro::database::MeanDrift) -> plant::hydro::database::Qtf {
     use nalgebra::Complex;
     let w = &md.omega_rad_s;
     let values = (0..md.headings_rad.len())
@@ -113,7 +114,11 @@ fn synthetic(md: &plant::hydrodb::MeanDrift) -> plant::hydrodb::Qtf {
                 .collect()
         })
         .collect();
-    plant::hydrodb::Qtf { omega_rad_s: w.clone(), headings_rad: md.headings_rad.clone(), values }
+    plant::hydro::database::Qtf {
+        omega_rad_s: w.clone(),
+        headings_rad: md.headings_rad.clone(),
+        values,
+    }
 }
 
 fn tu_barge_config() -> (plant::HydroDatabase, PlantConfig) {
@@ -153,7 +158,7 @@ fn bench_tu_barge(c: &mut Criterion) {
     });
     // the same plant with wind gusts
     let mut cfg_gusts = cfg.clone();
-    cfg_gusts.wind_gusts = Some(plant::wind::GustConfig::npd(1));
+    cfg_gusts.wind_gusts = Some(plant::env::wind::GustConfig::npd(1));
     let mut g = Plant::new(&db, &cfg_gusts).unwrap();
     g.set_thruster_commands(&[(100e3, 0.3); 6]).unwrap();
     c.bench_function("plant_step/tu_barge_h0.05_gusts", |b| b.iter(|| black_box(&mut g).step()));

@@ -8,10 +8,10 @@
 //! starboard, so a flow from ahead pushes aft and a flow from starboard pushes to port. The yaw
 //! moment is `N = Σ Y_part x_part` over the loaded parts (hull, topside block) at their area
 //! centres, which is how the paper's topside lever arms (33.4 m / 86.4 m) enter. Gusts change
-//! the wind speed in time only ([`crate::wind`]); the loads here take whatever speed they get.
+//! the wind speed in time only ([`crate::env::wind`]); the loads here take whatever speed they get.
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::wrap_pi;
+use crate::hydro::database::wrap_pi;
 
 /// One loaded part (a block above or below water) for wind or current.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,7 +30,7 @@ pub struct DragPart {
     /// moments.
     pub z_from_cog_m: f64,
     /// The part's flow speed as a fraction of the flow's reference speed (-): the wind
-    /// profile's mean over the part's height ([`crate::wind::WindBlock::drag_part`]); 1 for a
+    /// profile's mean over the part's height ([`crate::env::wind::WindBlock::drag_part`]); 1 for a
     /// uniform flow such as the current.
     pub speed_factor: f64,
 }

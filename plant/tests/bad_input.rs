@@ -2,7 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plant::wamit::{self, ImportOptions, WamitConstants};
+use plant::hydro::wamit::{self, ImportOptions, WamitConstants};
 use plant::{HydroDatabase, PlantError};
 use std::path::{Path, PathBuf};
 

@@ -5,11 +5,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Complex, Matrix6, Vector6};
-use plant::freq::{ExtraTerms, natural_frequency, solve_at};
-use plant::hydrodb::{HydroDatabase, point_transform, to_m6};
-use plant::radiation::FitOptions;
-use plant::wamit::{self, ImportOptions};
-use plant::waves::{SeaState, WaveField, jonswap};
+use plant::env::waves::{SeaState, WaveField, jonswap};
+use plant::hydro::database::{HydroDatabase, point_transform, to_m6};
+use plant::hydro::freq::{ExtraTerms, natural_frequency, solve_at};
+use plant::hydro::radiation::FitOptions;
+use plant::hydro::wamit::{self, ImportOptions};
 use plant::{Plant, PlantConfig, Waves};
 use std::path::Path;
 
@@ -515,7 +515,7 @@ fn coupled_natural_modes_agree_with_the_independent_solve_about_the_cog() {
     let lc = &c.loading;
     let h = point_transform(&lc.cog());
     let plant = Plant::new(&db, &c).unwrap();
-    let modes = plant::freq::coupled_natural_modes(&db, lc).unwrap();
+    let modes = plant::hydro::freq::coupled_natural_modes(&db, lc).unwrap();
     for (m, dof) in modes.iter().zip([2usize, 3, 4]) {
         let (wc, _) = coupled_mode(
             &db,

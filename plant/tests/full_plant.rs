@@ -3,11 +3,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plant::hydrodb::ReferencePoint;
+use plant::env::waves::SeaState;
+use plant::hydro::database::ReferencePoint;
+use plant::hydro::radiation::FitOptions;
+use plant::hydro::wamit::{self, ImportOptions};
 use plant::loads::{FenderLayout, ThrusterFault, ThrusterSpec};
-use plant::radiation::FitOptions;
-use plant::wamit::{self, ImportOptions};
-use plant::waves::SeaState;
 use plant::{Actuation, FlowConfig, HydroDatabase, LoadingCondition, Plant, PlantConfig, Waves};
 use std::path::Path;
 
@@ -173,7 +173,7 @@ fn three_stage_wave_loads_equal_single_stage_loads() {
     for lc in [&lc3, &lc5] {
         for n in [50, 3, 120] {
             let sea = SeaState::jonswap(2.0, 8.0, 1.4, 0.7, n, 3);
-            let mut wf = plant::waves::WaveField::new(&db, lc, &sea, 0.0).unwrap();
+            let mut wf = plant::env::waves::WaveField::new(&db, lc, &sea, 0.0).unwrap();
             wf.set_step(0.05);
             wf.advance(0.05, 3.0);
             for beta in [0.3, -0.4, 2.5, 0.0] {

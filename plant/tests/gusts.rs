@@ -1,11 +1,11 @@
-//! Wind gusts (`plant::wind`): the NPD spectrum against its closed-form integral and the NPD
+//! Wind gusts (`plant::env::wind`): the NPD spectrum against its closed-form integral and the NPD
 //! standard deviation, the discretisation, the time series' statistics, the plant's wind load
 //! under gusts against the analytic mean of a quadratic load, seeds, and bad input.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plant::wamit::{self, ImportOptions};
-use plant::wind::{GustConfig, GustField, NPD_N, npd_spectrum, npd_std_dev};
+use plant::env::wind::{GustConfig, GustField, NPD_N, npd_spectrum, npd_std_dev};
+use plant::hydro::wamit::{self, ImportOptions};
 use plant::{FlowConfig, Plant, PlantConfig};
 use std::f64::consts::PI;
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The full difference-frequency QTF in the time domain (`waves.rs`, module docs), checked
+//! The full difference-frequency QTF in the time domain (`env/waves.rs`, module docs), checked
 //! against independent references: the direct O(N²) double sum of docs/MODEL.md §3, the Newman
 //! path for a QTF of Newman's form, the spectral mean `∫ 2 S(ω) T(ω, ω) dω`, and a WAMIT
 //! `.12d` import driving the whole plant.
@@ -6,9 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::Complex;
-use plant::hydrodb::{MeanDrift, Qtf, heading_weights, point_transform};
-use plant::wamit::{self, ImportOptions};
-use plant::waves::{SeaState, SlowDrift, WaveField, jonswap};
+use plant::env::waves::{SeaState, SlowDrift, WaveField, jonswap};
+use plant::hydro::database::{MeanDrift, Qtf, heading_weights, point_transform};
+use plant::hydro::wamit::{self, ImportOptions};
 use plant::{HydroDatabase, Plant, PlantConfig, Waves};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -92,7 +92,7 @@ fn rank_r_evaluation_equals_the_direct_double_sum() {
         omega.iter().map(|&w| (2.0 * jonswap(w, 3.0, 9.0, 1.4) * 0.05).sqrt()).collect();
     let phase: Vec<f64> = (0..n).map(|c| (c as f64 * 2.399).rem_euclid(2.0 * PI)).collect();
     let h_s = 0.7;
-    for dropped in [0.0, plant::waves::QTF_DROPPED_ENERGY] {
+    for dropped in [0.0, plant::env::waves::QTF_DROPPED_ENERGY] {
         let mut wf = WaveField::from_components(
             &db,
             &lc,

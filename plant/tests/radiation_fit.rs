@@ -5,8 +5,8 @@
 
 use nalgebra::Complex;
 use nalgebra::Matrix6;
-use plant::radiation::{FitOptions, KernelData, RadiationConvolution, fit_all};
-use plant::wamit::{self, ImportOptions};
+use plant::hydro::radiation::{FitOptions, KernelData, RadiationConvolution, fit_all};
+use plant::hydro::wamit::{self, ImportOptions};
 use std::path::Path;
 
 /// Fit range for the tanker: WAMIT's run (no irregular-frequency removal, ILOWHI = 0) has
@@ -129,12 +129,12 @@ fn tu_barge_kernel() -> KernelData {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/tu-barge/tu_barge.db.json");
     let db = plant::HydroDatabase::load(&p).unwrap();
     let lc = db.loading_condition("standby").unwrap();
-    KernelData::from_db(&db, &plant::hydrodb::point_transform(&lc.cog()))
+    KernelData::from_db(&db, &plant::hydro::database::point_transform(&lc.cog()))
 }
 
 /// Largest diagonal damping per DOF of a fit, over its passivity grid (the scaling of
-/// [`plant::radiation::Passivity`]).
-fn diagonal_scale(fit: &plant::radiation::RadiationFit) -> [f64; 6] {
+/// [`plant::hydro::radiation::Passivity`]).
+fn diagonal_scale(fit: &plant::hydro::radiation::RadiationFit) -> [f64; 6] {
     let mut sc = [0.0f64; 6];
     for w in fit.passivity_grid(400) {
         let k = fit.response_matrix(w);
@@ -219,7 +219,11 @@ fn tanker_plant_fit_is_made_passive() {
 /// when driven from rest by the body velocity `ν(t) = Re(u e^{iωt})`: `⟨νᵀ μ⟩` over the last
 /// 1000 s of 4000 s. Passive means ≥ 0 for every ω and u; in the frequency domain it is
 /// `½ Re(uᴴ K(jω) u)`.
-fn absorbed_power(fit: &plant::radiation::RadiationFit, w: f64, u: &[Complex<f64>; 6]) -> f64 {
+fn absorbed_power(
+    fit: &plant::hydro::radiation::RadiationFit,
+    w: f64,
+    u: &[Complex<f64>; 6],
+) -> f64 {
     let ss = fit.state_space();
     let n = ss.n_states;
     let dt = 0.01;
@@ -283,7 +287,7 @@ fn tu_barge_harness_fit_passivity_and_its_enforcement() {
     assert!(default.report().contains("rejected"));
     // the enforced fit itself
     let mut fit = before.clone();
-    let e = plant::passivity::enforce(&mut fit, &data.fit_range(&raw));
+    let e = plant::hydro::passivity::enforce(&mut fit, &data.fit_range(&raw));
     for (a, b, m) in
         [(0.005, 0.05, 200), (0.05, 1.5, 2000), (1.5, 1.7, 2000), (1.7, 3.0, 500), (3.0, 15.0, 500)]
     {

@@ -2,8 +2,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plant::freq::{ExtraTerms, rao_table};
-use plant::wamit::{self, FLIP, ImportOptions, WamitConstants};
+use plant::hydro::freq::{ExtraTerms, rao_table};
+use plant::hydro::wamit::{self, FLIP, ImportOptions, WamitConstants};
 use std::path::{Path, PathBuf};
 
 fn data(p: &str) -> PathBuf {

@@ -1,7 +1,7 @@
 //! The plant: the constant-parameter time-domain model (CPTDM, docs/MODEL.md §3).
 //!
 //! `(M_RB + A∞) ν̇ + (B_L + B_ext) ν + μ + G δ = τ_wave1 + τ_wave2 + τ_wind + τ_current + τ_thrust + τ_fender`,
-//! `μ` from the fitted radiation state-space ([`crate::radiation`]), `η̇ = J(η) ν` with full
+//! `μ` from the fitted radiation state-space ([`crate::hydro::radiation`]), `η̇ = J(η) ν` with full
 //! Euler-angle kinematics (zyx), `δ = [0, 0, z, φ, θ, 0]` (heave, roll and pitch restoring; z is
 //! the heave displacement of the CoG from its static equilibrium), classical RK4 at a fixed
 //! step with the radiation states integrated together with the body states. Everything is
@@ -11,22 +11,22 @@
 //! three evaluated exactly ([`WaveStages::Exact`]) or, the default, exactly at the step start
 //! and extrapolated to the middle and end ([`WaveStages::Extrapolated`], see there for the
 //! error); wind, current and fenders at every RK4 stage (the gust speed, if any, at the step
-//! start, middle and end, [`crate::wind`]); thrusters (lag and rate limits)
+//! start, middle and end, [`crate::env::wind`]); thrusters (lag and rate limits)
 //! advanced once per step and held over it; in `paper` mode τ is held over the step.
 //!
-//! Verified against the frequency-domain solver ([`crate::freq`], regular waves), the
+//! Verified against the frequency-domain solver ([`crate::hydro::freq`], regular waves), the
 //! undamped natural periods (free decay) and the spectral mean drift, in `tests/cptdm.rs`.
 
-use crate::direction;
+use crate::env::direction;
+use crate::env::waves::{SeaState, SlowDrift, WaveField};
+use crate::env::wind::{GustConfig, GustField};
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{HydroDatabase, LoadingCondition, point_transform, to_m6, wrap_pi};
+use crate::hydro::database::{HydroDatabase, LoadingCondition, point_transform, to_m6, wrap_pi};
+use crate::hydro::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
 use crate::loads::{
     DragPart, FenderLayout, ThrusterFault, ThrusterSpec, ThrusterState, drag_load_body,
     validate_thrusters,
 };
-use crate::radiation::{FitOptions, KernelData, RadiationFit, RadiationSs, fit_all};
-use crate::waves::{SeaState, SlowDrift, WaveField};
-use crate::wind::{GustConfig, GustField};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 /// Default radiation fit of the plant: stricter than the R² ≥ 0.99, because a fit at
@@ -77,11 +77,11 @@ impl Default for ViscousDamping {
 /// A mean flow (wind or current) and the parts it loads.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlowConfig {
-    /// Reference speed (m/s): the wind's at 10 m ([`crate::wind::WindProfile`]), the current's
+    /// Reference speed (m/s): the wind's at 10 m ([`crate::env::wind::WindProfile`]), the current's
     /// everywhere.
     pub speed_mps: f64,
     /// Heading β (rad): the direction the flow goes, in the one convention of every
-    /// environmental load ([`crate::direction`]: relative to the barge's initial heading,
+    /// environmental load ([`crate::env::direction`]: relative to the barge's initial heading,
     /// 90° from starboard to port). Note: the sensor sample reports wind as the NED direction
     /// it comes from.
     pub heading_rad: f64,
@@ -105,8 +105,8 @@ impl FlowConfig {
     pub fn wind(
         speed_mps: f64,
         heading_rad: f64,
-        profile: &crate::wind::WindProfile,
-        blocks: &[crate::wind::WindBlock],
+        profile: &crate::env::wind::WindProfile,
+        blocks: &[crate::env::wind::WindBlock],
         lcg_from_stern_m: f64,
         vcg_m: f64,
     ) -> Result<Self> {
@@ -118,7 +118,7 @@ impl FlowConfig {
         Ok(FlowConfig { speed_mps, heading_rad, rho_kg_m3: Self::AIR_DENSITY_KG_M3, parts })
     }
 
-    /// Wind on the T-U barge's topside and freeboard ([`crate::wind::tu_barge_wind_blocks`])
+    /// Wind on the T-U barge's topside and freeboard ([`crate::env::wind::tu_barge_wind_blocks`])
     /// under the open-sea profile, for the topside centre `topside_x_from_stern_m` forward of
     /// the stern and the CoG `lcg_from_stern_m` forward of the stern and `vcg_m` above the
     /// water.
@@ -129,8 +129,8 @@ impl FlowConfig {
         lcg_from_stern_m: f64,
         vcg_m: f64,
     ) -> Result<Self> {
-        let blocks = crate::wind::tu_barge_wind_blocks(topside_x_from_stern_m);
-        let profile = crate::wind::WindProfile::open_sea();
+        let blocks = crate::env::wind::tu_barge_wind_blocks(topside_x_from_stern_m);
+        let profile = crate::env::wind::WindProfile::open_sea();
         Self::wind(speed_mps, heading_rad, &profile, &blocks, lcg_from_stern_m, vcg_m)
     }
 
@@ -232,7 +232,7 @@ pub struct PlantConfig {
     pub waves: Waves,
     /// Wind (its speed the mean speed).
     pub wind: FlowConfig,
-    /// Gusts on the wind ([`crate::wind`], NPD spectrum, longitudinal, the same at every point
+    /// Gusts on the wind ([`crate::env::wind`], NPD spectrum, longitudinal, the same at every point
     /// of the barge), or `None` for the mean wind only (the default).
     pub wind_gusts: Option<GustConfig>,
     /// Current.

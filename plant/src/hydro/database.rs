@@ -72,10 +72,10 @@ pub struct MeanDrift {
 
 /// Full difference-frequency QTF for unidirectional seas (one heading per pair).
 ///
-/// Convention (WAMIT's `.12d`, see [`crate::wamit::read_12d`]): for the wave
+/// Convention (WAMIT's `.12d`, see [`crate::hydro::wamit::read_12d`]): for the wave
 /// `η = Re Σ_j A_j e^{iω_j t}` at the reference point, the slow-drift load is
 /// `F(t) = Re Σ_j Σ_k A_j Ā_k T_jk e^{i(ω_j − ω_k) t}`; `T_kk` is the mean drift coefficient.
-/// The time domain uses it as described in [`crate::waves`].
+/// The time domain uses it as described in [`crate::env::waves`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Qtf {
     /// Frequencies (rad/s), ascending.
@@ -329,7 +329,7 @@ impl LoadingCondition {
         cw[(4, 4)] = -mg * zw;
         cw[(3, 5)] = mg * xw;
         cw[(4, 5)] = mg * yw;
-        let t = crate::wamit::axes_flip();
+        let t = crate::hydro::wamit::axes_flip();
         t * cw * t
     }
 

@@ -4,7 +4,7 @@
 //! Wave elevation at an earth point `p` (NED, m): `η(p, t) = Σ a_k cos(ω_k t + φ_k − k_k p·d)`,
 //! `d = (cos χ, sin χ)` the propagation direction in the earth frame, `χ = ψ₀ − β` (β in the
 //! database's WAMIT convention relative to the barge's initial heading ψ₀, the convention of
-//! every environmental load: [`crate::direction`]). First-order force at the CoG:
+//! every environmental load: [`crate::env::direction`]). First-order force at the CoG:
 //! `F₁ = Σ a_k Re{X_k(β_rel) e^{i(ω_k t + φ_k − k_k s)}}` with `s = p_ref·d` (reference point
 //! of the database) and `β_rel = β − (ψ − ψ₀)`.
 //!
@@ -19,7 +19,7 @@
 //! `T_jk = T̄_kj` (Hermitian) and `T_kk` the mean drift coefficient. Two models:
 //!
 //! - **Full QTF** ([`SlowDrift::FullQtf`], the default when the database has a
-//!   [`crate::hydrodb::Qtf`]): per QTF heading and DOF, `T` is interpolated bilinearly in
+//!   [`crate::hydro::database::Qtf`]): per QTF heading and DOF, `T` is interpolated bilinearly in
 //!   `(ω_j, ω_k)` at the component frequencies (frequencies outside the QTF's range are
 //!   *clamped* to its ends, as the mean drift table is), moved to the CoG (`Hᵀ T`), and
 //!   decomposed once at construction as a Hermitian matrix, `T = Σ_r λ_r v_r v_rᴴ`. Then
@@ -43,7 +43,7 @@
 //! summation, with the port–starboard mirror for negative headings.
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{
+use crate::hydro::database::{
     HydroDatabase, LoadingCondition, MIRROR_SIGN, Qtf, heading_weights, point_transform, to_c6,
 };
 use crate::util::interp1;
@@ -546,7 +546,7 @@ impl WaveField {
                 d_omega.len()
             )));
         }
-        let h = crate::hydrodb::point_transform(&lc.cog());
+        let h = crate::hydro::database::point_transform(&lc.cog());
         let ht = h.transpose();
         let hc: Matrix6<Complex<f64>> = ht.map(|e| Complex::new(e, 0.0));
         let nh = db.headings_rad.len();
@@ -635,7 +635,7 @@ impl WaveField {
             }
         }
         let k = omega.iter().map(|&w| wave_number(w, db.g_mps2, db.water_depth_m)).collect();
-        let chi_rad = crate::direction::towards_rad(psi0_rad, beta_rad);
+        let chi_rad = crate::env::direction::towards_rad(psi0_rad, beta_rad);
         let mut wf = WaveField {
             omega,
             amp,
@@ -1157,7 +1157,8 @@ mod tests {
             return;
         }
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
-        let db = crate::wamit::import(&p, &crate::wamit::ImportOptions::default()).unwrap();
+        let db = crate::hydro::wamit::import(&p, &crate::hydro::wamit::ImportOptions::default())
+            .unwrap();
         let lc = &db.loading_conditions[0];
         // and with the full QTF (of Newman's form here)
         let mut db_qtf = db.clone();

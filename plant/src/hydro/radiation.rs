@@ -40,7 +40,7 @@ pub struct FitOptions {
     /// `B_ii` is negative (below −10⁻³ of its peak), which only happens at BEM irregular
     /// frequencies (unphysical data).
     pub omega_max_rad_s: Option<f64>,
-    /// Whether [`fit_all`] enforces passivity ([`crate::passivity::enforce`]) when the fit is
+    /// Whether [`fit_all`] enforces passivity ([`super::passivity::enforce`]) when the fit is
     /// not passive. Default false (opt-in): it is not yet good enough to be the default (on the
     /// shipped T-U barge database it would cost R² 0.76 in B55 and is rejected by the floor
     /// below; on the tanker with the plant's options it is accepted, but the state-space
@@ -152,7 +152,7 @@ pub struct RadiationFit {
     /// Number of frequencies fitted.
     pub n_frequencies: usize,
     /// What passivity enforcement did, when [`FitOptions::enforce_passivity`] asked for it.
-    pub enforcement: Option<crate::passivity::Enforcement>,
+    pub enforcement: Option<crate::hydro::passivity::Enforcement>,
 }
 
 /// Retardation data of one 6×6 kernel: frequencies, A(ω), B(ω), A∞ (all in the same frame).
@@ -546,7 +546,7 @@ pub fn fit_all(data: &KernelData, opt: &FitOptions) -> Result<RadiationFit> {
     };
     if opt.enforce_passivity {
         let mut enforced = fit.clone();
-        let mut e = crate::passivity::enforce(&mut enforced, data);
+        let mut e = crate::hydro::passivity::enforce(&mut enforced, data);
         e.accepted = e.worst_r2 >= opt.enforcement_r2_floor;
         if e.accepted {
             fit = enforced;
@@ -1050,9 +1050,9 @@ impl KernelData {
     }
 
     /// Kernel data of a database moved to another point: `Hᵀ A H` etc. with `H` from
-    /// [`crate::hydrodb::point_transform`] (identity: about the database's reference point).
-    pub fn from_db(db: &crate::hydrodb::HydroDatabase, h: &Matrix6<f64>) -> Self {
-        use crate::hydrodb::to_m6;
+    /// [`super::database::point_transform`] (identity: about the database's reference point).
+    pub fn from_db(db: &crate::hydro::database::HydroDatabase, h: &Matrix6<f64>) -> Self {
+        use crate::hydro::database::to_m6;
         let ht = h.transpose();
         KernelData {
             omega_rad_s: db.omega_rad_s.clone(),

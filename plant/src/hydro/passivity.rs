@@ -2,7 +2,7 @@
 //!
 //! The radiation force must not put energy into the body: the Hermitian part
 //! `H(ω) = ½ (K(jω) + K(jω)ᴴ)` of the fitted 6×6 response must be positive semi-definite at every
-//! frequency ([`crate::radiation::Passivity`] is the check). A fit of good R² can still miss it
+//! frequency ([`super::radiation::Passivity`] is the check). A fit of good R² can still miss it
 //! just outside the data, or where a lightly damped off-diagonal pole is not matched by the
 //! diagonal terms, and a non-passive model can slowly gain energy in a long run.
 //!
@@ -19,7 +19,7 @@
 //! Verified by the check itself on the augmented grid (test `plant/tests/radiation_fit.rs`),
 //! by the R² against the data after enforcement, and by a time-domain free decay.
 
-use crate::radiation::{CouplingFit, KernelData, ModalBlock, Passivity, RadiationFit};
+use crate::hydro::radiation::{CouplingFit, KernelData, ModalBlock, Passivity, RadiationFit};
 use nalgebra::{Complex, DMatrix, DVector, Matrix6};
 
 /// Scaled eigenvalue that each violating minimum is lifted to.
@@ -42,8 +42,8 @@ pub struct Enforcement {
     pub max_relative_change: f64,
     /// Smallest R² (of A or B, over the couplings) after enforcement.
     pub worst_r2: f64,
-    /// Whether the caller kept the enforced fit ([`crate::radiation::fit_all`] keeps it only
-    /// if `worst_r2` ≥ [`crate::radiation::FitOptions::enforcement_r2_floor`]); [`enforce`]
+    /// Whether the caller kept the enforced fit ([`crate::hydro::radiation::fit_all`] keeps it only
+    /// if `worst_r2` ≥ [`crate::hydro::radiation::FitOptions::enforcement_r2_floor`]); [`enforce`]
     /// sets it true.
     pub accepted: bool,
 }
@@ -223,7 +223,7 @@ pub fn enforce(fit: &mut RadiationFit, data: &KernelData) -> Enforcement {
             let dk = (c.response(w) - c0.response(w)).norm() * inv[c.i] * inv[c.j];
             max_relative_change = max_relative_change.max(dk);
         }
-        let (ra, rb) = crate::radiation::fit_quality(data, c.i, c.j, c);
+        let (ra, rb) = crate::hydro::radiation::fit_quality(data, c.i, c.j, c);
         c.r2_a = ra;
         c.r2_b = rb;
         c.meets_target = ra >= fit.options.r2_target && rb >= fit.options.r2_target;

@@ -8,7 +8,7 @@
 //! of the MSS tanker (tests/wamit_tanker.rs).
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{HydroDatabase, LoadingCondition, to_m6};
+use crate::hydro::database::{HydroDatabase, LoadingCondition, to_m6};
 use nalgebra::{Complex, Matrix6, Vector6};
 
 /// Extra linear terms in the frequency-domain equation (besides the loading condition's own).

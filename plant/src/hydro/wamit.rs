@@ -21,7 +21,7 @@
 //! evaluation of the moments) are skipped, as are pairs with β1 ≠ β2.
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{
+use crate::hydro::database::{
     CVec6, DB_FORMAT_NAME, DB_FORMAT_VERSION, HydroDatabase, LoadingCondition, MeanDrift, Qtf,
     ReferencePoint, from_m6,
 };
@@ -410,7 +410,7 @@ pub fn loading_from_frc(name: &str, path: &Path, frc: &FrcFile) -> Result<Loadin
     let mb = t * frc.mass * t;
     let r = Vector3::new(frc.cog_wamit_m.x, -frc.cog_wamit_m.y, -frc.cog_wamit_m.z);
     // upper-right block of M about the origin is −m S(r_G)
-    let expect = -crate::hydrodb::skew(&r) * m;
+    let expect = -crate::hydro::database::skew(&r) * m;
     let got = mb.fixed_view::<3, 3>(0, 3).into_owned();
     let tol = 1e-4 * m * (1.0 + r.norm());
     let consistent = (got - expect).abs().max() <= tol;
