@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::Complex;
-use plant::env::waves::{SeaState, SlowDrift, WaveField, jonswap};
+use plant::env::waves::{SeaState, SlowDrift, WaveComponents, WaveField, jonswap};
 use plant::hydro::database::{MeanDrift, Qtf, heading_weights, point_transform};
 use plant::hydro::wamit::{self, ImportOptions};
 use plant::{HydroDatabase, Plant, PlantConfig, Waves};
@@ -93,17 +93,13 @@ fn rank_r_evaluation_equals_the_direct_double_sum() {
     let phase: Vec<f64> = (0..n).map(|c| (c as f64 * 2.399).rem_euclid(2.0 * PI)).collect();
     let h_s = 0.7;
     for dropped in [0.0, plant::env::waves::QTF_DROPPED_ENERGY] {
-        let mut wf = WaveField::from_components(
-            &db,
-            &lc,
-            omega.clone(),
-            amp.clone(),
-            phase.clone(),
-            vec![0.05; n],
-            0.0,
-            0.0,
-        )
-        .unwrap();
+        let components = WaveComponents {
+            omega: omega.clone(),
+            amp: amp.clone(),
+            phase: phase.clone(),
+            d_omega: vec![0.05; n],
+        };
+        let mut wf = WaveField::from_components(&db, &lc, components, 0.0, 0.0).unwrap();
         wf.set_slow_drift(&db, &lc, SlowDrift::FullQtf { dropped_energy: dropped }).unwrap();
         wf.set_step(h_s);
         let ranks = wf.qtf_ranks().unwrap();

@@ -408,6 +408,20 @@ fn fold(s: &[f64; LANES]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3])
 }
 
+/// The components of a wave field ([`WaveField::from_components`]), one entry each; the four
+/// lists have the same length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WaveComponents {
+    /// Frequencies (rad/s).
+    pub omega: Vec<f64>,
+    /// Amplitudes (m).
+    pub amp: Vec<f64>,
+    /// Phases (rad).
+    pub phase: Vec<f64>,
+    /// Bandwidth of each component (rad/s).
+    pub d_omega: Vec<f64>,
+}
+
 /// Precomputed wave components and their loads at the CoG.
 ///
 /// Layout for speed (issue 4 benchmark): the phasors are stored as separate real and
@@ -500,7 +514,9 @@ impl WaveField {
             amp.push((2.0 * jonswap(w, sea.hs_m, sea.tp_s, sea.gamma) * bw).sqrt());
             phase.push(rng.random::<f64>() * 2.0 * std::f64::consts::PI);
         }
-        Self::from_components(db, lc, omega, amp, phase, vec![bw; n], sea.heading_rad, psi0_rad)
+        let d_omega = vec![bw; n];
+        let components = WaveComponents { omega, amp, phase, d_omega };
+        Self::from_components(db, lc, components, sea.heading_rad, psi0_rad)
     }
 
     /// A single regular wave of amplitude `amp_m` at `omega_rad_s`.
@@ -512,30 +528,25 @@ impl WaveField {
         heading_rad: f64,
         psi0_rad: f64,
     ) -> Result<Self> {
-        Self::from_components(
-            db,
-            lc,
-            vec![omega_rad_s],
-            vec![amp_m],
-            vec![0.0],
-            vec![0.0],
-            heading_rad,
-            psi0_rad,
-        )
+        let components = WaveComponents {
+            omega: vec![omega_rad_s],
+            amp: vec![amp_m],
+            phase: vec![0.0],
+            d_omega: vec![0.0],
+        };
+        Self::from_components(db, lc, components, heading_rad, psi0_rad)
     }
 
-    /// From explicit components.
-    #[allow(clippy::too_many_arguments)]
+    /// From explicit components, going towards the database heading `beta_rad` relative to the
+    /// barge's initial heading `psi0_rad`.
     pub fn from_components(
         db: &HydroDatabase,
         lc: &LoadingCondition,
-        omega: Vec<f64>,
-        amp: Vec<f64>,
-        phase: Vec<f64>,
-        d_omega: Vec<f64>,
+        components: WaveComponents,
         beta_rad: f64,
         psi0_rad: f64,
     ) -> Result<Self> {
+        let WaveComponents { omega, amp, phase, d_omega } = components;
         let n = omega.len();
         if amp.len() != n || phase.len() != n || d_omega.len() != n {
             return Err(PlantError::invalid(format!(
