@@ -323,10 +323,10 @@ fn tu_barge_harness_fit_passivity_and_its_enforcement() {
 }
 
 /// The fit the harness runs (shipped T-U barge database, standby CoG, 1.5 rad/s, the plant's
-/// fit options): every significant coupling reaches R² ≥ 0.99 in A and in B (the issue's
-/// goodness of fit) and is stable, except K33, heave, which is sharply peaked near the end of
-/// the fitted range (its fastest fitted pole is at 1.47 rad/s): R² 0.992 (A) and 0.988 (B) at
-/// order 16, and still only 0.990 (B) at order 21 with a max order of 24. Measured, not met;
+/// fit options): every significant coupling reaches R² ≥ 0.99 in A and in B (the default
+/// `FitOptions::r2_target`) and is stable, except K33, heave, which is sharply peaked near the
+/// end of the fitted range (its fastest fitted pole is at 1.47 rad/s): R² 0.992 (A) and 0.988 (B)
+/// at order 16, and still only 0.990 (B) at order 21 with a max order of 24. Measured, not met;
 /// its check here guards against a regression only.
 #[test]
 fn tu_barge_harness_fit_meets_r2_except_heave() {

@@ -424,12 +424,13 @@ pub struct WaveComponents {
 
 /// Precomputed wave components and their loads at the CoG.
 ///
-/// Layout for speed (issue 4 benchmark): the phasors are stored as separate real and
-/// imaginary arrays over the components (struct of arrays), the tables also in chunks of four
-/// components with all six DOFs of a chunk side by side, so that one pass over the chunks per
-/// heading sums every DOF with the partial sums in (vector) registers; the phasor of component c is
-/// `w_c = a_c e^{i(ω_c t + φ_c − k_c s)}`, advanced from step to step by multiplication with
-/// the precomputed rotor `e^{iω_c h}` and the position increment `e^{−i k_c Δs}` (third-order
+/// Layout for speed (the sums over the components are most of the cost of a plant step,
+/// docs/PERFORMANCE.md): the phasors are stored as separate real and imaginary arrays over the
+/// components (struct of arrays), the tables also in chunks of four components with all six DOFs
+/// of a chunk side by side, so that one pass over the chunks per heading sums every DOF with the
+/// partial sums in (vector) registers; the phasor of component c is
+/// `w_c = a_c e^{i(ω_c t + φ_c − k_c s)}`, advanced from step to step by multiplication with the
+/// precomputed rotor `e^{iω_c h}` and the position increment `e^{−i k_c Δs}` (third-order
 /// series in the small `k_c Δs` of one step), and recomputed exactly every
 /// [`WaveField::RESYNC_STEPS`] steps to bound the round-off. The interpolation in heading is
 /// applied to the sums (the loads are linear in the tables): `F = (1 − w) F(β_a) + w F(β_b)`

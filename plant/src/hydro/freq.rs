@@ -1,4 +1,4 @@
-//! Frequency-domain motion solver (issue 4 item 5), used to verify the time domain:
+//! Frequency-domain motion solver, an independent check of the time domain (docs/MODEL.md §9):
 //!
 //! `ξ(ω, β) = (−ω² (M + A(ω)) + iω (B(ω) + B_ext) + C + C_ext)⁻¹ X(ω, β)`
 //!

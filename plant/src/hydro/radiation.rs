@@ -1,5 +1,5 @@
 //! Radiation memory: state-space fit of the retardation functions and the convolution
-//! reference (docs/MODEL.md §3, §4; issue 4 item 2).
+//! reference (docs/MODEL.md §3, §4).
 //!
 //! For each significant coupling (i, j) the frequency response
 //! `K_ij(jω) = B_ij(ω) + jω (A_ij(ω) − A∞_ij)` is fitted by a rational function
@@ -23,7 +23,8 @@ use nalgebra::{Complex, DMatrix, DVector, Matrix6};
 /// Options of the fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Goodness of fit required in A and in B (R²). Default 0.99 (issue 4).
+    /// Goodness of fit required in A and in B (R²). Default 0.99: at most 1 % of the variance
+    /// of the data left unexplained (the plant asks for more, [`crate::sim::PLANT_FIT`]).
     pub r2_target: f64,
     /// Largest order tried. Default 12.
     pub max_order: usize,
@@ -48,8 +49,9 @@ pub struct FitOptions {
     /// 1.1 % unenforced, `tests/radiation_fit.rs`).
     pub enforce_passivity: bool,
     /// The enforced fit is kept only if every coupling still has R² ≥ this in A and in B;
-    /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99 (the
-    /// issue's goodness of fit).
+    /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99, the
+    /// default [`FitOptions::r2_target`]: enforcing passivity must not leave a coupling worse
+    /// than an unenforced fit is required to be.
     pub enforcement_r2_floor: f64,
 }
 

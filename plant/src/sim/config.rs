@@ -182,8 +182,9 @@ pub enum WaveStages {
     /// slow drift, at difference frequencies, is far smoother still. Because each history
     /// value is exact at its own time, position and heading, the extrapolation also follows
     /// the barge's motion within the step, which the exact mode holds at the step start.
-    /// The first three steps after the start (or after [`Plant::set_state`](super::Plant::set_state)) use the exact
-    /// form. Three times cheaper than [`WaveStages::Exact`]; the default.
+    /// The first three steps after the start (or after
+    /// [`Plant::set_state`](super::Plant::set_state)) use the exact form. Three times cheaper
+    /// than [`WaveStages::Exact`]; the default.
     #[default]
     Extrapolated,
 }
