@@ -30,22 +30,8 @@ impl Plant {
         let m = matrices(db, cfg, &h)?;
         let (fit, rad) = radiation(db, cfg, &h)?;
         let waves = wave_field(db, cfg)?;
-        let gusts = match &cfg.wind_gusts {
-            None => None,
-            Some(g) => {
-                let mut f = GustField::new(cfg.wind.speed_mps, g)?;
-                f.set_step(cfg.h_s);
-                Some(f)
-            }
-        };
-        for (name, flow) in [("wind", &cfg.wind), ("current", &cfg.current)] {
-            if !(flow.speed_mps.is_finite() && flow.heading_rad.is_finite()) {
-                return Err(PlantError::invalid(format!(
-                    "{name}: speed {} m/s and heading {} rad must be finite",
-                    flow.speed_mps, flow.heading_rad
-                )));
-            }
-        }
+        let gusts = gust_field(cfg)?;
+        check_flows(cfg)?;
         let [current_cs, current_sn] =
             direction::towards_unit_ne(cfg.initial_heading_rad, cfg.current.heading_rad);
         let [wind_cs, wind_sn] =
@@ -193,6 +179,31 @@ fn radiation(
         )));
     }
     Ok((fit, rad))
+}
+
+/// The gusts of [`PlantConfig::wind_gusts`], if any, set to the step.
+fn gust_field(cfg: &PlantConfig) -> Result<Option<GustField>> {
+    Ok(match &cfg.wind_gusts {
+        None => None,
+        Some(g) => {
+            let mut f = GustField::new(cfg.wind.speed_mps, g)?;
+            f.set_step(cfg.h_s);
+            Some(f)
+        }
+    })
+}
+
+/// An error unless the wind's and the current's speed and heading are finite.
+fn check_flows(cfg: &PlantConfig) -> Result<()> {
+    for (name, flow) in [("wind", &cfg.wind), ("current", &cfg.current)] {
+        if !(flow.speed_mps.is_finite() && flow.heading_rad.is_finite()) {
+            return Err(PlantError::invalid(format!(
+                "{name}: speed {} m/s and heading {} rad must be finite",
+                flow.speed_mps, flow.heading_rad
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The wave field of [`PlantConfig::waves`], if any, set to the step and the slow-drift model.
