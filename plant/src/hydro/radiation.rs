@@ -1,5 +1,5 @@
 //! Radiation memory: state-space fit of the retardation functions and the convolution
-//! reference (docs/MODEL.md §3, §4; issue 4 item 2).
+//! reference (docs/MODEL.md §3, §4).
 //!
 //! For each significant coupling (i, j) the frequency response
 //! `K_ij(jω) = B_ij(ω) + jω (A_ij(ω) − A∞_ij)` is fitted by a rational function
@@ -23,7 +23,8 @@ use nalgebra::{Complex, DMatrix, DVector, Matrix6};
 /// Options of the fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Goodness of fit required in A and in B (R²). Default 0.99 (issue 4).
+    /// Goodness of fit required in A and in B (R²). Default 0.99: at most 1 % of the variance
+    /// of the data left unexplained (the plant asks for more, [`crate::sim::PLANT_FIT`]).
     pub r2_target: f64,
     /// Largest order tried. Default 12.
     pub max_order: usize,
@@ -40,7 +41,7 @@ pub struct FitOptions {
     /// `B_ii` is negative (below −10⁻³ of its peak), which only happens at BEM irregular
     /// frequencies (unphysical data).
     pub omega_max_rad_s: Option<f64>,
-    /// Whether [`fit_all`] enforces passivity ([`crate::passivity::enforce`]) when the fit is
+    /// Whether [`fit_all`] enforces passivity ([`super::passivity::enforce`]) when the fit is
     /// not passive. Default false (opt-in): it is not yet good enough to be the default (on the
     /// shipped T-U barge database it would cost R² 0.76 in B55 and is rejected by the floor
     /// below; on the tanker with the plant's options it is accepted, but the state-space
@@ -48,8 +49,9 @@ pub struct FitOptions {
     /// 1.1 % unenforced, `tests/radiation_fit.rs`).
     pub enforce_passivity: bool,
     /// The enforced fit is kept only if every coupling still has R² ≥ this in A and in B;
-    /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99 (the
-    /// issue's goodness of fit).
+    /// otherwise the fit is left as fitted (and reported as not passive). Default 0.99, the
+    /// default [`FitOptions::r2_target`]: enforcing passivity must not leave a coupling worse
+    /// than an unenforced fit is required to be.
     pub enforcement_r2_floor: f64,
 }
 
@@ -152,7 +154,7 @@ pub struct RadiationFit {
     /// Number of frequencies fitted.
     pub n_frequencies: usize,
     /// What passivity enforcement did, when [`FitOptions::enforce_passivity`] asked for it.
-    pub enforcement: Option<crate::passivity::Enforcement>,
+    pub enforcement: Option<crate::hydro::passivity::Enforcement>,
 }
 
 /// Retardation data of one 6×6 kernel: frequencies, A(ω), B(ω), A∞ (all in the same frame).
@@ -546,7 +548,7 @@ pub fn fit_all(data: &KernelData, opt: &FitOptions) -> Result<RadiationFit> {
     };
     if opt.enforce_passivity {
         let mut enforced = fit.clone();
-        let mut e = crate::passivity::enforce(&mut enforced, data);
+        let mut e = crate::hydro::passivity::enforce(&mut enforced, data);
         e.accepted = e.worst_r2 >= opt.enforcement_r2_floor;
         if e.accepted {
             fit = enforced;
@@ -1050,9 +1052,9 @@ impl KernelData {
     }
 
     /// Kernel data of a database moved to another point: `Hᵀ A H` etc. with `H` from
-    /// [`crate::hydrodb::point_transform`] (identity: about the database's reference point).
-    pub fn from_db(db: &crate::hydrodb::HydroDatabase, h: &Matrix6<f64>) -> Self {
-        use crate::hydrodb::to_m6;
+    /// [`super::database::point_transform`] (identity: about the database's reference point).
+    pub fn from_db(db: &crate::hydro::database::HydroDatabase, h: &Matrix6<f64>) -> Self {
+        use crate::hydro::database::to_m6;
         let ht = h.transpose();
         KernelData {
             omega_rad_s: db.omega_rad_s.clone(),

@@ -1,4 +1,4 @@
-//! Frequency-domain motion solver (issue 4 item 5), used to verify the time domain:
+//! Frequency-domain motion solver, an independent check of the time domain (docs/MODEL.md §9):
 //!
 //! `ξ(ω, β) = (−ω² (M + A(ω)) + iω (B(ω) + B_ext) + C + C_ext)⁻¹ X(ω, β)`
 //!
@@ -8,7 +8,7 @@
 //! of the MSS tanker (tests/wamit_tanker.rs).
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{HydroDatabase, LoadingCondition, to_m6};
+use crate::hydro::database::{HydroDatabase, LoadingCondition, to_m6};
 use nalgebra::{Complex, Matrix6, Vector6};
 
 /// Extra linear terms in the frequency-domain equation (besides the loading condition's own).

@@ -4,7 +4,7 @@
 //! Wave elevation at an earth point `p` (NED, m): `η(p, t) = Σ a_k cos(ω_k t + φ_k − k_k p·d)`,
 //! `d = (cos χ, sin χ)` the propagation direction in the earth frame, `χ = ψ₀ − β` (β in the
 //! database's WAMIT convention relative to the barge's initial heading ψ₀, the convention of
-//! every environmental load: [`crate::direction`]). First-order force at the CoG:
+//! every environmental load: [`crate::env::direction`]). First-order force at the CoG:
 //! `F₁ = Σ a_k Re{X_k(β_rel) e^{i(ω_k t + φ_k − k_k s)}}` with `s = p_ref·d` (reference point
 //! of the database) and `β_rel = β − (ψ − ψ₀)`.
 //!
@@ -19,7 +19,7 @@
 //! `T_jk = T̄_kj` (Hermitian) and `T_kk` the mean drift coefficient. Two models:
 //!
 //! - **Full QTF** ([`SlowDrift::FullQtf`], the default when the database has a
-//!   [`crate::hydrodb::Qtf`]): per QTF heading and DOF, `T` is interpolated bilinearly in
+//!   [`crate::hydro::database::Qtf`]): per QTF heading and DOF, `T` is interpolated bilinearly in
 //!   `(ω_j, ω_k)` at the component frequencies (frequencies outside the QTF's range are
 //!   *clamped* to its ends, as the mean drift table is), moved to the CoG (`Hᵀ T`), and
 //!   decomposed once at construction as a Hermitian matrix, `T = Σ_r λ_r v_r v_rᴴ`. Then
@@ -43,7 +43,7 @@
 //! summation, with the port–starboard mirror for negative headings.
 
 use crate::error::{PlantError, Result};
-use crate::hydrodb::{
+use crate::hydro::database::{
     HydroDatabase, LoadingCondition, MIRROR_SIGN, Qtf, heading_weights, point_transform, to_c6,
 };
 use crate::util::interp1;
@@ -408,14 +408,29 @@ fn fold(s: &[f64; LANES]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3])
 }
 
+/// The components of a wave field ([`WaveField::from_components`]), one entry each; the four
+/// lists have the same length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WaveComponents {
+    /// Frequencies (rad/s).
+    pub omega: Vec<f64>,
+    /// Amplitudes (m).
+    pub amp: Vec<f64>,
+    /// Phases (rad).
+    pub phase: Vec<f64>,
+    /// Bandwidth of each component (rad/s).
+    pub d_omega: Vec<f64>,
+}
+
 /// Precomputed wave components and their loads at the CoG.
 ///
-/// Layout for speed (issue 4 benchmark): the phasors are stored as separate real and
-/// imaginary arrays over the components (struct of arrays), the tables also in chunks of four
-/// components with all six DOFs of a chunk side by side, so that one pass over the chunks per
-/// heading sums every DOF with the partial sums in (vector) registers; the phasor of component c is
-/// `w_c = a_c e^{i(ω_c t + φ_c − k_c s)}`, advanced from step to step by multiplication with
-/// the precomputed rotor `e^{iω_c h}` and the position increment `e^{−i k_c Δs}` (third-order
+/// Layout for speed (the sums over the components are most of the cost of a plant step,
+/// docs/PERFORMANCE.md): the phasors are stored as separate real and imaginary arrays over the
+/// components (struct of arrays), the tables also in chunks of four components with all six DOFs
+/// of a chunk side by side, so that one pass over the chunks per heading sums every DOF with the
+/// partial sums in (vector) registers; the phasor of component c is
+/// `w_c = a_c e^{i(ω_c t + φ_c − k_c s)}`, advanced from step to step by multiplication with the
+/// precomputed rotor `e^{iω_c h}` and the position increment `e^{−i k_c Δs}` (third-order
 /// series in the small `k_c Δs` of one step), and recomputed exactly every
 /// [`WaveField::RESYNC_STEPS`] steps to bound the round-off. The interpolation in heading is
 /// applied to the sums (the loads are linear in the tables): `F = (1 − w) F(β_a) + w F(β_b)`
@@ -500,7 +515,9 @@ impl WaveField {
             amp.push((2.0 * jonswap(w, sea.hs_m, sea.tp_s, sea.gamma) * bw).sqrt());
             phase.push(rng.random::<f64>() * 2.0 * std::f64::consts::PI);
         }
-        Self::from_components(db, lc, omega, amp, phase, vec![bw; n], sea.heading_rad, psi0_rad)
+        let d_omega = vec![bw; n];
+        let components = WaveComponents { omega, amp, phase, d_omega };
+        Self::from_components(db, lc, components, sea.heading_rad, psi0_rad)
     }
 
     /// A single regular wave of amplitude `amp_m` at `omega_rad_s`.
@@ -512,30 +529,25 @@ impl WaveField {
         heading_rad: f64,
         psi0_rad: f64,
     ) -> Result<Self> {
-        Self::from_components(
-            db,
-            lc,
-            vec![omega_rad_s],
-            vec![amp_m],
-            vec![0.0],
-            vec![0.0],
-            heading_rad,
-            psi0_rad,
-        )
+        let components = WaveComponents {
+            omega: vec![omega_rad_s],
+            amp: vec![amp_m],
+            phase: vec![0.0],
+            d_omega: vec![0.0],
+        };
+        Self::from_components(db, lc, components, heading_rad, psi0_rad)
     }
 
-    /// From explicit components.
-    #[allow(clippy::too_many_arguments)]
+    /// From explicit components, going towards the database heading `beta_rad` relative to the
+    /// barge's initial heading `psi0_rad`.
     pub fn from_components(
         db: &HydroDatabase,
         lc: &LoadingCondition,
-        omega: Vec<f64>,
-        amp: Vec<f64>,
-        phase: Vec<f64>,
-        d_omega: Vec<f64>,
+        components: WaveComponents,
         beta_rad: f64,
         psi0_rad: f64,
     ) -> Result<Self> {
+        let WaveComponents { omega, amp, phase, d_omega } = components;
         let n = omega.len();
         if amp.len() != n || phase.len() != n || d_omega.len() != n {
             return Err(PlantError::invalid(format!(
@@ -546,7 +558,7 @@ impl WaveField {
                 d_omega.len()
             )));
         }
-        let h = crate::hydrodb::point_transform(&lc.cog());
+        let h = crate::hydro::database::point_transform(&lc.cog());
         let ht = h.transpose();
         let hc: Matrix6<Complex<f64>> = ht.map(|e| Complex::new(e, 0.0));
         let nh = db.headings_rad.len();
@@ -635,7 +647,7 @@ impl WaveField {
             }
         }
         let k = omega.iter().map(|&w| wave_number(w, db.g_mps2, db.water_depth_m)).collect();
-        let chi_rad = crate::direction::towards_rad(psi0_rad, beta_rad);
+        let chi_rad = crate::env::direction::towards_rad(psi0_rad, beta_rad);
         let mut wf = WaveField {
             omega,
             amp,
@@ -1157,7 +1169,8 @@ mod tests {
             return;
         }
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tanker/tanker");
-        let db = crate::wamit::import(&p, &crate::wamit::ImportOptions::default()).unwrap();
+        let db = crate::hydro::wamit::import(&p, &crate::hydro::wamit::ImportOptions::default())
+            .unwrap();
         let lc = &db.loading_conditions[0];
         // and with the full QTF (of Newman's form here)
         let mut db_qtf = db.clone();
