@@ -12,13 +12,13 @@
 //! - [`env`](mod@env): the environment: waves, wind and gusts, the direction convention.
 //! - [`loads`]: drag of wind and current, thrusters, fenders.
 //! - [`sim`]: the simulator [`Plant`] and its configuration [`PlantConfig`].
-//! - [`util`], [`error`]; [`cli`]: the library side of `hil hydro`.
+//! - [`util`], [`error`].
 //!
 //! # Public API (what the harness uses)
 //!
 //! - Load a database: [`HydroDatabase::load`] (JSON, versioned, validated; errors name file and
-//!   line); import WAMIT output: [`hydro::wamit::import`]; CLI helpers behind `hil hydro`:
-//!   [`cli::import_wamit`], [`cli::rao_csv`], [`cli::fit_report`].
+//!   line); import WAMIT output: [`hydro::wamit::import`] (the `hil hydro` reports are
+//!   the harness's).
 //! - Pick a loading condition: [`HydroDatabase::loading_condition`], or build one from the
 //!   paper's data: [`LoadingCondition::paper_bow_entry`], [`LoadingCondition::paper_stern_entry`].
 //! - Build a plant: [`Plant::new`] from a [`PlantConfig`] (loading condition, [`Waves`]
@@ -60,7 +60,6 @@
 // Index loops over fixed 6-DOF arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-pub mod cli;
 pub mod env;
 pub mod error;
 pub mod hydro;

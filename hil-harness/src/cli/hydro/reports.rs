@@ -1,4 +1,4 @@
-//! Library side of the `hil hydro` subcommands (the `hil` binary parses arguments and calls
+//! The reports of the `hil hydro` subcommands (their arguments are parsed in [`super`], which calls
 //! these).
 //!
 //! - `hil hydro import-wamit PREFIX --out DB [--g G] [--ulen L] [--name NAME]
@@ -6,11 +6,11 @@
 //! - `hil hydro rao --db DB --heading DEG [--loading NAME]` → [`rao_csv`] (CSV on stdout)
 //! - `hil hydro fit --db DB [--loading NAME] [--omega-max W]` → [`fit_report`]
 
-use crate::error::{PlantError, Result};
-use crate::hydro::database::{HydroDatabase, point_transform, to_m6};
-use crate::hydro::freq::{ExtraTerms, rao_table};
-use crate::hydro::radiation::{FitOptions, KernelData, fit_all};
-use crate::hydro::wamit::{self, ExtraLoading, ImportOptions, WamitConstants};
+use plant::error::{PlantError, Result};
+use plant::hydro::database::{HydroDatabase, point_transform, to_m6};
+use plant::hydro::freq::{ExtraTerms, rao_table};
+use plant::hydro::radiation::{FitOptions, KernelData, fit_all};
+use plant::hydro::wamit::{self, ExtraLoading, ImportOptions, WamitConstants};
 use std::path::{Path, PathBuf};
 
 /// Parse `NAME=FILE.frc` or `NAME=FILE.frc,DRIFT` (the argument of `--loading`).
@@ -44,7 +44,7 @@ pub struct ImportWamitArgs {
     /// `--loading` arguments, already parsed with [`parse_loading_spec`].
     pub extra_loadings: Vec<ExtraLoading>,
     /// Where WAMIT's origin is on the vessel.
-    pub reference: crate::hydro::database::ReferencePoint,
+    pub reference: plant::hydro::database::ReferencePoint,
     /// Water depth (m), `None` for infinite.
     pub water_depth_m: Option<f64>,
 }
@@ -180,8 +180,8 @@ fn fit_range_note(data: &KernelData, opts: &FitOptions, w: f64) -> Option<String
 }
 
 /// `hil hydro periods`: the undamped natural periods of heave, roll and pitch of each loading
-/// condition, coupled ([`crate::hydro::freq::coupled_natural_modes`]) and one DOF at a time
-/// ([`crate::hydro::freq::natural_frequency`] on the diagonal about the CoG), as a table.
+/// condition, coupled ([`plant::hydro::freq::coupled_natural_modes`]) and one DOF at a time
+/// ([`plant::hydro::freq::natural_frequency`] on the diagonal about the CoG), as a table.
 pub fn periods_report(db_path: &Path) -> Result<String> {
     let db = HydroDatabase::load(db_path)?;
     let mut o = format!(
@@ -190,7 +190,7 @@ pub fn periods_report(db_path: &Path) -> Result<String> {
         db.name
     );
     for lc in &db.loading_conditions {
-        let modes = crate::hydro::freq::coupled_natural_modes(&db, lc)?;
+        let modes = plant::hydro::freq::coupled_natural_modes(&db, lc)?;
         let h = point_transform(&lc.cog());
         let ht = h.transpose();
         let c = ht * (db.restoring(lc) + to_m6(&lc.external_stiffness)) * h;
@@ -199,7 +199,7 @@ pub fn periods_report(db_path: &Path) -> Result<String> {
         {
             let a: Vec<f64> =
                 db.added_mass.iter().map(|a| (ht * to_m6(a) * h)[(dof, dof)]).collect();
-            let w1 = crate::hydro::freq::natural_frequency(
+            let w1 = plant::hydro::freq::natural_frequency(
                 &db.omega_rad_s,
                 &a,
                 m[(dof, dof)],

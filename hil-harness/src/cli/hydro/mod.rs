@@ -1,5 +1,7 @@
 //! `hil hydro`: import a WAMIT database, print motion RAOs, print the radiation fit report.
-//! The work is done by `plant::cli`; this module only parses the arguments.
+//! The reports are built by [`reports`]; this module parses the arguments.
+
+pub mod reports;
 
 use std::path::PathBuf;
 
@@ -113,9 +115,9 @@ pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
             }
             let extra_loadings = loadings
                 .iter()
-                .map(|s| plant::cli::parse_loading_spec(s))
+                .map(|s| reports::parse_loading_spec(s))
                 .collect::<Result<Vec<_>, _>>()?;
-            plant::cli::import_wamit(&plant::cli::ImportWamitArgs {
+            reports::import_wamit(&reports::ImportWamitArgs {
                 prefix: prefix.clone(),
                 out: out.clone(),
                 g_mps2: *g,
@@ -131,11 +133,11 @@ pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
             })
         }
         HydroCmd::Rao { db, heading, loading } => {
-            plant::cli::rao_csv(db, *heading, loading.as_deref())
+            reports::rao_csv(db, *heading, loading.as_deref())
         }
-        HydroCmd::Periods { db } => plant::cli::periods_report(db),
+        HydroCmd::Periods { db } => reports::periods_report(db),
         HydroCmd::Fit { db, loading, omega_max, enforce_passivity } => {
-            plant::cli::fit_report(db, loading.as_deref(), *omega_max, *enforce_passivity)
+            reports::fit_report(db, loading.as_deref(), *omega_max, *enforce_passivity)
         }
     }
 }
