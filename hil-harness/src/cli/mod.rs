@@ -14,6 +14,7 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::engine::clock::Clock;
 use crate::engine::config::RunConfig;
 use crate::engine::fixture::{ToyController, ToyPlant};
 use crate::engine::lockstep::{RunSummary, run_lockstep};
@@ -74,7 +75,8 @@ pub struct FirmwareArgs {
     pub baseline: Option<PathBuf>,
 }
 
-/// The clock of a run.
+/// The `--clock` argument: the name of an [`Clock`], whose speed-up `--speedup` gives
+/// ([`clock_of`] joins the two).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ClockKind {
     /// Virtual time: deterministic, as fast as the CPU allows.
@@ -266,19 +268,19 @@ pub(crate) fn check_speedup(speedup: f64) -> Result<(), CliError> {
     }
 }
 
-/// The speed-up of a run on `clock`: a lockstep run runs as fast as it can, so a `--speedup`
-/// given with it would be ignored and is refused instead.
-pub(crate) fn speedup_of(clock: ClockKind, speedup: Option<f64>) -> Result<f64, CliError> {
+/// The clock of `--clock` and `--speedup`: a lockstep run runs as fast as it can, so a
+/// `--speedup` given with it would be ignored and is refused instead.
+pub(crate) fn clock_of(clock: ClockKind, speedup: Option<f64>) -> Result<Clock, CliError> {
     match (clock, speedup) {
         (ClockKind::Lockstep, Some(x)) => Err(CliError::usage(format!(
             "--speedup {x} applies to `--clock realtime` only (a lockstep run has no wall clock \
              to pace): add `--clock realtime` or drop `--speedup`"
         ))),
-        (ClockKind::Lockstep, None) => Ok(1.0),
+        (ClockKind::Lockstep, None) => Ok(Clock::Lockstep),
         (ClockKind::Realtime, x) => {
-            let x = x.unwrap_or(1.0);
-            check_speedup(x)?;
-            Ok(x)
+            let speedup = x.unwrap_or(1.0);
+            check_speedup(speedup)?;
+            Ok(Clock::Realtime { speedup })
         }
     }
 }
@@ -306,9 +308,9 @@ pub(crate) fn check_output_every(every_s: f64, period_us: u64) -> Result<(), Cli
 }
 
 fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
-    let speedup = speedup_of(a.clock, a.speedup)?;
+    let clock = clock_of(a.clock, a.speedup)?;
     if !a.toy {
-        return cmd_run_dp(a, speedup);
+        return cmd_run_dp(a, clock);
     }
     let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
     if a.transport == TransportKind::Qemu {
@@ -318,11 +320,11 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     }
     let loop_cfg = cfg.to_loop_config();
     if a.transport == TransportKind::Iceoryx2 {
-        return toy_two_processes(a, &loop_cfg, speedup);
+        return toy_two_processes(a, &loop_cfg, clock);
     }
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let mut ctrl = ToyController::new();
-    if a.clock == ClockKind::Realtime {
+    if let Clock::Realtime { speedup } = clock {
         let summary = match a.transport {
             TransportKind::Inproc => {
                 let mut rec = match &a.record {
@@ -381,9 +383,9 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
 fn toy_two_processes(
     a: &RunArgs,
     cfg: &crate::engine::lockstep::LoopConfig,
-    speedup: f64,
+    clock: Clock,
 ) -> Result<(), CliError> {
-    use crate::cli::side::{session_clock, spawn_controller, toy_plant_side, wait_controller};
+    use crate::cli::side::{spawn_controller, toy_plant_side, wait_controller};
     let seed = cfg.seed.to_string();
     let dur = cfg.duration_us.to_string();
     let mut args: Vec<String> =
@@ -393,14 +395,14 @@ fn toy_two_processes(
     }
     let session = crate::engine::session::Session {
         link: unique_link_name("run"),
-        clock: session_clock(a.clock, speedup)?,
+        clock,
         scenario_digest: crate::engine::session::scenario_digest(&"toy", cfg),
         config_digest: 0,
         connect_timeout: crate::cli::side::RUN_CONNECT_TIMEOUT,
         peer_timeout: Duration::from_secs(2),
         announce_start: false,
     };
-    let child = spawn_controller(&session.link, a.clock, speedup, a.record.as_ref(), &args)?;
+    let child = spawn_controller(&session.link, clock, a.record.as_ref(), &args)?;
     toy_plant_side(cfg, &session)?;
     wait_controller(child)?;
     if let Some(p) = &a.record {
@@ -488,14 +490,10 @@ fn unreachable_qemu<T>() -> Result<T, CliError> {
     Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"))
 }
 
-fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
-    use crate::studies::run::{ClockChoice, ControllerKind, LinkKind, RunFailure, RunOptions};
+fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
+    use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
-    let clock = match a.clock {
-        ClockKind::Lockstep => ClockChoice::Lockstep,
-        ClockKind::Realtime => ClockChoice::Realtime { speedup },
-    };
     let (link, controller) = match a.transport {
         TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native),
         TransportKind::Iceoryx2 if a.clock == ClockKind::Realtime => {
@@ -532,23 +530,18 @@ fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
     let summary = if opts.link == LinkKind::Iceoryx2 {
         // The controller in its own process (`hil controller`, same scenario flags), the plant
         // side here: the code of `hil plant`.
-        use crate::cli::side::{dp_plant_side, session_clock, spawn_controller, wait_controller};
+        use crate::cli::side::{dp_plant_side, spawn_controller, wait_controller};
         let session = crate::engine::session::Session {
             link: unique_link_name("run"),
-            clock: session_clock(a.clock, speedup)?,
+            clock,
             scenario_digest: 0,
             config_digest: 0,
             connect_timeout: crate::cli::side::RUN_CONNECT_TIMEOUT,
             peer_timeout: Duration::from_secs(2),
             announce_start: false,
         };
-        let child = spawn_controller(
-            &session.link,
-            a.clock,
-            speedup,
-            a.record.as_ref(),
-            &a.scenario.to_args(),
-        )?;
+        let child =
+            spawn_controller(&session.link, clock, a.record.as_ref(), &a.scenario.to_args())?;
         let summary = dp_plant_side(&opts, session)?;
         wait_controller(child)?;
         summary

@@ -21,12 +21,12 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::{
-    CliError, ClockKind, check_output_every, check_speedup, dp_controller, load_config,
-    print_summary, speedup_of,
+    CliError, ClockKind, check_output_every, clock_of, dp_controller, load_config, print_summary,
 };
+use crate::engine::clock::Clock;
 use crate::engine::fixture::{ToyController, ToyPlant};
 use crate::engine::session::{
-    Session, SessionClock, SessionError, run_controller_side, run_plant_side, scenario_digest,
+    Session, SessionError, run_controller_side, run_plant_side, scenario_digest,
 };
 use crate::studies::bench::{Spawned, spawn_child};
 use crate::studies::run::{RunOptions, RunSummaryFile};
@@ -107,17 +107,6 @@ pub fn session_error(e: SessionError) -> CliError {
     }
 }
 
-/// The session clock of `clock` and `speedup`.
-pub fn session_clock(clock: ClockKind, speedup: f64) -> Result<SessionClock, CliError> {
-    Ok(match clock {
-        ClockKind::Lockstep => SessionClock::Lockstep,
-        ClockKind::Realtime => {
-            check_speedup(speedup)?;
-            SessionClock::Realtime { speedup }
-        }
-    })
-}
-
 fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Session, CliError> {
     let t = a.connect_timeout_s;
     if !(t.is_finite() && t > 0.0 && t < 1e9) {
@@ -125,7 +114,7 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
     }
     Ok(Session {
         link: a.link.clone(),
-        clock: session_clock(a.clock, speedup_of(a.clock, a.speedup)?)?,
+        clock: clock_of(a.clock, a.speedup)?,
         scenario_digest,
         config_digest,
         connect_timeout: Duration::from_secs_f64(t),
@@ -167,8 +156,8 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     };
     println!("controller steps         {}", r.steps);
     match session.clock {
-        SessionClock::Lockstep => println!("digest                   {:016x}", r.digest),
-        SessionClock::Realtime { .. } => {
+        Clock::Lockstep => println!("digest                   {:016x}", r.digest),
+        Clock::Realtime { .. } => {
             println!("controller wake lateness {}", show(&r.wake));
             println!("controller compute       {}", show(&r.compute));
             println!("controller deadline miss {} of {} periods", r.deadline_misses, r.steps);
@@ -199,14 +188,11 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
 }
 
 fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
-    use crate::studies::run::{ClockChoice, ControllerKind, LinkKind};
+    use crate::studies::run::{ControllerKind, LinkKind};
     let scenario =
         s.scenario.resolve().map_err(|e| CliError { code: 2, message: e.to_string() })?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
-    let clock = match session_clock(s.clock, speedup_of(s.clock, s.speedup)?)? {
-        SessionClock::Lockstep => ClockChoice::Lockstep,
-        SessionClock::Realtime { speedup } => ClockChoice::Realtime { speedup },
-    };
+    let clock = clock_of(s.clock, s.speedup)?;
     Ok(RunOptions {
         scenario,
         db: s.scenario.db(),
@@ -228,7 +214,7 @@ pub fn toy_plant_side(
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let o = run_plant_side(&mut plant, cfg, s).map_err(session_error)?;
     match (&o.realtime, s.clock) {
-        (Some(rt), SessionClock::Realtime { speedup }) => {
+        (Some(rt), Clock::Realtime { speedup }) => {
             println!(
                 "real time ×{speedup}, {} µs simulated, controller in process",
                 cfg.duration_us
@@ -277,7 +263,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     };
     let wall = outcome.wall.as_secs_f64();
     let rt = match (opts.clock, &outcome.realtime) {
-        (crate::studies::run::ClockChoice::Realtime { speedup }, Some(r)) => {
+        (Clock::Realtime { speedup }, Some(r)) => {
             Some(crate::studies::run::realtime_file(speedup, r))
         }
         _ => None,
@@ -290,28 +276,30 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     Ok(summary)
 }
 
-/// Starts `hil controller` on `link` with `clock`, `speedup`, `record` and `extra` (the scenario
-/// or toy flags), for `hil run --transport iceoryx2`.
+/// Starts `hil controller` on `link` with `clock`, `record` and `extra` (the scenario or toy
+/// flags), for `hil run --transport iceoryx2`.
 pub fn spawn_controller(
     link: &str,
-    clock: ClockKind,
-    speedup: f64,
+    clock: Clock,
     record: Option<&PathBuf>,
     extra: &[String],
 ) -> Result<Spawned, CliError> {
     let failed = |m: String| CliError { code: 1, message: m };
     let exe = std::env::current_exe().map_err(|e| failed(format!("own path: {e}")))?;
-    let clock = match clock {
-        ClockKind::Lockstep => "lockstep",
-        ClockKind::Realtime => "realtime",
-    };
-    let speedup = speedup.to_string();
+    let speedup = clock.speedup().map(|x| x.to_string());
     let connect = RUN_CONNECT_TIMEOUT.as_secs_f64().to_string();
-    let mut args: Vec<&str> =
-        vec!["controller", "--link", link, "--clock", clock, "--connect-timeout-s", &connect];
+    let mut args: Vec<&str> = vec![
+        "controller",
+        "--link",
+        link,
+        "--clock",
+        clock.name(),
+        "--connect-timeout-s",
+        &connect,
+    ];
     // The controller refuses a speed-up in lockstep, as `hil run` does.
-    if clock == "realtime" {
-        args.extend(["--speedup", &speedup]);
+    if let Some(x) = &speedup {
+        args.extend(["--speedup", x]);
     }
     args.push("--quiet");
     let rec;

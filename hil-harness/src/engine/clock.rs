@@ -1,5 +1,7 @@
 //! The two clocks of the harness (docs/MODEL.md §7) and the timing statistics of real-time runs.
 //!
+//! - [`Clock`]: which of the two a run uses, as every loop, the two-process session and the
+//!   command line name it.
 //! - [`LockstepClock`]: virtual time in integer µs, advanced by the loop one plant step at a
 //!   time; nothing reads the wall clock, so a run is as fast as the CPU allows and reproducible.
 //! - [`Pacer`]: real time, paced by the monotonic wall clock, optionally sped up ×N; it reports
@@ -8,6 +10,47 @@
 
 use std::fmt;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use serde::{Deserialize, Serialize};
+
+/// The clock of a run. Both sides of a two-process run must use the same one (the session's
+/// announce carries it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Clock {
+    /// Virtual time ([`LockstepClock`]): deterministic, as fast as the CPU allows.
+    Lockstep,
+    /// Wall-clock paced ([`Pacer`]), the controller in its own loop.
+    Realtime {
+        /// Speed-up over real time (finite, > 0).
+        speedup: f64,
+    },
+}
+
+impl Clock {
+    /// The name of the clock, as `--clock` and `summary.json` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Clock::Lockstep => "lockstep",
+            Clock::Realtime { .. } => "realtime",
+        }
+    }
+
+    /// The speed-up of a real-time clock (`None` in lockstep).
+    pub fn speedup(self) -> Option<f64> {
+        match self {
+            Clock::Lockstep => None,
+            Clock::Realtime { speedup } => Some(speedup),
+        }
+    }
+
+    /// The command-line flags that choose this clock (`--clock realtime --speedup 4`).
+    pub fn flags(self) -> String {
+        match self {
+            Clock::Lockstep => "--clock lockstep".into(),
+            Clock::Realtime { speedup } => format!("--clock realtime --speedup {speedup}"),
+        }
+    }
+}
 
 /// Why a timing configuration is unusable.
 #[derive(Debug, Clone, PartialEq, Eq)]

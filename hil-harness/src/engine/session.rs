@@ -56,7 +56,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use protocol::{Fnv1a64, Hello, MAX_FRAME_LEN, Role, ToController, ToPlant};
 
-use crate::engine::clock::{Pacer, Percentiles};
+use crate::engine::clock::{Clock, Pacer, Percentiles};
 use crate::engine::impair::ImpairStats;
 use crate::engine::lockstep::{LoopConfig, RunError, RunSummary, Sink, feed_event};
 use crate::engine::realtime::{RealtimeSummary, controller_loop, plant_loop};
@@ -88,31 +88,18 @@ const SPIN: Duration = Duration::from_micros(200);
 /// How often a waiting side looks at the peer's node (iceoryx2's node list is not free).
 const WATCH_EVERY: Duration = Duration::from_millis(20);
 
-/// The clock both sides must agree on.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SessionClock {
-    /// Virtual time, bit for bit the one-process run.
-    Lockstep,
-    /// Wall-clock paced.
-    Realtime {
-        /// Speed-up over real time.
-        speedup: f64,
-    },
+fn clock_code(c: Clock) -> (u8, f64) {
+    match c {
+        Clock::Lockstep => (0, 0.0),
+        Clock::Realtime { speedup } => (1, speedup),
+    }
 }
 
-impl SessionClock {
-    fn code(self) -> (u8, f64) {
-        match self {
-            SessionClock::Lockstep => (0, 0.0),
-            SessionClock::Realtime { speedup } => (1, speedup),
-        }
-    }
-    fn describe(code: u8, speedup: f64) -> String {
-        match code {
-            0 => "--clock lockstep".into(),
-            1 => format!("--clock realtime --speedup {speedup}"),
-            c => format!("unknown clock {c}"),
-        }
+fn describe_clock(code: u8, speedup: f64) -> String {
+    match code {
+        0 => Clock::Lockstep.flags(),
+        1 => Clock::Realtime { speedup }.flags(),
+        c => format!("unknown clock {c}"),
     }
 }
 
@@ -122,7 +109,7 @@ pub struct Session {
     /// The link name (`--link`).
     pub link: String,
     /// Lockstep or real time.
-    pub clock: SessionClock,
+    pub clock: Clock,
     /// Digest of the scenario and loop configuration ([`scenario_digest`]).
     pub scenario_digest: u64,
     /// Digest of the controller configuration the scenario needs (0 for the toy controller).
@@ -318,7 +305,7 @@ fn u64_at(b: &[u8], at: usize) -> Option<u64> {
 
 /// The announce: Hello (11), clock (1), speed-up (8), scenario digest (8), config digest (8).
 fn announce_bytes(s: &Session) -> Vec<u8> {
-    let (code, speedup) = s.clock.code();
+    let (code, speedup) = clock_code(s.clock);
     let mut v = hello_bytes(&Hello::new(Role::Controller));
     v.push(code);
     v.extend(speedup.to_bits().to_le_bytes());
@@ -337,12 +324,12 @@ fn check_announce(b: &[u8], s: &Session) -> Result<(), String> {
     let speedup = f64::from_bits(u64_at(b, 12).ok_or_else(bad)?);
     let scenario = u64_at(b, 20).ok_or_else(bad)?;
     let config = u64_at(b, 28).ok_or_else(bad)?;
-    let (ours, our_speedup) = s.clock.code();
+    let (ours, our_speedup) = clock_code(s.clock);
     if code != ours || speedup.to_bits() != our_speedup.to_bits() {
         return Err(format!(
             "the controller runs with {}, this plant with {}",
-            SessionClock::describe(code, speedup),
-            SessionClock::describe(ours, our_speedup)
+            describe_clock(code, speedup),
+            describe_clock(ours, our_speedup)
         ));
     }
     if config != s.config_digest {
@@ -517,8 +504,8 @@ fn plant_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionError> 
                 return Err(SessionError::Mismatch(format!("refused the controller: {why}")));
             }
             let start_ns = match s.clock {
-                SessionClock::Lockstep => 0,
-                SessionClock::Realtime { .. } => unix_ns() + START_AHEAD.as_nanos(),
+                Clock::Lockstep => 0,
+                Clock::Realtime { .. } => unix_ns() + START_AHEAD.as_nanos(),
             };
             let mut v = hello_bytes(&Hello::new(Role::Plant));
             v.extend(start_ns.to_le_bytes());
@@ -601,8 +588,8 @@ pub fn run_plant_side(
     }
     let mut watch = Watch::new("controller", s.peer_timeout, &end);
     let (mut loop_summary, realtime) = match s.clock {
-        SessionClock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
-        SessionClock::Realtime { speedup } => {
+        Clock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
+        Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)
                 .map_err(|e| SessionError::Run(e.to_string()))?;
             let r = plant_loop(plant, &mut end, cfg, &pacer, Some(s.peer_timeout))
@@ -748,10 +735,8 @@ pub fn run_controller_side<W: Write>(
     }
     let mut watch = Watch::new("plant", s.peer_timeout, &end);
     let report = match s.clock {
-        SessionClock::Lockstep => {
-            controller_lockstep(controller, &mut end, cfg, &mut watch, record)?
-        }
-        SessionClock::Realtime { speedup } => {
+        Clock::Lockstep => controller_lockstep(controller, &mut end, cfg, &mut watch, record)?,
+        Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)
                 .map_err(|e| SessionError::Run(e.to_string()))?;
             let stop = AtomicBool::new(false);
@@ -870,7 +855,7 @@ mod tests {
     fn session(link: &str) -> Session {
         Session {
             link: link.into(),
-            clock: SessionClock::Lockstep,
+            clock: Clock::Lockstep,
             scenario_digest: 1,
             config_digest: 2,
             connect_timeout: Duration::from_secs(10),
@@ -984,7 +969,7 @@ mod tests {
     fn a_mismatched_clock_is_refused_naming_both() {
         let link = unique_link_name("clock");
         let plant_s = session(&link);
-        let ctrl_s = Session { clock: SessionClock::Realtime { speedup: 4.0 }, ..session(&link) };
+        let ctrl_s = Session { clock: Clock::Realtime { speedup: 4.0 }, ..session(&link) };
         let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
         let p = std::thread::scope(|sc| {
             let c = sc.spawn(|| {

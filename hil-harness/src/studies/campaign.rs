@@ -170,7 +170,7 @@ pub fn execute(
                     controller: ControllerKind::Native,
                     plots: false,
                     link: crate::studies::run::LinkKind::Inproc,
-                    clock: crate::studies::run::ClockChoice::Lockstep,
+                    clock: crate::engine::clock::Clock::Lockstep,
                 };
                 let r = run(&o).map_err(|e| match e {
                     RunFailure::Setup(m) => RunFailure::Setup(format!("{name}: {m}")),

@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::dp::scenario::{Actuation, Scenario};
 use crate::dp::{DpController, DpPlant, SetupError, restart_times};
+use crate::engine::clock::Clock;
 use crate::engine::lockstep::{LoopConfig, RunSummary, run_lockstep};
 use crate::engine::sides::ControllerSide;
 use crate::link::Transport;
@@ -46,18 +47,6 @@ pub enum LinkKind {
     /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
     /// ([`crate::cli::side::dp_plant_side`]).
     Iceoryx2,
-}
-
-/// The clock of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ClockChoice {
-    /// Virtual time, deterministic.
-    Lockstep,
-    /// Wall-clock paced at `speedup` × real time, the controller in its own thread.
-    Realtime {
-        /// Speed-up over real time.
-        speedup: f64,
-    },
 }
 
 /// p50/p99/max of a timing (µs), as `summary.json` holds them.
@@ -116,8 +105,8 @@ pub struct RunOptions {
     pub plots: bool,
     /// The link between the sides.
     pub link: LinkKind,
-    /// The clock.
-    pub clock: ClockChoice,
+    /// The clock (real time: the controller in its own thread).
+    pub clock: Clock,
 }
 
 /// Why a run failed.
@@ -310,11 +299,11 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let t0 = Instant::now();
     let mut realtime = None;
     let loop_summary = match opts.clock {
-        ClockChoice::Lockstep => {
+        Clock::Lockstep => {
             run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
                 .map_err(|e| RunFailure::Run(e.to_string()))?
         }
-        ClockChoice::Realtime { speedup } => {
+        Clock::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
                 return Err(RunFailure::Setup(
                     "--clock realtime runs here in one process over the in-process link with the \
@@ -445,10 +434,7 @@ pub fn summary_file(
         frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
         problems: plant.problems.clone(),
         diverged_at_s: plant.diverged_at_s,
-        clock: match opts.clock {
-            ClockChoice::Lockstep => "lockstep",
-            ClockChoice::Realtime { .. } => "realtime",
-        },
+        clock: opts.clock.name(),
         transport: match (&opts.controller, opts.link) {
             (ControllerKind::Qemu(_), _) => "qemu",
             (_, LinkKind::Inproc) => "inproc",
