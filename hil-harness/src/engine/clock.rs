@@ -201,7 +201,7 @@ impl Pacer {
 }
 
 /// Summary statistics of a series of durations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Percentiles {
     /// Number of values.
     pub count: usize,

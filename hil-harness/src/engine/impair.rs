@@ -31,7 +31,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::fmt;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::engine::rng::SplitMix64;
 
@@ -118,7 +118,7 @@ impl ImpairConfig {
 }
 
 /// What an impairer did, frame by frame.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ImpairStats {
     /// Frames pushed by the sender.
     pub pushed: u64,

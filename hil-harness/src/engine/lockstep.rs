@@ -7,239 +7,71 @@
 //! wait is bounded by a wall-clock watchdog ([`LoopConfig::link_timeout`]); the wall clock is
 //! read for nothing else.
 
-use std::fmt;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use protocol::{Fnv1a64, MAX_FRAME_LEN, ToController, ToPlant};
+use protocol::MAX_FRAME_LEN;
 
-use crate::engine::clock::{LockstepClock, TimingError};
-use crate::engine::impair::{ImpairConfig, ImpairConfigError, ImpairStats, Impairer};
-use crate::engine::rng::SplitMix64;
+use crate::engine::impair::Impairer;
+pub use crate::engine::run::{
+    LoopConfig, RunError, RunSummary, STREAM_COMMAND, STREAM_SENSOR, Sink,
+};
 use crate::engine::sides::{ControllerSide, PlantSide};
-use crate::link::record::{RecordKind, Recorder};
-use crate::link::{Direction, LinkError, Transport};
+use crate::engine::tick::{ControllerHalf, PlantHalf};
+use crate::link::{Direction, Transport};
 
-/// Random sub-stream of the sensor path (plant → controller).
-pub const STREAM_SENSOR: u64 = 1;
-/// Random sub-stream of the command path (controller → plant).
-pub const STREAM_COMMAND: u64 = 2;
-
-/// Everything that fixes a lockstep run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LoopConfig {
-    /// Plant step h_p (µs).
-    pub plant_step_us: u64,
-    /// Controller period h_c (µs); a multiple of the plant step.
-    pub controller_period_us: u64,
-    /// Sensor sample period (µs); a multiple of the plant step.
-    pub sample_period_us: u64,
-    /// Length of the run (µs of virtual time).
-    pub duration_us: u64,
-    /// Seed of every random draw of the harness.
-    pub seed: u64,
-    /// Impairments of the sensor path.
-    pub sensor_link: ImpairConfig,
-    /// Impairments of the command path.
-    pub command_link: ImpairConfig,
-    /// Longest wall-clock wait for a transport to deliver frames already sent (a watchdog, not
-    /// a timing requirement).
-    pub link_timeout: Duration,
-}
-
-impl Default for LoopConfig {
-    /// docs/MODEL.md §7 defaults: h_c = 0.1 s, h_p = 0.05 s, one sample per controller period,
-    /// 60 s, seed 0, perfect links.
-    fn default() -> Self {
-        Self {
-            plant_step_us: 50_000,
-            controller_period_us: 100_000,
-            sample_period_us: 100_000,
-            duration_us: 60_000_000,
-            seed: 0,
-            sensor_link: ImpairConfig::default(),
-            command_link: ImpairConfig::default(),
-            link_timeout: Duration::from_secs(10),
-        }
-    }
-}
-
-impl LoopConfig {
-    /// The lockstep clock of these periods.
-    pub fn clock(&self) -> Result<LockstepClock, RunError> {
-        LockstepClock::new(self.plant_step_us, self.controller_period_us, self.sample_period_us)
-            .map_err(RunError::Timing)
-    }
-
-    /// The sensor path's impairer, on its own substream of the seed (every loop, in one
-    /// process or two, must draw the same faults).
-    pub fn sensor_impairer(&self) -> Result<Impairer, RunError> {
-        Impairer::new(self.sensor_link.clone(), SplitMix64::substream(self.seed, STREAM_SENSOR))
-            .map_err(|error| RunError::Impair { direction: Direction::ToController, error })
-    }
-
-    /// The command path's impairer, on its own substream of the seed.
-    pub fn command_impairer(&self) -> Result<Impairer, RunError> {
-        Impairer::new(self.command_link.clone(), SplitMix64::substream(self.seed, STREAM_COMMAND))
-            .map_err(|error| RunError::Impair { direction: Direction::ToPlant, error })
-    }
-}
-
-/// Why a run stopped.
-#[derive(Debug)]
-pub enum RunError {
-    /// The timing configuration is unusable.
-    Timing(TimingError),
-    /// An impairment configuration is out of range.
-    Impair {
-        /// Which path.
-        direction: Direction,
-        /// What is wrong.
-        error: ImpairConfigError,
-    },
-    /// A side produced a message that cannot be framed.
-    Encode {
-        /// Tick (µs).
-        tick_us: u64,
-        /// Which path.
-        direction: Direction,
-        /// The protocol's reason.
-        error: protocol::Error,
-    },
-    /// The transport failed.
-    Link {
-        /// Tick (µs).
-        tick_us: u64,
-        /// The transport's reason.
-        error: LinkError,
-    },
-    /// Frames sent were not all received within the watchdog time.
-    Stalled {
-        /// Tick (µs).
-        tick_us: u64,
-        /// Which path.
-        direction: Direction,
-        /// Frames sent.
-        sent: usize,
-        /// Frames received.
-        received: usize,
-    },
-    /// The log could not be written.
-    Record(std::io::Error),
-    /// Nothing arrived from the peer for longer than the allowed time (real-time runs).
-    PeerLost {
-        /// Tick (µs).
-        tick_us: u64,
-        /// How long the peer had been silent.
-        silent: Duration,
-    },
-}
-
-impl fmt::Display for RunError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RunError::Timing(e) => write!(f, "timing: {e}"),
-            RunError::Impair { direction, error } => write!(f, "{direction} link: {error}"),
-            RunError::Encode { tick_us, direction, error } => {
-                write!(f, "tick {tick_us} µs: {direction} message cannot be framed: {error}")
-            }
-            RunError::Link { tick_us, error } => write!(f, "tick {tick_us} µs: {error}"),
-            RunError::Stalled { tick_us, direction, sent, received } => write!(
-                f,
-                "tick {tick_us} µs: {direction} link stalled: {sent} frames sent, {received} received"
-            ),
-            RunError::Record(e) => write!(f, "writing the log: {e}"),
-            RunError::PeerLost { tick_us, silent } => {
-                write!(f, "tick {tick_us} µs: peer lost: nothing received for {silent:?}")
-            }
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
-
-/// What a finished run reports.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RunSummary {
-    /// Tick at which the run ended (µs).
-    pub end_us: u64,
-    /// Controller steps run.
-    pub controller_steps: u64,
-    /// Frames the controller took in.
-    pub frames_to_controller: u64,
-    /// Frames the plant took in.
-    pub frames_to_plant: u64,
-    /// Frames that did not decode, at the controller.
-    pub decode_errors_at_controller: u64,
-    /// Frames that did not decode, at the plant.
-    pub decode_errors_at_plant: u64,
-    /// What the sensor path's impairer did.
-    pub sensor_link: ImpairStats,
-    /// What the command path's impairer did.
-    pub command_link: ImpairStats,
-    /// FNV-1a (64 bit) over every (tick, kind, frame) at the controller's boundary, the same
-    /// events a log holds: equal digests mean equal runs.
-    pub digest: u64,
-}
-
-/// Feeds one event at the controller's boundary into `h`, as [`RunSummary::digest`] covers it.
-pub(crate) fn feed_event(h: &mut Fnv1a64, tick_us: u64, kind: RecordKind, frame: &[u8]) {
-    h.write_u64(tick_us);
-    h.write(&[kind.code()]);
-    h.write(&(frame.len() as u16).to_le_bytes());
-    h.write(frame);
-}
-
-/// A log sink the loop writes to, if any.
-pub type Sink<'a, W> = Option<&'a mut Recorder<W>>;
-
-/// Sends every frame `imp` has due by `now_us` over `tx` and takes as many from `rx`, calling
-/// `deliver` with each received frame.
-#[allow(clippy::too_many_arguments)]
-fn pass_due(
-    now_us: u64,
-    direction: Direction,
-    imp: &mut Impairer,
-    tx: &mut dyn Transport,
-    rx: &mut dyn Transport,
+/// The two ends of the link of a one-process run, and the watchdog on their deliveries.
+struct Wire<'w> {
+    plant_end: &'w mut dyn Transport,
+    controller_end: &'w mut dyn Transport,
     timeout: Duration,
-    buf: &mut [u8; MAX_FRAME_LEN],
-    mut deliver: impl FnMut(&[u8]) -> Result<(), RunError>,
-) -> Result<(), RunError> {
-    let mut sent = 0usize;
-    let mut received = 0usize;
-    // Take in what has arrived after every send, so that a burst of due frames larger than a
-    // transport's buffer (iceoryx2's subscriber queue) cannot overflow it.
-    while let Some(frame) = imp.pop_due(now_us) {
-        tx.send(&frame).map_err(|error| RunError::Link { tick_us: now_us, error })?;
-        sent += 1;
-        while received < sent {
-            match rx.try_recv(buf).map_err(|error| RunError::Link { tick_us: now_us, error })? {
-                Some(n) => {
-                    received += 1;
-                    deliver(&buf[..n])?;
-                }
-                None => break,
-            }
+    buf: [u8; MAX_FRAME_LEN],
+}
+
+impl Wire<'_> {
+    /// Sends every frame `imp` has due by `now_us` in `direction` and takes as many from the
+    /// other end, calling `deliver` with each received frame.
+    fn pass_due(
+        &mut self,
+        now_us: u64,
+        direction: Direction,
+        imp: &mut Impairer,
+        mut deliver: impl FnMut(&[u8]) -> Result<(), RunError>,
+    ) -> Result<(), RunError> {
+        let (tx, rx) = match direction {
+            Direction::ToController => (&mut *self.plant_end, &mut *self.controller_end),
+            Direction::ToPlant => (&mut *self.controller_end, &mut *self.plant_end),
+        };
+        let buf = &mut self.buf;
+        let link = |error| RunError::Link { tick_us: now_us, error };
+        let mut sent = 0usize;
+        let mut received = 0usize;
+        // Takes in one frame if one has arrived.
+        let mut take = |received: &mut usize| -> Result<bool, RunError> {
+            let Some(n) = rx.try_recv(buf).map_err(link)? else { return Ok(false) };
+            *received += 1;
+            deliver(&buf[..n])?;
+            Ok(true)
+        };
+        // Take in what has arrived after every send, so that a burst of due frames larger than a
+        // transport's buffer (iceoryx2's subscriber queue) cannot overflow it.
+        while let Some(frame) = imp.pop_due(now_us) {
+            tx.send(&frame).map_err(link)?;
+            sent += 1;
+            while received < sent && take(&mut received)? {}
         }
-    }
-    let mut started: Option<Instant> = None;
-    while received < sent {
-        match rx.try_recv(buf).map_err(|error| RunError::Link { tick_us: now_us, error })? {
-            Some(n) => {
-                received += 1;
-                deliver(&buf[..n])?;
-            }
-            None => {
+        let mut started: Option<Instant> = None;
+        while received < sent {
+            if !take(&mut received)? {
                 let t0 = *started.get_or_insert_with(Instant::now);
-                if t0.elapsed() > timeout {
+                if t0.elapsed() > self.timeout {
                     return Err(RunError::Stalled { tick_us: now_us, direction, sent, received });
                 }
                 std::hint::spin_loop();
             }
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// Runs `plant` and `controller` in lockstep for `cfg.duration_us`, the plant on `plant_end`
@@ -250,119 +82,41 @@ pub fn run_lockstep<W: Write>(
     plant_end: &mut dyn Transport,
     controller_end: &mut dyn Transport,
     cfg: &LoopConfig,
-    mut record: Sink<'_, W>,
+    record: Sink<'_, W>,
 ) -> Result<RunSummary, RunError> {
     let mut clock = cfg.clock()?;
-    let mut sensor = cfg.sensor_impairer()?;
-    let mut command = cfg.command_impairer()?;
-
-    let mut digest = Fnv1a64::new();
-    let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {
-        feed_event(&mut digest, tick_us, kind, frame);
-        match rec {
-            Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
-            None => Ok(()),
-        }
-    };
-
-    let mut summary = RunSummary {
-        end_us: 0,
-        controller_steps: 0,
-        frames_to_controller: 0,
-        frames_to_plant: 0,
-        decode_errors_at_controller: 0,
-        decode_errors_at_plant: 0,
-        sensor_link: ImpairStats::default(),
-        command_link: ImpairStats::default(),
-        digest: 0,
-    };
-    let mut to_ctrl: Vec<ToController> = Vec::new();
-    let mut to_plant: Vec<ToPlant> = Vec::new();
-    let mut enc = [0u8; MAX_FRAME_LEN];
-    let mut buf = [0u8; MAX_FRAME_LEN];
-    let mut scratch = [0u8; MAX_FRAME_LEN];
-
+    let mut plant = PlantHalf::new(plant, cfg)?;
+    let mut controller = ControllerHalf::new(controller, cfg, record)?;
+    let mut wire =
+        Wire { plant_end, controller_end, timeout: cfg.link_timeout, buf: [0; MAX_FRAME_LEN] };
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
         if clock.is_sample_tick() {
-            to_ctrl.clear();
-            plant.sample(t, &mut to_ctrl);
-            for m in &to_ctrl {
-                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                    tick_us: t,
-                    direction: Direction::ToController,
-                    error,
-                })?;
-                sensor.push(t, frame);
-            }
+            plant.sample(t, |_| {})?;
         }
         if clock.is_controller_tick() {
-            pass_due(
-                t,
-                Direction::ToController,
-                &mut sensor,
-                plant_end,
-                controller_end,
-                cfg.link_timeout,
-                &mut buf,
-                |frame| {
-                    summary.frames_to_controller += 1;
-                    log(t, RecordKind::Frame(Direction::ToController), frame, &mut record)?;
-                    scratch[..frame.len()].copy_from_slice(frame);
-                    match ToController::decode_frame(&mut scratch[..frame.len()]) {
-                        Ok(m) => controller.receive(t, &m),
-                        Err(_) => summary.decode_errors_at_controller += 1,
-                    }
-                    Ok(())
-                },
-            )?;
-            to_plant.clear();
-            controller.step(t, &mut to_plant);
-            summary.controller_steps += 1;
-            log(t, RecordKind::Step, &[], &mut record)?;
-            for m in &to_plant {
-                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                    tick_us: t,
-                    direction: Direction::ToPlant,
-                    error,
-                })?;
-                log(t, RecordKind::Frame(Direction::ToPlant), frame, &mut record)?;
-                command.push(t, frame);
-            }
+            wire.pass_due(t, Direction::ToController, &mut plant.sensor, |frame| {
+                controller.deliver(t, frame)
+            })?;
+            controller.step(t)?;
         }
-        pass_due(
-            t,
-            Direction::ToPlant,
-            &mut command,
-            controller_end,
-            plant_end,
-            cfg.link_timeout,
-            &mut buf,
-            |frame| {
-                summary.frames_to_plant += 1;
-                scratch[..frame.len()].copy_from_slice(frame);
-                match ToPlant::decode_frame(&mut scratch[..frame.len()]) {
-                    Ok(m) => plant.receive(t, &m),
-                    Err(_) => summary.decode_errors_at_plant += 1,
-                }
-                Ok(())
-            },
-        )?;
+        wire.pass_due(t, Direction::ToPlant, &mut controller.command, |frame| {
+            plant.deliver(t, frame, |_| {});
+            Ok(())
+        })?;
         plant.step(t, cfg.plant_step_us);
         clock.advance();
     }
-    summary.end_us = clock.now_us();
-    summary.sensor_link = sensor.stats();
-    summary.command_link = command.stats();
-    summary.digest = digest.finish();
-    Ok(summary)
+    Ok(plant.summary(clock.now_us()).with_controller(&controller.report()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::engine::fixture::{ToyController, ToyPlant};
+    use crate::engine::impair::ImpairConfig;
     use crate::link::inproc_pair;
+    use crate::link::record::Recorder;
 
     fn faulty() -> LoopConfig {
         LoopConfig {

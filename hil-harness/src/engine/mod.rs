@@ -5,6 +5,8 @@
 //! - [`clock`]: the lockstep virtual clock and the real-time pacer with its timing statistics.
 //! - [`rng`]: the seeded generator behind every random draw of the harness.
 //! - [`sides`]: the seams the loop calls.
+//! - [`run`]: what fixes a run, why it stops and what it reports, for every loop.
+//! - [`tick`]: the plant half and the controller half of a tick, which every loop calls.
 //! - [`impair`]: seeded delay, jitter, drops, bursts, duplicates, reordering and frozen frames,
 //!   applied in virtual time in front of any transport.
 //! - [`lockstep`]: the deterministic loop that drives the two sides over impaired links.
@@ -23,5 +25,7 @@ pub mod lockstep;
 pub mod realtime;
 pub mod replay;
 pub mod rng;
+pub mod run;
 pub mod session;
 pub mod sides;
+pub mod tick;

@@ -26,10 +26,10 @@ use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 
 use crate::engine::clock::{Pacer, Percentiles, TimingStats};
 use crate::engine::impair::Impairer;
-use crate::engine::lockstep::{LoopConfig, RunError, Sink};
+use crate::engine::run::{LoopConfig, RunError, RunSummary, Sink};
 use crate::engine::sides::{ControllerSide, PlantSide};
-use crate::link::record::RecordKind;
-use crate::link::{Direction, Transport};
+use crate::engine::tick::{ControllerHalf, ControllerReport, PlantHalf, send_due};
+use crate::link::Transport;
 
 /// What the controller loop measured.
 #[derive(Debug, Clone, Default)]
@@ -109,93 +109,150 @@ impl std::fmt::Display for RealtimeSummary {
     }
 }
 
-fn next_event(grid_next_us: u64, imp: &Impairer) -> u64 {
-    imp.next_due_us().map_or(grid_next_us, |d| d.min(grid_next_us))
-}
-
-fn send_due(imp: &mut Impairer, now_us: u64, tx: &mut dyn Transport) -> Result<(), RunError> {
-    while let Some(f) = imp.pop_due(now_us) {
-        tx.send(&f).map_err(|error| RunError::Link { tick_us: now_us, error })?;
+impl RealtimeSummary {
+    /// The counts of this run as a [`RunSummary`] ending at `end_us` (a real-time run has no
+    /// digest and counts no frames).
+    pub fn run_summary(&self, end_us: u64) -> RunSummary {
+        RunSummary {
+            end_us,
+            controller_steps: self.controller_steps,
+            decode_errors_at_controller: self.decode_errors.0,
+            decode_errors_at_plant: self.decode_errors.1,
+            ..RunSummary::default()
+        }
     }
-    Ok(())
+
+    /// This plant's summary with the controller's measurements of `r` filled in.
+    pub fn with_controller(self, r: &ControllerReport) -> Self {
+        RealtimeSummary {
+            controller_wake: r.wake,
+            controller_compute: r.compute,
+            controller_deadline_misses: r.deadline_misses,
+            controller_steps: r.steps,
+            decode_errors: (r.decode_errors, self.decode_errors.1),
+            ..self
+        }
+    }
 }
 
-/// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `stop` is set.
-/// If `peer_timeout` is given and no frame arrives for that long (wall time), it stops with
-/// [`RunError::PeerLost`]. With `record`, the controller's boundary is logged as in lockstep
-/// (see [`crate::link::record`]), so a real-time run can be replayed.
-#[allow(clippy::too_many_arguments)]
+impl ControllerTiming {
+    /// What the controller side reports of a real-time run.
+    pub fn report(&self) -> ControllerReport {
+        ControllerReport {
+            steps: self.steps,
+            decode_errors: self.decode_errors,
+            deadline_misses: self.deadline_misses,
+            wake: self.wake_lateness.percentiles(),
+            compute: self.compute.percentiles(),
+            ..ControllerReport::default()
+        }
+    }
+}
+
+/// How a real-time loop is paced and when it gives up.
+#[derive(Debug, Clone, Copy)]
+pub struct Pacing<'p> {
+    /// The wall-clock grid of the run.
+    pub pacer: &'p Pacer,
+    /// Set (by another thread) to stop the loop before the end of the run.
+    pub stop: Option<&'p AtomicBool>,
+    /// Stop with [`RunError::PeerLost`] when no frame has arrived for this long (wall time).
+    pub peer_timeout: Option<Duration>,
+}
+
+impl Pacing<'_> {
+    fn stopped(&self) -> bool {
+        self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+
+    /// Waits for the next event of a loop whose next tick is `next_tick`: that tick, or earlier
+    /// the moment `imp` has a frame due, which it then sends. Returns the wake-up's lateness
+    /// when the tick has come, `None` when only frames were due.
+    fn wait_for_tick(
+        &self,
+        next_tick: u64,
+        imp: &mut Impairer,
+        end: &mut dyn Transport,
+    ) -> Result<Option<Duration>, RunError> {
+        let ev = imp.next_due_us().map_or(next_tick, |d| d.min(next_tick));
+        let late = self.pacer.wait_until(ev);
+        send_due(imp, ev, end)?;
+        Ok((ev >= next_tick).then_some(late))
+    }
+}
+
+/// Takes in every frame waiting on `end` at `tick`, then checks the peer's silence.
+struct Receiver {
+    buf: [u8; MAX_FRAME_LEN],
+    last_rx: Instant,
+    peer_timeout: Option<Duration>,
+}
+
+impl Receiver {
+    fn new(peer_timeout: Option<Duration>) -> Self {
+        Self { buf: [0; MAX_FRAME_LEN], last_rx: Instant::now(), peer_timeout }
+    }
+
+    fn take_all(
+        &mut self,
+        end: &mut dyn Transport,
+        tick_us: u64,
+        mut deliver: impl FnMut(&[u8]) -> Result<(), RunError>,
+    ) -> Result<(), RunError> {
+        while let Some(n) =
+            end.try_recv(&mut self.buf).map_err(|error| RunError::Link { tick_us, error })?
+        {
+            self.last_rx = Instant::now();
+            deliver(&self.buf[..n])?;
+        }
+        match self.peer_timeout {
+            Some(limit) if self.last_rx.elapsed() > limit => {
+                Err(RunError::PeerLost { tick_us, silent: self.last_rx.elapsed() })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `pacing.stop` is
+/// set. With `record`, the controller's boundary is logged as in lockstep (see
+/// [`crate::link::record`]), so a real-time run can be replayed.
 pub fn controller_loop<W: Write>(
     controller: &mut dyn ControllerSide,
     end: &mut dyn Transport,
     cfg: &LoopConfig,
-    pacer: &Pacer,
-    stop: &AtomicBool,
-    peer_timeout: Option<Duration>,
-    mut record: Sink<'_, W>,
+    pacing: Pacing<'_>,
+    record: Sink<'_, W>,
 ) -> Result<ControllerTiming, RunError> {
-    let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8]| match record.as_mut() {
-        Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
-        None => Ok(()),
-    };
-    let mut last_rx = Instant::now();
+    let pacer = pacing.pacer;
+    let mut rx = Receiver::new(pacing.peer_timeout);
     let h_c = cfg.controller_period_us;
-    let mut command = cfg.command_impairer()?;
+    let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut t = ControllerTiming {
         wake_lateness: TimingStats::with_deadline(Duration::from_secs_f64(
             h_c as f64 * 1e-6 / pacer.speedup(),
         )),
         ..Default::default()
     };
-    let mut buf = [0u8; MAX_FRAME_LEN];
-    let mut enc = [0u8; MAX_FRAME_LEN];
-    let mut out = Vec::new();
     let mut next_tick = 0u64;
-    while next_tick < cfg.duration_us && !stop.load(Ordering::Relaxed) {
-        let ev = next_event(next_tick, &command);
-        let late = pacer.wait_until(ev);
-        send_due(&mut command, ev, end)?;
-        if ev < next_tick {
+    while next_tick < cfg.duration_us && !pacing.stopped() {
+        let Some(late) = pacing.wait_for_tick(next_tick, &mut half.command, end)? else {
             continue;
-        }
+        };
         let tick = next_tick;
         let woke = Instant::now();
         t.wake_lateness.push(late);
-        while let Some(n) =
-            end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
-        {
-            last_rx = Instant::now();
-            log(tick, RecordKind::Frame(Direction::ToController), &buf[..n])?;
-            match ToController::decode_frame(&mut buf[..n]) {
-                Ok(m) => controller.receive(tick, &m),
-                Err(_) => t.decode_errors += 1,
-            }
-        }
-        if let Some(limit) = peer_timeout
-            && last_rx.elapsed() > limit
-        {
-            return Err(RunError::PeerLost { tick_us: tick, silent: last_rx.elapsed() });
-        }
-        out.clear();
-        controller.step(tick, &mut out);
-        log(tick, RecordKind::Step, &[])?;
-        for m in &out {
-            let f = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                tick_us: tick,
-                direction: Direction::ToPlant,
-                error,
-            })?;
-            log(tick, RecordKind::Frame(Direction::ToPlant), f)?;
-            command.push(tick, f);
-        }
-        send_due(&mut command, tick, end)?;
+        rx.take_all(end, tick, |frame| half.deliver(tick, frame))?;
+        half.step(tick)?;
+        send_due(&mut half.command, tick, end)?;
         t.compute.push(woke.elapsed());
         if Instant::now() > pacer.instant_of(tick + h_c) {
             t.deadline_misses += 1;
         }
-        t.steps += 1;
         next_tick += h_c;
     }
+    t.steps = half.steps;
+    t.decode_errors = half.decode_errors;
     Ok(t)
 }
 
@@ -213,106 +270,69 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
     let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
     cfg.clock()?;
     let stop = AtomicBool::new(false);
+    let plant_pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: None };
+    let controller_pacing = Pacing { stop: Some(&stop), ..plant_pacing };
     std::thread::scope(|s| {
-        let ctrl = s.spawn(|| {
-            controller_loop(controller, controller_end, cfg, &pacer, &stop, None, record)
-        });
-        let plant_result = plant_loop(plant, plant_end, cfg, &pacer, None);
+        let ctrl =
+            s.spawn(|| controller_loop(controller, controller_end, cfg, controller_pacing, record));
+        let plant_result = plant_loop(plant, plant_end, cfg, plant_pacing);
         // The controller runs its periods to the end on its own; it is stopped early only if the
         // plant side failed.
         if plant_result.is_err() {
             stop.store(true, Ordering::Relaxed);
         }
-        let ctrl_result = ctrl.join().unwrap_or_else(|_| {
-            Err(RunError::Link {
-                tick_us: 0,
-                error: crate::link::LinkError::Transport("controller thread panicked".into()),
-            })
-        });
-        let mut summary = plant_result?;
-        let c = ctrl_result?;
-        summary.controller_wake = c.wake_lateness.percentiles();
-        summary.controller_compute = c.compute.percentiles();
-        summary.controller_deadline_misses = c.deadline_misses;
-        summary.controller_steps = c.steps;
-        summary.decode_errors.0 = c.decode_errors;
-        Ok(summary)
+        let ctrl_result = ctrl.join().unwrap_or(Err(RunError::ControllerPanicked));
+        Ok(plant_result?.with_controller(&ctrl_result?.report()))
     })
 }
 
 /// Runs `plant` on `end` in real time until `cfg.duration_us` (the plant half of
 /// [`run_realtime`], for a controller in another thread or process). The controller fields of
-/// the summary are left empty. If `peer_timeout` is given and no frame arrives for that long
-/// (wall time), it stops with [`RunError::PeerLost`].
+/// the summary are left empty.
 pub fn plant_loop(
     plant: &mut dyn PlantSide,
     end: &mut dyn Transport,
     cfg: &LoopConfig,
-    pacer: &Pacer,
-    peer_timeout: Option<Duration>,
+    pacing: Pacing<'_>,
 ) -> Result<RealtimeSummary, RunError> {
-    let mut last_rx = Instant::now();
+    let mut rx = Receiver::new(pacing.peer_timeout);
     let h_p = cfg.plant_step_us;
-    let mut sensor = cfg.sensor_impairer()?;
-    let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacer.speedup());
+    let mut half = PlantHalf::new(plant, cfg)?;
+    let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacing.pacer.speedup());
     let mut wake = TimingStats::with_deadline(step_wall);
     let mut latency = TimingStats::new();
     let mut sampled_at: HashMap<u32, Instant> = HashMap::new();
     let mut samples = 0u64;
-    let mut decode_errors = 0u64;
-    let mut buf = [0u8; MAX_FRAME_LEN];
-    let mut enc = [0u8; MAX_FRAME_LEN];
-    let mut out = Vec::new();
     let mut next_tick = 0u64;
-    while next_tick < cfg.duration_us {
-        let ev = next_event(next_tick, &sensor);
-        let late = pacer.wait_until(ev);
-        send_due(&mut sensor, ev, end)?;
-        if ev < next_tick {
+    while next_tick < cfg.duration_us && !pacing.stopped() {
+        let Some(late) = pacing.wait_for_tick(next_tick, &mut half.sensor, end)? else {
             continue;
-        }
+        };
         let tick = next_tick;
         wake.push(late);
-        while let Some(n) =
-            end.try_recv(&mut buf).map_err(|error| RunError::Link { tick_us: tick, error })?
-        {
-            last_rx = Instant::now();
-            match ToPlant::decode_frame(&mut buf[..n]) {
-                Ok(m) => {
-                    if let ToPlant::Command(c) = &m
-                        && let Some(t0) = sampled_at.remove(&c.answers_seq)
-                    {
-                        latency.push(t0.elapsed());
-                    }
-                    plant.receive(tick, &m);
+        rx.take_all(end, tick, |frame| {
+            half.deliver(tick, frame, |m| {
+                if let ToPlant::Command(c) = m
+                    && let Some(t0) = sampled_at.remove(&c.answers_seq)
+                {
+                    latency.push(t0.elapsed());
                 }
-                Err(_) => decode_errors += 1,
-            }
-        }
-        if let Some(limit) = peer_timeout
-            && last_rx.elapsed() > limit
-        {
-            return Err(RunError::PeerLost { tick_us: tick, silent: last_rx.elapsed() });
-        }
+            });
+            Ok(())
+        })?;
         if tick.is_multiple_of(cfg.sample_period_us) {
-            out.clear();
-            plant.sample(tick, &mut out);
-            let now = Instant::now();
-            for m in &out {
-                if let ToController::Sensor(s) = m {
-                    sampled_at.insert(s.seq, now);
-                    samples += 1;
+            half.sample(tick, |out| {
+                let now = Instant::now();
+                for m in out {
+                    if let ToController::Sensor(s) = m {
+                        sampled_at.insert(s.seq, now);
+                        samples += 1;
+                    }
                 }
-                let f = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                    tick_us: tick,
-                    direction: Direction::ToController,
-                    error,
-                })?;
-                sensor.push(tick, f);
-            }
-            send_due(&mut sensor, tick, end)?;
+            })?;
+            send_due(&mut half.sensor, tick, end)?;
         }
-        plant.step(tick, h_p);
+        half.step(tick, h_p);
         next_tick += h_p;
     }
     Ok(RealtimeSummary {
@@ -325,7 +345,7 @@ pub fn plant_loop(
         controller_steps: 0,
         plant_wake: wake.percentiles(),
         plant_overruns: wake.deadline_misses(),
-        decode_errors: (0, decode_errors),
+        decode_errors: (0, half.decode_errors),
     })
 }
 

@@ -51,19 +51,19 @@
 //! shared memory is removed on the spot ([`IpcEnd::cleanup_dead_nodes`]).
 
 use std::io::Write;
-use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use protocol::{Fnv1a64, Hello, MAX_FRAME_LEN, Role, ToController, ToPlant};
+use protocol::{Fnv1a64, Hello, MAX_FRAME_LEN, Role};
 
 use crate::engine::clock::{Clock, Pacer, Percentiles};
 use crate::engine::impair::ImpairStats;
-use crate::engine::lockstep::{LoopConfig, RunError, RunSummary, Sink, feed_event};
-use crate::engine::realtime::{RealtimeSummary, controller_loop, plant_loop};
+use crate::engine::realtime::{Pacing, RealtimeSummary, controller_loop, plant_loop};
+use crate::engine::run::{LoopConfig, RunError, RunSummary, Sink};
 use crate::engine::sides::{ControllerSide, PlantSide};
+pub use crate::engine::tick::ControllerReport;
+use crate::engine::tick::{ControllerHalf, PlantHalf, send_due};
 use crate::link::ipc::{End, Incoming, IpcEnd};
-use crate::link::record::RecordKind;
-use crate::link::{Direction, LinkError, Transport};
+use crate::link::{LinkError, Transport};
 
 /// Control message: the controller side's announce (see the module documentation).
 pub const KIND_ANNOUNCE: u8 = 1;
@@ -163,27 +163,6 @@ impl From<RunError> for SessionError {
             e => SessionError::Run(e.to_string()),
         }
     }
-}
-
-/// What the controller side reports at the end of the run.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct ControllerReport {
-    /// Controller periods run.
-    pub steps: u64,
-    /// Frames the controller took in (lockstep).
-    pub frames_in: u64,
-    /// Frames that did not decode at the controller.
-    pub decode_errors: u64,
-    /// The digest of the controller's boundary (lockstep; 0 in real time).
-    pub digest: u64,
-    /// What the command path's impairer did (lockstep).
-    pub command_link: ImpairStats,
-    /// Periods that overran (real time).
-    pub deadline_misses: u64,
-    /// Lateness of the periods' start (real time).
-    pub wake: Option<Percentiles>,
-    /// Work per period (real time).
-    pub compute: Option<Percentiles>,
 }
 
 const REPORT_WORDS: usize = 21;
@@ -587,28 +566,29 @@ pub fn run_plant_side(
         eprintln!("hil plant: started with `hil controller` on link `{}`", s.link);
     }
     let mut watch = Watch::new("controller", s.peer_timeout, &end);
-    let (mut loop_summary, realtime) = match s.clock {
+    // The plant's part of the summary (the real-time loop's counts in real time).
+    let (plant_part, realtime) = match s.clock {
         Clock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
         Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)
                 .map_err(|e| SessionError::Run(e.to_string()))?;
-            let r = plant_loop(plant, &mut end, cfg, &pacer, Some(s.peer_timeout))
-                .map_err(|e| lost_or(&end, e))?;
-            let summary = RunSummary {
-                end_us: cfg.duration_us,
-                controller_steps: 0,
-                frames_to_controller: 0,
-                frames_to_plant: 0,
-                decode_errors_at_controller: 0,
-                decode_errors_at_plant: r.decode_errors.1,
-                sensor_link: Default::default(),
-                command_link: Default::default(),
-                digest: 0,
-            };
-            (summary, Some(r))
+            let pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: Some(s.peer_timeout) };
+            let r = plant_loop(plant, &mut end, cfg, pacing).map_err(|e| lost_or(&end, e))?;
+            (r.run_summary(cfg.duration_us), Some(r))
         }
     };
-    // The controller's report.
+    let report = controller_report(&mut end, &mut watch, plant_part.end_us)?;
+    let loop_summary = plant_part.with_controller(&report);
+    let realtime = realtime.map(|r| r.with_controller(&report));
+    Ok(PlantOutcome { loop_summary, realtime, report, wall: t0.elapsed() })
+}
+
+/// Waits for the controller's report at the end of the run (tick `end_us`) and acknowledges it.
+fn controller_report(
+    end: &mut IpcEnd,
+    watch: &mut Watch,
+    end_us: u64,
+) -> Result<ControllerReport, SessionError> {
     watch.since = Instant::now();
     let report = loop {
         match end.recv_control()? {
@@ -622,26 +602,13 @@ pub fn run_plant_side(
                 // Commands sent after the end are not part of the run.
                 let mut buf = [0u8; MAX_FRAME_LEN];
                 while end.try_recv(&mut buf)?.is_some() {}
-                watch.check(&end, loop_summary.end_us)?;
+                watch.check(end, end_us)?;
                 std::thread::sleep(Duration::from_micros(100));
             }
         }
     };
     end.send_control(KIND_BYE, &[1])?;
-    loop_summary.controller_steps = report.steps;
-    loop_summary.frames_to_controller = report.frames_in;
-    loop_summary.decode_errors_at_controller = report.decode_errors;
-    loop_summary.command_link = report.command_link;
-    loop_summary.digest = report.digest;
-    let realtime = realtime.map(|mut r| {
-        r.controller_wake = report.wake;
-        r.controller_compute = report.compute;
-        r.controller_deadline_misses = report.deadline_misses;
-        r.controller_steps = report.steps;
-        r.decode_errors.0 = report.decode_errors;
-        r
-    });
-    Ok(PlantOutcome { loop_summary, realtime, report, wall: t0.elapsed() })
+    Ok(report)
 }
 
 /// A real-time loop's error, named as a lost peer if the peer is in fact gone.
@@ -668,56 +635,26 @@ fn plant_lockstep(
     watch: &mut Watch,
 ) -> Result<RunSummary, SessionError> {
     let mut clock = cfg.clock()?;
-    let mut sensor = cfg.sensor_impairer()?;
-    let mut summary = RunSummary {
-        end_us: 0,
-        controller_steps: 0,
-        frames_to_controller: 0,
-        frames_to_plant: 0,
-        decode_errors_at_controller: 0,
-        decode_errors_at_plant: 0,
-        sensor_link: ImpairStats::default(),
-        command_link: ImpairStats::default(),
-        digest: 0,
-    };
-    let mut out: Vec<ToController> = Vec::new();
-    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut half = PlantHalf::new(plant, cfg)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
-        let link = |error| RunError::Link { tick_us: t, error };
         if clock.is_sample_tick() {
-            out.clear();
-            plant.sample(t, &mut out);
-            for m in &out {
-                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                    tick_us: t,
-                    direction: Direction::ToController,
-                    error,
-                })?;
-                sensor.push(t, frame);
-            }
+            half.sample(t, |_| {})?;
         }
         if clock.is_controller_tick() {
-            while let Some(f) = sensor.pop_due(t) {
-                end.send(&f).map_err(link)?;
-            }
-            end.send_control(KIND_BARRIER, &t.to_le_bytes()).map_err(link)?;
+            send_due(&mut half.sensor, t, end)?;
+            end.send_control(KIND_BARRIER, &t.to_le_bytes())
+                .map_err(|error| RunError::Link { tick_us: t, error })?;
         }
         until_barrier(end, &mut buf, watch, t, |frame| {
-            summary.frames_to_plant += 1;
-            match ToPlant::decode_frame(frame) {
-                Ok(m) => plant.receive(t, &m),
-                Err(_) => summary.decode_errors_at_plant += 1,
-            }
+            half.deliver(t, frame, |_| {});
             Ok(())
         })?;
-        plant.step(t, cfg.plant_step_us);
+        half.step(t, cfg.plant_step_us);
         clock.advance();
     }
-    summary.end_us = clock.now_us();
-    summary.sensor_link = sensor.stats();
-    Ok(summary)
+    Ok(half.summary(clock.now_us()))
 }
 
 /// Runs the controller side of a session on link `s.link`: announces itself, runs the loop,
@@ -739,25 +676,10 @@ pub fn run_controller_side<W: Write>(
         Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)
                 .map_err(|e| SessionError::Run(e.to_string()))?;
-            let stop = AtomicBool::new(false);
-            let t = controller_loop(
-                controller,
-                &mut end,
-                cfg,
-                &pacer,
-                &stop,
-                Some(s.peer_timeout),
-                record,
-            )
-            .map_err(|e| lost_or(&end, e))?;
-            ControllerReport {
-                steps: t.steps,
-                decode_errors: t.decode_errors,
-                deadline_misses: t.deadline_misses,
-                wake: t.wake_lateness.percentiles(),
-                compute: t.compute.percentiles(),
-                ..Default::default()
-            }
+            let pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: Some(s.peer_timeout) };
+            controller_loop(controller, &mut end, cfg, pacing, record)
+                .map_err(|e| lost_or(&end, e))?
+                .report()
         }
     };
     end.send_control(KIND_DONE, &report.to_bytes())?;
@@ -787,60 +709,23 @@ fn controller_lockstep<W: Write>(
     end: &mut IpcEnd,
     cfg: &LoopConfig,
     watch: &mut Watch,
-    mut record: Sink<'_, W>,
+    record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
     let mut clock = cfg.clock()?;
-    let mut command = cfg.command_impairer()?;
-    let mut digest = Fnv1a64::new();
-    let mut log = |tick_us: u64, kind: RecordKind, frame: &[u8], rec: &mut Sink<'_, W>| {
-        feed_event(&mut digest, tick_us, kind, frame);
-        match rec {
-            Some(r) => r.record(tick_us, kind, frame).map_err(RunError::Record),
-            None => Ok(()),
-        }
-    };
-    let mut report = ControllerReport::default();
-    let mut out: Vec<ToPlant> = Vec::new();
-    let mut enc = [0u8; MAX_FRAME_LEN];
+    let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
-    let mut scratch = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
-        let link = |error| RunError::Link { tick_us: t, error };
         if clock.is_controller_tick() {
-            until_barrier(end, &mut buf, watch, t, |frame| {
-                report.frames_in += 1;
-                log(t, RecordKind::Frame(Direction::ToController), frame, &mut record)?;
-                scratch[..frame.len()].copy_from_slice(frame);
-                match ToController::decode_frame(&mut scratch[..frame.len()]) {
-                    Ok(m) => controller.receive(t, &m),
-                    Err(_) => report.decode_errors += 1,
-                }
-                Ok(())
-            })?;
-            out.clear();
-            controller.step(t, &mut out);
-            report.steps += 1;
-            log(t, RecordKind::Step, &[], &mut record)?;
-            for m in &out {
-                let frame = m.encode_frame(&mut enc).map_err(|error| RunError::Encode {
-                    tick_us: t,
-                    direction: Direction::ToPlant,
-                    error,
-                })?;
-                log(t, RecordKind::Frame(Direction::ToPlant), frame, &mut record)?;
-                command.push(t, frame);
-            }
+            until_barrier(end, &mut buf, watch, t, |frame| Ok(half.deliver(t, frame)?))?;
+            half.step(t)?;
         }
-        while let Some(f) = command.pop_due(t) {
-            end.send(&f).map_err(link)?;
-        }
-        end.send_control(KIND_BARRIER, &t.to_le_bytes()).map_err(link)?;
+        send_due(&mut half.command, t, end)?;
+        end.send_control(KIND_BARRIER, &t.to_le_bytes())
+            .map_err(|error| RunError::Link { tick_us: t, error })?;
         clock.advance();
     }
-    report.digest = digest.finish();
-    report.command_link = command.stats();
-    Ok(report)
+    Ok(half.report())
 }
 
 #[cfg(test)]

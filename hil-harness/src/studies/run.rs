@@ -326,17 +326,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             )
             .map_err(|e| RunFailure::Run(e.to_string()))?;
             realtime = Some(realtime_file(speedup, &r));
-            RunSummary {
-                end_us: cfg.duration_us,
-                controller_steps: r.controller_steps,
-                frames_to_controller: 0,
-                frames_to_plant: 0,
-                decode_errors_at_controller: r.decode_errors.0,
-                decode_errors_at_plant: r.decode_errors.1,
-                sensor_link: Default::default(),
-                command_link: Default::default(),
-                digest: 0,
-            }
+            r.run_summary(cfg.duration_us)
         }
     };
     let wall_time_s = t0.elapsed().as_secs_f64();
