@@ -102,7 +102,7 @@ pub struct PlantArgs {
 /// peer, lost peer, link failure) a failed run (1).
 pub fn session_error(e: SessionError) -> CliError {
     match e {
-        SessionError::Mismatch(m) => CliError { code: 2, message: m },
+        e if e.is_refusal() => CliError { code: 2, message: e.to_string() },
         e => CliError { code: 1, message: e.to_string() },
     }
 }
@@ -246,7 +246,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     session.scenario_digest = scenario_digest(s, &cfg);
     let outcome = match run_plant_side(&mut plant, &cfg, &session) {
         Ok(o) => o,
-        Err(SessionError::PeerLost(m)) => {
+        Err(m) if m.lost_peer() => {
             let t = plant.samples.last().map_or(0.0, |x| x.t_s);
             let Some(dir) = &opts.out else {
                 return Err(failed(&format!("{m}; the run stopped at t = {t:.1} s")));

@@ -5,7 +5,7 @@
 //! at most [`MAX_FRAME_LEN`] bytes, the services' `initial_max_slice_len`). A `u64` user header
 //! carries a per-direction sequence number (low 56 bits), so that a sample iceoryx2 overwrote in a
 //! full subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing, and a kind (top
-//! 8 bits): 0 for a protocol frame, anything else for a harness control message
+//! 8 bits): 0 for a protocol frame, 1 for a harness control message
 //! ([`IpcEnd::send_control`]: the two-process session's handshake, tick barriers and reports, see
 //! [`crate::engine::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
 //! only frames and queues control messages for [`IpcEnd::recv_control`].
@@ -64,8 +64,9 @@ fn quiet_logging() {
     ONCE.call_once(|| set_log_level_from_env_or(LogLevel::Error));
 }
 
-fn err(what: &str, e: impl std::fmt::Debug) -> LinkError {
-    LinkError::Transport(format!("iceoryx2: {what}: {e:?}"))
+/// iceoryx2's error `e` in doing `op`, on `service` if one.
+fn err(op: &'static str, service: Option<&str>, e: impl std::fmt::Debug) -> LinkError {
+    LinkError::Iceoryx2 { op, service: service.map(str::to_owned), reason: format!("{e:?}") }
 }
 
 type Factory = PubSubFactory<ipc::Service, [u8], u64>;
@@ -73,13 +74,18 @@ type Factory = PubSubFactory<ipc::Service, [u8], u64>;
 /// Bits of the user header that hold the sequence number; the top byte holds the kind.
 const SEQ_MASK: u64 = (1 << 56) - 1;
 
+/// The kind in the user header of a protocol frame.
+const KIND_FRAME: u8 = 0;
+/// The kind in the user header of a control message.
+const KIND_CONTROL: u8 = 1;
+
 /// What [`IpcEnd::try_recv_any`] took from the link.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Incoming {
     /// A protocol frame of this many bytes.
     Frame(usize),
-    /// A control message of kind `.0` (never 0) with `.1` bytes of payload.
-    Control(u8, usize),
+    /// A control message of this many bytes.
+    Control(usize),
 }
 
 /// One end of an iceoryx2 link.
@@ -89,12 +95,15 @@ pub struct IpcEnd {
     rx_service: Factory,
     publisher: Publisher<ipc::Service, [u8], u64>,
     subscriber: Subscriber<ipc::Service, [u8], u64>,
+    /// The services' names, for errors.
+    tx_name: String,
+    rx_name: String,
     tx_seq: u64,
     rx_next: u64,
     last_rx: Instant,
     stats: LinkStats,
     /// Control messages [`Transport::try_recv`] met, in arrival order.
-    controls: VecDeque<(u8, Vec<u8>)>,
+    controls: VecDeque<Vec<u8>>,
     /// Frames [`IpcEnd::recv_control`] met, in arrival order; `try_recv` returns them first.
     frames: VecDeque<Vec<u8>>,
 }
@@ -104,7 +113,7 @@ fn open_service(
     name: &str,
     timeout: Duration,
 ) -> Result<Factory, LinkError> {
-    let sname = ServiceName::new(name).map_err(|e| err("service name", e))?;
+    let sname = ServiceName::new(name).map_err(|e| err("service name", Some(name), e))?;
     let start = Instant::now();
     loop {
         let r = node
@@ -124,7 +133,7 @@ fn open_service(
                 let _ = e;
                 std::thread::sleep(Duration::from_millis(1));
             }
-            Err(e) => return Err(err(&format!("opening service {name}"), e)),
+            Err(e) => return Err(err("opening service", Some(name), e)),
         }
     }
 }
@@ -140,11 +149,15 @@ impl IpcEnd {
         timeout: Duration,
     ) -> Result<Self, LinkError> {
         quiet_logging();
-        let name = NodeName::new(node_name).map_err(|e| err("node name", e))?;
+        let name = NodeName::new(node_name).map_err(|e| err("node name", None, e))?;
         let node = NodeBuilder::new()
             .name(&name)
             .create::<ipc::Service>()
-            .map_err(|e| err("creating node", e))?;
+            .map_err(|e| err("creating node", None, e))?;
+        let (tx_name, rx_name) = match end {
+            End::Plant => (service_name(link, true), service_name(link, false)),
+            End::Controller => (service_name(link, false), service_name(link, true)),
+        };
         let to_ctrl = open_service(&node, &service_name(link, true), timeout)?;
         let to_plant = open_service(&node, &service_name(link, false), timeout)?;
         let (tx_service, rx_service) = match end {
@@ -155,18 +168,20 @@ impl IpcEnd {
             .publisher_builder()
             .initial_max_slice_len(MAX_FRAME_LEN)
             .create()
-            .map_err(|e| err("creating publisher", e))?;
+            .map_err(|e| err("creating publisher", Some(&tx_name), e))?;
         let subscriber = rx_service
             .subscriber_builder()
             .buffer_size(SUBSCRIBER_BUFFER)
             .create()
-            .map_err(|e| err("creating subscriber", e))?;
+            .map_err(|e| err("creating subscriber", Some(&rx_name), e))?;
         Ok(Self {
             node,
             tx_service,
             rx_service,
             publisher,
             subscriber,
+            tx_name,
+            rx_name,
             tx_seq: 0,
             rx_next: 0,
             last_rx: Instant::now(),
@@ -224,24 +239,21 @@ impl IpcEnd {
 
 impl IpcEnd {
     fn publish(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
+        let tx = Some(self.tx_name.as_str());
         let mut sample =
-            self.publisher.loan_slice_uninit(payload.len()).map_err(|e| err("loan", e))?;
+            self.publisher.loan_slice_uninit(payload.len()).map_err(|e| err("loan", tx, e))?;
         *sample.user_header_mut() = (u64::from(kind) << 56) | (self.tx_seq & SEQ_MASK);
         let sample = sample.write_from_slice(payload);
-        sample.send().map_err(|e| err("send", e))?;
+        sample.send().map_err(|e| err("send", tx, e))?;
         self.tx_seq += 1;
         Ok(())
     }
 
-    /// Sends a control message of `kind` (1..=255) with `payload` (1..=[`MAX_FRAME_LEN`] bytes).
-    /// It travels in order with the frames and counts in the same sequence, but not in
-    /// [`LinkStats::sent`].
-    pub fn send_control(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
-        if kind == 0 {
-            return Err(LinkError::Transport("control kind 0 is reserved for frames".into()));
-        }
+    /// Sends a control message of 1..=[`MAX_FRAME_LEN`] bytes. It travels in order with the
+    /// frames and counts in the same sequence, but not in [`LinkStats::sent`].
+    pub fn send_control(&mut self, payload: &[u8]) -> Result<(), LinkError> {
         check_frame_len(payload)?;
-        self.publish(kind, payload)
+        self.publish(KIND_CONTROL, payload)
     }
 
     /// Takes the oldest waiting sample, frame or control message, into `buf` (queued ones
@@ -250,14 +262,15 @@ impl IpcEnd {
         if let Some(f) = self.frames.pop_front() {
             return copy_out(buf, &f).map(|n| Some(Incoming::Frame(n)));
         }
-        if let Some((k, p)) = self.controls.pop_front() {
-            return copy_out(buf, &p).map(|n| Some(Incoming::Control(k, n)));
+        if let Some(p) = self.controls.pop_front() {
+            return copy_out(buf, &p).map(|n| Some(Incoming::Control(n)));
         }
         self.receive_sample(buf)
     }
 
     fn receive_sample(&mut self, buf: &mut [u8]) -> Result<Option<Incoming>, LinkError> {
-        let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", e))? else {
+        let rx = Some(self.rx_name.as_str());
+        let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", rx, e))? else {
             return Ok(None);
         };
         let n = copy_out(buf, sample.payload())?;
@@ -267,18 +280,17 @@ impl IpcEnd {
         self.stats.lost += seq.saturating_sub(self.rx_next);
         self.rx_next = seq + 1;
         self.last_rx = Instant::now();
-        let kind = (header >> 56) as u8;
-        if kind == 0 {
+        if (header >> 56) as u8 == KIND_FRAME {
             self.stats.received += 1;
             Ok(Some(Incoming::Frame(n)))
         } else {
-            Ok(Some(Incoming::Control(kind, n)))
+            Ok(Some(Incoming::Control(n)))
         }
     }
 
-    /// Takes the oldest waiting control message (kind, payload), keeping any frames met on the
-    /// way for [`Transport::try_recv`]. Does not block.
-    pub fn recv_control(&mut self) -> Result<Option<(u8, Vec<u8>)>, LinkError> {
+    /// Takes the oldest waiting control message, keeping any frames met on the way for
+    /// [`Transport::try_recv`]. Does not block.
+    pub fn recv_control(&mut self) -> Result<Option<Vec<u8>>, LinkError> {
         if let Some(c) = self.controls.pop_front() {
             return Ok(Some(c));
         }
@@ -287,7 +299,7 @@ impl IpcEnd {
             match self.receive_sample(&mut buf)? {
                 None => return Ok(None),
                 Some(Incoming::Frame(n)) => self.frames.push_back(buf[..n].to_vec()),
-                Some(Incoming::Control(k, n)) => return Ok(Some((k, buf[..n].to_vec()))),
+                Some(Incoming::Control(n)) => return Ok(Some(buf[..n].to_vec())),
             }
         }
     }
@@ -304,7 +316,7 @@ fn copy_out(buf: &mut [u8], payload: &[u8]) -> Result<usize, LinkError> {
 impl Transport for IpcEnd {
     fn send(&mut self, frame: &[u8]) -> Result<(), LinkError> {
         check_frame_len(frame)?;
-        self.publish(0, frame)?;
+        self.publish(KIND_FRAME, frame)?;
         self.stats.sent += 1;
         Ok(())
     }
@@ -317,7 +329,7 @@ impl Transport for IpcEnd {
             match self.receive_sample(buf)? {
                 None => return Ok(None),
                 Some(Incoming::Frame(n)) => return Ok(Some(n)),
-                Some(Incoming::Control(k, n)) => self.controls.push_back((k, buf[..n].to_vec())),
+                Some(Incoming::Control(n)) => self.controls.push_back(buf[..n].to_vec()),
             }
         }
     }
@@ -342,7 +354,7 @@ pub fn dead_nodes_system_wide() -> Result<Vec<String>, LinkError> {
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| err("listing nodes", e))?;
+    .map_err(|e| err("listing nodes", None, e))?;
     Ok(dead)
 }
 
@@ -350,14 +362,15 @@ pub fn dead_nodes_system_wide() -> Result<Vec<String>, LinkError> {
 pub fn link_exists(link: &str) -> Result<bool, LinkError> {
     quiet_logging();
     for to_controller in [true, false] {
-        let name = ServiceName::new(&service_name(link, to_controller))
-            .map_err(|e| err("service name", e))?;
+        let service = service_name(link, to_controller);
+        let name =
+            ServiceName::new(&service).map_err(|e| err("service name", Some(&service), e))?;
         let exists = ipc::Service::does_exist(
             &name,
             Config::global_config(),
             MessagingPattern::PublishSubscribe,
         )
-        .map_err(|e| err("service lookup", e))?;
+        .map_err(|e| err("service lookup", Some(&service), e))?;
         if exists {
             return Ok(true);
         }

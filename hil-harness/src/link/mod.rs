@@ -51,37 +51,35 @@ impl fmt::Display for Direction {
 }
 
 /// What can go wrong on a link.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LinkError {
     /// The frame is empty or longer than [`MAX_FRAME_LEN`] bytes.
+    #[error("frame of {0} bytes: a frame has 1..={MAX_FRAME_LEN} bytes")]
     BadFrameLength(usize),
     /// The receive buffer is shorter than the frame waiting in the link.
+    #[error("receive buffer too small: the frame has {needed} bytes")]
     BufferTooSmall {
         /// Bytes of the waiting frame.
         needed: usize,
     },
     /// The other end is gone (channel closed, or the peer's process died).
-    PeerGone(String),
-    /// The transport itself failed (shared memory, socket); the text says how.
-    Transport(String),
+    #[error("peer gone: {0}")]
+    PeerGone(&'static str),
+    /// iceoryx2 failed an operation on a node, service or port.
+    #[error("transport failure: iceoryx2: {op}{}: {reason}", on_service(service))]
+    Iceoryx2 {
+        /// What was being done ("creating publisher", "send", …).
+        op: &'static str,
+        /// The service it was done on, if one.
+        service: Option<String>,
+        /// iceoryx2's error.
+        reason: String,
+    },
 }
 
-impl fmt::Display for LinkError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LinkError::BadFrameLength(n) => {
-                write!(f, "frame of {n} bytes: a frame has 1..={MAX_FRAME_LEN} bytes")
-            }
-            LinkError::BufferTooSmall { needed } => {
-                write!(f, "receive buffer too small: the frame has {needed} bytes")
-            }
-            LinkError::PeerGone(why) => write!(f, "peer gone: {why}"),
-            LinkError::Transport(why) => write!(f, "transport failure: {why}"),
-        }
-    }
+fn on_service(service: &Option<String>) -> String {
+    service.as_ref().map_or_else(String::new, |s| format!(" {s}"))
 }
-
-impl std::error::Error for LinkError {}
 
 /// Counters every transport keeps.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -138,7 +136,7 @@ impl Transport for InProcEnd {
         check_frame_len(frame)?;
         self.tx
             .send(frame.to_vec())
-            .map_err(|_| LinkError::PeerGone("in-process channel closed".into()))?;
+            .map_err(|_| LinkError::PeerGone("in-process channel closed"))?;
         self.stats.sent += 1;
         Ok(())
     }
@@ -150,7 +148,7 @@ impl Transport for InProcEnd {
                 Ok(f) => f,
                 Err(mpsc::TryRecvError::Empty) => return Ok(None),
                 Err(mpsc::TryRecvError::Disconnected) => {
-                    return Err(LinkError::PeerGone("in-process channel closed".into()));
+                    return Err(LinkError::PeerGone("in-process channel closed"));
                 }
             },
         };

@@ -1,0 +1,471 @@
+//! One run in two processes: the plant side (`hil plant`) and the controller side (`hil
+//! controller`) over one iceoryx2 link, started in either order.
+//!
+//! Besides the protocol frames of the run, the two ends exchange harness control messages
+//! ([`control::Control`], sent with [`IpcEnd::send_control`]); they never reach the plant or the
+//! controller and are not part of the run's digest, so the frames the sides see are those of a
+//! one-process run.
+//!
+//! The files: [`control`] the messages, `plant` and `controller` the two sides, `wait` what a
+//! side does while it waits for its peer.
+//!
+//! # Start handshake
+//!
+//! 1. The controller side opens its end and sends an *announce* every [`ANNOUNCE_EVERY`] until
+//!    it is answered: its [`protocol::Hello`] (protocol version, schema hash, role), its clock
+//!    and speed-up, the digest of its scenario and the digest of its controller configuration
+//!    (`controller::ControllerConfig::digest`, the one `HelloReply::config_digest` carries).
+//! 2. The plant side waits for an announce, at most [`Session::connect_timeout`]. It checks the
+//!    `Hello` with [`protocol::Hello::check`] (version, then schema, then role), then the clock,
+//!    the scenario digest and the configuration digest. If anything differs it sends a *refuse*
+//!    naming what, and both sides stop (exit code 2; [`SessionError::is_refusal`]). Otherwise it sends *start*: its own
+//!    `Hello` and, in real time, the wall-clock instant (Unix ns) both pacers start on.
+//! 3. The controller side checks the plant's `Hello` and the run begins. It too gives up after
+//!    [`Session::connect_timeout`] without an answer.
+//!
+//! # Lockstep over two processes
+//!
+//! Both sides step the same virtual clock ([`crate::engine::clock::LockstepClock`]). The plant side owns the sensor
+//! path's impairer, the controller side the command path's. At every controller tick the plant
+//! side sends the sensor frames due and then a *barrier* with the tick; the controller side takes
+//! frames until that barrier, so it steps on exactly the frames a one-process run hands it. At
+//! every plant tick the controller side sends the command frames due and a barrier; the plant
+//! side applies the frames before the barrier, then steps. The order of calls is that of
+//! [`crate::engine::lockstep::run_lockstep`], and the controller side computes the same digest over the
+//! same events (and writes the same log with `--record`), so the run is bit for bit the run of
+//! `hil run --transport inproc`. A side waits for a barrier at most [`Session::peer_timeout`].
+//!
+//! A limit: a barrier is not acknowledged, so at most [`crate::link::ipc::SUBSCRIBER_BUFFER`] − 1
+//! frames may be due in one direction at one tick; more and iceoryx2 overwrites the oldest,
+//! which the sequence numbers reveal and the run stops with an error (it never goes on with a
+//! lost frame).
+//!
+//! # Real time over two processes
+//!
+//! [`crate::engine::realtime::plant_loop`] and [`crate::engine::realtime::controller_loop`], paced from the
+//! common start instant, each with the peer timeout.
+//!
+//! # End of the run and lost peers
+//!
+//! The controller side ends with a *done* message carrying its [`ControllerReport`] (steps,
+//! digest, command-path statistics, real-time timing) and waits for the plant side's *bye* (or
+//! for the plant's end to close). While it waits for anything, each side watches its peer: a
+//! node iceoryx2 reports dead, a peer whose ports left the link, or silence longer than the peer
+//! timeout stops it with [`SessionError::PeerLost`], naming the peer and the tick
+//! ([`SessionError::lost_peer`]). A dead node's
+//! shared memory is removed on the spot ([`IpcEnd::cleanup_dead_nodes`]).
+
+use std::time::Duration;
+
+use protocol::Fnv1a64;
+
+use crate::engine::clock::{Clock, TimingError};
+use crate::engine::realtime::RealtimeSummary;
+use crate::engine::run::{LoopConfig, RunError, RunSummary};
+use crate::link::LinkError;
+#[cfg(doc)]
+use crate::link::ipc::IpcEnd;
+use crate::link::ipc::SUBSCRIBER_BUFFER;
+
+pub mod control;
+mod controller;
+mod plant;
+mod wait;
+
+pub use crate::engine::tick::ControllerReport;
+pub use control::{ControlError, Peer};
+pub use controller::run_controller_side;
+pub use plant::run_plant_side;
+
+/// How often the controller side repeats its announce while nobody answers.
+pub const ANNOUNCE_EVERY: Duration = Duration::from_millis(50);
+/// Spin before a real-time pacer's deadline.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// What both sides of a session must agree on, and how long they wait for each other.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// The link name (`--link`).
+    pub link: String,
+    /// Lockstep or real time.
+    pub clock: Clock,
+    /// Digest of the scenario and loop configuration ([`scenario_digest`]).
+    pub scenario_digest: u64,
+    /// Digest of the controller configuration the scenario needs (0 for the toy controller).
+    pub config_digest: u64,
+    /// Longest wait for the peer to show up at the start.
+    pub connect_timeout: Duration,
+    /// Longest silence of the peer during and at the end of the run.
+    pub peer_timeout: Duration,
+    /// Say on stderr when the handshake is done and the run begins.
+    pub announce_start: bool,
+}
+
+/// FNV-1a of the debug form of what fixes a run (the resolved scenario or the toy's settings)
+/// and of its loop configuration: two sides with equal digests run the same scenario.
+pub fn scenario_digest(what: &dyn std::fmt::Debug, cfg: &LoopConfig) -> u64 {
+    let mut h = Fnv1a64::new();
+    h.write(format!("{what:?}").as_bytes());
+    // The watchdog is local to each side, not part of the run.
+    let cfg = LoopConfig { link_timeout: Duration::ZERO, ..cfg.clone() };
+    h.write(format!("{cfg:?}").as_bytes());
+    h.finish()
+}
+
+/// What the plant side got from a finished session.
+#[derive(Debug, Clone)]
+pub struct PlantOutcome {
+    /// The run's summary: the plant's counts and the controller's report combined, as the
+    /// one-process lockstep loop would give it (real time: only the counts both sides know).
+    pub loop_summary: RunSummary,
+    /// The real-time measurements, the controller's included (`None` in lockstep).
+    pub realtime: Option<RealtimeSummary>,
+    /// The controller side's report.
+    pub report: ControllerReport,
+    /// Wall time from the end of the handshake to the controller's report.
+    pub wall: Duration,
+}
+
+/// What differs between the two sides (checked in this order).
+#[derive(Debug, thiserror::Error)]
+pub enum Mismatch {
+    /// Protocol version, schema or role.
+    #[error("protocol handshake: {0}")]
+    Protocol(protocol::Error),
+    /// The clocks.
+    #[error("the controller runs with {}, this plant with {}", controller.flags(), plant.flags())]
+    Clock {
+        /// The controller side's.
+        controller: Clock,
+        /// The plant side's.
+        plant: Clock,
+    },
+    /// The controller configurations (digests).
+    #[error(
+        "the controller runs another controller configuration (digest {controller:#018x}) than \
+         this scenario needs ({plant:#018x}): start both sides with the same scenario flags and \
+         database"
+    )]
+    Config {
+        /// The controller side's.
+        controller: u64,
+        /// What the plant side's scenario needs.
+        plant: u64,
+    },
+    /// The scenarios (digests).
+    #[error(
+        "the controller was started with another scenario (digest {controller:#018x}, here \
+         {plant:#018x}): start both sides with the same scenario flags"
+    )]
+    Scenario {
+        /// The controller side's.
+        controller: u64,
+        /// The plant side's.
+        plant: u64,
+    },
+    /// The peer's handshake message does not parse.
+    #[error("{0}")]
+    Unreadable(ControlError),
+}
+
+/// How a peer was lost.
+#[derive(Debug, thiserror::Error)]
+pub enum Lost {
+    /// Its process died.
+    #[error(
+        "its process died (iceoryx2 reports node {} dead; removed the stale resources of \
+         {cleaned} dead node(s), {failed} failed)",
+        nodes.join(", ")
+    )]
+    Died {
+        /// The nodes iceoryx2 reports dead.
+        nodes: Vec<String>,
+        /// Dead nodes whose resources were removed.
+        cleaned: u64,
+        /// Dead nodes whose removal failed.
+        failed: u64,
+    },
+    /// Its ports left the link.
+    #[error("it left the link")]
+    Left,
+    /// It sent nothing for longer than the peer timeout.
+    #[error("nothing received for {silent:?} (peer timeout {timeout:?})")]
+    Silent {
+        /// How long it had been silent.
+        silent: Duration,
+        /// The peer timeout.
+        timeout: Duration,
+    },
+}
+
+/// Why a session failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The peer never showed up.
+    #[error(
+        "no `{cmd}` on link `{link}` within {waited:?}: start one with `{cmd} --link {link}` and \
+         the same scenario and clock flags (or raise --connect-timeout-s)",
+        cmd = peer.command()
+    )]
+    NoPeer {
+        /// The side waited for.
+        peer: Peer,
+        /// The link name.
+        link: String,
+        /// How long this side waited.
+        waited: Duration,
+    },
+    /// This side refused its peer.
+    #[error("refused the {peer}: {why}")]
+    Refused {
+        /// The side refused.
+        peer: Peer,
+        /// What differs.
+        why: Mismatch,
+    },
+    /// The peer refused this side.
+    #[error("the {peer} refused this {}: {why}", peer.other())]
+    RefusedBy {
+        /// The side that refused.
+        peer: Peer,
+        /// Its reason, as it sent it.
+        why: String,
+    },
+    /// The peer died, left or went silent while this side waited for it.
+    #[error("tick {tick_us} µs: lost the {peer}: {how}")]
+    PeerLost {
+        /// The side lost.
+        peer: Peer,
+        /// The tick this side was at (µs).
+        tick_us: u64,
+        /// How.
+        how: Lost,
+    },
+    /// A real-time loop failed and the peer's process is gone: dead (`dead` names its nodes)
+    /// or off the link (`dead` empty).
+    #[error("{error}: lost the peer: {}", loop_lost(dead, *cleaned))]
+    LoopLostPeer {
+        /// The loop's error.
+        error: RunError,
+        /// The nodes iceoryx2 reports dead.
+        dead: Vec<String>,
+        /// Dead nodes whose resources were removed.
+        cleaned: u64,
+    },
+    /// Frames were overwritten in the subscriber buffer: more were due at one tick than it holds.
+    #[error(
+        "tick {tick_us} µs: {lost} sample(s) from the {peer} were overwritten in the subscriber \
+         buffer ({SUBSCRIBER_BUFFER} samples): too many frames due at one tick for a two-process \
+         run"
+    )]
+    Overwritten {
+        /// The sending side.
+        peer: Peer,
+        /// The tick (µs).
+        tick_us: u64,
+        /// Samples lost.
+        lost: u64,
+    },
+    /// The peer's barrier names another tick than this side's.
+    #[error(
+        "tick {tick_us} µs: the {peer} is at tick {peer_tick_us} µs: the sides are out of step"
+    )]
+    OutOfStep {
+        /// The peer.
+        peer: Peer,
+        /// This side's tick (µs).
+        tick_us: u64,
+        /// The peer's (µs).
+        peer_tick_us: u64,
+    },
+    /// A control message came that has no place where it came.
+    #[error("tick {tick_us} µs: unexpected {got} message from the {peer}")]
+    Unexpected {
+        /// The peer.
+        peer: Peer,
+        /// The tick (µs).
+        tick_us: u64,
+        /// The message's name ([`control::Control::name`]).
+        got: &'static str,
+    },
+    /// A control message from the peer could not be read.
+    #[error("tick {tick_us} µs: from the {peer}: {error}")]
+    BadControl {
+        /// The peer.
+        peer: Peer,
+        /// The tick (µs).
+        tick_us: u64,
+        /// Why.
+        error: ControlError,
+    },
+    /// A control message could not be sent.
+    #[error("{0}")]
+    Control(#[from] ControlError),
+    /// The link failed.
+    #[error("{0}")]
+    Link(#[from] LinkError),
+    /// The loop failed.
+    #[error("{0}")]
+    Run(#[from] RunError),
+    /// The common start instant is unusable.
+    #[error("{0}")]
+    Timing(#[from] TimingError),
+}
+
+fn loop_lost(dead: &[String], cleaned: u64) -> String {
+    if dead.is_empty() {
+        "it left the link".into()
+    } else {
+        format!("iceoryx2 reports node {} dead (removed {cleaned} dead node(s))", dead.join(", "))
+    }
+}
+
+impl SessionError {
+    /// Whether the two sides disagree (bad input: exit code 2), not a failed run.
+    pub fn is_refusal(&self) -> bool {
+        matches!(self, SessionError::Refused { .. } | SessionError::RefusedBy { .. })
+    }
+
+    /// Whether the peer was lost during the run (the plant keeps what ran).
+    pub fn lost_peer(&self) -> bool {
+        matches!(
+            self,
+            SessionError::PeerLost { .. }
+                | SessionError::LoopLostPeer { .. }
+                | SessionError::Run(RunError::PeerLost { .. })
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::fixture::{ToyController, ToyPlant};
+    use crate::engine::impair::ImpairConfig;
+    use crate::engine::lockstep::run_lockstep;
+    use crate::engine::run::LoopConfig;
+    use crate::link::ipc::unique_link_name;
+    use crate::link::record::Recorder;
+
+    fn session(link: &str) -> Session {
+        Session {
+            link: link.into(),
+            clock: Clock::Lockstep,
+            scenario_digest: 1,
+            config_digest: 2,
+            connect_timeout: Duration::from_secs(10),
+            peer_timeout: Duration::from_secs(10),
+            announce_start: false,
+        }
+    }
+
+    /// The two halves in two threads over iceoryx2 give the one-process run bit for bit:
+    /// digest, log, counts and the plant's final state, with every impairment on.
+    #[test]
+    fn split_lockstep_is_the_one_process_run() {
+        let cfg = LoopConfig {
+            duration_us: 30_000_000,
+            seed: 5,
+            sensor_link: ImpairConfig {
+                latency_us: 10_000,
+                jitter_us: 90_000,
+                drop_prob: 0.05,
+                duplicate_prob: 0.05,
+                reorder_prob: 0.05,
+                reorder_extra_us: 250_000,
+                stale_start_prob: 0.02,
+                stale_len_frames: 3,
+                ..Default::default()
+            },
+            command_link: ImpairConfig {
+                latency_us: 70_000,
+                jitter_us: 40_000,
+                drop_prob: 0.03,
+                duplicate_prob: 0.02,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let (mut a, mut b) = crate::link::inproc_pair();
+        let mut plant = ToyPlant::new(8.0, 2.0, 0.1);
+        let mut rec = Recorder::new(Vec::new()).unwrap();
+        let one = run_lockstep(
+            &mut plant,
+            &mut ToyController::new(),
+            &mut a,
+            &mut b,
+            &cfg,
+            Some(&mut rec),
+        )
+        .unwrap();
+        let one_log = rec.finish().unwrap();
+
+        let s = session(&unique_link_name("split"));
+        let (outcome, two_log, split_plant) = std::thread::scope(|sc| {
+            let c = sc.spawn(|| {
+                let mut rec = Recorder::new(Vec::new()).unwrap();
+                run_controller_side(&mut ToyController::new(), &cfg, &s, Some(&mut rec)).unwrap();
+                rec.finish().unwrap()
+            });
+            let mut p = ToyPlant::new(8.0, 2.0, 0.1);
+            let o = run_plant_side(&mut p, &cfg, &s).unwrap();
+            (o, c.join().unwrap(), p)
+        });
+        assert_eq!(outcome.loop_summary, one);
+        assert_eq!(two_log, one_log, "logs differ");
+        assert_eq!(split_plant.north_m.to_bits(), plant.north_m.to_bits());
+        assert!(one.sensor_link.dropped > 0 && one.command_link.duplicated > 0, "{one:?}");
+        assert!(!crate::link::ipc::link_exists(&s.link).unwrap(), "nothing left behind");
+    }
+
+    #[test]
+    fn a_mismatched_scenario_is_refused_on_both_sides() {
+        let link = unique_link_name("mismatch");
+        let plant_s = session(&link);
+        let ctrl_s = Session { scenario_digest: 99, ..session(&link) };
+        let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
+        let (p, c) = std::thread::scope(|sc| {
+            let c = sc.spawn(|| {
+                run_controller_side::<Vec<u8>>(&mut ToyController::new(), &cfg, &ctrl_s, None)
+            });
+            let p = run_plant_side(&mut ToyPlant::new(1.0, 0.0, 0.0), &cfg, &plant_s);
+            (p, c.join().unwrap())
+        });
+        let p = p.unwrap_err();
+        assert!(p.is_refusal(), "{p}");
+        assert!(p.to_string().contains("another scenario (digest 0x0000000000000063"), "{p}");
+        let c = c.unwrap_err();
+        assert!(c.is_refusal(), "{c}");
+        assert!(c.to_string().contains("the plant refused this controller"), "{c}");
+    }
+
+    #[test]
+    fn a_mismatched_clock_is_refused_naming_both() {
+        let link = unique_link_name("clock");
+        let plant_s = session(&link);
+        let ctrl_s = Session { clock: Clock::Realtime { speedup: 4.0 }, ..session(&link) };
+        let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
+        let p = std::thread::scope(|sc| {
+            let c = sc.spawn(|| {
+                run_controller_side::<Vec<u8>>(&mut ToyController::new(), &cfg, &ctrl_s, None)
+            });
+            let p = run_plant_side(&mut ToyPlant::new(1.0, 0.0, 0.0), &cfg, &plant_s);
+            assert!(c.join().unwrap().is_err_and(|e| e.is_refusal()));
+            p
+        });
+        let e = p.unwrap_err().to_string();
+        let want = "the controller runs with --clock realtime --speedup 4, this plant with \
+                    --clock lockstep";
+        assert!(e.contains(want), "{e}");
+    }
+
+    #[test]
+    fn a_missing_controller_times_out_naming_it() {
+        let s = Session { connect_timeout: Duration::from_millis(200), ..session("nobody") };
+        let s = Session { link: unique_link_name("nobody"), ..s };
+        let cfg = LoopConfig::default();
+        let e = run_plant_side(&mut ToyPlant::new(1.0, 0.0, 0.0), &cfg, &s).unwrap_err();
+        assert!(matches!(e, SessionError::NoPeer { .. }), "{e}");
+        assert!(e.to_string().starts_with("no `hil controller` on link `nobody-"), "{e}");
+    }
+}

@@ -1,0 +1,159 @@
+//! The plant side of a session: waits for the controller's announce, checks and answers it, runs
+//! the plant's half of every tick and collects the controller's report.
+
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use protocol::{Hello, MAX_FRAME_LEN, Role};
+
+use crate::engine::clock::{Clock, Pacer};
+use crate::engine::realtime::{Pacing, plant_loop};
+use crate::engine::run::{LoopConfig, RunSummary};
+use crate::engine::session::control::{self, Announce, Control, Peer};
+use crate::engine::session::wait::{
+    Watch, barrier, drain_frames, lost_or, open, refuse, until_barrier,
+};
+use crate::engine::session::{
+    ControllerReport, Mismatch, PlantOutcome, SPIN, Session, SessionError,
+};
+use crate::engine::sides::PlantSide;
+use crate::engine::tick::{PlantHalf, send_due};
+use crate::link::ipc::{End, IpcEnd};
+
+/// How far ahead of the start message the real-time pacers start.
+const START_AHEAD: Duration = Duration::from_millis(200);
+
+/// Checks a controller's announce against this plant side's session; the error names the first
+/// difference.
+fn check_announce(a: &Announce, s: &Session) -> Result<(), Mismatch> {
+    a.hello.check(Role::Controller).map_err(Mismatch::Protocol)?;
+    if a.clock != s.clock {
+        return Err(Mismatch::Clock { controller: a.clock, plant: s.clock });
+    }
+    if a.config_digest != s.config_digest {
+        return Err(Mismatch::Config { controller: a.config_digest, plant: s.config_digest });
+    }
+    if a.scenario_digest != s.scenario_digest {
+        return Err(Mismatch::Scenario { controller: a.scenario_digest, plant: s.scenario_digest });
+    }
+    Ok(())
+}
+
+fn unix_ns() -> u128 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos())
+}
+
+/// The plant side's start: waits for the controller's announce, checks it and answers. Returns
+/// the start instant (Unix ns; 0 in lockstep).
+fn plant_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionError> {
+    let t0 = Instant::now();
+    loop {
+        while let Some(bytes) = end.recv_control()? {
+            let announce = match Control::decode(&bytes) {
+                Ok(Control::Announce(a)) => a,
+                Ok(_) => continue,
+                Err(e) => return Err(refuse(end, Peer::Controller, Mismatch::Unreadable(e))),
+            };
+            if let Err(why) = check_announce(&announce, s) {
+                return Err(refuse(end, Peer::Controller, why));
+            }
+            let start_unix_ns = match s.clock {
+                Clock::Lockstep => 0,
+                Clock::Realtime { .. } => unix_ns() + START_AHEAD.as_nanos(),
+            };
+            control::send(end, &Control::Start { hello: Hello::new(Role::Plant), start_unix_ns })?;
+            return Ok(start_unix_ns);
+        }
+        if t0.elapsed() > s.connect_timeout {
+            let (link, waited) = (s.link.clone(), s.connect_timeout);
+            return Err(SessionError::NoPeer { peer: Peer::Controller, link, waited });
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Runs the plant side of a session on link `s.link`: waits for the controller side, runs the
+/// loop and collects the controller's report. `plant` holds what ran even when this fails (a
+/// lost controller leaves a partial run).
+pub fn run_plant_side(
+    plant: &mut dyn PlantSide,
+    cfg: &LoopConfig,
+    s: &Session,
+) -> Result<PlantOutcome, SessionError> {
+    let mut end = open(s, End::Plant, "hil-plant")?;
+    let start_ns = plant_handshake(&mut end, s)?;
+    let t0 = Instant::now();
+    if s.announce_start {
+        eprintln!("hil plant: started with `hil controller` on link `{}`", s.link);
+    }
+    let mut watch = Watch::new(Peer::Controller, s.peer_timeout, &end);
+    // The plant's part of the summary (the real-time loop's counts in real time).
+    let (plant_part, realtime) = match s.clock {
+        Clock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
+        Clock::Realtime { speedup } => {
+            let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)?;
+            let pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: Some(s.peer_timeout) };
+            let r = plant_loop(plant, &mut end, cfg, pacing).map_err(|e| lost_or(&end, e))?;
+            (r.run_summary(cfg.duration_us), Some(r))
+        }
+    };
+    let report = controller_report(&mut end, &mut watch, plant_part.end_us)?;
+    let loop_summary = plant_part.with_controller(&report);
+    let realtime = realtime.map(|r| r.with_controller(&report));
+    Ok(PlantOutcome { loop_summary, realtime, report, wall: t0.elapsed() })
+}
+
+/// Waits for the controller's report at the end of the run (tick `end_us`) and acknowledges it.
+fn controller_report(
+    end: &mut IpcEnd,
+    watch: &mut Watch,
+    end_us: u64,
+) -> Result<ControllerReport, SessionError> {
+    watch.since = Instant::now();
+    let report = loop {
+        match end.recv_control()?.map(|b| Control::decode(&b)) {
+            Some(Ok(Control::Done(report))) => break report,
+            Some(Ok(_)) => {}
+            Some(Err(error)) => {
+                return Err(SessionError::BadControl { peer: watch.peer, tick_us: end_us, error });
+            }
+            None => {
+                drain_frames(end)?;
+                watch.check(end, end_us)?;
+                std::thread::sleep(Duration::from_micros(100));
+            }
+        }
+    };
+    control::send(end, &Control::Bye)?;
+    Ok(report)
+}
+
+/// The plant's lockstep loop: the order of calls of [`crate::engine::lockstep::run_lockstep`],
+/// with a barrier after the sensor frames of every controller tick and the controller's
+/// barrier awaited before every plant step.
+fn plant_lockstep(
+    plant: &mut dyn PlantSide,
+    end: &mut IpcEnd,
+    cfg: &LoopConfig,
+    watch: &mut Watch,
+) -> Result<RunSummary, SessionError> {
+    let mut clock = cfg.clock()?;
+    let mut half = PlantHalf::new(plant, cfg)?;
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    while clock.now_us() < cfg.duration_us {
+        let t = clock.now_us();
+        if clock.is_sample_tick() {
+            half.sample(t, |_| {})?;
+        }
+        if clock.is_controller_tick() {
+            send_due(&mut half.sensor, t, end)?;
+            barrier(end, t)?;
+        }
+        until_barrier(end, &mut buf, watch, t, |frame| {
+            half.deliver(t, frame, |_| {});
+            Ok(())
+        })?;
+        half.step(t, cfg.plant_step_us);
+        clock.advance();
+    }
+    Ok(half.summary(clock.now_us()))
+}

@@ -1,0 +1,162 @@
+//! What a side of a session does while it waits for its peer: open the link, watch the peer,
+//! take frames until the peer's barrier, name a lost peer.
+
+use std::time::{Duration, Instant};
+
+use protocol::MAX_FRAME_LEN;
+
+use crate::engine::run::RunError;
+use crate::engine::session::control::{self, Control, Peer};
+use crate::engine::session::{Lost, Mismatch, Session, SessionError};
+use crate::link::Transport;
+use crate::link::ipc::{End, Incoming, IpcEnd};
+
+/// How often a waiting side looks at the peer's node (iceoryx2's node list is not free).
+const WATCH_EVERY: Duration = Duration::from_millis(20);
+
+/// Opens this side's end of the session's link.
+pub(super) fn open(s: &Session, end: End, node: &str) -> Result<IpcEnd, SessionError> {
+    let e = IpcEnd::open(&s.link, end, node, s.connect_timeout.max(Duration::from_secs(1)))?;
+    // Whatever a crashed earlier run left behind goes first.
+    e.cleanup_dead_nodes();
+    Ok(e)
+}
+
+/// Sends a refusal of `peer` naming `why` and returns the error this side stops with.
+pub(super) fn refuse(end: &mut IpcEnd, peer: Peer, why: Mismatch) -> SessionError {
+    // Best effort: the refusing side stops with the same message anyway.
+    let _ = control::send(end, &Control::refuse(&why.to_string()));
+    SessionError::Refused { peer, why }
+}
+
+/// Sends the barrier of tick `tick_us`.
+pub(super) fn barrier(end: &mut IpcEnd, tick_us: u64) -> Result<(), SessionError> {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let bytes = Control::Barrier(tick_us).encode(&mut buf)?;
+    end.send_control(bytes).map_err(|error| RunError::Link { tick_us, error })?;
+    Ok(())
+}
+
+/// Watches the peer while a side waits for it.
+pub(super) struct Watch {
+    pub(super) peer: Peer,
+    timeout: Duration,
+    pub(super) since: Instant,
+    last_look: Instant,
+    /// Samples counted lost before the run: the announces sent before the plant's end
+    /// subscribed, which nobody was meant to see.
+    lost_before: u64,
+}
+
+impl Watch {
+    pub(super) fn new(peer: Peer, timeout: Duration, end: &IpcEnd) -> Self {
+        let now = Instant::now();
+        Self { peer, timeout, since: now, last_look: now, lost_before: end.stats().lost }
+    }
+
+    /// Called whenever nothing was waiting; errs if the peer is gone.
+    pub(super) fn check(&mut self, end: &IpcEnd, tick_us: u64) -> Result<(), SessionError> {
+        if self.last_look.elapsed() < WATCH_EVERY {
+            return Ok(());
+        }
+        self.last_look = Instant::now();
+        let lost = |how| SessionError::PeerLost { peer: self.peer, tick_us, how };
+        let nodes = end.dead_peers();
+        if !nodes.is_empty() {
+            let (cleaned, failed) = end.cleanup_dead_nodes();
+            return Err(lost(Lost::Died { nodes, cleaned, failed }));
+        }
+        if end.peer_publishers() == 0 {
+            return Err(lost(Lost::Left));
+        }
+        let silent = end.silent_for().min(self.since.elapsed());
+        if silent > self.timeout {
+            return Err(lost(Lost::Silent { silent, timeout: self.timeout }));
+        }
+        Ok(())
+    }
+}
+
+/// Waits for the next sample of any kind.
+fn next(
+    end: &mut IpcEnd,
+    buf: &mut [u8; MAX_FRAME_LEN],
+    watch: &mut Watch,
+    tick_us: u64,
+) -> Result<Incoming, SessionError> {
+    let mut spins = 0u32;
+    loop {
+        if let Some(i) = end.try_recv_any(buf)? {
+            let lost = end.stats().lost - watch.lost_before;
+            if lost > 0 {
+                return Err(SessionError::Overwritten { peer: watch.peer, tick_us, lost });
+            }
+            return Ok(i);
+        }
+        watch.check(end, tick_us)?;
+        spins += 1;
+        if spins < 1_000 {
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// Waits for the peer's barrier of `tick_us`, handing every frame before it to `frame`.
+pub(super) fn until_barrier(
+    end: &mut IpcEnd,
+    buf: &mut [u8; MAX_FRAME_LEN],
+    watch: &mut Watch,
+    tick_us: u64,
+    mut frame: impl FnMut(&[u8]) -> Result<(), RunError>,
+) -> Result<(), SessionError> {
+    watch.since = Instant::now();
+    let peer = watch.peer;
+    loop {
+        let n = match next(end, buf, watch, tick_us)? {
+            Incoming::Frame(n) => {
+                frame(&buf[..n])?;
+                continue;
+            }
+            Incoming::Control(n) => n,
+        };
+        let msg = Control::decode(&buf[..n]).map_err(|error| SessionError::BadControl {
+            peer,
+            tick_us,
+            error,
+        })?;
+        match msg {
+            Control::Barrier(t) if t == tick_us => return Ok(()),
+            Control::Barrier(peer_tick_us) => {
+                return Err(SessionError::OutOfStep { peer, tick_us, peer_tick_us });
+            }
+            // Repeats of the announce sent before the start arrived.
+            Control::Announce(_) => {}
+            Control::Refuse(why) => return Err(SessionError::RefusedBy { peer, why }),
+            other => return Err(SessionError::Unexpected { peer, tick_us, got: other.name() }),
+        }
+    }
+}
+
+/// A real-time loop's error, named as a lost peer if the peer is in fact gone.
+pub(super) fn lost_or(end: &IpcEnd, error: RunError) -> SessionError {
+    let dead = end.dead_peers();
+    if !dead.is_empty() {
+        let (cleaned, _) = end.cleanup_dead_nodes();
+        return SessionError::LoopLostPeer { error, dead, cleaned };
+    }
+    if matches!(error, RunError::PeerLost { .. }) && end.peer_publishers() == 0 {
+        // Another process's start-up may have removed the dead node's resources already.
+        return SessionError::LoopLostPeer { error, dead, cleaned: 0 };
+    }
+    SessionError::Run(error)
+}
+
+/// Takes in and drops whatever frames are waiting (frames sent after the end of the run are not
+/// part of it).
+pub(super) fn drain_frames(end: &mut IpcEnd) -> Result<(), SessionError> {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    while end.try_recv(&mut buf)?.is_some() {}
+    Ok(())
+}
