@@ -76,7 +76,7 @@ pub struct FirmwareArgs {
 }
 
 /// The `--clock` argument: the name of an [`Clock`], whose speed-up `--speedup` gives
-/// ([`clock_of`] joins the two).
+/// (`clock_of` joins the two).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ClockKind {
     /// Virtual time: deterministic, as fast as the CPU allows.

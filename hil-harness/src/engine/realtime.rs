@@ -252,7 +252,7 @@ pub fn controller_loop<W: Write>(
         next_tick += h_c;
     }
     t.steps = half.steps;
-    t.decode_errors = half.decode_errors;
+    t.decode_errors = half.intake.decode_errors;
     Ok(t)
 }
 
@@ -345,7 +345,7 @@ pub fn plant_loop(
         controller_steps: 0,
         plant_wake: wake.percentiles(),
         plant_overruns: wake.deadline_misses(),
-        decode_errors: (0, half.decode_errors),
+        decode_errors: (0, half.intake.decode_errors),
     })
 }
 

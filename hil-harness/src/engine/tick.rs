@@ -32,32 +32,53 @@ pub(crate) fn feed_event(h: &mut Fnv1a64, tick_us: u64, kind: RecordKind, frame:
 }
 
 /// Sends every frame `imp` has due by `now_us` over `tx`.
-pub(crate) fn send_due(
-    imp: &mut Impairer,
-    now_us: u64,
-    tx: &mut dyn Transport,
-) -> Result<(), RunError> {
+pub fn send_due(imp: &mut Impairer, now_us: u64, tx: &mut dyn Transport) -> Result<(), RunError> {
     while let Some(f) = imp.pop_due(now_us) {
         tx.send(&f).map_err(|error| RunError::Link { tick_us: now_us, error })?;
     }
     Ok(())
 }
 
-/// Frames `msg` into `enc`, naming the tick and the path if it cannot be framed.
-fn encode<'e, M: Serialize>(
-    msg: &M,
-    enc: &'e mut [u8; MAX_FRAME_LEN],
-    tick_us: u64,
-    direction: Direction,
-) -> Result<&'e [u8], RunError> {
-    protocol::encode_frame(msg, enc).map_err(|error| RunError::Encode { tick_us, direction, error })
+/// The buffers a half frames and decodes messages in.
+struct Framer {
+    enc: [u8; MAX_FRAME_LEN],
+    scratch: [u8; MAX_FRAME_LEN],
 }
 
-/// Decodes a frame from a copy (decoding works in place and the caller's frame stays intact).
-fn decode<M: DeserializeOwned>(frame: &[u8], scratch: &mut [u8; MAX_FRAME_LEN]) -> Option<M> {
-    let copy = scratch.get_mut(..frame.len())?;
-    copy.copy_from_slice(frame);
-    protocol::decode_frame(copy).ok()
+impl Framer {
+    fn new() -> Self {
+        Self { enc: [0; MAX_FRAME_LEN], scratch: [0; MAX_FRAME_LEN] }
+    }
+
+    /// Frames `msg`, naming the tick and the path if it cannot be framed.
+    fn encode<M: Serialize>(
+        &mut self,
+        msg: &M,
+        tick_us: u64,
+        direction: Direction,
+    ) -> Result<&[u8], RunError> {
+        protocol::encode_frame(msg, &mut self.enc).map_err(|error| RunError::Encode {
+            tick_us,
+            direction,
+            error,
+        })
+    }
+
+    /// Decodes a frame from a copy (decoding works in place; the caller's frame stays intact).
+    fn decode<M: DeserializeOwned>(&mut self, frame: &[u8]) -> Option<M> {
+        let copy = self.scratch.get_mut(..frame.len())?;
+        copy.copy_from_slice(frame);
+        protocol::decode_frame(copy).ok()
+    }
+}
+
+/// What a half counts of the frames it takes in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Intake {
+    /// Frames taken in.
+    pub frames: u64,
+    /// Frames among them that did not decode.
+    pub decode_errors: u64,
 }
 
 /// The plant's half of a tick.
@@ -65,26 +86,22 @@ pub struct PlantHalf<'a> {
     plant: &'a mut dyn PlantSide,
     /// The sensor path: the frames the plant sent, until they are due.
     pub sensor: Impairer,
-    /// Frames the plant took in.
-    pub frames_in: u64,
-    /// Frames that did not decode at the plant.
-    pub decode_errors: u64,
+    /// The frames the plant took in.
+    pub intake: Intake,
     out: Vec<ToController>,
-    enc: [u8; MAX_FRAME_LEN],
-    scratch: [u8; MAX_FRAME_LEN],
+    framer: Framer,
 }
 
 impl<'a> PlantHalf<'a> {
     /// `plant` with the sensor path of `cfg`.
     pub fn new(plant: &'a mut dyn PlantSide, cfg: &LoopConfig) -> Result<Self, RunError> {
+        let sensor = cfg.sensor_impairer()?;
         Ok(Self {
             plant,
-            sensor: cfg.sensor_impairer()?,
-            frames_in: 0,
-            decode_errors: 0,
+            sensor,
+            intake: Intake::default(),
             out: Vec::new(),
-            enc: [0; MAX_FRAME_LEN],
-            scratch: [0; MAX_FRAME_LEN],
+            framer: Framer::new(),
         })
     }
 
@@ -99,7 +116,7 @@ impl<'a> PlantHalf<'a> {
         self.plant.sample(now_us, &mut self.out);
         seen(&self.out);
         for m in &self.out {
-            let frame = encode(m, &mut self.enc, now_us, Direction::ToController)?;
+            let frame = self.framer.encode(m, now_us, Direction::ToController)?;
             self.sensor.push(now_us, frame);
         }
         Ok(())
@@ -108,13 +125,13 @@ impl<'a> PlantHalf<'a> {
     /// Hands one frame from the command path to the plant; `seen` is shown the decoded message
     /// before the plant takes it (the real-time loop measures the latency of a command).
     pub fn deliver(&mut self, now_us: u64, frame: &[u8], seen: impl FnOnce(&ToPlant)) {
-        self.frames_in += 1;
-        match decode::<ToPlant>(frame, &mut self.scratch) {
+        self.intake.frames += 1;
+        match self.framer.decode::<ToPlant>(frame) {
             Some(m) => {
                 seen(&m);
                 self.plant.receive(now_us, &m);
             }
-            None => self.decode_errors += 1,
+            None => self.intake.decode_errors += 1,
         }
     }
 
@@ -128,8 +145,8 @@ impl<'a> PlantHalf<'a> {
     pub fn summary(&self, end_us: u64) -> RunSummary {
         RunSummary {
             end_us,
-            frames_to_plant: self.frames_in,
-            decode_errors_at_plant: self.decode_errors,
+            frames_to_plant: self.intake.frames,
+            decode_errors_at_plant: self.intake.decode_errors,
             sensor_link: self.sensor.stats(),
             ..RunSummary::default()
         }
@@ -206,15 +223,12 @@ pub struct ControllerHalf<'a, 'r, W: Write> {
     pub command: Impairer,
     /// The log and digest of the controller's boundary.
     pub boundary: Boundary<'r, W>,
-    /// Frames the controller took in.
-    pub frames_in: u64,
-    /// Frames that did not decode at the controller.
-    pub decode_errors: u64,
+    /// The frames the controller took in.
+    pub intake: Intake,
     /// Controller periods run.
     pub steps: u64,
     out: Vec<ToPlant>,
-    enc: [u8; MAX_FRAME_LEN],
-    scratch: [u8; MAX_FRAME_LEN],
+    framer: Framer,
 }
 
 impl<'a, 'r, W: Write> ControllerHalf<'a, 'r, W> {
@@ -228,23 +242,21 @@ impl<'a, 'r, W: Write> ControllerHalf<'a, 'r, W> {
             controller,
             command: cfg.command_impairer()?,
             boundary: Boundary::new(record),
-            frames_in: 0,
-            decode_errors: 0,
+            intake: Intake::default(),
             steps: 0,
             out: Vec::new(),
-            enc: [0; MAX_FRAME_LEN],
-            scratch: [0; MAX_FRAME_LEN],
+            framer: Framer::new(),
         })
     }
 
     /// Hands one frame from the sensor path to the controller (logged first, whether it decodes
     /// or not).
     pub fn deliver(&mut self, now_us: u64, frame: &[u8]) -> Result<(), RunError> {
-        self.frames_in += 1;
+        self.intake.frames += 1;
         self.boundary.event(now_us, RecordKind::Frame(Direction::ToController), frame)?;
-        match decode::<ToController>(frame, &mut self.scratch) {
+        match self.framer.decode::<ToController>(frame) {
             Some(m) => self.controller.receive(now_us, &m),
-            None => self.decode_errors += 1,
+            None => self.intake.decode_errors += 1,
         }
         Ok(())
     }
@@ -256,7 +268,7 @@ impl<'a, 'r, W: Write> ControllerHalf<'a, 'r, W> {
         self.steps += 1;
         self.boundary.event(now_us, RecordKind::Step, &[])?;
         for m in &self.out {
-            let frame = encode(m, &mut self.enc, now_us, Direction::ToPlant)?;
+            let frame = self.framer.encode(m, now_us, Direction::ToPlant)?;
             self.boundary.event(now_us, RecordKind::Frame(Direction::ToPlant), frame)?;
             self.command.push(now_us, frame);
         }
@@ -267,8 +279,8 @@ impl<'a, 'r, W: Write> ControllerHalf<'a, 'r, W> {
     pub fn report(&self) -> ControllerReport {
         ControllerReport {
             steps: self.steps,
-            frames_in: self.frames_in,
-            decode_errors: self.decode_errors,
+            frames_in: self.intake.frames,
+            decode_errors: self.intake.decode_errors,
             digest: self.boundary.digest(),
             command_link: self.command.stats(),
             ..ControllerReport::default()

@@ -10,13 +10,13 @@ use crate::engine::clock::{Clock, Pacer};
 use crate::engine::realtime::{Pacing, controller_loop};
 use crate::engine::run::{LoopConfig, Sink};
 use crate::engine::session::control::{self, Announce, Control, Peer};
+use crate::engine::session::error::{Mismatch, SessionError};
+use crate::engine::session::terms::{ANNOUNCE_EVERY, SPIN, Session};
 use crate::engine::session::wait::{
     Watch, barrier, drain_frames, lost_or, open, refuse, until_barrier,
 };
-use crate::engine::session::{
-    ANNOUNCE_EVERY, ControllerReport, Mismatch, SPIN, Session, SessionError,
-};
 use crate::engine::sides::ControllerSide;
+use crate::engine::tick::ControllerReport;
 use crate::engine::tick::{ControllerHalf, send_due};
 use crate::link::ipc::{End, IpcEnd};
 

@@ -6,18 +6,33 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use protocol::{Hello, MAX_FRAME_LEN, Role};
 
 use crate::engine::clock::{Clock, Pacer};
+use crate::engine::realtime::RealtimeSummary;
 use crate::engine::realtime::{Pacing, plant_loop};
 use crate::engine::run::{LoopConfig, RunSummary};
 use crate::engine::session::control::{self, Announce, Control, Peer};
+use crate::engine::session::error::{Mismatch, SessionError};
+use crate::engine::session::terms::{SPIN, Session};
 use crate::engine::session::wait::{
     Watch, barrier, drain_frames, lost_or, open, refuse, until_barrier,
 };
-use crate::engine::session::{
-    ControllerReport, Mismatch, PlantOutcome, SPIN, Session, SessionError,
-};
 use crate::engine::sides::PlantSide;
+use crate::engine::tick::ControllerReport;
 use crate::engine::tick::{PlantHalf, send_due};
 use crate::link::ipc::{End, IpcEnd};
+
+/// What the plant side got from a finished session.
+#[derive(Debug, Clone)]
+pub struct PlantOutcome {
+    /// The run's summary: the plant's counts and the controller's report combined, as the
+    /// one-process lockstep loop would give it (real time: only the counts both sides know).
+    pub loop_summary: RunSummary,
+    /// The real-time measurements, the controller's included (`None` in lockstep).
+    pub realtime: Option<RealtimeSummary>,
+    /// The controller side's report.
+    pub report: ControllerReport,
+    /// Wall time from the end of the handshake to the controller's report.
+    pub wall: Duration,
+}
 
 /// How far ahead of the start message the real-time pacers start.
 const START_AHEAD: Duration = Duration::from_millis(200);

@@ -7,7 +7,8 @@ use protocol::MAX_FRAME_LEN;
 
 use crate::engine::run::RunError;
 use crate::engine::session::control::{self, Control, Peer};
-use crate::engine::session::{Lost, Mismatch, Session, SessionError};
+use crate::engine::session::error::{Lost, Mismatch, SessionError};
+use crate::engine::session::terms::Session;
 use crate::link::Transport;
 use crate::link::ipc::{End, Incoming, IpcEnd};
 
