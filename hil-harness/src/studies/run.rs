@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::dp::scenario::{Actuation, Scenario};
 use crate::dp::{DpController, DpPlant, SetupError, restart_times};
+use crate::engine::clock::Clock;
 use crate::engine::lockstep::{LoopConfig, RunSummary, run_lockstep};
 use crate::engine::sides::ControllerSide;
 use crate::link::Transport;
@@ -33,18 +34,6 @@ pub enum LinkKind {
     /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
     /// ([`crate::cli::side::dp_plant_side`]).
     Iceoryx2,
-}
-
-/// The clock of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ClockChoice {
-    /// Virtual time, deterministic.
-    Lockstep,
-    /// Wall-clock paced at `speedup` × real time, the controller in its own thread.
-    Realtime {
-        /// Speed-up over real time.
-        speedup: f64,
-    },
 }
 
 /// p50/p99/max of a timing (µs), as `summary.json` holds them.
@@ -103,8 +92,8 @@ pub struct RunOptions {
     pub plots: bool,
     /// The link between the sides.
     pub link: LinkKind,
-    /// The clock.
-    pub clock: ClockChoice,
+    /// The clock (real time: the controller in its own thread).
+    pub clock: Clock,
 }
 
 /// Why a run failed.
@@ -297,11 +286,11 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let t0 = Instant::now();
     let mut realtime = None;
     let loop_summary = match opts.clock {
-        ClockChoice::Lockstep => {
+        Clock::Lockstep => {
             run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
                 .map_err(|e| RunFailure::Run(e.to_string()))?
         }
-        ClockChoice::Realtime { speedup } => {
+        Clock::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
                 return Err(RunFailure::Setup(
                     "--clock realtime runs here in one process over the in-process link with the \
@@ -324,17 +313,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
             )
             .map_err(|e| RunFailure::Run(e.to_string()))?;
             realtime = Some(realtime_file(speedup, &r));
-            RunSummary {
-                end_us: cfg.duration_us,
-                controller_steps: r.controller_steps,
-                frames_to_controller: 0,
-                frames_to_plant: 0,
-                decode_errors_at_controller: r.decode_errors.0,
-                decode_errors_at_plant: r.decode_errors.1,
-                sensor_link: Default::default(),
-                command_link: Default::default(),
-                digest: 0,
-            }
+            r.run_summary(cfg.duration_us)
         }
     };
     let wall_time_s = t0.elapsed().as_secs_f64();
@@ -432,10 +411,7 @@ pub fn summary_file(
         frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
         problems: plant.problems.clone(),
         diverged_at_s: plant.diverged_at_s,
-        clock: match opts.clock {
-            ClockChoice::Lockstep => "lockstep",
-            ClockChoice::Realtime { .. } => "realtime",
-        },
+        clock: opts.clock.name(),
         transport: match (&opts.controller, opts.link) {
             (ControllerKind::Qemu(_), _) => "qemu",
             (_, LinkKind::Inproc) => "inproc",
