@@ -9,7 +9,8 @@ use std::time::Duration;
 
 use hil_harness::engine::fixture::{ToyController, ToyPlant};
 use hil_harness::engine::impair::ImpairConfig;
-use hil_harness::engine::lockstep::{LoopConfig, RunSummary, run_lockstep};
+use hil_harness::engine::lockstep::run_lockstep;
+use hil_harness::engine::run::{LoopConfig, RunSummary};
 use hil_harness::link::ipc::{End, IpcEnd, link_exists, unique_link_name};
 use hil_harness::link::record::{Recorder, parse};
 use hil_harness::link::{Transport, inproc_pair};

@@ -17,9 +17,10 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::engine::clock::Clock;
 use crate::engine::config::RunConfig;
 use crate::engine::fixture::{ToyController, ToyPlant};
-use crate::engine::lockstep::{RunSummary, run_lockstep};
+use crate::engine::lockstep::run_lockstep;
 use crate::engine::realtime::run_realtime;
 use crate::engine::replay::replay;
+use crate::engine::run::RunSummary;
 use crate::link::inproc_pair;
 use crate::link::ipc::unique_link_name;
 use crate::link::record;
@@ -382,7 +383,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
 /// toy plant in this one ([`crate::cli::side`]).
 fn toy_two_processes(
     a: &RunArgs,
-    cfg: &crate::engine::lockstep::LoopConfig,
+    cfg: &crate::engine::run::LoopConfig,
     clock: Clock,
 ) -> Result<(), CliError> {
     use crate::cli::side::{spawn_controller, toy_plant_side, wait_controller};

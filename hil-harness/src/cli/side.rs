@@ -207,10 +207,7 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
 }
 
 /// The toy plant side: prints what `hil run --toy` prints.
-pub fn toy_plant_side(
-    cfg: &crate::engine::lockstep::LoopConfig,
-    s: &Session,
-) -> Result<(), CliError> {
+pub fn toy_plant_side(cfg: &crate::engine::run::LoopConfig, s: &Session) -> Result<(), CliError> {
     let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
     let o = run_plant_side(&mut plant, cfg, s).map_err(session_error)?;
     match (&o.realtime, s.clock) {

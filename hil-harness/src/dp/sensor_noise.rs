@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::rng::SplitMix64;
 
-/// Seed substream of the sensor noise (the links use 1 and 2, `lockstep::STREAM_SENSOR`,
-/// `lockstep::STREAM_COMMAND`; the gusts 3, [`crate::dp::STREAM_GUSTS`]).
+/// Seed substream of the sensor noise (the links use 1 and 2, [`crate::engine::run::STREAM_SENSOR`],
+/// [`crate::engine::run::STREAM_COMMAND`]; the gusts 3, [`crate::dp::STREAM_GUSTS`]).
 pub const STREAM_SENSOR_NOISE: u64 = 4;
 
 /// Noise levels (standard deviations) and correlation time; all zero: perfect sensors.
@@ -220,8 +220,8 @@ mod tests {
     #[test]
     fn seed_substreams_are_distinct() {
         let mut v = [
-            crate::engine::lockstep::STREAM_SENSOR,
-            crate::engine::lockstep::STREAM_COMMAND,
+            crate::engine::run::STREAM_SENSOR,
+            crate::engine::run::STREAM_COMMAND,
             crate::dp::STREAM_GUSTS,
             STREAM_SENSOR_NOISE,
         ];

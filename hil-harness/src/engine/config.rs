@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::engine::impair::ImpairConfig;
-use crate::engine::lockstep::LoopConfig;
+use crate::engine::run::LoopConfig;
 
 /// The `[timing]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

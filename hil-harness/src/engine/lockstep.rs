@@ -13,9 +13,7 @@ use std::time::{Duration, Instant};
 use protocol::MAX_FRAME_LEN;
 
 use crate::engine::impair::Impairer;
-pub use crate::engine::run::{
-    LoopConfig, RunError, RunSummary, STREAM_COMMAND, STREAM_SENSOR, Sink,
-};
+use crate::engine::run::{LoopConfig, RunError, RunSummary, Sink};
 use crate::engine::sides::{ControllerSide, PlantSide};
 use crate::engine::tick::{ControllerHalf, PlantHalf};
 use crate::link::{Direction, Transport};

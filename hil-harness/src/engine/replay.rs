@@ -177,7 +177,8 @@ mod tests {
     use super::*;
     use crate::engine::fixture::{ToyController, ToyPlant};
     use crate::engine::impair::ImpairConfig;
-    use crate::engine::lockstep::{LoopConfig, run_lockstep};
+    use crate::engine::lockstep::run_lockstep;
+    use crate::engine::run::LoopConfig;
     use crate::link::inproc_pair;
     use crate::link::record::{Recorder, parse};
     use std::path::Path;

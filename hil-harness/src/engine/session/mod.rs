@@ -47,7 +47,7 @@
 //!
 //! # End of the run and lost peers
 //!
-//! The controller side ends with a *done* message carrying its [`ControllerReport`] (steps,
+//! The controller side ends with a *done* message carrying its [`ControllerReport`](crate::engine::tick::ControllerReport) (steps,
 //! digest, command-path statistics, real-time timing) and waits for the plant side's *bye* (or
 //! for the plant's end to close). While it waits for anything, each side watches its peer: a
 //! node iceoryx2 reports dead, a peer whose ports left the link, or silence longer than the peer
@@ -62,7 +62,6 @@ mod plant;
 mod terms;
 mod wait;
 
-pub use crate::engine::tick::ControllerReport;
 pub use control::{ControlError, Peer};
 pub use controller::run_controller_side;
 pub use error::{Lost, Mismatch, SessionError};
