@@ -9,7 +9,8 @@ mod common;
 use common::root;
 
 use hil_harness::dp;
-use hil_harness::dp::scenario::{Overrides, Scenario};
+use hil_harness::dp::scenario::Scenario;
+use hil_harness::dp::scenario::file::Overrides;
 use plant::HydroDatabase;
 use plant::sim::Plant;
 

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::dp::faults::FaultSpec;
-use crate::dp::scenario::{Actuation, Estimator, Law, Overrides, Preset, Scenario, ScenarioError};
+use crate::dp::scenario::file::{Overrides, ScenarioError};
+use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::studies::campaign::CampaignPreset;
 
 /// Everything that fixes the scenario of a run: preset, TOML file, then flags.

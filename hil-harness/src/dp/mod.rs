@@ -756,7 +756,8 @@ pub fn restart_times(s: &Scenario) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dp::scenario::{ObrcTuning, Overrides};
+    use crate::dp::scenario::ObrcTuning;
+    use crate::dp::scenario::file::Overrides;
 
     fn model() -> plant::sim::ControllerModel {
         plant::sim::ControllerModel {
