@@ -10,7 +10,7 @@ use common::root;
 
 use hil_harness::dp;
 use hil_harness::dp::scenario::Scenario;
-use hil_harness::dp::scenario::file::Overrides;
+use hil_harness::dp::scenario::file::{EnvironmentFile, ScenarioFile};
 use plant::HydroDatabase;
 use plant::sim::Plant;
 
@@ -18,7 +18,12 @@ fn database() -> HydroDatabase {
     HydroDatabase::load(&root().join(hil_harness::dp::DEFAULT_DB)).unwrap()
 }
 
-fn plant_for(db: &HydroDatabase, o: &Overrides) -> Plant {
+/// The flags' layer of environment settings `e`.
+fn env(e: EnvironmentFile) -> ScenarioFile {
+    ScenarioFile { environment: Some(e), ..Default::default() }
+}
+
+fn plant_for(db: &HydroDatabase, o: &ScenarioFile) -> Plant {
     let s = Scenario::resolve(None, o).unwrap();
     let lc = db.loading_condition(dp::loading_name(s.preset)).unwrap();
     let cfg = dp::plant_config(&s, db, lc).unwrap();
@@ -51,7 +56,7 @@ fn wind_current_and_wave_drift_go_the_way_of_the_heading_at_every_heading() {
     let db = database();
     for step in 0..24 {
         let beta_deg = 15.0 * step as f64;
-        let o = Overrides { heading_deg: Some(beta_deg), ..Default::default() };
+        let o = env(EnvironmentFile { heading_deg: Some(beta_deg), ..Default::default() });
         let p = plant_for(&db, &o);
         let chi = -beta_deg.to_radians();
         let dir = [chi.cos(), chi.sin()];
@@ -93,12 +98,12 @@ fn wind_current_and_wave_drift_go_the_way_of_the_heading_at_every_heading() {
 #[test]
 fn wind_and_current_headings_of_their_own_are_used() {
     let db = database();
-    let o = Overrides {
+    let o = env(EnvironmentFile {
         heading_deg: Some(90.0),
         wind_heading_deg: Some(0.0),
         current_heading_deg: Some(180.0),
         ..Default::default()
-    };
+    });
     let p = plant_for(&db, &o);
     let (w, c) = (p.wind_load(), p.current_load());
     // wind going the way the bow points pushes forward, current from ahead pushes aft
@@ -150,7 +155,8 @@ fn wind_load_equals_the_hand_calculation_of_profile_and_areas() {
     // roll: the lateral force at its centre of pressure, above the CoG, heels away from it
     let roll = 0.5 * rho * (62.0 * (top1 - vcg * top0) + 180.0 * (hull1 - vcg * hull0));
 
-    let beam = plant_for(&db, &Overrides { heading_deg: Some(90.0), ..Default::default() });
+    let beam =
+        plant_for(&db, &env(EnvironmentFile { heading_deg: Some(90.0), ..Default::default() }));
     let f = beam.wind_load();
     // towards port: −y in body axes; the yaw moment turns the bow to port; the roll to port
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
@@ -159,7 +165,8 @@ fn wind_load_equals_the_hand_calculation_of_profile_and_areas() {
     assert!(rel(-f[3], roll) < 0.01, "beam roll {} N·m, hand {roll} N·m", f[3]);
     assert!(f[0].abs() < 1e-6 * fy, "beam surge {}", f[0]);
 
-    let following = plant_for(&db, &Overrides { heading_deg: Some(0.0), ..Default::default() });
+    let following =
+        plant_for(&db, &env(EnvironmentFile { heading_deg: Some(0.0), ..Default::default() }));
     let f = following.wind_load();
     assert!(rel(f[0], fx) < 0.01, "following surge {} N, hand {fx} N", f[0]);
     assert!(f[1].abs() < 1e-6 * fx, "following sway {}", f[1]);
@@ -199,7 +206,8 @@ fn batch_standard_error(x: &[f64]) -> f64 {
 #[test]
 fn closed_loop_mean_wave_drift_equals_the_spectral_integral_for_both_laws() {
     let db = database();
-    let o = Overrides { wind_ms: Some(0.0), current_ms: Some(0.0), ..Default::default() };
+    let o =
+        env(EnvironmentFile { wind_ms: Some(0.0), current_ms: Some(0.0), ..Default::default() });
     let mut held = plant_for(&db, &o);
     let (eta0, nu0) = (held.eta(), held.nu());
     let init_s = 600.0;
@@ -244,15 +252,15 @@ fn closed_loop_mean_wave_drift_equals_the_spectral_integral_for_both_laws() {
 fn bad_environment_values_are_refused_naming_the_field() {
     let bad = [
         (
-            Overrides { wind_heading_deg: Some(f64::NAN), ..Default::default() },
+            env(EnvironmentFile { wind_heading_deg: Some(f64::NAN), ..Default::default() }),
             "environment.wind_heading_deg",
         ),
         (
-            Overrides { current_heading_deg: Some(f64::INFINITY), ..Default::default() },
+            env(EnvironmentFile { current_heading_deg: Some(f64::INFINITY), ..Default::default() }),
             "environment.current_heading_deg",
         ),
         (
-            Overrides { wind_profile_exponent: Some(-0.1), ..Default::default() },
+            env(EnvironmentFile { wind_profile_exponent: Some(-0.1), ..Default::default() }),
             "environment.wind_profile_exponent",
         ),
     ];
@@ -263,7 +271,7 @@ fn bad_environment_values_are_refused_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("s.toml");
     std::fs::write(&f, "[environment]\nwind_profile_exponent = -1.0\n").unwrap();
-    let e = Scenario::resolve(Some(&f), &Overrides::default()).unwrap_err().to_string();
+    let e = Scenario::resolve(Some(&f), &ScenarioFile::default()).unwrap_err().to_string();
     assert!(e.contains("environment.wind_profile_exponent"), "{e}");
     let o = common::hil(&["run", "--wind-heading", "nan", "--duration", "700"]);
     assert_eq!(o.status.code(), Some(2));

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::dp::faults::FaultSpec;
-use crate::dp::scenario::file::{Overrides, ScenarioError};
+use crate::dp::scenario::file::{
+    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile,
+};
 use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::studies::campaign::CampaignPreset;
 
@@ -105,6 +107,11 @@ pub struct ScenarioArgs {
     pub db: Option<PathBuf>,
 }
 
+/// `Some(x)` when `x` sets something, `None` when it is empty.
+fn given<T: Default + PartialEq>(x: T) -> Option<T> {
+    (x != T::default()).then_some(x)
+}
+
 /// A seed: a whole number in [0, 2⁶⁴ − 1], said so when it is not.
 fn parse_seed(s: &str) -> Result<u64, String> {
     s.parse().map_err(|_| format!("`{s}` is not a whole number in [0, {}]", u64::MAX))
@@ -123,37 +130,55 @@ fn parse_triple(s: &str) -> Result<[f64; 3], String> {
 }
 
 impl ScenarioArgs {
-    /// The resolved scenario.
+    /// The resolved scenario: the preset, the file (`--scenario`), then the flags.
     pub fn resolve(&self) -> Result<Scenario, ScenarioError> {
-        let o = Overrides {
+        Scenario::resolve(self.scenario.as_deref(), &self.layer())
+    }
+
+    /// The layer the flags lay over the file: what they set, nothing else (a table none of
+    /// whose flags is given is absent, as from a file that leaves it out).
+    pub fn layer(&self) -> ScenarioFile {
+        ScenarioFile {
             preset: self.preset,
             controller: self.controller,
             actuation: self.actuation,
             estimator: self.estimator,
-            heading_deg: self.heading,
-            wind_heading_deg: self.wind_heading,
-            current_heading_deg: self.current_heading,
-            wind_profile_exponent: self.wind_profile_exponent,
-            hs_m: self.hs,
-            tp_s: self.tp,
-            wind_ms: self.wind,
-            wind_gusts: self.wind_gusts.then_some(true),
-            current_ms: self.current,
             duration_s: self.duration,
             seed: self.seed,
-            sensor_delay_ms: self.sensor_delay_ms,
-            command_delay_ms: self.command_delay_ms,
-            jitter_ms: self.jitter_ms,
-            drop: self.drop,
-            faults: self.faults.clone(),
-            obrc_stiffness_weight: self.obrc_lambda,
-            obrc_rho1_max_per_s: self.obrc_rho1_max,
-            obrc_disturbance_gain_per_s3: self.obrc_disturbance_gain,
             thruster_monitor: self.no_thruster_monitor.then_some(false),
-            position_noise_m: self.position_noise_m,
-            heading_noise_deg: self.heading_noise_deg,
-        };
-        Scenario::resolve(self.scenario.as_deref(), &o)
+            faults: given(self.faults.iter().map(|f| f.text.clone()).collect()),
+            environment: given(EnvironmentFile {
+                heading_deg: self.heading,
+                wind_heading_deg: self.wind_heading,
+                current_heading_deg: self.current_heading,
+                wind_profile_exponent: self.wind_profile_exponent,
+                hs_m: self.hs,
+                tp_s: self.tp,
+                wind_ms: self.wind,
+                current_ms: self.current,
+                // There is no flag to turn gusts off: without the flag the file decides.
+                wind_gusts: self.wind_gusts.then_some(true),
+                ..Default::default()
+            }),
+            link: given(LinkFile {
+                sensor_delay_ms: self.sensor_delay_ms,
+                command_delay_ms: self.command_delay_ms,
+                jitter_ms: self.jitter_ms,
+                drop: self.drop,
+                ..Default::default()
+            }),
+            obrc: given(ObrcFile {
+                stiffness_weight: self.obrc_lambda,
+                rho1_max_per_s: self.obrc_rho1_max,
+                disturbance_gain_per_s3: self.obrc_disturbance_gain,
+            }),
+            sensors: given(SensorsFile {
+                position_noise_m: self.position_noise_m,
+                heading_noise_deg: self.heading_noise_deg,
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
     }
 
     /// The database to use.

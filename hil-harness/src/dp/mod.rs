@@ -757,7 +757,7 @@ pub fn restart_times(s: &Scenario) -> Vec<f64> {
 mod tests {
     use super::*;
     use crate::dp::scenario::ObrcTuning;
-    use crate::dp::scenario::file::Overrides;
+    use crate::dp::scenario::file::{LinkFile, ObrcFile, ScenarioFile};
 
     fn model() -> plant::sim::ControllerModel {
         plant::sim::ControllerModel {
@@ -783,7 +783,7 @@ mod tests {
 
     #[test]
     fn paper_scenario_gives_the_paper_obrc() {
-        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        let s = Scenario::resolve(None, &ScenarioFile::default()).unwrap();
         let c = controller_config(&s, &model(), 90.0);
         assert_eq!(c.obrc, controller::ObrcConfig::paper());
         assert_eq!(c.input.sensor_timeout_us, controller::InputConfig::default().sensor_timeout_us);
@@ -791,11 +791,13 @@ mod tests {
 
     #[test]
     fn obrc_tuning_and_known_latency_reach_the_controller() {
-        let o = Overrides {
-            obrc_stiffness_weight: Some([0.01, 0.01, 0.008]),
-            obrc_rho1_max_per_s: Some(0.05),
-            obrc_disturbance_gain_per_s3: Some([1e-4, 1e-4, 4e-5]),
-            sensor_delay_ms: Some(2000.0),
+        let o = ScenarioFile {
+            obrc: Some(ObrcFile {
+                stiffness_weight: Some([0.01, 0.01, 0.008]),
+                rho1_max_per_s: Some(0.05),
+                disturbance_gain_per_s3: Some([1e-4, 1e-4, 4e-5]),
+            }),
+            link: Some(LinkFile { sensor_delay_ms: Some(2000.0), ..Default::default() }),
             ..Default::default()
         };
         let s = Scenario::resolve(None, &o).unwrap();
@@ -810,7 +812,8 @@ mod tests {
         assert_eq!(c.input.sensor_timeout_us, d.sensor_timeout_us + 2_000_000);
         assert_eq!(c.input.feedback_timeout_us, d.feedback_timeout_us + 2_000_000);
         assert_eq!(c.allocation.monitor, controller::ThrusterMonitorConfig::default());
-        let s = Scenario::resolve(None, &Overrides { thruster_monitor: Some(false), ..o }).unwrap();
+        let s =
+            Scenario::resolve(None, &ScenarioFile { thruster_monitor: Some(false), ..o }).unwrap();
         let c = controller_config(&s, &model(), 90.0);
         assert!(c.allocation.monitor.mismatch_time_us > 1_000_000 * 1_000_000_000);
         assert!(c.check().is_ok(), "{:?}", c.check());

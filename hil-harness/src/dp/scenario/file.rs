@@ -80,12 +80,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::dp::faults::FaultSpec;
 use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::engine::impair::ImpairConfig;
 
 /// Optional OBRC fields of the TOML file (`[obrc]`).
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct ObrcFile {
@@ -94,8 +93,9 @@ pub struct ObrcFile {
     pub disturbance_gain_per_s3: Option<[f64; 3]>,
 }
 
-/// The TOML file: every field optional, applied over the preset.
-#[derive(Debug, Clone, Default, Deserialize)]
+/// A partial scenario, laid over the preset: every field optional. The TOML file is one (its
+/// schema is this module's), and the command-line flags give one.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// Base preset.
@@ -131,7 +131,7 @@ pub struct ScenarioFile {
 }
 
 /// Optional sensor-noise fields of the TOML file (`[sensors]`).
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct SensorsFile {
@@ -142,7 +142,7 @@ pub struct SensorsFile {
 }
 
 /// Optional environment fields of the TOML file.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct EnvironmentFile {
@@ -161,7 +161,7 @@ pub struct EnvironmentFile {
 }
 
 /// Optional timing fields of the TOML file.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct TimingFile {
@@ -172,7 +172,7 @@ pub struct TimingFile {
 /// Optional link fields of the TOML file: the shortcuts, and full impairment tables per
 /// direction (`[link.sensor]`, `[link.command]`, the fields of [`ImpairConfig`]). Tables are
 /// applied first, shortcuts after them.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct LinkFile {
@@ -185,53 +185,13 @@ pub struct LinkFile {
 }
 
 /// Optional path fields of the TOML file.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct PathFile {
     pub start_s: Option<f64>,
     pub length_m: Option<f64>,
     pub speed_mps: Option<f64>,
-}
-
-/// Overrides from individual command-line flags (the last word).
-#[derive(Debug, Clone, Default)]
-#[allow(missing_docs)]
-pub struct Overrides {
-    pub preset: Option<Preset>,
-    pub controller: Option<Law>,
-    pub actuation: Option<Actuation>,
-    pub estimator: Option<Estimator>,
-    pub heading_deg: Option<f64>,
-    pub wind_heading_deg: Option<f64>,
-    pub current_heading_deg: Option<f64>,
-    pub wind_profile_exponent: Option<f64>,
-    pub hs_m: Option<f64>,
-    pub tp_s: Option<f64>,
-    pub wind_ms: Option<f64>,
-    /// `true` turns gusts on (there is no flag to turn them off: leave it unset).
-    pub wind_gusts: Option<bool>,
-    pub current_ms: Option<f64>,
-    pub duration_s: Option<f64>,
-    pub seed: Option<u64>,
-    pub sensor_delay_ms: Option<f64>,
-    pub command_delay_ms: Option<f64>,
-    pub jitter_ms: Option<f64>,
-    pub drop: Option<f64>,
-    /// Added to the file's faults.
-    pub faults: Vec<FaultSpec>,
-    /// Λ diagonal (s⁻²).
-    pub obrc_stiffness_weight: Option<[f64; 3]>,
-    /// Cap on ρ1 (s⁻¹).
-    pub obrc_rho1_max_per_s: Option<f64>,
-    /// Disturbance estimate gain (s⁻³).
-    pub obrc_disturbance_gain_per_s3: Option<[f64; 3]>,
-    /// Thruster monitor on or off.
-    /// σ of the measured north and east position (m).
-    pub position_noise_m: Option<f64>,
-    /// σ of the measured heading (deg).
-    pub heading_noise_deg: Option<f64>,
-    pub thruster_monitor: Option<bool>,
 }
 
 /// A scenario that cannot be built, with the reason (and the file, where one is involved).
@@ -268,29 +228,41 @@ pub enum ScenarioError {
     Invalid(String),
 }
 
+/// Where a layer comes from: a refusal names a setting as its source spells it.
+#[derive(Debug, Clone, Copy)]
+enum Source<'a> {
+    /// The scenario file (`--scenario`).
+    File(&'a Path),
+    /// The command-line flags.
+    Flags,
+}
+
 impl Scenario {
-    /// Resolves preset → file → flags, and validates the result.
-    pub fn resolve(file: Option<&Path>, o: &Overrides) -> Result<Scenario, ScenarioError> {
+    /// Resolves preset → file → flags, and validates the result. `flags` is the layer the
+    /// command line gives: a flag is the last word on its setting, and its faults are added to
+    /// the file's.
+    pub fn resolve(file: Option<&Path>, flags: &ScenarioFile) -> Result<Scenario, ScenarioError> {
         let parsed = match file {
             Some(path) => Some((path, load_file(path)?)),
             None => None,
         };
-        let base = o
+        let base = flags
             .preset
             .or_else(|| parsed.as_ref().and_then(|(_, f)| f.preset))
             .unwrap_or(Preset::Standby);
         let mut s = Scenario::preset(base);
         let file_obrc = parsed.as_ref().is_some_and(|(_, f)| f.obrc.is_some());
-        if let Some((path, f)) = parsed {
-            s.apply_file(path, f)?;
+        if let Some((path, f)) = &parsed {
+            s.apply(f, Source::File(path))?;
         }
-        s.apply_overrides(o)?;
+        s.apply(flags, Source::Flags)?;
         if s.controller == Law::Pid {
             // The PID has no use for the OBRC's settings: running it would ignore them.
+            let flag = flags.obrc.clone().unwrap_or_default();
             let given = [
-                ("--obrc-lambda", o.obrc_stiffness_weight.is_some()),
-                ("--obrc-rho1-max", o.obrc_rho1_max_per_s.is_some()),
-                ("--obrc-disturbance-gain", o.obrc_disturbance_gain_per_s3.is_some()),
+                ("--obrc-lambda", flag.stiffness_weight.is_some()),
+                ("--obrc-rho1-max", flag.rho1_max_per_s.is_some()),
+                ("--obrc-disturbance-gain", flag.disturbance_gain_per_s3.is_some()),
                 ("the scenario file's [obrc] table", file_obrc),
             ];
             if let Some((what, _)) = given.iter().find(|(_, g)| *g) {
@@ -304,15 +276,17 @@ impl Scenario {
         Ok(s)
     }
 
-    fn apply_file(&mut self, path: &Path, f: ScenarioFile) -> Result<(), ScenarioError> {
-        set(&mut self.controller, f.controller);
-        set(&mut self.actuation, f.actuation);
-        set(&mut self.estimator, f.estimator);
-        set(&mut self.duration_s, f.duration_s);
-        set(&mut self.init_s, f.init_s);
-        set(&mut self.seed, f.seed);
-        set(&mut self.thruster_monitor, f.thruster_monitor);
-        if let Some(e) = f.environment {
+    /// Lays one layer over the scenario: every setting it gives replaces the scenario's, and its
+    /// faults are added to the scenario's.
+    fn apply(&mut self, l: &ScenarioFile, source: Source) -> Result<(), ScenarioError> {
+        set(&mut self.controller, l.controller);
+        set(&mut self.actuation, l.actuation);
+        set(&mut self.estimator, l.estimator);
+        set(&mut self.duration_s, l.duration_s);
+        set(&mut self.init_s, l.init_s);
+        set(&mut self.seed, l.seed);
+        set(&mut self.thruster_monitor, l.thruster_monitor);
+        if let Some(e) = &l.environment {
             let env = &mut self.environment;
             set(&mut env.heading_deg, e.heading_deg);
             env.wind_heading_deg = e.wind_heading_deg.or(env.wind_heading_deg);
@@ -327,111 +301,68 @@ impl Scenario {
             set(&mut env.wind_gusts, e.wind_gusts);
             set(&mut env.wind_gust_components, e.wind_gust_components);
         }
-        if let Some(t) = f.timing {
+        if let Some(t) = &l.timing {
             set(&mut self.timing.controller_period_s, t.controller_period_s);
             set(&mut self.timing.plant_step_s, t.plant_step_s);
         }
-        if let Some(l) = f.link {
-            set(&mut self.link.sensor, l.sensor);
-            set(&mut self.link.command, l.command);
+        if let Some(k) = &l.link {
+            set(&mut self.link.sensor, k.sensor.clone());
+            set(&mut self.link.command, k.command.clone());
             let shortcuts = [
-                ("link.sensor_delay_ms", l.sensor_delay_ms),
-                ("link.command_delay_ms", l.command_delay_ms),
-                ("link.jitter_ms", l.jitter_ms),
+                ("link.sensor_delay_ms", "--sensor-delay-ms", k.sensor_delay_ms),
+                ("link.command_delay_ms", "--command-delay-ms", k.command_delay_ms),
+                ("link.jitter_ms", "--jitter-ms", k.jitter_ms),
             ];
-            for (name, v) in shortcuts {
+            for (key, flag, v) in shortcuts {
                 if let Some(v) = v
                     && !(v.is_finite() && v >= 0.0)
                 {
-                    return Err(ScenarioError::Invalid(format!(
-                        "{name} = {v}: must be finite and >= 0"
-                    )));
+                    let what = match source {
+                        Source::File(_) => format!("{key} = {v}"),
+                        Source::Flags => format!("{flag} {v}"),
+                    };
+                    return Err(ScenarioError::Invalid(format!("{what}: must be finite and >= 0")));
                 }
             }
-            l.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
-            l.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
-            l.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
-            l.drop.inspect(|&v| self.link.set_drop(v));
+            k.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
+            k.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
+            k.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
+            k.drop.inspect(|&v| self.link.set_drop(v));
         }
-        if let Some(p) = f.path {
+        if let Some(p) = &l.path {
             let Some(path_spec) = self.path.as_mut() else {
-                return Err(ScenarioError::Parse {
-                    path: path.to_path_buf(),
-                    message: "[path] given, but the preset is standby (no entry path)".into(),
+                let message = "[path] given, but the preset is standby (no entry path)".to_string();
+                return Err(match source {
+                    Source::File(path) => {
+                        ScenarioError::Parse { path: path.to_path_buf(), message }
+                    }
+                    Source::Flags => ScenarioError::Invalid(message),
                 });
             };
             set(&mut path_spec.start_s, p.start_s);
             set(&mut path_spec.length_m, p.length_m);
             set(&mut path_spec.speed_mps, p.speed_mps);
         }
-        if let Some(n) = f.sensors {
+        if let Some(n) = &l.sensors {
             set(&mut self.sensors.position_noise_m, n.position_noise_m);
             set(&mut self.sensors.heading_noise_deg, n.heading_noise_deg);
             set(&mut self.sensors.yaw_rate_noise_degps, n.yaw_rate_noise_degps);
             set(&mut self.sensors.noise_time_constant_s, n.noise_time_constant_s);
         }
-        if let Some(o) = f.obrc {
+        if let Some(o) = &l.obrc {
             set(&mut self.obrc.stiffness_weight, o.stiffness_weight);
             self.obrc.rho1_max_per_s = o.rho1_max_per_s.or(self.obrc.rho1_max_per_s);
             self.obrc.disturbance_gain_per_s3 =
                 o.disturbance_gain_per_s3.or(self.obrc.disturbance_gain_per_s3);
         }
-        for (index, text) in f.faults.unwrap_or_default().iter().enumerate() {
-            let spec = text.parse().map_err(|source| ScenarioError::Fault {
-                path: path.to_path_buf(),
-                index,
-                source,
+        for (index, text) in l.faults.iter().flatten().enumerate() {
+            let spec = text.parse().map_err(|e| match source {
+                Source::File(path) => {
+                    ScenarioError::Fault { path: path.to_path_buf(), index, source: e }
+                }
+                Source::Flags => ScenarioError::Invalid(format!("--fault: {e}")),
             })?;
             self.faults.push(spec);
-        }
-        Ok(())
-    }
-
-    fn apply_overrides(&mut self, o: &Overrides) -> Result<(), ScenarioError> {
-        let delays = [
-            ("--sensor-delay-ms", o.sensor_delay_ms),
-            ("--command-delay-ms", o.command_delay_ms),
-            ("--jitter-ms", o.jitter_ms),
-        ];
-        for (name, v) in delays {
-            if let Some(v) = v
-                && !(v.is_finite() && v >= 0.0)
-            {
-                return Err(ScenarioError::Invalid(format!("{name} {v}: must be finite and >= 0")));
-            }
-        }
-        set(&mut self.controller, o.controller);
-        set(&mut self.actuation, o.actuation);
-        set(&mut self.estimator, o.estimator);
-        set(&mut self.environment.heading_deg, o.heading_deg);
-        if o.wind_heading_deg.is_some() {
-            self.environment.wind_heading_deg = o.wind_heading_deg;
-        }
-        if o.current_heading_deg.is_some() {
-            self.environment.current_heading_deg = o.current_heading_deg;
-        }
-        set(&mut self.environment.wind_profile_exponent, o.wind_profile_exponent);
-        set(&mut self.environment.hs_m, o.hs_m);
-        set(&mut self.environment.tp_s, o.tp_s);
-        set(&mut self.environment.wind_ms, o.wind_ms);
-        set(&mut self.environment.wind_gusts, o.wind_gusts);
-        set(&mut self.environment.current_ms, o.current_ms);
-        set(&mut self.duration_s, o.duration_s);
-        set(&mut self.seed, o.seed);
-        o.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
-        o.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
-        o.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
-        o.drop.inspect(|&v| self.link.set_drop(v));
-        self.faults.extend(o.faults.iter().cloned());
-        set(&mut self.thruster_monitor, o.thruster_monitor);
-        set(&mut self.sensors.position_noise_m, o.position_noise_m);
-        set(&mut self.sensors.heading_noise_deg, o.heading_noise_deg);
-        set(&mut self.obrc.stiffness_weight, o.obrc_stiffness_weight);
-        if o.obrc_rho1_max_per_s.is_some() {
-            self.obrc.rho1_max_per_s = o.obrc_rho1_max_per_s;
-        }
-        if o.obrc_disturbance_gain_per_s3.is_some() {
-            self.obrc.disturbance_gain_per_s3 = o.obrc_disturbance_gain_per_s3;
         }
         Ok(())
     }
@@ -457,6 +388,21 @@ fn load_file(path: &Path) -> Result<ScenarioFile, ScenarioError> {
 mod tests {
     use super::*;
 
+    /// No flags.
+    fn flags() -> ScenarioFile {
+        ScenarioFile::default()
+    }
+
+    /// Flags of the environment only.
+    fn env(e: EnvironmentFile) -> ScenarioFile {
+        ScenarioFile { environment: Some(e), ..Default::default() }
+    }
+
+    /// Flags of the link only.
+    fn link(l: LinkFile) -> ScenarioFile {
+        ScenarioFile { link: Some(l), ..Default::default() }
+    }
+
     fn write(text: &str) -> tempfile::NamedTempFile {
         let mut f = tempfile::Builder::new().suffix(".toml").tempfile().unwrap();
         std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
@@ -465,7 +411,7 @@ mod tests {
 
     #[test]
     fn default_is_the_paper_standby() {
-        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        let s = Scenario::resolve(None, &flags()).unwrap();
         assert_eq!(s.preset, Preset::Standby);
         assert_eq!(s.controller, Law::Obrc);
         assert_eq!(s.environment.heading_deg, 90.0);
@@ -483,7 +429,7 @@ mod tests {
         let f = write(
             "preset = \"entry-stern\"\ncontroller = \"pid\"\n[environment]\nheading_deg = 45\nhs_m = 1.0\n[path]\nspeed_mps = 0.04\n",
         );
-        let o = Overrides { hs_m: Some(1.25), ..Default::default() };
+        let o = env(EnvironmentFile { hs_m: Some(1.25), ..Default::default() });
         let s = Scenario::resolve(Some(f.path()), &o).unwrap();
         assert_eq!(s.preset, Preset::EntryStern);
         assert_eq!(s.controller, Law::Pid);
@@ -496,7 +442,7 @@ mod tests {
     #[test]
     fn unknown_key_names_file_and_line() {
         let f = write("controller = \"obrc\"\n[environment]\nhs = 2.0\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains(&f.path().display().to_string()), "{e}");
         assert!(e.contains("line 3"), "{e}");
         assert!(e.contains("hs"), "{e}");
@@ -505,33 +451,33 @@ mod tests {
     #[test]
     fn bad_values_are_named() {
         let f = write("[timing]\nplant_step_s = 0.03\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("does not divide"), "{e}");
-        let o = Overrides { drop: Some(1.5), ..Default::default() };
+        let o = link(LinkFile { drop: Some(1.5), ..Default::default() });
         let e = Scenario::resolve(None, &o).unwrap_err().to_string();
         assert!(e.contains("link.sensor") && e.contains("drop_prob"), "{e}");
-        let o = Overrides { hs_m: Some(f64::NAN), ..Default::default() };
+        let o = env(EnvironmentFile { hs_m: Some(f64::NAN), ..Default::default() });
         assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
         let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 0\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("environment.wind_gust_components"), "{e}");
         let f = write("[environment]\nwind_gusts = 1\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("wind_gusts"), "{e}");
         let f = write("faults = [\"thruster-trip:x@10\"]\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("fault 0"), "{e}");
     }
 
     #[test]
     fn wind_gusts_are_accepted_from_file_and_flag() {
-        let s = Scenario::resolve(None, &Overrides::default()).unwrap();
+        let s = Scenario::resolve(None, &flags()).unwrap();
         assert!(!s.environment.wind_gusts, "off by default");
         let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 40\n");
-        let s = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap();
+        let s = Scenario::resolve(Some(f.path()), &flags()).unwrap();
         assert!(s.environment.wind_gusts);
         assert_eq!(s.environment.wind_gust_components, 40);
-        let o = Overrides { wind_gusts: Some(true), ..Default::default() };
+        let o = env(EnvironmentFile { wind_gusts: Some(true), ..Default::default() });
         let s = Scenario::resolve(None, &o).unwrap();
         assert!(s.environment.wind_gusts);
         assert_eq!(s.environment.wind_gust_components, 100);
@@ -541,59 +487,62 @@ mod tests {
     #[test]
     fn a_table_defined_twice_names_both_lines() {
         let f = write("environment.bogus = 1\n\n\n\n[environment]\nhs_m = 2.0\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("line 5"), "{e}");
         assert!(e.contains("`environment` is first defined at line 1"), "{e}");
     }
 
     #[test]
     fn ignored_settings_are_refused() {
-        let err = |o: &Overrides| Scenario::resolve(None, o).unwrap_err().to_string();
-        let late = Overrides {
+        let err = |o: &ScenarioFile| Scenario::resolve(None, o).unwrap_err().to_string();
+        let late = ScenarioFile {
             duration_s: Some(600.0),
-            faults: vec!["heading-freeze@600".parse().unwrap()],
+            faults: Some(vec!["heading-freeze@600".into()]),
             ..Default::default()
         };
         let e = err(&late);
         assert!(e.contains("`heading-freeze@600` starts at 600 s") && e.contains("600 s"), "{e}");
-        let pid = Overrides {
+        let pid = ScenarioFile {
             controller: Some(Law::Pid),
-            obrc_stiffness_weight: Some([0.01; 3]),
+            obrc: Some(ObrcFile { stiffness_weight: Some([0.01; 3]), ..Default::default() }),
             ..Default::default()
         };
         assert!(err(&pid).contains("--obrc-lambda sets the OBRC"), "{}", err(&pid));
         let f = write("controller = \"pid\"\n[obrc]\nrho1_max_per_s = 0.2\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("[obrc] table"), "{e}");
-        let neg = Overrides { jitter_ms: Some(-1.0), ..Default::default() };
+        let neg = link(LinkFile { jitter_ms: Some(-1.0), ..Default::default() });
         assert!(err(&neg).contains("--jitter-ms -1: must be finite and >= 0"), "{}", err(&neg));
         // The OBRC table with the OBRC, and the PID alone, are fine.
-        let ok = Overrides { controller: Some(Law::Pid), ..Default::default() };
+        let ok = ScenarioFile { controller: Some(Law::Pid), ..Default::default() };
         assert!(Scenario::resolve(None, &ok).is_ok());
     }
 
     #[test]
     fn obrc_table_then_flags() {
         let f = write("[obrc]\nstiffness_weight = [0.004, 0.004, 0.002]\nrho1_max_per_s = 0.2\n");
-        let s = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap();
+        let s = Scenario::resolve(Some(f.path()), &flags()).unwrap();
         assert_eq!(s.obrc.stiffness_weight, [0.004, 0.004, 0.002]);
         assert_eq!(s.obrc.rho1_max_per_s, Some(0.2));
         assert_eq!(s.obrc.disturbance_gain_per_s3, None);
-        let o = Overrides { obrc_rho1_max_per_s: Some(0.5), ..Default::default() };
+        let o = ScenarioFile {
+            obrc: Some(ObrcFile { rho1_max_per_s: Some(0.5), ..Default::default() }),
+            ..Default::default()
+        };
         let s = Scenario::resolve(Some(f.path()), &o).unwrap();
         assert_eq!(s.obrc.rho1_max_per_s, Some(0.5), "flags override the file");
-        assert!(Scenario::resolve(None, &Overrides::default()).unwrap().obrc.is_paper());
+        assert!(Scenario::resolve(None, &flags()).unwrap().obrc.is_paper());
         let f = write("[obrc]\nstiffness_weight = [0.004, -1, 0.002]\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("obrc.stiffness_weight"), "{e}");
         let f = write("[obrc]\nlambda = 1\n");
-        let e = Scenario::resolve(Some(f.path()), &Overrides::default()).unwrap_err().to_string();
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
         assert!(e.contains("lambda") && e.contains("line 2"), "{e}");
     }
 
     #[test]
     fn missing_file_is_named() {
-        let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &Overrides::default())
+        let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &flags())
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent/x.toml"), "{e}");
