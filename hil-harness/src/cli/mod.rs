@@ -410,19 +410,19 @@ fn toy_two_processes(
 }
 
 /// The host-native DP controller of a scenario, configured exactly as `hil run` configures it
-/// (the plant is built once to derive the controller's vessel model from the database), and
-/// the digest of its configuration.
+/// (the plant is built once from the database `db` to derive the controller's vessel model),
+/// and the digest of its configuration.
 pub(crate) fn dp_controller(
-    args: &crate::cli::run::ScenarioArgs,
-) -> Result<(crate::dp::scenario::Scenario, crate::dp::DpController, u64), CliError> {
+    scenario: &crate::dp::scenario::Scenario,
+    db: &std::path::Path,
+) -> Result<(crate::dp::DpController, u64), CliError> {
     let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
-    let scenario = args.resolve().map_err(|e| usage(&e))?;
-    let db = plant::HydroDatabase::load(&args.db()).map_err(|e| usage(&e))?;
-    let (_, ccfg) = crate::dp::DpPlant::new(&db, &scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let db = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
+    let (_, ccfg) = crate::dp::DpPlant::new(&db, scenario, 1_000_000).map_err(|e| usage(&e))?;
     let digest = ccfg.digest();
-    let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(&scenario))
+    let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(scenario))
         .map_err(|e| usage(&e))?;
-    Ok((scenario, ctl, digest))
+    Ok((ctl, digest))
 }
 
 fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
@@ -430,7 +430,8 @@ fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
     let s = if a.toy {
         replay(&log, &mut ToyController::new())
     } else {
-        let (_, mut ctl, _) = dp_controller(&a.scenario)?;
+        let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
+        let (mut ctl, _) = dp_controller(&scenario, &a.scenario.db())?;
         replay(&log, &mut ctl)
     }
     .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;
@@ -530,9 +531,12 @@ fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
         RunFailure::Run(m) => CliError::failed(m),
     };
     let summary = if opts.link == LinkKind::Iceoryx2 {
-        // The controller in its own process (`hil controller`, same scenario flags), the plant
-        // side here: the code of `hil plant`.
-        use crate::cli::side::{dp_plant_side, session_clock, spawn_controller, wait_controller};
+        // The controller in its own process (`hil controller`, given the resolved scenario), the
+        // plant side here: the code of `hil plant`.
+        use crate::cli::side::{
+            dp_plant_side, resolved_scenario_flags, session_clock, spawn_controller,
+            wait_controller,
+        };
         let session = crate::engine::session::Session {
             link: unique_link_name("run"),
             clock: session_clock(a.clock, speedup)?,
@@ -542,15 +546,14 @@ fn cmd_run_dp(a: &RunArgs, speedup: f64) -> Result<(), CliError> {
             peer_timeout: Duration::from_secs(2),
             announce_start: false,
         };
-        let child = spawn_controller(
-            &session.link,
-            a.clock,
-            speedup,
-            a.record.as_ref(),
-            &a.scenario.to_args(),
-        )?;
+        // The scenario's file lives until the controller is done.
+        let dir = tempfile::tempdir()
+            .map_err(|e| CliError::failed(format!("temporary directory: {e}")))?;
+        let flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        let child = spawn_controller(&session.link, a.clock, speedup, a.record.as_ref(), &flags)?;
         let summary = dp_plant_side(&opts, session)?;
         wait_controller(child)?;
+        drop(dir);
         summary
     } else {
         crate::studies::run::run(&opts).map_err(to_cli)?.summary

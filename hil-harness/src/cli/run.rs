@@ -185,55 +185,6 @@ impl ScenarioArgs {
     pub fn db(&self) -> PathBuf {
         self.db.clone().unwrap_or_else(crate::dp::default_db)
     }
-
-    /// The flags again, for a child process that must build the same scenario.
-    pub fn to_args(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        let mut push = |flag: &str, value: Option<String>| {
-            if let Some(x) = value {
-                v.push(format!("--{flag}"));
-                v.push(x);
-            }
-        };
-        use clap::ValueEnum;
-        let name = |p: Option<clap::builder::PossibleValue>| p.map(|p| p.get_name().to_string());
-        push("preset", self.preset.and_then(|p| name(p.to_possible_value())));
-        push("scenario", self.scenario.as_ref().map(|p| p.display().to_string()));
-        push("heading", self.heading.map(|x| x.to_string()));
-        push("wind-heading", self.wind_heading.map(|x| x.to_string()));
-        push("current-heading", self.current_heading.map(|x| x.to_string()));
-        push("wind-profile-exponent", self.wind_profile_exponent.map(|x| x.to_string()));
-        push("hs", self.hs.map(|x| x.to_string()));
-        push("tp", self.tp.map(|x| x.to_string()));
-        push("wind", self.wind.map(|x| x.to_string()));
-        push("current", self.current.map(|x| x.to_string()));
-        push("duration", self.duration.map(|x| x.to_string()));
-        push("seed", self.seed.map(|x| x.to_string()));
-        push("controller", self.controller.and_then(|p| name(p.to_possible_value())));
-        push("actuation", self.actuation.and_then(|p| name(p.to_possible_value())));
-        push("estimator", self.estimator.and_then(|p| name(p.to_possible_value())));
-        push("sensor-delay-ms", self.sensor_delay_ms.map(|x| x.to_string()));
-        push("command-delay-ms", self.command_delay_ms.map(|x| x.to_string()));
-        push("jitter-ms", self.jitter_ms.map(|x| x.to_string()));
-        push("drop", self.drop.map(|x| x.to_string()));
-        for f in &self.faults {
-            push("fault", Some(f.text.clone()));
-        }
-        let triple = |t: &[f64; 3]| format!("{},{},{}", t[0], t[1], t[2]);
-        push("obrc-lambda", self.obrc_lambda.as_ref().map(triple));
-        push("obrc-rho1-max", self.obrc_rho1_max.map(|x| x.to_string()));
-        push("obrc-disturbance-gain", self.obrc_disturbance_gain.as_ref().map(triple));
-        push("db", self.db.as_ref().map(|p| p.display().to_string()));
-        push("position-noise-m", self.position_noise_m.map(|x| x.to_string()));
-        push("heading-noise-deg", self.heading_noise_deg.map(|x| x.to_string()));
-        if self.no_thruster_monitor {
-            v.push("--no-thruster-monitor".into());
-        }
-        if self.wind_gusts {
-            v.push("--wind-gusts".into());
-        }
-        v
-    }
 }
 
 /// Arguments of `hil campaign`.

@@ -12,18 +12,22 @@
 //! `timeseries.csv`, plots); in lockstep they are byte for byte those of `hil run --transport
 //! inproc` but for the wall time, the real-time factor and the `transport` field.
 //!
-//! `hil run --transport iceoryx2` is this pair: it starts `hil controller` as a child process
-//! and runs the same plant side ([`dp_plant_side`]) in its own.
+//! `hil run --transport iceoryx2` is this pair: it starts `hil controller` as a child process,
+//! handing it the scenario it resolved ([`resolved_scenario_flags`]) rather than its flags, and
+//! runs the same plant side ([`dp_plant_side`]) in its own.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use clap::Args;
 
+use crate::cli::run::ScenarioArgs;
 use crate::cli::{
     CliError, ClockKind, check_output_every, check_speedup, dp_controller, load_config,
     print_summary, speedup_of,
 };
+use crate::dp::scenario::Scenario;
+use crate::dp::scenario::file::ScenarioFile;
 use crate::engine::fixture::{ToyController, ToyPlant};
 use crate::engine::session::{
     Session, SessionClock, SessionError, run_controller_side, run_plant_side, scenario_digest,
@@ -42,7 +46,7 @@ pub struct SideArgs {
     pub link: String,
     /// The scenario (the same flags as `hil run`, on both sides).
     #[command(flatten)]
-    pub scenario: crate::cli::run::ScenarioArgs,
+    pub scenario: ScenarioArgs,
     /// Clock (the same on both sides).
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     pub clock: ClockKind,
@@ -76,6 +80,10 @@ pub struct ControllerArgs {
     /// Link, scenario, clock and timeouts.
     #[command(flatten)]
     pub side: SideArgs,
+    /// The resolved scenario in a file (the JSON of [`Scenario`]), in place of the scenario
+    /// flags (but `--db`): how `hil run --transport iceoryx2` hands its controller the scenario.
+    #[arg(long, value_name = "FILE", hide = true, conflicts_with = "toy")]
+    pub resolved_scenario: Option<PathBuf>,
     /// Log the controller's boundary to FILE (as `hil run --record`).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
@@ -143,7 +151,11 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
         let sd = scenario_digest(&"toy", &cfg);
         (cfg, sd, 0, Box::new(ToyController::new()))
     } else {
-        let (scenario, ctl, cd) = dp_controller(&s.scenario)?;
+        let scenario = match &a.resolved_scenario {
+            Some(file) => read_resolved_scenario(file, &s.scenario)?,
+            None => s.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?,
+        };
+        let (ctl, cd) = dp_controller(&scenario, &s.scenario.db())?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
         (cfg, sd, cd, Box::new(ctl))
@@ -176,6 +188,37 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     }
     println!("controller decode errors {}", r.decode_errors);
     Ok(())
+}
+
+/// The flags that hand a `hil controller` child the resolved `scenario` and the database `db`:
+/// the scenario is written, serialised, into `dir`, which must outlive the child's start.
+pub fn resolved_scenario_flags(
+    dir: &Path,
+    scenario: &Scenario,
+    db: &Path,
+) -> Result<Vec<String>, CliError> {
+    let failed = |m: String| CliError { code: 1, message: m };
+    let file = dir.join("scenario.json");
+    let json = serde_json::to_string(scenario).map_err(|e| failed(format!("scenario: {e}")))?;
+    std::fs::write(&file, json).map_err(|e| failed(format!("{}: {e}", file.display())))?;
+    let path = |p: &Path| p.to_string_lossy().into_owned();
+    Ok(vec!["--resolved-scenario".into(), path(&file), "--db".into(), path(db)])
+}
+
+/// The scenario of `--resolved-scenario FILE`, which takes the place of every scenario flag
+/// (`flags`) but `--db`.
+fn read_resolved_scenario(file: &Path, flags: &ScenarioArgs) -> Result<Scenario, CliError> {
+    let usage = |m: String| CliError { code: 2, message: m };
+    if flags.scenario.is_some() || flags.layer() != ScenarioFile::default() {
+        return Err(usage(
+            "--resolved-scenario is the whole scenario: give no scenario flags with it".into(),
+        ));
+    }
+    let at = |e: &dyn std::fmt::Display| usage(format!("{}: {e}", file.display()));
+    let text = std::fs::read_to_string(file).map_err(|e| at(&e))?;
+    let scenario: Scenario = serde_json::from_str(&text).map_err(|e| at(&e))?;
+    scenario.validate().map_err(|m| at(&format!("invalid scenario: {m}")))?;
+    Ok(scenario)
 }
 
 /// `hil plant`.
@@ -290,8 +333,8 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     Ok(summary)
 }
 
-/// Starts `hil controller` on `link` with `clock`, `speedup`, `record` and `extra` (the scenario
-/// or toy flags), for `hil run --transport iceoryx2`.
+/// Starts `hil controller` on `link` with `clock`, `speedup`, `record` and `extra` (the
+/// resolved scenario's or the toy's flags), for `hil run --transport iceoryx2`.
 pub fn spawn_controller(
     link: &str,
     clock: ClockKind,

@@ -33,11 +33,10 @@
 
 use std::{fmt, str::FromStr};
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// What fails.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[derive(Debug, Clone, PartialEq)]
 pub enum FaultKind {
     /// Thrusters (0-based) stop producing thrust.
     ThrusterTrip {
@@ -87,11 +86,10 @@ pub enum FaultKind {
     ControllerRestart,
 }
 
-/// One fault with its timing.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One fault with its timing. It serialises as its text, the syntax above.
+#[derive(Debug, Clone, PartialEq)]
 pub struct FaultSpec {
     /// What fails.
-    #[serde(flatten)]
     pub kind: FaultKind,
     /// Start (s of simulated time).
     pub start_s: f64,
@@ -299,6 +297,18 @@ fn time(s: &str) -> Result<f64, String> {
 impl fmt::Display for FaultSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.text)
+    }
+}
+
+impl Serialize for FaultSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.text)
+    }
+}
+
+impl<'de> Deserialize<'de> for FaultSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d)?.parse().map_err(serde::de::Error::custom)
     }
 }
 

@@ -31,12 +31,12 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::fmt;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::engine::rng::SplitMix64;
 
 /// The impairments of one direction of a link. All default to a perfect link.
-#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpairConfig {
     /// Fixed latency added to every frame (µs).

@@ -540,6 +540,29 @@ mod tests {
         assert!(e.contains("lambda") && e.contains("line 2"), "{e}");
     }
 
+    /// The resolved scenario comes back from its serialised form exactly, its debug form (which
+    /// the handshake's digest hashes) too.
+    #[test]
+    fn resolved_scenario_round_trips_through_json_exactly() {
+        let f = write(
+            "preset = \"entry-stern\"\nfaults = [\"thruster-degraded:4:0.5@800-1000/silent\"]\n\
+             [environment]\nheading_deg = 0.1\nwind_heading_deg = -0.0\n\
+             [link.sensor]\nlatency_us = 20_000\nburst_start_prob = 0.001\n\
+             burst_mean_len_frames = 5.0\n[sensors]\nnoise_time_constant_s = 3.3\n\
+             [obrc]\ndisturbance_gain_per_s3 = [2e-5, 1e-300, 0.1]\n",
+        );
+        let flags = ScenarioFile {
+            seed: Some(u64::MAX),
+            duration_s: Some(1_234.567_890_123_456_7),
+            faults: Some(vec!["posref-jump:3@700".into()]),
+            ..link(LinkFile { jitter_ms: Some(7.25), ..Default::default() })
+        };
+        let s = Scenario::resolve(Some(f.path()), &flags).unwrap();
+        let back: Scenario = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(format!("{back:?}"), format!("{s:?}"));
+        assert_eq!(back.faults[1].text, "posref-jump:3@700");
+    }
+
     #[test]
     fn missing_file_is_named() {
         let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &flags())

@@ -96,15 +96,12 @@ pub struct Environment {
     pub heading_deg: f64,
     /// Heading the wind blows towards (deg, the convention of `heading_deg`); `None`: the
     /// waves' heading.
-    #[serde(default)]
     pub wind_heading_deg: Option<f64>,
     /// Heading the current sets towards (deg, the convention of `heading_deg`); `None`: the
     /// waves' heading.
-    #[serde(default)]
     pub current_heading_deg: Option<f64>,
     /// Exponent α of the power-law wind profile `U(z) = U10 (z/10 m)^α` ([`plant::wind`]);
     /// 0.12 is DNV-RP-C205's open sea with waves, 0 a uniform wind.
-    #[serde(default = "default_wind_profile_exponent")]
     pub wind_profile_exponent: f64,
     /// Significant wave height (m).
     pub hs_m: f64,
@@ -123,7 +120,6 @@ pub struct Environment {
     /// on the gust substream of the seed ([`crate::dp::STREAM_GUSTS`]).
     pub wind_gusts: bool,
     /// Number of harmonic components of the gusts (≥ 1; used when `wind_gusts`).
-    #[serde(default = "default_gust_components")]
     pub wind_gust_components: usize,
 }
 
@@ -139,16 +135,6 @@ impl Environment {
     }
 }
 
-/// Default wind profile exponent ([`plant::wind::WindProfile::open_sea`]).
-fn default_wind_profile_exponent() -> f64 {
-    plant::wind::WindProfile::open_sea().exponent
-}
-
-/// Default number of gust components ([`plant::wind::GustConfig::npd`]).
-fn default_gust_components() -> usize {
-    plant::wind::GustConfig::npd(0).n_components
-}
-
 /// Fixed time steps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -162,7 +148,8 @@ pub struct Timing {
 /// Link impairments between plant and controller (docs/MODEL.md §7): one full
 /// [`ImpairConfig`] per direction. The `[link]` shortcuts and the `--sensor-delay-ms`,
 /// `--command-delay-ms`, `--jitter-ms` and `--drop` flags set fields of these.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LinkSpec {
     /// Plant → controller.
     pub sensor: ImpairConfig,
@@ -247,8 +234,11 @@ impl ObrcTuning {
     }
 }
 
-/// A fully resolved scenario: everything one run needs besides the data files.
-#[derive(Debug, Clone, PartialEq)]
+/// A fully resolved scenario: everything one run needs besides the data files. Its serialised
+/// form (JSON, every number exact) is what `hil run --transport iceoryx2` hands its controller
+/// process.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// The preset it started from.
     pub preset: Preset,

@@ -2,7 +2,7 @@
 
 use crate::dp::scenario::{
     Actuation, Environment, Estimator, Law, LinkSpec, ObrcTuning, PathSpec, Preset, Scenario,
-    Timing, default_gust_components, default_wind_profile_exponent,
+    Timing,
 };
 use crate::dp::sensor_noise::SensorNoise;
 
@@ -70,4 +70,14 @@ impl Scenario {
             sensors: SensorNoise::default(),
         }
     }
+}
+
+/// The presets' wind profile exponent: open sea ([`plant::wind::WindProfile::open_sea`]).
+fn default_wind_profile_exponent() -> f64 {
+    plant::wind::WindProfile::open_sea().exponent
+}
+
+/// The presets' number of gust components ([`plant::wind::GustConfig::npd`]).
+fn default_gust_components() -> usize {
+    plant::wind::GustConfig::npd(0).n_components
 }
