@@ -18,7 +18,7 @@ pub struct ScenarioArgs {
     /// The paper's scenario to start from [default: standby].
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
-    /// A scenario file (TOML, schema in `hil_harness::dp::scenario`); flags override it.
+    /// A scenario file (TOML, schema in `hil_harness::dp::scenario::file`); flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
     /// Heading β of the waves, and of the wind and current unless they have their own (deg):

@@ -1,6 +1,6 @@
 //! Scenarios: everything one run needs besides the data files, fully resolved ([`Scenario`]
 //! and its parts). The paper's presets are in [`presets`]; the partial layers laid over a preset
-//! (the TOML file, and the command-line flags) and the TOML schema are in [`file`].
+//! (the TOML file, and the command-line flags) and the TOML schema are in [`file`](mod@file).
 //!
 //! Resolution order: preset defaults, then the TOML file (`--scenario`), then individual flags.
 //! Angles are in degrees here (the user boundary) and converted to radians once, where the plant and
