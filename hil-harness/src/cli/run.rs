@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::dp::faults::FaultSpec;
-use crate::dp::scenario::{Actuation, Estimator, Law, Overrides, Preset, Scenario, ScenarioError};
+use crate::dp::scenario::file::{
+    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile,
+};
+use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::studies::campaign::CampaignPreset;
 
 /// Everything that fixes the scenario of a run: preset, TOML file, then flags.
@@ -15,7 +18,7 @@ pub struct ScenarioArgs {
     /// The paper's scenario to start from [default: standby].
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
-    /// A scenario file (TOML, schema in `hil_harness::dp::scenario`); flags override it.
+    /// A scenario file (TOML, schema in `hil_harness::dp::scenario::file`); flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
     /// Heading β of the waves, and of the wind and current unless they have their own (deg):
@@ -104,6 +107,11 @@ pub struct ScenarioArgs {
     pub db: Option<PathBuf>,
 }
 
+/// `Some(x)` when `x` sets something, `None` when it is empty.
+fn given<T: Default + PartialEq>(x: T) -> Option<T> {
+    (x != T::default()).then_some(x)
+}
+
 /// A seed: a whole number in [0, 2⁶⁴ − 1], said so when it is not.
 fn parse_seed(s: &str) -> Result<u64, String> {
     s.parse().map_err(|_| format!("`{s}` is not a whole number in [0, {}]", u64::MAX))
@@ -122,91 +130,60 @@ fn parse_triple(s: &str) -> Result<[f64; 3], String> {
 }
 
 impl ScenarioArgs {
-    /// The resolved scenario.
+    /// The resolved scenario: the preset, the file (`--scenario`), then the flags.
     pub fn resolve(&self) -> Result<Scenario, ScenarioError> {
-        let o = Overrides {
+        Scenario::resolve(self.scenario.as_deref(), &self.layer())
+    }
+
+    /// The layer the flags lay over the file: what they set, nothing else (a table none of
+    /// whose flags is given is absent, as from a file that leaves it out).
+    pub fn layer(&self) -> ScenarioFile {
+        ScenarioFile {
             preset: self.preset,
             controller: self.controller,
             actuation: self.actuation,
             estimator: self.estimator,
-            heading_deg: self.heading,
-            wind_heading_deg: self.wind_heading,
-            current_heading_deg: self.current_heading,
-            wind_profile_exponent: self.wind_profile_exponent,
-            hs_m: self.hs,
-            tp_s: self.tp,
-            wind_ms: self.wind,
-            wind_gusts: self.wind_gusts.then_some(true),
-            current_ms: self.current,
             duration_s: self.duration,
             seed: self.seed,
-            sensor_delay_ms: self.sensor_delay_ms,
-            command_delay_ms: self.command_delay_ms,
-            jitter_ms: self.jitter_ms,
-            drop: self.drop,
-            faults: self.faults.clone(),
-            obrc_stiffness_weight: self.obrc_lambda,
-            obrc_rho1_max_per_s: self.obrc_rho1_max,
-            obrc_disturbance_gain_per_s3: self.obrc_disturbance_gain,
             thruster_monitor: self.no_thruster_monitor.then_some(false),
-            position_noise_m: self.position_noise_m,
-            heading_noise_deg: self.heading_noise_deg,
-        };
-        Scenario::resolve(self.scenario.as_deref(), &o)
+            faults: given(self.faults.iter().map(|f| f.text.clone()).collect()),
+            environment: given(EnvironmentFile {
+                heading_deg: self.heading,
+                wind_heading_deg: self.wind_heading,
+                current_heading_deg: self.current_heading,
+                wind_profile_exponent: self.wind_profile_exponent,
+                hs_m: self.hs,
+                tp_s: self.tp,
+                wind_ms: self.wind,
+                current_ms: self.current,
+                // There is no flag to turn gusts off: without the flag the file decides.
+                wind_gusts: self.wind_gusts.then_some(true),
+                ..Default::default()
+            }),
+            link: given(LinkFile {
+                sensor_delay_ms: self.sensor_delay_ms,
+                command_delay_ms: self.command_delay_ms,
+                jitter_ms: self.jitter_ms,
+                drop: self.drop,
+                ..Default::default()
+            }),
+            obrc: given(ObrcFile {
+                stiffness_weight: self.obrc_lambda,
+                rho1_max_per_s: self.obrc_rho1_max,
+                disturbance_gain_per_s3: self.obrc_disturbance_gain,
+            }),
+            sensors: given(SensorsFile {
+                position_noise_m: self.position_noise_m,
+                heading_noise_deg: self.heading_noise_deg,
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
     }
 
     /// The database to use.
     pub fn db(&self) -> PathBuf {
         self.db.clone().unwrap_or_else(crate::dp::default_db)
-    }
-
-    /// The flags again, for a child process that must build the same scenario.
-    pub fn to_args(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        let mut push = |flag: &str, value: Option<String>| {
-            if let Some(x) = value {
-                v.push(format!("--{flag}"));
-                v.push(x);
-            }
-        };
-        use clap::ValueEnum;
-        let name = |p: Option<clap::builder::PossibleValue>| p.map(|p| p.get_name().to_string());
-        push("preset", self.preset.and_then(|p| name(p.to_possible_value())));
-        push("scenario", self.scenario.as_ref().map(|p| p.display().to_string()));
-        push("heading", self.heading.map(|x| x.to_string()));
-        push("wind-heading", self.wind_heading.map(|x| x.to_string()));
-        push("current-heading", self.current_heading.map(|x| x.to_string()));
-        push("wind-profile-exponent", self.wind_profile_exponent.map(|x| x.to_string()));
-        push("hs", self.hs.map(|x| x.to_string()));
-        push("tp", self.tp.map(|x| x.to_string()));
-        push("wind", self.wind.map(|x| x.to_string()));
-        push("current", self.current.map(|x| x.to_string()));
-        push("duration", self.duration.map(|x| x.to_string()));
-        push("seed", self.seed.map(|x| x.to_string()));
-        push("controller", self.controller.and_then(|p| name(p.to_possible_value())));
-        push("actuation", self.actuation.and_then(|p| name(p.to_possible_value())));
-        push("estimator", self.estimator.and_then(|p| name(p.to_possible_value())));
-        push("sensor-delay-ms", self.sensor_delay_ms.map(|x| x.to_string()));
-        push("command-delay-ms", self.command_delay_ms.map(|x| x.to_string()));
-        push("jitter-ms", self.jitter_ms.map(|x| x.to_string()));
-        push("drop", self.drop.map(|x| x.to_string()));
-        for f in &self.faults {
-            push("fault", Some(f.text.clone()));
-        }
-        let triple = |t: &[f64; 3]| format!("{},{},{}", t[0], t[1], t[2]);
-        push("obrc-lambda", self.obrc_lambda.as_ref().map(triple));
-        push("obrc-rho1-max", self.obrc_rho1_max.map(|x| x.to_string()));
-        push("obrc-disturbance-gain", self.obrc_disturbance_gain.as_ref().map(triple));
-        push("db", self.db.as_ref().map(|p| p.display().to_string()));
-        push("position-noise-m", self.position_noise_m.map(|x| x.to_string()));
-        push("heading-noise-deg", self.heading_noise_deg.map(|x| x.to_string()));
-        if self.no_thruster_monitor {
-            v.push("--no-thruster-monitor".into());
-        }
-        if self.wind_gusts {
-            v.push("--wind-gusts".into());
-        }
-        v
     }
 }
 

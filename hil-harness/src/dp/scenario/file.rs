@@ -1,0 +1,573 @@
+//! The partial layers of a scenario laid over its preset: the TOML file (`--scenario`) and the
+//! command-line flags; their loading, the refusals, and the TOML schema.
+//!
+//! # TOML schema
+//!
+//! Every key is optional; an unknown key is an error (so a typo is not silently ignored).
+//!
+//! ```toml
+//! preset = "standby"            # standby | entry-bow | entry-stern: the base the rest overrides
+//! controller = "obrc"           # obrc | pid
+//! actuation = "paper"           # paper (tau applied directly, as the paper) | thrusters
+//! estimator = "passthrough"     # passthrough (raw measurement, as the paper) | passive-observer
+//! duration_s = 11400.0          # total simulated time, initialisation included
+//! init_s = 600.0                # initialisation period excluded from the statistics
+//! seed = 1
+//! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
+//! thruster_monitor = true       # false: the controller never drops a thruster whose feedback
+//!                               # disagrees with its command (a diagnostic setting)
+//!
+//! [environment]
+//! heading_deg = 90.0            # β: where the waves go relative to the bow, counter-clockwise
+//!                               # from above (WAMIT): 0 following, 90 beam from starboard to
+//!                               # port, 180 head sea; in the earth frame towards ψ0 − β
+//! wind_heading_deg = 90.0       # where the wind blows, same convention [default: heading_deg]
+//! current_heading_deg = 90.0    # where the current sets, same convention [default: heading_deg]
+//! hs_m = 2.0                    # significant wave height
+//! tp_s = 7.0                    # peak period
+//! gamma = 1.4                   # JONSWAP peak factor (the paper's value)
+//! wind_ms = 15.0                # mean wind speed: 10-minute mean at 10 m above the water
+//! wind_profile_exponent = 0.12  # power law U(z) = U10 (z/10)^α (DNV-RP-C205 open sea); 0 uniform
+//! current_ms = 1.0              # current speed, uniform over the draft
+//! wave_components = 200         # first-order wave components
+//! wind_gusts = false            # true: NPD (Frøya) gusts on the mean wind (longitudinal, the
+//!                               # same over the barge; seeded from `seed`; plant::env::wind)
+//! wind_gust_components = 100    # harmonic components of the gusts (1/3600–0.5 Hz)
+//!
+//! [timing]
+//! controller_period_s = 0.1     # h_c
+//! plant_step_s = 0.05           # h_p; must divide h_c
+//!
+//! [link]                        # shortcuts; they override the tables below
+//! sensor_delay_ms = 0.0         # latency plant → controller
+//! command_delay_ms = 0.0        # latency controller → plant
+//! jitter_ms = 0.0               # bounded uniform extra delay, both ways
+//! drop = 0.0                    # Bernoulli drop probability of each frame, both ways
+//!
+//! [link.sensor]                 # full impairments of one direction (also [link.command]):
+//! latency_us = 20_000           # fixed latency (µs)
+//! jitter_us = 5_000             # uniform extra delay up to this (µs)
+//! drop_prob = 0.01              # independent loss
+//! burst_start_prob = 0.001      # start of a burst of losses
+//! burst_mean_len_frames = 5.0
+//! duplicate_prob = 0.0
+//! reorder_prob = 0.0            # held back by reorder_extra_us
+//! reorder_extra_us = 0
+//! stale_start_prob = 0.0        # start of a run of frozen (repeated) frames
+//! stale_len_frames = 0
+//!
+//! [sensors]                     # measurement noise (first-order Gauss–Markov; sensor_noise.rs)
+//! position_noise_m = 0.0        # σ of the north and of the east position (m); 0: perfect
+//! heading_noise_deg = 0.0       # σ of the heading (deg)
+//! yaw_rate_noise_degps = 0.0    # σ of the yaw rate (deg/s)
+//! noise_time_constant_s = 0.0   # correlation time of the errors (s); 0: white
+//!
+//! [path]                        # entry presets only
+//! start_s = 600.0               # when the barge starts moving
+//! length_m = 80.0
+//! speed_mps = 0.02
+//!
+//! [obrc]                        # documented OBRC extensions (docs/MODEL.md §5.1); absent = the paper's law
+//! stiffness_weight = [0.004, 0.004, 0.004]   # Λ diagonal (s⁻²): surge, sway, yaw; paper [1, 1, 1]
+//! rho1_max_per_s = 0.2          # cap on ρ1 (s⁻¹); paper: none
+//! disturbance_gain_per_s3 = [2e-5, 2e-5, 2e-5]  # integral disturbance estimate k_b (s⁻³); paper: none
+//! ```
+//!
+//! TOML puts a key after a `[table]` header into that table, so top-level keys (`faults` too)
+//! come before the first table.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
+use crate::engine::impair::ImpairConfig;
+
+/// Optional OBRC fields of the TOML file (`[obrc]`).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ObrcFile {
+    pub stiffness_weight: Option<[f64; 3]>,
+    pub rho1_max_per_s: Option<f64>,
+    pub disturbance_gain_per_s3: Option<[f64; 3]>,
+}
+
+/// A partial scenario, laid over the preset: every field optional. The TOML file is one (its
+/// schema is this module's), and the command-line flags give one.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Base preset.
+    pub preset: Option<Preset>,
+    /// Control law.
+    pub controller: Option<Law>,
+    /// Actuation.
+    pub actuation: Option<Actuation>,
+    /// Position source.
+    pub estimator: Option<Estimator>,
+    /// Total simulated time (s).
+    pub duration_s: Option<f64>,
+    /// Initialisation period (s).
+    pub init_s: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Environment overrides.
+    pub environment: Option<EnvironmentFile>,
+    /// Timing overrides.
+    pub timing: Option<TimingFile>,
+    /// Link overrides.
+    pub link: Option<LinkFile>,
+    /// Path overrides.
+    pub path: Option<PathFile>,
+    /// Faults, in the `--fault` syntax.
+    pub faults: Option<Vec<String>>,
+    /// OBRC extensions.
+    pub obrc: Option<ObrcFile>,
+    /// Thruster monitor on (default) or off.
+    pub thruster_monitor: Option<bool>,
+    /// Sensor noise overrides.
+    pub sensors: Option<SensorsFile>,
+}
+
+/// Optional sensor-noise fields of the TOML file (`[sensors]`).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SensorsFile {
+    pub position_noise_m: Option<f64>,
+    pub heading_noise_deg: Option<f64>,
+    pub yaw_rate_noise_degps: Option<f64>,
+    pub noise_time_constant_s: Option<f64>,
+}
+
+/// Optional environment fields of the TOML file.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct EnvironmentFile {
+    pub heading_deg: Option<f64>,
+    pub wind_heading_deg: Option<f64>,
+    pub current_heading_deg: Option<f64>,
+    pub wind_profile_exponent: Option<f64>,
+    pub hs_m: Option<f64>,
+    pub tp_s: Option<f64>,
+    pub gamma: Option<f64>,
+    pub wind_ms: Option<f64>,
+    pub current_ms: Option<f64>,
+    pub wave_components: Option<usize>,
+    pub wind_gusts: Option<bool>,
+    pub wind_gust_components: Option<usize>,
+}
+
+/// Optional timing fields of the TOML file.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct TimingFile {
+    pub controller_period_s: Option<f64>,
+    pub plant_step_s: Option<f64>,
+}
+
+/// Optional link fields of the TOML file: the shortcuts, and full impairment tables per
+/// direction (`[link.sensor]`, `[link.command]`, the fields of [`ImpairConfig`]). Tables are
+/// applied first, shortcuts after them.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct LinkFile {
+    pub sensor_delay_ms: Option<f64>,
+    pub command_delay_ms: Option<f64>,
+    pub jitter_ms: Option<f64>,
+    pub drop: Option<f64>,
+    pub sensor: Option<ImpairConfig>,
+    pub command: Option<ImpairConfig>,
+}
+
+/// Optional path fields of the TOML file.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct PathFile {
+    pub start_s: Option<f64>,
+    pub length_m: Option<f64>,
+    pub speed_mps: Option<f64>,
+}
+
+/// A scenario that cannot be built, with the reason (and the file, where one is involved).
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The TOML file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The TOML file is malformed or has an unknown key; the message has the line and column.
+    #[error("bad scenario file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// toml's message, with line and column.
+        message: String,
+    },
+    /// A fault in the file does not parse.
+    #[error("bad scenario file {path}: fault {index}: {source}")]
+    Fault {
+        /// The file.
+        path: PathBuf,
+        /// Index in the `faults` list (from 0).
+        index: usize,
+        /// Why.
+        source: crate::dp::faults::FaultParseError,
+    },
+    /// A value is out of its range.
+    #[error("invalid scenario: {0}")]
+    Invalid(String),
+}
+
+/// Where a layer comes from: a refusal names a setting as its source spells it.
+#[derive(Debug, Clone, Copy)]
+enum Source<'a> {
+    /// The scenario file (`--scenario`).
+    File(&'a Path),
+    /// The command-line flags.
+    Flags,
+}
+
+impl Scenario {
+    /// Resolves preset → file → flags, and validates the result. `flags` is the layer the
+    /// command line gives: a flag is the last word on its setting, and its faults are added to
+    /// the file's.
+    pub fn resolve(file: Option<&Path>, flags: &ScenarioFile) -> Result<Scenario, ScenarioError> {
+        let parsed = match file {
+            Some(path) => Some((path, load_file(path)?)),
+            None => None,
+        };
+        let base = flags
+            .preset
+            .or_else(|| parsed.as_ref().and_then(|(_, f)| f.preset))
+            .unwrap_or(Preset::Standby);
+        let mut s = Scenario::preset(base);
+        let file_obrc = parsed.as_ref().is_some_and(|(_, f)| f.obrc.is_some());
+        if let Some((path, f)) = &parsed {
+            s.apply(f, Source::File(path))?;
+        }
+        s.apply(flags, Source::Flags)?;
+        if s.controller == Law::Pid {
+            // The PID has no use for the OBRC's settings: running it would ignore them.
+            let flag = flags.obrc.clone().unwrap_or_default();
+            let given = [
+                ("--obrc-lambda", flag.stiffness_weight.is_some()),
+                ("--obrc-rho1-max", flag.rho1_max_per_s.is_some()),
+                ("--obrc-disturbance-gain", flag.disturbance_gain_per_s3.is_some()),
+                ("the scenario file's [obrc] table", file_obrc),
+            ];
+            if let Some((what, _)) = given.iter().find(|(_, g)| *g) {
+                return Err(ScenarioError::Invalid(format!(
+                    "{what} sets the OBRC, but the controller is `pid`, which does not use it: \
+                     drop it or use `--controller obrc`"
+                )));
+            }
+        }
+        s.validate().map_err(ScenarioError::Invalid)?;
+        Ok(s)
+    }
+
+    /// Lays one layer over the scenario: every setting it gives replaces the scenario's, and its
+    /// faults are added to the scenario's.
+    fn apply(&mut self, l: &ScenarioFile, source: Source) -> Result<(), ScenarioError> {
+        set(&mut self.controller, l.controller);
+        set(&mut self.actuation, l.actuation);
+        set(&mut self.estimator, l.estimator);
+        set(&mut self.duration_s, l.duration_s);
+        set(&mut self.init_s, l.init_s);
+        set(&mut self.seed, l.seed);
+        set(&mut self.thruster_monitor, l.thruster_monitor);
+        if let Some(e) = &l.environment {
+            let env = &mut self.environment;
+            set(&mut env.heading_deg, e.heading_deg);
+            env.wind_heading_deg = e.wind_heading_deg.or(env.wind_heading_deg);
+            env.current_heading_deg = e.current_heading_deg.or(env.current_heading_deg);
+            set(&mut env.wind_profile_exponent, e.wind_profile_exponent);
+            set(&mut env.hs_m, e.hs_m);
+            set(&mut env.tp_s, e.tp_s);
+            set(&mut env.gamma, e.gamma);
+            set(&mut env.wind_ms, e.wind_ms);
+            set(&mut env.current_ms, e.current_ms);
+            set(&mut env.wave_components, e.wave_components);
+            set(&mut env.wind_gusts, e.wind_gusts);
+            set(&mut env.wind_gust_components, e.wind_gust_components);
+        }
+        if let Some(t) = &l.timing {
+            set(&mut self.timing.controller_period_s, t.controller_period_s);
+            set(&mut self.timing.plant_step_s, t.plant_step_s);
+        }
+        if let Some(k) = &l.link {
+            set(&mut self.link.sensor, k.sensor.clone());
+            set(&mut self.link.command, k.command.clone());
+            let shortcuts = [
+                ("link.sensor_delay_ms", "--sensor-delay-ms", k.sensor_delay_ms),
+                ("link.command_delay_ms", "--command-delay-ms", k.command_delay_ms),
+                ("link.jitter_ms", "--jitter-ms", k.jitter_ms),
+            ];
+            for (key, flag, v) in shortcuts {
+                if let Some(v) = v
+                    && !(v.is_finite() && v >= 0.0)
+                {
+                    let what = match source {
+                        Source::File(_) => format!("{key} = {v}"),
+                        Source::Flags => format!("{flag} {v}"),
+                    };
+                    return Err(ScenarioError::Invalid(format!("{what}: must be finite and >= 0")));
+                }
+            }
+            k.sensor_delay_ms.inspect(|&v| self.link.set_sensor_delay_ms(v));
+            k.command_delay_ms.inspect(|&v| self.link.set_command_delay_ms(v));
+            k.jitter_ms.inspect(|&v| self.link.set_jitter_ms(v));
+            k.drop.inspect(|&v| self.link.set_drop(v));
+        }
+        if let Some(p) = &l.path {
+            let Some(path_spec) = self.path.as_mut() else {
+                let message = "[path] given, but the preset is standby (no entry path)".to_string();
+                return Err(match source {
+                    Source::File(path) => {
+                        ScenarioError::Parse { path: path.to_path_buf(), message }
+                    }
+                    Source::Flags => ScenarioError::Invalid(message),
+                });
+            };
+            set(&mut path_spec.start_s, p.start_s);
+            set(&mut path_spec.length_m, p.length_m);
+            set(&mut path_spec.speed_mps, p.speed_mps);
+        }
+        if let Some(n) = &l.sensors {
+            set(&mut self.sensors.position_noise_m, n.position_noise_m);
+            set(&mut self.sensors.heading_noise_deg, n.heading_noise_deg);
+            set(&mut self.sensors.yaw_rate_noise_degps, n.yaw_rate_noise_degps);
+            set(&mut self.sensors.noise_time_constant_s, n.noise_time_constant_s);
+        }
+        if let Some(o) = &l.obrc {
+            set(&mut self.obrc.stiffness_weight, o.stiffness_weight);
+            self.obrc.rho1_max_per_s = o.rho1_max_per_s.or(self.obrc.rho1_max_per_s);
+            self.obrc.disturbance_gain_per_s3 =
+                o.disturbance_gain_per_s3.or(self.obrc.disturbance_gain_per_s3);
+        }
+        for (index, text) in l.faults.iter().flatten().enumerate() {
+            let spec = text.parse().map_err(|e| match source {
+                Source::File(path) => {
+                    ScenarioError::Fault { path: path.to_path_buf(), index, source: e }
+                }
+                Source::Flags => ScenarioError::Invalid(format!("--fault: {e}")),
+            })?;
+            self.faults.push(spec);
+        }
+        Ok(())
+    }
+}
+
+fn set<T>(slot: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *slot = v;
+    }
+}
+
+fn load_file(path: &Path) -> Result<ScenarioFile, ScenarioError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
+    toml::from_str(&text).map_err(|e| {
+        let first = crate::engine::config::first_definition(&text, &e);
+        let message = e.to_string() + &first.map_or(String::new(), |f| format!("({f})\n"));
+        ScenarioError::Parse { path: path.to_path_buf(), message }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// No flags.
+    fn flags() -> ScenarioFile {
+        ScenarioFile::default()
+    }
+
+    /// Flags of the environment only.
+    fn env(e: EnvironmentFile) -> ScenarioFile {
+        ScenarioFile { environment: Some(e), ..Default::default() }
+    }
+
+    /// Flags of the link only.
+    fn link(l: LinkFile) -> ScenarioFile {
+        ScenarioFile { link: Some(l), ..Default::default() }
+    }
+
+    fn write(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::Builder::new().suffix(".toml").tempfile().unwrap();
+        std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn default_is_the_paper_standby() {
+        let s = Scenario::resolve(None, &flags()).unwrap();
+        assert_eq!(s.preset, Preset::Standby);
+        assert_eq!(s.controller, Law::Obrc);
+        assert_eq!(s.environment.heading_deg, 90.0);
+        assert_eq!(s.environment.tp_s, 7.0);
+        assert_eq!(
+            (s.environment.hs_m, s.environment.wind_ms, s.environment.current_ms),
+            (2.0, 15.0, 1.0)
+        );
+        assert_eq!(s.plant_steps_per_period(), 2);
+        assert!(s.path.is_none());
+    }
+
+    #[test]
+    fn file_then_flags() {
+        let f = write(
+            "preset = \"entry-stern\"\ncontroller = \"pid\"\n[environment]\nheading_deg = 45\nhs_m = 1.0\n[path]\nspeed_mps = 0.04\n",
+        );
+        let o = env(EnvironmentFile { hs_m: Some(1.25), ..Default::default() });
+        let s = Scenario::resolve(Some(f.path()), &o).unwrap();
+        assert_eq!(s.preset, Preset::EntryStern);
+        assert_eq!(s.controller, Law::Pid);
+        assert_eq!(s.environment.heading_deg, 45.0);
+        assert_eq!(s.environment.hs_m, 1.25, "flags override the file");
+        assert_eq!(s.path.unwrap().speed_mps, 0.04);
+        assert_eq!(s.environment.wind_ms, 10.0, "entry preset default kept");
+    }
+
+    #[test]
+    fn unknown_key_names_file_and_line() {
+        let f = write("controller = \"obrc\"\n[environment]\nhs = 2.0\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains(&f.path().display().to_string()), "{e}");
+        assert!(e.contains("line 3"), "{e}");
+        assert!(e.contains("hs"), "{e}");
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let f = write("[timing]\nplant_step_s = 0.03\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("does not divide"), "{e}");
+        let o = link(LinkFile { drop: Some(1.5), ..Default::default() });
+        let e = Scenario::resolve(None, &o).unwrap_err().to_string();
+        assert!(e.contains("link.sensor") && e.contains("drop_prob"), "{e}");
+        let o = env(EnvironmentFile { hs_m: Some(f64::NAN), ..Default::default() });
+        assert!(Scenario::resolve(None, &o).unwrap_err().to_string().contains("hs_m"));
+        let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 0\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("environment.wind_gust_components"), "{e}");
+        let f = write("[environment]\nwind_gusts = 1\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("wind_gusts"), "{e}");
+        let f = write("faults = [\"thruster-trip:x@10\"]\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("fault 0"), "{e}");
+    }
+
+    #[test]
+    fn wind_gusts_are_accepted_from_file_and_flag() {
+        let s = Scenario::resolve(None, &flags()).unwrap();
+        assert!(!s.environment.wind_gusts, "off by default");
+        let f = write("[environment]\nwind_gusts = true\nwind_gust_components = 40\n");
+        let s = Scenario::resolve(Some(f.path()), &flags()).unwrap();
+        assert!(s.environment.wind_gusts);
+        assert_eq!(s.environment.wind_gust_components, 40);
+        let o = env(EnvironmentFile { wind_gusts: Some(true), ..Default::default() });
+        let s = Scenario::resolve(None, &o).unwrap();
+        assert!(s.environment.wind_gusts);
+        assert_eq!(s.environment.wind_gust_components, 100);
+    }
+
+    /// Settings the run would ignore are refused, naming what was given.
+    #[test]
+    fn a_table_defined_twice_names_both_lines() {
+        let f = write("environment.bogus = 1\n\n\n\n[environment]\nhs_m = 2.0\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("line 5"), "{e}");
+        assert!(e.contains("`environment` is first defined at line 1"), "{e}");
+    }
+
+    #[test]
+    fn ignored_settings_are_refused() {
+        let err = |o: &ScenarioFile| Scenario::resolve(None, o).unwrap_err().to_string();
+        let late = ScenarioFile {
+            duration_s: Some(600.0),
+            faults: Some(vec!["heading-freeze@600".into()]),
+            ..Default::default()
+        };
+        let e = err(&late);
+        assert!(e.contains("`heading-freeze@600` starts at 600 s") && e.contains("600 s"), "{e}");
+        let pid = ScenarioFile {
+            controller: Some(Law::Pid),
+            obrc: Some(ObrcFile { stiffness_weight: Some([0.01; 3]), ..Default::default() }),
+            ..Default::default()
+        };
+        assert!(err(&pid).contains("--obrc-lambda sets the OBRC"), "{}", err(&pid));
+        let f = write("controller = \"pid\"\n[obrc]\nrho1_max_per_s = 0.2\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("[obrc] table"), "{e}");
+        let neg = link(LinkFile { jitter_ms: Some(-1.0), ..Default::default() });
+        assert!(err(&neg).contains("--jitter-ms -1: must be finite and >= 0"), "{}", err(&neg));
+        // The OBRC table with the OBRC, and the PID alone, are fine.
+        let ok = ScenarioFile { controller: Some(Law::Pid), ..Default::default() };
+        assert!(Scenario::resolve(None, &ok).is_ok());
+    }
+
+    #[test]
+    fn obrc_table_then_flags() {
+        let f = write("[obrc]\nstiffness_weight = [0.004, 0.004, 0.002]\nrho1_max_per_s = 0.2\n");
+        let s = Scenario::resolve(Some(f.path()), &flags()).unwrap();
+        assert_eq!(s.obrc.stiffness_weight, [0.004, 0.004, 0.002]);
+        assert_eq!(s.obrc.rho1_max_per_s, Some(0.2));
+        assert_eq!(s.obrc.disturbance_gain_per_s3, None);
+        let o = ScenarioFile {
+            obrc: Some(ObrcFile { rho1_max_per_s: Some(0.5), ..Default::default() }),
+            ..Default::default()
+        };
+        let s = Scenario::resolve(Some(f.path()), &o).unwrap();
+        assert_eq!(s.obrc.rho1_max_per_s, Some(0.5), "flags override the file");
+        assert!(Scenario::resolve(None, &flags()).unwrap().obrc.is_paper());
+        let f = write("[obrc]\nstiffness_weight = [0.004, -1, 0.002]\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("obrc.stiffness_weight"), "{e}");
+        let f = write("[obrc]\nlambda = 1\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("lambda") && e.contains("line 2"), "{e}");
+    }
+
+    /// The resolved scenario comes back from its serialised form exactly, its debug form (which
+    /// the handshake's digest hashes) too.
+    #[test]
+    fn resolved_scenario_round_trips_through_json_exactly() {
+        let f = write(
+            "preset = \"entry-stern\"\nfaults = [\"thruster-degraded:4:0.5@800-1000/silent\"]\n\
+             [environment]\nheading_deg = 0.1\nwind_heading_deg = -0.0\n\
+             [link.sensor]\nlatency_us = 20_000\nburst_start_prob = 0.001\n\
+             burst_mean_len_frames = 5.0\n[sensors]\nnoise_time_constant_s = 3.3\n\
+             [obrc]\ndisturbance_gain_per_s3 = [2e-5, 1e-300, 0.1]\n",
+        );
+        let flags = ScenarioFile {
+            seed: Some(u64::MAX),
+            duration_s: Some(1_234.567_890_123_456_7),
+            faults: Some(vec!["posref-jump:3@700".into()]),
+            ..link(LinkFile { jitter_ms: Some(7.25), ..Default::default() })
+        };
+        let s = Scenario::resolve(Some(f.path()), &flags).unwrap();
+        let back: Scenario = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(format!("{back:?}"), format!("{s:?}"));
+        assert_eq!(back.faults[1].text, "posref-jump:3@700");
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &flags())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/x.toml"), "{e}");
+    }
+}
