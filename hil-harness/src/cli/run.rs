@@ -1,215 +1,241 @@
-//! The scenario flags of `hil run` (and of `hil controller`, which must build the same
-//! controller), and `hil campaign`'s arguments.
+//! `hil run`: one scenario, plant and controller over a link, in lockstep or real time; or the
+//! harness's toy pair (`--toy`).
 
 use std::path::PathBuf;
+use std::time::Duration;
 
 use clap::Args;
 
-use crate::dp::faults::FaultSpec;
-use crate::dp::scenario::file::{
-    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile,
+use crate::cli::args::{
+    ClockKind, ScenarioArgs, TransportKind, check_output_every, clock_of, load_config,
 };
-use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
-use crate::studies::campaign::CampaignPreset;
+use crate::cli::error::CliError;
+use crate::cli::report::{print_run_summary, print_summary};
+use crate::cli::setup::{
+    RUN_CONNECT_TIMEOUT, dp_plant_side, resolved_scenario_flags, spawn_controller, toy_plant_side,
+    wait_controller,
+};
+use crate::engine::clock::Clock;
+use crate::engine::fixture::{ToyController, ToyPlant};
+use crate::engine::lockstep::run_lockstep;
+use crate::engine::realtime::run_realtime;
+use crate::link::inproc_pair;
+use crate::link::ipc::unique_link_name;
+use crate::link::record;
 
-/// Everything that fixes the scenario of a run: preset, TOML file, then flags.
-#[derive(Debug, Args, Clone, Default)]
-pub struct ScenarioArgs {
-    /// The paper's scenario to start from [default: standby].
-    #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
-    /// A scenario file (TOML, schema in `hil_harness::dp::scenario::file`); flags override it.
-    #[arg(long, value_name = "FILE.toml")]
-    pub scenario: Option<PathBuf>,
-    /// Heading β of the waves, and of the wind and current unless they have their own (deg):
-    /// the direction they go relative to the bow, counter-clockwise seen from above (WAMIT):
-    /// 0 following, 90 beam from starboard to port, 180 head sea, 270 beam from port.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub heading: Option<f64>,
-    /// Heading the wind blows towards (deg, the convention of --heading) [default: --heading].
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub wind_heading: Option<f64>,
-    /// Heading the current sets towards (deg, the convention of --heading) [default:
-    /// --heading].
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub current_heading: Option<f64>,
-    /// Exponent α of the power-law wind profile U(z) = U10 (z/10 m)^α [default: 0.12,
-    /// DNV-RP-C205 open sea; 0: uniform].
-    #[arg(long, value_name = "ALPHA", allow_hyphen_values = true)]
-    pub wind_profile_exponent: Option<f64>,
-    /// Significant wave height (m).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub hs: Option<f64>,
-    /// Peak period (s).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub tp: Option<f64>,
-    /// Mean wind speed (m/s): 10-minute mean at 10 m above the water.
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
-    pub wind: Option<f64>,
-    /// Gusts on the mean wind (NPD spectrum; `wind_gusts` of the scenario file).
-    #[arg(long)]
-    pub wind_gusts: bool,
-    /// Current speed (m/s).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
-    pub current: Option<f64>,
-    /// Simulated time (s), initialisation included.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub duration: Option<f64>,
-    /// Seed of every random process.
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
-    pub seed: Option<u64>,
-    /// Control law [default: obrc].
-    #[arg(long, value_enum)]
-    pub controller: Option<Law>,
-    /// Actuation: τ applied directly (the paper) or through the thrusters [default: paper].
-    #[arg(long, value_enum)]
-    pub actuation: Option<Actuation>,
-    /// Position source of the law [default: passthrough].
-    #[arg(long, value_enum)]
-    pub estimator: Option<Estimator>,
-    /// Latency plant → controller (ms).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
-    pub sensor_delay_ms: Option<f64>,
-    /// Latency controller → plant (ms).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
-    pub command_delay_ms: Option<f64>,
-    /// Bounded uniform random extra latency, both ways (ms).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
-    pub jitter_ms: Option<f64>,
-    /// Probability that a frame is dropped, both ways.
-    #[arg(long, value_name = "P", allow_negative_numbers = true)]
-    pub drop: Option<f64>,
-    /// A fault, e.g. `thruster-trip:3@600` (repeatable; syntax in `hil_harness::dp::faults`).
-    #[arg(long = "fault", value_name = "SPEC")]
-    pub faults: Vec<FaultSpec>,
-    /// OBRC stiffness weight Λ, surge,sway,yaw (s⁻²) [default: 1,1,1, the paper's law].
-    #[arg(long, value_name = "X,Y,N", value_parser = parse_triple, allow_hyphen_values = true)]
-    pub obrc_lambda: Option<[f64; 3]>,
-    /// OBRC cap on ρ1 (s⁻¹) [default: none, the paper's law].
-    #[arg(long, value_name = "PER_S", allow_negative_numbers = true)]
-    pub obrc_rho1_max: Option<f64>,
-    /// OBRC integral disturbance estimate gain k_b, surge,sway,yaw (s⁻³) [default: off].
-    #[arg(long, value_name = "X,Y,N", value_parser = parse_triple, allow_hyphen_values = true)]
-    pub obrc_disturbance_gain: Option<[f64; 3]>,
-    /// Turn the thruster monitor off: the controller never drops a thruster whose feedback
-    /// disagrees with its command (a diagnostic setting).
-    #[arg(long)]
-    pub no_thruster_monitor: bool,
-    /// Measurement noise: σ of the north and of the east position (m) [default: 0]; more in
-    /// the scenario's `[sensors]`.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub position_noise_m: Option<f64>,
-    /// Measurement noise: σ of the heading (deg) [default: 0].
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    pub heading_noise_deg: Option<f64>,
-    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
-    #[arg(long, value_name = "DB")]
-    pub db: Option<PathBuf>,
-}
-
-/// `Some(x)` when `x` sets something, `None` when it is empty.
-fn given<T: Default + PartialEq>(x: T) -> Option<T> {
-    (x != T::default()).then_some(x)
-}
-
-/// A seed: a whole number in [0, 2⁶⁴ − 1], said so when it is not.
-fn parse_seed(s: &str) -> Result<u64, String> {
-    s.parse().map_err(|_| format!("`{s}` is not a whole number in [0, {}]", u64::MAX))
-}
-
-/// `A,B,C` → three numbers.
-fn parse_triple(s: &str) -> Result<[f64; 3], String> {
-    let v: Vec<&str> = s.split(',').collect();
-    let [a, b, c] = v.as_slice() else {
-        return Err(format!(
-            "`{s}`: expected three comma-separated numbers, e.g. 0.004,0.004,0.004"
-        ));
-    };
-    let num = |t: &str| t.trim().parse::<f64>().map_err(|e| format!("`{t}` in `{s}`: {e}"));
-    Ok([num(a)?, num(b)?, num(c)?])
-}
-
-impl ScenarioArgs {
-    /// The resolved scenario: the preset, the file (`--scenario`), then the flags.
-    pub fn resolve(&self) -> Result<Scenario, ScenarioError> {
-        Scenario::resolve(self.scenario.as_deref(), &self.layer())
-    }
-
-    /// The layer the flags lay over the file: what they set, nothing else (a table none of
-    /// whose flags is given is absent, as from a file that leaves it out).
-    pub fn layer(&self) -> ScenarioFile {
-        ScenarioFile {
-            preset: self.preset,
-            controller: self.controller,
-            actuation: self.actuation,
-            estimator: self.estimator,
-            duration_s: self.duration,
-            seed: self.seed,
-            thruster_monitor: self.no_thruster_monitor.then_some(false),
-            faults: given(self.faults.iter().map(|f| f.text.clone()).collect()),
-            environment: given(EnvironmentFile {
-                heading_deg: self.heading,
-                wind_heading_deg: self.wind_heading,
-                current_heading_deg: self.current_heading,
-                wind_profile_exponent: self.wind_profile_exponent,
-                hs_m: self.hs,
-                tp_s: self.tp,
-                wind_ms: self.wind,
-                current_ms: self.current,
-                // There is no flag to turn gusts off: without the flag the file decides.
-                wind_gusts: self.wind_gusts.then_some(true),
-                ..Default::default()
-            }),
-            link: given(LinkFile {
-                sensor_delay_ms: self.sensor_delay_ms,
-                command_delay_ms: self.command_delay_ms,
-                jitter_ms: self.jitter_ms,
-                drop: self.drop,
-                ..Default::default()
-            }),
-            obrc: given(ObrcFile {
-                stiffness_weight: self.obrc_lambda,
-                rho1_max_per_s: self.obrc_rho1_max,
-                disturbance_gain_per_s3: self.obrc_disturbance_gain,
-            }),
-            sensors: given(SensorsFile {
-                position_noise_m: self.position_noise_m,
-                heading_noise_deg: self.heading_noise_deg,
-                ..Default::default()
-            }),
-            ..Default::default()
-        }
-    }
-
-    /// The database to use.
-    pub fn db(&self) -> PathBuf {
-        self.db.clone().unwrap_or_else(crate::dp::default_db)
-    }
-}
-
-/// Arguments of `hil campaign`.
+/// Arguments of `hil run`.
 #[derive(Debug, Args)]
-pub struct CampaignArgs {
-    /// Which of the paper's sweeps.
-    #[arg(long, value_enum)]
-    pub preset: CampaignPreset,
-    /// Parallel runs [default: the number of cores].
-    #[arg(long, allow_negative_numbers = true)]
-    pub jobs: Option<usize>,
-    /// Output directory.
+pub struct RunArgs {
+    /// The scenario: preset, file and flags.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Write summary.json, timeseries.csv and the PNG plots into DIR.
     #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
-    /// Actuation of every run of table4 and table6 [default: paper]; `thrusters` and
-    /// `validation` set their own.
-    #[arg(long, value_enum, default_value_t = Actuation::Paper)]
-    pub actuation: Actuation,
-    /// Shorten every run to this simulated time (s), for a quick look.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
-    pub duration: Option<f64>,
-    /// Seed of every run.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
-    pub seed: u64,
-    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
-    #[arg(long, value_name = "DB")]
-    pub db: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    /// Interval of the rows of timeseries.csv (s): a whole multiple of the controller period
+    /// (the plant records one sample per period).
+    #[arg(long, value_name = "S", default_value_t = 1.0, allow_negative_numbers = true)]
+    pub output_every: f64,
+    /// Skip the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// The firmware ELF for `--transport qemu`.
+    #[arg(long, value_name = "ELF", default_value = crate::dp::qemu::DEFAULT_FIRMWARE)]
+    pub firmware: PathBuf,
+    /// With `--toy`: the harness's own TOML configuration (seed, timing, link impairments).
+    #[arg(long, value_name = "FILE", requires = "toy")]
+    pub config: Option<PathBuf>,
+    /// With `--toy`: the run's duration (µs of simulated time).
+    #[arg(long, value_name = "US", requires = "toy", allow_negative_numbers = true)]
+    pub duration_us: Option<u64>,
+    /// Clock.
+    #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
+    pub clock: ClockKind,
+    /// Real-time speed-up factor (with `--clock realtime` only) [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub speedup: Option<f64>,
+    /// Transport between the two sides.
+    #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
+    pub transport: TransportKind,
+    /// Log every frame that crosses the link to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Run the harness's toy plant and PD controller instead of the DP model (a self-test of
+    /// the harness; not the vessel).
+    #[arg(long)]
+    pub toy: bool,
+}
+
+/// `hil run`: the DP run, or with `--toy` the harness's toy pair in one or two processes.
+pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
+    let clock = clock_of(a.clock, a.speedup)?;
+    if !a.toy {
+        return cmd_run_dp(a, clock);
+    }
+    let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
+    if a.transport == TransportKind::Qemu {
+        return Err(CliError::usage(
+            "`--toy` has no firmware: use `--transport inproc` or `iceoryx2`",
+        ));
+    }
+    let loop_cfg = cfg.to_loop_config();
+    if a.transport == TransportKind::Iceoryx2 {
+        return toy_two_processes(a, &loop_cfg, clock);
+    }
+    let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
+    let mut ctrl = ToyController::new();
+    if let Clock::Realtime { speedup } = clock {
+        let summary = match a.transport {
+            TransportKind::Inproc => {
+                let mut rec = match &a.record {
+                    Some(p) => {
+                        Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?)
+                    }
+                    None => None,
+                };
+                let (mut p, mut c) = inproc_pair();
+                let s = run_realtime(
+                    &mut plant,
+                    &mut ctrl,
+                    &mut p,
+                    &mut c,
+                    &loop_cfg,
+                    speedup,
+                    rec.as_mut(),
+                )
+                .map_err(|e| CliError::failed(e.to_string()))?;
+                if let (Some(r), Some(p)) = (rec, &a.record) {
+                    r.finish().map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+                }
+                s
+            }
+            TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
+        };
+        println!("real time ×{speedup}, {} µs simulated", loop_cfg.duration_us);
+        println!("{summary}");
+        println!("toy plant offset         {:.4} m", plant.offset_m());
+        return Ok(());
+    }
+    let mut rec = match &a.record {
+        Some(p) => Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?),
+        None => None,
+    };
+    let result = match a.transport {
+        TransportKind::Inproc => {
+            let (mut p, mut c) = inproc_pair();
+            run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
+        }
+        TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
+    };
+    let summary = result.map_err(|e| CliError::failed(e.to_string()))?;
+    if let (Some(r), Some(p)) = (rec, &a.record) {
+        let n = r.records();
+        r.finish().map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+        println!("log               {} ({n} records)", p.display());
+    }
+    print_summary(&summary);
+    println!("toy plant offset  {:.4} m", plant.offset_m());
+    Ok(())
+}
+
+/// `hil run --toy --transport iceoryx2`: the toy controller in a `hil controller` process, the
+/// toy plant in this one ([`crate::cli::side`]).
+fn toy_two_processes(
+    a: &RunArgs,
+    cfg: &crate::engine::run::LoopConfig,
+    clock: Clock,
+) -> Result<(), CliError> {
+    let seed = cfg.seed.to_string();
+    let dur = cfg.duration_us.to_string();
+    let mut args: Vec<String> =
+        ["--toy", "--seed", &seed, "--duration-us", &dur].iter().map(|s| s.to_string()).collect();
+    if let Some(p) = &a.config {
+        args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
+    }
+    let session = crate::engine::session::Session {
+        link: unique_link_name("run"),
+        clock,
+        scenario_digest: crate::engine::session::scenario_digest(&"toy", cfg),
+        config_digest: 0,
+        connect_timeout: RUN_CONNECT_TIMEOUT,
+        peer_timeout: Duration::from_secs(2),
+        announce_start: false,
+    };
+    let child = spawn_controller(&session.link, clock, a.record.as_ref(), &args)?;
+    toy_plant_side(cfg, &session)?;
+    wait_controller(child)?;
+    if let Some(p) = &a.record {
+        println!("log               {} (written by the controller process)", p.display());
+    }
+    Ok(())
+}
+
+/// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
+fn unreachable_qemu<T>() -> Result<T, CliError> {
+    Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"))
+}
+
+/// `hil run` of the DP model on `clock`: in this process, or the controller in a child process.
+pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
+    use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
+    let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
+    check_output_every(a.output_every, scenario.controller_period_us())?;
+    let (link, controller) = match a.transport {
+        TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native),
+        TransportKind::Iceoryx2 if a.clock == ClockKind::Realtime => {
+            (LinkKind::Iceoryx2, ControllerKind::Native)
+        }
+        TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native),
+        TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone())),
+    };
+    let opts = RunOptions {
+        scenario,
+        db: a.scenario.db(),
+        out: a.out.clone(),
+        record: a.record.clone(),
+        output_every_s: a.output_every,
+        controller,
+        plots: !a.no_plots,
+        link,
+        clock,
+    };
+    let long = opts.scenario.duration_s > 1800.0;
+    if long {
+        eprintln!(
+            "hil: running {} s of simulated time ({} {}, β = {}°)…",
+            opts.scenario.duration_s,
+            opts.scenario.preset.name(),
+            opts.scenario.controller.name(),
+            opts.scenario.environment.heading_deg
+        );
+    }
+    let to_cli = |e: RunFailure| match e {
+        RunFailure::Setup(m) => CliError::usage(m),
+        RunFailure::Run(m) => CliError::failed(m),
+    };
+    let summary = if opts.link == LinkKind::Iceoryx2 {
+        // The controller in its own process (`hil controller`, given the resolved scenario), the
+        // plant side here: the code of `hil plant`.
+        let session = crate::engine::session::Session {
+            link: unique_link_name("run"),
+            clock,
+            scenario_digest: 0,
+            config_digest: 0,
+            connect_timeout: RUN_CONNECT_TIMEOUT,
+            peer_timeout: Duration::from_secs(2),
+            announce_start: false,
+        };
+        // The scenario's file lives until the controller is done.
+        let dir = tempfile::tempdir()
+            .map_err(|e| CliError::failed(format!("temporary directory: {e}")))?;
+        let flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        let child = spawn_controller(&session.link, clock, a.record.as_ref(), &flags)?;
+        let summary = dp_plant_side(&opts, session)?;
+        wait_controller(child)?;
+        drop(dir);
+        summary
+    } else {
+        crate::studies::run::run(&opts).map_err(to_cli)?.summary
+    };
+    print_run_summary(&summary, a.out.as_deref())
 }

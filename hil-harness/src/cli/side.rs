@@ -13,27 +13,24 @@
 //! inproc` but for the wall time, the real-time factor and the `transport` field.
 //!
 //! `hil run --transport iceoryx2` is this pair: it starts `hil controller` as a child process,
-//! handing it the scenario it resolved ([`resolved_scenario_flags`]) rather than its flags, and
-//! runs the same plant side ([`dp_plant_side`]) in its own.
+//! handing it the scenario it resolved ([`crate::cli::setup::resolved_scenario_flags`]) rather than its flags, and
+//! runs the same plant side ([`crate::cli::setup::dp_plant_side`]) in its own.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use clap::Args;
 
-use crate::cli::run::ScenarioArgs;
-use crate::cli::{
-    CliError, ClockKind, check_output_every, clock_of, dp_controller, load_config, print_summary,
-};
+use crate::cli::args::{ClockKind, ScenarioArgs, check_output_every, clock_of, load_config};
+use crate::cli::error::{CliError, session_error};
+use crate::cli::report::print_run_summary;
+use crate::cli::setup::{dp_controller, dp_plant_side, toy_plant_side};
 use crate::dp::scenario::Scenario;
 use crate::dp::scenario::file::ScenarioFile;
 use crate::engine::clock::Clock;
-use crate::engine::fixture::{ToyController, ToyPlant};
-use crate::engine::session::{
-    Session, SessionError, run_controller_side, run_plant_side, scenario_digest,
-};
-use crate::studies::bench::{Spawned, spawn_child};
-use crate::studies::run::{RunOptions, RunSummaryFile};
+use crate::engine::fixture::ToyController;
+use crate::engine::session::{Session, run_controller_side, scenario_digest};
+use crate::studies::run::RunOptions;
 
 /// The link name both sides use when `--link` is not given.
 pub const DEFAULT_LINK: &str = "hil";
@@ -106,15 +103,6 @@ pub struct PlantArgs {
     pub no_plots: bool,
 }
 
-/// Exit codes of a failed session: a mismatch of the two sides is bad input (2), the rest (no
-/// peer, lost peer, link failure) a failed run (1).
-pub fn session_error(e: SessionError) -> CliError {
-    match e {
-        e if e.is_refusal() => CliError { code: 2, message: e.to_string() },
-        e => CliError { code: 1, message: e.to_string() },
-    }
-}
-
 fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Session, CliError> {
     let t = a.connect_timeout_s;
     if !(t.is_finite() && t > 0.0 && t < 1e9) {
@@ -179,21 +167,6 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The flags that hand a `hil controller` child the resolved `scenario` and the database `db`:
-/// the scenario is written, serialised, into `dir`, which must outlive the child's start.
-pub fn resolved_scenario_flags(
-    dir: &Path,
-    scenario: &Scenario,
-    db: &Path,
-) -> Result<Vec<String>, CliError> {
-    let failed = |m: String| CliError { code: 1, message: m };
-    let file = dir.join("scenario.json");
-    let json = serde_json::to_string(scenario).map_err(|e| failed(format!("scenario: {e}")))?;
-    std::fs::write(&file, json).map_err(|e| failed(format!("{}: {e}", file.display())))?;
-    let path = |p: &Path| p.to_string_lossy().into_owned();
-    Ok(vec!["--resolved-scenario".into(), path(&file), "--db".into(), path(db)])
-}
-
 /// The scenario of `--resolved-scenario FILE`, which takes the place of every scenario flag
 /// (`flags`) but `--db`.
 fn read_resolved_scenario(file: &Path, flags: &ScenarioArgs) -> Result<Scenario, CliError> {
@@ -227,7 +200,7 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
         eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
     }
     let summary = dp_plant_side(&opts, session)?;
-    crate::cli::print_run_summary(&summary, opts.out.as_deref())
+    print_run_summary(&summary, opts.out.as_deref())
 }
 
 fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
@@ -247,122 +220,4 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
         link: LinkKind::Iceoryx2,
         clock,
     })
-}
-
-/// The toy plant side: prints what `hil run --toy` prints.
-pub fn toy_plant_side(cfg: &crate::engine::run::LoopConfig, s: &Session) -> Result<(), CliError> {
-    let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
-    let o = run_plant_side(&mut plant, cfg, s).map_err(session_error)?;
-    match (&o.realtime, s.clock) {
-        (Some(rt), Clock::Realtime { speedup }) => {
-            println!(
-                "real time ×{speedup}, {} µs simulated, controller in process",
-                cfg.duration_us
-            );
-            println!("{rt}");
-            println!("toy plant offset         {:.4} m", plant.offset_m());
-        }
-        _ => {
-            print_summary(&o.loop_summary);
-            println!("toy plant offset  {:.4} m", plant.offset_m());
-        }
-    }
-    Ok(())
-}
-
-/// The DP plant side of a two-process run (of `hil plant` and of `hil run --transport
-/// iceoryx2`): builds the plant of `opts.scenario`, fills in the session's digests, runs the
-/// session and writes the outputs into `opts.out`. If the controller is lost, the partial
-/// `timeseries.csv` and plots are written (and no `summary.json`: the run did not finish).
-pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSummaryFile, CliError> {
-    let usage = |e: &dyn std::fmt::Display| CliError { code: 2, message: e.to_string() };
-    let failed = |e: &dyn std::fmt::Display| CliError { code: 1, message: e.to_string() };
-    let s = &opts.scenario;
-    let db = plant::HydroDatabase::load(&opts.db).map_err(|e| usage(&e))?;
-    let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
-    let (mut plant, ccfg) = crate::dp::DpPlant::new(&db, s, every_us).map_err(|e| usage(&e))?;
-    let cfg = crate::studies::run::loop_config(s);
-    session.config_digest = ccfg.digest();
-    session.scenario_digest = scenario_digest(s, &cfg);
-    let outcome = match run_plant_side(&mut plant, &cfg, &session) {
-        Ok(o) => o,
-        Err(m) if m.lost_peer() => {
-            let t = plant.samples.last().map_or(0.0, |x| x.t_s);
-            let Some(dir) = &opts.out else {
-                return Err(failed(&format!("{m}; the run stopped at t = {t:.1} s")));
-            };
-            crate::studies::run::write_partial_outputs(dir, &plant, opts.plots)
-                .map_err(|e| failed(&e))?;
-            return Err(failed(&format!(
-                "{m}; the partial run (to t = {t:.1} s) is in {}/timeseries.csv, and no \
-                 summary.json was written",
-                dir.display()
-            )));
-        }
-        Err(e) => return Err(session_error(e)),
-    };
-    let wall = outcome.wall.as_secs_f64();
-    let rt = match (opts.clock, &outcome.realtime) {
-        (Clock::Realtime { speedup }, Some(r)) => {
-            Some(crate::studies::run::realtime_file(speedup, r))
-        }
-        _ => None,
-    };
-    let summary = crate::studies::run::summary_file(opts, &plant, &outcome.loop_summary, wall, rt);
-    if let Some(dir) = &opts.out {
-        crate::studies::run::write_outputs(dir, &summary, &plant, opts.plots)
-            .map_err(|e| failed(&e))?;
-    }
-    Ok(summary)
-}
-
-/// Starts `hil controller` on `link` with `clock`, `record` and `extra` (the resolved
-/// scenario's or the toy's flags), for `hil run --transport iceoryx2`.
-pub fn spawn_controller(
-    link: &str,
-    clock: Clock,
-    record: Option<&PathBuf>,
-    extra: &[String],
-) -> Result<Spawned, CliError> {
-    let failed = |m: String| CliError { code: 1, message: m };
-    let exe = std::env::current_exe().map_err(|e| failed(format!("own path: {e}")))?;
-    let speedup = clock.speedup().map(|x| x.to_string());
-    let connect = RUN_CONNECT_TIMEOUT.as_secs_f64().to_string();
-    let mut args: Vec<&str> = vec![
-        "controller",
-        "--link",
-        link,
-        "--clock",
-        clock.name(),
-        "--connect-timeout-s",
-        &connect,
-    ];
-    // The controller refuses a speed-up in lockstep, as `hil run` does.
-    if let Some(x) = &speedup {
-        args.extend(["--speedup", x]);
-    }
-    args.push("--quiet");
-    let rec;
-    if let Some(p) = record {
-        rec = p.to_string_lossy().into_owned();
-        args.extend(["--record", &rec]);
-    }
-    args.extend(extra.iter().map(String::as_str));
-    spawn_child(&exe, &args).map_err(failed)
-}
-
-/// How long `hil run --transport iceoryx2` lets its two processes take to meet.
-pub const RUN_CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
-
-/// Waits for a `hil controller` child to exit and checks that it succeeded.
-pub fn wait_controller(mut child: Spawned) -> Result<(), CliError> {
-    let status = child
-        .child
-        .0
-        .wait()
-        .map_err(|e| CliError { code: 1, message: format!("controller process: {e}") })?;
-    if !status.success() {
-        return Err(CliError { code: 1, message: format!("controller process failed ({status})") });
-    }
-    Ok(())
 }

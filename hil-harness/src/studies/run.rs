@@ -33,7 +33,7 @@ pub enum LinkKind {
     Inproc,
     /// iceoryx2 shared memory. [`run`] opens both ends in this process (lockstep only); `hil run
     /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
-    /// ([`crate::cli::side::dp_plant_side`]).
+    /// ([`crate::cli::setup::dp_plant_side`]).
     Iceoryx2,
 }
 

@@ -88,6 +88,14 @@ pub enum HydroCmd {
     },
 }
 
+/// `hil hydro`: runs the subcommand and prints its report; bad input files and arguments are
+/// usage errors whose message names the file and line.
+pub fn cmd_hydro(a: &HydroArgs) -> Result<(), crate::cli::error::CliError> {
+    let text = run(a).map_err(|e| crate::cli::error::CliError::usage(e.to_string()))?;
+    print!("{text}");
+    Ok(())
+}
+
 /// Runs a `hil hydro` subcommand; the error text names the file and line where one is at fault.
 pub fn run(a: &HydroArgs) -> Result<String, plant::PlantError> {
     match &a.command {

@@ -1,0 +1,42 @@
+//! The error of a command: what went wrong, and the exit code that says whose fault it is.
+
+use std::fmt;
+
+use crate::engine::session::SessionError;
+
+/// A failure with its exit code.
+#[derive(Debug)]
+pub struct CliError {
+    /// 1: the run or check failed; 2: bad input.
+    pub code: u8,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl CliError {
+    /// Bad input: the command line, a configuration or data file (exit code 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        Self { code: 2, message: message.into() }
+    }
+    /// The run or the check failed (exit code 1).
+    pub fn failed(message: impl Into<String>) -> Self {
+        Self { code: 1, message: message.into() }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for CliError {}
+
+/// Exit codes of a failed session: a mismatch of the two sides is bad input (2), the rest (no
+/// peer, lost peer, link failure) a failed run (1).
+pub fn session_error(e: SessionError) -> CliError {
+    match e {
+        e if e.is_refusal() => CliError { code: 2, message: e.to_string() },
+        e => CliError { code: 1, message: e.to_string() },
+    }
+}

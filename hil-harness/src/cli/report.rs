@@ -1,0 +1,77 @@
+//! What a run prints when it ends: the toy run's frame counts, the DP run's statistics.
+
+use crate::cli::error::CliError;
+use crate::engine::run::RunSummary;
+
+/// Prints the toy run's counts and digest.
+pub fn print_summary(s: &RunSummary) {
+    println!("end tick          {} µs", s.end_us);
+    println!("controller steps  {}", s.controller_steps);
+    println!("frames in/out     {} / {}", s.frames_to_controller, s.frames_to_plant);
+    println!(
+        "decode errors     controller {}, plant {}",
+        s.decode_errors_at_controller, s.decode_errors_at_plant
+    );
+    println!("sensor link       {:?}", s.sensor_link);
+    println!("command link      {:?}", s.command_link);
+    println!("digest            {:#018x}", s.digest);
+}
+
+/// Prints a DP run's summary to stdout; a run with problems is an error (exit code 1).
+pub fn print_run_summary(
+    summary: &crate::studies::run::RunSummaryFile,
+    out: Option<&std::path::Path>,
+) -> Result<(), CliError> {
+    let s = summary;
+    let st = &s.stats;
+    println!(
+        "{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated",
+        s.preset, s.controller, s.heading_deg, s.hs_m, s.tp_s, s.duration_s
+    );
+    println!("offset          max {:.3} m   rms {:.3} m", st.max_offset_m, st.rms_offset_m);
+    println!(
+        "heading error   max {:.3}°   rms {:.3}°",
+        st.max_heading_error_deg, st.rms_heading_error_deg
+    );
+    println!(
+        "acceleration    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max)",
+        st.max_surge_acc_ms2, st.max_sway_acc_ms2, st.max_heave_acc_ms2
+    );
+    println!("roll / pitch    {:.3}° / {:.3}° (max)", st.max_roll_deg, st.max_pitch_deg);
+    if let (Some(m), Some(r)) = (st.max_path_error_m, st.rms_path_error_m) {
+        println!("path error      max {m:.3} m   rms {r:.3} m");
+    }
+    if let Some(u) = st.max_thrust_utilisation {
+        println!("thrust          max utilisation {:.1} %", 100.0 * u);
+    }
+    for e in &st.exceedances {
+        println!("LIMIT EXCEEDED  {e}");
+    }
+    for al in &s.alarms {
+        println!("alarm           {} from t = {:.1} s", al.alarm, al.first_t_s);
+    }
+    for p in &s.problems {
+        println!("problem         {p}");
+    }
+    if let Some(rt) = &s.realtime {
+        let f = |t: &Option<crate::studies::run::TimingFile>| {
+            t.as_ref().map_or("-".to_string(), |t| {
+                format!("p50 {:.0} µs  p99 {:.0} µs  max {:.0} µs", t.p50_us, t.p99_us, t.max_us)
+            })
+        };
+        println!("latency         {}", f(&rt.latency));
+        println!("period jitter   {}", f(&rt.controller_jitter));
+        println!("deadline misses {}", rt.deadline_misses);
+    }
+    println!(
+        "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",
+        s.steps, s.wall_time_s, s.realtime_factor, s.digest
+    );
+    if let Some(dir) = out {
+        println!("results in {}", dir.display());
+    }
+    if !s.problems.is_empty() {
+        return Err(CliError::failed("the run had problems (listed above)".to_string()));
+    }
+    Ok(())
+}
