@@ -9,40 +9,19 @@
 
 use std::io::BufRead;
 use std::path::Path;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::Output;
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use hil_harness::link::ipc::{link_exists, unique_link_name};
 
-const WATCHDOG: Duration = Duration::from_secs(120);
+#[allow(dead_code)]
+mod common;
+use common::{finish, spawn};
 
 /// One test at a time: a plant's start-up removes every dead node it finds, which must not be
 /// the one another test is about to detect.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_hil"))
-        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn finish(mut child: Child) -> Output {
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > WATCHDOG {
-            child.kill().unwrap();
-            panic!("watchdog: child still running after {WATCHDOG:?}");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.wait_with_output().unwrap()
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -74,7 +53,7 @@ fn plant_and_controller_processes_give_the_inproc_run_bit_for_bit() {
     let (one, two) = (d.path().join("inproc"), d.path().join("two"));
     let mut args = vec!["run", "--no-plots", "--out", one.to_str().unwrap()];
     args.extend(SCENARIO);
-    ok(&finish(spawn(&args)), "hil run");
+    ok(&finish(spawn(&args), "run"), "hil run");
 
     let link = unique_link_name("pp");
     // The plant first, the controller a moment later: either order works.
@@ -85,7 +64,7 @@ fn plant_and_controller_processes_give_the_inproc_run_bit_for_bit() {
     let mut ca = vec!["controller", "--link", &link];
     ca.extend(SCENARIO);
     let controller = spawn(&ca);
-    let (p, c) = (finish(plant), finish(controller));
+    let (p, c) = (finish(plant, "plant"), finish(controller, "controller"));
     ok(&p, "hil plant");
     ok(&c, "hil controller");
 
@@ -108,7 +87,7 @@ fn a_plant_without_controller_times_out_naming_it() {
     let link = unique_link_name("lonely");
     let mut args = vec!["plant", "--link", &link, "--connect-timeout-s", "0.5"];
     args.extend(SCENARIO);
-    let o = finish(spawn(&args));
+    let o = finish(spawn(&args), "plant");
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     let want = format!("no `hil controller` on link `{link}` within 500ms");
     assert!(text(&o.stderr).contains(&want), "{}", text(&o.stderr));
@@ -124,7 +103,7 @@ fn a_controller_with_another_law_is_refused() {
     let mut ca = vec!["controller", "--link", &link, "--controller", "pid"];
     ca.extend(SCENARIO);
     let (plant, controller) = (spawn(&pa), spawn(&ca));
-    let (p, c) = (finish(plant), finish(controller));
+    let (p, c) = (finish(plant, "plant"), finish(controller, "controller"));
     assert_eq!(p.status.code(), Some(2), "{}", text(&p.stderr));
     assert!(
         text(&p.stderr).contains("the controller runs another controller configuration"),
@@ -160,7 +139,7 @@ fn a_controller_killed_mid_run_is_detected_and_the_partial_run_kept() {
     controller.kill().unwrap();
     controller.wait().unwrap();
 
-    let o = finish(plant);
+    let o = finish(plant, "plant");
     let e = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("lost the controller: its process died"), "{e}");

@@ -21,6 +21,14 @@ pub fn hil(args: &[&str]) -> Output {
     watched(cmd, &args.join(" "))
 }
 
+/// Starts `hil ARGS` from the repository root in the background (stdin closed, output
+/// captured); wait for it with [`finish`].
+pub fn spawn(args: &[&str]) -> Child {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hil"));
+    cmd.current_dir(root()).args(args);
+    cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
 /// Runs `cmd` (stdin closed, output captured) under the [`WATCHDOG`]; `what` names it in the
 /// failure.
 pub fn watched(mut cmd: Command, what: &str) -> Output {
