@@ -1,5 +1,5 @@
 //! The environment as a user sets it: one direction convention for wind, current and waves,
-//! checked through the harness's scenario builder (`dp::plant_config`) and the plant, not the
+//! checked through the harness's scenario builder (`dp::setup::plant_config`) and the plant, not the
 //! plant alone; the wind load against a hand calculation of the documented profile and areas;
 //! and the time-domain mean wave drift against its spectral integral, closed loop.
 
@@ -8,7 +8,7 @@ mod common;
 
 use common::root;
 
-use hil_harness::dp;
+use hil_harness::dp::setup;
 use hil_harness::dp::scenario::Scenario;
 use hil_harness::dp::scenario::file::{EnvironmentFile, ScenarioFile};
 use plant::HydroDatabase;
@@ -25,8 +25,8 @@ fn env(e: EnvironmentFile) -> ScenarioFile {
 
 fn plant_for(db: &HydroDatabase, o: &ScenarioFile) -> Plant {
     let s = Scenario::resolve(None, o).unwrap();
-    let lc = db.loading_condition(dp::loading_name(s.preset)).unwrap();
-    let cfg = dp::plant_config(&s, db, lc).unwrap();
+    let lc = db.loading_condition(setup::loading_name(s.preset)).unwrap();
+    let cfg = setup::plant_config(&s, db, lc).unwrap();
     Plant::new(db, &cfg).unwrap()
 }
 

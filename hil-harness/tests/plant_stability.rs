@@ -12,7 +12,7 @@ fn perturbed_free_barge_comes_to_rest_over_three_hours() {
     for lc_name in ["standby", "stern"] {
         let lc = db.loading_condition(lc_name).unwrap().clone();
         let mut cfg = PlantConfig::calm(lc);
-        cfg.fit.omega_max_rad_s = Some(hil_harness::dp::RADIATION_FIT_OMEGA_MAX_RAD_S);
+        cfg.fit.omega_max_rad_s = Some(hil_harness::dp::setup::RADIATION_FIT_OMEGA_MAX_RAD_S);
         let mut p = Plant::new(&db, &cfg).unwrap();
         let mut eta = p.eta();
         eta[3] = 1f64.to_radians();

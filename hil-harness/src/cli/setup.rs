@@ -20,13 +20,17 @@ use crate::studies::run::{RunOptions, RunSummaryFile};
 pub fn dp_controller(
     scenario: &crate::dp::scenario::Scenario,
     db: &std::path::Path,
-) -> Result<(crate::dp::DpController, u64), CliError> {
+) -> Result<(crate::dp::controller_side::DpController, u64), CliError> {
     let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
     let db = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
-    let (_, ccfg) = crate::dp::DpPlant::new(&db, scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let (_, ccfg) =
+        crate::dp::plant_side::DpPlant::new(&db, scenario, 1_000_000).map_err(|e| usage(&e))?;
     let digest = ccfg.digest();
-    let ctl = crate::dp::DpController::new(ccfg, crate::dp::restart_times(scenario))
-        .map_err(|e| usage(&e))?;
+    let ctl = crate::dp::controller_side::DpController::new(
+        ccfg,
+        crate::dp::controller_side::restart_times(scenario),
+    )
+    .map_err(|e| usage(&e))?;
     Ok((ctl, digest))
 }
 
@@ -61,7 +65,8 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| usage(&e))?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
-    let (mut plant, ccfg) = crate::dp::DpPlant::new(&db, s, every_us).map_err(|e| usage(&e))?;
+    let (mut plant, ccfg) =
+        crate::dp::plant_side::DpPlant::new(&db, s, every_us).map_err(|e| usage(&e))?;
     let cfg = crate::studies::run::loop_config(s);
     session.config_digest = ccfg.digest();
     session.scenario_digest = scenario_digest(s, &cfg);

@@ -7,8 +7,9 @@ use std::path::Path;
 use controller::ControllerConfig;
 use protocol::ControlLaw;
 
+use crate::dp::SetupError;
+use crate::dp::plant_side::DpPlant;
 use crate::dp::scenario::{Preset, Scenario};
-use crate::dp::{DpPlant, SetupError};
 
 /// The preset whose vessel model the firmware is built with.
 pub const FIRMWARE_PRESET: Preset = Preset::Standby;

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::engine::rng::SplitMix64;
 
 /// Seed substream of the sensor noise (the links use 1 and 2, [`crate::engine::run::STREAM_SENSOR`],
-/// [`crate::engine::run::STREAM_COMMAND`]; the gusts 3, [`crate::dp::STREAM_GUSTS`]).
+/// [`crate::engine::run::STREAM_COMMAND`]; the gusts 3, [`crate::dp::setup::STREAM_GUSTS`]).
 pub const STREAM_SENSOR_NOISE: u64 = 4;
 
 /// Noise levels (standard deviations) and correlation time; all zero: perfect sensors.
@@ -222,7 +222,7 @@ mod tests {
         let mut v = [
             crate::engine::run::STREAM_SENSOR,
             crate::engine::run::STREAM_COMMAND,
-            crate::dp::STREAM_GUSTS,
+            crate::dp::setup::STREAM_GUSTS,
             STREAM_SENSOR_NOISE,
         ];
         v.sort_unstable();

@@ -6,8 +6,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::dp::SetupError;
+use crate::dp::controller_side::{DpController, restart_times};
+use crate::dp::plant_side::DpPlant;
 use crate::dp::scenario::{Actuation, Scenario};
-use crate::dp::{DpController, DpPlant, SetupError, restart_times};
 use crate::engine::clock::Clock;
 use crate::engine::lockstep::run_lockstep;
 use crate::engine::run::{LoopConfig, RunSummary};

@@ -117,7 +117,7 @@ pub struct Environment {
     pub wave_components: usize,
     /// Whether gusts are added to the mean wind: the NPD (Frøya) spectrum at 10 m for the mean
     /// speed `wind_ms` ([`plant::env::wind`]), longitudinal, the same at every point of the barge,
-    /// on the gust substream of the seed ([`crate::dp::STREAM_GUSTS`]).
+    /// on the gust substream of the seed ([`crate::dp::setup::STREAM_GUSTS`]).
     pub wind_gusts: bool,
     /// Number of harmonic components of the gusts (≥ 1; used when `wind_gusts`).
     pub wind_gust_components: usize,
