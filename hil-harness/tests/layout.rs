@@ -161,5 +161,5 @@ fn no_source_file_is_too_long() {
 fn the_import_scan_finds_imports() {
     let mods = modules();
     let lockstep = &mods["engine::lockstep"];
-    assert!(imports(lockstep, &mods, "engine::lockstep").contains("engine::clock"));
+    assert!(imports(lockstep, &mods, "engine::lockstep").contains("engine::tick"));
 }
