@@ -9,7 +9,8 @@ use protocol::{
 
 use crate::allocation::{Allocator, AllocatorState, Kind, Thruster};
 use crate::config::{
-    Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ThrusterMonitorConfig,
+    Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ObrcConfig,
+    PassiveObserverConfig, PidConfig, ThrusterMonitorConfig, WindFeedForward,
 };
 use crate::math::{
     Real, Yaw, all_finite, clamp, mat_vec, mat3, norm3, to_f32x3, us_to_s, vec3, wrap_pi,
@@ -187,6 +188,30 @@ struct State<T: Real> {
 const EVENT_ALARMS: [u32; 4] =
     [alarm::SENSOR_INVALID, alarm::SENSOR_SEQ_GAP, alarm::POSITION_JUMP, alarm::OPERATOR_INVALID];
 
+/// What the law stage of a step hands to the later stages.
+#[derive(Debug, Clone, Copy)]
+struct Demand<T: Real> {
+    /// τ demanded (N, N, N·m); zero when no law is running.
+    tau: Vector3<T>,
+    /// The status word so far.
+    flags: u32,
+    /// The error η the law saw; the observer advances on it.
+    eta: Vector3<T>,
+    /// The rotation J(ψ) the law used.
+    yaw: Yaw<T>,
+}
+
+/// What the actuation stage of a step delivered.
+#[derive(Debug, Clone)]
+struct Delivered<T: Real> {
+    /// The thrusters' commands (empty in paper actuation).
+    thrusters: Vec<ThrusterCommand, MAX_THRUSTERS>,
+    /// τ the actuators produce (the demand in paper actuation).
+    applied: Vector3<T>,
+    /// The allocation could not meet the demand.
+    saturated: bool,
+}
+
 /// The configuration values the step uses, converted once to the controller's scalar.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepLimits<T: Real> {
@@ -322,6 +347,85 @@ impl<T: Real> Controller<T> {
     }
 }
 
+/// The OBRC's gains in `T`.
+fn obrc_gains<T: Real>(o: &ObrcConfig) -> ObrcGains<T> {
+    ObrcGains {
+        k: vec3(&o.k_per_s),
+        k1: vec3(&o.k1_per_s),
+        rho: T::c(o.rho_per_s),
+        alpha: T::c(o.alpha),
+        lambda: vec3(&o.stiffness_weight),
+        rho1_max: o.rho1_max_per_s.map(T::c),
+    }
+}
+
+/// The PID's gains in `T`.
+fn pid_gains<T: Real>(p: &PidConfig) -> PidGains<T> {
+    PidGains {
+        kp: vec3(&p.kp_per_s2),
+        ki: vec3(&p.ki_per_s3),
+        kd: vec3(&p.kd_per_s),
+        integral_limit: vec3(&p.integral_limit),
+    }
+}
+
+/// The passive observer's gains from its configuration and the vessel's mass matrix (whose
+/// diagonal scales the bias and velocity injections).
+fn passive_observer_gains<T: Real>(
+    po: &PassiveObserverConfig,
+    mass: &[[f64; 3]; 3],
+) -> PassiveObserverGains<T> {
+    let mdiag = [mass[0][0], mass[1][1], mass[2][2]];
+    let w0: [f64; 3] = core::array::from_fn(|i| {
+        2.0 * core::f64::consts::PI / po.wave_period_s.get(i).copied().unwrap_or(1.0)
+    });
+    let g = |f: &dyn Fn(usize) -> f64| -> Vector3<T> {
+        Vector3::new(T::c(f(0)), T::c(f(1)), T::c(f(2)))
+    };
+    let at = |a: &[f64; 3], i: usize| a.get(i).copied().unwrap_or(0.0);
+    let w0i = |i: usize| at(&w0, i);
+    let wc = |i: usize| w0i(i) * at(&po.cutoff_ratio, i);
+    let dz = |i: usize| at(&po.zeta_notch, i) - at(&po.zeta, i);
+    PassiveObserverGains {
+        omega0: g(&w0i),
+        zeta: vec3(&po.zeta),
+        k11: g(&|i| -2.0 * dz(i) * wc(i) / w0i(i)),
+        k12: g(&|i| 2.0 * w0i(i) * dz(i)),
+        k2: g(&wc),
+        k3: g(&|i| at(&po.k3_per_s3, i) * at(&mdiag, i)),
+        k4: g(&|i| at(&po.k4_per_s2, i) * at(&mdiag, i)),
+        inv_t_bias: g(&|i| 1.0 / at(&po.bias_time_constant_s, i)),
+    }
+}
+
+impl<T: Real> WindFf<T> {
+    fn new(w: &WindFeedForward) -> Self {
+        WindFf {
+            k: T::c(0.5 * w.rho_air_kgpm3 * w.gain),
+            af: T::c(w.frontal_area_m2),
+            al: T::c(w.lateral_area_m2),
+            l: T::c(w.length_m),
+            cx: T::c(w.cx),
+            cy: T::c(w.cy),
+            cn: T::c(w.cn),
+        }
+    }
+}
+
+impl<T: Real> StepLimits<T> {
+    fn new(cfg: &ControllerConfig) -> Self {
+        StepLimits {
+            max_speed_mps: T::c(cfg.input.max_speed_mps),
+            position_jump_m: T::c(cfg.input.position_jump_m),
+            velocity_filter_s: T::c(cfg.input.velocity_filter_s),
+            thrust_tol_frac: T::c(cfg.allocation.monitor.thrust_tol_frac),
+            azimuth_check_min_frac: T::c(cfg.allocation.monitor.azimuth_check_min_frac),
+            azimuth_tol_rad: T::c(cfg.allocation.monitor.azimuth_tol_rad),
+            max_tau: T::c(MAX_TAU),
+        }
+    }
+}
+
 impl<T: Real> Params<T> {
     /// The parameters of `cfg`, already checked (`report` is its design report).
     fn new(cfg: &ControllerConfig, report: DesignReport) -> Self {
@@ -331,60 +435,16 @@ impl<T: Real> Params<T> {
         let f = mat3::<T>(&cfg.obrc.design_stiffness);
         let dm = DesignModel { m, m_inv, d, f };
         let o = &cfg.obrc;
-        let obrc_g = ObrcGains {
-            k: vec3(&o.k_per_s),
-            k1: vec3(&o.k1_per_s),
-            rho: T::c(o.rho_per_s),
-            alpha: T::c(o.alpha),
-            lambda: vec3(&o.stiffness_weight),
-            rho1_max: o.rho1_max_per_s.map(T::c),
-        };
-        let wind_ff = o.wind_feed_forward.map(|w| WindFf {
-            k: T::c(0.5 * w.rho_air_kgpm3 * w.gain),
-            af: T::c(w.frontal_area_m2),
-            al: T::c(w.lateral_area_m2),
-            l: T::c(w.length_m),
-            cx: T::c(w.cx),
-            cy: T::c(w.cy),
-            cn: T::c(w.cn),
-        });
-        let dist_gain = o.disturbance_estimate.map(|b| (vec3(&b.gain_per_s3), vec3(&b.limit_mps2)));
-        let p = &cfg.pid;
-        let pid_g = PidGains {
-            kp: vec3(&p.kp_per_s2),
-            ki: vec3(&p.ki_per_s3),
-            kd: vec3(&p.kd_per_s),
-            integral_limit: vec3(&p.integral_limit),
-        };
         let h = cfg.period_s();
         let h_s = T::c(h);
-        let pid = Pid { gains: pid_g, m, h_s };
-        let mdiag = [cfg.vessel.mass[0][0], cfg.vessel.mass[1][1], cfg.vessel.mass[2][2]];
+        let pid = Pid { gains: pid_gains(&cfg.pid), m, h_s };
         let po = match &cfg.estimator {
             Estimator::PassThrough => None,
-            Estimator::PassiveObserver(po) => {
-                let w0: [f64; 3] = core::array::from_fn(|i| {
-                    2.0 * core::f64::consts::PI / po.wave_period_s.get(i).copied().unwrap_or(1.0)
-                });
-                let g = |f: &dyn Fn(usize) -> f64| -> Vector3<T> {
-                    Vector3::new(T::c(f(0)), T::c(f(1)), T::c(f(2)))
-                };
-                let at = |a: &[f64; 3], i: usize| a.get(i).copied().unwrap_or(0.0);
-                let w0i = |i: usize| at(&w0, i);
-                let wc = |i: usize| w0i(i) * at(&po.cutoff_ratio, i);
-                let dz = |i: usize| at(&po.zeta_notch, i) - at(&po.zeta, i);
-                let gains = PassiveObserverGains {
-                    omega0: g(&w0i),
-                    zeta: vec3(&po.zeta),
-                    k11: g(&|i| -2.0 * dz(i) * wc(i) / w0i(i)),
-                    k12: g(&|i| 2.0 * w0i(i) * dz(i)),
-                    k2: g(&wc),
-                    k3: g(&|i| at(&po.k3_per_s3, i) * at(&mdiag, i)),
-                    k4: g(&|i| at(&po.k4_per_s2, i) * at(&mdiag, i)),
-                    inv_t_bias: g(&|i| 1.0 / at(&po.bias_time_constant_s, i)),
-                };
-                Some(PassiveObserver { gains, model: ObserverModel { m_inv, d }, h_s })
-            }
+            Estimator::PassiveObserver(po) => Some(PassiveObserver {
+                gains: passive_observer_gains(po, &cfg.vessel.mass),
+                model: ObserverModel { m_inv, d },
+                h_s,
+            }),
         };
         let mut ths: Vec<Thruster<T>, MAX_THRUSTERS> = Vec::new();
         for t in &cfg.thrusters {
@@ -398,9 +458,9 @@ impl<T: Real> Params<T> {
             period_us: cfg.period_us,
             h_s,
             alloc,
-            obrc: Obrc { model: dm, gains: obrc_g, h_s },
-            wind_ff,
-            dist_gain,
+            obrc: Obrc { model: dm, gains: obrc_gains(o), h_s },
+            wind_ff: o.wind_feed_forward.as_ref().map(WindFf::new),
+            dist_gain: o.disturbance_estimate.map(|b| (vec3(&b.gain_per_s3), vec3(&b.limit_mps2))),
             pid,
             po,
             actuation: cfg.actuation,
@@ -413,26 +473,49 @@ impl<T: Real> Params<T> {
                 setpoint_speed_mps: T::c(r.setpoint_speed_mps),
             },
             input: cfg.input,
-            step_lim: StepLimits {
-                max_speed_mps: T::c(cfg.input.max_speed_mps),
-                position_jump_m: T::c(cfg.input.position_jump_m),
-                velocity_filter_s: T::c(cfg.input.velocity_filter_s),
-                thrust_tol_frac: T::c(cfg.allocation.monitor.thrust_tol_frac),
-                azimuth_check_min_frac: T::c(cfg.allocation.monitor.azimuth_check_min_frac),
-                azimuth_tol_rad: T::c(cfg.allocation.monitor.azimuth_tol_rad),
-                max_tau: T::c(MAX_TAU),
-            },
+            step_lim: StepLimits::new(cfg),
             wire_lim: WireLimits::from(&cfg.input),
             digest: cfg.digest(),
             report,
         }
     }
 
-    /// [`Controller::step`]. Out of line: inlined into the firmware's main loop (its only
-    /// caller there) it costs about 3 % more instructions per step in the register spills.
+    /// [`Controller::step`]: the stages of one period, in order. Out of line: inlined into the
+    /// firmware's main loop (its only caller there) it costs about 3 % more instructions per
+    /// step in the register spills. The stages are `#[inline(always)]`, so that the step
+    /// compiles as one function, as it did when it was written in one piece.
     #[inline(never)]
     fn step(&self, st: &mut State<T>, now_us: u64, inbox: &[ToController]) -> ActuatorCommand {
-        let mut alarms = 0u32;
+        let first = self.start_period(st, now_us);
+        let fresh = self.take_inbox(st, inbox, now_us);
+        let mut alarms = self.position_input(st, fresh.as_ref(), now_us, first);
+        alarms |= self.supervise(st, now_us, first);
+        let mut demand = self.demand(st, now_us);
+        // The command is assembled at the end, so that only the thruster list is moved out of
+        // the step, not a finished `ActuatorCommand` (a `memcpy` of all of it on the M4F).
+        let (seq, answers_seq) = st.next_command_seq();
+        let out = self.actuate(st, &demand.tau, &mut demand.flags);
+        if out.saturated {
+            demand.flags |= status::SATURATED;
+            alarms |= alarm::CAPACITY;
+        }
+        self.advance_observers(st, &demand, &out);
+        alarms |= st.held_events(now_us);
+        ActuatorCommand {
+            seq,
+            tick_us: now_us,
+            answers_seq,
+            tau: to_f32x3(&demand.tau),
+            thrusters: out.thrusters,
+            status: demand.flags,
+            alarms,
+        }
+    }
+
+    /// Step stage: the period's clock. Counts an irregular period; returns the first step's
+    /// tick (the origin of the timeouts before anything has arrived).
+    #[inline(always)]
+    fn start_period(&self, st: &mut State<T>, now_us: u64) -> u64 {
         if let Some(prev) = st.last_step_us
             && now_us.wrapping_sub(prev) != self.period_us
         {
@@ -441,7 +524,17 @@ impl<T: Real> Params<T> {
         st.last_step_us = Some(now_us);
         let first = *st.first_step_us.get_or_insert(now_us);
         st.fb_fresh = false;
+        first
+    }
 
+    /// Step stage: the messages that arrived, in order. Returns the newest accepted sample.
+    #[inline(always)]
+    fn take_inbox(
+        &self,
+        st: &mut State<T>,
+        inbox: &[ToController],
+        now_us: u64,
+    ) -> Option<Meas<T>> {
         let mut fresh: Option<Meas<T>> = None;
         for msg in inbox {
             match msg {
@@ -460,12 +553,47 @@ impl<T: Real> Params<T> {
                 }
             }
         }
+        fresh
+    }
 
-        // --- position input: fresh, dead reckoning, or fail-safe.
+    /// Step stage: the position input (fresh, dead reckoning, or fail-safe) and the estimator.
+    /// Returns the input's alarms.
+    #[inline(always)]
+    fn position_input(
+        &self,
+        st: &mut State<T>,
+        fresh: Option<&Meas<T>>,
+        now_us: u64,
+        first: u64,
+    ) -> u32 {
+        let mut alarms = 0u32;
         let since_good = now_us.saturating_sub(st.last_good_us.unwrap_or(first));
         if since_good > self.input.sensor_timeout_us {
             alarms |= alarm::SENSOR_TIMEOUT;
         }
+        self.update_mode(st, fresh, since_good, now_us);
+        if matches!(st.mode, Mode::Normal | Mode::DeadReckoning) {
+            let y = if st.mode == Mode::Normal { fresh } else { None };
+            self.estimate(st, y);
+        }
+        if st.last_good_us.is_some()
+            && now_us.saturating_sub(st.heading_changed_us) > self.input.heading_frozen_us
+        {
+            alarms |= alarm::HEADING_FROZEN;
+        }
+        alarms
+    }
+
+    /// The input mode after this period's sample (or its absence), `since_good` µs after the
+    /// last accepted one: resumes (restarting the estimators) or falls back.
+    #[inline(always)]
+    fn update_mode(
+        &self,
+        st: &mut State<T>,
+        fresh: Option<&Meas<T>>,
+        since_good: u64,
+        now_us: u64,
+    ) {
         match fresh {
             Some(m) => {
                 st.good_count = st.good_count.saturating_add(1);
@@ -478,7 +606,7 @@ impl<T: Real> Params<T> {
                     }
                 };
                 if resume {
-                    self.restart_estimators(st, &m, now_us);
+                    self.restart_estimators(st, m, now_us);
                     st.mode = Mode::Normal;
                     st.operator_ack = false;
                 } else if st.mode != Mode::FailSafe {
@@ -496,19 +624,14 @@ impl<T: Real> Params<T> {
                 }
             }
         }
-        if matches!(st.mode, Mode::Normal | Mode::DeadReckoning) {
-            let y = if st.mode == Mode::Normal { fresh.as_ref() } else { None };
-            self.estimate(st, y);
-        }
-        if st.last_good_us.is_some()
-            && now_us.saturating_sub(st.heading_changed_us) > self.input.heading_frozen_us
-        {
-            alarms |= alarm::HEADING_FROZEN;
-        }
+    }
 
-        // --- thrusters: trips, mismatches, feedback age.
-        let thrusters_mode = self.actuation == Actuation::Thrusters;
-        if thrusters_mode {
+    /// Step stage: the thrusters (trips, mismatches, feedback age) and the link's heartbeat.
+    /// Returns their alarms.
+    #[inline(always)]
+    fn supervise(&self, st: &mut State<T>, now_us: u64, first: u64) -> u32 {
+        let mut alarms = 0u32;
+        if self.actuation == Actuation::Thrusters {
             alarms |= self.monitor_thrusters(st, now_us, first);
         }
         if let Some(t) = self.input.heartbeat_timeout_us
@@ -516,8 +639,13 @@ impl<T: Real> Params<T> {
         {
             alarms |= alarm::LINK_LOST;
         }
+        alarms
+    }
 
-        // --- the law.
+    /// Step stage: the reference, the error and the running law's demand (zero when not
+    /// running), with the status flags so far.
+    #[inline(always)]
+    fn demand(&self, st: &mut State<T>, now_us: u64) -> Demand<T> {
         let running = st.enabled && matches!(st.mode, Mode::Normal | Mode::DeadReckoning);
         let mut flags = 0u32;
         let mut tau = Vector3::zeros();
@@ -539,123 +667,139 @@ impl<T: Real> Params<T> {
             if st.mode == Mode::DeadReckoning {
                 flags |= status::DEAD_RECKONING;
             }
-            match st.law {
-                ControlLaw::Obrc => {
-                    flags |= status::LAW_OBRC;
-                    let s = *st.obrc.get_or_insert_with(|| ObrcState::at(eta));
-                    let eta_tilde = eta - s.eta_hat;
-                    st.rho1 = self.obrc.gains.rho1(&s.eta_hat, &eta_tilde);
-                    let sigma = self.obrc.gains.rho + st.rho1;
-                    tau = self.obrc.law(&s, &eta, &yaw, sigma);
-                    tau += self.extensions(st, &yaw);
-                }
-                ControlLaw::Pid => {
-                    let eta_dot = yaw.body_to_earth(&st.est_vel_body);
-                    tau = self.pid.step(&mut st.pid, &eta, &eta_dot, &yaw, st.last_saturated);
-                }
-            }
-            // A demand that is not finite, or beyond anything f32 and a vessel can carry (the
-            // OBRC can get there when its sampled loop diverges), is a numerical failure: zero
-            // thrust and FAIL_SAFE for this period; the laws restart on the measurement.
-            let max = self.step_lim.max_tau;
-            let abs = |x: T| ComplexField::abs(x);
-            if !all_finite(&tau) || abs(tau.x) > max || abs(tau.y) > max || abs(tau.z) > max {
-                tau = Vector3::zeros();
-                flags &= !status::ACTIVE;
-                flags |= status::FAIL_SAFE;
-                st.diag.numeric_faults = st.diag.numeric_faults.wrapping_add(1);
-            }
+            tau = self.law(st, &eta, &yaw, &mut flags);
+            self.guard_demand(st, &mut tau, &mut flags);
         } else if st.mode == Mode::FailSafe {
             flags |= status::FAIL_SAFE;
         }
+        Demand { tau, flags, eta, yaw }
+    }
 
-        // --- actuation.
-        // The command is assembled at the end, so that only the thruster list is moved out of
-        // the step, not a finished `ActuatorCommand` (a `memcpy` of all of it on the M4F).
-        let seq = st.cmd_seq;
-        let answers_seq = st.last_meas.map_or(0, |m| m.seq);
+    /// The running law's τ (N, N, N·m) on the error `eta`.
+    #[inline(always)]
+    fn law(
+        &self,
+        st: &mut State<T>,
+        eta: &Vector3<T>,
+        yaw: &Yaw<T>,
+        flags: &mut u32,
+    ) -> Vector3<T> {
+        match st.law {
+            ControlLaw::Obrc => {
+                *flags |= status::LAW_OBRC;
+                let s = *st.obrc.get_or_insert_with(|| ObrcState::at(*eta));
+                let eta_tilde = eta - s.eta_hat;
+                st.rho1 = self.obrc.gains.rho1(&s.eta_hat, &eta_tilde);
+                let sigma = self.obrc.gains.rho + st.rho1;
+                let mut tau = self.obrc.law(&s, eta, yaw, sigma);
+                tau += self.extensions(st, yaw);
+                tau
+            }
+            ControlLaw::Pid => {
+                let eta_dot = yaw.body_to_earth(&st.est_vel_body);
+                self.pid.step(&mut st.pid, eta, &eta_dot, yaw, st.last_saturated)
+            }
+        }
+    }
+
+    /// A demand that is not finite, or beyond anything f32 and a vessel can carry (the OBRC can
+    /// get there when its sampled loop diverges), is a numerical failure: zero thrust and
+    /// FAIL_SAFE for this period; the laws restart on the measurement.
+    #[inline(always)]
+    fn guard_demand(&self, st: &mut State<T>, tau: &mut Vector3<T>, flags: &mut u32) {
+        let max = self.step_lim.max_tau;
+        let abs = |x: T| ComplexField::abs(x);
+        if !all_finite(tau) || abs(tau.x) > max || abs(tau.y) > max || abs(tau.z) > max {
+            *tau = Vector3::zeros();
+            *flags &= !status::ACTIVE;
+            *flags |= status::FAIL_SAFE;
+            st.diag.numeric_faults = st.diag.numeric_faults.wrapping_add(1);
+        }
+    }
+
+    /// Step stage: the demand to the actuators: τ itself in paper actuation (`TAU_ONLY`), the
+    /// thrusters' commands otherwise.
+    #[inline(always)]
+    fn actuate(&self, st: &mut State<T>, tau: &Vector3<T>, flags: &mut u32) -> Delivered<T> {
+        if self.actuation == Actuation::Thrusters {
+            self.command_thrusters(st, tau, *flags & status::ACTIVE != 0)
+        } else {
+            *flags |= status::TAU_ONLY;
+            Delivered { thrusters: Vec::new(), applied: *tau, saturated: false }
+        }
+    }
+
+    /// The thrusters' commands: `tau` allocated to the available ones when `active`, else zero
+    /// thrust at the last azimuths; and the thruster state expected from them.
+    #[inline(always)]
+    fn command_thrusters(&self, st: &mut State<T>, tau: &Vector3<T>, active: bool) -> Delivered<T> {
         let mut thrusters: Vec<ThrusterCommand, MAX_THRUSTERS> = Vec::new();
-        st.cmd_seq = st.cmd_seq.wrapping_add(1);
         let applied;
         let mut saturated = false;
-        if thrusters_mode {
-            let mut avail = [false; MAX_THRUSTERS];
-            for (a, t) in avail.iter_mut().zip(st.thr.iter()).take(self.alloc.len()) {
-                *a = !t.tripped && !t.dropped && (flags & status::ACTIVE) != 0;
-            }
-            if flags & status::ACTIVE != 0 {
-                let out = self.alloc.allocate(&mut st.alloc, &tau, &avail);
-                saturated = out.saturated;
-                applied = out.tau_delivered;
-                for (&f, &a) in
-                    out.thrust_n.iter().zip(out.azimuth_rad.iter()).take(self.alloc.len())
-                {
-                    let _ = thrusters
-                        .push(ThrusterCommand { thrust_n: f.to_wire(), azimuth_rad: a.to_wire() });
-                }
-            } else {
-                applied = Vector3::zeros();
-                for &a in st.alloc.azimuths() {
-                    let _ =
-                        thrusters.push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
-                }
-            }
-            // Expected thruster state for the next comparison.
-            for (tr, c) in st.thr.iter_mut().zip(thrusters.iter()) {
-                let f = T::from_wire(c.thrust_n);
-                tr.exp_thrust_n += (f - tr.exp_thrust_n) * self.lag_alpha;
-                tr.exp_azimuth_rad = T::from_wire(c.azimuth_rad);
+        let mut avail = [false; MAX_THRUSTERS];
+        for (a, t) in avail.iter_mut().zip(st.thr.iter()).take(self.alloc.len()) {
+            *a = !t.tripped && !t.dropped && active;
+        }
+        if active {
+            let out = self.alloc.allocate(&mut st.alloc, tau, &avail);
+            saturated = out.saturated;
+            applied = out.tau_delivered;
+            for (&f, &a) in out.thrust_n.iter().zip(out.azimuth_rad.iter()).take(self.alloc.len()) {
+                let _ = thrusters
+                    .push(ThrusterCommand { thrust_n: f.to_wire(), azimuth_rad: a.to_wire() });
             }
         } else {
-            flags |= status::TAU_ONLY;
-            applied = tau;
+            applied = Vector3::zeros();
+            for &a in st.alloc.azimuths() {
+                let _ = thrusters.push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
+            }
         }
-        if saturated {
-            flags |= status::SATURATED;
-            alarms |= alarm::CAPACITY;
+        // Expected thruster state for the next comparison.
+        for (tr, c) in st.thr.iter_mut().zip(thrusters.iter()) {
+            let f = T::from_wire(c.thrust_n);
+            tr.exp_thrust_n += (f - tr.exp_thrust_n) * self.lag_alpha;
+            tr.exp_azimuth_rad = T::from_wire(c.azimuth_rad);
         }
+        Delivered { thrusters, applied, saturated }
+    }
 
-        // --- advance the observers over the coming period with what was commanded.
-        if flags & status::ACTIVE != 0 && st.law == ControlLaw::Obrc {
-            let sigma = self.obrc.gains.rho + st.rho1;
-            // The observer sees only the allocation shortfall (zero in paper actuation): the
-            // extension terms cancel disturbances the design model does not contain.
-            let delta = applied - tau;
-            if let Some(s) = st.obrc.as_mut() {
-                self.obrc.observer_step(s, &eta, &yaw, sigma, &delta);
-                if !(all_finite(&s.eta_hat) && all_finite(&s.nu_hat)) {
-                    *s = ObrcState::at(eta);
-                }
-            }
-            if let Some((g, lim)) = self.dist_gain
-                && !saturated
-            {
-                let nb = st.b_hat + g.component_mul(&eta) * self.h_s;
-                st.b_hat = nb.zip_zip_map(&(-lim), &lim, |x, lo, hi| clamp(x, lo, hi));
-            }
+    /// Step stage: advances the observers over the coming period with what was commanded, and
+    /// resets the states of the laws not running.
+    #[inline(always)]
+    fn advance_observers(&self, st: &mut State<T>, demand: &Demand<T>, out: &Delivered<T>) {
+        let active = demand.flags & status::ACTIVE != 0;
+        if active && st.law == ControlLaw::Obrc {
+            self.advance_obrc(st, demand, out);
         } else {
             st.obrc = None;
             st.b_hat = Vector3::zeros();
         }
-        if st.law != ControlLaw::Pid || flags & status::ACTIVE == 0 {
+        if st.law != ControlLaw::Pid || !active {
             st.pid = PidState::default();
         }
-        st.last_tau_applied = applied;
-        st.last_saturated = saturated;
+        st.last_tau_applied = out.applied;
+        st.last_saturated = out.saturated;
+    }
 
-        for bit in EVENT_ALARMS {
-            if st.event_until_us.get(bit.trailing_zeros() as usize).is_some_and(|&u| u > now_us) {
-                alarms |= bit;
+    /// The OBRC observer and the disturbance estimate over the coming period.
+    #[inline(always)]
+    fn advance_obrc(&self, st: &mut State<T>, demand: &Demand<T>, out: &Delivered<T>) {
+        let (eta, yaw) = (&demand.eta, &demand.yaw);
+        let sigma = self.obrc.gains.rho + st.rho1;
+        // The observer sees only the allocation shortfall (zero in paper actuation): the
+        // extension terms cancel disturbances the design model does not contain.
+        let delta = out.applied - demand.tau;
+        if let Some(s) = st.obrc.as_mut() {
+            self.obrc.observer_step(s, eta, yaw, sigma, &delta);
+            if !(all_finite(&s.eta_hat) && all_finite(&s.nu_hat)) {
+                *s = ObrcState::at(*eta);
             }
         }
-        ActuatorCommand {
-            seq,
-            tick_us: now_us,
-            answers_seq,
-            tau: to_f32x3(&tau),
-            thrusters,
-            status: flags,
-            alarms,
+        if let Some((g, lim)) = self.dist_gain
+            && !out.saturated
+        {
+            let nb = st.b_hat + g.component_mul(eta) * self.h_s;
+            st.b_hat = nb.zip_zip_map(&(-lim), &lim, |x, lo, hi| clamp(x, lo, hi));
         }
     }
 
@@ -740,19 +884,48 @@ impl<T: Real> Params<T> {
         }
     }
 
-    /// Checks one sensor sample; returns it when accepted.
+    /// Checks one sensor sample; returns it when accepted. The checks in order: sequence,
+    /// values, age, motion since the last accepted sample.
     fn check_sensor(&self, st: &mut State<T>, s: &SensorSample, now_us: u64) -> Option<Meas<T>> {
-        // Sequence first: duplicates and old samples are ignored (and counted).
+        if !self.check_sequence(st, s, now_us) {
+            return None;
+        }
+        let (vel, wind) = self.check_values(st, s, now_us)?;
+        if now_us.saturating_sub(s.tick_us) > self.input.sensor_timeout_us
+            || s.tick_us > now_us.saturating_add(self.period_us)
+        {
+            st.diag.sensor_stale = st.diag.sensor_stale.wrapping_add(1);
+            return None;
+        }
+        let pos = Vector3::new(
+            T::from_wire(s.north_m),
+            T::from_wire(s.east_m),
+            wrap_pi(T::from_wire(s.heading_rad)),
+        );
+        let m = Meas { pos, vel_body: vel, wind, seq: s.seq, tick_us: s.tick_us };
+        if !self.check_motion(st, &m, now_us) {
+            return None;
+        }
+        st.diag.sensor_accepted = st.diag.sensor_accepted.wrapping_add(1);
+        st.last_meas = Some(m);
+        st.last_good_us = Some(now_us);
+        Some(m)
+    }
+
+    /// The sample's sequence number: `false` for a duplicate or an old sample (ignored and
+    /// counted); a gap is counted and raises its alarm, but the sample goes on.
+    #[inline(always)]
+    fn check_sequence(&self, st: &mut State<T>, s: &SensorSample, now_us: u64) -> bool {
         if let Some(l) = st.last_seq {
             let d = s.seq.wrapping_sub(l);
             if d == 0 {
                 st.diag.sensor_duplicate = st.diag.sensor_duplicate.wrapping_add(1);
-                return None;
+                return false;
             }
             if d > u32::MAX / 2 {
                 st.diag.sensor_out_of_order = st.diag.sensor_out_of_order.wrapping_add(1);
                 self.event(st, alarm::SENSOR_SEQ_GAP, now_us);
-                return None;
+                return false;
             }
             if d != 1 {
                 st.diag.sensor_seq_gaps = st.diag.sensor_seq_gaps.wrapping_add(1);
@@ -760,6 +933,18 @@ impl<T: Real> Params<T> {
             }
         }
         st.last_seq = Some(s.seq);
+        true
+    }
+
+    /// The sample's validity flags and ranges: its body velocity and wind when present and
+    /// valid, `None` when the position or heading is not.
+    #[inline(always)]
+    fn check_values(
+        &self,
+        st: &mut State<T>,
+        s: &SensorSample,
+        now_us: u64,
+    ) -> Option<(Option<Vector3<T>>, Option<(T, T)>)> {
         let inp = &self.wire_lim;
         let need = valid::POSITION_NE | valid::HEADING;
         let fin = |x: f32, lim: f32| x.is_finite() && x.abs() <= lim;
@@ -798,30 +983,27 @@ impl<T: Real> Params<T> {
             self.event(st, alarm::SENSOR_INVALID, now_us);
             return None;
         }
-        if now_us.saturating_sub(s.tick_us) > self.input.sensor_timeout_us
-            || s.tick_us > now_us.saturating_add(self.period_us)
-        {
-            st.diag.sensor_stale = st.diag.sensor_stale.wrapping_add(1);
-            return None;
-        }
-        let pos = Vector3::new(
-            T::from_wire(s.north_m),
-            T::from_wire(s.east_m),
-            wrap_pi(T::from_wire(s.heading_rad)),
-        );
-        let m = Meas { pos, vel_body: vel, wind, seq: s.seq, tick_us: s.tick_us };
+        Some((vel, wind))
+    }
+
+    /// The motion from the last accepted sample to `m`: `false` for a position jump (rejected
+    /// and counted); otherwise updates the finite-difference velocity and the time of the last
+    /// heading change.
+    #[inline(always)]
+    fn check_motion(&self, st: &mut State<T>, m: &Meas<T>, now_us: u64) -> bool {
+        let pos = m.pos;
         if let Some(p) = st.last_meas
             && st.mode != Mode::FailSafe
             && st.last_good_us.is_some()
         {
-            let dt = s.tick_us.saturating_sub(p.tick_us);
+            let dt = m.tick_us.saturating_sub(p.tick_us);
             let dt_s: T = us_to_s(dt);
             let dxy = norm3(&Vector3::new(pos.x - p.pos.x, pos.y - p.pos.y, T::c(0.0)));
             let lim = self.step_lim.max_speed_mps * dt_s + self.step_lim.position_jump_m;
             if dxy > lim {
                 st.diag.sensor_jumps = st.diag.sensor_jumps.wrapping_add(1);
                 self.event(st, alarm::POSITION_JUMP, now_us);
-                return None;
+                return false;
             }
             if dt > 0 {
                 let mut de = pos - p.pos;
@@ -841,10 +1023,7 @@ impl<T: Real> Params<T> {
         } else {
             st.heading_changed_us = now_us;
         }
-        st.diag.sensor_accepted = st.diag.sensor_accepted.wrapping_add(1);
-        st.last_meas = Some(m);
-        st.last_good_us = Some(now_us);
-        Some(m)
+        true
     }
 
     fn take_feedback(&self, st: &mut State<T>, fb: &ThrusterFeedback, now_us: u64) {
@@ -1020,6 +1199,28 @@ impl<T: Real> State<T> {
             self.yaw = Yaw::new(psi_rad);
         }
         self.yaw
+    }
+
+    /// The sequence number of this step's command (and the next one's counted on), and that of
+    /// the sample it answers.
+    #[inline(always)]
+    fn next_command_seq(&mut self) -> (u32, u32) {
+        let seq = self.cmd_seq;
+        let answers_seq = self.last_meas.map_or(0, |m| m.seq);
+        self.cmd_seq = self.cmd_seq.wrapping_add(1);
+        (seq, answers_seq)
+    }
+
+    /// The event alarms still held at `now_us` (see `Params::event`).
+    #[inline(always)]
+    fn held_events(&self, now_us: u64) -> u32 {
+        let mut alarms = 0u32;
+        for bit in EVENT_ALARMS {
+            if self.event_until_us.get(bit.trailing_zeros() as usize).is_some_and(|&u| u > now_us) {
+                alarms |= bit;
+            }
+        }
+        alarms
     }
 
     fn take_mode(&mut self, m: &ModeSelect) {
