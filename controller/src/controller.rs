@@ -77,6 +77,15 @@ struct Meas<T: Real> {
     tick_us: u64,
 }
 
+/// A sample's optional inputs, each when present and valid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OptionalInputs<T: Real> {
+    /// Body velocity (m/s, m/s, rad/s).
+    vel_body: Option<Vector3<T>>,
+    /// Wind speed (m/s) and the direction it comes from (rad).
+    wind: Option<(T, T)>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct WindFf<T: Real> {
     k: T,
@@ -890,7 +899,7 @@ impl<T: Real> Params<T> {
         if !self.check_sequence(st, s, now_us) {
             return None;
         }
-        let (vel, wind) = self.check_values(st, s, now_us)?;
+        let OptionalInputs { vel_body, wind } = self.check_values(st, s, now_us)?;
         if now_us.saturating_sub(s.tick_us) > self.input.sensor_timeout_us
             || s.tick_us > now_us.saturating_add(self.period_us)
         {
@@ -902,7 +911,7 @@ impl<T: Real> Params<T> {
             T::from_wire(s.east_m),
             wrap_pi(T::from_wire(s.heading_rad)),
         );
-        let m = Meas { pos, vel_body: vel, wind, seq: s.seq, tick_us: s.tick_us };
+        let m = Meas { pos, vel_body, wind, seq: s.seq, tick_us: s.tick_us };
         if !self.check_motion(st, &m, now_us) {
             return None;
         }
@@ -944,7 +953,7 @@ impl<T: Real> Params<T> {
         st: &mut State<T>,
         s: &SensorSample,
         now_us: u64,
-    ) -> Option<(Option<Vector3<T>>, Option<(T, T)>)> {
+    ) -> Option<OptionalInputs<T>> {
         let inp = &self.wire_lim;
         let need = valid::POSITION_NE | valid::HEADING;
         let fin = |x: f32, lim: f32| x.is_finite() && x.abs() <= lim;
@@ -983,7 +992,7 @@ impl<T: Real> Params<T> {
             self.event(st, alarm::SENSOR_INVALID, now_us);
             return None;
         }
-        Some((vel, wind))
+        Some(OptionalInputs { vel_body: vel, wind })
     }
 
     /// The motion from the last accepted sample to `m`: `false` for a position jump (rejected
