@@ -505,11 +505,31 @@ impl ControllerConfig {
     }
 
     /// Validates the configuration and evaluates the OBRC design conditions, without building.
+    ///
+    /// The checks in order (the first failure is the error): the period, the vessel model, the
+    /// OBRC, the PID, the estimator, the input checking, the reference, the allocation, the
+    /// thruster layout (in thrusters actuation), then the design report.
     pub fn check(&self) -> Result<DesignReport, ConfigError> {
-        use ConfigError as E;
         if self.period_us == 0 {
-            return Err(E::Invalid { field: "period_us", reason: "must be > 0" });
+            return Err(ConfigError::Invalid { field: "period_us", reason: "must be > 0" });
         }
+        let model = self.check_vessel()?;
+        self.check_obrc()?;
+        self.check_pid()?;
+        self.check_estimator()?;
+        self.check_input()?;
+        self.check_reference()?;
+        self.check_allocation()?;
+        if self.actuation == Actuation::Thrusters {
+            self.check_thrusters()?;
+        }
+        design_report(self, &model)
+    }
+
+    /// The vessel model and the OBRC's design stiffness: finite, M symmetric positive definite
+    /// (and so invertible), the symmetric part of D positive semi-definite.
+    fn check_vessel(&self) -> Result<CheckedModel, ConfigError> {
+        use ConfigError as E;
         let m = Matrix3::from_fn(|i, j| row(&self.vessel.mass, i, j));
         let d = Matrix3::from_fn(|i, j| row(&self.vessel.damping, i, j));
         let f = Matrix3::from_fn(|i, j| row(&self.obrc.design_stiffness, i, j));
@@ -536,6 +556,11 @@ impl ControllerConfig {
                 reason: "symmetric part not positive semi-definite",
             });
         }
+        Ok(CheckedModel { m, m_inv, d, f })
+    }
+
+    /// The OBRC's gains and its extensions' settings.
+    fn check_obrc(&self) -> Result<(), ConfigError> {
         let o = &self.obrc;
         pos3(&o.k_per_s, "obrc.k_per_s")?;
         pos3(&o.k1_per_s, "obrc.k1_per_s")?;
@@ -558,7 +583,7 @@ impl ControllerConfig {
             }
             for (x, n) in [(w.cx, "cx"), (w.cy, "cy"), (w.cn, "cn")] {
                 if !x.is_finite() {
-                    return Err(E::Invalid { field: n, reason: "not finite" });
+                    return Err(ConfigError::Invalid { field: n, reason: "not finite" });
                 }
             }
         }
@@ -566,39 +591,56 @@ impl ControllerConfig {
             nonneg3(&b.gain_per_s3, "obrc.disturbance_estimate.gain_per_s3")?;
             nonneg3(&b.limit_mps2, "obrc.disturbance_estimate.limit_mps2")?;
         }
+        Ok(())
+    }
+
+    /// The PID's gains.
+    fn check_pid(&self) -> Result<(), ConfigError> {
         let p = &self.pid;
         nonneg3(&p.kp_per_s2, "pid.kp_per_s2")?;
         nonneg3(&p.ki_per_s3, "pid.ki_per_s3")?;
         nonneg3(&p.kd_per_s, "pid.kd_per_s")?;
-        nonneg3(&p.integral_limit, "pid.integral_limit")?;
-        if let Estimator::PassiveObserver(po) = &self.estimator {
-            pos3(&po.wave_period_s, "estimator.wave_period_s")?;
-            pos3(&po.zeta, "estimator.zeta")?;
-            pos3(&po.zeta_notch, "estimator.zeta_notch")?;
-            pos3(&po.k4_per_s2, "estimator.k4_per_s2")?;
-            pos3(&po.k3_per_s3, "estimator.k3_per_s3")?;
-            pos3(&po.bias_time_constant_s, "estimator.bias_time_constant_s")?;
-            for &r in &po.cutoff_ratio {
-                if !(r.is_finite() && r > 1.0) {
-                    return Err(E::Invalid {
-                        field: "estimator.cutoff_ratio",
-                        reason: "must be finite and > 1",
-                    });
-                }
-            }
-            // RK4 at h_c must resolve the wave oscillator and the filter: |h λ| ≤ 2 for the
-            // fastest rate (ω_c), well inside RK4's stability boundary (2.78 on the real axis).
-            let h = self.period_s();
-            for (&tp, &cr) in po.wave_period_s.iter().zip(po.cutoff_ratio.iter()) {
-                let wc = 2.0 * core::f64::consts::PI / tp * cr;
-                if h * wc > 2.0 {
-                    return Err(E::Invalid {
-                        field: "estimator.wave_period_s",
-                        reason: "period h_c too long for the wave filter (h·ω_c > 2)",
-                    });
-                }
+        nonneg3(&p.integral_limit, "pid.integral_limit")
+    }
+
+    /// The passive observer's settings, when it is the estimator, and that RK4 at h_c resolves
+    /// it.
+    fn check_estimator(&self) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        let Estimator::PassiveObserver(po) = &self.estimator else {
+            return Ok(());
+        };
+        pos3(&po.wave_period_s, "estimator.wave_period_s")?;
+        pos3(&po.zeta, "estimator.zeta")?;
+        pos3(&po.zeta_notch, "estimator.zeta_notch")?;
+        pos3(&po.k4_per_s2, "estimator.k4_per_s2")?;
+        pos3(&po.k3_per_s3, "estimator.k3_per_s3")?;
+        pos3(&po.bias_time_constant_s, "estimator.bias_time_constant_s")?;
+        for &r in &po.cutoff_ratio {
+            if !(r.is_finite() && r > 1.0) {
+                return Err(E::Invalid {
+                    field: "estimator.cutoff_ratio",
+                    reason: "must be finite and > 1",
+                });
             }
         }
+        // RK4 at h_c must resolve the wave oscillator and the filter: |h λ| ≤ 2 for the
+        // fastest rate (ω_c), well inside RK4's stability boundary (2.78 on the real axis).
+        let h = self.period_s();
+        for (&tp, &cr) in po.wave_period_s.iter().zip(po.cutoff_ratio.iter()) {
+            let wc = 2.0 * core::f64::consts::PI / tp * cr;
+            if h * wc > 2.0 {
+                return Err(E::Invalid {
+                    field: "estimator.wave_period_s",
+                    reason: "period h_c too long for the wave filter (h·ω_c > 2)",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The input checking's limits.
+    fn check_input(&self) -> Result<(), ConfigError> {
         let inp = &self.input;
         for (x, n) in [
             (inp.max_abs_position_m, "input.max_abs_position_m"),
@@ -612,78 +654,61 @@ impl ControllerConfig {
             pos(x, n)?;
         }
         if inp.max_abs_position_m > 16_000.0 {
-            return Err(E::Invalid {
+            return Err(ConfigError::Invalid {
                 field: "input.max_abs_position_m",
                 reason: "beyond ±16 km f32 loses millimetre resolution",
             });
         }
+        Ok(())
+    }
+
+    /// The reference model's limits.
+    fn check_reference(&self) -> Result<(), ConfigError> {
         let r = &self.reference;
         nonneg(r.accel_mps2, "reference.accel_mps2")?;
         pos(r.yaw_rate_radps, "reference.yaw_rate_radps")?;
         nonneg(r.yaw_accel_radps2, "reference.yaw_accel_radps2")?;
-        pos(r.setpoint_speed_mps, "reference.setpoint_speed_mps")?;
+        pos(r.setpoint_speed_mps, "reference.setpoint_speed_mps")
+    }
+
+    /// The allocation's and the thruster monitor's settings.
+    fn check_allocation(&self) -> Result<(), ConfigError> {
         let a = &self.allocation;
         nonneg(a.hold_thrust_frac, "allocation.hold_thrust_frac")?;
         nonneg(a.monitor.expected_lag_s, "allocation.monitor.expected_lag_s")?;
         pos(a.monitor.thrust_tol_frac, "allocation.monitor.thrust_tol_frac")?;
         pos(a.monitor.azimuth_tol_rad, "allocation.monitor.azimuth_tol_rad")?;
-        nonneg(a.monitor.azimuth_check_min_frac, "allocation.monitor.azimuth_check_min_frac")?;
-        if self.actuation == Actuation::Thrusters {
-            if self.thrusters.is_empty() {
-                return Err(E::Invalid {
-                    field: "thrusters",
-                    reason: "empty in thrusters actuation",
-                });
-            }
-            let mut g = Matrix3::<f64>::zeros();
-            for t in &self.thrusters {
-                for (x, n) in [(t.x_m, "thrusters.x_m"), (t.y_m, "thrusters.y_m")] {
-                    if !x.is_finite() || libm::fabs(x) > 1e4 {
-                        return Err(E::Invalid { field: n, reason: "not finite or beyond 10 km" });
-                    }
-                }
-                pos(t.max_thrust_n, "thrusters.max_thrust_n")?;
-                pos(t.weight, "thrusters.weight")?;
-                match t.kind {
-                    ThrusterKind::Azimuth { max_rate_radps } => {
-                        pos(max_rate_radps, "thrusters.max_rate_radps")?;
-                        let c1 = Vector3::new(1.0, 0.0, -t.y_m);
-                        let c2 = Vector3::new(0.0, 1.0, t.x_m);
-                        g += c1 * c1.transpose() + c2 * c2.transpose();
-                    }
-                    ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
-                        if !angle_rad.is_finite() {
-                            return Err(E::Invalid {
-                                field: "thrusters.angle_rad",
-                                reason: "not finite",
-                            });
-                        }
-                        if !min_thrust_n.is_finite() || min_thrust_n > 0.0 {
-                            return Err(E::Invalid {
-                                field: "thrusters.min_thrust_n",
-                                reason: "must be finite and ≤ 0",
-                            });
-                        }
-                        let (s, c) = (libm::sin(angle_rad), libm::cos(angle_rad));
-                        let c1 = Vector3::new(c, s, t.x_m * s - t.y_m * c);
-                        g += c1 * c1.transpose();
-                    }
-                }
-            }
-            let ev = eig::sym3_eigenvalues(&rows(&g));
-            let (lo, hi) = (min3(&ev), max3(&ev));
-            if lo.is_nan() || hi.is_nan() || lo <= 1e-9 * hi {
-                return Err(E::Invalid {
-                    field: "thrusters",
-                    reason: "layout cannot produce all of surge, sway and yaw",
-                });
-            }
+        nonneg(a.monitor.azimuth_check_min_frac, "allocation.monitor.azimuth_check_min_frac")
+    }
+
+    /// The thruster layout: not empty, each thruster valid, and together able to produce all of
+    /// surge, sway and yaw (the Gram matrix of their force columns positive definite).
+    fn check_thrusters(&self) -> Result<(), ConfigError> {
+        if self.thrusters.is_empty() {
+            return Err(ConfigError::Invalid {
+                field: "thrusters",
+                reason: "empty in thrusters actuation",
+            });
         }
-        design_report(self, &m, &m_inv, &d, &f)
+        let mut g = Matrix3::<f64>::zeros();
+        for t in &self.thrusters {
+            g += thruster_gram(t)?;
+        }
+        let ev = eig::sym3_eigenvalues(&rows(&g));
+        let (lo, hi) = (min3(&ev), max3(&ev));
+        if lo.is_nan() || hi.is_nan() || lo <= 1e-9 * hi {
+            return Err(ConfigError::Invalid {
+                field: "thrusters",
+                reason: "layout cannot produce all of surge, sway and yaw",
+            });
+        }
+        Ok(())
     }
 
     /// A 64-bit FNV-1a digest of every setting (the `f64` bit patterns), for the handshake's
-    /// [`protocol::HelloReply::config_digest`].
+    /// [`protocol::HelloReply::config_digest`]. The settings in order: the period, the vessel,
+    /// the law, the OBRC, the PID, the estimator, the actuation and the thrusters, the
+    /// allocation, the reference, the input checking.
     pub fn digest(&self) -> u64 {
         let mut h = Fnv::new();
         h.u(self.period_us);
@@ -695,113 +720,66 @@ impl ControllerConfig {
             ControlLaw::Pid => 2,
         });
         h.u(u64::from(self.enabled_at_start));
-        let o = &self.obrc;
-        h.fs(&o.k_per_s);
-        h.fs(&o.k1_per_s);
-        h.fs(&[o.rho_per_s, o.alpha, o.beta]);
-        h.fs(&o.stiffness_weight);
-        for r in &o.design_stiffness {
-            h.fs(r);
-        }
-        h.of(o.rho1_max_per_s);
-        match &o.wind_feed_forward {
-            Some(w) => h.fs(&[
-                1.0,
-                w.rho_air_kgpm3,
-                w.frontal_area_m2,
-                w.lateral_area_m2,
-                w.length_m,
-                w.cx,
-                w.cy,
-                w.cn,
-                w.gain,
-            ]),
-            None => h.u(0),
-        }
-        match &o.disturbance_estimate {
-            Some(b) => {
-                h.fs(&b.gain_per_s3);
-                h.fs(&b.limit_mps2);
-            }
-            None => h.u(0),
-        }
-        h.fs(&[o.bounds.delta_a1_per_s2, o.bounds.delta_a2_rel]);
-        h.fs(&o.bounds.disturbance);
-        match &o.bounds.h_diag {
-            Some(x) => h.fs(x),
-            None => h.u(0),
-        }
+        h.obrc(&self.obrc);
         let p = &self.pid;
         for x in [&p.kp_per_s2, &p.ki_per_s3, &p.kd_per_s, &p.integral_limit] {
             h.fs(x);
         }
-        match &self.estimator {
-            Estimator::PassThrough => h.u(10),
-            Estimator::PassiveObserver(po) => {
-                h.u(11);
-                for x in [
-                    &po.wave_period_s,
-                    &po.zeta,
-                    &po.zeta_notch,
-                    &po.cutoff_ratio,
-                    &po.k4_per_s2,
-                    &po.k3_per_s3,
-                    &po.bias_time_constant_s,
-                ] {
-                    h.fs(x);
-                }
-            }
-        }
+        h.estimator(&self.estimator);
         h.u(match self.actuation {
             Actuation::Paper => 20,
             Actuation::Thrusters => 21,
         });
-        for t in &self.thrusters {
-            h.fs(&[t.x_m, t.y_m, t.max_thrust_n, t.weight]);
-            match t.kind {
-                ThrusterKind::Azimuth { max_rate_radps } => h.fs(&[30.0, max_rate_radps]),
-                ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
-                    h.fs(&[31.0, angle_rad, min_thrust_n])
-                }
-            }
-        }
-        let a = &self.allocation;
-        h.fs(&[
-            a.hold_thrust_frac,
-            a.monitor.expected_lag_s,
-            a.monitor.thrust_tol_frac,
-            a.monitor.azimuth_tol_rad,
-            a.monitor.azimuth_check_min_frac,
-        ]);
-        h.u(a.monitor.mismatch_time_us);
+        h.thrusters(&self.thrusters);
+        h.allocation(&self.allocation);
         let r = &self.reference;
         h.fs(&[r.accel_mps2, r.yaw_rate_radps, r.yaw_accel_radps2, r.setpoint_speed_mps]);
-        let i = &self.input;
-        h.fs(&[
-            i.max_abs_position_m,
-            i.max_abs_heading_rad,
-            i.max_speed_mps,
-            i.max_yaw_rate_radps,
-            i.max_wind_mps,
-            i.position_jump_m,
-            i.velocity_filter_s,
-        ]);
-        for x in [
-            i.sensor_timeout_us,
-            i.dead_reckoning_max_us,
-            u64::from(i.resume_good_samples),
-            u64::from(i.failsafe_needs_operator),
-            i.heading_frozen_us,
-            i.feedback_timeout_us,
-            i.event_alarm_hold_us,
-        ] {
-            h.u(x);
-        }
-        match i.heartbeat_timeout_us {
-            Some(x) => h.u(x),
-            None => h.u(u64::MAX),
-        }
+        h.input(&self.input);
         h.0.finish()
+    }
+}
+
+/// The checked vessel model of [`ControllerConfig::check`]: M, M⁻¹, D and the OBRC's design
+/// stiffness.
+struct CheckedModel {
+    m: Matrix3<f64>,
+    m_inv: Matrix3<f64>,
+    d: Matrix3<f64>,
+    f: Matrix3<f64>,
+}
+
+/// One thruster of the layout checked; its contribution to the Gram matrix of the layout's
+/// force columns.
+fn thruster_gram(t: &ThrusterConfig) -> Result<Matrix3<f64>, ConfigError> {
+    use ConfigError as E;
+    for (x, n) in [(t.x_m, "thrusters.x_m"), (t.y_m, "thrusters.y_m")] {
+        if !x.is_finite() || libm::fabs(x) > 1e4 {
+            return Err(E::Invalid { field: n, reason: "not finite or beyond 10 km" });
+        }
+    }
+    pos(t.max_thrust_n, "thrusters.max_thrust_n")?;
+    pos(t.weight, "thrusters.weight")?;
+    match t.kind {
+        ThrusterKind::Azimuth { max_rate_radps } => {
+            pos(max_rate_radps, "thrusters.max_rate_radps")?;
+            let c1 = Vector3::new(1.0, 0.0, -t.y_m);
+            let c2 = Vector3::new(0.0, 1.0, t.x_m);
+            Ok(c1 * c1.transpose() + c2 * c2.transpose())
+        }
+        ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
+            if !angle_rad.is_finite() {
+                return Err(E::Invalid { field: "thrusters.angle_rad", reason: "not finite" });
+            }
+            if !min_thrust_n.is_finite() || min_thrust_n > 0.0 {
+                return Err(E::Invalid {
+                    field: "thrusters.min_thrust_n",
+                    reason: "must be finite and ≤ 0",
+                });
+            }
+            let (s, c) = (libm::sin(angle_rad), libm::cos(angle_rad));
+            let c1 = Vector3::new(c, s, t.x_m * s - t.y_m * c);
+            Ok(c1 * c1.transpose())
+        }
     }
 }
 
@@ -823,6 +801,109 @@ impl Fnv {
         match x {
             Some(v) => self.fs(&[1.0, v]),
             None => self.u(0),
+        }
+    }
+    fn obrc(&mut self, o: &ObrcConfig) {
+        self.fs(&o.k_per_s);
+        self.fs(&o.k1_per_s);
+        self.fs(&[o.rho_per_s, o.alpha, o.beta]);
+        self.fs(&o.stiffness_weight);
+        for r in &o.design_stiffness {
+            self.fs(r);
+        }
+        self.of(o.rho1_max_per_s);
+        match &o.wind_feed_forward {
+            Some(w) => self.fs(&[
+                1.0,
+                w.rho_air_kgpm3,
+                w.frontal_area_m2,
+                w.lateral_area_m2,
+                w.length_m,
+                w.cx,
+                w.cy,
+                w.cn,
+                w.gain,
+            ]),
+            None => self.u(0),
+        }
+        match &o.disturbance_estimate {
+            Some(b) => {
+                self.fs(&b.gain_per_s3);
+                self.fs(&b.limit_mps2);
+            }
+            None => self.u(0),
+        }
+        self.fs(&[o.bounds.delta_a1_per_s2, o.bounds.delta_a2_rel]);
+        self.fs(&o.bounds.disturbance);
+        match &o.bounds.h_diag {
+            Some(x) => self.fs(x),
+            None => self.u(0),
+        }
+    }
+    fn estimator(&mut self, e: &Estimator) {
+        match e {
+            Estimator::PassThrough => self.u(10),
+            Estimator::PassiveObserver(po) => {
+                self.u(11);
+                for x in [
+                    &po.wave_period_s,
+                    &po.zeta,
+                    &po.zeta_notch,
+                    &po.cutoff_ratio,
+                    &po.k4_per_s2,
+                    &po.k3_per_s3,
+                    &po.bias_time_constant_s,
+                ] {
+                    self.fs(x);
+                }
+            }
+        }
+    }
+    fn thrusters(&mut self, ts: &[ThrusterConfig]) {
+        for t in ts {
+            self.fs(&[t.x_m, t.y_m, t.max_thrust_n, t.weight]);
+            match t.kind {
+                ThrusterKind::Azimuth { max_rate_radps } => self.fs(&[30.0, max_rate_radps]),
+                ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
+                    self.fs(&[31.0, angle_rad, min_thrust_n])
+                }
+            }
+        }
+    }
+    fn allocation(&mut self, a: &AllocationConfig) {
+        self.fs(&[
+            a.hold_thrust_frac,
+            a.monitor.expected_lag_s,
+            a.monitor.thrust_tol_frac,
+            a.monitor.azimuth_tol_rad,
+            a.monitor.azimuth_check_min_frac,
+        ]);
+        self.u(a.monitor.mismatch_time_us);
+    }
+    fn input(&mut self, i: &InputConfig) {
+        self.fs(&[
+            i.max_abs_position_m,
+            i.max_abs_heading_rad,
+            i.max_speed_mps,
+            i.max_yaw_rate_radps,
+            i.max_wind_mps,
+            i.position_jump_m,
+            i.velocity_filter_s,
+        ]);
+        for x in [
+            i.sensor_timeout_us,
+            i.dead_reckoning_max_us,
+            u64::from(i.resume_good_samples),
+            u64::from(i.failsafe_needs_operator),
+            i.heading_frozen_us,
+            i.feedback_timeout_us,
+            i.event_alarm_hold_us,
+        ] {
+            self.u(x);
+        }
+        match i.heartbeat_timeout_us {
+            Some(x) => self.u(x),
+            None => self.u(u64::MAX),
         }
     }
 }
@@ -977,34 +1058,41 @@ fn max3(v: &[f64; 3]) -> f64 {
     v[0].max(v[1]).max(v[2])
 }
 
+/// The design report of a configuration whose vessel model `model` is checked: the design
+/// conditions, the discrete observer's pole radii, the sampled-data loop's radii.
 fn design_report(
     cfg: &ControllerConfig,
-    m: &Matrix3<f64>,
-    m_inv: &Matrix3<f64>,
-    d: &Matrix3<f64>,
-    _f: &Matrix3<f64>,
+    model: &CheckedModel,
 ) -> Result<DesignReport, ConfigError> {
-    let o = &cfg.obrc;
+    let c = design_conditions(&cfg.obrc, model)?;
+    let h = cfg.period_s();
+    let (r0, worst) = observer_radii(&cfg.obrc, h)?;
+    Ok(DesignReport {
+        conditions: c.conditions,
+        h_diag: c.h_diag,
+        delta_a2_per_s: c.delta_a2_per_s,
+        delta_d_mps2: c.delta_d_mps2,
+        observer_radius_rho1_zero: r0,
+        observer_radius_worst: worst,
+        sampled_loop_radius: sampled_loop_radii(&cfg.obrc, model, h),
+    })
+}
+
+/// The design conditions (18)–(21) and what they were evaluated with.
+struct Conditions {
+    conditions: [DesignCondition; 4],
+    h_diag: [f64; 3],
+    delta_a2_per_s: f64,
+    delta_d_mps2: f64,
+}
+
+/// Paper eq. 18–21 for the OBRC `o` on the vessel `model` (see [`DesignReport`]).
+fn design_conditions(o: &ObrcConfig, model: &CheckedModel) -> Result<Conditions, ConfigError> {
+    let CheckedModel { m, m_inv, d, .. } = model;
     let a2 = m_inv * d;
     let lam_min_a2 = min3(&eig::sym3_eigenvalues(&rows(&((a2 + a2.transpose()) * 0.5))));
     let beta = o.beta;
-    // The eigenvalues of M⁻¹D (those of L⁻¹DL⁻ᵀ with M = LLᵀ) are real and positive; the
-    // symmetric part of M⁻¹D, which the proof needs, can be indefinite when M couples sway and
-    // yaw (its off-diagonal terms mix m/s and rad/s). The default H falls back on the former.
-    let gen_min = eig::cholesky3(&rows(m))
-        .and_then(|l| {
-            let li = Matrix3::from_fn(|i, j| l[i][j]).try_inverse()?;
-            Some(min3(&eig::sym3_eigenvalues(&rows(&(li * d * li.transpose())))))
-        })
-        .unwrap_or(lam_min_a2);
-    let h_ref = if lam_min_a2 > 0.0 { lam_min_a2 } else { gen_min };
-    let h_diag = match o.bounds.h_diag {
-        Some(h) => {
-            pos3(&h, "obrc.bounds.h_diag")?;
-            h
-        }
-        None => [(h_ref / (3.0 * beta)).max(f64::MIN_POSITIVE); 3],
-    };
+    let h_diag = h_diag(o, m, d, lam_min_a2)?;
     let h_min = h_diag.iter().copied().fold(f64::INFINITY, f64::min);
     let h_max = h_diag.iter().copied().fold(0.0, f64::max);
     nonneg(o.bounds.delta_a1_per_s2, "obrc.bounds.delta_a1_per_s2")?;
@@ -1031,8 +1119,41 @@ fn design_report(
         c("(20) λmin(K) > ‖(1/2β)ΔA1ᵀH⁻¹ΔA1‖", kmin, a1_term),
         c("(21) ρ > ‖(1/2β)ΔA2ᵀH⁻¹ΔA2‖ + ‖Δd‖", o.rho_per_s, a2_term + dd),
     ];
-    // Discrete observer poles at h_c (see obrc::AxisTransition), for ρ1 from 0 to a huge value.
-    let h = cfg.period_s();
+    Ok(Conditions { conditions, h_diag, delta_a2_per_s: da2, delta_d_mps2: dd })
+}
+
+/// The diagonal of H: the configured one, or by default λ/(3β) with λ = λmin(Â2) (the smallest
+/// eigenvalue of the symmetric part of M⁻¹D, `lam_min_a2`) when positive, else the smallest of
+/// M⁻¹D's own eigenvalues.
+fn h_diag(
+    o: &ObrcConfig,
+    m: &Matrix3<f64>,
+    d: &Matrix3<f64>,
+    lam_min_a2: f64,
+) -> Result<[f64; 3], ConfigError> {
+    // The eigenvalues of M⁻¹D (those of L⁻¹DL⁻ᵀ with M = LLᵀ) are real and positive; the
+    // symmetric part of M⁻¹D, which the proof needs, can be indefinite when M couples sway and
+    // yaw (its off-diagonal terms mix m/s and rad/s). The default H falls back on the former.
+    let gen_min = eig::cholesky3(&rows(m))
+        .and_then(|l| {
+            let li = Matrix3::from_fn(|i, j| l[i][j]).try_inverse()?;
+            Some(min3(&eig::sym3_eigenvalues(&rows(&(li * d * li.transpose())))))
+        })
+        .unwrap_or(lam_min_a2);
+    let h_ref = if lam_min_a2 > 0.0 { lam_min_a2 } else { gen_min };
+    Ok(match o.bounds.h_diag {
+        Some(h) => {
+            pos3(&h, "obrc.bounds.h_diag")?;
+            h
+        }
+        None => [(h_ref / (3.0 * o.beta)).max(f64::MIN_POSITIVE); 3],
+    })
+}
+
+/// The largest discrete observer pole magnitude at period `h` (see obrc::AxisTransition), over
+/// the axes, at ρ1 = 0 and for ρ1 from 0 to a huge value (or the cap); an error at the first
+/// unstable or non-finite one.
+fn observer_radii(o: &ObrcConfig, h: f64) -> Result<(f64, f64), ConfigError> {
     let cap = o.rho1_max_per_s.unwrap_or(1e9);
     let mut r0 = 0.0f64;
     let mut worst = 0.0f64;
@@ -1055,55 +1176,72 @@ fn design_report(
             worst = worst.max(r);
         }
     }
+    Ok((r0, worst))
+}
+
+/// [`DesignReport::sampled_loop_radius`] per axis at period `h`.
+fn sampled_loop_radii(o: &ObrcConfig, model: &CheckedModel, h: f64) -> [f64; 3] {
+    let CheckedModel { m, d, f, .. } = model;
     let mut sampled = [0.0; 3];
     for (i, r) in sampled.iter_mut().enumerate() {
         let at = |a: &[f64; 3]| a.get(i).copied().unwrap_or(f64::NAN);
-        *r = sampled_loop_radius(
-            m[(i, i)],
-            d[(i, i)],
-            _f[(i, i)],
-            at(&o.k_per_s),
-            at(&o.k1_per_s),
-            at(&o.stiffness_weight),
-            o.rho_per_s,
+        *r = SampledAxis {
+            m: m[(i, i)],
+            d: d[(i, i)],
+            f: f[(i, i)],
+            k: at(&o.k_per_s),
+            k1: at(&o.k1_per_s),
+            lam: at(&o.stiffness_weight),
+            rho: o.rho_per_s,
             h,
-        );
+        }
+        .spectral_radius();
     }
-    Ok(DesignReport {
-        conditions,
-        h_diag,
-        delta_a2_per_s: da2,
-        delta_d_mps2: dd,
-        observer_radius_rho1_zero: r0,
-        observer_radius_worst: worst,
-        sampled_loop_radius: sampled,
-    })
+    sampled
 }
 
-/// Spectral radius of one axis of the sampled-data OBRC loop at ρ1 = 0 (see
-/// [`DesignReport::sampled_loop_radius`]). State [x, v, x̂, μ]; the plant is discretised exactly
-/// for the held u, the observer by [`AxisTransition`] as the controller runs it.
-#[allow(clippy::too_many_arguments)]
-fn sampled_loop_radius(m: f64, d: f64, f: f64, k: f64, k1: f64, lam: f64, rho: f64, h: f64) -> f64 {
-    let a = d / m;
-    let (e, g1, g2) = if a * h > 1e-9 {
-        let e = libm::exp(-a * h);
-        let g1 = (1.0 - e) / a; // ∫ e^{−a s} ds
-        (e, g1, (h - g1) / a) // ∫∫
-    } else {
-        (1.0, h, 0.5 * h * h)
-    };
-    // u/m = cx x + cv v̂ with cx = f/m − λ, cv = a − ρ (the law with J = I, ρ1 = 0).
-    let cx = f / m - lam;
-    let cv = a - rho;
-    let t = AxisTransition::<f64>::new(k + k1, lam, rho, h);
-    let (p, gm) = (t.phi, t.gamma);
-    // Rows: x⁺, v⁺, x̂⁺, μ⁺ from [x, v, x̂, μ] (μ = v̂ in one axis).
-    let mat = [
-        [1.0 + g2 * cx, g1, 0.0, g2 * cv],
-        [g1 * cx, e, 0.0, g1 * cv],
-        [gm[(0, 0)] * k1, 0.0, p[(0, 0)], p[(0, 1)]],
-        [gm[(1, 0)] * k1, 0.0, p[(1, 0)], p[(1, 1)]],
-    ];
-    eig::spectral_radius4(&mat)
+/// One axis of the sampled-data OBRC loop at ρ1 = 0 (see [`DesignReport::sampled_loop_radius`]):
+/// the vessel axis m ẍ = −d ẋ + u, the law on it (with the design stiffness f) and the
+/// discrete observer, at period `h`.
+struct SampledAxis {
+    /// Mass (kg or kg·m²), damping and design stiffness of the axis.
+    m: f64,
+    d: f64,
+    f: f64,
+    /// The observer gains K, K1 (s⁻¹), the stiffness weight λ and ρ (s⁻¹) of the axis.
+    k: f64,
+    k1: f64,
+    lam: f64,
+    rho: f64,
+    /// The period h_c (s).
+    h: f64,
+}
+
+impl SampledAxis {
+    /// The loop's spectral radius. State [x, v, x̂, μ]; the plant is discretised exactly for the
+    /// held u, the observer by [`AxisTransition`] as the controller runs it.
+    fn spectral_radius(&self) -> f64 {
+        let SampledAxis { m, d, f, k, k1, lam, rho, h } = *self;
+        let a = d / m;
+        let (e, g1, g2) = if a * h > 1e-9 {
+            let e = libm::exp(-a * h);
+            let g1 = (1.0 - e) / a; // ∫ e^{−a s} ds
+            (e, g1, (h - g1) / a) // ∫∫
+        } else {
+            (1.0, h, 0.5 * h * h)
+        };
+        // u/m = cx x + cv v̂ with cx = f/m − λ, cv = a − ρ (the law with J = I, ρ1 = 0).
+        let cx = f / m - lam;
+        let cv = a - rho;
+        let t = AxisTransition::<f64>::new(k + k1, lam, rho, h);
+        let (p, gm) = (t.phi, t.gamma);
+        // Rows: x⁺, v⁺, x̂⁺, μ⁺ from [x, v, x̂, μ] (μ = v̂ in one axis).
+        let mat = [
+            [1.0 + g2 * cx, g1, 0.0, g2 * cv],
+            [g1 * cx, e, 0.0, g1 * cv],
+            [gm[(0, 0)] * k1, 0.0, p[(0, 0)], p[(0, 1)]],
+            [gm[(1, 0)] * k1, 0.0, p[(1, 0)], p[(1, 1)]],
+        ];
+        eig::spectral_radius4(&mat)
+    }
 }
