@@ -133,12 +133,18 @@ fn sign(a: f64, b: f64) -> f64 {
 /// (Numerical Recipes, 3rd ed., §11.6–11.7). NaN for a non-finite input or when an eigenvalue
 /// does not converge in 60 iterations.
 pub fn spectral_radius4(a: &[[f64; 4]; 4]) -> f64 {
-    const N: usize = 4;
     if !a.iter().flatten().all(|x| x.is_finite()) {
         return f64::NAN;
     }
     let mut a = M4(*a);
-    // elmhes.
+    elmhes(&mut a);
+    hqr(&mut a)
+}
+
+const N: usize = 4;
+
+/// `elmhes`: reduces `a` to upper Hessenberg form in place (zeros below the subdiagonal).
+fn elmhes(a: &mut M4) {
     for m in 1..N - 1 {
         let mut x = 0.0;
         let mut i = m;
@@ -184,7 +190,12 @@ pub fn spectral_radius4(a: &[[f64; 4]; 4]) -> f64 {
             a.s(i, j, 0.0);
         }
     }
-    // hqr: eigenvalues (re, im) of the upper Hessenberg matrix.
+}
+
+/// `hqr`: the spectral radius of the upper Hessenberg matrix `a` (destroyed) from its
+/// eigenvalues, deflating one or two roots at a time. NaN when one does not converge in 60
+/// iterations.
+fn hqr(a: &mut M4) -> f64 {
     let mut radius = 0.0f64;
     let mut note = |re: f64, im: f64| {
         let r = libm::hypot(re, im);
@@ -196,41 +207,27 @@ pub fn spectral_radius4(a: &[[f64; 4]; 4]) -> f64 {
             anorm += libm::fabs(a.g(i, j));
         }
     }
-    let eps = f64::EPSILON;
     let mut nn = N as isize - 1;
     let mut t = 0.0;
-    let (mut p, mut q, mut r, mut x, mut y, mut z, mut w);
     while nn >= 0 {
         let mut its = 0;
         loop {
             let n = nn as usize;
-            // Look for a single small subdiagonal element.
-            let mut l = n;
-            while l > 0 {
-                let mut s = libm::fabs(a.g(l - 1, l - 1)) + libm::fabs(a.g(l, l));
-                if s == 0.0 {
-                    s = anorm;
-                }
-                if libm::fabs(a.g(l, l - 1)) <= eps * s {
-                    a.s(l, l - 1, 0.0);
-                    break;
-                }
-                l -= 1;
-            }
-            x = a.g(n, n);
+            let l = small_subdiagonal(a, n, anorm);
+            let mut x = a.g(n, n);
             if l == n {
                 // One root found.
                 note(x + t, 0.0);
                 nn -= 1;
                 break;
             }
-            y = a.g(n - 1, n - 1);
-            w = a.g(n, n - 1) * a.g(n - 1, n);
+            let mut y = a.g(n - 1, n - 1);
+            let mut w = a.g(n, n - 1) * a.g(n - 1, n);
             if l + 1 == n {
                 // Two roots found.
-                p = 0.5 * (y - x);
-                q = p * p + w;
-                z = libm::sqrt(libm::fabs(q));
+                let p = 0.5 * (y - x);
+                let q = p * p + w;
+                let mut z = libm::sqrt(libm::fabs(q));
                 x += t;
                 if q >= 0.0 {
                     z = p + sign(z, p);
@@ -260,91 +257,121 @@ pub fn spectral_radius4(a: &[[f64; 4]; 4]) -> f64 {
                 w = -0.4375 * s * s;
             }
             its += 1;
-            // Form the shift and look for two consecutive small subdiagonal elements.
-            let mut m = n - 2;
-            loop {
-                z = a.g(m, m);
-                r = x - z;
-                let s0 = y - z;
-                p = (r * s0 - w) / a.g(m + 1, m) + a.g(m, m + 1);
-                q = a.g(m + 1, m + 1) - z - r - s0;
-                r = a.g(m + 2, m + 1);
-                let s = libm::fabs(p) + libm::fabs(q) + libm::fabs(r);
-                p /= s;
-                q /= s;
-                r /= s;
-                if m == l {
-                    break;
-                }
-                let u = libm::fabs(a.g(m, m - 1)) * (libm::fabs(q) + libm::fabs(r));
-                let v = libm::fabs(p)
-                    * (libm::fabs(a.g(m - 1, m - 1))
-                        + libm::fabs(z)
-                        + libm::fabs(a.g(m + 1, m + 1)));
-                if u <= eps * v {
-                    break;
-                }
-                m -= 1;
-            }
-            for i in m..n - 1 {
-                a.s(i + 2, i, 0.0);
-                if i != m {
-                    a.s(i + 2, i - 1, 0.0);
-                }
-            }
-            // Double QR step on rows l..=n and columns m..=n.
-            for k in m..n {
-                if k != m {
-                    p = a.g(k, k - 1);
-                    q = a.g(k + 1, k - 1);
-                    r = if k + 1 != n { a.g(k + 2, k - 1) } else { 0.0 };
-                    x = libm::fabs(p) + libm::fabs(q) + libm::fabs(r);
-                    if x != 0.0 {
-                        p /= x;
-                        q /= x;
-                        r /= x;
-                    }
-                }
-                let s = sign(libm::sqrt(p * p + q * q + r * r), p);
-                if s != 0.0 {
-                    if k == m {
-                        if l != m {
-                            let v = a.g(k, k - 1);
-                            a.s(k, k - 1, -v);
-                        }
-                    } else {
-                        a.s(k, k - 1, -s * x);
-                    }
-                    p += s;
-                    x = p / s;
-                    y = q / s;
-                    z = r / s;
-                    q /= p;
-                    r /= p;
-                    for j in k..=n {
-                        p = a.g(k, j) + q * a.g(k + 1, j);
-                        if k + 1 != n {
-                            p += r * a.g(k + 2, j);
-                            a.sub(k + 2, j, p * z);
-                        }
-                        a.sub(k + 1, j, p * y);
-                        a.sub(k, j, p * x);
-                    }
-                    let mmin = if n < k + 3 { n } else { k + 3 };
-                    for i in l..=mmin {
-                        p = x * a.g(i, k) + y * a.g(i, k + 1);
-                        if k + 1 != n {
-                            p += z * a.g(i, k + 2);
-                            a.sub(i, k + 2, p * r);
-                        }
-                        a.sub(i, k + 1, p * q);
-                        a.sub(i, k, p);
-                    }
-                }
-            }
+            let (m, p, q, r) = francis_shift(a, l, n, x, y, w);
+            double_qr_step(a, l, m, n, p, q, r);
         }
     }
     radius
+}
+
+/// The start `l` of the active block ending at row `n`: the last row above which the
+/// subdiagonal element is negligible (set to zero), or 0.
+fn small_subdiagonal(a: &mut M4, n: usize, anorm: f64) -> usize {
+    let mut l = n;
+    while l > 0 {
+        let mut s = libm::fabs(a.g(l - 1, l - 1)) + libm::fabs(a.g(l, l));
+        if s == 0.0 {
+            s = anorm;
+        }
+        if libm::fabs(a.g(l, l - 1)) <= f64::EPSILON * s {
+            a.s(l, l - 1, 0.0);
+            break;
+        }
+        l -= 1;
+    }
+    l
+}
+
+/// Forms the double shift of `x`, `y`, `w` and looks for two consecutive small subdiagonal
+/// elements in rows `l..=n`: the row `m` the QR step starts at and its first Householder
+/// vector (p, q, r), scaled.
+fn francis_shift(a: &M4, l: usize, n: usize, x: f64, y: f64, w: f64) -> (usize, f64, f64, f64) {
+    let eps = f64::EPSILON;
+    let mut m = n - 2;
+    loop {
+        let z = a.g(m, m);
+        let mut r = x - z;
+        let s0 = y - z;
+        let mut p = (r * s0 - w) / a.g(m + 1, m) + a.g(m, m + 1);
+        let mut q = a.g(m + 1, m + 1) - z - r - s0;
+        r = a.g(m + 2, m + 1);
+        let s = libm::fabs(p) + libm::fabs(q) + libm::fabs(r);
+        p /= s;
+        q /= s;
+        r /= s;
+        if m == l {
+            return (m, p, q, r);
+        }
+        let u = libm::fabs(a.g(m, m - 1)) * (libm::fabs(q) + libm::fabs(r));
+        let v = libm::fabs(p)
+            * (libm::fabs(a.g(m - 1, m - 1)) + libm::fabs(z) + libm::fabs(a.g(m + 1, m + 1)));
+        if u <= eps * v {
+            return (m, p, q, r);
+        }
+        m -= 1;
+    }
+}
+
+/// The double QR step on rows `l..=n` and columns `m..=n`, from the Householder vector
+/// (p, q, r) of [`francis_shift`].
+fn double_qr_step(a: &mut M4, l: usize, m: usize, n: usize, p: f64, q: f64, r: f64) {
+    let (mut p, mut q, mut r) = (p, q, r);
+    let mut x = 0.0;
+    for i in m..n - 1 {
+        a.s(i + 2, i, 0.0);
+        if i != m {
+            a.s(i + 2, i - 1, 0.0);
+        }
+    }
+    for k in m..n {
+        if k != m {
+            p = a.g(k, k - 1);
+            q = a.g(k + 1, k - 1);
+            r = if k + 1 != n { a.g(k + 2, k - 1) } else { 0.0 };
+            x = libm::fabs(p) + libm::fabs(q) + libm::fabs(r);
+            if x != 0.0 {
+                p /= x;
+                q /= x;
+                r /= x;
+            }
+        }
+        let s = sign(libm::sqrt(p * p + q * q + r * r), p);
+        if s != 0.0 {
+            if k == m {
+                if l != m {
+                    let v = a.g(k, k - 1);
+                    a.s(k, k - 1, -v);
+                }
+            } else {
+                a.s(k, k - 1, -s * x);
+            }
+            p += s;
+            x = p / s;
+            let y = q / s;
+            let z = r / s;
+            q /= p;
+            r /= p;
+            for j in k..=n {
+                p = a.g(k, j) + q * a.g(k + 1, j);
+                if k + 1 != n {
+                    p += r * a.g(k + 2, j);
+                    a.sub(k + 2, j, p * z);
+                }
+                a.sub(k + 1, j, p * y);
+                a.sub(k, j, p * x);
+            }
+            let mmin = if n < k + 3 { n } else { k + 3 };
+            for i in l..=mmin {
+                p = x * a.g(i, k) + y * a.g(i, k + 1);
+                if k + 1 != n {
+                    p += z * a.g(i, k + 2);
+                    a.sub(i, k + 2, p * r);
+                }
+                a.sub(i, k + 1, p * q);
+                a.sub(i, k, p);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
