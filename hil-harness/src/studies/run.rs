@@ -256,26 +256,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
-    let mut native = None;
-    let mut qemu = None;
-    match &opts.controller {
-        ControllerKind::Native => native = Some(DpController::new(ccfg.clone(), restart_times(s))?),
-        ControllerKind::Qemu(elf) => {
-            let q = crate::dp::qemu::QemuController::start(elf, None)
-                .map_err(|e| RunFailure::Setup(e.to_string()))?;
-            // The firmware starts in its built-in law; the plant's `Mode` selects the run's.
-            let want = crate::dp::firmware_cfg::as_built(ccfg.clone()).digest();
-            if q.config_digest != want {
-                return Err(RunFailure::Setup(format!(
-                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
-                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
-                     vessel` and rebuild it, or pick the scenario it was built for",
-                    q.config_digest
-                )));
-            }
-            qemu = Some(q);
-        }
-    }
+    let (mut native, mut qemu) = start_controller(opts, ccfg)?;
     let ctrl: &mut dyn ControllerSide = if let Some(n) = native.as_mut() {
         n
     } else if let Some(q) = qemu.as_mut() {
@@ -290,23 +271,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         ),
         None => None,
     };
-    let (mut pe, mut ce): (Box<dyn Transport>, Box<dyn Transport>) = match opts.link {
-        LinkKind::Inproc => {
-            let (p, c) = crate::link::inproc_pair();
-            (Box::new(p), Box::new(c))
-        }
-        LinkKind::Iceoryx2 => {
-            let link = crate::link::ipc::unique_link_name("run");
-            let t = std::time::Duration::from_secs(10);
-            let open = |end, name| {
-                crate::link::ipc::IpcEnd::open(&link, end, name, t)
-                    .map_err(|e| RunFailure::Setup(e.to_string()))
-            };
-            let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
-            let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
-            (Box::new(p), Box::new(c))
-        }
-    };
+    let (mut pe, mut ce) = open_link(opts.link)?;
     let t0 = Instant::now();
     let mut realtime = None;
     let loop_summary = match opts.clock {
@@ -376,6 +341,58 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         })
         .collect();
     Ok(RunOutcome { summary, loop_summary, series })
+}
+
+/// The controller of `opts`: host-native, or the firmware in QEMU after checking that it was
+/// built for the configuration `ccfg` (it starts in its built-in law; the plant's `Mode`
+/// selects the run's).
+fn start_controller(
+    opts: &RunOptions,
+    ccfg: controller::ControllerConfig,
+) -> Result<(Option<DpController>, Option<crate::dp::qemu::QemuController>), RunFailure> {
+    match &opts.controller {
+        ControllerKind::Native => {
+            Ok((Some(DpController::new(ccfg, restart_times(&opts.scenario))?), None))
+        }
+        ControllerKind::Qemu(elf) => {
+            let q = crate::dp::qemu::QemuController::start(elf, None)
+                .map_err(|e| RunFailure::Setup(e.to_string()))?;
+            let want = crate::dp::firmware_cfg::as_built(ccfg).digest();
+            if q.config_digest != want {
+                return Err(RunFailure::Setup(format!(
+                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
+                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
+                     vessel` and rebuild it, or pick the scenario it was built for",
+                    q.config_digest
+                )));
+            }
+            Ok((None, Some(q)))
+        }
+    }
+}
+
+/// The plant's and the controller's ends of a link.
+type LinkEnds = (Box<dyn Transport>, Box<dyn Transport>);
+
+/// The plant's and the controller's ends of a lockstep link.
+fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
+    match link {
+        LinkKind::Inproc => {
+            let (p, c) = crate::link::inproc_pair();
+            Ok((Box::new(p), Box::new(c)))
+        }
+        LinkKind::Iceoryx2 => {
+            let link = crate::link::ipc::unique_link_name("run");
+            let t = std::time::Duration::from_secs(10);
+            let open = |end, name| {
+                crate::link::ipc::IpcEnd::open(&link, end, name, t)
+                    .map_err(|e| RunFailure::Setup(e.to_string()))
+            };
+            let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
+            let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
+            Ok((Box::new(p), Box::new(c)))
+        }
+    }
 }
 
 /// The real-time measurements of a run as `summary.json` holds them.
