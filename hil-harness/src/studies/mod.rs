@@ -1,15 +1,20 @@
 //! Runs and sets of runs: one DP run with its outputs, and the studies built from many.
 //!
 //! - [`run`]: one DP run: the sides, the link and the clock chosen, the outputs written.
-//! - [`campaign`]: the paper's sweeps in parallel; [`thrusters`]: beyond the paper, the laws on
-//!   the thrusters (saturation, thruster loss, delay margin); [`validation`]: every run of
-//!   docs/VALIDATION.md and its `results.md`.
+//! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
+//!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
+//!   thrusters, thruster loss, delay margin) and [`validation`] (all of them and the
+//!   `results.md` of docs/VALIDATION.md). They share [`runner`] (options, parallel execution,
+//!   `summary.csv`) and name their runs with [`run_id`].
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
 
 pub mod bench;
 pub mod campaign;
 pub mod firmware_perf;
+pub mod paper;
 pub mod run;
+pub mod run_id;
+pub mod runner;
 pub mod thrusters;
 pub mod validation;

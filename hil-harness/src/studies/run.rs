@@ -230,9 +230,42 @@ pub struct RunOutcome {
     pub summary: RunSummaryFile,
     /// The loop's own summary.
     pub loop_summary: RunSummary,
-    /// Decimated history for campaign figures: [t (s), offset (m), heading error (deg),
-    /// along-path error (m), north (m), east (m)].
-    pub series: Vec<[f64; 6]>,
+    /// Decimated history (the rows of `timeseries.csv`) for the campaigns' figures and tables.
+    pub series: Vec<SeriesPoint>,
+}
+
+/// One point of [`RunOutcome::series`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeriesPoint {
+    /// Time (s).
+    pub t_s: f64,
+    /// Horizontal distance of the CoG from the reference (m).
+    pub offset_m: f64,
+    /// Heading error (deg).
+    pub heading_error_deg: f64,
+    /// Error along the entry path, positive ahead of the reference (m).
+    pub path_error_m: f64,
+    /// North position of the CoG (m).
+    pub north_m: f64,
+    /// East position of the CoG (m).
+    pub east_m: f64,
+}
+
+/// One column of [`RunOutcome::series`], e.g. `|p| p.offset_m`.
+pub type SeriesColumn = fn(&SeriesPoint) -> f64;
+
+impl SeriesPoint {
+    /// The point of one sample.
+    pub fn of(x: &crate::results::metrics::Sample) -> SeriesPoint {
+        SeriesPoint {
+            t_s: x.t_s,
+            offset_m: x.offset_m(),
+            heading_error_deg: x.heading_error_rad().to_degrees(),
+            path_error_m: x.along_path_error_m(),
+            north_m: x.eta[0],
+            east_m: x.eta[1],
+        }
+    }
 }
 
 /// The loop configuration of a scenario.
@@ -326,20 +359,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     if let Some(dir) = &opts.out {
         write_outputs(dir, &summary, &plant, opts.plots)?;
     }
-    let series = plant
-        .samples
-        .iter()
-        .map(|x| {
-            [
-                x.t_s,
-                x.offset_m(),
-                x.heading_error_rad().to_degrees(),
-                x.along_path_error_m(),
-                x.eta[0],
-                x.eta[1],
-            ]
-        })
-        .collect();
+    let series = plant.samples.iter().map(SeriesPoint::of).collect();
     Ok(RunOutcome { summary, loop_summary, series })
 }
 

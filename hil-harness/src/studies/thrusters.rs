@@ -1,11 +1,12 @@
-//! `hil campaign --preset thrusters`: beyond the paper, the standby case on the real thrusters
-//! (issue "validation report", part 2). Three stages, each run in parallel:
+//! `hil campaign --preset thrusters`: beyond the paper, the standby case on the real thrusters.
+//! Three stages, each run in parallel:
 //!
-//! 1. **Saturation**: PID, the paper's OBRC and the tuned OBRC ([`tuned_obrc`]) on the thrusters
-//!    at the five headings, Tp = 7 s: offsets, thrust utilisation, time at saturation.
+//! 1. **Saturation** ([`SATURATION_CASES`]): PID, the paper's OBRC and the tuned OBRC
+//!    ([`tuned_obrc`]) on the thrusters at the five headings, Tp = 7 s: offsets, thrust
+//!    utilisation, time at saturation.
 //! 2. **Thruster loss**: at the worst heading of stage 1 (the largest maximum offset of the tuned
 //!    OBRC), each thruster in turn trips at [`LOSS_AT_S`] (the plant tells the controller, which
-//!    reallocates), for the tuned OBRC and the PID.
+//!    reallocates), for the PID and the tuned OBRC ([`LOSS_CASES`]).
 //! 3. **Delay margin**: at the heading of [`delay_heading`], a fixed sensor latency from [`DELAYS_MS`] for the
 //!    tuned OBRC and the PID on the thrusters, and for the paper's OBRC in paper actuation. The
 //!    margin is the largest grid delay such that it and every smaller one keep the maximum offset
@@ -17,12 +18,14 @@
 
 use std::path::Path;
 
-use crate::dp::scenario::{Actuation, Law, ObrcTuning, Preset, Scenario};
-use crate::results::plots::{Panel, Series, bars, line_panels};
-use crate::studies::campaign::{
-    CampaignOptions, CampaignRun, HEADINGS_DEG, execute, write_summary_csv,
-};
+use crate::dp::scenario::{ObrcTuning, Preset, Scenario};
+use crate::results::plots::{Panel, PlotError, Series, bars, line_panels};
 use crate::studies::run::RunFailure;
+use crate::studies::run_id::{Case, RunId};
+use crate::studies::runner::{
+    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, figure_failure, find,
+    heading_bars, write_summary_csv,
+};
 
 /// Peak period of the study (s): the paper's PID comparison period.
 pub const TP_S: f64 = 7.0;
@@ -65,45 +68,53 @@ pub fn tuned_obrc() -> ObrcTuning {
     }
 }
 
-/// The laws of the study: tag, law, tuning, actuation.
-pub fn laws() -> [(&'static str, Law, ObrcTuning, Actuation); 3] {
-    [
-        ("pid", Law::Pid, ObrcTuning::paper(), Actuation::Thrusters),
-        ("obrc-paper", Law::Obrc, ObrcTuning::paper(), Actuation::Thrusters),
-        ("obrc-tuned", Law::Obrc, tuned_obrc(), Actuation::Thrusters),
-    ]
+/// The gains of `case`: the tuned OBRC's or the paper's.
+pub fn tuning(case: Case) -> ObrcTuning {
+    if case.tuned() { tuned_obrc() } else { ObrcTuning::paper() }
 }
 
-fn base(opts: &CampaignOptions, law: Law, tuning: ObrcTuning, act: Actuation, b: f64) -> Scenario {
-    let mut s = Scenario::preset(Preset::Standby);
-    s.controller = law;
-    s.obrc = tuning;
-    s.actuation = act;
-    s.environment.heading_deg = b;
-    s.environment.tp_s = TP_S;
-    if let Some(d) = opts.duration_s {
-        s.duration_s = d;
-    }
-    s.seed = opts.seed;
+/// The cases of stage 1.
+pub const SATURATION_CASES: [Case; 3] = [Case::Pid, Case::ObrcPaper, Case::ObrcTuned];
+/// The cases of stage 2.
+pub const LOSS_CASES: [Case; 2] = [Case::Pid, Case::ObrcTuned];
+/// The cases of stage 3. The monitor-off cases ([`Case::PidNoMonitor`],
+/// [`Case::ObrcTunedNoMonitor`]) separate what the law tolerates from what the thruster monitor
+/// does with delayed thruster feedback.
+pub const DELAY_CASES: [Case; 5] =
+    [Case::Pid, Case::ObrcTuned, Case::PidNoMonitor, Case::ObrcTunedNoMonitor, Case::ObrcPaperTau];
+
+/// The standby scenario of `case` at heading `b`, Tp = [`TP_S`].
+fn base(opts: &CampaignOptions, case: Case, b: f64) -> Scenario {
+    let standby = Scenario::preset(Preset::Standby);
+    let mut s = campaign_scenario(opts, standby, case.law(), case.actuation(), b, Some(TP_S));
+    s.obrc = tuning(case);
+    s.thruster_monitor = case.thruster_monitor();
     s
 }
 
 /// Stage 1: the runs.
-pub fn saturation_runs(opts: &CampaignOptions) -> Vec<(String, Scenario)> {
+pub fn saturation_runs(opts: &CampaignOptions) -> Vec<(RunId, Scenario)> {
     let mut v = Vec::new();
-    for (tag, law, tuning, act) in laws() {
+    for case in SATURATION_CASES {
         for &b in &HEADINGS_DEG {
-            v.push((format!("thr-{tag}-b{b:03.0}"), base(opts, law, tuning, act, b)));
+            v.push((RunId::Saturation { case, heading_deg: b }, base(opts, case, b)));
         }
     }
     v
+}
+
+/// The maximum offset of a run for the margins (m): infinite when the plant diverged, whatever
+/// the statistics up to the divergence say.
+fn held_offset_m(r: &CampaignRun) -> f64 {
+    let s = &r.outcome.summary;
+    if s.diverged_at_s.is_some() { f64::INFINITY } else { s.stats.max_offset_m }
 }
 
 /// The worst heading of stage 1: the largest maximum offset of the tuned OBRC.
 pub fn worst_heading(stage1: &[CampaignRun]) -> f64 {
     stage1
         .iter()
-        .filter(|r| r.name.starts_with("thr-obrc-tuned-"))
+        .filter(|r| matches!(r.id, RunId::Saturation { case: Case::ObrcTuned, .. }))
         .max_by(|a, b| {
             a.outcome.summary.stats.max_offset_m.total_cmp(&b.outcome.summary.stats.max_offset_m)
         })
@@ -114,88 +125,58 @@ pub fn worst_heading(stage1: &[CampaignRun]) -> f64 {
 /// both the PID and the tuned OBRC hold [`DELAY_MARGIN_OFFSET_M`] without delay (a margin is
 /// meaningless where the zero-delay run already fails); the worst heading if there is none.
 pub fn delay_heading(stage1: &[CampaignRun]) -> f64 {
-    let max_off = |name: String| {
-        stage1.iter().find(|r| r.name == name).map_or(f64::INFINITY, |r| {
-            let s = &r.outcome.summary;
-            if s.diverged_at_s.is_some() { f64::INFINITY } else { s.stats.max_offset_m }
-        })
+    let max_off = |case: Case, b: f64| {
+        find(stage1, RunId::Saturation { case, heading_deg: b })
+            .map_or(f64::INFINITY, held_offset_m)
     };
     let mut hs: Vec<(f64, f64)> =
-        HEADINGS_DEG.iter().map(|&b| (b, max_off(format!("thr-obrc-tuned-b{b:03.0}")))).collect();
+        HEADINGS_DEG.iter().map(|&b| (b, max_off(Case::ObrcTuned, b))).collect();
     hs.sort_by(|a, b| b.1.total_cmp(&a.1));
     hs.iter()
-        .find(|(b, tuned)| {
-            *tuned < DELAY_MARGIN_OFFSET_M
-                && max_off(format!("thr-pid-b{b:03.0}")) < DELAY_MARGIN_OFFSET_M
+        .find(|&&(b, tuned)| {
+            tuned < DELAY_MARGIN_OFFSET_M && max_off(Case::Pid, b) < DELAY_MARGIN_OFFSET_M
         })
         .map_or_else(|| worst_heading(stage1), |p| p.0)
 }
 
 /// Stage 2: each thruster lost in turn at heading `b`.
-pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(String, Scenario)>, RunFailure> {
+pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(RunId, Scenario)>, RunFailure> {
     let mut v = Vec::new();
-    for (tag, law, tuning, act) in laws() {
-        if tag == "obrc-paper" {
-            continue;
-        }
+    for case in LOSS_CASES {
         for k in 1..=THRUSTERS {
-            let mut s = base(opts, law, tuning, act, b);
+            let mut s = base(opts, case, b);
             let spec = format!("thruster-trip:{k}@{}", loss_at_s(&s));
             s.faults.push(spec.parse().map_err(|e| RunFailure::Setup(format!("{spec}: {e}")))?);
-            v.push((format!("loss-{tag}-t{k}"), s));
+            v.push((RunId::Loss { case, thruster: k }, s));
         }
     }
     Ok(v)
 }
 
-/// The cases of stage 3: tag, law, tuned OBRC (else the paper's), actuation, thruster monitor.
-/// The `-nomon` cases switch the controller's thruster monitor off, to separate what the law
-/// tolerates from what the monitor does with delayed thruster feedback.
-pub const DELAY_CASES: [(&str, Law, bool, Actuation, bool); 5] = [
-    ("pid", Law::Pid, false, Actuation::Thrusters, true),
-    ("obrc-tuned", Law::Obrc, true, Actuation::Thrusters, true),
-    ("pid-nomon", Law::Pid, false, Actuation::Thrusters, false),
-    ("obrc-tuned-nomon", Law::Obrc, true, Actuation::Thrusters, false),
-    ("obrc-paper-tau", Law::Obrc, false, Actuation::Paper, true),
-];
-
 /// Stage 3: the delay grid at heading `b`.
-pub fn delay_runs(opts: &CampaignOptions, b: f64) -> Vec<(String, Scenario)> {
+pub fn delay_runs(opts: &CampaignOptions, b: f64) -> Vec<(RunId, Scenario)> {
     let mut v = Vec::new();
-    for (tag, law, tuning, act, monitor) in DELAY_CASES.map(|(t, l, tuned, a, m)| {
-        (t, l, if tuned { tuned_obrc() } else { ObrcTuning::paper() }, a, m)
-    }) {
+    for case in DELAY_CASES {
         for &ms in &DELAYS_MS {
-            let mut s = base(opts, law, tuning, act, b);
-            s.thruster_monitor = monitor;
+            let mut s = base(opts, case, b);
             s.link.sensor.latency_us = (ms * 1000.0).round() as u64;
-            v.push((format!("delay-{tag}-{ms:05.0}ms"), s));
+            v.push((RunId::Delay { case, delay_ms: ms }, s));
         }
     }
     v
 }
 
-/// The delay margin of the runs named `delay-{tag}-…` (ms): see [`margin`].
-pub fn delay_margin(stage3: &[CampaignRun], tag: &str) -> (Option<f64>, Option<f64>) {
-    let points: Vec<(f64, f64)> = stage3
-        .iter()
-        .filter(|r| is_case(&r.name, tag))
-        .map(|r| {
-            let s = &r.outcome.summary;
-            // A diverged run fails whatever its statistics up to the divergence say.
-            let off = if s.diverged_at_s.is_some() { f64::INFINITY } else { s.stats.max_offset_m };
-            (s.sensor_delay_ms, off)
-        })
-        .collect();
-    margin(points)
+/// The runs of delay case `case` among `stage3`, in the order of the grid.
+pub fn delay_case_runs(stage3: &[CampaignRun], case: Case) -> impl Iterator<Item = &CampaignRun> {
+    stage3.iter().filter(move |r| matches!(r.id, RunId::Delay { case: c, .. } if c == case))
 }
 
-/// Whether run `name` is of delay case `tag` (`delay-{tag}-NNNNNms`).
-pub fn is_case(name: &str, tag: &str) -> bool {
-    name.strip_prefix("delay-")
-        .and_then(|r| r.strip_prefix(tag))
-        .and_then(|r| r.strip_prefix('-'))
-        .is_some_and(|r| r.ends_with("ms") && r[..r.len() - 2].bytes().all(|b| b.is_ascii_digit()))
+/// The delay margin of delay case `case` (ms): see [`margin`].
+pub fn delay_margin(stage3: &[CampaignRun], case: Case) -> (Option<f64>, Option<f64>) {
+    let points = delay_case_runs(stage3, case)
+        .map(|r| (r.outcome.summary.sensor_delay_ms, held_offset_m(r)))
+        .collect();
+    margin(points)
 }
 
 /// From (delay, maximum offset) points: the largest delay such that it and every smaller one
@@ -240,7 +221,9 @@ pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
     let all: Vec<&CampaignRun> =
         study.saturation.iter().chain(&study.loss).chain(&study.delay).collect();
     write_summary_csv(&opts.out.join("summary.csv"), &all)?;
-    figures(&opts.out, &study).map_err(|e| RunFailure::Run(e.to_string()))?;
+    saturation_figures(&opts.out, &study).map_err(figure_failure)?;
+    loss_figure(&opts.out, &study).map_err(figure_failure)?;
+    delay_figure(&opts.out, &study).map_err(figure_failure)?;
     Ok(study)
 }
 
@@ -254,64 +237,49 @@ pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure>
 /// figure titles say so.
 const CLIP_M: f64 = 20.0;
 
-fn figures(dir: &Path, st: &Study) -> Result<(), crate::results::plots::PlotError> {
-    let cats: Vec<String> = HEADINGS_DEG.iter().map(|b| format!("{b:.0}°")).collect();
-    let per_heading = |tag: &str, f: &dyn Fn(&CampaignRun) -> f64| -> Vec<f64> {
+/// The stage-1 cases with their names in the figures.
+const SATURATION_NAMES: [(Case, &str); 3] =
+    [(Case::Pid, "PID"), (Case::ObrcPaper, "OBRC, paper gains"), (Case::ObrcTuned, "OBRC, tuned")];
+
+/// Stage 1: bars per heading, and the offset histories at the worst heading.
+fn saturation_figures(dir: &Path, st: &Study) -> Result<(), PlotError> {
+    type Pick = fn(&CampaignRun) -> f64;
+    let per_heading = |case: Case, pick: Pick| -> Vec<f64> {
         HEADINGS_DEG
             .iter()
             .map(|&b| {
-                st.saturation
-                    .iter()
-                    .find(|r| r.name == format!("thr-{tag}-b{b:03.0}"))
-                    .map_or(f64::NAN, f)
+                find(&st.saturation, RunId::Saturation { case, heading_deg: b })
+                    .map_or(f64::NAN, pick)
             })
             .collect()
     };
-    let util = |r: &CampaignRun| r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN);
-    let sat = |r: &CampaignRun| r.outcome.summary.stats.saturated_fraction.unwrap_or(f64::NAN);
-    let off = |r: &CampaignRun| r.outcome.summary.stats.max_offset_m.min(CLIP_M);
-    for (file, title, unit, f) in [
-        (
-            "thr_max_offset.png",
-            "Thrusters: maximum offset (clipped at 20 m)",
-            "m",
-            &off as &dyn Fn(&CampaignRun) -> f64,
-        ),
+    let metrics: [(&str, &str, &str, Pick); 3] = [
+        ("thr_max_offset.png", "Thrusters: maximum offset (clipped at 20 m)", "m", |r| {
+            r.outcome.summary.stats.max_offset_m.min(CLIP_M)
+        }),
         (
             "thr_saturated_fraction.png",
             "Thrusters: fraction of time a thruster is saturated",
             "-",
-            &sat,
+            |r| r.outcome.summary.stats.saturated_fraction.unwrap_or(f64::NAN),
         ),
-        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "-", &util),
-    ] {
-        bars(
-            &dir.join(file),
-            title,
-            "wave heading β",
-            unit,
-            &cats,
-            &[
-                ("PID", per_heading("pid", f)),
-                ("OBRC, paper gains", per_heading("obrc-paper", f)),
-                ("OBRC, tuned", per_heading("obrc-tuned", f)),
-            ],
-            (800, 450),
-        )?;
+        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "-", |r| {
+            r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN)
+        }),
+    ];
+    for (file, title, unit, pick) in metrics {
+        let groups: Vec<(&str, Vec<f64>)> =
+            SATURATION_NAMES.iter().map(|&(case, name)| (name, per_heading(case, pick))).collect();
+        heading_bars(&dir.join(file), title, unit, &groups)?;
     }
-    // Offset histories at the worst heading.
     let b = st.worst_heading_deg;
     let title = format!("Thrusters, β = {b:.0}°: offset radius (clipped at 20 m)");
-    let names = ["PID", "OBRC, paper gains", "OBRC, tuned"];
-    let series = ["pid", "obrc-paper", "obrc-tuned"]
+    let series = SATURATION_NAMES
         .iter()
-        .zip(names)
-        .filter_map(|(tag, name)| {
-            st.saturation.iter().find(|r| r.name == format!("thr-{tag}-b{b:03.0}")).map(|r| {
-                Series {
-                    name,
-                    points: r.outcome.series.iter().map(|p| (p[0], p[1].min(CLIP_M))).collect(),
-                }
+        .filter_map(|&(case, name)| {
+            find(&st.saturation, RunId::Saturation { case, heading_deg: b }).map(|r| Series {
+                name,
+                points: r.outcome.series.iter().map(|p| (p.t_s, p.offset_m.min(CLIP_M))).collect(),
             })
         })
         .collect();
@@ -320,51 +288,46 @@ fn figures(dir: &Path, st: &Study) -> Result<(), crate::results::plots::PlotErro
         &[Panel { title: &title, x_label: "t (s)", y_label: "offset (m)", series }],
         1100,
         380,
-    )?;
-    // Thruster loss.
+    )
+}
+
+/// Stage 2: the maximum offset with each thruster lost.
+fn loss_figure(dir: &Path, st: &Study) -> Result<(), PlotError> {
     let tcats: Vec<String> = (1..=THRUSTERS).map(|k| format!("T{k}")).collect();
-    let loss = |tag: &str| -> Vec<f64> {
+    let loss = |case: Case| -> Vec<f64> {
         (1..=THRUSTERS)
             .map(|k| {
-                st.loss
-                    .iter()
-                    .find(|r| r.name == format!("loss-{tag}-t{k}"))
+                find(&st.loss, RunId::Loss { case, thruster: k })
                     .map_or(f64::NAN, |r| r.outcome.summary.stats.max_offset_m.min(CLIP_M))
             })
             .collect()
     };
     bars(
         &dir.join("thr_loss_max_offset.png"),
-        &format!("One thruster lost, β = {b:.0}°: maximum offset"),
+        &format!("One thruster lost, β = {:.0}°: maximum offset", st.worst_heading_deg),
         "thruster lost",
         "m",
         &tcats,
-        &[("PID", loss("pid")), ("OBRC, tuned", loss("obrc-tuned"))],
+        &[("PID", loss(Case::Pid)), ("OBRC, tuned", loss(Case::ObrcTuned))],
         (800, 450),
-    )?;
-    // Delay sweep.
+    )
+}
+
+/// Stage 3: the maximum offset against the sensor delay, per case.
+fn delay_figure(dir: &Path, st: &Study) -> Result<(), PlotError> {
     let names = [
-        "PID (thrusters)",
-        "OBRC tuned (thrusters)",
-        "PID, monitor off",
-        "OBRC tuned, monitor off",
-        "OBRC paper (τ direct)",
+        (Case::Pid, "PID (thrusters)"),
+        (Case::ObrcTuned, "OBRC tuned (thrusters)"),
+        (Case::PidNoMonitor, "PID, monitor off"),
+        (Case::ObrcTunedNoMonitor, "OBRC tuned, monitor off"),
+        (Case::ObrcPaperTau, "OBRC paper (τ direct)"),
     ];
-    let series = DELAY_CASES
-        .iter()
-        .map(|c| c.0)
-        .zip(names)
-        .map(|(tag, name)| {
-            let mut pts: Vec<(f64, f64)> = st
-                .delay
-                .iter()
-                .filter(|r| is_case(&r.name, tag))
-                .map(|r| {
-                    let s = &r.outcome.summary;
-                    let m = s.stats.max_offset_m;
-                    let fail = !m.is_finite() || s.diverged_at_s.is_some();
-                    (s.sensor_delay_ms * 1e-3, if fail { CLIP_M } else { m.min(CLIP_M) })
-                })
+    let series = names
+        .into_iter()
+        .map(|(case, name)| {
+            // A diverged run or a non-finite offset plots at the clip.
+            let mut pts: Vec<(f64, f64)> = delay_case_runs(&st.delay, case)
+                .map(|r| (r.outcome.summary.sensor_delay_ms * 1e-3, held_offset_m(r).min(CLIP_M)))
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             Series { name, points: pts }
@@ -392,10 +355,12 @@ fn figures(dir: &Path, st: &Study) -> Result<(), crate::results::plots::PlotErro
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dp::scenario::Actuation;
+    use crate::studies::runner::CampaignPreset;
 
     fn opts() -> CampaignOptions {
         CampaignOptions {
-            preset: crate::studies::campaign::CampaignPreset::Thrusters,
+            preset: CampaignPreset::Thrusters,
             jobs: 1,
             out: "unused".into(),
             db: "unused".into(),
@@ -420,15 +385,17 @@ mod tests {
         assert!(loss.iter().all(|(_, s)| s.faults.len() == 1 && s.faults[0].start_s == LOSS_AT_S));
         let delay = delay_runs(&o, 90.0);
         assert_eq!(delay.len(), DELAY_CASES.len() * DELAYS_MS.len());
-        let n = delay.iter().find(|(n, _)| n == "delay-pid-nomon-01500ms").unwrap();
-        assert!(!n.1.thruster_monitor && d_monitor(&delay, "delay-pid-01500ms"));
-        assert!(is_case("delay-pid-01500ms", "pid") && !is_case("delay-pid-nomon-01500ms", "pid"));
-        assert!(is_case("delay-pid-nomon-01500ms", "pid-nomon"));
-        let d = delay.iter().find(|(n, _)| n == "delay-pid-01500ms").unwrap();
-        assert_eq!(d.1.link.sensor.latency_us, 1_500_000);
-        let p = delay.iter().find(|(n, _)| n == "delay-obrc-paper-tau-00000ms").unwrap();
-        assert_eq!(p.1.actuation, Actuation::Paper);
-        assert!(p.1.obrc.is_paper());
+        let at = |case: Case, delay_ms: f64| {
+            let id = RunId::Delay { case, delay_ms };
+            &delay.iter().find(|(i, _)| *i == id).unwrap().1
+        };
+        assert!(!at(Case::PidNoMonitor, 1500.0).thruster_monitor);
+        assert!(at(Case::Pid, 1500.0).thruster_monitor);
+        assert_eq!(at(Case::Pid, 1500.0).link.sensor.latency_us, 1_500_000);
+        let p = at(Case::ObrcPaperTau, 0.0);
+        assert_eq!(p.actuation, Actuation::Paper);
+        assert!(p.obrc.is_paper());
+        assert!(!at(Case::ObrcTuned, 0.0).obrc.is_paper());
     }
 
     #[test]
@@ -439,10 +406,6 @@ mod tests {
         assert_eq!(margin(vec![(0.0, 1.0), (100.0, 2.0)]), (Some(100.0), None));
         assert_eq!(margin(vec![(0.0, 7.0)]), (None, Some(0.0)));
         assert_eq!(margin(vec![(0.0, 1.0), (100.0, f64::NAN)]), (Some(0.0), Some(100.0)));
-    }
-
-    fn d_monitor(v: &[(String, Scenario)], name: &str) -> bool {
-        v.iter().find(|(n, _)| n == name).is_some_and(|(_, s)| s.thruster_monitor)
     }
 
     #[test]

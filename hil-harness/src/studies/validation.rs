@@ -12,13 +12,13 @@
 
 use std::fmt::Write as _;
 
-use crate::dp::scenario::{Actuation, Law, Preset};
+use crate::dp::scenario::{Actuation, Law};
 use crate::results::metrics::{StatsSummary, TopsideLimits};
 use crate::results::output::atomic_write;
-use crate::studies::campaign::{
-    CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, TABLE4_TP_S, run_campaign,
-};
-use crate::studies::run::RunFailure;
+use crate::studies::paper::{self, PID_TP_S, TABLE4_TP_S};
+use crate::studies::run::{RunFailure, SeriesColumn, SeriesPoint};
+use crate::studies::run_id::{Case, Entry, RunId};
+use crate::studies::runner::{CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, find};
 use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
 
 /// Runs the three campaigns and writes `results.md`.
@@ -29,8 +29,8 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
         actuation: Actuation::Paper,
         ..opts.clone()
     };
-    let t4 = run_campaign(&sub(CampaignPreset::Table4, "table4"))?;
-    let t6 = run_campaign(&sub(CampaignPreset::Table6, "table6"))?;
+    let t4 = paper::run_table4(&sub(CampaignPreset::Table4, "table4"))?;
+    let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"))?;
     let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
     let md = results_md(opts, &t4, &t6, &study);
     atomic_write(&opts.out.join("results.md"), md.as_bytes())
@@ -66,10 +66,6 @@ fn offset_cell(r: &CampaignRun) -> String {
     }
 }
 
-fn find<'a>(runs: &'a [CampaignRun], name: &str) -> Option<&'a CampaignRun> {
-    runs.iter().find(|r| r.name == name)
-}
-
 fn f(x: Option<f64>, digits: usize) -> String {
     match x {
         Some(v) if v.is_finite() => format!("{v:.digits$}"),
@@ -87,24 +83,25 @@ fn argmax(points: &[(f64, f64)]) -> f64 {
 /// with the larger variance after `init_s`, smoothed by a 61 s moving average (which removes the
 /// wave-frequency motion), then 2 × (record length) / (number of crossings of its mean). `None`
 /// when it never crosses.
-pub fn slow_period_s(series: &[[f64; 6]], init_s: f64) -> Option<f64> {
-    let pts: Vec<&[f64; 6]> = series.iter().filter(|p| p[0] >= init_s).collect();
+pub fn slow_period_s(series: &[SeriesPoint], init_s: f64) -> Option<f64> {
+    let pts: Vec<&SeriesPoint> = series.iter().filter(|p| p.t_s >= init_s).collect();
     if pts.len() < 200 {
         return None;
     }
-    let var = |k: usize| {
-        let m = pts.iter().map(|p| p[k]).sum::<f64>() / pts.len() as f64;
-        pts.iter().map(|p| (p[k] - m).powi(2)).sum::<f64>()
+    let var = |col: SeriesColumn| {
+        let m = pts.iter().map(|p| col(p)).sum::<f64>() / pts.len() as f64;
+        pts.iter().map(|p| (col(p) - m).powi(2)).sum::<f64>()
     };
-    let k = if var(4) >= var(5) { 4 } else { 5 };
+    let (north, east): (SeriesColumn, SeriesColumn) = (|p| p.north_m, |p| p.east_m);
+    let pos = if var(north) >= var(east) { north } else { east };
     let w = 30;
     let smooth: Vec<f64> = (w..pts.len() - w)
-        .map(|i| pts[i - w..=i + w].iter().map(|p| p[k]).sum::<f64>() / (2 * w + 1) as f64)
+        .map(|i| pts[i - w..=i + w].iter().map(|p| pos(p)).sum::<f64>() / (2 * w + 1) as f64)
         .collect();
     let mean = smooth.iter().sum::<f64>() / smooth.len() as f64;
     let crossings =
         smooth.windows(2).filter(|p| (p[0] - mean).signum() != (p[1] - mean).signum()).count();
-    let span = pts[pts.len() - 1 - w][0] - pts[w][0];
+    let span = pts[pts.len() - 1 - w].t_s - pts[w].t_s;
     (crossings > 0).then(|| 2.0 * span / crossings as f64)
 }
 
@@ -112,8 +109,13 @@ pub fn slow_period_s(series: &[[f64; 6]], init_s: f64) -> Option<f64> {
 fn moving_path_error(r: &CampaignRun) -> (f64, f64) {
     let (t0, t1) =
         r.scenario.path.map_or((0.0, 0.0), |p| (p.start_s, p.start_s + p.length_m / p.speed_mps));
-    let v: Vec<f64> =
-        r.outcome.series.iter().filter(|p| p[0] >= t0 && p[0] <= t1).map(|p| p[3]).collect();
+    let v: Vec<f64> = r
+        .outcome
+        .series
+        .iter()
+        .filter(|p| p.t_s >= t0 && p.t_s <= t1)
+        .map(|p| p.path_error_m)
+        .collect();
     let n = v.len().max(1) as f64;
     let m = v.iter().sum::<f64>() / n;
     let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
@@ -161,11 +163,33 @@ fn results_md(
     if !over.is_empty() {
         let _ = writeln!(o, "| run | exceedance |\n|---|---|");
         for r in over {
-            let _ = writeln!(o, "| {} | {} |", r.name, marks(r).trim_start_matches("⚠ "));
+            let _ = writeln!(o, "| {} | {} |", r.id, marks(r).trim_start_matches("⚠ "));
         }
         o.push('\n');
     }
     o
+}
+
+/// The OBRC and the PID run of Table 4 at heading `b` and the PID's period.
+fn obrc_and_pid(t4: &[CampaignRun], b: f64) -> Option<(&CampaignRun, &CampaignRun)> {
+    let at = |law: Law| find(t4, RunId::Standby { law, heading_deg: b, tp_s: PID_TP_S });
+    Some((at(Law::Obrc)?, at(Law::Pid)?))
+}
+
+/// The last cells of a Table 4 or 6 row: maximum heading error, the three accelerations
+/// (separated by `acc_sep`), roll, pitch and the limit marks.
+fn motion_cells(r: &CampaignRun, acc_sep: &str) -> String {
+    let s = st(r);
+    format!(
+        "{:.3} | {:.3}{acc_sep}{:.3}{acc_sep}{:.3} | {:.2} | {:.2} | {}",
+        s.max_heading_error_deg,
+        s.max_surge_acc_ms2,
+        s.max_sway_acc_ms2,
+        s.max_heave_acc_ms2,
+        s.max_roll_deg,
+        s.max_pitch_deg,
+        marks(r)
+    )
 }
 
 fn table4(o: &mut String, t4: &[CampaignRun]) {
@@ -179,22 +203,15 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     for r in t4 {
-        let s = st(r);
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {} |",
-            r.name,
+            "| {} | {:.0} | {:.0} | {:.3} | {:.3} | {} |",
+            r.id,
             r.scenario.environment.heading_deg,
             r.scenario.environment.tp_s,
-            s.max_offset_m,
-            s.rms_offset_m,
-            s.max_heading_error_deg,
-            s.max_surge_acc_ms2,
-            s.max_sway_acc_ms2,
-            s.max_heave_acc_ms2,
-            s.max_roll_deg,
-            s.max_pitch_deg,
-            marks(r)
+            st(r).max_offset_m,
+            st(r).rms_offset_m,
+            motion_cells(r, " | "),
         );
     }
     let _ = writeln!(
@@ -202,9 +219,7 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
         "\n### OBRC against PID at Tp = 7 s\n\n| β (°) | OBRC max / RMS offset (m) | PID max / RMS offset (m) | PID/OBRC RMS | OBRC slow period (s) | PID slow period (s) |\n|---:|---:|---:|---:|---:|---:|"
     );
     for &b in &HEADINGS_DEG {
-        let (Some(a), Some(p)) =
-            (find(t4, &format!("obrc-b{b:03.0}-tp07")), find(t4, &format!("pid-b{b:03.0}-tp07")))
-        else {
+        let Some((a, p)) = obrc_and_pid(t4, b) else {
             continue;
         };
         let init = a.scenario.init_s;
@@ -228,76 +243,99 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
     );
 }
 
+type Pick = fn(&StatsSummary) -> f64;
+
+/// (heading, `pick`) of Table 4's OBRC runs at peak period `tp_s`, over the headings.
+fn by_heading(t4: &[CampaignRun], tp_s: f64, pick: Pick) -> Vec<(f64, f64)> {
+    HEADINGS_DEG
+        .iter()
+        .filter_map(|&b| find(t4, RunId::Standby { law: Law::Obrc, heading_deg: b, tp_s }))
+        .map(|r| (r.scenario.environment.heading_deg, pick(st(r))))
+        .collect()
+}
+
+/// The largest `pick` over the headings, at each peak period of Table 4.
+fn per_tp_max(t4: &[CampaignRun], pick: Pick) -> Vec<f64> {
+    TABLE4_TP_S
+        .iter()
+        .map(|&tp| by_heading(t4, tp, pick).iter().map(|p| p.1).fold(0.0, f64::max))
+        .collect()
+}
+
+fn list2(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
+}
+
+fn grows(v: &[f64]) -> &'static str {
+    if v.windows(2).all(|w| w[1] >= w[0]) { "grows: yes" } else { "not monotonic" }
+}
+
+/// `β°: value` for each (heading, value), `digits` after the point.
+fn fmt_h(v: &[(f64, f64)], digits: usize) -> String {
+    v.iter().map(|(b, x)| format!("{b:.0}°: {x:.digits$}")).collect::<Vec<_>>().join(", ")
+}
+
+fn yes_no(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
 /// The trends of docs/MODEL.md §6, each beside what the runs show.
 fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
-    let obrc = |tp: f64| -> Vec<&CampaignRun> {
-        t4.iter()
-            .filter(|r| r.scenario.controller == Law::Obrc && r.scenario.environment.tp_s == tp)
-            .collect()
-    };
-    let by_heading = |tp: f64, pick: &dyn Fn(&StatsSummary) -> f64| -> Vec<(f64, f64)> {
-        obrc(tp).iter().map(|r| (r.scenario.environment.heading_deg, pick(st(r)))).collect()
-    };
-    // The largest value over the headings, at each Tp of Table 4.
-    let per_tp_max = |pick: &dyn Fn(&StatsSummary) -> f64| -> Vec<f64> {
-        TABLE4_TP_S
-            .iter()
-            .map(|&tp| by_heading(tp, pick).iter().map(|p| p.1).fold(0.0, f64::max))
-            .collect()
-    };
-    let list2 = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
-    let grows = |v: &[f64]| {
-        if v.windows(2).all(|w| w[1] >= w[0]) { "grows: yes" } else { "not monotonic" }
-    };
     let _ = writeln!(o, "## Paper trends (docs/MODEL.md §6) against the runs\n");
     let _ = writeln!(o, "| trend (paper) | what the runs show | agrees |\n|---|---|---|");
-    // Heading of the maximum, per Tp.
-    let heading_of_max =
-        |name: &str, pick: &dyn Fn(&StatsSummary) -> f64, want: &[f64], o: &mut String| {
-            let per: Vec<(f64, f64)> =
-                TABLE4_TP_S.iter().map(|&tp| (tp, argmax(&by_heading(tp, pick)))).collect();
-            let hits = per.iter().filter(|(_, b)| want.contains(b)).count();
-            let list: Vec<String> =
-                per.iter().map(|(tp, b)| format!("Tp {tp:.0}: {b:.0}°")).collect();
-            let _ = writeln!(
-                o,
-                "| {name} | heading of the maximum: {} | {} of 6 periods |",
-                list.join(", "),
-                hits
-            );
-        };
     heading_of_max(
+        o,
+        t4,
         "surge acceleration largest in following seas (0°)",
-        &|s| s.max_surge_acc_ms2,
+        |s| s.max_surge_acc_ms2,
         &[0.0],
-        o,
     );
     heading_of_max(
-        "sway acceleration largest in beam seas (90°)",
-        &|s| s.max_sway_acc_ms2,
-        &[90.0],
         o,
+        t4,
+        "sway acceleration largest in beam seas (90°)",
+        |s| s.max_sway_acc_ms2,
+        &[90.0],
     );
-    // Heave acceleration with Tp.
-    let heave = per_tp_max(&|s| s.max_heave_acc_ms2);
+    motion_trends(o, t4);
+    offset_trends(o, t4);
+    for entry in Entry::ALL {
+        entry_trends(o, t6, entry);
+    }
+    o.push('\n');
+}
+
+/// The heading of the largest `pick` at each peak period, and at how many it is one of `want`.
+fn heading_of_max(o: &mut String, t4: &[CampaignRun], trend: &str, pick: Pick, want: &[f64]) {
+    let per: Vec<(f64, f64)> =
+        TABLE4_TP_S.iter().map(|&tp| (tp, argmax(&by_heading(t4, tp, pick)))).collect();
+    let hits = per.iter().filter(|(_, b)| want.contains(b)).count();
+    let list: Vec<String> = per.iter().map(|(tp, b)| format!("Tp {tp:.0}: {b:.0}°")).collect();
+    let _ = writeln!(
+        o,
+        "| {trend} | heading of the maximum: {} | {} of 6 periods |",
+        list.join(", "),
+        hits
+    );
+}
+
+/// Heave acceleration, roll and pitch against the peak period and the heading.
+fn motion_trends(o: &mut String, t4: &[CampaignRun]) {
+    let heave = per_tp_max(t4, |s| s.max_heave_acc_ms2);
     let _ = writeln!(
         o,
         "| heave acceleration grows with Tp, about 0.8 m/s² at Tp 10 s | max over headings at Tp 5…10 s: {} m/s² | {} |",
         list2(&heave),
         grows(&heave)
     );
-    // Roll.
-    let roll10 = by_heading(10.0, &|s| s.max_roll_deg);
+    let roll10 = by_heading(t4, 10.0, |s| s.max_roll_deg);
     let roll_beam: Vec<String> = TABLE4_TP_S
         .iter()
         .map(|&tp| {
-            let r = by_heading(tp, &|s| s.max_roll_deg);
+            let r = by_heading(t4, tp, |s| s.max_roll_deg);
             f(r.iter().find(|p| p.0 == 90.0).map(|p| p.1), 2)
         })
         .collect();
-    let fmt_h = |v: &[(f64, f64)], d: usize| -> String {
-        v.iter().map(|(b, x)| format!("{b:.0}°: {x:.d$}")).collect::<Vec<_>>().join(", ")
-    };
     let _ = writeln!(
         o,
         "| roll small in head/following seas, grows sharply at Tp 9–10 s in beam seas, largest in stern quartering (45°) | Tp 10 s by heading (°): {}; beam sea at Tp 5…10 s: {} | largest at {:.0}° |",
@@ -305,9 +343,8 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         roll_beam.join(", "),
         argmax(&roll10)
     );
-    // Pitch.
-    let pitch10 = by_heading(10.0, &|s| s.max_pitch_deg);
-    let pitch_max = per_tp_max(&|s| s.max_pitch_deg);
+    let pitch10 = by_heading(t4, 10.0, |s| s.max_pitch_deg);
+    let pitch_max = per_tp_max(t4, |s| s.max_pitch_deg);
     let _ = writeln!(
         o,
         "| pitch grows with Tp, largest in quartering seas (1.9° at 45°, 1.6° at 135°, Tp 10 s) | Tp 10 s by heading (°): {}; max over headings at Tp 5…10 s: {} | largest at {:.0}° |",
@@ -315,12 +352,16 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         list2(&pitch_max),
         argmax(&pitch10)
     );
-    // Offset ranking.
+}
+
+/// The ranking of the headings by offset, the offset against the peak period, and PID against
+/// OBRC.
+fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
     let want = [90.0, 135.0, 45.0, 0.0, 180.0];
     let mut same = 0;
     let mut ranks = Vec::new();
     for &tp in &TABLE4_TP_S {
-        let mut v = by_heading(tp, &|s| s.max_offset_m);
+        let mut v = by_heading(t4, tp, |s| s.max_offset_m);
         v.sort_by(|a, b| b.1.total_cmp(&a.1));
         let order: Vec<f64> = v.iter().map(|p| p.0).collect();
         if order == want {
@@ -333,29 +374,26 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
     }
     let top_beam = TABLE4_TP_S
         .iter()
-        .filter(|&&tp| argmax(&by_heading(tp, &|s| s.max_offset_m)) == 90.0)
+        .filter(|&&tp| argmax(&by_heading(t4, tp, |s| s.max_offset_m)) == 90.0)
         .count();
     let _ = writeln!(
         o,
         "| offset radius largest in beam seas, then bow quartering (135°), stern quartering (45°), following, head: 90 > 135 > 45 > 0 > 180 | {} | order exact at {same} of 6 periods; beam largest at {top_beam} of 6 |",
         ranks.join("; ")
     );
-    let offset = per_tp_max(&|s| s.max_offset_m);
+    let offset = per_tp_max(t4, |s| s.max_offset_m);
     let _ = writeln!(
         o,
         "| offset radius grows with Tp | max over headings at Tp 5…10 s: {} m | {} |",
         list2(&offset),
         grows(&offset)
     );
-    // PID against OBRC.
-    let mut ratios = Vec::new();
-    for &b in &HEADINGS_DEG {
-        if let (Some(a), Some(p)) =
-            (find(t4, &format!("obrc-b{b:03.0}-tp07")), find(t4, &format!("pid-b{b:03.0}-tp07")))
-        {
-            ratios.push((b, st(p).rms_offset_m / st(a).rms_offset_m));
-        }
-    }
+    let ratios: Vec<(f64, f64)> = HEADINGS_DEG
+        .iter()
+        .filter_map(|&b| {
+            obrc_and_pid(t4, b).map(|(a, p)| (b, st(p).rms_offset_m / st(a).rms_offset_m))
+        })
+        .collect();
     let _ = writeln!(
         o,
         "| PID oscillates about the target; OBRC holds it closer with a bounded error | PID/OBRC RMS offset at Tp 7 s: {} (periods in the table above) | OBRC closer at {} of {} headings |",
@@ -363,39 +401,39 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         ratios.iter().filter(|r| r.1 > 1.0).count(),
         ratios.len()
     );
-    // Entry.
-    for (preset, tag) in [(Preset::EntryBow, "bow"), (Preset::EntryStern, "stern")] {
-        let rs: Vec<&CampaignRun> = t6.iter().filter(|r| r.scenario.preset == preset).collect();
-        let means: Vec<(f64, f64)> = rs
-            .iter()
-            .map(|r| (r.scenario.environment.heading_deg, moving_path_error(r).0))
-            .collect();
-        let ok45 = means.iter().any(|p| p.0 == 45.0 && p.1 > 0.0);
-        let ok135 = means.iter().any(|p| p.0 == 135.0 && p.1 < 0.0);
-        let _ = writeln!(
-            o,
-            "| {tag} entry: surge path error oscillates about 0 at 0/90/180°, settles positive at 45°, negative at 135° | mean path error while moving (m): {} | 45° positive: {}; 135° negative: {} |",
-            fmt_h(&means, 3),
-            if ok45 { "yes" } else { "no" },
-            if ok135 { "yes" } else { "no" }
-        );
-        let off: Vec<(f64, f64)> =
-            rs.iter().map(|r| (r.scenario.environment.heading_deg, st(r).max_offset_m)).collect();
-        let hdg: Vec<(f64, f64)> = rs
-            .iter()
-            .map(|r| (r.scenario.environment.heading_deg, st(r).max_heading_error_deg))
-            .collect();
-        let big = |v: &[(f64, f64)]| [45.0, 90.0, 135.0].contains(&argmax(v));
-        let _ = writeln!(
-            o,
-            "| {tag} entry: offset radius and heading error largest at 90° and the quartering seas | max offset (m): {}; max heading error (°): {} | offset: {}; heading: {} |",
-            fmt_h(&off, 3),
-            fmt_h(&hdg, 3),
-            if big(&off) { "yes" } else { "no" },
-            if big(&hdg) { "yes" } else { "no" }
-        );
-    }
-    o.push('\n');
+}
+
+/// The path error, offset and heading error of one entry against the heading.
+fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
+    let tag = entry.tag();
+    let rs: Vec<&CampaignRun> = HEADINGS_DEG
+        .iter()
+        .filter_map(|&b| find(t6, RunId::Entry { entry, law: Law::Obrc, heading_deg: b }))
+        .collect();
+    let per = |value: &dyn Fn(&CampaignRun) -> f64| -> Vec<(f64, f64)> {
+        rs.iter().map(|r| (r.scenario.environment.heading_deg, value(r))).collect()
+    };
+    let means = per(&|r| moving_path_error(r).0);
+    let ok45 = means.iter().any(|p| p.0 == 45.0 && p.1 > 0.0);
+    let ok135 = means.iter().any(|p| p.0 == 135.0 && p.1 < 0.0);
+    let _ = writeln!(
+        o,
+        "| {tag} entry: surge path error oscillates about 0 at 0/90/180°, settles positive at 45°, negative at 135° | mean path error while moving (m): {} | 45° positive: {}; 135° negative: {} |",
+        fmt_h(&means, 3),
+        yes_no(ok45),
+        yes_no(ok135)
+    );
+    let off = per(&|r| st(r).max_offset_m);
+    let hdg = per(&|r| st(r).max_heading_error_deg);
+    let big = |v: &[(f64, f64)]| [45.0, 90.0, 135.0].contains(&argmax(v));
+    let _ = writeln!(
+        o,
+        "| {tag} entry: offset radius and heading error largest at 90° and the quartering seas | max offset (m): {}; max heading error (°): {} | offset: {}; heading: {} |",
+        fmt_h(&off, 3),
+        fmt_h(&hdg, 3),
+        yes_no(big(&off)),
+        yes_no(big(&hdg))
+    );
 }
 
 fn table6(o: &mut String, t6: &[CampaignRun]) {
@@ -411,25 +449,54 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
         let (m, sd) = moving_path_error(r);
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {:.3} | {:.3} | {} | {} | {m:.3} / {sd:.3} | {:.3} | {:.3} / {:.3} / {:.3} | {:.2} | {:.2} | {} |",
-            r.name,
+            "| {} | {:.0} | {:.3} | {:.3} | {} | {} | {m:.3} / {sd:.3} | {} |",
+            r.id,
             r.scenario.environment.heading_deg,
             s.max_offset_m,
             s.rms_offset_m,
             f(s.max_path_error_m, 3),
             f(s.rms_path_error_m, 3),
-            s.max_heading_error_deg,
-            s.max_surge_acc_ms2,
-            s.max_sway_acc_ms2,
-            s.max_heave_acc_ms2,
-            s.max_roll_deg,
-            s.max_pitch_deg,
-            marks(r)
+            motion_cells(r, " / "),
         );
     }
     o.push('\n');
 }
 
+fn saturated_cell(s: &StatsSummary) -> String {
+    s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x))
+}
+
+fn alarms_cell(r: &CampaignRun) -> String {
+    r.outcome.summary.alarms.iter().map(|a| a.alarm).collect::<Vec<_>>().join(" ")
+}
+
+/// The maximum (or the divergence) and RMS offset cells of the thruster study's tables.
+fn offset_cells(r: &CampaignRun) -> String {
+    format!("{} | {}", offset_cell(r), f(Some(st(r).rms_offset_m), 3))
+}
+
+/// The time saturated, alarms and limits cells that end the thruster study's rows.
+fn saturation_cells(r: &CampaignRun) -> String {
+    format!("{} | {} | {}", saturated_cell(st(r)), alarms_cell(r), marks(r))
+}
+
+/// A row of the saturation and thruster-loss tables.
+fn thruster_row(o: &mut String, r: &CampaignRun) {
+    let s = st(r);
+    let _ = writeln!(
+        o,
+        "| {} | {:.0} | {} | {} | {} | {} | {} |",
+        r.id,
+        r.scenario.environment.heading_deg,
+        offset_cells(r),
+        f(Some(s.max_heading_error_deg), 2),
+        f(s.max_thrust_utilisation, 3),
+        f(s.mean_thrust_utilisation, 3),
+        saturation_cells(r),
+    );
+}
+
+/// The thruster study: stage 1, stage 2 and stage 3.
 fn thrusters(o: &mut String, th: &Study) {
     let t = thrusters::tuned_obrc();
     let _ = writeln!(
@@ -444,26 +511,8 @@ fn thrusters(o: &mut String, th: &Study) {
         f(t.rho1_max_per_s, 2),
         t.disturbance_gain_per_s3.unwrap_or_default()
     );
-    let row = |o: &mut String, r: &CampaignRun| {
-        let s = st(r);
-        let alarms: Vec<&str> = r.outcome.summary.alarms.iter().map(|a| a.alarm).collect();
-        let _ = writeln!(
-            o,
-            "| {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.name,
-            r.scenario.environment.heading_deg,
-            offset_cell(r),
-            f(Some(s.rms_offset_m), 3),
-            f(Some(s.max_heading_error_deg), 2),
-            f(s.max_thrust_utilisation, 3),
-            f(s.mean_thrust_utilisation, 3),
-            s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
-            alarms.join(" "),
-            marks(r)
-        );
-    };
     for r in &th.saturation {
-        row(o, r);
+        thruster_row(o, r);
     }
     let _ = writeln!(
         o,
@@ -475,32 +524,43 @@ fn thrusters(o: &mut String, th: &Study) {
         th.worst_heading_deg, th.worst_heading_deg
     );
     for r in &th.loss {
-        row(o, r);
+        thruster_row(o, r);
     }
+    trip_table(o, &th.loss);
+    delay_tables(o, th);
+    o.push('\n');
+}
+
+/// The offset and heading error of stage 2 before and after the trip.
+fn trip_table(o: &mut String, loss: &[CampaignRun]) {
     let _ = writeln!(
         o,
         "\n| run | trip at (s) | max offset before (m) | max offset after (m) | max heading err after (°) |\n|---|---:|---:|---:|---:|"
     );
-    for r in &th.loss {
+    for r in loss {
         let t_trip = r.scenario.faults.first().map_or(f64::INFINITY, |f| f.start_s);
         let init = r.scenario.init_s;
-        let max_in = |lo: f64, hi: f64, k: usize| {
+        let max_in = |lo: f64, hi: f64, col: SeriesColumn| {
             r.outcome
                 .series
                 .iter()
-                .filter(|p| p[0] >= lo && p[0] < hi)
-                .map(|p| p[k].abs())
+                .filter(|p| p.t_s >= lo && p.t_s < hi)
+                .map(|p| col(p).abs())
                 .fold(0.0, f64::max)
         };
         let _ = writeln!(
             o,
             "| {} | {t_trip:.0} | {:.3} | {:.3} | {:.2} |",
-            r.name,
-            max_in(init, t_trip, 1),
-            max_in(t_trip, f64::INFINITY, 1),
-            max_in(t_trip, f64::INFINITY, 2),
+            r.id,
+            max_in(init, t_trip, |p| p.offset_m),
+            max_in(t_trip, f64::INFINITY, |p| p.offset_m),
+            max_in(t_trip, f64::INFINITY, |p| p.heading_error_deg),
         );
     }
+}
+
+/// Stage 3: the margins, then every run.
+fn delay_tables(o: &mut String, th: &Study) {
     let _ = writeln!(
         o,
         "\n### Delay margin, β = {:.0}°\n\nA fixed sensor latency (plant → controller) from t = 0, \
@@ -511,14 +571,14 @@ fn thrusters(o: &mut String, th: &Study) {
          | law | margin (held) | first failing delay |\n|---|---:|---:|",
         th.delay_heading_deg
     );
-    for (tag, name) in [
-        ("pid", "PID, thrusters"),
-        ("obrc-tuned", "OBRC tuned, thrusters"),
-        ("pid-nomon", "PID, thrusters, thruster monitor off"),
-        ("obrc-tuned-nomon", "OBRC tuned, thrusters, thruster monitor off"),
-        ("obrc-paper-tau", "OBRC paper gains, τ direct"),
+    for (case, name) in [
+        (Case::Pid, "PID, thrusters"),
+        (Case::ObrcTuned, "OBRC tuned, thrusters"),
+        (Case::PidNoMonitor, "PID, thrusters, thruster monitor off"),
+        (Case::ObrcTunedNoMonitor, "OBRC tuned, thrusters, thruster monitor off"),
+        (Case::ObrcPaperTau, "OBRC paper gains, τ direct"),
     ] {
-        let (held, fail) = thrusters::delay_margin(&th.delay, tag);
+        let (held, fail) = thrusters::delay_margin(&th.delay, case);
         let ms = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.0} ms"));
         let _ = writeln!(o, "| {name} | {} | {} |", ms(held), ms(fail));
     }
@@ -527,21 +587,16 @@ fn thrusters(o: &mut String, th: &Study) {
         "\n| run | delay (ms) | max offset (m) | RMS offset (m) | max utilisation | time saturated | alarms | limits |\n|---|---:|---:|---:|---:|---:|---|---|"
     );
     for r in &th.delay {
-        let s = st(r);
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {} | {} | {} | {} | {} | {} |",
-            r.name,
+            "| {} | {:.0} | {} | {} | {} |",
+            r.id,
             r.outcome.summary.sensor_delay_ms,
-            offset_cell(r),
-            f(Some(s.rms_offset_m), 3),
-            f(s.max_thrust_utilisation, 3),
-            s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
-            r.outcome.summary.alarms.iter().map(|a| a.alarm).collect::<Vec<_>>().join(" "),
-            marks(r),
+            offset_cells(r),
+            f(st(r).max_thrust_utilisation, 3),
+            saturation_cells(r),
         );
     }
-    o.push('\n');
 }
 
 #[cfg(test)]
@@ -551,12 +606,19 @@ mod tests {
     #[test]
     fn slow_period_of_a_sinusoid_with_wave_motion() {
         // 500 s slow oscillation in east plus an 8 s "wave" motion of larger frequency.
-        let series: Vec<[f64; 6]> = (0..12000)
+        let series: Vec<SeriesPoint> = (0..12000)
             .map(|i| {
                 let t = i as f64;
                 let e = 2.0 * (std::f64::consts::TAU * t / 500.0).sin()
                     + 0.5 * (std::f64::consts::TAU * t / 8.0).sin();
-                [t, 0.0, 0.0, 0.0, 0.01 * (t / 7.0).sin(), e]
+                SeriesPoint {
+                    t_s: t,
+                    offset_m: 0.0,
+                    heading_error_deg: 0.0,
+                    path_error_m: 0.0,
+                    north_m: 0.01 * (t / 7.0).sin(),
+                    east_m: e,
+                }
             })
             .collect();
         let p = slow_period_s(&series, 600.0).unwrap();

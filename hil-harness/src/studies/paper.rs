@@ -1,0 +1,238 @@
+//! The paper's sweeps (docs/MODEL.md §6): their runs, `summary.csv` and comparison figures.
+//!
+//! - Table 4 (standby): OBRC at β ∈ {0, 45, 90, 135, 180}° × Tp ∈ {5, …, 10} s, and PID at the
+//!   same headings with Tp = 7 s: 35 runs.
+//! - Table 6 (entry): OBRC, bow and stern entry, β ∈ {0, 45, 90, 135, 180}°: 10 runs.
+//!
+//! The polar figures show the five computed headings and their mirror images (360° − β): the
+//! hull is symmetric port/starboard, so a sea from the other side gives the same maxima.
+
+use std::path::Path;
+
+use crate::dp::scenario::{Law, Preset, Scenario};
+use crate::results::metrics::StatsSummary;
+use crate::results::plots::{Panel, PlotError, PolarSeries, Series, line_panels, polar};
+use crate::studies::run::{RunFailure, SeriesColumn};
+use crate::studies::run_id::{Entry, RunId};
+use crate::studies::runner::{
+    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, figure_failure, find,
+    heading_bars, write_summary_csv,
+};
+
+/// The peak periods of Table 4 (s).
+pub const TABLE4_TP_S: [f64; 6] = [5.0, 6.0, 7.0, 8.0, 9.0, 10.0];
+/// The peak period of Table 4's PID runs and of the OBRC–PID comparison (s).
+pub const PID_TP_S: f64 = 7.0;
+
+/// The scenario of a run: `opts.base` when it is of `preset`, else the preset, with the law,
+/// heading, peak period (`None`: the preset's) and the campaign's actuation.
+fn scenario(
+    opts: &CampaignOptions,
+    preset: Preset,
+    law: Law,
+    heading_deg: f64,
+    tp_s: Option<f64>,
+) -> Scenario {
+    let s = opts
+        .base
+        .clone()
+        .filter(|b| b.preset == preset)
+        .unwrap_or_else(|| Scenario::preset(preset));
+    campaign_scenario(opts, s, law, opts.actuation, heading_deg, tp_s)
+}
+
+/// The runs of Table 4: OBRC over every period and heading, then PID over the headings.
+pub fn table4_runs(opts: &CampaignOptions) -> Vec<(RunId, Scenario)> {
+    let mut v = Vec::new();
+    let mut push = |law: Law, heading_deg: f64, tp_s: f64| {
+        let id = RunId::Standby { law, heading_deg, tp_s };
+        v.push((id, scenario(opts, Preset::Standby, law, heading_deg, Some(tp_s))));
+    };
+    for &tp in &TABLE4_TP_S {
+        for &b in &HEADINGS_DEG {
+            push(Law::Obrc, b, tp);
+        }
+    }
+    for &b in &HEADINGS_DEG {
+        push(Law::Pid, b, PID_TP_S);
+    }
+    v
+}
+
+/// The runs of Table 6: OBRC, bow then stern entry, over the headings.
+pub fn table6_runs(opts: &CampaignOptions) -> Vec<(RunId, Scenario)> {
+    let mut v = Vec::new();
+    for entry in Entry::ALL {
+        for &b in &HEADINGS_DEG {
+            let id = RunId::Entry { entry, law: Law::Obrc, heading_deg: b };
+            v.push((id, scenario(opts, entry.preset(), Law::Obrc, b, None)));
+        }
+    }
+    v
+}
+
+/// `hil campaign --preset table4`: the runs into `opts.out/runs/`, `summary.csv`, the figures.
+pub fn run_table4(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
+    run_table(opts, &table4_runs(opts), table4_figures)
+}
+
+/// `hil campaign --preset table6`: the runs into `opts.out/runs/`, `summary.csv`, the figures.
+pub fn run_table6(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
+    run_table(opts, &table6_runs(opts), table6_figures)
+}
+
+fn run_table(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    figures: fn(&Path, &[CampaignRun]) -> Result<(), PlotError>,
+) -> Result<Vec<CampaignRun>, RunFailure> {
+    let runs = execute(opts, list, "")?;
+    write_summary_csv(&opts.out.join("summary.csv"), &runs.iter().collect::<Vec<_>>())?;
+    figures(&opts.out, &runs).map_err(figure_failure)?;
+    Ok(runs)
+}
+
+/// The points and their mirror images, for a symmetric hull.
+fn mirrored(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = points.to_vec();
+    for &(a, r) in points.iter().rev() {
+        if a > 0.0 && a < 180.0 {
+            v.push((360.0 - a, r));
+        }
+    }
+    if let Some(&first) = v.first() {
+        v.push((first.0 + 360.0, first.1));
+    }
+    v
+}
+
+/// `col` of a run's series against time.
+fn history(r: &CampaignRun, col: SeriesColumn) -> Vec<(f64, f64)> {
+    r.outcome.series.iter().map(|p| (p.t_s, col(p))).collect()
+}
+
+fn table4_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), PlotError> {
+    type Pick = fn(&StatsSummary) -> f64;
+    let metrics: [(&str, &str, &str, Pick); 6] = [
+        ("polar_offset.png", "Maximum offset radius", "m", |s| s.max_offset_m),
+        ("polar_surge_acc.png", "Maximum surge acceleration", "m/s²", |s| s.max_surge_acc_ms2),
+        ("polar_sway_acc.png", "Maximum sway acceleration", "m/s²", |s| s.max_sway_acc_ms2),
+        ("polar_heave_acc.png", "Maximum heave acceleration", "m/s²", |s| s.max_heave_acc_ms2),
+        ("polar_roll.png", "Maximum roll", "deg", |s| s.max_roll_deg),
+        ("polar_pitch.png", "Maximum pitch", "deg", |s| s.max_pitch_deg),
+    ];
+    // (heading, pick) of `law` at `tp` over the headings.
+    let polar_points = |law: Law, tp_s: f64, pick: Pick| -> Vec<(f64, f64)> {
+        HEADINGS_DEG
+            .iter()
+            .filter_map(|&b| find(runs, RunId::Standby { law, heading_deg: b, tp_s }))
+            .map(|r| (r.scenario.environment.heading_deg, pick(&r.outcome.summary.stats)))
+            .collect()
+    };
+    let names: Vec<String> = TABLE4_TP_S.iter().map(|tp| format!("OBRC Tp {tp:.0} s")).collect();
+    for (file, title, unit, pick) in metrics {
+        let mut series: Vec<PolarSeries> = TABLE4_TP_S
+            .iter()
+            .zip(&names)
+            .map(|(&tp, name)| PolarSeries {
+                name,
+                points: mirrored(&polar_points(Law::Obrc, tp, pick)),
+            })
+            .collect();
+        series.push(PolarSeries {
+            name: "PID Tp 7 s",
+            points: mirrored(&polar_points(Law::Pid, PID_TP_S, pick)),
+        });
+        polar(&dir.join(file), title, unit, &series, 600)?;
+    }
+    // Offset radius histories, OBRC against PID, at Tp = 7 s (paper Figs. 4–8).
+    let titles: Vec<String> =
+        HEADINGS_DEG.iter().map(|b| format!("Offset radius, β = {b:.0}°, Tp = 7 s")).collect();
+    let panels: Vec<Panel> = HEADINGS_DEG
+        .iter()
+        .zip(&titles)
+        .map(|(&b, title)| {
+            let series = [(Law::Obrc, "OBRC"), (Law::Pid, "PID")]
+                .into_iter()
+                .filter_map(|(law, name)| {
+                    find(runs, RunId::Standby { law, heading_deg: b, tp_s: PID_TP_S })
+                        .map(|r| Series { name, points: history(r, |p| p.offset_m) })
+                })
+                .collect();
+            Panel { title, x_label: "t (s)", y_label: "offset (m)", series }
+        })
+        .collect();
+    line_panels(&dir.join("offset_obrc_vs_pid.png"), &panels, 1100, 260)
+}
+
+fn table6_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), PlotError> {
+    let entry_runs = |entry: Entry| -> Vec<&CampaignRun> {
+        HEADINGS_DEG
+            .iter()
+            .filter_map(|&b| find(runs, RunId::Entry { entry, law: Law::Obrc, heading_deg: b }))
+            .collect()
+    };
+    type Pick = fn(&StatsSummary) -> f64;
+    let per_heading = |entry: Entry, pick: Pick| -> Vec<f64> {
+        HEADINGS_DEG
+            .iter()
+            .map(|&b| {
+                find(runs, RunId::Entry { entry, law: Law::Obrc, heading_deg: b })
+                    .map_or(f64::NAN, |r| pick(&r.outcome.summary.stats))
+            })
+            .collect()
+    };
+    let metrics: [(&str, &str, &str, Pick); 4] = [
+        ("entry_max_offset.png", "Entry: maximum offset radius", "m", |s| s.max_offset_m),
+        ("entry_max_heading_error.png", "Entry: maximum heading error", "deg", |s| {
+            s.max_heading_error_deg
+        }),
+        ("entry_max_path_error.png", "Entry: maximum surge path error", "m", |s| {
+            s.max_path_error_m.unwrap_or(f64::NAN)
+        }),
+        ("entry_max_roll.png", "Entry: maximum roll", "deg", |s| s.max_roll_deg),
+    ];
+    for (file, title, unit, pick) in metrics {
+        heading_bars(
+            &dir.join(file),
+            title,
+            unit,
+            &[
+                ("bow entry", per_heading(Entry::Bow, pick)),
+                ("stern entry", per_heading(Entry::Stern, pick)),
+            ],
+        )?;
+    }
+    // Surge path error and the entry track against time (paper Figs. 17–18).
+    for entry in Entry::ALL {
+        let tag = entry.tag();
+        let rs = entry_runs(entry);
+        let names: Vec<String> =
+            rs.iter().map(|r| format!("β = {:.0}°", r.scenario.environment.heading_deg)).collect();
+        let panel_series = |col: SeriesColumn| -> Vec<Series> {
+            rs.iter()
+                .zip(&names)
+                .map(|(r, name)| Series { name, points: history(r, col) })
+                .collect()
+        };
+        let titles = [
+            format!("{tag} entry: north position of the CoG (the entry path)"),
+            format!("{tag} entry: surge path error (positive ahead of the reference)"),
+            format!("{tag} entry: offset radius from the moving reference"),
+        ];
+        let cols: [(&str, SeriesColumn); 3] =
+            [("north (m)", |p| p.north_m), ("m", |p| p.path_error_m), ("m", |p| p.offset_m)];
+        let panels: Vec<Panel> = titles
+            .iter()
+            .zip(cols)
+            .map(|(title, (y_label, col))| Panel {
+                title,
+                x_label: "t (s)",
+                y_label,
+                series: panel_series(col),
+            })
+            .collect();
+        line_panels(&dir.join(format!("entry_{tag}_path_error.png")), &panels, 1100, 380)?;
+    }
+    Ok(())
+}

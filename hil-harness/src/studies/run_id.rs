@@ -1,0 +1,203 @@
+//! The identity of a campaign's run: which study, law or case, heading, peak period, lost
+//! thruster or sensor delay. Its [`Display`](fmt::Display) is the run's name: the directory
+//! `runs/NAME/` and the `run` column of `summary.csv`. Runs are looked up by value
+//! ([`crate::studies::runner::find`]), never by building or parsing the name.
+
+use std::fmt;
+
+use crate::dp::scenario::{Actuation, Law, Preset};
+
+/// The side the barge enters the jacket from (paper Table 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Entry {
+    /// Bow first (preset `entry-bow`).
+    Bow,
+    /// Stern first (preset `entry-stern`).
+    Stern,
+}
+
+impl Entry {
+    /// Both entries, in the order the campaign runs and reports them.
+    pub const ALL: [Entry; 2] = [Entry::Bow, Entry::Stern];
+
+    /// The scenario preset of the entry.
+    pub fn preset(self) -> Preset {
+        match self {
+            Entry::Bow => Preset::EntryBow,
+            Entry::Stern => Preset::EntryStern,
+        }
+    }
+
+    /// Its tag in run names and figure file names.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Entry::Bow => "bow",
+            Entry::Stern => "stern",
+        }
+    }
+}
+
+/// A case of the thruster study: a law, its gains, its actuation and whether the controller's
+/// thruster monitor may drop thrusters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Case {
+    /// The PID on the thrusters.
+    Pid,
+    /// The OBRC with the paper's gains on the thrusters.
+    ObrcPaper,
+    /// The tuned OBRC (`thrusters::tuned_obrc`) on the thrusters.
+    ObrcTuned,
+    /// [`Case::Pid`] with the thruster monitor off.
+    PidNoMonitor,
+    /// [`Case::ObrcTuned`] with the thruster monitor off.
+    ObrcTunedNoMonitor,
+    /// The OBRC with the paper's gains, τ applied directly (paper actuation).
+    ObrcPaperTau,
+}
+
+impl Case {
+    /// Its tag in run names.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Case::Pid => "pid",
+            Case::ObrcPaper => "obrc-paper",
+            Case::ObrcTuned => "obrc-tuned",
+            Case::PidNoMonitor => "pid-nomon",
+            Case::ObrcTunedNoMonitor => "obrc-tuned-nomon",
+            Case::ObrcPaperTau => "obrc-paper-tau",
+        }
+    }
+
+    /// The control law.
+    pub fn law(self) -> Law {
+        match self {
+            Case::Pid | Case::PidNoMonitor => Law::Pid,
+            Case::ObrcPaper | Case::ObrcTuned | Case::ObrcTunedNoMonitor | Case::ObrcPaperTau => {
+                Law::Obrc
+            }
+        }
+    }
+
+    /// Whether the OBRC runs with the tuned gains (else the paper's).
+    pub fn tuned(self) -> bool {
+        matches!(self, Case::ObrcTuned | Case::ObrcTunedNoMonitor)
+    }
+
+    /// How the controller's output reaches the hull.
+    pub fn actuation(self) -> Actuation {
+        match self {
+            Case::ObrcPaperTau => Actuation::Paper,
+            _ => Actuation::Thrusters,
+        }
+    }
+
+    /// Whether the controller's thruster monitor may drop a thruster.
+    pub fn thruster_monitor(self) -> bool {
+        !matches!(self, Case::PidNoMonitor | Case::ObrcTunedNoMonitor)
+    }
+}
+
+/// One run of a campaign. Headings, periods and delays are the exact grid values the run's
+/// scenario was built from, so lookups compare them exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunId {
+    /// Table 4, standby: `obrc-b090-tp07`.
+    Standby {
+        /// The law.
+        law: Law,
+        /// Wave heading β (deg).
+        heading_deg: f64,
+        /// Peak period (s).
+        tp_s: f64,
+    },
+    /// Table 6, entry: `bow-obrc-b090`.
+    Entry {
+        /// Bow or stern first.
+        entry: Entry,
+        /// The law.
+        law: Law,
+        /// Wave heading β (deg).
+        heading_deg: f64,
+    },
+    /// Thruster study, stage 1 (saturation): `thr-obrc-tuned-b090`.
+    Saturation {
+        /// The case.
+        case: Case,
+        /// Wave heading β (deg).
+        heading_deg: f64,
+    },
+    /// Thruster study, stage 2 (one thruster lost): `loss-pid-t3`.
+    Loss {
+        /// The case.
+        case: Case,
+        /// The thruster that trips, counted from 1.
+        thruster: usize,
+    },
+    /// Thruster study, stage 3 (delay margin): `delay-pid-nomon-01500ms`.
+    Delay {
+        /// The case.
+        case: Case,
+        /// The sensor latency (ms).
+        delay_ms: f64,
+    },
+}
+
+impl fmt::Display for RunId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            RunId::Standby { law, heading_deg: b, tp_s: tp } => {
+                write!(f, "{}-b{b:03.0}-tp{tp:02.0}", law.name())
+            }
+            RunId::Entry { entry, law, heading_deg: b } => {
+                write!(f, "{}-{}-b{b:03.0}", entry.tag(), law.name())
+            }
+            RunId::Saturation { case, heading_deg: b } => write!(f, "thr-{}-b{b:03.0}", case.tag()),
+            RunId::Loss { case, thruster: k } => write!(f, "loss-{}-t{k}", case.tag()),
+            RunId::Delay { case, delay_ms: ms } => write!(f, "delay-{}-{ms:05.0}ms", case.tag()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_the_directory_names_of_the_campaigns() {
+        let name = |id: RunId| id.to_string();
+        assert_eq!(
+            name(RunId::Standby { law: Law::Obrc, heading_deg: 90.0, tp_s: 7.0 }),
+            "obrc-b090-tp07"
+        );
+        assert_eq!(
+            name(RunId::Standby { law: Law::Pid, heading_deg: 0.0, tp_s: 10.0 }),
+            "pid-b000-tp10"
+        );
+        assert_eq!(
+            name(RunId::Entry { entry: Entry::Stern, law: Law::Obrc, heading_deg: 135.0 }),
+            "stern-obrc-b135"
+        );
+        assert_eq!(
+            name(RunId::Saturation { case: Case::ObrcTuned, heading_deg: 45.0 }),
+            "thr-obrc-tuned-b045"
+        );
+        assert_eq!(name(RunId::Loss { case: Case::Pid, thruster: 3 }), "loss-pid-t3");
+        assert_eq!(
+            name(RunId::Delay { case: Case::PidNoMonitor, delay_ms: 1500.0 }),
+            "delay-pid-nomon-01500ms"
+        );
+        assert_eq!(
+            name(RunId::Delay { case: Case::ObrcPaperTau, delay_ms: 20000.0 }),
+            "delay-obrc-paper-tau-20000ms"
+        );
+    }
+
+    #[test]
+    fn cases_differ_only_where_their_names_say() {
+        assert_eq!(Case::PidNoMonitor.law(), Case::Pid.law());
+        assert!(Case::Pid.thruster_monitor() && !Case::PidNoMonitor.thruster_monitor());
+        assert!(Case::ObrcTunedNoMonitor.tuned() && !Case::ObrcTunedNoMonitor.thruster_monitor());
+        assert!(!Case::ObrcPaper.tuned() && Case::ObrcPaper.actuation() == Actuation::Thrusters);
+        assert_eq!(Case::ObrcPaperTau.actuation(), Actuation::Paper);
+    }
+}
