@@ -503,7 +503,7 @@ fn thrusters(o: &mut String, th: &Study) {
         o,
         "## Beyond the paper: the thrusters\n\nStandby, Tp 7 s, six azimuth thrusters of 600 kN \
          (`controller::default_layout`). Tuned OBRC: Λ = {:?} s⁻², ρ1 ≤ {} s⁻¹, disturbance \
-         estimate k_b = {:?} s⁻³ (`thrusters::tuned_obrc`). Saturated: a thruster at ≥ 99 % \
+         estimate k_b = {:?} s⁻³ (`thruster_study::tuned_obrc`). Saturated: a thruster at ≥ 99 % \
          of its rating.\n\n\
          | run | β (°) | max offset (m) | RMS offset (m) | max heading err (°) | max utilisation | mean utilisation | time saturated | alarms | limits |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---|---|",
