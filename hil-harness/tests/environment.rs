@@ -8,9 +8,9 @@ mod common;
 
 use common::root;
 
-use hil_harness::dp::setup;
 use hil_harness::dp::scenario::Scenario;
 use hil_harness::dp::scenario::file::{EnvironmentFile, ScenarioFile};
+use hil_harness::dp::setup;
 use plant::HydroDatabase;
 use plant::sim::Plant;
 

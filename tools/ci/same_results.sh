@@ -69,8 +69,11 @@ else
 fi
 
 if [ "$full" = "--full" ]; then
-  "$base" campaign --preset validation --jobs 2 --out "$work/base-val" >/dev/null 2>&1
-  "$new" campaign --preset validation --jobs 2 --out "$work/new-val" >/dev/null 2>&1
+  # Both into the same directory (results.md names it), moved aside after each run.
+  "$base" campaign --preset validation --jobs 2 --out "$work/val" >/dev/null 2>&1
+  mv "$work/val" "$work/base-val"
+  "$new" campaign --preset validation --jobs 2 --out "$work/val" >/dev/null 2>&1
+  mv "$work/val" "$work/new-val"
   python3 - "$work/base-val" "$work/new-val" <<'EOF' || fail "validation campaign summary.csv"
 import csv, pathlib, sys
 base, new = map(pathlib.Path, sys.argv[1:])

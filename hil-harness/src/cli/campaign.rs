@@ -7,7 +7,7 @@ use clap::Args;
 use crate::cli::args::parse_seed;
 use crate::cli::error::CliError;
 use crate::dp::scenario::Actuation;
-use crate::studies::campaign::CampaignPreset;
+use crate::studies::runner::CampaignPreset;
 
 /// Arguments of `hil campaign`.
 #[derive(Debug, Args)]
@@ -39,7 +39,7 @@ pub struct CampaignArgs {
 /// `hil campaign`: runs the preset's campaign and says where its table and figures are.
 pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     use crate::studies::run::RunFailure;
-    let opts = crate::studies::campaign::CampaignOptions {
+    let opts = crate::studies::runner::CampaignOptions {
         preset: a.preset,
         jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out: a.out.clone(),
@@ -60,7 +60,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         RunFailure::Run(m) => CliError::failed(m),
     })?;
     let table = match a.preset {
-        crate::studies::campaign::CampaignPreset::Validation => a.out.join("results.md"),
+        crate::studies::runner::CampaignPreset::Validation => a.out.join("results.md"),
         _ => a.out.join("summary.csv"),
     };
     println!(

@@ -209,9 +209,42 @@ pub struct RunOutcome {
     pub summary: RunSummaryFile,
     /// The loop's own summary.
     pub loop_summary: RunSummary,
-    /// Decimated history for campaign figures: [t (s), offset (m), heading error (deg),
-    /// along-path error (m), north (m), east (m)].
-    pub series: Vec<[f64; 6]>,
+    /// Decimated history (the rows of `timeseries.csv`) for the campaigns' figures and tables.
+    pub series: Vec<SeriesPoint>,
+}
+
+/// One point of [`RunOutcome::series`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeriesPoint {
+    /// Time (s).
+    pub t_s: f64,
+    /// Horizontal distance of the CoG from the reference (m).
+    pub offset_m: f64,
+    /// Heading error (deg).
+    pub heading_error_deg: f64,
+    /// Error along the entry path, positive ahead of the reference (m).
+    pub path_error_m: f64,
+    /// North position of the CoG (m).
+    pub north_m: f64,
+    /// East position of the CoG (m).
+    pub east_m: f64,
+}
+
+/// One column of [`RunOutcome::series`], e.g. `|p| p.offset_m`.
+pub type SeriesColumn = fn(&SeriesPoint) -> f64;
+
+impl SeriesPoint {
+    /// The point of one sample.
+    pub fn of(x: &crate::results::metrics::Sample) -> SeriesPoint {
+        SeriesPoint {
+            t_s: x.t_s,
+            offset_m: x.offset_m(),
+            heading_error_deg: x.heading_error_rad().to_degrees(),
+            path_error_m: x.along_path_error_m(),
+            north_m: x.eta[0],
+            east_m: x.eta[1],
+        }
+    }
 }
 
 /// The loop configuration of a scenario.
@@ -235,26 +268,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
-    let mut native = None;
-    let mut qemu = None;
-    match &opts.controller {
-        ControllerKind::Native => native = Some(DpController::new(ccfg.clone(), restart_times(s))?),
-        ControllerKind::Qemu(elf) => {
-            let q = crate::dp::qemu::QemuController::start(elf, None)
-                .map_err(|e| RunFailure::Setup(e.to_string()))?;
-            // The firmware starts in its built-in law; the plant's `Mode` selects the run's.
-            let want = crate::dp::firmware_cfg::as_built(ccfg.clone()).digest();
-            if q.config_digest != want {
-                return Err(RunFailure::Setup(format!(
-                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
-                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
-                     vessel` and rebuild it, or pick the scenario it was built for",
-                    q.config_digest
-                )));
-            }
-            qemu = Some(q);
-        }
-    }
+    let (mut native, mut qemu) = start_controller(opts, ccfg)?;
     let ctrl: &mut dyn ControllerSide = if let Some(n) = native.as_mut() {
         n
     } else if let Some(q) = qemu.as_mut() {
@@ -269,23 +283,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         ),
         None => None,
     };
-    let (mut pe, mut ce): (Box<dyn Transport>, Box<dyn Transport>) = match opts.link {
-        LinkKind::Inproc => {
-            let (p, c) = crate::link::inproc_pair();
-            (Box::new(p), Box::new(c))
-        }
-        LinkKind::Iceoryx2 => {
-            let link = crate::link::ipc::unique_link_name("run");
-            let t = std::time::Duration::from_secs(10);
-            let open = |end, name| {
-                crate::link::ipc::IpcEnd::open(&link, end, name, t)
-                    .map_err(|e| RunFailure::Setup(e.to_string()))
-            };
-            let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
-            let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
-            (Box::new(p), Box::new(c))
-        }
-    };
+    let (mut pe, mut ce) = open_link(opts.link)?;
     let t0 = Instant::now();
     let mut realtime = None;
     let loop_summary = match opts.clock {
@@ -330,21 +328,60 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     if let Some(dir) = &opts.out {
         write_outputs(dir, &summary, &plant, opts.plots)?;
     }
-    let series = plant
-        .samples
-        .iter()
-        .map(|x| {
-            [
-                x.t_s,
-                x.offset_m(),
-                x.heading_error_rad().to_degrees(),
-                x.along_path_error_m(),
-                x.eta[0],
-                x.eta[1],
-            ]
-        })
-        .collect();
+    let series = plant.samples.iter().map(SeriesPoint::of).collect();
     Ok(RunOutcome { summary, loop_summary, series })
+}
+
+/// The controller of `opts`: host-native, or the firmware in QEMU after checking that it was
+/// built for the configuration `ccfg` (it starts in its built-in law; the plant's `Mode`
+/// selects the run's).
+fn start_controller(
+    opts: &RunOptions,
+    ccfg: controller::ControllerConfig,
+) -> Result<(Option<DpController>, Option<crate::dp::qemu::QemuController>), RunFailure> {
+    match &opts.controller {
+        ControllerKind::Native => {
+            Ok((Some(DpController::new(ccfg, restart_times(&opts.scenario))?), None))
+        }
+        ControllerKind::Qemu(elf) => {
+            let q = crate::dp::qemu::QemuController::start(elf, None)
+                .map_err(|e| RunFailure::Setup(e.to_string()))?;
+            let want = crate::dp::firmware_cfg::as_built(ccfg).digest();
+            if q.config_digest != want {
+                return Err(RunFailure::Setup(format!(
+                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
+                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
+                     vessel` and rebuild it, or pick the scenario it was built for",
+                    q.config_digest
+                )));
+            }
+            Ok((None, Some(q)))
+        }
+    }
+}
+
+/// The plant's and the controller's ends of a link.
+type LinkEnds = (Box<dyn Transport>, Box<dyn Transport>);
+
+/// The plant's and the controller's ends of a lockstep link.
+fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
+    match link {
+        LinkKind::Inproc => {
+            let (p, c) = crate::link::inproc_pair();
+            Ok((Box::new(p), Box::new(c)))
+        }
+        LinkKind::Iceoryx2 => {
+            let link = crate::link::ipc::unique_link_name("run");
+            let t = std::time::Duration::from_secs(10);
+            let open = |end, name| {
+                crate::link::ipc::IpcEnd::open(&link, end, name, t)
+                    .map_err(|e| RunFailure::Setup(e.to_string()))
+            };
+            let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
+            let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
+            Ok((Box::new(p), Box::new(c)))
+        }
+    }
 }
 
 /// The real-time measurements of a run as `summary.json` holds them.
