@@ -38,7 +38,6 @@ pub struct CampaignArgs {
 
 /// `hil campaign`: runs the preset's campaign and says where its table and figures are.
 pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
-    use crate::studies::run::RunFailure;
     let opts = crate::studies::runner::CampaignOptions {
         preset: a.preset,
         jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
@@ -55,10 +54,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
     let t0 = std::time::Instant::now();
-    let runs = crate::studies::campaign::run_campaign(&opts).map_err(|e| match e {
-        RunFailure::Setup(m) => CliError::usage(m),
-        RunFailure::Run(m) => CliError::failed(m),
-    })?;
+    let runs = crate::studies::campaign::run_campaign(&opts)?;
     let table = match a.preset {
         crate::studies::runner::CampaignPreset::Validation => a.out.join("results.md"),
         _ => a.out.join("summary.csv"),

@@ -32,6 +32,16 @@ impl fmt::Display for CliError {
 
 impl std::error::Error for CliError {}
 
+impl From<crate::studies::run::RunFailure> for CliError {
+    fn from(e: crate::studies::run::RunFailure) -> Self {
+        if e.is_bad_input() {
+            CliError::usage(e.to_string())
+        } else {
+            CliError::failed(e.to_string())
+        }
+    }
+}
+
 /// Exit codes of a failed session: a mismatch of the two sides is bad input (2), the rest (no
 /// peer, lost peer, link failure) a failed run (1).
 pub fn session_error(e: SessionError) -> CliError {

@@ -177,7 +177,7 @@ fn unreachable_qemu<T>() -> Result<T, CliError> {
 
 /// `hil run` of the DP model on `clock`: in this process, or the controller in a child process.
 pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
-    use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
+    use crate::studies::run::{ControllerKind, LinkKind, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
     let (link, controller) = match a.transport {
@@ -209,10 +209,6 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
             opts.scenario.environment.heading_deg
         );
     }
-    let to_cli = |e: RunFailure| match e {
-        RunFailure::Setup(m) => CliError::usage(m),
-        RunFailure::Run(m) => CliError::failed(m),
-    };
     let summary = if opts.link == LinkKind::Iceoryx2 {
         // The controller in its own process (`hil controller`, given the resolved scenario), the
         // plant side here: the code of `hil plant`.
@@ -235,7 +231,7 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         drop(dir);
         summary
     } else {
-        crate::studies::run::run(&opts).map_err(to_cli)?.summary
+        crate::studies::run::run(&opts)?.summary
     };
     print_run_summary(&summary, a.out.as_deref())
 }

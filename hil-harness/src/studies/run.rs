@@ -102,17 +102,102 @@ pub struct RunOptions {
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunFailure {
-    /// The scenario or data could not be set up (bad input: exit code 2).
+    /// The database cannot be read or is invalid (its message names the file and line).
+    #[error(transparent)]
+    Database(#[from] plant::PlantError),
+    /// The plant or controller of the scenario cannot be built.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// The chosen clock, transport and controller do not go together.
     #[error("{0}")]
-    Setup(String),
-    /// The run itself failed (exit code 1).
-    #[error("{0}")]
-    Run(String),
+    Unsupported(&'static str),
+    /// A fault a study builds does not parse.
+    #[error("{spec}: {source}")]
+    Fault {
+        /// The fault's `--fault` text.
+        spec: String,
+        /// Why.
+        source: crate::dp::faults::FaultParseError,
+    },
+    /// The firmware in QEMU did not start (the ELF, QEMU or the handshake).
+    #[error(transparent)]
+    QemuStart(crate::dp::qemu::QemuError),
+    /// The firmware in QEMU stopped the run.
+    #[error(transparent)]
+    Qemu(crate::dp::qemu::QemuError),
+    /// The firmware was built with another controller configuration than the scenario's.
+    #[error(
+        "the firmware runs another configuration (digest {found:#018x}) than this scenario \
+         needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware vessel` and \
+         rebuild it, or pick the scenario it was built for"
+    )]
+    FirmwareConfig {
+        /// The digest the firmware's handshake reports.
+        found: u64,
+        /// The digest of the scenario's configuration as the firmware builds it.
+        want: u64,
+    },
+    /// A link could not be opened.
+    #[error(transparent)]
+    Link(#[from] crate::link::LinkError),
+    /// The frame log could not be created.
+    #[error(transparent)]
+    Log(#[from] crate::link::record::LogError),
+    /// The loop stopped with an error (a link broke, a peer stalled, the log failed).
+    #[error(transparent)]
+    Loop(#[from] crate::engine::run::RunError),
+    /// An output file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// An output file could not be written atomically.
+    #[error(transparent)]
+    Write(#[from] crate::results::output::WriteError),
+    /// `summary.json` could not be serialised.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::results::plots::PlotError),
+    /// The campaign's threads could not be started.
+    #[error("thread pool: {0}")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// One run of a campaign failed.
+    #[error("{run}: {source}")]
+    InRun {
+        /// The run's name.
+        run: String,
+        /// Why.
+        source: Box<RunFailure>,
+    },
 }
 
-impl From<SetupError> for RunFailure {
-    fn from(e: SetupError) -> Self {
-        RunFailure::Setup(e.0)
+impl RunFailure {
+    /// Whether the input is at fault (the database, the scenario, the firmware's build, the
+    /// combination of options: exit code 2) rather than the run (exit code 1).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            RunFailure::Database(_)
+            | RunFailure::Setup(_)
+            | RunFailure::Unsupported(_)
+            | RunFailure::Fault { .. }
+            | RunFailure::QemuStart(_)
+            | RunFailure::FirmwareConfig { .. }
+            | RunFailure::Link(_)
+            | RunFailure::Log(_)
+            | RunFailure::ThreadPool(_) => true,
+            RunFailure::InRun { source, .. } => source.is_bad_input(),
+            RunFailure::Qemu(_)
+            | RunFailure::Loop(_)
+            | RunFailure::Io { .. }
+            | RunFailure::Write(_)
+            | RunFailure::Json(_)
+            | RunFailure::Plot(_) => false,
+        }
     }
 }
 
@@ -265,7 +350,7 @@ pub fn loop_config(s: &Scenario) -> LoopConfig {
 /// channel.
 pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let s = &opts.scenario;
-    let db = plant::HydroDatabase::load(&opts.db).map_err(|e| RunFailure::Setup(e.to_string()))?;
+    let db = plant::HydroDatabase::load(&opts.db)?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
     let (mut native, mut qemu) = start_controller(opts, ccfg)?;
@@ -274,13 +359,11 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     } else if let Some(q) = qemu.as_mut() {
         q
     } else {
-        return Err(RunFailure::Setup("no controller".into()));
+        return Err(RunFailure::Unsupported("no controller"));
     };
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
-        Some(p) => Some(
-            crate::link::record::create_file(p).map_err(|e| RunFailure::Setup(e.to_string()))?,
-        ),
+        Some(p) => Some(crate::link::record::create_file(p)?),
         None => None,
     };
     let (mut pe, mut ce) = open_link(opts.link)?;
@@ -288,17 +371,15 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let mut realtime = None;
     let loop_summary = match opts.clock {
         Clock::Lockstep => {
-            run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())
-                .map_err(|e| RunFailure::Run(e.to_string()))?
+            run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())?
         }
         Clock::Realtime { speedup } => {
             let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
-                return Err(RunFailure::Setup(
+                return Err(RunFailure::Unsupported(
                     "--clock realtime runs here in one process over the in-process link with the \
                      host-native controller (over iceoryx2 it runs in two processes: \
                      `hil run --transport iceoryx2` or `hil plant` with `hil controller`; the QEMU \
-                     run is lockstep only)"
-                        .into(),
+                     run is lockstep only)",
                 ));
             };
             drop((pe, ce));
@@ -311,18 +392,17 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
                 &cfg,
                 speedup,
                 rec.as_mut(),
-            )
-            .map_err(|e| RunFailure::Run(e.to_string()))?;
+            )?;
             realtime = Some(realtime_file(speedup, &r));
             r.run_summary(cfg.duration_us)
         }
     };
     let wall_time_s = t0.elapsed().as_secs_f64();
     if let (Some(r), Some(p)) = (rec, &opts.record) {
-        r.finish().map_err(|e| RunFailure::Run(format!("{}: {e}", p.display())))?;
+        r.finish().map_err(|source| RunFailure::Io { path: p.clone(), source })?;
     }
-    if let Some(e) = qemu.as_ref().and_then(|q| q.error.as_ref()) {
-        return Err(RunFailure::Run(e.to_string()));
+    if let Some(e) = qemu.as_mut().and_then(|q| q.error.take()) {
+        return Err(RunFailure::Qemu(e));
     }
     let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime);
     if let Some(dir) = &opts.out {
@@ -344,16 +424,11 @@ fn start_controller(
             Ok((Some(DpController::new(ccfg, restart_times(&opts.scenario))?), None))
         }
         ControllerKind::Qemu(elf) => {
-            let q = crate::dp::qemu::QemuController::start(elf, None)
-                .map_err(|e| RunFailure::Setup(e.to_string()))?;
+            let q =
+                crate::dp::qemu::QemuController::start(elf, None).map_err(RunFailure::QemuStart)?;
             let want = crate::dp::firmware_cfg::as_built(ccfg).digest();
             if q.config_digest != want {
-                return Err(RunFailure::Setup(format!(
-                    "the firmware runs another configuration (digest {:#018x}) than this scenario \
-                     needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware \
-                     vessel` and rebuild it, or pick the scenario it was built for",
-                    q.config_digest
-                )));
+                return Err(RunFailure::FirmwareConfig { found: q.config_digest, want });
             }
             Ok((None, Some(q)))
         }
@@ -374,8 +449,7 @@ fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
             let link = crate::link::ipc::unique_link_name("run");
             let t = std::time::Duration::from_secs(10);
             let open = |end, name| {
-                crate::link::ipc::IpcEnd::open(&link, end, name, t)
-                    .map_err(|e| RunFailure::Setup(e.to_string()))
+                crate::link::ipc::IpcEnd::open(&link, end, name, t).map_err(RunFailure::from)
             };
             let p = open(crate::link::ipc::End::Plant, "hil-run-plant")?;
             let c = open(crate::link::ipc::End::Controller, "hil-run-controller")?;
@@ -468,12 +542,10 @@ pub fn write_outputs(
     plant: &DpPlant,
     plots: bool,
 ) -> Result<(), RunFailure> {
-    let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
-    let json = serde_json::to_string_pretty(summary).map_err(|e| fail(&e))?;
+    let json = serde_json::to_string_pretty(summary)?;
     write_partial_outputs(dir, plant, plots)?;
     // The summary last: its presence means the run's outputs are complete.
-    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
-        .map_err(|e| fail(&e))?;
+    atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
     Ok(())
 }
 
@@ -481,15 +553,14 @@ pub fn write_outputs(
 /// `summary.json` an earlier run left there: without a summary the outputs are those of a run
 /// that did not finish.
 pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result<(), RunFailure> {
-    let fail = |e: &dyn std::fmt::Display| RunFailure::Run(e.to_string());
     let old = dir.join("summary.json");
     if old.exists() {
-        std::fs::remove_file(&old).map_err(|e| fail(&format!("{}: {e}", old.display())))?;
+        std::fs::remove_file(&old)
+            .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
     }
-    atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())
-        .map_err(|e| fail(&e))?;
+    atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())?;
     if plots {
-        draw_run_plots(dir, plant).map_err(|e| fail(&e))?;
+        draw_run_plots(dir, plant)?;
     }
     Ok(())
 }

@@ -95,10 +95,7 @@ pub fn execute(
     list: &[(RunId, Scenario)],
     stage: &str,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()
-        .map_err(|e| RunFailure::Setup(format!("thread pool: {e}")))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.max(1)).build()?;
     let bar = indicatif::ProgressBar::new(list.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -122,10 +119,8 @@ pub fn execute(
                     link: LinkKind::Inproc,
                     clock: Clock::Lockstep,
                 };
-                let r = run(&o).map_err(|e| match e {
-                    RunFailure::Setup(m) => RunFailure::Setup(format!("{name}: {m}")),
-                    RunFailure::Run(m) => RunFailure::Run(format!("{name}: {m}")),
-                });
+                let r = run(&o)
+                    .map_err(|e| RunFailure::InRun { run: name.clone(), source: Box::new(e) });
                 bar.inc(1);
                 bar.set_message(name);
                 r.map(|outcome| CampaignRun { id, scenario: s.clone(), outcome })
@@ -196,12 +191,12 @@ pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFa
             s.wall_time_s
         );
     }
-    atomic_write(path, out.as_bytes()).map_err(|e| RunFailure::Run(e.to_string()))
+    Ok(atomic_write(path, out.as_bytes())?)
 }
 
 /// A figure that could not be drawn, as a failed campaign.
 pub fn figure_failure(e: PlotError) -> RunFailure {
-    RunFailure::Run(e.to_string())
+    RunFailure::Plot(e)
 }
 
 /// Grouped bars over [`HEADINGS_DEG`]: one value per heading in each of `groups`.

@@ -146,7 +146,9 @@ pub fn loss_runs(opts: &CampaignOptions, b: f64) -> Result<Vec<(RunId, Scenario)
         for k in 1..=THRUSTERS {
             let mut s = base(opts, case, b);
             let spec = format!("thruster-trip:{k}@{}", loss_at_s(&s));
-            s.faults.push(spec.parse().map_err(|e| RunFailure::Setup(format!("{spec}: {e}")))?);
+            s.faults.push(
+                spec.parse().map_err(|source| RunFailure::Fault { spec: spec.clone(), source })?,
+            );
             v.push((RunId::Loss { case, thruster: k }, s));
         }
     }

@@ -33,8 +33,7 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
     let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"))?;
     let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
     let md = results_md(opts, &t4, &t6, &study);
-    atomic_write(&opts.out.join("results.md"), md.as_bytes())
-        .map_err(|e| RunFailure::Run(e.to_string()))?;
+    atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
     Ok(t4
         .into_iter()
         .chain(t6)

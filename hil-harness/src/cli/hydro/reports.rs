@@ -228,8 +228,9 @@ pub fn periods_report(db_path: &Path) -> Result<String> {
 mod tests {
     use super::*;
 
+    /// The WAMIT samples the plant's import tests use.
     fn data(p: &str) -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(p)
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../plant/tests/data").join(p)
     }
 
     #[test]
