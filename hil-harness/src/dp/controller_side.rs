@@ -20,9 +20,7 @@ pub struct DpController {
 impl DpController {
     /// Builds it; `restarts_s` are the times of `controller-restart` faults.
     pub fn new(cfg: ControllerConfig, restarts_s: Vec<f64>) -> Result<Self, SetupError> {
-        let ctl = cfg
-            .try_build::<f64>()
-            .map_err(|e| SetupError(format!("controller configuration: {e}")))?;
+        let ctl = cfg.try_build::<f64>().map_err(SetupError::Controller)?;
         Ok(DpController {
             cfg,
             ctl,

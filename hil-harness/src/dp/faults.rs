@@ -139,6 +139,8 @@ pub struct FaultParseError {
 impl FromStr for FaultSpec {
     type Err = FaultParseError;
 
+    // Long because it is the whole `--fault` grammar, one arm per kind: read side by side, the
+    // kinds' syntaxes and messages stay consistent. It runs once per flag, not in the loop.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let err = |reason: String| FaultParseError { spec: text.to_string(), reason };
         let (body, told_flag) = match text.rsplit_once('/') {

@@ -34,13 +34,35 @@ pub fn default_db() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_DB)
 }
 
-/// A scenario that cannot be set up: the message says what and why.
+/// A scenario whose plant or controller cannot be built, with what is wrong.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct SetupError(pub String);
-
-impl From<plant::PlantError> for SetupError {
-    fn from(e: plant::PlantError) -> Self {
-        SetupError(e.to_string())
-    }
+pub enum SetupError {
+    /// The plant refused its configuration, or the database lacks what it needs.
+    #[error(transparent)]
+    Plant(#[from] plant::PlantError),
+    /// The controller refused its configuration.
+    #[error("controller configuration: {0}")]
+    Controller(controller::ConfigError),
+    /// A fault names a thruster the layout does not have.
+    #[error(
+        "fault `{fault}`: thruster {thruster} does not exist ({count} thrusters{})",
+        if *count == 0 { "; thruster faults need --actuation thrusters" } else { "" }
+    )]
+    NoSuchThruster {
+        /// The fault's `--fault` text.
+        fault: String,
+        /// The thruster it names (from 1).
+        thruster: usize,
+        /// How many thrusters the scenario has.
+        count: usize,
+    },
+    /// The database's reference point has no distance from the stern.
+    #[error(
+        "database {database}: its reference point has no distance from the stern (import it with \
+         `hil hydro import-wamit --ref-from-stern M`), so thrusters and fenders cannot be placed"
+    )]
+    NoSternReference {
+        /// The database's name.
+        database: String,
+    },
 }

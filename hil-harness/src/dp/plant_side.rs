@@ -95,13 +95,11 @@ impl DpPlant {
         let n_thr = rated_n.len();
         for f in &scenario.faults {
             if let Some(&k) = f.thrusters().iter().find(|&&k| k >= n_thr.max(1)) {
-                return Err(SetupError(format!(
-                    "fault `{}`: thruster {} does not exist ({} thrusters{})",
-                    f.text,
-                    k + 1,
-                    n_thr,
-                    if n_thr == 0 { "; thruster faults need --actuation thrusters" } else { "" }
-                )));
+                return Err(SetupError::NoSuchThruster {
+                    fault: f.text.clone(),
+                    thruster: k + 1,
+                    count: n_thr,
+                });
             }
         }
         Ok((

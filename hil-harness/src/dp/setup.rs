@@ -81,13 +81,10 @@ pub fn entry_path(s: &Scenario) -> Option<EntryPath> {
 
 /// The CoG's distance forward of the stern (m), from the database's reference point.
 pub fn lcg_from_stern_m(db: &HydroDatabase, lc: &LoadingCondition) -> Result<f64, SetupError> {
-    let x = db.reference.x_from_stern_m.ok_or_else(|| {
-        SetupError(format!(
-            "database {}: its reference point has no distance from the stern (import it with \
-             `hil hydro import-wamit --ref-from-stern M`), so thrusters and fenders cannot be placed",
-            db.name
-        ))
-    })?;
+    let x = db
+        .reference
+        .x_from_stern_m
+        .ok_or_else(|| SetupError::NoSternReference { database: db.name.clone() })?;
     Ok(x + lc.cog_m[0])
 }
 

@@ -540,6 +540,9 @@ impl WaveField {
 
     /// From explicit components, going towards the database heading `beta_rad` relative to the
     /// barge's initial heading `psi0_rad`.
+    // Long because it builds all the field's tables (the excitation and drift per heading and
+    // component, then their SIMD chunks) from the same validated inputs; it runs once per run,
+    // not in the step.
     pub fn from_components(
         db: &HydroDatabase,
         lc: &LoadingCondition,

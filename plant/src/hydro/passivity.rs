@@ -136,6 +136,7 @@ fn violations(
 /// its residues (see the module docs); `data` are the data it was fitted to (fit range), on
 /// whose frequencies the change is minimised. Updates each coupling's R² and
 /// `meets_target`. Leaves the fit as it is when it is passive already.
+// One iterative algorithm (check, perturb, re-check) over shared state; it runs once per fit.
 pub fn enforce(fit: &mut RadiationFit, data: &KernelData) -> Enforcement {
     let before = fit.passivity(400);
     let unchanged = |fit: &RadiationFit| Enforcement {

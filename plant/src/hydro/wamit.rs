@@ -641,6 +641,7 @@ pub fn with_ext(prefix: &Path, ext: &str) -> PathBuf {
 ///
 /// The `.hst` restoring includes WAMIT's gravitational part for the CoG and mass of PREFIX.frc;
 /// that part is subtracted, and the database stores the buoyancy part only.
+// Reads the WAMIT files in order and assembles the database: a sequence, run once per import.
 pub fn import(prefix: &Path, opt: &ImportOptions) -> Result<HydroDatabase> {
     let p1 = with_ext(prefix, "1");
     let p3 = with_ext(prefix, "3");

@@ -276,6 +276,8 @@ pub struct Scenario {
 
 impl Scenario {
     /// Checks every value's range; the message names the field.
+    // A flat list of independent range checks, one per setting in the schema's order; split, it
+    // would only scatter them. Runs once per run.
     pub fn validate(&self) -> Result<(), String> {
         let bad = |m: String| Err(m);
         let e = &self.environment;
