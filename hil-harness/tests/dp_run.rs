@@ -7,8 +7,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
-use common::{hil, ok, summary};
+use common::{finish_within, hil, ok, spawn, summary};
 
 fn out(dir: &tempfile::TempDir, name: &str) -> PathBuf {
     dir.path().join(name)
@@ -456,7 +457,7 @@ fn firmware_perf_reports_size_and_instructions() {
 fn validation_campaign_writes_results_and_figures() {
     let d = tempfile::tempdir().unwrap();
     let o = out(&d, "val");
-    let text = ok(&[
+    let args = [
         "campaign",
         "--preset",
         "validation",
@@ -466,7 +467,12 @@ fn validation_campaign_writes_results_and_figures() {
         "2",
         "--out",
         o.to_str().unwrap(),
-    ]);
+    ];
+    // 142 runs: about two minutes on an idle 2-core machine, more beside the other tests.
+    let child = spawn(&args);
+    let run = finish_within(child, &args.join(" "), Duration::from_secs(900));
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = String::from_utf8_lossy(&run.stdout).into_owned();
     assert!(text.contains("142 runs") && text.contains("results.md"), "{text}");
     let md = std::fs::read_to_string(o.join("results.md")).unwrap();
     for section in [

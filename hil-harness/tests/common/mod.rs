@@ -38,12 +38,18 @@ pub fn watched(mut cmd: Command, what: &str) -> Output {
 
 /// Waits for `child` under the [`WATCHDOG`] and returns its output; kills it and fails naming
 /// `what` when it runs too long.
-pub fn finish(mut child: Child, what: &str) -> Output {
+pub fn finish(child: Child, what: &str) -> Output {
+    finish_within(child, what, WATCHDOG)
+}
+
+/// [`finish`] with a watchdog of `limit`, for the few commands that run whole campaigns: a hang
+/// guard, not a timing (their run time on a loaded 2-core machine is minutes).
+pub fn finish_within(mut child: Child, what: &str, limit: Duration) -> Output {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > WATCHDOG {
+        if start.elapsed() > limit {
             child.kill().unwrap();
-            panic!("watchdog: `hil {what}` still running after {WATCHDOG:?}");
+            panic!("watchdog: `hil {what}` still running after {limit:?}");
         }
         std::thread::sleep(Duration::from_millis(5));
     }
