@@ -345,7 +345,8 @@ impl<T: Real> Capability<T> {
 
     /// u(τ) from where `warm` left off, at the last smoothing stage only, at most `max_iter`
     /// Newton iterations: the on-board check's bounded-cost form. Returns the dual's estimate
-    /// |τ|/σ_ε(y) (a lower bound on u, low by at most the smoothing); `warm` is updated.
+    /// |τ|/σ(y) at the point reached, with the exact σ (a lower bound on u, tight once
+    /// converged); `warm` is updated.
     pub fn utilisation_warm(
         &self,
         tau: &Vector3<T>,
@@ -365,7 +366,11 @@ impl<T: Real> Capability<T> {
         let y = plane.point(&z);
         let (s, _, _) = self.support(&y, eps, available);
         *warm = Warm { y, valid: true };
-        self.gauge(r, s, eps, available)
+        let u = self.gauge(r, s, eps, available);
+        // Weak duality makes |τ|/σ(y) with the exact σ a lower bound at any y, and a tighter
+        // one than the smoothed σ gives.
+        let s_exact = self.support_exact(&y, available);
+        if ComplexField::is_finite(&u) && s_exact > T::c(0.0) { r / s_exact } else { u }
     }
 
     /// The gauge |τ|/σ, or `INFINITY` when σ is no more than the smoothing itself (τ outside
@@ -509,7 +514,8 @@ impl<T: Real> Capability<T> {
         }
         // A relative ridge keeps the solve defined when the thrusters left span fewer than three
         // degrees of freedom (a τ inside their span is then still met to rounding).
-        let ridge = (gram.m11 + gram.m22 + gram.m33) * T::c(1e-13);
+        let ridge = (gram.m11 + gram.m22 + gram.m33)
+            * RealField::max(T::c(1e-13), T::default_epsilon() * T::c(16.0));
         let corr = (gram + Matrix3::identity() * ridge).cholesky().map(|ch| ch.solve(&(t - made)));
         let mut worst = zero;
         let each = self.cols.iter().zip(available.iter()).zip(f.iter_mut()).zip(weight.iter());

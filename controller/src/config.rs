@@ -5,6 +5,7 @@ use core::fmt;
 
 use heapless::Vec;
 use nalgebra::{Matrix3, Vector3};
+pub use protocol::MAX_GROUPS;
 use protocol::{ControlLaw, MAX_THRUSTERS};
 
 use crate::eig;
@@ -290,6 +291,48 @@ pub fn default_layout(cog_from_stern_m: f64, cog_y_m: f64) -> Vec<ThrusterConfig
     v
 }
 
+/// The default redundancy groups of [`default_layout`]: three switchboards, each feeding one
+/// pair, the stern pair (thrusters 1 and 2), the midship pair (3, 4) and the bow pair (5, 6).
+/// Bit i of a mask is thruster i of the layout (from 0).
+pub fn default_groups() -> Vec<u8, MAX_GROUPS> {
+    let mut v = Vec::new();
+    for mask in [0b00_0011, 0b00_1100, 0b11_0000] {
+        // Three entries always fit in MAX_GROUPS = 8.
+        let _ = v.push(mask);
+    }
+    v
+}
+
+/// The on-board consequence analysis ([`crate::consequence`]): the load estimate's filter and the
+/// alarm's thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConsequenceConfig {
+    /// Time constant of the low-pass of the delivered τ that estimates the load to hold (s).
+    /// Default 60 s: long against the waves (5–20 s) and the gusts' energetic periods, short
+    /// against the minutes over which a DP operator acts on the alarm.
+    pub load_filter_s: f64,
+    /// The alarm is raised when a post-failure utilisation exceeds this (–). Default 1.
+    pub alarm_above: f64,
+    /// ... and cleared when all are below this (–). Default 0.95.
+    pub clear_below: f64,
+    /// Newton iterations per group per period (1–50). Default 8: along a random walk of the
+    /// load the warm-started f32 solve then stays within 10⁻³ of the f64 off-line solve, and
+    /// within 10 periods of a change of the thrusters available (test `consequence.rs`; at 4–6
+    /// it lagged by up to 3.5·10⁻³ in one period of 1000).
+    pub max_iterations: u32,
+}
+
+impl Default for ConsequenceConfig {
+    fn default() -> Self {
+        ConsequenceConfig {
+            load_filter_s: 60.0,
+            alarm_above: 1.0,
+            clear_below: 0.95,
+            max_iterations: 8,
+        }
+    }
+}
+
 /// Detection of thrusters whose feedback disagrees with their command.
 ///
 /// The controller keeps an expected state per thruster (its command through a first-order lag
@@ -450,6 +493,12 @@ pub struct ControllerConfig {
     pub thrusters: Vec<ThrusterConfig, MAX_THRUSTERS>,
     /// Allocation settings.
     pub allocation: AllocationConfig,
+    /// Redundancy groups: the thrusters that fail together (a switchboard), as bit masks over
+    /// [`ControllerConfig::thrusters`] (bit i = thruster i, from 0). The consequence analysis
+    /// checks the loss of each (used in [`Actuation::Thrusters`]).
+    pub redundancy_groups: Vec<u8, MAX_GROUPS>,
+    /// Consequence analysis settings.
+    pub consequence: ConsequenceConfig,
     /// Reference model.
     pub reference: ReferenceConfig,
     /// Input checking.
@@ -473,6 +522,8 @@ impl ControllerConfig {
             actuation: Actuation::Paper,
             thrusters: default_layout(DEFAULT_LCG_FROM_STERN_M, 0.0),
             allocation: AllocationConfig::default(),
+            redundancy_groups: default_groups(),
+            consequence: ConsequenceConfig::default(),
             reference: ReferenceConfig::default(),
             input: InputConfig::default(),
         }
@@ -522,6 +573,7 @@ impl ControllerConfig {
         self.check_allocation()?;
         if self.actuation == Actuation::Thrusters {
             self.check_thrusters()?;
+            self.check_consequence()?;
         }
         design_report(self, &model)
     }
@@ -681,6 +733,42 @@ impl ControllerConfig {
         nonneg(a.monitor.azimuth_check_min_frac, "allocation.monitor.azimuth_check_min_frac")
     }
 
+    /// The redundancy groups (each non-empty and within the layout) and the consequence
+    /// analysis's settings.
+    fn check_consequence(&self) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        let n = self.thrusters.len();
+        let layout_bits: u32 = if n >= 8 { 0xFF } else { (1u32 << n) - 1 };
+        for &g in &self.redundancy_groups {
+            if g == 0 {
+                return Err(E::Invalid { field: "redundancy_groups", reason: "a group is empty" });
+            }
+            if u32::from(g) & !layout_bits != 0 {
+                return Err(E::Invalid {
+                    field: "redundancy_groups",
+                    reason: "a group names a thruster beyond the layout",
+                });
+            }
+        }
+        let c = &self.consequence;
+        nonneg(c.load_filter_s, "consequence.load_filter_s")?;
+        pos(c.alarm_above, "consequence.alarm_above")?;
+        pos(c.clear_below, "consequence.clear_below")?;
+        if c.clear_below > c.alarm_above {
+            return Err(E::Invalid {
+                field: "consequence.clear_below",
+                reason: "above consequence.alarm_above (no hysteresis)",
+            });
+        }
+        if !(1..=50).contains(&c.max_iterations) {
+            return Err(E::Invalid {
+                field: "consequence.max_iterations",
+                reason: "not in 1..=50",
+            });
+        }
+        Ok(())
+    }
+
     /// The thruster layout: not empty, each thruster valid, and together able to produce all of
     /// surge, sway and yaw (the Gram matrix of their force columns positive definite).
     fn check_thrusters(&self) -> Result<(), ConfigError> {
@@ -732,6 +820,13 @@ impl ControllerConfig {
         });
         h.thrusters(&self.thrusters);
         h.allocation(&self.allocation);
+        h.u(self.redundancy_groups.len() as u64);
+        for &g in &self.redundancy_groups {
+            h.u(u64::from(g));
+        }
+        let c = &self.consequence;
+        h.fs(&[c.load_filter_s, c.alarm_above, c.clear_below]);
+        h.u(u64::from(c.max_iterations));
         let r = &self.reference;
         h.fs(&[r.accel_mps2, r.yaw_rate_radps, r.yaw_accel_radps2, r.setpoint_speed_mps]);
         h.input(&self.input);

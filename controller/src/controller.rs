@@ -3,15 +3,18 @@
 use heapless::Vec;
 use nalgebra::{ComplexField, Matrix3, Vector3};
 use protocol::{
-    ActuatorCommand, ControlLaw, MAX_THRUSTERS, ModeSelect, PathSegment, SensorSample, Setpoint,
-    ThrusterCommand, ThrusterFeedback, ThrusterStatus, ToController, alarm, status, valid,
+    ActuatorCommand, ControlLaw, MAX_GROUPS, MAX_THRUSTERS, ModeSelect, PathSegment, SensorSample,
+    Setpoint, ThrusterCommand, ThrusterFeedback, ThrusterStatus, ToController, alarm, status,
+    valid,
 };
 
 use crate::allocation::{Allocator, AllocatorState, Kind, Thruster};
+use crate::capability::Capability;
 use crate::config::{
     Actuation, ControllerConfig, DesignReport, Estimator, InputConfig, ObrcConfig,
     PassiveObserverConfig, PidConfig, ThrusterMonitorConfig, WindFeedForward,
 };
+use crate::consequence::{ConsequenceCheck, ConsequenceState};
 use crate::math::{
     Real, Yaw, all_finite, clamp, mat_vec, mat3, norm3, to_f32x3, us_to_s, vec3, wrap_pi,
 };
@@ -126,6 +129,8 @@ struct Params<T: Real> {
     h_s: T,
     /// The thrust allocator: the thruster layout.
     alloc: Allocator<T>,
+    /// The consequence analysis (thrusters actuation with redundancy groups only).
+    consequence: Option<ConsequenceCheck<T>>,
     obrc: Obrc<T>,
     wind_ff: Option<WindFf<T>>,
     /// The integral disturbance estimate's gain (s⁻³) and limit (m/s², m/s², rad/s²).
@@ -186,6 +191,7 @@ struct State<T: Real> {
     last_tau_applied: Vector3<T>,
     last_saturated: bool,
     thr: [ThrusterTrack<T>; MAX_THRUSTERS],
+    consequence: ConsequenceState<T>,
     last_fb_us: Option<u64>,
     fb_fresh: bool,
     last_hb_us: Option<u64>,
@@ -345,6 +351,12 @@ impl<T: Real> Controller<T> {
         }
     }
 
+    /// The consequence analysis and its state (the post-failure utilisation per group, the
+    /// load checked), when the controller allocates to thrusters with redundancy groups.
+    pub fn consequence(&self) -> Option<(&ConsequenceCheck<T>, &ConsequenceState<T>)> {
+        self.params.consequence.as_ref().map(|c| (c, &self.state.consequence))
+    }
+
     /// The allocator (the thruster layout).
     pub fn allocator(&self) -> &Allocator<T> {
         &self.params.alloc
@@ -460,6 +472,16 @@ impl<T: Real> Params<T> {
             let _ = ths.push(Thruster::from_config(t));
         }
         let alloc = Allocator::new(&ths, T::c(cfg.allocation.hold_thrust_frac), h_s);
+        let consequence = (cfg.actuation == Actuation::Thrusters
+            && !cfg.redundancy_groups.is_empty())
+        .then(|| {
+            ConsequenceCheck::new(
+                Capability::new(&ths),
+                &cfg.redundancy_groups,
+                &cfg.consequence,
+                h,
+            )
+        });
         let lag = cfg.allocation.monitor.expected_lag_s;
         let lag_alpha = if lag > 0.0 { T::c(1.0 - libm::exp(-h / lag)) } else { T::c(1.0) };
         let r = &cfg.reference;
@@ -467,6 +489,7 @@ impl<T: Real> Params<T> {
             period_us: cfg.period_us,
             h_s,
             alloc,
+            consequence,
             obrc: Obrc { model: dm, gains: obrc_gains(o), h_s },
             wind_ff: o.wind_feed_forward.as_ref().map(WindFf::new),
             dist_gain: o.disturbance_estimate.map(|b| (vec3(&b.gain_per_s3), vec3(&b.limit_mps2))),
@@ -508,6 +531,7 @@ impl<T: Real> Params<T> {
             demand.flags |= status::SATURATED;
             alarms |= alarm::CAPACITY;
         }
+        let post_failure_utilisation = self.check_consequence(st, &out, demand.flags, &mut alarms);
         self.advance_observers(st, &demand, &out);
         alarms |= st.held_events(now_us);
         ActuatorCommand {
@@ -518,7 +542,36 @@ impl<T: Real> Params<T> {
             thrusters: out.thrusters,
             status: demand.flags,
             alarms,
+            post_failure_utilisation,
         }
+    }
+
+    /// Step stage: the consequence analysis of the τ delivered, while DP is active; raises
+    /// `CONSEQUENCE` and returns the post-failure utilisation per group (empty otherwise).
+    #[inline(always)]
+    fn check_consequence(
+        &self,
+        st: &mut State<T>,
+        out: &Delivered<T>,
+        flags: u32,
+        alarms: &mut u32,
+    ) -> Vec<f32, MAX_GROUPS> {
+        let mut list = Vec::new();
+        let Some(check) = &self.consequence else { return list };
+        if flags & status::ACTIVE == 0 {
+            return list;
+        }
+        let mut avail = [false; MAX_THRUSTERS];
+        for (a, t) in avail.iter_mut().zip(st.thr.iter()).take(self.alloc.len()) {
+            *a = !t.tripped && !t.dropped;
+        }
+        if check.step(&mut st.consequence, &out.applied, &avail) {
+            *alarms |= alarm::CONSEQUENCE;
+        }
+        for &u in st.consequence.utilisation(check.groups()) {
+            let _ = list.push(u.to_wire());
+        }
+        list
     }
 
     /// Step stage: the period's clock. Counts an irregular period; returns the first step's
@@ -1194,6 +1247,7 @@ impl<T: Real> State<T> {
             last_tau_applied: Vector3::zeros(),
             last_saturated: false,
             thr,
+            consequence: ConsequenceState::default(),
             last_fb_us: None,
             fb_fresh: false,
             last_hb_us: None,

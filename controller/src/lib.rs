@@ -91,6 +91,7 @@
 pub mod allocation;
 pub mod capability;
 pub mod config;
+pub mod consequence;
 mod controller;
 mod eig;
 pub mod math;

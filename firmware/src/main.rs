@@ -44,6 +44,7 @@ fn fail_safe(alarms: u32) -> ! {
         thrusters: heapless::Vec::new(),
         status: status::FAIL_SAFE,
         alarms,
+        post_failure_utilisation: heapless::Vec::new(),
     }));
     loop {
         cortex_m::asm::wfi();

@@ -77,7 +77,7 @@ pub use frame::{
 pub use messages::*;
 
 /// Version of this protocol. Bumped on every deliberate change of a message layout.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// A 64-bit FNV-1a hash of the postcard schema of both message directions (type names, field
 /// names and types, variant order). Any change of a message layout changes it, so two builds that
@@ -198,11 +198,11 @@ mod tests {
 
     #[test]
     fn every_alarm_bit_has_its_own_name() {
-        let names: std::vec::Vec<&str> = (0..12).map(|i| alarm::name(1 << i)).collect();
+        let names: std::vec::Vec<&str> = (0..13).map(|i| alarm::name(1 << i)).collect();
         assert!(names.iter().all(|&n| n != "UNKNOWN"), "{names:?}");
         assert!(names.iter().enumerate().all(|(i, n)| !names[..i].contains(n)), "{names:?}");
         assert_eq!(alarm::name(alarm::CAPACITY), "CAPACITY");
-        assert_eq!(alarm::name(1 << 12), "UNKNOWN");
+        assert_eq!(alarm::name(1 << 13), "UNKNOWN");
     }
 
     #[test]

@@ -18,6 +18,10 @@ use serde::{Deserialize, Serialize};
 /// this project has six). Raising it changes the schema hash, so both sides must be rebuilt.
 pub const MAX_THRUSTERS: usize = 8;
 
+/// The largest number of redundancy groups (thrusters that fail together, e.g. on one
+/// switchboard) a controller checks in its consequence analysis.
+pub const MAX_GROUPS: usize = 8;
+
 /// Who is speaking on a link.
 #[derive(Serialize, Deserialize, Schema, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
@@ -218,6 +222,10 @@ pub mod alarm {
     /// The controller itself failed (a firmware panic, or a configuration that fails its own
     /// check); it sends one fail-safe command with this alarm and stops.
     pub const INTERNAL_FAULT: u32 = 1 << 11;
+    /// Consequence analysis: if one of the configured redundancy groups failed now, the
+    /// thrusters left could not hold the present load (post-failure utilisation above the
+    /// configured limit; see [`ActuatorCommand::post_failure_utilisation`]).
+    pub const CONSEQUENCE: u32 = 1 << 12;
 
     /// The name of one alarm bit (its constant's name), `"UNKNOWN"` for any other value.
     pub const fn name(bit: u32) -> &'static str {
@@ -234,6 +242,7 @@ pub mod alarm {
             OPERATOR_INVALID => "OPERATOR_INVALID",
             LINK_LOST => "LINK_LOST",
             INTERNAL_FAULT => "INTERNAL_FAULT",
+            CONSEQUENCE => "CONSEQUENCE",
             _ => "UNKNOWN",
         }
     }
@@ -256,6 +265,11 @@ pub struct ActuatorCommand {
     pub status: u32,
     /// Alarm word, see [`alarm`].
     pub alarms: u32,
+    /// The consequence analysis: per configured redundancy group, in the configuration's
+    /// order, the utilisation (–) of the present load on the thrusters left if that group were
+    /// lost now (above 1: could not be held; infinite: the thrusters left cannot produce it).
+    /// Empty when the controller has no groups or does not allocate to thrusters.
+    pub post_failure_utilisation: Vec<f32, MAX_GROUPS>,
 }
 
 /// A station-keeping point and heading.

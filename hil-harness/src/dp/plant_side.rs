@@ -265,6 +265,9 @@ impl DpPlant {
             status: cmd.map_or(0, |c| c.status),
             alarms: cmd.map_or(0, |c| c.alarms),
             thrusters,
+            post_failure_utilisation: cmd.map_or_else(Vec::new, |c| {
+                c.post_failure_utilisation.iter().map(|&u| f64::from(u)).collect()
+            }),
         };
         self.stats.add(&s);
         if t_s >= self.scenario.init_s {

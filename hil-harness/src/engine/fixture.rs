@@ -209,6 +209,7 @@ impl ControllerSide for ToyController {
             thrusters: heapless::Vec::new(),
             status: status::ACTIVE | status::TAU_ONLY,
             alarms,
+            post_failure_utilisation: heapless::Vec::new(),
         }));
         self.seq = self.seq.wrapping_add(1);
     }

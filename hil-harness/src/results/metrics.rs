@@ -61,6 +61,10 @@ pub struct Sample {
     pub alarms: u32,
     /// Per-thruster values (empty in paper actuation).
     pub thrusters: Vec<ThrusterRecord>,
+    /// The controller's consequence analysis: per redundancy group, the utilisation of the
+    /// present load if that group failed now (-; infinite: cannot be produced at all). Empty
+    /// without groups or in paper actuation.
+    pub post_failure_utilisation: Vec<f64>,
 }
 
 /// Wraps an angle to (−π, π].
@@ -125,6 +129,7 @@ pub struct Stats {
     max_path_error_m: f64,
     sum_sq_path_error: f64,
     alarms_seen: Vec<(u32, f64)>,
+    max_post_failure: Vec<f64>,
     entry: bool,
 }
 
@@ -230,6 +235,10 @@ pub struct StatsSummary {
     /// Entry presets: RMS along-path error (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rms_path_error_m: Option<f64>,
+    /// Per redundancy group, the largest post-failure utilisation the controller's consequence
+    /// analysis reported (-; an element is `null` when infinite: the thrusters left could not
+    /// produce the load at all); `null` without groups or in paper actuation.
+    pub max_post_failure_utilisation: Option<Vec<f64>>,
     /// Samples the statistics cover.
     pub samples: u64,
     /// Topside limit exceedances (paper §3.2.3): which limits were exceeded.
@@ -255,6 +264,7 @@ impl Stats {
             max_path_error_m: 0.0,
             sum_sq_path_error: 0.0,
             alarms_seen: Vec::new(),
+            max_post_failure: Vec::new(),
             entry,
         }
     }
@@ -288,6 +298,13 @@ impl Stats {
             if u >= SATURATED_UTILISATION {
                 self.n_saturated += 1;
             }
+        }
+        if self.max_post_failure.len() < s.post_failure_utilisation.len() {
+            self.max_post_failure.resize(s.post_failure_utilisation.len(), 0.0);
+        }
+        for (m, &u) in self.max_post_failure.iter_mut().zip(&s.post_failure_utilisation) {
+            // NaN is never sent; were it, it would show rather than vanish in a max.
+            *m = if u.is_nan() { u } else { m.max(u) };
         }
         let pe = s.along_path_error_m();
         self.max_path_error_m = self.max_path_error_m.max(pe.abs());
@@ -336,6 +353,8 @@ impl Stats {
             saturated_fraction: self.max_utilisation.map(|_| self.n_saturated as f64 / n),
             max_path_error_m: self.entry.then_some(self.max_path_error_m),
             rms_path_error_m: self.entry.then(|| (self.sum_sq_path_error / n).sqrt()),
+            max_post_failure_utilisation: (!self.max_post_failure.is_empty())
+                .then(|| self.max_post_failure.clone()),
             samples: self.n,
             exceedances,
         }

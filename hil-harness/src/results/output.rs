@@ -20,6 +20,7 @@
 //! | `tau_x_n`, `tau_y_n`, `tau_n_nm` | N, N·m | generalised force demanded |
 //! | `status`, `alarms` | — | status and alarm words of the command (see `protocol::messages`) |
 //! | `tK_cmd_thrust_n`, `tK_cmd_azimuth_deg`, `tK_thrust_n`, `tK_azimuth_deg` | N, deg | per thruster K (from 1): command and delivered |
+//! | `gK_post_failure_util` | – | per redundancy group K (from 1): the controller's consequence analysis, the utilisation of the present load if that group failed now (`inf`: cannot be produced) |
 
 use std::{
     fmt::Write as _,
@@ -64,6 +65,7 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 /// The CSV text of `samples` (every one of them; decimate before calling).
 pub fn timeseries_csv(samples: &[Sample]) -> String {
     let n_thr = samples.iter().map(|s| s.thrusters.len()).max().unwrap_or(0);
+    let n_groups = samples.iter().map(|s| s.post_failure_utilisation.len()).max().unwrap_or(0);
     let mut out = String::with_capacity(samples.len() * 300);
     out.push_str(CSV_HEAD);
     out.push_str(
@@ -73,6 +75,9 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
     for k in 1..=n_thr {
         let _ =
             write!(out, ",t{k}_cmd_thrust_n,t{k}_cmd_azimuth_deg,t{k}_thrust_n,t{k}_azimuth_deg");
+    }
+    for k in 1..=n_groups {
+        let _ = write!(out, ",g{k}_post_failure_util");
     }
     out.push('\n');
     let d = f64::to_degrees;
@@ -122,6 +127,14 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
                 t.thrust_n,
                 d(t.azimuth_rad)
             );
+        }
+        for k in 0..n_groups {
+            match s.post_failure_utilisation.get(k) {
+                Some(u) => {
+                    let _ = write!(out, ",{u:.4}");
+                }
+                None => out.push(','),
+            }
         }
         out.push('\n');
     }

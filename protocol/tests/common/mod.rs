@@ -74,7 +74,9 @@ pub fn samples() -> Vec<(&'static str, Msg)> {
                 tau: [2.5e5, -6.0e5, 1.2e7],
                 thrusters: cmds,
                 status: status::ACTIVE | status::LAW_OBRC,
-                alarms: alarm::THRUSTER_TRIPPED,
+                alarms: alarm::THRUSTER_TRIPPED | alarm::CONSEQUENCE,
+                post_failure_utilisation: heapless::Vec::from_slice(&[0.62, 1.35, f32::INFINITY])
+                    .unwrap(),
             })),
         ),
         (
@@ -234,9 +236,14 @@ pub fn to_plant(finite: bool) -> impl Strategy<Value = ToPlant> {
     ];
     let cmd = (
         (any::<u32>(), any::<u64>(), any::<u32>(), [f(), f(), f()]),
-        (hvec((f(), f())), any::<u32>(), any::<u32>()),
+        (
+            hvec((f(), f())),
+            any::<u32>(),
+            any::<u32>(),
+            proptest::collection::vec(f(), 0..=MAX_GROUPS),
+        ),
     )
-        .prop_map(|((seq, tick_us, answers_seq, tau), (v, status, alarms))| {
+        .prop_map(|((seq, tick_us, answers_seq, tau), (v, status, alarms, post))| {
             ToPlant::Command(ActuatorCommand {
                 seq,
                 tick_us,
@@ -248,6 +255,7 @@ pub fn to_plant(finite: bool) -> impl Strategy<Value = ToPlant> {
                     .collect(),
                 status,
                 alarms,
+                post_failure_utilisation: post.into_iter().collect(),
             })
         });
     prop_oneof![
