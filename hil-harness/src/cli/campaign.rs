@@ -1,13 +1,22 @@
-//! `hil campaign`: the paper's sweeps, the thruster study and the validation campaign.
+//! `hil campaign`: the paper's sweeps, the thruster study and the validation campaign, whole,
+//! one shard of them, or the merge of the shards.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
 
 use clap::Args;
 
 use crate::cli::args::parse_seed;
 use crate::cli::error::CliError;
 use crate::dp::scenario::Actuation;
-use crate::studies::runner::CampaignPreset;
+use crate::studies::run::RunFailure;
+use crate::studies::runner::{CampaignOptions, CampaignPreset};
+use crate::studies::shard::{Execution, Shard, ShardError, Tally};
+
+/// Exit code of a shard that has run its share of every stage it can but waits for other
+/// shards' results before a later stage (sysexits' EX_TEMPFAIL): run it again later.
+pub const EXIT_WAITING: u8 = 75;
 
 /// Arguments of `hil campaign`.
 #[derive(Debug, Args)]
@@ -18,7 +27,8 @@ pub struct CampaignArgs {
     /// Parallel runs [default: the number of cores].
     #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
-    /// Output directory.
+    /// Output directory. A shard writes into DIR/shard-M-of-N/ and reads the other shards'
+    /// results beside it; the merge writes the campaign's tables and figures here.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Actuation of every run of table4 and table6 [default: paper]; `thrusters` and
@@ -34,35 +44,107 @@ pub struct CampaignArgs {
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
+    /// Run only shard M of N (from 0), skipping its cases already finished (docs/CLUSTER.md).
+    #[arg(long, value_name = "M/N", conflicts_with_all = ["shards", "merge"])]
+    pub shard: Option<String>,
+    /// Run one shard of N, its index M from HQ_TASK_ID, JOB_COMPLETION_INDEX or
+    /// SLURM_ARRAY_TASK_ID (0-based).
+    #[arg(long, value_name = "N", conflicts_with = "merge")]
+    pub shards: Option<usize>,
+    /// Run nothing: read every case from exactly one of these shard directories and write the
+    /// tables and figures of the whole campaign into --out.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    pub merge: Vec<PathBuf>,
 }
 
-/// `hil campaign`: runs the preset's campaign and says where its table and figures are.
-pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
-    let opts = crate::studies::runner::CampaignOptions {
-        preset: a.preset,
-        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        out: a.out.clone(),
-        db: a.db.clone().unwrap_or_else(crate::dp::default_db),
-        actuation: a.actuation,
-        duration_s: a.duration,
-        seed: a.seed,
-        base: None,
+/// Which execution the arguments ask for, with where a shard's index came from.
+fn execution(a: &CampaignArgs) -> Result<(Execution, Option<(Shard, &'static str)>), CliError> {
+    let picked = match (&a.shard, a.shards) {
+        (Some(text), _) => Some((Shard::parse(text).map_err(CliError::usage)?, "--shard")),
+        (None, Some(n)) => {
+            Some(Shard::from_env(n, |k| std::env::var(k).ok()).map_err(CliError::usage)?)
+        }
+        (None, None) => None,
     };
+    let tally = Arc::new(Tally::default());
+    let exec = match picked {
+        Some((shard, _)) => Execution::Shard { shard, top: a.out.join(shard.dir_name()), tally },
+        None if !a.merge.is_empty() => {
+            if let Some(d) = a.merge.iter().find(|d| !d.is_dir()) {
+                return Err(CliError::usage(format!("--merge {}: not a directory", d.display())));
+            }
+            Execution::Merge { dirs: a.merge.clone(), top: a.out.clone(), tally }
+        }
+        None => Execution::Whole,
+    };
+    Ok((exec, picked))
+}
+
+/// `hil campaign`: runs the preset's campaign (or a shard of it, or merges the shards) and says
+/// where its table and figures are.
+pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     if let Some(d) = a.duration
         && !(d.is_finite() && d > 0.0)
     {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
-    let t0 = std::time::Instant::now();
-    let runs = crate::studies::campaign::run_campaign(&opts)?;
+    let (execution, picked) = execution(a)?;
+    let out = match &execution {
+        Execution::Shard { top, .. } => top.clone(),
+        _ => a.out.clone(),
+    };
+    let opts = CampaignOptions {
+        preset: a.preset,
+        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out,
+        db: a.db.clone().unwrap_or_else(crate::dp::default_db),
+        actuation: a.actuation,
+        duration_s: a.duration,
+        seed: a.seed,
+        base: None,
+        execution,
+    };
+    let t0 = Instant::now();
+    let result = crate::studies::campaign::run_campaign(&opts);
+    let wall_s = t0.elapsed().as_secs_f64();
+    if let Some(t) = opts.execution.tally() {
+        let s = |ns: u64| ns as f64 * 1e-9;
+        let who = match picked {
+            Some((shard, from)) => format!("shard {shard} (index from {from})"),
+            None => format!("merge of {} directories", a.merge.len()),
+        };
+        println!(
+            "{who}: {} cases run, {} already finished, {} read from other directories; \
+             {:.3} s in runs, {:.3} s in sharding (assignment, records); {wall_s:.1} s wall",
+            Tally::get(&t.ran),
+            Tally::get(&t.skipped),
+            Tally::get(&t.read),
+            s(Tally::get(&t.run_ns)),
+            s(Tally::get(&t.shard_ns)),
+        );
+    }
+    let runs = match result {
+        Ok(runs) => runs,
+        Err(RunFailure::Shard(e @ ShardError::Waiting { .. })) => {
+            return Err(CliError { code: EXIT_WAITING, message: e.to_string() });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if let Execution::Shard { top, .. } = &opts.execution {
+        println!(
+            "{} runs of the campaign finished; this shard's records in {}",
+            runs.len(),
+            top.display()
+        );
+        return Ok(());
+    }
     let table = match a.preset {
-        crate::studies::runner::CampaignPreset::Validation => a.out.join("results.md"),
+        CampaignPreset::Validation => a.out.join("results.md"),
         _ => a.out.join("summary.csv"),
     };
     println!(
-        "{} runs in {:.1} s; {} and figures in {}",
+        "{} runs in {wall_s:.1} s; {} and figures in {}",
         runs.len(),
-        t0.elapsed().as_secs_f64(),
         table.display(),
         a.out.display()
     );

@@ -1,7 +1,7 @@
 //! Run statistics: what one sample of the loop records, and the maxima and RMS values of the
 //! summary, taken over the time after the scenario's initialisation period.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Standard gravity (m/s²), for the topside acceleration limit.
 pub const G_MPS2: f64 = 9.80665;
@@ -156,7 +156,7 @@ pub struct EnvironmentLoads {
 
 /// [`LoadMeans`] as `summary.json` holds them: each `[X (N), Y (N), N (N·m)]` in body axes at
 /// the CoG, or `null` when the statistics window is empty.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, Deserialize)]
 pub struct LoadMeansSummary {
     /// Mean wind load.
     pub wind: Option<[f64; 3]>,
@@ -196,7 +196,7 @@ impl LoadMeans {
 }
 
 /// The statistics of a run, as `summary.json` holds them (units in the names, angles in degrees).
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, Deserialize)]
 pub struct StatsSummary {
     /// Largest horizontal offset from the reference (m).
     pub max_offset_m: f64,

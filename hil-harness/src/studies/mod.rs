@@ -5,7 +5,8 @@
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
 //!   thrusters, thruster loss, delay margin) and [`validation`] (all of them and the
 //!   `results.md` of docs/VALIDATION.md). They share [`runner`] (options, parallel execution,
-//!   `summary.csv`) and name their runs with [`run_id`].
+//!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
+//!   [`run_id`].
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
 
@@ -16,5 +17,6 @@ pub mod paper;
 pub mod run;
 pub mod run_id;
 pub mod runner;
+pub mod shard;
 pub mod thrusters;
 pub mod validation;

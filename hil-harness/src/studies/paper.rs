@@ -15,8 +15,8 @@ use crate::results::plots::{Panel, PlotError, PolarSeries, Series, line_panels, 
 use crate::studies::run::{RunFailure, SeriesColumn};
 use crate::studies::run_id::{Entry, RunId};
 use crate::studies::runner::{
-    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, figure_failure, find,
-    heading_bars, write_summary_csv,
+    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute_last, figure_failure,
+    find, heading_bars, write_summary_csv, writes_outputs,
 };
 
 /// The peak periods of Table 4 (s).
@@ -86,9 +86,11 @@ fn run_table(
     list: &[(RunId, Scenario)],
     figures: fn(&Path, &[CampaignRun]) -> Result<(), PlotError>,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
-    let runs = execute(opts, list, "")?;
-    write_summary_csv(&opts.out.join("summary.csv"), &runs.iter().collect::<Vec<_>>())?;
-    figures(&opts.out, &runs).map_err(figure_failure)?;
+    let runs = execute_last(opts, list, "")?;
+    if writes_outputs(opts) {
+        write_summary_csv(&opts.out.join("summary.csv"), &runs.iter().collect::<Vec<_>>())?;
+        figures(&opts.out, &runs).map_err(figure_failure)?;
+    }
     Ok(runs)
 }
 

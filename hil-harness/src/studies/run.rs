@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::dp::SetupError;
 use crate::dp::controller_side::{DpController, restart_times};
@@ -40,7 +40,7 @@ pub enum LinkKind {
 }
 
 /// p50/p99/max of a timing (µs), as `summary.json` holds them.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TimingFile {
     /// Number of values.
     pub count: usize,
@@ -60,7 +60,7 @@ impl From<&crate::engine::clock::Percentiles> for TimingFile {
 }
 
 /// The real-time measurements of a run (docs/MODEL.md §7).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RealtimeFile {
     /// Speed-up over real time.
     pub speedup: f64,
@@ -166,6 +166,9 @@ pub enum RunFailure {
     /// The campaign's threads could not be started.
     #[error("thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// A sharded campaign waits for other shards, or its merge or a record is refused.
+    #[error(transparent)]
+    Shard(#[from] crate::studies::shard::ShardError),
     /// One run of a campaign failed.
     #[error("{run}: {source}")]
     InRun {
@@ -191,6 +194,7 @@ impl RunFailure {
             | RunFailure::Log(_)
             | RunFailure::ThreadPool(_) => true,
             RunFailure::InRun { source, .. } => source.is_bad_input(),
+            RunFailure::Shard(e) => e.is_bad_input(),
             RunFailure::Qemu(_)
             | RunFailure::Loop(_)
             | RunFailure::Io { .. }
@@ -201,24 +205,50 @@ impl RunFailure {
     }
 }
 
+/// A name in a summary: a law, preset, alarm etc. (The alias keeps serde from borrowing the
+/// name from the input, which would tie a read summary to the text it was read from; [`interned`]
+/// gives it its `'static` life.)
+pub type Name = &'static str;
+
+/// A name read back from a recorded `summary.json` (the summaries name laws, presets, alarms
+/// etc. by `&'static str`). Each distinct name is allocated once for the life of the process, so
+/// reading many records does not grow memory beyond the set of names.
+fn interned<'de, D: serde::Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    use std::collections::BTreeSet;
+    use std::sync::Mutex;
+    static NAMES: Mutex<BTreeSet<&'static str>> = Mutex::new(BTreeSet::new());
+    let name = String::deserialize(d)?;
+    let mut names = NAMES.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(&known) = names.get(name.as_str()) {
+        return Ok(known);
+    }
+    let leaked: &'static str = Box::leak(name.into_boxed_str());
+    names.insert(leaked);
+    Ok(leaked)
+}
+
 /// An alarm raised during the run.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, Deserialize)]
 pub struct AlarmEntry {
     /// Its name in `protocol::alarm`.
-    pub alarm: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub alarm: Name,
     /// When it first showed (s).
     pub first_t_s: f64,
 }
 
 /// `summary.json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummaryFile {
     /// Control law.
-    pub controller: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub controller: Name,
     /// Preset.
-    pub preset: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub preset: Name,
     /// Actuation mode.
-    pub actuation: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub actuation: Name,
     /// Wave heading β (deg; the direction they go, 90 from starboard to port).
     pub heading_deg: f64,
     /// Heading the wind blows towards (deg, the convention of `heading_deg`).
@@ -269,7 +299,8 @@ pub struct RunSummaryFile {
     /// Faults injected, as given.
     pub faults: Vec<String>,
     /// Where the controller ran: `native` or `qemu`.
-    pub controller_host: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub controller_host: Name,
     /// FNV-1a digest of every frame at the controller's boundary: equal digests, equal runs.
     pub digest: String,
     /// Frames the links dropped (sensor path, command path).
@@ -281,9 +312,11 @@ pub struct RunSummaryFile {
     /// end there. `null` when it did not.
     pub diverged_at_s: Option<f64>,
     /// `lockstep` or `realtime`.
-    pub clock: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub clock: Name,
     /// `inproc`, `iceoryx2` (the link) .
-    pub transport: &'static str,
+    #[serde(deserialize_with = "interned")]
+    pub transport: Name,
     /// Real-time measurements (`null` in lockstep).
     pub realtime: Option<RealtimeFile>,
 }

@@ -1,8 +1,11 @@
-//! What every campaign shares: its options, its runs executed in parallel, `summary.csv`, the
-//! headings grid and the bar figure over it.
+//! What every campaign shares: its options, its runs executed in parallel (all of them, one
+//! shard's, or none when merging shards: [`crate::studies::shard`]), `summary.csv`, the headings
+//! grid and the bar figure over it.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -10,8 +13,9 @@ use crate::dp::scenario::{Actuation, Law, Scenario};
 use crate::engine::clock::Clock;
 use crate::results::output::atomic_write;
 use crate::results::plots::{PlotError, bars};
-use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions, RunOutcome, run};
+use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions, run};
 use crate::studies::run_id::RunId;
+use crate::studies::shard::{self, CaseResult, Execution, ShardError, Tally};
 
 /// The campaigns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -48,6 +52,8 @@ pub struct CampaignOptions {
     pub seed: u64,
     /// Extra `controller` stiffness weight etc. are set through a base scenario.
     pub base: Option<Scenario>,
+    /// Every run here, one shard of them, or the merge of the shards' records.
+    pub execution: Execution,
 }
 
 /// `s` as a run of the campaign: with `law`, `actuation`, wave heading `heading_deg`, peak
@@ -79,8 +85,8 @@ pub struct CampaignRun {
     pub id: RunId,
     /// Its scenario.
     pub scenario: Scenario,
-    /// What it produced.
-    pub outcome: RunOutcome,
+    /// What it produced: run here, or read from its record.
+    pub outcome: CaseResult,
 }
 
 /// The run `id` among `runs`.
@@ -88,15 +94,169 @@ pub fn find(runs: &[CampaignRun], id: RunId) -> Option<&CampaignRun> {
     runs.iter().find(|r| r.id == id)
 }
 
-/// Runs `list` in parallel (`opts.jobs`), each into `opts.out/runs/NAME/`, with a progress bar
-/// labelled `stage`. The results come back in the order of `list`; the first failure fails all.
+/// Whether the campaign writes its tables and figures (a shard does not: it holds only part of
+/// the runs; the merge writes them).
+pub fn writes_outputs(opts: &CampaignOptions) -> bool {
+    opts.execution.writes_outputs()
+}
+
+/// The results of the runs of `list`, in its order, each run into `opts.out/runs/NAME/` (its
+/// record `case.json` last) with a progress bar labelled `stage`, `opts.jobs` at a time. How
+/// depends on `opts.execution`: every run here; a shard's share here (its finished ones read
+/// back) and the others read from the other shards' directories; or, merging, every run read
+/// from the given directories. The first failure fails all. Every result comes back: a shard
+/// missing some of the other shards' fails with [`ShardError::Waiting`]. For a stage whose
+/// results choose the cases of a later one.
 pub fn execute(
     opts: &CampaignOptions,
     list: &[(RunId, Scenario)],
     stage: &str,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
+    execute_stage(opts, list, stage, false)
+}
+
+/// [`execute`] for a study's last stage, whose results only go into its tables and figures: a
+/// shard, which writes neither, gets back the results it has without waiting for the others'.
+pub fn execute_last(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    stage: &str,
+) -> Result<Vec<CampaignRun>, RunFailure> {
+    execute_stage(opts, list, stage, true)
+}
+
+fn execute_stage(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    stage: &str,
+    last: bool,
+) -> Result<Vec<CampaignRun>, RunFailure> {
+    let names: Vec<String> = list.iter().map(|(id, _)| id.to_string()).collect();
+    let mut found: Vec<Option<CaseResult>> = (0..list.len()).map(|_| None).collect();
+    let todo: Vec<usize> = match &opts.execution {
+        Execution::Whole => (0..list.len()).collect(),
+        Execution::Shard { shard, top, tally } => {
+            let t0 = Instant::now();
+            let mine = shard.runs(&names);
+            let rel = opts.out.strip_prefix(top).unwrap_or(Path::new(""));
+            let others = shard::sibling_dirs(top, *shard);
+            let mut todo = Vec::new();
+            for (i, ((name, (_, s)), &my)) in names.iter().zip(list).zip(&mine).enumerate() {
+                if my {
+                    // A record of another scenario (other options) is simply run again.
+                    match shard::read_record(&shard::record_path(&opts.out, name), name, s) {
+                        Ok(Some(r)) => {
+                            found[i] = Some(r);
+                            tally.skipped.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Ok(None) | Err(_) => todo.push(i),
+                    }
+                } else {
+                    for dir in &others {
+                        let path = shard::record_path(&dir.join(rel), name);
+                        if let Some(r) = shard::read_record(&path, name, s)? {
+                            found[i] = Some(r);
+                            tally.read.fetch_add(1, Ordering::Relaxed);
+                            break;
+                        }
+                    }
+                }
+            }
+            Tally::time(&tally.shard_ns, t0);
+            todo.retain(|&i| mine[i]);
+            todo
+        }
+        Execution::Merge { dirs, top, tally } => {
+            let t0 = Instant::now();
+            let rel = opts.out.strip_prefix(top).unwrap_or(Path::new(""));
+            let mut missing = Vec::new();
+            let mut duplicated = Vec::new();
+            for (i, (name, (_, s))) in names.iter().zip(list).enumerate() {
+                let paths: Vec<PathBuf> = dirs
+                    .iter()
+                    .map(|d| shard::record_path(&d.join(rel), name))
+                    .filter(|p| p.exists())
+                    .collect();
+                match paths.as_slice() {
+                    [] => missing.push(name.clone()),
+                    [one] => {
+                        found[i] = shard::read_record(one, name, s)?;
+                        tally.read.fetch_add(1, Ordering::Relaxed);
+                    }
+                    _ => duplicated.push((name.clone(), paths)),
+                }
+            }
+            Tally::time(&tally.shard_ns, t0);
+            if !missing.is_empty() || !duplicated.is_empty() {
+                let stage = stage_label(rel, stage);
+                return Err(ShardError::Incomplete { stage, missing, duplicated }.into());
+            }
+            Vec::new()
+        }
+    };
+    let ran = run_cases(opts, list, &names, &todo, stage)?;
+    for (i, r) in todo.into_iter().zip(ran) {
+        found[i] = Some(r);
+    }
+    let missing: Vec<String> =
+        names.iter().zip(&found).filter(|p| p.1.is_none()).map(|p| p.0.clone()).collect();
+    if !missing.is_empty() && !(last && !opts.execution.writes_outputs()) {
+        let top = match &opts.execution {
+            Execution::Shard { top, .. } => top.as_path(),
+            _ => opts.out.as_path(),
+        };
+        let stage = stage_label(opts.out.strip_prefix(top).unwrap_or(Path::new("")), stage);
+        return Err(ShardError::Waiting { stage, missing }.into());
+    }
+    Ok(list
+        .iter()
+        .zip(found)
+        .filter_map(|(&(id, ref s), r)| {
+            r.map(|outcome| CampaignRun { id, scenario: s.clone(), outcome })
+        })
+        .collect())
+}
+
+/// The error to report of several studies': the first that is not a shard waiting for others,
+/// else the first wait. `errors` holds at least one.
+pub fn first_failure(errors: impl IntoIterator<Item = Option<RunFailure>>) -> RunFailure {
+    let mut wait = None;
+    for e in errors.into_iter().flatten() {
+        match e {
+            RunFailure::Shard(ShardError::Waiting { .. }) => {
+                wait.get_or_insert(e);
+            }
+            e => return e,
+        }
+    }
+    wait.unwrap_or(RunFailure::Unsupported("no study to report"))
+}
+
+/// `table4`, `thrusters, stage saturation`: where a stage is, for messages.
+fn stage_label(rel: &Path, stage: &str) -> String {
+    let dir = rel.display().to_string();
+    match (dir.is_empty(), stage.is_empty()) {
+        (true, true) => "the campaign".into(),
+        (false, true) => dir,
+        (true, false) => format!("stage {stage}"),
+        (false, false) => format!("{dir}, stage {stage}"),
+    }
+}
+
+/// Runs the cases `todo` (indices into `list` and `names`) in parallel, each into
+/// `opts.out/runs/NAME/` with its record; their results in the order of `todo`.
+fn run_cases(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    names: &[String],
+    todo: &[usize],
+    stage: &str,
+) -> Result<Vec<CaseResult>, RunFailure> {
+    if todo.is_empty() {
+        return Ok(Vec::new());
+    }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.max(1)).build()?;
-    let bar = indicatif::ProgressBar::new(list.len() as u64);
+    let bar = indicatif::ProgressBar::new(todo.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{elapsed_precise} {prefix} [{bar:40}] {pos}/{len} {msg}",
@@ -104,14 +264,17 @@ pub fn execute(
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_prefix(stage.to_string());
-    let results: Vec<Result<CampaignRun, RunFailure>> = pool.install(|| {
-        list.par_iter()
-            .map(|&(id, ref s)| {
-                let name = id.to_string();
+    let tally = opts.execution.tally();
+    let results: Vec<Result<CaseResult, RunFailure>> = pool.install(|| {
+        todo.par_iter()
+            .map(|&i| {
+                let name = &names[i];
+                let s = &list[i].1;
+                let dir = opts.out.join("runs").join(name);
                 let o = RunOptions {
                     scenario: s.clone(),
                     db: opts.db.clone(),
-                    out: Some(opts.out.join("runs").join(&name)),
+                    out: Some(dir),
                     record: None,
                     output_every_s: 1.0,
                     controller: ControllerKind::Native,
@@ -119,11 +282,21 @@ pub fn execute(
                     link: LinkKind::Inproc,
                     clock: Clock::Lockstep,
                 };
-                let r = run(&o)
-                    .map_err(|e| RunFailure::InRun { run: name.clone(), source: Box::new(e) });
+                let t0 = Instant::now();
+                let r = run(&o).map(|o| CaseResult { summary: o.summary, series: o.series });
+                let t1 = Instant::now();
+                let r = r.and_then(|r| {
+                    shard::write_record(&shard::record_path(&opts.out, name), name, s, &r)?;
+                    Ok(r)
+                });
+                if let Some(t) = tally {
+                    t.ran.fetch_add(1, Ordering::Relaxed);
+                    t.run_ns.fetch_add((t1 - t0).as_nanos() as u64, Ordering::Relaxed);
+                    Tally::time(&t.shard_ns, t1);
+                }
                 bar.inc(1);
-                bar.set_message(name);
-                r.map(|outcome| CampaignRun { id, scenario: s.clone(), outcome })
+                bar.set_message(name.clone());
+                r.map_err(|e| RunFailure::InRun { run: name.clone(), source: Box::new(e) })
             })
             .collect()
     });

@@ -23,8 +23,8 @@ use crate::results::plots::{Panel, PlotError, Series, bars, line_panels};
 use crate::studies::run::RunFailure;
 use crate::studies::run_id::{Case, RunId};
 use crate::studies::runner::{
-    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, figure_failure, find,
-    heading_bars, write_summary_csv,
+    CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, execute_last,
+    figure_failure, find, heading_bars, write_summary_csv, writes_outputs,
 };
 
 /// Peak period of the study (s): the paper's PID comparison period.
@@ -215,17 +215,19 @@ pub struct Study {
 pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
     let saturation = execute(opts, &saturation_runs(opts), "saturation")?;
     let worst = worst_heading(&saturation);
-    let loss = execute(opts, &loss_runs(opts, worst)?, "thruster loss")?;
+    let loss = execute_last(opts, &loss_runs(opts, worst)?, "thruster loss")?;
     let delay_b = delay_heading(&saturation);
-    let delay = execute(opts, &delay_runs(opts, delay_b), "delay")?;
+    let delay = execute_last(opts, &delay_runs(opts, delay_b), "delay")?;
     let study =
         Study { saturation, worst_heading_deg: worst, delay_heading_deg: delay_b, loss, delay };
-    let all: Vec<&CampaignRun> =
-        study.saturation.iter().chain(&study.loss).chain(&study.delay).collect();
-    write_summary_csv(&opts.out.join("summary.csv"), &all)?;
-    saturation_figures(&opts.out, &study).map_err(figure_failure)?;
-    loss_figure(&opts.out, &study).map_err(figure_failure)?;
-    delay_figure(&opts.out, &study).map_err(figure_failure)?;
+    if writes_outputs(opts) {
+        let all: Vec<&CampaignRun> =
+            study.saturation.iter().chain(&study.loss).chain(&study.delay).collect();
+        write_summary_csv(&opts.out.join("summary.csv"), &all)?;
+        saturation_figures(&opts.out, &study).map_err(figure_failure)?;
+        loss_figure(&opts.out, &study).map_err(figure_failure)?;
+        delay_figure(&opts.out, &study).map_err(figure_failure)?;
+    }
     Ok(study)
 }
 
@@ -370,6 +372,7 @@ mod tests {
             duration_s: None,
             seed: 1,
             base: None,
+            execution: Default::default(),
         }
     }
 

@@ -18,7 +18,9 @@ use crate::results::output::atomic_write;
 use crate::studies::paper::{self, PID_TP_S, TABLE4_TP_S};
 use crate::studies::run::{RunFailure, SeriesColumn, SeriesPoint};
 use crate::studies::run_id::{Case, Entry, RunId};
-use crate::studies::runner::{CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, find};
+use crate::studies::runner::{
+    CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, find, first_failure, writes_outputs,
+};
 use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
 
 /// Runs the three campaigns and writes `results.md`.
@@ -29,11 +31,19 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
         actuation: Actuation::Paper,
         ..opts.clone()
     };
-    let t4 = paper::run_table4(&sub(CampaignPreset::Table4, "table4"))?;
-    let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"))?;
-    let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"))?;
-    let md = results_md(opts, &t4, &t6, &study);
-    atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
+    // All three before the first error: a shard waiting for the others' results of one study
+    // still runs its share of the next.
+    let t4 = paper::run_table4(&sub(CampaignPreset::Table4, "table4"));
+    let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"));
+    let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"));
+    let (t4, t6, study) = match (t4, t6, study) {
+        (Ok(t4), Ok(t6), Ok(study)) => (t4, t6, study),
+        (t4, t6, study) => return Err(first_failure([t4.err(), t6.err(), study.err()])),
+    };
+    if writes_outputs(opts) {
+        let md = results_md(opts, &t4, &t6, &study);
+        atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
+    }
     Ok(t4
         .into_iter()
         .chain(t6)

@@ -1,0 +1,498 @@
+//! Campaigns split over many processes or machines: which shard runs which case, the record a
+//! finished case leaves behind, and where the merge finds every case.
+//!
+//! - **Shards** are numbered from 0: `--shard M/N` with 0 ≤ M < N, or M read from
+//!   `HQ_TASK_ID`, `JOB_COMPLETION_INDEX` or `SLURM_ARRAY_TASK_ID` (the first one set, in that
+//!   order: a HyperQueue task may run inside a Slurm job, never the reverse) with `--shards N`.
+//!   An index is taken as it is, never shifted by the array's first index
+//!   (`SLURM_ARRAY_TASK_MIN`): resubmitting only the failed tasks of an array
+//!   (`--array=3,5`) must give them back their own indices.
+//! - **Assignment**: the cases of each stage sorted by name, the k-th to shard k mod N. Every
+//!   shard computes the same assignment from the stage's list alone; each stage is balanced to
+//!   one case (a stable hash of the name would leave shards idle at the stages' barriers: 12
+//!   thruster-loss runs over 7 shards could fall 0 to 5 on one shard). A case's scenario, and so
+//!   its randomness, comes from the campaign (its id and `--seed`), never from the shard.
+//! - **Records**: a finished case leaves `runs/NAME/case.json` (its scenario, summary and
+//!   series, floats exact), written to a temporary name and renamed, so a record is whole or
+//!   absent. A shard skips its cases whose record holds the same scenario: a killed shard rerun
+//!   resumes. A stage whose list depends on an earlier stage's results (the thruster study's
+//!   worst heading) waits until the other shards' records of that earlier stage exist.
+//! - **Merge**: every case of the campaign read from exactly one of the given directories;
+//!   the studies then write `summary.csv`, the figures and `results.md` from the records as the
+//!   unsharded run writes them from its runs.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::dp::scenario::Scenario;
+use crate::results::output::{WriteError, atomic_write};
+use crate::studies::run::{RunSummaryFile, SeriesPoint};
+
+/// The environment variables that carry a shard's index, in the order they are read.
+pub const INDEX_VARIABLES: [&str; 3] =
+    ["HQ_TASK_ID", "JOB_COMPLETION_INDEX", "SLURM_ARRAY_TASK_ID"];
+
+/// The file a finished case leaves in its run directory.
+pub const RECORD_FILE: &str = "case.json";
+
+/// The version of [`RECORD_FILE`]'s layout; records of another are not read.
+const RECORD_FORMAT: u32 = 1;
+
+/// One shard of a campaign: the `index`-th of `count`, from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// Which shard, from 0.
+    pub index: usize,
+    /// How many.
+    pub count: usize,
+}
+
+impl Shard {
+    /// `M/N`, 0 ≤ M < N.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let bad = |why: &str| format!("--shard {text}: {why}");
+        let (m, n) = text.split_once('/').ok_or_else(|| bad("expected INDEX/COUNT, e.g. 0/8"))?;
+        let count: usize =
+            n.trim().parse().map_err(|_| bad(&format!("count `{n}` is not a whole number")))?;
+        let index: usize =
+            m.trim().parse().map_err(|_| bad(&format!("index `{m}` is not a whole number")))?;
+        Shard::new(index, count).map_err(|why| bad(&why))
+    }
+
+    /// The shard `index` of `count`, or why there is none.
+    pub fn new(index: usize, count: usize) -> Result<Shard, String> {
+        if count == 0 {
+            return Err("the shard count must be at least 1".into());
+        }
+        if index >= count {
+            return Err(format!(
+                "index {index} is not below the count {count} (shards are numbered from 0: 0..={})",
+                count - 1
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Shard of `count` whose index is in the first of [`INDEX_VARIABLES`] that `var` finds;
+    /// with the variable's name.
+    pub fn from_env(
+        count: usize,
+        var: impl Fn(&str) -> Option<String>,
+    ) -> Result<(Shard, &'static str), String> {
+        if count == 0 {
+            return Err("--shards 0: the shard count must be at least 1".into());
+        }
+        let Some((name, value)) = INDEX_VARIABLES.iter().find_map(|&n| var(n).map(|v| (n, v)))
+        else {
+            return Err(format!(
+                "--shards {count}: no shard index: give --shard M/{count}, or run as a task of a \
+                 Slurm job array, a Kubernetes indexed Job or a HyperQueue array ({} unset)",
+                INDEX_VARIABLES.join(", ")
+            ));
+        };
+        let index: usize = value.trim().parse().map_err(|_| {
+            format!("{name}={value}: not a shard index (a whole number from 0 to {})", count - 1)
+        })?;
+        let shard = Shard::new(index, count).map_err(|_| {
+            format!(
+                "{name}={value}: not below --shards {count}; shard indices are 0-based, so \
+                 submit the array as 0-{} (a Slurm array from 1 can pass \
+                 --shard $((SLURM_ARRAY_TASK_ID - 1))/{count} instead)",
+                count - 1
+            )
+        })?;
+        Ok((shard, name))
+    }
+
+    /// The directory of the shard's records under the campaign's `--out`: `shard-M-of-N`.
+    pub fn dir_name(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+
+    /// Which of `names` (one stage's cases) this shard runs: the k-th in sorted order goes to
+    /// shard k mod N.
+    pub fn runs(&self, names: &[String]) -> Vec<bool> {
+        let mut order: Vec<usize> = (0..names.len()).collect();
+        order.sort_by(|&a, &b| names[a].cmp(&names[b]));
+        let mut mine = vec![false; names.len()];
+        for (rank, &i) in order.iter().enumerate() {
+            mine[i] = rank % self.count == self.index;
+        }
+        mine
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// What a campaign's execution did, for the command's report and the overhead benchmark.
+#[derive(Debug, Default)]
+pub struct Tally {
+    /// Cases run by this process.
+    pub ran: AtomicU64,
+    /// Cases of this process's share found finished.
+    pub skipped: AtomicU64,
+    /// Cases read from other shards' (or, merging, the given) directories.
+    pub read: AtomicU64,
+    /// Time inside the runs (ns, summed over the threads).
+    pub run_ns: AtomicU64,
+    /// Time spent on sharding (ns, summed over the threads): assigning, writing, checking and
+    /// reading records.
+    pub shard_ns: AtomicU64,
+}
+
+impl Tally {
+    /// Adds the time since `t0` to `counter`.
+    pub fn time(counter: &AtomicU64, t0: std::time::Instant) {
+        counter.fetch_add(t0.elapsed().as_nanos() as u64, Ordering::Relaxed);
+    }
+
+    /// A counter's value.
+    pub fn get(counter: &AtomicU64) -> u64 {
+        counter.load(Ordering::Relaxed)
+    }
+}
+
+/// How a campaign's cases are executed.
+#[derive(Debug, Clone, Default)]
+pub enum Execution {
+    /// Every case, here, recomputed (no resume).
+    #[default]
+    Whole,
+    /// One shard's cases, into `top` (`OUT/shard-M-of-N`); its finished cases skipped, the other
+    /// shards' read from the directories beside `top`.
+    Shard {
+        /// Which shard.
+        shard: Shard,
+        /// The shard's directory.
+        top: PathBuf,
+        /// What it did.
+        tally: Arc<Tally>,
+    },
+    /// Nothing run: every case read from exactly one of `dirs`; the outputs written into `top`.
+    Merge {
+        /// The shards' directories.
+        dirs: Vec<PathBuf>,
+        /// The campaign's output directory.
+        top: PathBuf,
+        /// What it did.
+        tally: Arc<Tally>,
+    },
+}
+
+impl Execution {
+    /// Whether the campaign writes its tables and figures (a shard holds only part of the cases).
+    pub fn writes_outputs(&self) -> bool {
+        !matches!(self, Execution::Shard { .. })
+    }
+
+    /// The counters, when sharded or merging.
+    pub fn tally(&self) -> Option<&Tally> {
+        match self {
+            Execution::Whole => None,
+            Execution::Shard { tally, .. } | Execution::Merge { tally, .. } => Some(tally),
+        }
+    }
+}
+
+/// Why a sharded campaign or its merge cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardError {
+    /// A stage needs cases that other shards have not finished yet.
+    #[error(
+        "{stage}: waiting for {} case(s) of other shards ({}); run this shard again once they \
+         have finished",
+        missing.len(),
+        list(missing)
+    )]
+    Waiting {
+        /// The stage (its directory and name).
+        stage: String,
+        /// The cases not found.
+        missing: Vec<String>,
+    },
+    /// The merge found a case in none, or in more than one, of its directories.
+    #[error("merge refused, {stage}: {}", incomplete(missing, duplicated))]
+    Incomplete {
+        /// The stage.
+        stage: String,
+        /// Cases in none of the directories.
+        missing: Vec<String>,
+        /// Cases in more than one, with the records found.
+        duplicated: Vec<(String, Vec<PathBuf>)>,
+    },
+    /// A record that cannot be used.
+    #[error("{}: {why}", path.display())]
+    Record {
+        /// The record.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// A record could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+impl ShardError {
+    /// Whether the input is at fault (exit code 2): the merge's directories or a record.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, ShardError::Incomplete { .. } | ShardError::Record { .. })
+    }
+}
+
+fn list(names: &[String]) -> String {
+    const SHOWN: usize = 8;
+    let mut s = names.iter().take(SHOWN).cloned().collect::<Vec<_>>().join(", ");
+    if names.len() > SHOWN {
+        s.push_str(&format!(" and {} more", names.len() - SHOWN));
+    }
+    s
+}
+
+fn incomplete(missing: &[String], duplicated: &[(String, Vec<PathBuf>)]) -> String {
+    let mut parts = Vec::new();
+    if !missing.is_empty() {
+        parts.push(format!("missing from every directory: {}", list(missing)));
+    }
+    for (name, paths) in duplicated {
+        let at: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        parts.push(format!("{name} present more than once: {}", at.join(" and ")));
+    }
+    parts.join("; ")
+}
+
+/// A float that survives JSON exactly: finite values as numbers (serde_json's `float_roundtrip`
+/// parses them back to the same bits), the others as `"NaN"`, `"inf"`, `"-inf"`.
+#[derive(Debug, Clone, Copy)]
+struct Exact(f64);
+
+impl Serialize for Exact {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0.is_finite() {
+            s.serialize_f64(self.0)
+        } else {
+            s.serialize_str(&self.0.to_string())
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Exact {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Number(f64),
+            Text(String),
+        }
+        match Form::deserialize(d)? {
+            Form::Number(x) => Ok(Exact(x)),
+            Form::Text(t) => match t.as_str() {
+                "NaN" | "inf" | "-inf" => Ok(Exact(t.parse().unwrap_or(f64::NAN))),
+                _ => Err(serde::de::Error::custom(format!("`{t}` is not a number"))),
+            },
+        }
+    }
+}
+
+/// [`RECORD_FILE`].
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Record {
+    format: u32,
+    run: String,
+    scenario: Scenario,
+    summary: RunSummaryFile,
+    /// [`SeriesPoint`]s: t, offset, heading error, path error, north, east.
+    series: Vec<[Exact; 6]>,
+}
+
+/// What a finished case produced, as a campaign's tables and figures read it.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The run's summary (also its `summary.json`).
+    pub summary: RunSummaryFile,
+    /// Its decimated history.
+    pub series: Vec<SeriesPoint>,
+}
+
+fn record_text(name: &str, scenario: &Scenario, r: &CaseResult) -> Result<String, String> {
+    let series = r
+        .series
+        .iter()
+        .map(|p| {
+            [p.t_s, p.offset_m, p.heading_error_deg, p.path_error_m, p.north_m, p.east_m].map(Exact)
+        })
+        .collect();
+    let rec = Record {
+        format: RECORD_FORMAT,
+        run: name.to_string(),
+        scenario: scenario.clone(),
+        summary: r.summary.clone(),
+        series,
+    };
+    serde_json::to_string(&rec).map_err(|e| e.to_string())
+}
+
+fn parse_record(text: &str) -> Result<(String, Scenario, CaseResult), String> {
+    let rec: Record = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    if rec.format != RECORD_FORMAT {
+        return Err(format!("record format {}, this build reads {RECORD_FORMAT}", rec.format));
+    }
+    let series = rec
+        .series
+        .iter()
+        .map(|[t, o, h, p, n, e]| SeriesPoint {
+            t_s: t.0,
+            offset_m: o.0,
+            heading_error_deg: h.0,
+            path_error_m: p.0,
+            north_m: n.0,
+            east_m: e.0,
+        })
+        .collect();
+    Ok((rec.run, rec.scenario, CaseResult { summary: rec.summary, series }))
+}
+
+/// Writes the record of case `name` (`scenario`, result `r`) as `path`, whole or not at all,
+/// after checking that it reads back to the same values (a value JSON cannot hold, such as a
+/// non-finite one in the summary, would otherwise change the merged tables).
+pub fn write_record(
+    path: &Path,
+    name: &str,
+    scenario: &Scenario,
+    r: &CaseResult,
+) -> Result<(), ShardError> {
+    let bad = |why: String| ShardError::Record { path: path.to_path_buf(), why };
+    let text = record_text(name, scenario, r).map_err(bad)?;
+    let (_, back_scenario, back) = parse_record(&text).map_err(bad)?;
+    // Debug prints every field, floats in their shortest exact form: equal text, equal values.
+    if format!("{back:?}") != format!("{r:?}") || back_scenario != *scenario {
+        return Err(bad("its result does not survive being written as JSON (a non-finite value \
+                        in the summary?); it cannot be sharded"
+            .into()));
+    }
+    atomic_write(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// The record at `path` if there is one: `Ok(None)` when absent, an error naming it when it is
+/// unreadable or holds another case or scenario than `name` and `scenario`.
+pub fn read_record(
+    path: &Path,
+    name: &str,
+    scenario: &Scenario,
+) -> Result<Option<CaseResult>, ShardError> {
+    let bad = |why: String| ShardError::Record { path: path.to_path_buf(), why };
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(bad(e.to_string())),
+    };
+    let (run, s, r) = parse_record(&text).map_err(bad)?;
+    if run != name {
+        return Err(bad(format!("the record of `{run}`, not of `{name}`")));
+    }
+    if s != *scenario {
+        return Err(bad(format!(
+            "case `{name}` was run with another scenario than this campaign's (another --seed, \
+             --duration, --actuation or version of the presets?)"
+        )));
+    }
+    Ok(Some(r))
+}
+
+/// The record of case `name` under the campaign directory `dir` (`DIR/runs/NAME/case.json`).
+pub fn record_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join("runs").join(name).join(RECORD_FILE)
+}
+
+/// The directories of the other shards of `shard` beside its directory `top`.
+pub fn sibling_dirs(top: &Path, shard: Shard) -> Vec<PathBuf> {
+    let root = top.parent().unwrap_or(Path::new("."));
+    (0..shard.count)
+        .filter(|&k| k != shard.index)
+        .map(|k| root.join(Shard { index: k, count: shard.count }.dir_name()))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_text_is_index_slash_count_from_zero() {
+        assert_eq!(Shard::parse("0/3"), Ok(Shard { index: 0, count: 3 }));
+        assert_eq!(Shard::parse("2/3"), Ok(Shard { index: 2, count: 3 }));
+        for (text, says) in [
+            ("3/3", "index 3 is not below the count 3"),
+            ("4/3", "index 4 is not below the count 3"),
+            ("0/0", "at least 1"),
+            ("a/3", "index `a`"),
+            ("1/x", "count `x`"),
+            ("13", "expected INDEX/COUNT"),
+        ] {
+            let e = Shard::parse(text).unwrap_err();
+            assert!(e.contains(text) && e.contains(says), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn environment_index_names_its_source() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |n: &str| pairs.iter().find(|p| p.0 == n).map(|p| p.1.to_string())
+        };
+        let (s, from) = Shard::from_env(4, env(&[("SLURM_ARRAY_TASK_ID", "3")])).unwrap();
+        assert_eq!((s, from), (Shard { index: 3, count: 4 }, "SLURM_ARRAY_TASK_ID"));
+        // HyperQueue runs inside Slurm allocations: its index wins.
+        let both = env(&[("SLURM_ARRAY_TASK_ID", "3"), ("HQ_TASK_ID", "1")]);
+        assert_eq!(Shard::from_env(4, both).unwrap(), (Shard { index: 1, count: 4 }, "HQ_TASK_ID"));
+        let e = Shard::from_env(4, env(&[("JOB_COMPLETION_INDEX", "4")])).unwrap_err();
+        assert!(e.contains("JOB_COMPLETION_INDEX=4") && e.contains("0-based"), "{e}");
+        let e = Shard::from_env(4, env(&[("HQ_TASK_ID", "two")])).unwrap_err();
+        assert!(e.contains("HQ_TASK_ID=two"), "{e}");
+        let e = Shard::from_env(4, env(&[])).unwrap_err();
+        assert!(e.contains("no shard index"), "{e}");
+    }
+
+    #[test]
+    fn every_case_has_exactly_one_shard_and_stages_balance() {
+        let names: Vec<String> = (0..12).rev().map(|k| format!("loss-pid-t{k}")).collect();
+        for count in [1, 3, 7, 20] {
+            let per: Vec<Vec<bool>> =
+                (0..count).map(|index| Shard { index, count }.runs(&names)).collect();
+            for i in 0..names.len() {
+                assert_eq!(per.iter().filter(|m| m[i]).count(), 1, "{count} shards, case {i}");
+            }
+            let loads: Vec<usize> = per.iter().map(|m| m.iter().filter(|&&b| b).count()).collect();
+            let (lo, hi) = (loads.iter().min().unwrap(), loads.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{count} shards: {loads:?}");
+        }
+        // The assignment follows the names, not their order in the list.
+        let mut shuffled = names.clone();
+        shuffled.swap(0, 7);
+        let s = Shard { index: 1, count: 3 };
+        let by_name = |n: &[String], m: Vec<bool>| -> Vec<String> {
+            let mut v: Vec<String> = n.iter().zip(m).filter(|p| p.1).map(|p| p.0.clone()).collect();
+            v.sort();
+            v
+        };
+        assert_eq!(by_name(&names, s.runs(&names)), by_name(&shuffled, s.runs(&shuffled)));
+    }
+
+    #[test]
+    fn exact_floats_survive_json() {
+        for x in [0.1 + 0.2, -0.0, 1e-310, f64::MAX, f64::NAN, f64::INFINITY, -f64::INFINITY] {
+            let text = serde_json::to_string(&Exact(x)).unwrap();
+            let back: Exact = serde_json::from_str(&text).unwrap();
+            assert_eq!(back.0.to_bits(), x.to_bits(), "{x} as {text}");
+        }
+        assert!(serde_json::from_str::<Exact>("\"many\"").is_err());
+    }
+}
