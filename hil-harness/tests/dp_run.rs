@@ -526,7 +526,7 @@ fn same_in_three_shards(d: &tempfile::TempDir, whole: &Path) {
     let mut cmd = Command::new(common::root().join("tools/cluster/local_shards.sh"));
     cmd.current_dir(common::root())
         .env("HIL", env!("CARGO_BIN_EXE_hil"))
-        .env("POLL_S", "0.2")
+        .env("POLL_S", "1")
         .args(["validation", "3", o.to_str().unwrap(), "--duration", "700", "--jobs", "1"]);
     let child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     let run = finish_within(child, "local_shards.sh validation 3", Duration::from_secs(900));

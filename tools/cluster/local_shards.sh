@@ -5,9 +5,9 @@
 #   tools/cluster/local_shards.sh PRESET N OUT [hil campaign options...]
 #   e.g. tools/cluster/local_shards.sh validation 3 /tmp/val3 --duration 700 --jobs 1
 #
-# Every shard writes OUT/shard-M-of-N/ (log: OUT/logs/shard-M-of-N.log). A shard that exits 75
-# waits for the others' results of an earlier stage: it is started again after POLL_S seconds
-# (default 1), and skips what it has finished. The merge writes the campaign's tables and
+# Every shard writes OUT/shard-M-of-N/ (log: OUT/logs/shard-M-of-N.log). A shard waiting for the
+# others' results of an earlier stage is started again after POLL_S seconds [1] and skips what
+# it has finished. The merge writes the campaign's tables and
 # figures into OUT. The options after OUT go to every shard and to the merge (the merge checks
 # that every record was run with the same scenario). HIL: the binary [target/release/hil].
 #
@@ -27,21 +27,14 @@ poll=${POLL_S:-1}
 case $n in '' | *[!0-9]* | 0) echo "$0: N = '$n': must be a whole number >= 1" >&2; exit 2 ;; esac
 mkdir -p "$out/logs"
 
-# One shard: again while it waits for the others (exit 75), until it finishes or fails.
-shard() {
-    local m=$1 log="$out/logs/shard-$1-of-$n.log" rc
-    : >"$log"
-    while :; do
-        rc=0
-        "$hil" campaign --preset "$preset" --out "$out" --shard "$m/$n" "$@" >>"$log" 2>&1 || rc=$?
-        [ "$rc" -eq 75 ] || return "$rc"
-        sleep "$poll"
-    done
-}
-
+# Each shard a process of tools/cluster/run_shard.sh, the script a cluster's task runs, its
+# index in INDEX_VAR [SLURM_ARRAY_TASK_ID] as the scheduler would set it.
+var=${INDEX_VAR:-SLURM_ARRAY_TASK_ID}
+here=$(dirname "$0")
 pids=()
 for ((m = 0; m < n; m++)); do
-    shard "$m" "$@" &
+    env "$var=$m" HIL="$hil" POLL_S="$poll" "$here/run_shard.sh" "$preset" "$n" "$out" "$@" \
+        >"$out/logs/shard-$m-of-$n.log" 2>&1 &
     pids+=("$!")
 done
 failed=0
@@ -63,4 +56,4 @@ cat "$out"/logs/shard-*-of-"$n".log "$out/logs/merge.log" |
     sed -n 's/.* \([0-9.]*\) s in runs, \([0-9.]*\) s in sharding.*/\1 \2/p' |
     awk '{ runs += $1; sharding += $2 }
          END { printf "sharding overhead: %.3f s over %.1f s in runs = %.3f %%\n",
-                      sharding, runs, runs > 0 ? 100 * sharding / runs : 0 }'
+                      sharding, runs, (runs > 0 ? 100 * sharding / runs : 0) }'

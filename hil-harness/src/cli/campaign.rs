@@ -131,11 +131,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         Err(e) => return Err(e.into()),
     };
     if let Execution::Shard { top, .. } = &opts.execution {
-        println!(
-            "{} runs of the campaign finished; this shard's records in {}",
-            runs.len(),
-            top.display()
-        );
+        println!("this shard's share is done: its records in {}", top.display());
         return Ok(());
     }
     let table = match a.preset {

@@ -206,8 +206,8 @@ impl RunFailure {
 }
 
 /// A name in a summary: a law, preset, alarm etc. (The alias keeps serde from borrowing the
-/// name from the input, which would tie a read summary to the text it was read from; [`interned`]
-/// gives it its `'static` life.)
+/// name from the input, which would tie a read summary to the text it was read from; the
+/// deserializer `interned` gives it its `'static` life.)
 pub type Name = &'static str;
 
 /// A name read back from a recorded `summary.json` (the summaries name laws, presets, alarms

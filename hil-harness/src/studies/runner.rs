@@ -135,59 +135,18 @@ fn execute_stage(
     let mut found: Vec<Option<CaseResult>> = (0..list.len()).map(|_| None).collect();
     let todo: Vec<usize> = match &opts.execution {
         Execution::Whole => (0..list.len()).collect(),
-        Execution::Shard { shard, top, tally } => {
+        Execution::Shard { shard, tally, .. } => {
             let t0 = Instant::now();
-            let mine = shard.runs(&names);
-            let rel = opts.out.strip_prefix(top).unwrap_or(Path::new(""));
-            let others = shard::sibling_dirs(top, *shard);
-            let mut todo = Vec::new();
-            for (i, ((name, (_, s)), &my)) in names.iter().zip(list).zip(&mine).enumerate() {
-                if my {
-                    // A record of another scenario (other options) is simply run again.
-                    match shard::read_record(&shard::record_path(&opts.out, name), name, s) {
-                        Ok(Some(r)) => {
-                            found[i] = Some(r);
-                            tally.skipped.fetch_add(1, Ordering::Relaxed);
-                        }
-                        Ok(None) | Err(_) => todo.push(i),
-                    }
-                } else {
-                    for dir in &others {
-                        let path = shard::record_path(&dir.join(rel), name);
-                        if let Some(r) = shard::read_record(&path, name, s)? {
-                            found[i] = Some(r);
-                            tally.read.fetch_add(1, Ordering::Relaxed);
-                            break;
-                        }
-                    }
-                }
-            }
+            let todo = own_lookup(opts, list, &names, *shard, tally, &mut found);
             Tally::time(&tally.shard_ns, t0);
-            todo.retain(|&i| mine[i]);
             todo
         }
         Execution::Merge { dirs, top, tally } => {
             let t0 = Instant::now();
             let rel = opts.out.strip_prefix(top).unwrap_or(Path::new(""));
-            let mut missing = Vec::new();
-            let mut duplicated = Vec::new();
-            for (i, (name, (_, s))) in names.iter().zip(list).enumerate() {
-                let paths: Vec<PathBuf> = dirs
-                    .iter()
-                    .map(|d| shard::record_path(&d.join(rel), name))
-                    .filter(|p| p.exists())
-                    .collect();
-                match paths.as_slice() {
-                    [] => missing.push(name.clone()),
-                    [one] => {
-                        found[i] = shard::read_record(one, name, s)?;
-                        tally.read.fetch_add(1, Ordering::Relaxed);
-                    }
-                    _ => duplicated.push((name.clone(), paths)),
-                }
-            }
+            let r = merge_lookup(list, &names, dirs, rel, tally, &mut found);
             Tally::time(&tally.shard_ns, t0);
-            if !missing.is_empty() || !duplicated.is_empty() {
+            if let Some((missing, duplicated)) = r? {
                 let stage = stage_label(rel, stage);
                 return Err(ShardError::Incomplete { stage, missing, duplicated }.into());
             }
@@ -197,6 +156,20 @@ fn execute_stage(
     let ran = run_cases(opts, list, &names, &todo, stage)?;
     for (i, r) in todo.into_iter().zip(ran) {
         found[i] = Some(r);
+    }
+    // A shard reads the others' results only where a later stage needs them, after its own
+    // share, when more of them exist.
+    if let Execution::Shard { shard, top, tally } = &opts.execution
+        && !last
+    {
+        let t0 = Instant::now();
+        let r = others_lookup(opts, list, &names, *shard, top, tally, &mut found);
+        Tally::time(&tally.shard_ns, t0);
+        let missing = r?;
+        if !missing.is_empty() {
+            let stage = stage_label(opts.out.strip_prefix(top).unwrap_or(Path::new("")), stage);
+            return Err(ShardError::Waiting { stage, missing }.into());
+        }
     }
     let missing: Vec<String> =
         names.iter().zip(&found).filter(|p| p.1.is_none()).map(|p| p.0.clone()).collect();
@@ -215,6 +188,97 @@ fn execute_stage(
             r.map(|outcome| CampaignRun { id, scenario: s.clone(), outcome })
         })
         .collect())
+}
+
+/// A shard's own cases of a stage: those with a record of the same scenario go into `found`;
+/// the others, to run, come back (a record of another scenario, or unreadable, is run again).
+fn own_lookup(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    names: &[String],
+    shard: shard::Shard,
+    tally: &Tally,
+    found: &mut [Option<CaseResult>],
+) -> Vec<usize> {
+    let mut todo = Vec::new();
+    for (i, ((name, (_, s)), mine)) in names.iter().zip(list).zip(shard.runs(names)).enumerate() {
+        if !mine {
+            continue;
+        }
+        match shard::read_record(&shard::record_path(&opts.out, name), name, s) {
+            Ok(Some(r)) => {
+                found[i] = Some(r);
+                tally.skipped.fetch_add(1, Ordering::Relaxed);
+            }
+            Ok(None) | Err(_) => todo.push(i),
+        }
+    }
+    todo
+}
+
+/// The other shards' cases of a stage, from the directories beside `top`, into `found`; or,
+/// when some are not there yet, their names (checked before any record is read, so a shard
+/// polling for them reads nothing until they are all there).
+fn others_lookup(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    names: &[String],
+    shard: shard::Shard,
+    top: &Path,
+    tally: &Tally,
+    found: &mut [Option<CaseResult>],
+) -> Result<Vec<String>, RunFailure> {
+    let rel = opts.out.strip_prefix(top).unwrap_or(Path::new(""));
+    let others = shard::sibling_dirs(top, shard);
+    let mut wanted = Vec::new();
+    let mut missing = Vec::new();
+    for (i, name) in names.iter().enumerate().filter(|(i, _)| found[*i].is_none()) {
+        let at = others.iter().map(|d| shard::record_path(&d.join(rel), name)).find(|p| p.exists());
+        match at {
+            Some(path) => wanted.push((i, path)),
+            None => missing.push(name.clone()),
+        }
+    }
+    if !missing.is_empty() {
+        return Ok(missing);
+    }
+    for (i, path) in wanted {
+        found[i] = shard::read_record(&path, &names[i], &list[i].1)?;
+        tally.read.fetch_add(1, Ordering::Relaxed);
+    }
+    Ok(Vec::new())
+}
+
+/// The cases missing from every one of `dirs`, and those in more than one with their records.
+type Gaps = (Vec<String>, Vec<(String, Vec<PathBuf>)>);
+
+/// The merge's lookup of a stage: every case read from the one of `dirs` that holds it, into
+/// `found`; the gaps if any case is in none or in several.
+fn merge_lookup(
+    list: &[(RunId, Scenario)],
+    names: &[String],
+    dirs: &[PathBuf],
+    rel: &Path,
+    tally: &Tally,
+    found: &mut [Option<CaseResult>],
+) -> Result<Option<Gaps>, ShardError> {
+    let (mut missing, mut duplicated) = (Vec::new(), Vec::new());
+    for (i, (name, (_, s))) in names.iter().zip(list).enumerate() {
+        let paths: Vec<PathBuf> = dirs
+            .iter()
+            .map(|d| shard::record_path(&d.join(rel), name))
+            .filter(|p| p.exists())
+            .collect();
+        match paths.as_slice() {
+            [] => missing.push(name.clone()),
+            [one] => {
+                found[i] = shard::read_record(one, name, s)?;
+                tally.read.fetch_add(1, Ordering::Relaxed);
+            }
+            _ => duplicated.push((name.clone(), paths)),
+        }
+    }
+    Ok((!missing.is_empty() || !duplicated.is_empty()).then_some((missing, duplicated)))
 }
 
 /// The error to report of several studies': the first that is not a shard waiting for others,
