@@ -8,9 +8,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
 
-use common::{root, watched};
+use common::{finish_within, root, watched};
 
 const CAMPAIGN: [&str; 6] = ["campaign", "--preset", "table6", "--duration", "700", "--jobs"];
 
@@ -23,7 +24,10 @@ fn campaign(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
         cmd.env_remove(var);
     }
     cmd.envs(env.iter().copied());
-    watched(cmd, &format!("campaign {} {extra:?} {env:?}", out.display()))
+    let child = cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn();
+    // A hang guard of a campaign, not a timing (dp_run.rs's campaigns have the same).
+    let what = format!("campaign {} {extra:?} {env:?}", out.display());
+    finish_within(child.unwrap(), &what, Duration::from_secs(900))
 }
 
 fn text(o: &Output) -> String {
