@@ -171,7 +171,9 @@ fn shards_merge_to_the_unsharded_campaign_and_refuse_gaps() {
 fn bad_shard_indices_are_refused_naming_value_and_source() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("bad");
-    let cases: [(&[&str], &[(&str, &str)], &str); 8] = [
+    // (arguments, environment, what the refusal names)
+    type Bad<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a str);
+    let cases: [Bad; 8] = [
         (&["--shard", "0/0"], &[], "--shard 0/0"),
         (&["--shard", "4/3"], &[], "--shard 4/3"),
         (&["--shard", "3/3"], &[], "--shard 3/3"),

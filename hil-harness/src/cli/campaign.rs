@@ -58,7 +58,10 @@ pub struct CampaignArgs {
 }
 
 /// Which execution the arguments ask for, with where a shard's index came from.
-fn execution(a: &CampaignArgs) -> Result<(Execution, Option<(Shard, &'static str)>), CliError> {
+/// A shard and the option or variable its index came from.
+type PickedShard = (Shard, &'static str);
+
+fn execution(a: &CampaignArgs) -> Result<(Execution, Option<PickedShard>), CliError> {
     let picked = match (&a.shard, a.shards) {
         (Some(text), _) => Some((Shard::parse(text).map_err(CliError::usage)?, "--shard")),
         (None, Some(n)) => {

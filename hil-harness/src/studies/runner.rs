@@ -173,7 +173,9 @@ fn execute_stage(
     }
     let missing: Vec<String> =
         names.iter().zip(&found).filter(|p| p.1.is_none()).map(|p| p.0.clone()).collect();
-    if !missing.is_empty() && !(last && !opts.execution.writes_outputs()) {
+    // A shard's last stage may come back partial: it writes no tables or figures.
+    let partial_ok = last && !opts.execution.writes_outputs();
+    if !missing.is_empty() && !partial_ok {
         let top = match &opts.execution {
             Execution::Shard { top, .. } => top.as_path(),
             _ => opts.out.as_path(),
