@@ -6,6 +6,7 @@ use core::fmt;
 use heapless::Vec;
 use nalgebra::{Matrix3, Vector3};
 use protocol::{ControlLaw, MAX_THRUSTERS};
+use serde::{Deserialize, Serialize};
 
 use crate::eig;
 use crate::obrc::AxisTransition;
@@ -36,7 +37,7 @@ pub const DEFAULT_AZIMUTH_RATE_RADPS: f64 = 0.2;
 pub const DEFAULT_LCG_FROM_STERN_M: f64 = 86.422;
 
 /// The vessel's 3-DOF (surge, sway, yaw) model about the CoG.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VesselModel {
     /// M = M_RB + A∞, row-major (kg, kg·m, kg·m²), including the sway–yaw coupling.
     pub mass: [[f64; 3]; 3],
@@ -46,7 +47,7 @@ pub struct VesselModel {
 
 /// Bounds on the model error that the OBRC design conditions (paper eq. 18–21) are checked
 /// against. They are assumptions, not paper values: the paper does not state them.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DesignBounds {
     /// ‖ΔA1‖ = ‖A1 − Â1‖ (s⁻²). Default 0.05: a freely floating barge has A1 = 0, and the
     /// largest unmodelled stiffness is the fenders' during entry, about 2 MN at 0.5 m
@@ -82,7 +83,7 @@ impl Default for DesignBounds {
 /// F̂_wind = ½ ρ_air V² [−A_F c_x cos γ, −A_L c_y sin γ, −A_L L c_n sin 2γ], γ = wind-from
 /// direction minus heading. A first-harmonic shape of the usual coefficient curves
 /// (e.g. Isherwood 1972); the vessel's own velocity is neglected (DP speeds).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WindFeedForward {
     /// Air density (kg/m³).
     pub rho_air_kgpm3: f64,
@@ -105,7 +106,7 @@ pub struct WindFeedForward {
 /// Disturbance estimate (documented extension, off in `paper` mode): an earth-frame estimate
 /// b̂ of the mass-normalised disturbance, b̂̇ = k_b ⊙ η clamped to ±limit, applied as
 /// τ_b = −M Jᵀ b̂ (an integral action that removes the steady offset a weak Λ leaves).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DisturbanceEstimate {
     /// Gain k_b per axis (s⁻³).
     pub gain_per_s3: [f64; 3],
@@ -114,7 +115,7 @@ pub struct DisturbanceEstimate {
 }
 
 /// OBRC settings (docs/MODEL.md §5.1).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ObrcConfig {
     /// Diagonal of K (s⁻¹).
     pub k_per_s: [f64; 3],
@@ -160,7 +161,7 @@ impl ObrcConfig {
 }
 
 /// PID settings (docs/MODEL.md §5.2), mass-normalised.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PidConfig {
     /// KP per axis (s⁻²).
     pub kp_per_s2: [f64; 3],
@@ -186,7 +187,7 @@ impl PidConfig {
 }
 
 /// Tuning of the Fossen & Strand passive observer ([`crate::wave_filter`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PassiveObserverConfig {
     /// Wave peak period the notch sits on, per DOF (s). Default 7 s, the paper's PID sea state.
     pub wave_period_s: [f64; 3],
@@ -219,7 +220,7 @@ impl Default for PassiveObserverConfig {
 }
 
 /// The position source of the control laws.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Estimator {
     /// The raw measurement (the paper).
     PassThrough,
@@ -228,7 +229,7 @@ pub enum Estimator {
 }
 
 /// How the demand reaches the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Actuation {
     /// τ directly, as the paper did (status `TAU_ONLY`, empty thruster list).
     Paper,
@@ -237,7 +238,7 @@ pub enum Actuation {
 }
 
 /// The kind of one configured thruster.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum ThrusterKind {
     /// Azimuth thruster.
     Azimuth {
@@ -254,7 +255,7 @@ pub enum ThrusterKind {
 }
 
 /// One configured thruster.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ThrusterConfig {
     /// Position forward of the CoG (m).
     pub x_m: f64,
@@ -290,6 +291,21 @@ pub fn default_layout(cog_from_stern_m: f64, cog_y_m: f64) -> Vec<ThrusterConfig
     v
 }
 
+/// The largest number of redundancy groups a configuration holds.
+pub const MAX_GROUPS: usize = 8;
+
+/// The redundancy groups of [`default_layout`] (docs/MODEL.md §2.3): a three-way split of the
+/// switchboard, each section feeding one pair of neighbouring thrusters, the stern pair (T1, T2),
+/// the mid pair (T3, T4) and the bow pair (T5, T6). Bit i is thruster i (0-based).
+pub fn default_groups() -> Vec<u8, MAX_GROUPS> {
+    let mut v = Vec::new();
+    for g in [0b00_0011, 0b00_1100, 0b11_0000] {
+        // Three groups always fit in MAX_GROUPS = 8.
+        let _ = v.push(g);
+    }
+    v
+}
+
 /// Detection of thrusters whose feedback disagrees with their command.
 ///
 /// The controller keeps an expected state per thruster (its command through a first-order lag
@@ -297,7 +313,7 @@ pub fn default_layout(cog_from_stern_m: f64, cog_y_m: f64) -> Vec<ThrusterConfig
 /// the feedback against it. A disagreement that lasts `mismatch_time_us` drops the thruster
 /// from the allocation and raises `THRUSTER_MISMATCH`; it stays dropped until
 /// [`crate::Controller::reinstate_thruster`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ThrusterMonitorConfig {
     /// Time constant of the thrust response the controller expects (s). Assumption: 2 s; set
     /// it to the plant's thruster lag.
@@ -325,7 +341,7 @@ impl Default for ThrusterMonitorConfig {
 }
 
 /// Allocation settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AllocationConfig {
     /// Below this fraction of its rating an azimuth holds its angle (–), so that near-zero
     /// demands do not spin it. Default 0.001 (600 N of 600 kN): at 0.01 the held azimuths leave
@@ -342,7 +358,7 @@ impl Default for AllocationConfig {
 }
 
 /// Reference-model limits.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceConfig {
     /// Acceleration along a path (m/s²). Default 10⁻³ (a 0.02 m/s entry reaches speed in 20 s).
     pub accel_mps2: f64,
@@ -366,7 +382,7 @@ impl Default for ReferenceConfig {
 }
 
 /// Input checking and timeouts.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct InputConfig {
     /// Largest |north|, |east| accepted (m). Default 10 km (f32 keeps 1 mm there).
     pub max_abs_position_m: f64,
@@ -428,7 +444,7 @@ impl Default for InputConfig {
 
 /// The whole configuration. Build one with [`ControllerConfig::paper`] or
 /// [`ControllerConfig::with_thrusters`], change fields, then [`ControllerConfig::try_build`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerConfig {
     /// Controller period h_c (µs).
     pub period_us: u64,
@@ -448,6 +464,10 @@ pub struct ControllerConfig {
     pub actuation: Actuation,
     /// Thruster layout (used in [`Actuation::Thrusters`]).
     pub thrusters: Vec<ThrusterConfig, MAX_THRUSTERS>,
+    /// Redundancy groups: the thrusters that fail together (a switchboard section, the design's
+    /// worst-case failure), each a bit mask over [`ControllerConfig::thrusters`], bit i =
+    /// thruster i (0-based). Empty: none configured.
+    pub redundancy_groups: Vec<u8, MAX_GROUPS>,
     /// Allocation settings.
     pub allocation: AllocationConfig,
     /// Reference model.
@@ -472,13 +492,15 @@ impl ControllerConfig {
             estimator: Estimator::PassThrough,
             actuation: Actuation::Paper,
             thrusters: default_layout(DEFAULT_LCG_FROM_STERN_M, 0.0),
+            redundancy_groups: default_groups(),
             allocation: AllocationConfig::default(),
             reference: ReferenceConfig::default(),
             input: InputConfig::default(),
         }
     }
 
-    /// As [`ControllerConfig::paper`] but allocating to `layout` (e.g. [`default_layout`]).
+    /// As [`ControllerConfig::paper`] but allocating to `layout` (e.g. [`default_layout`]), with
+    /// no redundancy groups: they belong to the layout, so the caller sets them with it.
     pub fn with_thrusters(
         mass: [[f64; 3]; 3],
         damping: [[f64; 3]; 3],
@@ -488,6 +510,7 @@ impl ControllerConfig {
         ControllerConfig {
             actuation: Actuation::Thrusters,
             thrusters: layout,
+            redundancy_groups: Vec::new(),
             ..Self::paper(mass, damping, law)
         }
     }
@@ -508,7 +531,7 @@ impl ControllerConfig {
     ///
     /// The checks in order (the first failure is the error): the period, the vessel model, the
     /// OBRC, the PID, the estimator, the input checking, the reference, the allocation, the
-    /// thruster layout (in thrusters actuation), then the design report.
+    /// thruster layout (in thrusters actuation), the redundancy groups, then the design report.
     pub fn check(&self) -> Result<DesignReport, ConfigError> {
         if self.period_us == 0 {
             return Err(ConfigError::Invalid { field: "period_us", reason: "must be > 0" });
@@ -523,6 +546,7 @@ impl ControllerConfig {
         if self.actuation == Actuation::Thrusters {
             self.check_thrusters()?;
         }
+        self.check_groups()?;
         design_report(self, &model)
     }
 
@@ -705,10 +729,43 @@ impl ControllerConfig {
         Ok(())
     }
 
+    /// The redundancy groups: each names at least one thruster, only thrusters of the layout,
+    /// and not all of them (a group whose loss leaves no thruster is no redundancy).
+    fn check_groups(&self) -> Result<(), ConfigError> {
+        let n = self.thrusters.len();
+        let all = 1u32.checked_shl(n as u32).map_or(u32::MAX, |b| b - 1);
+        for &g in &self.redundancy_groups {
+            let reason = if g == 0 {
+                "a group names no thruster"
+            } else if u32::from(g) & !all != 0 {
+                "a group names a thruster beyond the layout"
+            } else if u32::from(g) == all {
+                "a group names every thruster: its loss leaves none"
+            } else {
+                continue;
+            };
+            return Err(ConfigError::Invalid { field: "redundancy_groups", reason });
+        }
+        Ok(())
+    }
+
+    /// Encodes the configuration in postcard into `buf` (what [`protocol::ConfigChunk`]s carry);
+    /// returns the number of bytes. [`Error::TooLong`](protocol::Error::TooLong) when it does
+    /// not fit.
+    pub fn encode(&self, buf: &mut [u8]) -> Result<usize, protocol::Error> {
+        protocol::to_slice(self, buf)
+    }
+
+    /// Decodes a configuration [`ControllerConfig::encode`] wrote; the whole of `bytes` must be
+    /// used. It is not checked: [`ControllerConfig::try_build`] does that.
+    pub fn decode(bytes: &[u8]) -> Result<Self, protocol::Error> {
+        protocol::decode_payload(bytes)
+    }
+
     /// A 64-bit FNV-1a digest of every setting (the `f64` bit patterns), for the handshake's
     /// [`protocol::HelloReply::config_digest`]. The settings in order: the period, the vessel,
     /// the law, the OBRC, the PID, the estimator, the actuation and the thrusters, the
-    /// allocation, the reference, the input checking.
+    /// redundancy groups, the allocation, the reference, the input checking.
     pub fn digest(&self) -> u64 {
         let mut h = Fnv::new();
         h.u(self.period_us);
@@ -731,6 +788,10 @@ impl ControllerConfig {
             Actuation::Thrusters => 21,
         });
         h.thrusters(&self.thrusters);
+        h.u(self.redundancy_groups.len() as u64);
+        for &g in &self.redundancy_groups {
+            h.u(u64::from(g));
+        }
         h.allocation(&self.allocation);
         let r = &self.reference;
         h.fs(&[r.accel_mps2, r.yaw_rate_radps, r.yaw_accel_radps2, r.setpoint_speed_mps]);

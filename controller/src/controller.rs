@@ -56,7 +56,8 @@ pub struct Diagnostics {
     pub feedback_rejected: u32,
     /// Operator messages rejected.
     pub operator_rejected: u32,
-    /// `Hello` messages seen by `step` (the handshake is the caller's; they are ignored).
+    /// `Hello` and `Config` messages seen by `step` (the handshake and a configuration load are
+    /// the caller's; they are ignored).
     pub hello_ignored: u32,
     /// Steps whose tick was not one period after the previous step's.
     pub irregular_steps: u32,
@@ -557,7 +558,9 @@ impl<T: Real> Params<T> {
                 ToController::Path(p) => self.take_path(st, p, now_us),
                 ToController::Mode(m) => st.take_mode(m),
                 ToController::Heartbeat(_) => st.last_hb_us = Some(now_us),
-                ToController::Hello(_) => {
+                // The handshake and a configuration load are the loop's around the controller
+                // (the firmware's app, the harness); one in the inbox is counted and ignored.
+                ToController::Hello(_) | ToController::Config(_) => {
                     st.diag.hello_ignored = st.diag.hello_ignored.wrapping_add(1)
                 }
             }

@@ -7,10 +7,18 @@
 //! [`protocol::ActuatorCommand`]. So a dropped or delayed sensor frame is handled exactly as on
 //! the host (dead reckoning), and the closed loop can be compared with the host-native run.
 //! With the `timer` feature the firmware steps on SysTick instead, at its configured period.
+//!
+//! Configuration: the firmware starts with its built-in configuration ([`vessel::config`]); a
+//! host may load another with [`protocol::ConfigChunk`]s after the handshake (see the protocol
+//! crate's *Configuration load*), which replaces the controller only when the bytes decode, their
+//! digest is the announced one, and the configuration passes its check.
 
-use controller::{ConfigError, Controller};
+use controller::{ConfigError, Controller, ControllerConfig};
 use heapless::Vec;
-use protocol::{Heartbeat, HelloReply, Role, ToController, ToPlant, alarm};
+use protocol::{
+    ConfigChunk, ConfigRefusal, ConfigReply, Heartbeat, HelloReply, MAX_CONFIG_LEN,
+    REFUSAL_TEXT_LEN, Role, ToController, ToPlant, alarm,
+};
 
 use crate::link::Link;
 use crate::vessel;
@@ -24,6 +32,7 @@ pub struct App {
     ctl: Controller<f32>,
     inbox: Vec<ToController, INBOX>,
     digest: u64,
+    load: ConfigLoad,
     /// Messages dropped because the inbox was full.
     pub inbox_overflows: u32,
     /// Whether a plant completed the handshake.
@@ -39,6 +48,7 @@ impl App {
         Ok(App {
             digest: cfg.digest(),
             ctl,
+            load: ConfigLoad::new(),
             inbox: Vec::new(),
             inbox_overflows: 0,
             connected: false,
@@ -61,12 +71,48 @@ impl App {
                 None
             }
             ToController::Heartbeat(Heartbeat { role: Role::Plant, tick_us }) => Some(tick_us),
+            ToController::Config(chunk) => {
+                if let Some(refused) = self.on_config(&chunk) {
+                    let config_digest = self.digest;
+                    link.send(&ToPlant::ConfigReply(ConfigReply { config_digest, refused }));
+                }
+                None
+            }
             other => {
                 if self.inbox.push(other).is_err() {
                     self.inbox_overflows = self.inbox_overflows.saturating_add(1);
                 }
                 None
             }
+        }
+    }
+
+    /// Takes one chunk of a configuration load. `None` while the load is incomplete; when it is
+    /// complete (or broken) the answer to send: `Some(None)` accepted (the controller now runs
+    /// it), `Some(Some(why))` refused (the controller keeps its configuration).
+    pub fn on_config(&mut self, chunk: &ConfigChunk) -> Option<Option<ConfigRefusal>> {
+        let bytes = match self.load.push(chunk) {
+            Ok(None) => return None,
+            Ok(Some(bytes)) => bytes,
+            Err(why) => return Some(Some(why)),
+        };
+        // The digest is checked before anything is built from the bytes.
+        let cfg = match ControllerConfig::decode(bytes) {
+            Ok(cfg) => cfg,
+            Err(_) => return Some(Some(ConfigRefusal::Undecodable)),
+        };
+        let computed = cfg.digest();
+        if computed != chunk.digest {
+            return Some(Some(ConfigRefusal::DigestMismatch { computed }));
+        }
+        match cfg.try_build::<f32>() {
+            Ok(ctl) => {
+                self.ctl = ctl;
+                self.digest = computed;
+                self.inbox.clear();
+                Some(None)
+            }
+            Err(e) => Some(Some(refusal(e))),
         }
     }
 
@@ -86,4 +132,74 @@ impl App {
     pub fn step_only(&mut self, now_us: u64, inbox: &[ToController]) -> protocol::ActuatorCommand {
         self.ctl.step(now_us, inbox)
     }
+}
+
+/// A configuration load being received: the bytes so far, and the length and digest its first
+/// chunk announced.
+struct ConfigLoad {
+    buf: [u8; MAX_CONFIG_LEN],
+    len: usize,
+    total_len: u16,
+    digest: u64,
+}
+
+impl ConfigLoad {
+    const fn new() -> Self {
+        ConfigLoad { buf: [0; MAX_CONFIG_LEN], len: 0, total_len: 0, digest: 0 }
+    }
+
+    /// Appends `c`: `Ok(Some(bytes))` when the load is complete, `Ok(None)` while not, `Err` when
+    /// `c` does not continue it (the load is then dropped; a chunk at offset 0 starts another).
+    fn push(&mut self, c: &ConfigChunk) -> Result<Option<&[u8]>, ConfigRefusal> {
+        if c.offset == 0 {
+            self.len = 0;
+            self.total_len = c.total_len;
+            self.digest = c.digest;
+        }
+        let expected_offset = self.len as u16;
+        if c.offset != expected_offset || c.total_len != self.total_len || c.digest != self.digest
+        {
+            self.len = 0;
+            return Err(ConfigRefusal::OutOfOrder { expected_offset, offset: c.offset });
+        }
+        let total = usize::from(c.total_len);
+        if total > MAX_CONFIG_LEN {
+            return Err(ConfigRefusal::TooLong { total_len: c.total_len });
+        }
+        let end = self.len + c.data.len();
+        let Some(dst) = self.buf.get_mut(self.len..end).filter(|_| end <= total) else {
+            self.len = 0;
+            return Err(ConfigRefusal::TooLong { total_len: c.total_len });
+        };
+        dst.copy_from_slice(&c.data);
+        self.len = end;
+        if end < total {
+            return Ok(None);
+        }
+        self.len = 0;
+        Ok(self.buf.get(..end))
+    }
+}
+
+/// The refusal that reports a configuration's failed check.
+fn refusal(e: ConfigError) -> ConfigRefusal {
+    match e {
+        ConfigError::Invalid { field, reason } => {
+            ConfigRefusal::Invalid { field: text(field), reason: text(reason) }
+        }
+        ConfigError::ObserverUnstable { axis, rho1_per_s } => {
+            ConfigRefusal::ObserverUnstable { axis, rho1_per_s }
+        }
+    }
+}
+
+/// `s`, cut at a character boundary to what fits.
+fn text(s: &str) -> heapless::String<REFUSAL_TEXT_LEN> {
+    let mut t = heapless::String::new();
+    for ch in s.chars() {
+        if t.push(ch).is_err() {
+            break;
+        }
+    }
+    t
 }

@@ -7,7 +7,8 @@ use serde::{Serialize, de::DeserializeOwned};
 use crate::Error;
 
 /// Largest postcard payload of any message (bytes). The largest message, a full
-/// [`crate::ActuatorCommand`] with eight thrusters, is about 110 bytes.
+/// [`crate::ConfigChunk`], is at most 243 bytes; a full [`crate::ActuatorCommand`] with eight
+/// thrusters about 110.
 pub const MAX_PAYLOAD_LEN: usize = 256;
 /// Length of the CRC-32 trailer (bytes).
 pub const CRC_LEN: usize = 4;
@@ -144,7 +145,12 @@ pub fn unframe(frame: &mut [u8]) -> Result<&[u8], Error> {
 /// Decodes one frame (see [`unframe`]) into a message of type `T`. Allocation-free; the buffer's
 /// contents are overwritten.
 pub fn decode_frame<T: DeserializeOwned>(frame: &mut [u8]) -> Result<T, Error> {
-    let payload = unframe(frame)?;
+    decode_payload(unframe(frame)?)
+}
+
+/// Decodes a postcard payload that must be exactly one value of type `T` (no bytes left over).
+/// Allocation-free.
+pub fn decode_payload<T: DeserializeOwned>(payload: &[u8]) -> Result<T, Error> {
     match postcard::take_from_bytes::<T>(payload) {
         Ok((msg, [])) => Ok(msg),
         Ok(_) => Err(Error::TrailingBytes),

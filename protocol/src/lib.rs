@@ -44,6 +44,17 @@
 //! [`Role`]. The receiver calls [`Hello::check`], which names what differs; the controller answers
 //! with a [`HelloReply`] that carries its result and its configuration digest.
 //!
+//! # Configuration load
+//!
+//! After the handshake the plant (the DP computer's host) may load the controller's
+//! configuration: the postcard encoding of `controller::ControllerConfig`, cut into
+//! [`ConfigChunk`]s of at most [`CONFIG_CHUNK_LEN`] bytes sent in order from offset 0, each
+//! carrying the whole encoding's length and its digest (`ControllerConfig::digest`). When the last
+//! chunk is in, the controller decodes the bytes, recomputes the digest, and only if it matches
+//! builds (and checks) the new controller; it answers with a [`ConfigReply`] saying whether it now
+//! runs that configuration or why not ([`ConfigRefusal`]). A controller that is never sent one
+//! runs its built-in configuration.
+//!
 //! # Example
 //!
 //! ```
@@ -72,12 +83,13 @@ pub use error::Error;
 pub use fnv::Fnv1a64;
 pub use frame::{
     CRC_LEN, CRC32, MAX_FRAME_LEN, MAX_PAYLOAD_LEN, cobs_max_encoded_len, crc32, decode_frame,
-    encode_frame, unframe,
+    decode_payload, encode_frame, unframe,
 };
 pub use messages::*;
+pub use ser::to_slice;
 
 /// Version of this protocol. Bumped on every deliberate change of a message layout.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// A 64-bit FNV-1a hash of the postcard schema of both message directions (type names, field
 /// names and types, variant order). Any change of a message layout changes it, so two builds that

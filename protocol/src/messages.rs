@@ -309,6 +309,80 @@ pub struct Heartbeat {
     pub tick_us: u64,
 }
 
+/// Bytes of a configuration one [`ConfigChunk`] carries at most: with the variant index (1 byte),
+/// the other fields (at most 10 + 3 + 3 bytes) and the length of `data` (2) a chunk is at most
+/// 243 bytes, within [`crate::MAX_PAYLOAD_LEN`].
+pub const CONFIG_CHUNK_LEN: usize = 224;
+
+/// The longest configuration encoding a controller accepts (bytes).
+pub const MAX_CONFIG_LEN: usize = 2048;
+
+/// One piece of a configuration load (see the crate documentation, *Configuration load*).
+#[derive(Serialize, Deserialize, Schema, Debug, Clone, PartialEq, Eq)]
+pub struct ConfigChunk {
+    /// The digest of the whole configuration (`ControllerConfig::digest`), the same in every
+    /// chunk of one load.
+    pub digest: u64,
+    /// Length of the whole encoding (bytes, at most [`MAX_CONFIG_LEN`]).
+    pub total_len: u16,
+    /// Where this chunk's bytes start in the encoding (bytes); 0 begins a new load.
+    pub offset: u16,
+    /// The bytes, at most [`CONFIG_CHUNK_LEN`].
+    pub data: Vec<u8, CONFIG_CHUNK_LEN>,
+}
+
+/// Longest text of a [`ConfigRefusal::Invalid`] field name or reason (bytes).
+pub const REFUSAL_TEXT_LEN: usize = 64;
+
+/// Why a controller refused a configuration load.
+#[derive(Serialize, Deserialize, Schema, Debug, Clone, PartialEq, Eq)]
+pub enum ConfigRefusal {
+    /// A chunk did not continue the load: its offset is not where the previous one ended, or its
+    /// length or digest differ from the first chunk's.
+    OutOfOrder {
+        /// The offset expected.
+        expected_offset: u16,
+        /// The offset received.
+        offset: u16,
+    },
+    /// The encoding is longer than [`MAX_CONFIG_LEN`], or a chunk runs past `total_len`.
+    TooLong {
+        /// The length announced (bytes).
+        total_len: u16,
+    },
+    /// The bytes are not a configuration of this controller's build.
+    Undecodable,
+    /// The decoded configuration's digest is not the one announced.
+    DigestMismatch {
+        /// The digest of what was decoded.
+        computed: u64,
+    },
+    /// The configuration fails its check (`ControllerConfig::check`).
+    Invalid {
+        /// The field (its path in `ControllerConfig`).
+        field: heapless::String<REFUSAL_TEXT_LEN>,
+        /// What is wrong with it.
+        reason: heapless::String<REFUSAL_TEXT_LEN>,
+    },
+    /// The OBRC's discrete observer would be unstable at the configured period.
+    ObserverUnstable {
+        /// The axis (0 surge, 1 sway, 2 yaw).
+        axis: u8,
+        /// The ρ1 at which it was found (s⁻¹, rounded down).
+        rho1_per_s: u32,
+    },
+}
+
+/// The controller's answer to the last [`ConfigChunk`] of a load.
+#[derive(Serialize, Deserialize, Schema, Debug, Clone, PartialEq, Eq)]
+pub struct ConfigReply {
+    /// The digest of the configuration the controller runs after the load: the loaded one when
+    /// accepted, the one it ran before when refused.
+    pub config_digest: u64,
+    /// `None` when accepted, else why not.
+    pub refused: Option<ConfigRefusal>,
+}
+
 /// Everything that travels *to* the controller: from the plant and from the operator.
 #[derive(Serialize, Deserialize, Schema, Debug, Clone, PartialEq)]
 pub enum ToController {
@@ -326,6 +400,8 @@ pub enum ToController {
     Mode(ModeSelect),
     /// Keep-alive.
     Heartbeat(Heartbeat),
+    /// A piece of a configuration load.
+    Config(ConfigChunk),
 }
 
 /// Everything that travels *from* the controller to the plant (and the operator display).
@@ -337,4 +413,6 @@ pub enum ToPlant {
     Command(ActuatorCommand),
     /// Keep-alive.
     Heartbeat(Heartbeat),
+    /// The answer to a configuration load.
+    ConfigReply(ConfigReply),
 }

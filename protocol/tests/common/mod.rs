@@ -103,6 +103,33 @@ pub fn samples() -> Vec<(&'static str, Msg)> {
             "heartbeat_to_plant",
             Msg::P(ToPlant::Heartbeat(Heartbeat { role: Role::Controller, tick_us: u64::MAX })),
         ),
+        (
+            "config_chunk",
+            Msg::C(ToController::Config(ConfigChunk {
+                digest: 0xfedc_ba98_7654_3210,
+                total_len: 1300,
+                offset: 224,
+                // A full chunk: the largest message to the controller.
+                data: (0..CONFIG_CHUNK_LEN).map(|i| (i * 7 % 256) as u8).collect(),
+            })),
+        ),
+        (
+            "config_reply_accepted",
+            Msg::P(ToPlant::ConfigReply(ConfigReply {
+                config_digest: 0xfedc_ba98_7654_3210,
+                refused: None,
+            })),
+        ),
+        (
+            "config_reply_invalid",
+            Msg::P(ToPlant::ConfigReply(ConfigReply {
+                config_digest: 0x0123_4567_89ab_cdef,
+                refused: Some(ConfigRefusal::Invalid {
+                    field: "redundancy_groups".try_into().unwrap(),
+                    reason: "a group names a thruster beyond the layout".try_into().unwrap(),
+                }),
+            })),
+        ),
     ]
 }
 
@@ -221,6 +248,39 @@ pub fn to_controller(finite: bool) -> impl Strategy<Value = ToController> {
             .prop_map(|(law, enabled)| ToController::Mode(ModeSelect { law, enabled })),
         (role(), any::<u64>())
             .prop_map(|(role, tick_us)| ToController::Heartbeat(Heartbeat { role, tick_us })),
+        (
+            any::<u64>(),
+            any::<u16>(),
+            any::<u16>(),
+            proptest::collection::vec(any::<u8>(), 0..=CONFIG_CHUNK_LEN)
+        )
+            .prop_map(|(digest, total_len, offset, data)| {
+                ToController::Config(ConfigChunk {
+                    digest,
+                    total_len,
+                    offset,
+                    data: data.into_iter().collect(),
+                })
+            }),
+    ]
+}
+
+fn text() -> impl Strategy<Value = heapless::String<REFUSAL_TEXT_LEN>> {
+    "[a-z_. ±≥]{0,20}".prop_map(|s| s.as_str().try_into().unwrap())
+}
+
+fn refusal() -> impl Strategy<Value = ConfigRefusal> {
+    prop_oneof![
+        (any::<u16>(), any::<u16>()).prop_map(|(expected_offset, offset)| {
+            ConfigRefusal::OutOfOrder { expected_offset, offset }
+        }),
+        any::<u16>().prop_map(|total_len| ConfigRefusal::TooLong { total_len }),
+        Just(ConfigRefusal::Undecodable),
+        any::<u64>().prop_map(|computed| ConfigRefusal::DigestMismatch { computed }),
+        (text(), text()).prop_map(|(field, reason)| ConfigRefusal::Invalid { field, reason }),
+        (any::<u8>(), any::<u32>()).prop_map(|(axis, rho1_per_s)| {
+            ConfigRefusal::ObserverUnstable { axis, rho1_per_s }
+        }),
     ]
 }
 
@@ -257,6 +317,9 @@ pub fn to_plant(finite: bool) -> impl Strategy<Value = ToPlant> {
         cmd,
         (role(), any::<u64>())
             .prop_map(|(role, tick_us)| ToPlant::Heartbeat(Heartbeat { role, tick_us })),
+        (any::<u64>(), proptest::option::of(refusal())).prop_map(|(config_digest, refused)| {
+            ToPlant::ConfigReply(ConfigReply { config_digest, refused })
+        }),
     ]
 }
 
