@@ -141,43 +141,60 @@ struct ConfigLoad {
     len: usize,
     total_len: u16,
     digest: u64,
+    /// The load was refused: its remaining chunks are ignored (one answer per load).
+    broken: bool,
 }
 
 impl ConfigLoad {
     const fn new() -> Self {
-        ConfigLoad { buf: [0; MAX_CONFIG_LEN], len: 0, total_len: 0, digest: 0 }
+        ConfigLoad { buf: [0; MAX_CONFIG_LEN], len: 0, total_len: 0, digest: 0, broken: false }
     }
 
-    /// Appends `c`: `Ok(Some(bytes))` when the load is complete, `Ok(None)` while not, `Err` when
-    /// `c` does not continue it (the load is then dropped; a chunk at offset 0 starts another).
+    /// Appends `c`: `Ok(Some(bytes))` when the load is complete, `Ok(None)` while not (or while
+    /// the rest of a refused load comes in), `Err` when `c` does not continue it (the load is
+    /// then dropped; a chunk at offset 0 starts another).
     fn push(&mut self, c: &ConfigChunk) -> Result<Option<&[u8]>, ConfigRefusal> {
         if c.offset == 0 {
             self.len = 0;
             self.total_len = c.total_len;
             self.digest = c.digest;
+            self.broken = false;
+        } else if self.broken {
+            return Ok(None);
         }
+        let r = self.append(c);
+        self.broken = r.is_err();
+        r?;
+        if self.len < usize::from(self.total_len) {
+            return Ok(None);
+        }
+        let end = self.len;
+        self.len = 0;
+        // A complete load is one answer too: what follows at a non-zero offset is ignored.
+        self.broken = true;
+        Ok(self.buf.get(..end))
+    }
+
+    /// Copies `c`'s bytes in, when `c` continues the load.
+    fn append(&mut self, c: &ConfigChunk) -> Result<(), ConfigRefusal> {
         let expected_offset = self.len as u16;
         if c.offset != expected_offset || c.total_len != self.total_len || c.digest != self.digest
         {
-            self.len = 0;
             return Err(ConfigRefusal::OutOfOrder { expected_offset, offset: c.offset });
         }
         let total = usize::from(c.total_len);
-        if total > MAX_CONFIG_LEN {
+        let end = self.len + c.data.len();
+        if total > MAX_CONFIG_LEN || end > total {
             return Err(ConfigRefusal::TooLong { total_len: c.total_len });
         }
-        let end = self.len + c.data.len();
-        let Some(dst) = self.buf.get_mut(self.len..end).filter(|_| end <= total) else {
-            self.len = 0;
+        let Some(dst) = self.buf.get_mut(self.len..end) else {
             return Err(ConfigRefusal::TooLong { total_len: c.total_len });
         };
-        dst.copy_from_slice(&c.data);
-        self.len = end;
-        if end < total {
-            return Ok(None);
+        for (d, &b) in dst.iter_mut().zip(c.data.iter()) {
+            *d = b;
         }
-        self.len = 0;
-        Ok(self.buf.get(..end))
+        self.len = end;
+        Ok(())
     }
 }
 

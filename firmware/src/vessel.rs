@@ -23,7 +23,8 @@ pub const DAMPING: [[f64; 3]; 3] = [
     [0.0, 0.0, 1422846345.012],
 ];
 
-/// The built-in configuration: paper actuation (τ only), OBRC at start, h_c = 0.1 s.
+/// The built-in configuration: paper actuation (τ only), OBRC at start, h_c = 0.1 s,
+/// the T-U barge's thruster layout and redundancy groups (`vessels/tu-barge.toml`).
 pub fn config() -> ControllerConfig {
     ControllerConfig::paper(MASS, DAMPING, ControlLaw::Obrc)
 }

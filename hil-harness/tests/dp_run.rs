@@ -310,29 +310,106 @@ fn qemu_and(elf: &Path) -> bool {
     false
 }
 
-/// Processor in the loop: the firmware in QEMU against the host-native controller. Needs
-/// `qemu-system-arm` and the built firmware; `.ci/run` provides both and sets
-/// `DP_HIL_REQUIRE_QEMU=1`, which turns a missing one into a failure instead of a skip.
+/// Processor in the loop: the firmware in QEMU against the host-native controller, in the
+/// paper's actuation and in thrusters mode with a thruster trip (and its end) and a redundancy
+/// group's loss (the firmware runs the configuration the host loads into it). Measured in
+/// thrusters mode: identical positions and heading at the CSV's resolution, τ within 9e-5 of the
+/// 10 kN floor. The faults leave the allocation unsaturated: saturated (the tuned OBRC, or T3 and
+/// group A lost together), f32 and f64 part by up to 1 % of τ_x within seconds, positions still
+/// within 1 mm over 60 s, which this criterion does not accept. Needs `qemu-system-arm` and
+/// the built firmware; `.ci/run` provides both and sets `DP_HIL_REQUIRE_QEMU=1`, which turns a
+/// missing one into a failure instead of a skip.
 #[test]
 fn firmware_in_qemu_agrees_with_the_native_controller() {
     let root = common::root();
     if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
         return;
     }
+    pil_agrees("paper", &[]);
+    pil_agrees(
+        "thrusters",
+        &[
+            "--actuation",
+            "thrusters",
+            "--controller",
+            "pid",
+            "--fault",
+            "thruster-trip:3@15-25",
+            "--fault",
+            "thruster-trip:group-A@35",
+        ],
+    );
+}
+
+/// The firmware refuses a configuration load that fails its check, or whose bytes are not the
+/// announced digest's, says why, keeps running what it ran, and takes a good one after.
+#[test]
+fn firmware_in_qemu_refuses_a_bad_configuration() {
+    use hil_harness::dp::qemu::{LoadError, QemuController, config_chunks};
+    use protocol::ConfigRefusal;
+    let root = common::root();
+    let elf = root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE);
+    if !qemu_and(&elf) {
+        return;
+    }
+    let db = plant::HydroDatabase::load(&root.join(hil_harness::dp::DEFAULT_DB)).unwrap();
+    let mut s =
+        hil_harness::dp::scenario::Scenario::preset(hil_harness::dp::scenario::Preset::Standby);
+    s.actuation = hil_harness::dp::scenario::Actuation::Thrusters;
+    let (_, cfg) = hil_harness::dp::plant_side::DpPlant::new(&db, &s, 1_000_000).unwrap();
+    let mut q = QemuController::start(&elf, None).unwrap();
+    let built_in = q.config_digest;
+    let refused = |r: Result<u64, LoadError>| match r {
+        Err(LoadError::Refused(why)) => why.0,
+        other => panic!("expected a refusal, got {other:?}"),
+    };
+    let mut bad = cfg.clone();
+    bad.redundancy_groups[0] = 0b100_0000;
+    let why = refused(q.load_chunks(&config_chunks(&bad).unwrap()));
+    let ConfigRefusal::Invalid { field, reason } = &why else { panic!("{why:?}") };
+    assert_eq!(
+        (field.as_str(), reason.as_str()),
+        ("redundancy_groups", "a group names a thruster beyond the layout")
+    );
+    assert_eq!(q.config_digest, built_in, "a refused load leaves the configuration it ran");
+    let mut chunks = config_chunks(&cfg).unwrap();
+    assert!(chunks.len() > 1, "{} chunks", chunks.len());
+    for c in &mut chunks {
+        c.digest ^= 1;
+    }
+    let why = refused(q.load_chunks(&chunks));
+    assert_eq!(why, ConfigRefusal::DigestMismatch { computed: cfg.digest() });
+    let mut chunks = config_chunks(&cfg).unwrap();
+    chunks.remove(1);
+    let why = refused(q.load_chunks(&chunks));
+    assert!(matches!(why, ConfigRefusal::OutOfOrder { .. }), "{why:?}");
+    q.load_config(&cfg).unwrap();
+    assert_eq!(q.config_digest, cfg.digest());
+    assert_ne!(cfg.digest(), built_in);
+}
+
+/// The run of `extra` over 60 s in QEMU and host-native agree within the tolerance below.
+fn pil_agrees(name: &str, extra: &[&str]) {
     let d = tempfile::tempdir().unwrap();
     let (p, n) = (out(&d, "pil"), out(&d, "native"));
-    ok(&[
-        "run",
-        "--transport",
-        "qemu",
-        "--duration",
-        "60",
-        "--no-plots",
-        "--out",
-        p.to_str().unwrap(),
-    ]);
-    ok(&["run", "--duration", "60", "--no-plots", "--out", n.to_str().unwrap()]);
+    let base = ["run", "--duration", "60", "--no-plots", "--out"];
+    let args = |dir: &Path, qemu: bool| -> Vec<String> {
+        let mut v: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+        v.push(dir.to_str().unwrap().into());
+        if qemu {
+            v.extend(["--transport".into(), "qemu".into()]);
+        }
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let run = |dir: &Path, qemu: bool| {
+        let a = args(dir, qemu);
+        ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    };
+    run(&p, true);
+    run(&n, false);
     assert_eq!(summary(&p)["controller_host"], "qemu");
+    assert_eq!(summary(&p)["faults"], summary(&n)["faults"], "{name}");
     let read = |dir: &Path| -> Vec<Vec<f64>> {
         std::fs::read_to_string(dir.join("timeseries.csv"))
             .unwrap()
@@ -342,21 +419,21 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
             .collect()
     };
     let (a, b) = (read(&p), read(&n));
-    assert_eq!(a.len(), b.len());
+    assert_eq!(a.len(), b.len(), "{name}");
     // Tolerance (f32 firmware against f64 host, both on the f32 wire): 1 mm in position, 1e-3°
-    // in heading, 1e-4 relative in τ over 60 s. Measured: identical positions at the CSV's
-    // 0.1 mm resolution, τ within 2e-6 relative.
+    // in heading, 1e-4 relative in τ over 60 s. Measured (paper actuation): identical positions
+    // at the CSV's 0.1 mm resolution, τ within 2e-6 relative; thrusters mode above.
     for (x, y) in a.iter().zip(&b) {
         assert!(
             (x[1] - y[1]).abs() <= 1e-3 && (x[2] - y[2]).abs() <= 1e-3,
-            "t = {}: {x:?} vs {y:?}",
+            "{name}: t = {}: {x:?} vs {y:?}",
             x[0]
         );
-        assert!((x[6] - y[6]).abs() <= 1e-3);
+        assert!((x[6] - y[6]).abs() <= 1e-3, "{name}: t = {}", x[0]);
         for k in 22..25 {
             assert!(
                 (x[k] - y[k]).abs() <= 1e-4 * y[k].abs().max(1e4),
-                "t = {} column {k}: {} vs {}",
+                "{name}: t = {} column {k}: {} vs {}",
                 x[0],
                 x[k],
                 y[k]

@@ -225,3 +225,56 @@ fn a_table_defined_twice_names_the_first_line() {
         &["line 5", "`environment` is first defined at line 1: `environment.hs = 3`"],
     );
 }
+
+/// A vessel file that cannot be used is refused before the run, naming the file and the item.
+#[test]
+fn a_bad_vessel_file_is_refused_naming_file_and_item() {
+    let d = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::root().join("vessels/tu-barge.toml")).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = d.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let group = |g: &str| format!("{base}\n[[group]]\n{g}\n");
+    let typo = base.replacen("lag_s = 2.0", "lag = 2.0", 1);
+    let typo_line =
+        format!("line {}", typo.lines().position(|l| l.starts_with("lag =")).unwrap() + 1);
+    for (name, text, needles) in [
+        (
+            "empty.toml",
+            group("name = \"D\"\nthrusters = []"),
+            vec!["group \"D\": names no thruster"],
+        ),
+        (
+            "range.toml",
+            group("name = \"D\"\nthrusters = [9]"),
+            vec!["group \"D\": thruster 9 does not exist (1 to 6)"],
+        ),
+        ("dup.toml", group("name = \"D\"\nthrusters = [4, 4]"), vec!["thruster 4 is listed twice"]),
+        ("typo.toml", typo, vec!["unknown field `lag`", &typo_line]),
+    ] {
+        let path = write(name, &text);
+        let mut want = needles.clone();
+        want.push(&path);
+        refused(&["run", "--duration", "10", "--vessel", &path], &want);
+    }
+    refused(
+        &["run", "--duration", "10", "--vessel", "/nonexistent/v.toml"],
+        &["cannot read vessel file /nonexistent/v.toml"],
+    );
+    let scen = write("s.toml", "vessel = \"range.toml\"\n");
+    refused(&["run", "--duration", "10", "--scenario", &scen], &["range.toml", "thruster 9"]);
+    refused(
+        &[
+            "run",
+            "--actuation",
+            "thrusters",
+            "--duration",
+            "10",
+            "--fault",
+            "thruster-trip:group-Z@5",
+        ],
+        &["no redundancy group `Z`", "groups: A, B, C"],
+    );
+}

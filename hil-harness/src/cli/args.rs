@@ -105,7 +105,12 @@ pub struct ScenarioArgs {
     /// Measurement noise: σ of the heading (deg) [default: 0].
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub heading_noise_deg: Option<f64>,
-    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
+    /// The vessel file (TOML: database, loading conditions, thrusters, redundancy groups; schema
+    /// in `hil_harness::dp::vessel`) [default: vessels/tu-barge.toml, compiled in].
+    #[arg(long, value_name = "FILE.toml")]
+    pub vessel: Option<PathBuf>,
+    /// The hydrodynamic database [default: the vessel's, data/tu-barge/tu_barge.db.json for the
+    /// T-U barge].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
 }
@@ -143,6 +148,7 @@ impl ScenarioArgs {
     pub fn layer(&self) -> ScenarioFile {
         ScenarioFile {
             preset: self.preset,
+            vessel: self.vessel.clone(),
             controller: self.controller,
             actuation: self.actuation,
             estimator: self.estimator,
@@ -184,9 +190,9 @@ impl ScenarioArgs {
         }
     }
 
-    /// The database to use.
-    pub fn db(&self) -> PathBuf {
-        self.db.clone().unwrap_or_else(crate::dp::default_db)
+    /// The database to use with the resolved scenario `s`: `--db`, else its vessel's.
+    pub fn db(&self, s: &Scenario) -> PathBuf {
+        self.db.clone().or_else(|| s.vessel.database.clone()).unwrap_or_else(crate::dp::default_db)
     }
 }
 

@@ -33,7 +33,7 @@ pub fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
         replay(&log, &mut ToyController::new())
     } else {
         let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
-        let (mut ctl, _) = dp_controller(&scenario, &a.scenario.db())?;
+        let (mut ctl, _) = dp_controller(&scenario, &a.scenario.db(&scenario))?;
         replay(&log, &mut ctl)
     }
     .map_err(|e| CliError::failed(format!("{}: {e}", a.log.display())))?;

@@ -189,8 +189,8 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone())),
     };
     let opts = RunOptions {
+        db: a.scenario.db(&scenario),
         scenario,
-        db: a.scenario.db(),
         out: a.out.clone(),
         record: a.record.clone(),
         output_every_s: a.output_every,

@@ -132,7 +132,7 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
             Some(file) => read_resolved_scenario(file, &s.scenario)?,
             None => s.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?,
         };
-        let (ctl, cd) = dp_controller(&scenario, &s.scenario.db())?;
+        let (ctl, cd) = dp_controller(&scenario, &s.scenario.db(&scenario))?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
         (cfg, sd, cd, Box::new(ctl))
@@ -178,7 +178,9 @@ fn read_resolved_scenario(file: &Path, flags: &ScenarioArgs) -> Result<Scenario,
     }
     let at = |e: &dyn std::fmt::Display| usage(format!("{}: {e}", file.display()));
     let text = std::fs::read_to_string(file).map_err(|e| at(&e))?;
-    let scenario: Scenario = serde_json::from_str(&text).map_err(|e| at(&e))?;
+    let mut scenario: Scenario = serde_json::from_str(&text).map_err(|e| at(&e))?;
+    // The faults travel as their text: a group fault is bound to the vessel's thrusters again.
+    scenario.bind_groups().map_err(|m| at(&m))?;
     scenario.validate().map_err(|m| at(&format!("invalid scenario: {m}")))?;
     Ok(scenario)
 }
@@ -210,8 +212,8 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
     check_output_every(a.output_every, scenario.controller_period_us())?;
     let clock = clock_of(s.clock, s.speedup)?;
     Ok(RunOptions {
+        db: s.scenario.db(&scenario),
         scenario,
-        db: s.scenario.db(),
         out: a.out.clone(),
         record: None,
         output_every_s: a.output_every,

@@ -7,7 +7,9 @@
 //! ```
 //!
 //! Times are seconds of simulated time. Thruster numbers count from 1 in the layout order and may
-//! be joined with `+` for a failure group (`thruster-trip:1+2@600`). Without `-END` a fault lasts to
+//! be joined with `+` for a failure group (`thruster-trip:1+2@600`); `group-NAME` names one of the
+//! vessel's redundancy groups (`thruster-trip:group-A@600`, [`crate::dp::vessel`]), resolved to
+//! its thrusters with the scenario ([`FaultSpec::bind_group`]). Without `-END` a fault lasts to
 //! the end of the run. `/told` makes the plant report the fault in its thruster status; `/silent`
 //! hides it so the controller must detect it. Each kind has a default, listed below. Only the
 //! thruster kinds have a status to report the fault in, so only they accept `/told`; a thruster
@@ -28,7 +30,8 @@
 //! | `link-loss` | — | silent | no frames pass in either direction |
 //! | `controller-restart` | — | silent | the controller is rebuilt from its configuration |
 //!
-//! Examples: `thruster-trip:3@600`, `thruster-stuck:2@900`, `posref-dropout@1200-1260`,
+//! Examples: `thruster-trip:3@600`, `thruster-trip:group-A@1800`, `thruster-stuck:2@900`,
+//! `posref-dropout@1200-1260`,
 //! `posref-jump:5@1500`, `heading-freeze@2000`, `thruster-degraded:4:0.5@300-900/silent`.
 
 use std::{fmt, str::FromStr};
@@ -97,6 +100,9 @@ pub struct FaultSpec {
     pub end_s: Option<f64>,
     /// Whether the plant reports the fault (thruster status) or the controller must detect it.
     pub told: bool,
+    /// The redundancy group it names (`group-NAME`), whose thrusters [`FaultSpec::bind_group`]
+    /// puts in `kind`; `None` when it names thrusters by number.
+    pub group: Option<String>,
     /// The text it was parsed from, for reports.
     pub text: String,
 }
@@ -107,9 +113,29 @@ impl FaultSpec {
         t_s >= self.start_s && self.end_s.is_none_or(|e| t_s < e)
     }
 
-    /// The thrusters it acts on (empty for non-thruster faults).
+    /// The thrusters it acts on (empty for non-thruster faults, and for a group not yet bound).
     pub fn thrusters(&self) -> &[usize] {
         self.kind.thrusters()
+    }
+
+    /// Puts the thrusters of the group it names (if it names one) into its kind, from `vessel`'s
+    /// groups; the error names the group and the groups there are.
+    pub fn bind_group(&mut self, vessel: &crate::dp::vessel::Vessel) -> Result<(), String> {
+        let Some(name) = &self.group else { return Ok(()) };
+        let Some(g) = vessel.group(name) else {
+            let have: Vec<&str> = vessel.groups.iter().map(|g| g.name.as_str()).collect();
+            return Err(format!(
+                "fault `{}`: vessel `{}` has no redundancy group `{name}` (groups: {})",
+                self.text,
+                vessel.name,
+                if have.is_empty() { "none".to_string() } else { have.join(", ") }
+            ));
+        };
+        let list: Vec<usize> = g.thrusters.iter().map(|k| k - 1).collect();
+        if let Some(t) = self.kind.thrusters_mut() {
+            *t = list;
+        }
+        Ok(())
     }
 }
 
@@ -122,6 +148,16 @@ impl FaultKind {
             | FaultKind::ThrusterDegraded { thrusters, .. }
             | FaultKind::ThrusterReversed { thrusters } => thrusters,
             _ => &[],
+        }
+    }
+
+    fn thrusters_mut(&mut self) -> Option<&mut Vec<usize>> {
+        match self {
+            FaultKind::ThrusterTrip { thrusters }
+            | FaultKind::ThrusterStuck { thrusters }
+            | FaultKind::ThrusterDegraded { thrusters, .. }
+            | FaultKind::ThrusterReversed { thrusters } => Some(thrusters),
+            _ => None,
         }
     }
 }
@@ -186,8 +222,20 @@ impl FromStr for FaultSpec {
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| err(format!("{what} `{s}` is not a number")))
         };
+        let group = args
+            .first()
+            .and_then(|a| a.strip_prefix("group-"))
+            .filter(|_| name.starts_with("thruster-"))
+            .map(str::to_string);
+        if group.as_deref() == Some("") {
+            return Err(err("`group-` without a group name".to_string()));
+        }
         let thrusters = |s: Option<&&str>| -> Result<Vec<usize>, FaultParseError> {
             let s = s.ok_or_else(|| err(format!("`{name}` needs thruster numbers")))?;
+            if group.is_some() {
+                // Bound to the vessel's group with the scenario.
+                return Ok(Vec::new());
+            }
             let mut list: Vec<usize> = Vec::new();
             for n in s.split('+') {
                 let k = match n.parse::<usize>() {
@@ -280,6 +328,7 @@ impl FromStr for FaultSpec {
             start_s,
             end_s,
             told: told_flag.unwrap_or(default_told),
+            group,
             text: text.to_string(),
         })
     }
@@ -352,6 +401,22 @@ mod tests {
             p("posref-drift:0.01:90@5").kind,
             FaultKind::PosrefDrift { rate_mps: 0.01, direction_deg: 90.0 }
         );
+    }
+
+    #[test]
+    fn a_group_is_bound_to_the_vessel_s_thrusters() {
+        let v = crate::dp::vessel::Vessel::tu_barge();
+        let mut f = p("thruster-trip:group-A@1800");
+        assert_eq!((f.group.as_deref(), f.thrusters()), (Some("A"), &[][..]));
+        f.bind_group(&v).unwrap();
+        assert_eq!(f.thrusters(), &[0, 1]);
+        let mut d = p("thruster-degraded:group-C:0.5@10/silent");
+        d.bind_group(&v).unwrap();
+        assert_eq!(d.kind, FaultKind::ThrusterDegraded { thrusters: vec![4, 5], capacity: 0.5 });
+        let e = p("thruster-stuck:group-Z@10").bind_group(&v).unwrap_err();
+        assert!(e.contains("no redundancy group `Z`") && e.contains("groups: A, B, C"), "{e}");
+        let e = "thruster-trip:group-@5".parse::<FaultSpec>().unwrap_err().to_string();
+        assert!(e.contains("without a group name"), "{e}");
     }
 
     #[test]

@@ -1,11 +1,9 @@
 //! The firmware's built-in configuration (`firmware/src/vessel.rs`), generated from the
-//! database so that the firmware and the host-native controller run the same numbers, and the
-//! digest the host expects from the firmware's handshake.
+//! database: what the firmware runs on a board without a host. A run with a host (`hil run
+//! --transport qemu`) loads the scenario's configuration into it instead
+//! ([`crate::dp::qemu::QemuController::load_config`]).
 
 use std::path::Path;
-
-use controller::ControllerConfig;
-use protocol::ControlLaw;
 
 use crate::dp::SetupError;
 use crate::dp::plant_side::DpPlant;
@@ -13,14 +11,6 @@ use crate::dp::scenario::{Preset, Scenario};
 
 /// The preset whose vessel model the firmware is built with.
 pub const FIRMWARE_PRESET: Preset = Preset::Standby;
-
-/// A scenario's controller configuration `cfg` as the firmware builds it: with the firmware's
-/// start-up law (OBRC), the rest unchanged. The run's law is selected by the operator's `Mode`
-/// message, so this is the configuration whose digest the firmware's handshake reports.
-pub fn as_built(mut cfg: ControllerConfig) -> ControllerConfig {
-    cfg.law = ControlLaw::Obrc;
-    cfg
-}
 
 /// The text of `firmware/src/vessel.rs` for the database at `db_path`.
 pub fn vessel_rs(db_path: &Path) -> Result<String, SetupError> {
@@ -51,7 +41,8 @@ pub fn vessel_rs(db_path: &Path) -> Result<String, SetupError> {
          #[rustfmt::skip]\n\
          pub const DAMPING: [[f64; 3]; 3] = {};\n\
          \n\
-         /// The built-in configuration: paper actuation (τ only), OBRC at start, h_c = 0.1 s.\n\
+         /// The built-in configuration: paper actuation (τ only), OBRC at start, h_c = 0.1 s,\n\
+         /// the T-U barge's thruster layout and redundancy groups (`vessels/tu-barge.toml`).\n\
          pub fn config() -> ControllerConfig {{\n    \
              ControllerConfig::paper(MASS, DAMPING, ControlLaw::Obrc)\n\
          }}\n",

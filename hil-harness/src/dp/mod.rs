@@ -7,10 +7,11 @@
 //! - [`setup`]: the plant's and the controller's configuration of a scenario, and the geometry of
 //!   the presets; [`plant_side`]: [`plant_side::DpPlant`]; [`controller_side`]:
 //!   [`controller_side::DpController`].
-//! - [`scenario`]: the scenario (model, TOML and flag layer, presets); [`faults`]: `--fault`;
+//! - [`scenario`]: the scenario (model, TOML and flag layer, presets); [`vessel`]: the vessel
+//!   file (thrusters, redundancy groups); [`faults`]: `--fault`;
 //!   [`sensor_noise`]: the sensors' measurement noise.
-//! - [`qemu`]: the firmware in QEMU as a controller side; [`firmware_cfg`]: the firmware's
-//!   built-in configuration.
+//! - [`qemu`]: the firmware in QEMU as a controller side, loaded with the run's configuration;
+//!   [`firmware_cfg`]: the firmware's built-in configuration (for a board without a host).
 
 pub mod controller_side;
 pub mod faults;
@@ -20,6 +21,7 @@ pub mod qemu;
 pub mod scenario;
 pub mod sensor_noise;
 pub mod setup;
+pub mod vessel;
 
 /// The database the presets use, relative to the repository root.
 pub const DEFAULT_DB: &str = "data/tu-barge/tu_barge.db.json";
@@ -43,6 +45,9 @@ pub enum SetupError {
     /// The controller refused its configuration.
     #[error("controller configuration: {0}")]
     Controller(controller::ConfigError),
+    /// A fault names a redundancy group the vessel does not have.
+    #[error("{0}")]
+    NoSuchGroup(String),
     /// A fault names a thruster the layout does not have.
     #[error(
         "fault `{fault}`: thruster {thruster} does not exist ({count} thrusters{})",

@@ -14,7 +14,6 @@ use crate::dp::setup::EntryPath;
 use crate::dp::setup::controller_config;
 use crate::dp::setup::entry_path;
 use crate::dp::setup::lcg_from_stern_m;
-use crate::dp::setup::loading_name;
 use crate::dp::setup::plant_config;
 use crate::engine::sides::PlantSide;
 use crate::results::metrics::{EnvironmentLoads, LoadMeans, Sample, Stats, ThrusterRecord};
@@ -81,7 +80,10 @@ impl DpPlant {
         scenario: &Scenario,
         output_every_us: u64,
     ) -> Result<(DpPlant, ControllerConfig), SetupError> {
-        let lc = db.loading_condition(loading_name(scenario.preset))?;
+        let mut scenario = scenario.clone();
+        scenario.bind_groups().map_err(SetupError::NoSuchGroup)?;
+        let scenario = &scenario;
+        let lc = db.loading_condition(scenario.vessel.loading_name(scenario.preset))?;
         let lcg = lcg_from_stern_m(db, lc)?;
         let cfg = plant_config(scenario, db, lc)?;
         let rated_n = match &cfg.actuation {
@@ -378,6 +380,11 @@ impl PlantSide for DpPlant {
                 self.last_cmd = Some(cmd.clone());
             }
             ToPlant::Heartbeat(_) => {}
+            // The configuration is loaded before the run starts; an answer during it is not
+            // the answer to anything the plant sent.
+            ToPlant::ConfigReply(r) => self
+                .problems
+                .push(format!("unexpected configuration answer from the controller: {r:?}")),
         }
     }
 

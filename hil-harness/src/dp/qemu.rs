@@ -12,9 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use controller::ControllerConfig;
 use protocol::{
-    FrameAccumulator, HandshakeResult, Heartbeat, Hello, MAX_FRAME_LEN, Role, ToController,
-    ToPlant, decode_frame, encode_frame,
+    CONFIG_CHUNK_LEN, ConfigChunk, ConfigRefusal, FrameAccumulator, HandshakeResult, Heartbeat,
+    Hello, MAX_CONFIG_LEN, MAX_FRAME_LEN, Role, ToController, ToPlant, decode_frame, encode_frame,
 };
 
 use crate::engine::sides::ControllerSide;
@@ -29,6 +30,69 @@ pub const WATCHDOG: Duration = Duration::from_secs(20);
 #[derive(Debug, thiserror::Error)]
 #[error("processor-in-the-loop: {0}")]
 pub struct QemuError(pub String);
+
+/// Why a configuration load did not leave the firmware running the configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The link or QEMU failed, or the firmware answered nonsense.
+    #[error(transparent)]
+    Link(#[from] QemuError),
+    /// The firmware refused the configuration.
+    #[error(transparent)]
+    Refused(ConfigRefused),
+}
+
+/// The firmware's refusal of a configuration, in words.
+#[derive(Debug, thiserror::Error)]
+#[error("the firmware refused the controller configuration: {}", describe(.0))]
+pub struct ConfigRefused(pub ConfigRefusal);
+
+/// A refusal in words.
+pub fn describe(r: &ConfigRefusal) -> String {
+    match r {
+        ConfigRefusal::OutOfOrder { expected_offset, offset } => format!(
+            "a chunk at offset {offset} where {expected_offset} was expected (chunks lost or \
+             reordered on the link)"
+        ),
+        ConfigRefusal::TooLong { total_len } => format!(
+            "the encoding ({total_len} bytes, or a chunk past it) is longer than the firmware takes \
+             ({MAX_CONFIG_LEN} bytes)"
+        ),
+        ConfigRefusal::Undecodable => "the bytes are not a configuration of the firmware's build \
+             (rebuild it from this source: `(cd firmware && cargo build --release)`)"
+            .into(),
+        ConfigRefusal::DigestMismatch { computed } => format!(
+            "what it decoded has digest {computed:#018x}, not the one sent (the firmware was built \
+             from another source)"
+        ),
+        ConfigRefusal::Invalid { field, reason } => format!("config field `{field}`: {reason}"),
+        ConfigRefusal::ObserverUnstable { axis, rho1_per_s } => {
+            format!("OBRC observer unstable at this period on axis {axis} (ρ1 = {rho1_per_s} s⁻¹)")
+        }
+    }
+}
+
+/// The chunks of the configuration load of `cfg` (see `protocol`'s *Configuration load*).
+pub fn config_chunks(cfg: &ControllerConfig) -> Result<Vec<ConfigChunk>, QemuError> {
+    let mut buf = [0u8; MAX_CONFIG_LEN];
+    let n = cfg.encode(&mut buf).map_err(|e| {
+        QemuError(format!(
+            "the controller configuration does not encode in {MAX_CONFIG_LEN} B: {e}"
+        ))
+    })?;
+    let digest = cfg.digest();
+    let total_len = n as u16;
+    Ok(buf[..n]
+        .chunks(CONFIG_CHUNK_LEN)
+        .enumerate()
+        .map(|(i, data)| ConfigChunk {
+            digest,
+            total_len,
+            offset: (i * CONFIG_CHUNK_LEN) as u16,
+            data: data.iter().copied().collect(),
+        })
+        .collect())
+}
 
 /// The firmware in QEMU.
 pub struct QemuController {
@@ -132,6 +196,40 @@ impl QemuController {
                 Ok(())
             }
             other => Err(QemuError(format!("expected a HelloReply, got {other:?}"))),
+        }
+    }
+
+    /// Loads `cfg` into the firmware (in place of its built-in configuration) and waits for its
+    /// answer; on success the firmware runs `cfg`, and [`QemuController::config_digest`] is its
+    /// digest.
+    pub fn load_config(&mut self, cfg: &ControllerConfig) -> Result<(), LoadError> {
+        let digest = self.load_chunks(&config_chunks(cfg)?)?;
+        if digest != cfg.digest() {
+            return Err(QemuError(format!(
+                "the firmware accepted the configuration but reports digest {digest:#018x}, not \
+                 {:#018x}",
+                cfg.digest()
+            ))
+            .into());
+        }
+        Ok(())
+    }
+
+    /// Sends the chunks of a configuration load and waits for the answer: the digest of the
+    /// configuration the firmware now runs, or its refusal.
+    pub fn load_chunks(&mut self, chunks: &[ConfigChunk]) -> Result<u64, LoadError> {
+        for chunk in chunks {
+            self.queue(&ToController::Config(chunk.clone()))?;
+        }
+        self.flush()?;
+        let ToPlant::ConfigReply(r) = self.read_until(|m| matches!(m, ToPlant::ConfigReply(_)))?
+        else {
+            return Err(QemuError("expected a ConfigReply".into()).into());
+        };
+        self.config_digest = r.config_digest;
+        match r.refused {
+            Some(why) => Err(LoadError::Refused(ConfigRefused(why))),
+            None => Ok(r.config_digest),
         }
     }
 

@@ -30,14 +30,6 @@ pub const TOPSIDE_X_FROM_STERN_M: f64 = 120.0;
 /// entry the paper's 33.4 m forward of the CoG is [`TOPSIDE_X_FROM_STERN_M`] − LCG to 0.2 m.)
 pub const TOPSIDE_X_FROM_STERN_STERN_ENTRY_M: f64 = 0.0;
 
-/// The loading condition of each preset, by its name in the shipped database.
-pub fn loading_name(preset: Preset) -> &'static str {
-    match preset {
-        Preset::Standby | Preset::EntryBow => "standby",
-        Preset::EntryStern => "stern",
-    }
-}
-
 /// The straight entry path in the earth frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EntryPath {
@@ -172,8 +164,7 @@ pub fn plant_config(
     cfg.current =
         FlowConfig::tu_barge_current(e.current_ms, e.current_heading_deg().to_radians(), lcg, vcg);
     if s.actuation == Actuation::Thrusters {
-        cfg.actuation =
-            plant::sim::Actuation::Thrusters(plant::loads::ThrusterSpec::default_layout(lcg));
+        cfg.actuation = plant::sim::Actuation::Thrusters(s.vessel.plant_thrusters(lcg));
     }
     cfg.fenders = match s.preset {
         Preset::Standby => None,
@@ -220,9 +211,10 @@ pub fn controller_config(
             to3(&model.mass),
             to3(&model.damping),
             law,
-            controller::default_layout(lcg, 0.0),
+            s.vessel.controller_thrusters(lcg),
         ),
     };
+    cfg.redundancy_groups = s.vessel.group_masks();
     cfg.period_us = s.controller_period_us();
     // The documented OBRC extensions (docs/MODEL.md §5.1); the paper's law when `s.obrc` is default.
     cfg.obrc.stiffness_weight = s.obrc.stiffness_weight;

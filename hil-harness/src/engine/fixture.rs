@@ -112,7 +112,8 @@ impl PlantSide for ToyPlant {
                 self.tau = c.tau.map(f64::from);
             }
             ToPlant::HelloReply(r) => self.handshake = Some(r.result),
-            ToPlant::Heartbeat(_) => {}
+            // The toy plant loads no configuration.
+            ToPlant::Heartbeat(_) | ToPlant::ConfigReply(_) => {}
         }
     }
 

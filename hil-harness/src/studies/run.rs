@@ -125,18 +125,9 @@ pub enum RunFailure {
     /// The firmware in QEMU stopped the run.
     #[error(transparent)]
     Qemu(crate::dp::qemu::QemuError),
-    /// The firmware was built with another controller configuration than the scenario's.
-    #[error(
-        "the firmware runs another configuration (digest {found:#018x}) than this scenario \
-         needs ({want:#018x}); regenerate firmware/src/vessel.rs with `hil firmware vessel` and \
-         rebuild it, or pick the scenario it was built for"
-    )]
-    FirmwareConfig {
-        /// The digest the firmware's handshake reports.
-        found: u64,
-        /// The digest of the scenario's configuration as the firmware builds it.
-        want: u64,
-    },
+    /// The firmware refused the scenario's controller configuration (it says why).
+    #[error("{0}")]
+    FirmwareConfig(crate::dp::qemu::ConfigRefused),
     /// A link could not be opened.
     #[error(transparent)]
     Link(#[from] crate::link::LinkError),
@@ -186,7 +177,7 @@ impl RunFailure {
             | RunFailure::Unsupported(_)
             | RunFailure::Fault { .. }
             | RunFailure::QemuStart(_)
-            | RunFailure::FirmwareConfig { .. }
+            | RunFailure::FirmwareConfig(_)
             | RunFailure::Link(_)
             | RunFailure::Log(_)
             | RunFailure::ThreadPool(_) => true,
@@ -217,6 +208,8 @@ pub struct RunSummaryFile {
     pub controller: &'static str,
     /// Preset.
     pub preset: &'static str,
+    /// The vessel: its name, file (`null`: the compiled-in T-U barge), database and groups.
+    pub vessel: VesselEntry,
     /// Actuation mode.
     pub actuation: &'static str,
     /// Wave heading β (deg; the direction they go, 90 from starboard to port).
@@ -412,9 +405,8 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     Ok(RunOutcome { summary, loop_summary, series })
 }
 
-/// The controller of `opts`: host-native, or the firmware in QEMU after checking that it was
-/// built for the configuration `ccfg` (it starts in its built-in law; the plant's `Mode`
-/// selects the run's).
+/// The controller of `opts`: host-native, or the firmware in QEMU loaded with the configuration
+/// `ccfg` (the same the host-native controller would run).
 fn start_controller(
     opts: &RunOptions,
     ccfg: controller::ControllerConfig,
@@ -424,12 +416,12 @@ fn start_controller(
             Ok((Some(DpController::new(ccfg, restart_times(&opts.scenario))?), None))
         }
         ControllerKind::Qemu(elf) => {
-            let q =
-                crate::dp::qemu::QemuController::start(elf, None).map_err(RunFailure::QemuStart)?;
-            let want = crate::dp::firmware_cfg::as_built(ccfg).digest();
-            if q.config_digest != want {
-                return Err(RunFailure::FirmwareConfig { found: q.config_digest, want });
-            }
+            use crate::dp::qemu::{LoadError, QemuController};
+            let mut q = QemuController::start(elf, None).map_err(RunFailure::QemuStart)?;
+            q.load_config(&ccfg).map_err(|e| match e {
+                LoadError::Link(e) => RunFailure::QemuStart(e),
+                LoadError::Refused(why) => RunFailure::FirmwareConfig(why),
+            })?;
             Ok((None, Some(q)))
         }
     }
@@ -470,6 +462,19 @@ pub fn realtime_file(speedup: f64, r: &crate::engine::realtime::RealtimeSummary)
     }
 }
 
+/// The vessel of a run as `summary.json` records it.
+#[derive(Debug, Clone, Serialize)]
+pub struct VesselEntry {
+    /// Its name.
+    pub name: String,
+    /// Its file (`None`: the compiled-in T-U barge, `vessels/tu-barge.toml`).
+    pub file: Option<PathBuf>,
+    /// The database the run read.
+    pub database: PathBuf,
+    /// Its redundancy groups (thrusters numbered from 1).
+    pub redundancy_groups: Vec<crate::dp::vessel::Group>,
+}
+
 /// `summary.json` of a finished run.
 pub fn summary_file(
     opts: &RunOptions,
@@ -489,6 +494,12 @@ pub fn summary_file(
     RunSummaryFile {
         controller: s.controller.name(),
         preset: s.preset.name(),
+        vessel: VesselEntry {
+            name: s.vessel.name.clone(),
+            file: s.vessel.file.clone(),
+            database: opts.db.clone(),
+            redundancy_groups: s.vessel.groups.clone(),
+        },
         actuation: match s.actuation {
             Actuation::Paper => "paper",
             Actuation::Thrusters => "thrusters",

@@ -7,13 +7,15 @@
 //!
 //! ```toml
 //! preset = "standby"            # standby | entry-bow | entry-stern: the base the rest overrides
+//! vessel = "vessels/tu-barge.toml"  # the vessel file (crate::dp::vessel), relative to this
+//!                               # file [default: the T-U barge, compiled in]
 //! controller = "obrc"           # obrc | pid
 //! actuation = "paper"           # paper (tau applied directly, as the paper) | thrusters
 //! estimator = "passthrough"     # passthrough (raw measurement, as the paper) | passive-observer
 //! duration_s = 11400.0          # total simulated time, initialisation included
 //! init_s = 600.0                # initialisation period excluded from the statistics
 //! seed = 1
-//! faults = ["thruster-trip:3@600", "posref-dropout@1200-1260"]   # see faults.rs
+//! faults = ["thruster-trip:3@600", "thruster-trip:group-A@1800"]   # see faults.rs
 //! thruster_monitor = true       # false: the controller never drops a thruster whose feedback
 //!                               # disagrees with its command (a diagnostic setting)
 //!
@@ -100,6 +102,9 @@ pub struct ObrcFile {
 pub struct ScenarioFile {
     /// Base preset.
     pub preset: Option<Preset>,
+    /// The vessel file (relative to the scenario file, in a file; to the working directory, as
+    /// a flag).
+    pub vessel: Option<PathBuf>,
     /// Control law.
     pub controller: Option<Law>,
     /// Actuation.
@@ -223,6 +228,9 @@ pub enum ScenarioError {
         /// Why.
         source: crate::dp::faults::FaultParseError,
     },
+    /// The vessel file cannot be used.
+    #[error(transparent)]
+    Vessel(#[from] crate::dp::vessel::VesselError),
     /// A value is out of its range.
     #[error("invalid scenario: {0}")]
     Invalid(String),
@@ -251,6 +259,16 @@ impl Scenario {
             .or_else(|| parsed.as_ref().and_then(|(_, f)| f.preset))
             .unwrap_or(Preset::Standby);
         let mut s = Scenario::preset(base);
+        let vessel = match (&flags.vessel, &parsed) {
+            (Some(v), _) => Some(v.clone()),
+            (None, Some((path, f))) => {
+                f.vessel.as_ref().map(|v| path.parent().unwrap_or(Path::new("")).join(v))
+            }
+            (None, None) => None,
+        };
+        if let Some(v) = vessel {
+            s.vessel = crate::dp::vessel::Vessel::load(&v)?;
+        }
         let file_obrc = parsed.as_ref().is_some_and(|(_, f)| f.obrc.is_some());
         if let Some((path, f)) = &parsed {
             s.apply(f, Source::File(path))?;
@@ -272,6 +290,7 @@ impl Scenario {
                 )));
             }
         }
+        s.bind_groups().map_err(ScenarioError::Invalid)?;
         s.validate().map_err(ScenarioError::Invalid)?;
         Ok(s)
     }

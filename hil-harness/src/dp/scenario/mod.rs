@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dp::faults::FaultSpec;
 use crate::dp::sensor_noise::SensorNoise;
+use crate::dp::vessel::Vessel;
 use crate::engine::impair::ImpairConfig;
 
 /// The paper's scenarios.
@@ -272,6 +273,9 @@ pub struct Scenario {
     pub thruster_monitor: bool,
     /// Measurement noise of the position and heading sensors (none by default, as the paper).
     pub sensors: SensorNoise,
+    /// The vessel: database, loading conditions, thrusters, redundancy groups
+    /// ([`crate::dp::vessel`]; the T-U barge by default).
+    pub vessel: Vessel,
 }
 
 impl Scenario {
@@ -326,7 +330,18 @@ impl Scenario {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return bad(format!("duration_s = {}: must be > 0", self.duration_s));
         }
+        if let Err((item, reason)) = self.vessel.check() {
+            return bad(format!("vessel `{}`: {item}: {reason}", self.vessel.name));
+        }
         for f in &self.faults {
+            if let Some(g) = &f.group
+                && f.thrusters().is_empty()
+            {
+                return bad(format!(
+                    "fault `{f}`: group `{g}` not bound to the vessel's thrusters \
+                     (Scenario::bind_groups)"
+                ));
+            }
             if f.start_s >= self.duration_s {
                 return bad(format!(
                     "fault `{f}` starts at {} s, at or after the end of the run (duration_s = {} \
@@ -390,6 +405,13 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// Puts the thrusters of each fault's redundancy group (`group-NAME`) into the fault, from
+    /// the scenario's vessel; the error names the fault and the groups there are.
+    pub fn bind_groups(&mut self) -> Result<(), String> {
+        let vessel = &self.vessel;
+        self.faults.iter_mut().try_for_each(|f| f.bind_group(vessel))
     }
 
     /// Plant steps per controller period.

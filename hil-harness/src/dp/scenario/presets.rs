@@ -68,6 +68,7 @@ impl Scenario {
             obrc: ObrcTuning::paper(),
             thruster_monitor: true,
             sensors: SensorNoise::default(),
+            vessel: crate::dp::vessel::Vessel::tu_barge(),
         }
     }
 }
