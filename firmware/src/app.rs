@@ -94,7 +94,7 @@ impl App {
         let bytes = match self.load.push(chunk) {
             Ok(None) => return None,
             Ok(Some(bytes)) => bytes,
-            Err(why) => return Some(Some(why)),
+            Err(why) => return Some(Some(why.into())),
         };
         // The digest is checked before anything is built from the bytes.
         let cfg = match ControllerConfig::decode(bytes) {
@@ -153,7 +153,7 @@ impl ConfigLoad {
     /// Appends `c`: `Ok(Some(bytes))` when the load is complete, `Ok(None)` while not (or while
     /// the rest of a refused load comes in), `Err` when `c` does not continue it (the load is
     /// then dropped; a chunk at offset 0 starts another).
-    fn push(&mut self, c: &ConfigChunk) -> Result<Option<&[u8]>, ConfigRefusal> {
+    fn push(&mut self, c: &ConfigChunk) -> Result<Option<&[u8]>, ChunkError> {
         if c.offset == 0 {
             self.len = 0;
             self.total_len = c.total_len;
@@ -176,25 +176,43 @@ impl ConfigLoad {
     }
 
     /// Copies `c`'s bytes in, when `c` continues the load.
-    fn append(&mut self, c: &ConfigChunk) -> Result<(), ConfigRefusal> {
+    fn append(&mut self, c: &ConfigChunk) -> Result<(), ChunkError> {
         let expected_offset = self.len as u16;
         if c.offset != expected_offset || c.total_len != self.total_len || c.digest != self.digest
         {
-            return Err(ConfigRefusal::OutOfOrder { expected_offset, offset: c.offset });
+            return Err(ChunkError::OutOfOrder { expected_offset, offset: c.offset });
         }
         let total = usize::from(c.total_len);
         let end = self.len + c.data.len();
         if total > MAX_CONFIG_LEN || end > total {
-            return Err(ConfigRefusal::TooLong { total_len: c.total_len });
+            return Err(ChunkError::TooLong { total_len: c.total_len });
         }
         let Some(dst) = self.buf.get_mut(self.len..end) else {
-            return Err(ConfigRefusal::TooLong { total_len: c.total_len });
+            return Err(ChunkError::TooLong { total_len: c.total_len });
         };
         for (d, &b) in dst.iter_mut().zip(c.data.iter()) {
             *d = b;
         }
         self.len = end;
         Ok(())
+    }
+}
+
+/// A chunk that does not continue its load (the two [`ConfigRefusal`]s of the chunking, small).
+#[derive(Debug, Clone, Copy)]
+enum ChunkError {
+    OutOfOrder { expected_offset: u16, offset: u16 },
+    TooLong { total_len: u16 },
+}
+
+impl From<ChunkError> for ConfigRefusal {
+    fn from(e: ChunkError) -> Self {
+        match e {
+            ChunkError::OutOfOrder { expected_offset, offset } => {
+                ConfigRefusal::OutOfOrder { expected_offset, offset }
+            }
+            ChunkError::TooLong { total_len } => ConfigRefusal::TooLong { total_len },
+        }
     }
 }
 

@@ -360,7 +360,7 @@ fn firmware_in_qemu_refuses_a_bad_configuration() {
     let mut q = QemuController::start(&elf, None).unwrap();
     let built_in = q.config_digest;
     let refused = |r: Result<u64, LoadError>| match r {
-        Err(LoadError::Refused(why)) => why.0,
+        Err(LoadError::Refused(why)) => *why.0,
         other => panic!("expected a refusal, got {other:?}"),
     };
     let mut bad = cfg.clone();

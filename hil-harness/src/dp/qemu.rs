@@ -45,7 +45,7 @@ pub enum LoadError {
 /// The firmware's refusal of a configuration, in words.
 #[derive(Debug, thiserror::Error)]
 #[error("the firmware refused the controller configuration: {}", describe(.0))]
-pub struct ConfigRefused(pub ConfigRefusal);
+pub struct ConfigRefused(pub Box<ConfigRefusal>);
 
 /// A refusal in words.
 pub fn describe(r: &ConfigRefusal) -> String {
@@ -228,7 +228,7 @@ impl QemuController {
         };
         self.config_digest = r.config_digest;
         match r.refused {
-            Some(why) => Err(LoadError::Refused(ConfigRefused(why))),
+            Some(why) => Err(LoadError::Refused(ConfigRefused(Box::new(why)))),
             None => Ok(r.config_digest),
         }
     }
