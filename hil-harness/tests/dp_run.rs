@@ -410,6 +410,9 @@ fn pil_agrees(name: &str, extra: &[&str]) {
     run(&n, false);
     assert_eq!(summary(&p)["controller_host"], "qemu");
     assert_eq!(summary(&p)["faults"], summary(&n)["faults"], "{name}");
+    let vessel = &summary(&n)["vessel"];
+    assert_eq!(vessel["name"], "T-U barge", "{name}");
+    assert_eq!(vessel["redundancy_groups"][0]["thrusters"], serde_json::json!([1, 2]), "{name}");
     let read = |dir: &Path| -> Vec<Vec<f64>> {
         std::fs::read_to_string(dir.join("timeseries.csv"))
             .unwrap()

@@ -582,6 +582,37 @@ mod tests {
         assert_eq!(back.faults[1].text, "posref-jump:3@700");
     }
 
+    /// A vessel file named by the scenario file (relative to it) is read into the scenario, whose
+    /// JSON carries it whole; a group fault is bound again after the JSON.
+    #[test]
+    fn the_vessel_travels_in_the_resolved_scenario() {
+        let d = tempfile::tempdir().unwrap();
+        let text = crate::dp::vessel::TU_BARGE_TOML
+            .replacen("name = \"T-U barge\"", "name = \"other\"", 1)
+            .replacen("name = \"B\"", "name = \"mid\"", 1);
+        std::fs::write(d.path().join("v.toml"), text).unwrap();
+        let scen = d.path().join("s.toml");
+        std::fs::write(&scen, "vessel = \"v.toml\"\nfaults = [\"thruster-trip:group-mid@5\"]\n")
+            .unwrap();
+        let s = Scenario::resolve(Some(&scen), &flags()).unwrap();
+        assert_eq!(s.vessel.name, "other");
+        assert_eq!(s.vessel.file.as_deref(), Some(d.path().join("v.toml").as_path()));
+        assert_eq!(s.faults[0].thrusters(), &[2, 3]);
+        let mut back: Scenario = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert!(back.validate().is_err(), "an unbound group fault is refused, not run as nothing");
+        back.bind_groups().unwrap();
+        assert_eq!(format!("{back:?}"), format!("{s:?}"));
+        // The flag wins over the file, and the default is the compiled-in T-U barge.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let o = ScenarioFile {
+            vessel: Some(root.join(crate::dp::vessel::TU_BARGE_FILE)),
+            ..Default::default()
+        };
+        let e = Scenario::resolve(Some(&scen), &o).unwrap_err().to_string();
+        assert!(e.contains("no redundancy group `mid`") && e.contains("A, B, C"), "{e}");
+        assert_eq!(Scenario::resolve(None, &flags()).unwrap().vessel.name, "T-U barge");
+    }
+
     #[test]
     fn missing_file_is_named() {
         let e = Scenario::resolve(Some(Path::new("/nonexistent/x.toml")), &flags())
