@@ -150,12 +150,13 @@ fn on_board_utilisations_agree_with_the_offline_solver_on_random_states() {
 #[test]
 fn the_controller_raises_consequence_for_a_load_it_holds_now_but_would_not_after_a_group_loss() {
     let run_with = |sway_n: f64| {
-        let cfg = controller::ControllerConfig::with_thrusters(
+        let mut cfg = controller::ControllerConfig::with_thrusters(
             common::MASS,
             common::DAMPING,
             protocol::ControlLaw::Pid,
             default_layout(86.422, 0.0),
         );
+        cfg.redundancy_groups = default_groups();
         let mut ctl: controller::Controller<f64> = cfg.try_build().unwrap();
         let mut v = common::Vessel::new(Vector3::zeros());
         // A beam load acting 20 m aft of the CoG (earth frame at zero heading = body frame).
