@@ -6,7 +6,7 @@
 //!
 //! - [`args`]: the argument types several subcommands share (the scenario flags, clock,
 //!   transport) and their checks; [`error`]: [`CliError`] and its exit code.
-//! - [`run`](mod@run), [`campaign`], [`replay`], [`side`] (`hil plant`, `hil controller`), [`bench`](mod@bench)
+//! - [`run`](mod@run), [`campaign`], [`capability`], [`replay`], [`side`] (`hil plant`, `hil controller`), [`bench`](mod@bench)
 //!   (`hil bench`, the hidden `hil peer`), [`firmware`], [`hydro`]: one file per subcommand.
 //! - [`setup`]: what several subcommands build: the DP controller of a scenario, the plant side of
 //!   a two-process run, the `hil controller` child; [`report`]: the summaries they print.
@@ -14,6 +14,7 @@
 pub mod args;
 pub mod bench;
 pub mod campaign;
+pub mod capability;
 pub mod error;
 pub mod firmware;
 pub mod hydro;
@@ -27,6 +28,7 @@ use clap::{Parser, Subcommand};
 
 use crate::cli::bench::{BenchArgs, PeerArgs};
 use crate::cli::campaign::CampaignArgs;
+use crate::cli::capability::CapabilityArgs;
 use crate::cli::error::CliError;
 use crate::cli::firmware::FirmwareArgs;
 use crate::cli::hydro::HydroArgs;
@@ -50,6 +52,8 @@ pub enum Cmd {
     Run(RunArgs),
     /// Run a campaign of scenarios (headings × periods) and report the statistics.
     Campaign(CampaignArgs),
+    /// DP capability after DNV-ST-0111: Levels 1 and 2 (static), Level 3 (time domain).
+    Capability(CapabilityArgs),
     /// Feed a log's sensor frames to the controller again and check its commands bit for bit.
     Replay(ReplayArgs),
     /// Run the plant side on its own, talking to `hil controller` over iceoryx2.
@@ -72,6 +76,7 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
     match &cli.command {
         Cmd::Run(a) => run::cmd_run(a),
         Cmd::Campaign(a) => campaign::cmd_campaign(a),
+        Cmd::Capability(a) => capability::cmd_capability(a),
         Cmd::Replay(a) => replay::cmd_replay(a),
         Cmd::Plant(a) => side::cmd_plant(a),
         Cmd::Controller(a) => side::cmd_controller(a),

@@ -247,6 +247,154 @@ pub fn polar(
     Ok(())
 }
 
+/// Colours of the capability plots' cases, distinct on white and in print.
+const CASE_COLOURS: [RGBColor; 6] = [
+    RGBColor(200, 30, 45),
+    RGBColor(30, 100, 200),
+    RGBColor(40, 150, 60),
+    RGBColor(230, 120, 0),
+    RGBColor(120, 60, 170),
+    RGBColor(90, 90, 90),
+];
+
+fn case_colour(i: usize) -> RGBColor {
+    CASE_COLOURS.get(i % CASE_COLOURS.len()).copied().unwrap_or(BLACK)
+}
+
+/// One curve of a capability plot: (heading deg, radius) points at the computed headings.
+pub struct Ring<'a> {
+    /// Legend text.
+    pub name: &'a str,
+    /// (heading deg, radius) points, in heading order.
+    pub points: Vec<(f64, f64)>,
+    /// Whether the curve closes all round (the headings cover the circle).
+    pub closed: bool,
+    /// Dashed (a failure case) or solid.
+    pub dashed: bool,
+    /// Index into the palette, so a case keeps its colour from plot to plot.
+    pub colour: usize,
+}
+
+/// A DP capability plot in the practice of the industry: the limiting value per heading as a
+/// closed curve per case with markers at the computed headings, heading 0° at the top (the
+/// bow) running clockwise, rings with their values, the vessel's `outline` (points in units of
+/// the ring radius: x to starboard, y forward) in the middle, the legend to the right of the
+/// polar area and `convention` (how a heading is read) under it.
+// Long because the rings, the spokes and their labels, the outline, the curves and the legend
+// are drawn in sequence on two areas; it is drawn once per figure.
+pub fn capability_polar(
+    path: &Path,
+    title: &str,
+    radius_label: &str,
+    convention: &str,
+    rings: &[Ring],
+    outline: &[(f64, f64)],
+) -> Result<(), PlotError> {
+    ensure_font();
+    let perr = |e: &dyn std::fmt::Display| PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let vmax = rings
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|r| r.is_finite())
+        .fold(0.0f64, f64::max);
+    let step = if vmax > 20.0 { 5.0 } else if vmax > 8.0 { 2.0 } else { 1.0 };
+    let rtop = ((vmax / step).ceil().max(1.0)) * step;
+    let lim = rtop * 1.18;
+    let root = BitMapBackend::new(path, (1100, 820)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| perr(&e))?;
+    let (left, right) = root.split_horizontally(800);
+    let mut chart = ChartBuilder::on(&left)
+        .caption(title, (FontFamily::Name(FAMILY), 20))
+        .margin(10)
+        .build_cartesian_2d(-lim..lim, -lim..lim)
+        .map_err(|e| perr(&e))?;
+    let xy = |deg: f64, r: f64| {
+        let a = deg.to_radians();
+        (r * a.sin(), r * a.cos())
+    };
+    let grid = RGBColor(200, 200, 200);
+    let font = |px: u32| (FontFamily::Name(FAMILY), px).into_font();
+    let mut r = step;
+    while r <= rtop + 1e-9 {
+        let ring: Vec<(f64, f64)> = (0..=120).map(|i| xy(f64::from(i) * 3.0, r)).collect();
+        chart.draw_series(LineSeries::new(ring, grid.stroke_width(1))).map_err(|e| perr(&e))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{r:.0}"),
+                xy(15.0, r),
+                font(12).color(&BLACK.mix(0.7)),
+            )))
+            .map_err(|e| perr(&e))?;
+        r += step;
+    }
+    for deg in (0..360).step_by(30) {
+        let d = f64::from(deg);
+        chart
+            .draw_series(LineSeries::new(vec![(0.0, 0.0), xy(d, rtop)], grid.stroke_width(1)))
+            .map_err(|e| perr(&e))?;
+        let (x, y) = xy(d, rtop * 1.09);
+        let label = format!("{deg}°");
+        let (w, h) = left.estimate_text_size(&label, &font(14).into()).unwrap_or((30, 14));
+        let (px, py) = chart.backend_coord(&(x, y));
+        left.draw(&Text::new(label, (px - w as i32 / 2, py - h as i32 / 2), font(14)))
+            .map_err(|e| perr(&e))?;
+    }
+    if !outline.is_empty() {
+        let pts: Vec<(f64, f64)> = outline.iter().map(|&(x, y)| (x * rtop, y * rtop)).collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(pts.clone(), RGBColor(225, 225, 225).filled())))
+            .map_err(|e| perr(&e))?;
+        chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(1))).map_err(|e| perr(&e))?;
+    }
+    for s in rings {
+        let color = case_colour(s.colour);
+        let mut pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, r)| xy(a, r)).collect();
+        if s.closed && let Some(&p) = pts.first() {
+            pts.push(p);
+        }
+        let style = color.stroke_width(if s.dashed { 2 } else { 3 });
+        if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                .map_err(|e| perr(&e))?;
+        } else {
+            chart.draw_series(LineSeries::new(pts.clone(), style)).map_err(|e| perr(&e))?;
+        }
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+            .map_err(|e| perr(&e))?;
+    }
+    // the legend, outside the polar area
+    let mut y = 60;
+    right
+        .draw(&Text::new(radius_label.to_string(), (10, y - 30), font(15)))
+        .map_err(|e| perr(&e))?;
+    for s in rings {
+        let color = case_colour(s.colour);
+        let seg = vec![(10, y + 7), (50, y + 7)];
+        if s.dashed {
+            right
+                .draw(&plotters::element::DashedPathElement::new(seg, 8, 5, color.stroke_width(2)))
+                .map_err(|e| perr(&e))?;
+        } else {
+            right.draw(&PathElement::new(seg, color.stroke_width(3))).map_err(|e| perr(&e))?;
+        }
+        right.draw(&Circle::new((30, y + 7), 3, color.filled())).map_err(|e| perr(&e))?;
+        right.draw(&Text::new(s.name.to_string(), (58, y), font(14))).map_err(|e| perr(&e))?;
+        y += 26;
+    }
+    y += 20;
+    for line in convention.lines() {
+        right.draw(&Text::new(line.to_string(), (10, y), font(13))).map_err(|e| perr(&e))?;
+        y += 19;
+    }
+    root.present().map_err(|e| perr(&e))?;
+    Ok(())
+}
+
 /// Grouped bars: one group per category (named under the axis, `x_label` describing them), one
 /// bar per series in each group.
 pub fn bars(

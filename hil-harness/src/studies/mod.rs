@@ -10,6 +10,7 @@
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
 
 pub mod bench;
+pub mod capability;
 pub mod campaign;
 pub mod firmware_perf;
 pub mod paper;

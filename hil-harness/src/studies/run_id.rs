@@ -140,6 +140,21 @@ pub enum RunId {
         /// The sensor latency (ms).
         delay_ms: f64,
     },
+    /// Capability Level 3, one case of the bisection: `cap-obrc-lost34-h090-n07.25-s1`. The
+    /// environment is part of the name, so a rerun that reaches the same case finds it.
+    Capability {
+        /// The law.
+        law: Law,
+        /// The thrusters lost from the start (bit k: thruster k + 1; 0 intact).
+        lost: u8,
+        /// Capability heading (deg, where the environment comes from, clockwise from the bow).
+        heading_deg: f64,
+        /// The DP capability number of the environment, on the grid of
+        /// `capability::level3::NUMBER_GRID`.
+        number: f64,
+        /// The seed.
+        seed: u64,
+    },
 }
 
 impl fmt::Display for RunId {
@@ -154,6 +169,18 @@ impl fmt::Display for RunId {
             RunId::Saturation { case, heading_deg: b } => write!(f, "thr-{}-b{b:03.0}", case.tag()),
             RunId::Loss { case, thruster: k } => write!(f, "loss-{}-t{k}", case.tag()),
             RunId::Delay { case, delay_ms: ms } => write!(f, "delay-{}-{ms:05.0}ms", case.tag()),
+            RunId::Capability { law, lost, heading_deg: h, number: x, seed } => {
+                write!(f, "cap-{}-", law.name())?;
+                if lost == 0 {
+                    f.write_str("intact")?;
+                } else {
+                    f.write_str("lost")?;
+                    for k in (0..8).filter(|k| lost >> k & 1 == 1) {
+                        write!(f, "{}", k + 1)?;
+                    }
+                }
+                write!(f, "-h{h:03.0}-n{x:05.2}-s{seed}")
+            }
         }
     }
 }
@@ -189,6 +216,26 @@ mod tests {
         assert_eq!(
             name(RunId::Delay { case: Case::ObrcPaperTau, delay_ms: 20000.0 }),
             "delay-obrc-paper-tau-20000ms"
+        );
+        assert_eq!(
+            name(RunId::Capability {
+                law: Law::Obrc,
+                lost: 0b1100,
+                heading_deg: 90.0,
+                number: 7.25,
+                seed: 1
+            }),
+            "cap-obrc-lost34-h090-n07.25-s1"
+        );
+        assert_eq!(
+            name(RunId::Capability {
+                law: Law::Pid,
+                lost: 0,
+                heading_deg: 0.0,
+                number: 11.0,
+                seed: 12
+            }),
+            "cap-pid-intact-h000-n11.00-s12"
         );
     }
 

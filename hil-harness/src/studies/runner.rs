@@ -95,6 +95,17 @@ pub fn execute(
     list: &[(RunId, Scenario)],
     stage: &str,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
+    execute_with(opts, list, stage, &ControllerKind::Native, LinkKind::Inproc)
+}
+
+/// [`execute`] with the controller `controller` (native or the firmware in QEMU) over `link`.
+pub fn execute_with(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    stage: &str,
+    controller: &ControllerKind,
+    link: LinkKind,
+) -> Result<Vec<CampaignRun>, RunFailure> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.max(1)).build()?;
     let bar = indicatif::ProgressBar::new(list.len() as u64);
     bar.set_style(
@@ -114,9 +125,9 @@ pub fn execute(
                     out: Some(opts.out.join("runs").join(&name)),
                     record: None,
                     output_every_s: 1.0,
-                    controller: ControllerKind::Native,
+                    controller: controller.clone(),
                     plots: false,
-                    link: LinkKind::Inproc,
+                    link,
                     clock: Clock::Lockstep,
                 };
                 let r = run(&o)

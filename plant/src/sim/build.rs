@@ -207,7 +207,7 @@ fn check_flows(cfg: &PlantConfig) -> Result<()> {
 }
 
 /// The wave field of [`PlantConfig::waves`], if any, set to the step and the slow-drift model.
-fn wave_field(db: &HydroDatabase, cfg: &PlantConfig) -> Result<Option<WaveField>> {
+pub(super) fn wave_field(db: &HydroDatabase, cfg: &PlantConfig) -> Result<Option<WaveField>> {
     let lc = &cfg.loading;
     let mut waves = match cfg.waves {
         Waves::None => None,

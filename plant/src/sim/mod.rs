@@ -25,6 +25,7 @@
 mod build;
 mod config;
 mod frames;
+mod mean_loads;
 mod step;
 
 pub use config::{
@@ -32,6 +33,7 @@ pub use config::{
     Waves,
 };
 pub use frames::kinematics;
+pub use mean_loads::{MeanLoads, flow_load_at_rest, mean_drift_at_headings, mean_loads_at_rest};
 
 use crate::env::waves::WaveField;
 use crate::env::wind::GustField;

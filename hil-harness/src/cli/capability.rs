@@ -1,0 +1,273 @@
+//! `hil capability`: DNV-ST-0111 Levels 1 and 2 of the T-U barge, and Level 3 on request
+//! (docs/CAPABILITY.md).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+
+use crate::cli::args::{TransportKind, parse_seed};
+use crate::cli::error::CliError;
+use crate::dp::scenario::{Law, Preset};
+use crate::studies::capability::environment::{GAMMA, headings};
+use crate::studies::capability::level1::{self, Hull};
+use crate::studies::capability::level2::Level2Loads;
+use crate::studies::capability::level3::{self, Criterion, Level3Options, Target};
+use crate::studies::capability::report::{self, CONVENTION, CapabilityReport, Level3Report, LevelReport};
+use crate::studies::capability::{
+    Condition, ConditionResult, analyse, notation, parse_groups, tu_barge_groups,
+};
+use crate::studies::run::{ControllerKind, LinkKind, RunFailure};
+
+/// Arguments of `hil capability`.
+#[derive(Debug, Args)]
+pub struct CapabilityArgs {
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
+    #[arg(long, value_name = "DB")]
+    pub db: Option<PathBuf>,
+    /// Heading step (deg); must divide 360.
+    #[arg(long, value_name = "DEG", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub heading_step: f64,
+    /// Redundancy groups: `+`-joined thruster numbers, comma-separated [default: the T-U
+    /// barge's assumed pairs 1+2,3+4,5+6].
+    #[arg(long, value_name = "GROUPS")]
+    pub groups: Option<String>,
+    /// Factor on the Level 2 environmental loads (1: the mean loads, so that Level 3 measures
+    /// what dynamics cost).
+    #[arg(long, value_name = "F", default_value_t = 1.0, allow_negative_numbers = true)]
+    pub level2_dynamic_factor: f64,
+    /// Also rate Level 3 by time-domain runs (long: see docs/CAPABILITY.md).
+    #[arg(long)]
+    pub level3: bool,
+    /// Level 3: the control law.
+    #[arg(long, value_enum, default_value_t = Law::Obrc)]
+    pub controller: Law,
+    /// Level 3: the link to the controller (`qemu`: the firmware itself).
+    #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
+    pub transport: TransportKind,
+    /// Level 3: the firmware ELF for `--transport qemu`.
+    #[arg(long, value_name = "ELF", default_value = crate::dp::qemu::DEFAULT_FIRMWARE)]
+    pub firmware: PathBuf,
+    /// Level 3: statistics window of each run (s), after the 600 s initialisation.
+    #[arg(long, value_name = "S", default_value_t = 10800.0, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Level 3: seeds per case (1, 2, …).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub seeds: u64,
+    /// Level 3: first seed.
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
+    pub seed: u64,
+    /// Level 3: the headings to rate (deg, comma-separated, on the heading grid) [default: all].
+    #[arg(long, value_name = "DEGS", value_delimiter = ',', allow_negative_numbers = true)]
+    pub level3_headings: Option<Vec<f64>>,
+    /// Level 3: largest distance from the set point of a held run (m).
+    #[arg(long, value_name = "M", default_value_t = 5.0, allow_negative_numbers = true)]
+    pub radius: f64,
+    /// Level 3: largest heading error of a held run (deg).
+    #[arg(long, value_name = "DEG", default_value_t = 3.0, allow_negative_numbers = true)]
+    pub heading_limit: f64,
+    /// Level 3: the bisection stops when the limit is known to this many capability numbers.
+    #[arg(long, value_name = "N", default_value_t = 0.25, allow_negative_numbers = true)]
+    pub tolerance: f64,
+    /// Level 3: parallel runs [default: the number of cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+fn positive(name: &str, v: f64) -> Result<(), CliError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::usage(format!("{name} {v}: must be > 0")))
+    }
+}
+
+/// `hil capability`.
+pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
+    let thetas = headings(a.heading_step).map_err(CliError::usage)?;
+    positive("--level2-dynamic-factor", a.level2_dynamic_factor)?;
+    positive("--radius", a.radius)?;
+    positive("--heading-limit", a.heading_limit)?;
+    positive("--duration", a.duration)?;
+    positive("--tolerance", a.tolerance)?;
+    if a.seeds == 0 {
+        return Err(CliError::usage("--seeds 0: at least one seed per case"));
+    }
+    let l3_headings = match &a.level3_headings {
+        Some(v) => {
+            for h in v {
+                if !thetas.iter().any(|t| (t - h).abs() < 1e-9) {
+                    return Err(CliError::usage(format!(
+                        "--level3-headings {h}: not on the heading grid of --heading-step {}",
+                        a.heading_step
+                    )));
+                }
+            }
+            v.clone()
+        }
+        None => thetas.clone(),
+    };
+    let db_path = a.db.clone().unwrap_or_else(crate::dp::default_db);
+    let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
+    let lc = db
+        .loading_condition(crate::dp::setup::loading_name(Preset::Standby))
+        .map_err(RunFailure::from)?;
+    let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
+    let layout = controller::default_layout(lcg, 0.0);
+    let thr: Vec<controller::allocation::Thruster<f64>> =
+        layout.iter().map(controller::allocation::Thruster::from_config).collect();
+    let groups = match &a.groups {
+        Some(t) => parse_groups(t, thr.len()).map_err(CliError::usage)?,
+        None => tu_barge_groups(),
+    };
+    let conditions = Condition::all(thr.len(), &groups);
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| CliError::failed(format!("{}: {e}", a.out.display())))?;
+
+    let hull = Hull::tu_barge(lcg);
+    let thr1: Vec<_> = thr
+        .iter()
+        .map(|t| controller::allocation::Thruster {
+            max_thrust_n: t.max_thrust_n * level1::THRUST_FACTOR,
+            ..t.clone()
+        })
+        .collect();
+    let r1 = analyse(&thr1, &conditions, &thetas, level1::DYNAMIC_FACTOR, &|k, w| {
+        level1::loads(&hull, w, thetas.get(k).copied().unwrap_or(0.0))
+    });
+    let t0 = Instant::now();
+    let loads = Level2Loads::new(&db, &thetas)?;
+    let r2 = analyse(&thr, &conditions, &thetas, a.level2_dynamic_factor, &|k, w| loads.load(k, w));
+    let l2_time = t0.elapsed().as_secs_f64();
+    let level = |n: u8, f: f64, tf: f64, results: Vec<ConditionResult>| LevelReport {
+        level: n,
+        dynamic_factor: f,
+        thrust_factor: tf,
+        notation: notation(n, &results),
+        results,
+    };
+    let lv1 = level(1, level1::DYNAMIC_FACTOR, level1::THRUST_FACTOR, r1);
+    let lv2 = level(2, a.level2_dynamic_factor, 1.0, r2);
+    for lv in [&lv1, &lv2] {
+        let n = lv.notation.as_ref().map_or("no notation (no failure cases)", |n| &n.text);
+        println!("Level {}: {n}", lv.level);
+    }
+    println!(
+        "Level 2: {} headings x {} conditions in {l2_time:.3} s (loads and balances)",
+        thetas.len(),
+        conditions.len()
+    );
+
+    let level3 = if a.level3 {
+        Some(run_level3(a, &db_path, &lv2, &l3_headings)?)
+    } else {
+        None
+    };
+    let rep = CapabilityReport {
+        convention: CONVENTION,
+        headings_deg: thetas,
+        groups,
+        level1_hull: hull,
+        gamma: GAMMA,
+        levels: vec![lv1, lv2],
+        level3,
+    };
+    report::write_files(&a.out, &rep)?;
+    for lv in &rep.levels {
+        report::draw_level(&a.out, lv).map_err(RunFailure::from)?;
+    }
+    if let (Some(l3), Some(lv2)) = (&rep.level3, rep.levels.get(1)) {
+        report::draw_l2_l3(&a.out, lv2, l3).map_err(RunFailure::from)?;
+        for l in &l3.limits {
+            println!(
+                "Level 3 {} {:>5.1}°: number {:.2} (wind {:.1} m/s; seeds {:.2}–{:.2}), Level 2 {:.2}, ratio {:.3}",
+                l.target.condition,
+                l.target.heading_deg,
+                l.number_fraction,
+                l.limiting_wind_ms,
+                l.per_seed_spread.0,
+                l.per_seed_spread.1,
+                l.target.level2_number,
+                l.ratio_to_level2
+            );
+        }
+    }
+    println!("capability.csv, capability.json and the plots in {}", a.out.display());
+    Ok(())
+}
+
+/// The Level 3 targets (intact and the worst group at each heading, from Level 2) rated.
+fn run_level3(
+    a: &CapabilityArgs,
+    db: &std::path::Path,
+    lv2: &LevelReport,
+    l3_headings: &[f64],
+) -> Result<Level3Report, CliError> {
+    let (link, ctrl, transport) = match a.transport {
+        TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native, "inproc"),
+        TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native, "iceoryx2"),
+        TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone()), "qemu"),
+    };
+    let mut targets = Vec::new();
+    let intact = lv2.results.iter().find(|c| c.condition == Condition::Intact);
+    for &h in l3_headings {
+        let at = |c: &ConditionResult| {
+            c.limits.iter().find(|l| (l.heading_deg - h).abs() < 1e-9).map(|l| l.number_fraction)
+        };
+        if let Some(x) = intact.and_then(at) {
+            targets.push(Target { lost: 0, condition: "intact".into(), heading_deg: h, level2_number: x });
+        }
+        let worst = lv2
+            .results
+            .iter()
+            .filter_map(|c| match &c.condition {
+                Condition::Group { name, mask } => at(c).map(|x| (x, name.clone(), *mask)),
+                _ => None,
+            })
+            .min_by(|p, q| p.0.total_cmp(&q.0));
+        if let Some((x, name, mask)) = worst {
+            targets.push(Target {
+                lost: mask,
+                condition: format!("worst-case failure (group {name} lost)"),
+                heading_deg: h,
+                level2_number: x,
+            });
+        }
+    }
+    let opts = Level3Options {
+        law: a.controller,
+        controller: ctrl,
+        link,
+        window_s: a.duration,
+        seeds: (a.seed..a.seed + a.seeds).collect(),
+        criterion: Criterion { radius_m: a.radius, heading_deg: a.heading_limit },
+        tolerance: a.tolerance,
+    };
+    let campaign = crate::studies::runner::CampaignOptions {
+        preset: crate::studies::runner::CampaignPreset::Thrusters,
+        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: a.out.clone(),
+        db: db.to_path_buf(),
+        actuation: crate::dp::scenario::Actuation::Thrusters,
+        duration_s: None,
+        seed: a.seed,
+        base: None,
+    };
+    let t0 = Instant::now();
+    let limits = level3::rate(&campaign, &opts, &targets)?;
+    let runs = limits.iter().map(|l| l.cases.len()).sum();
+    Ok(Level3Report {
+        law: a.controller.name(),
+        transport,
+        window_s: a.duration,
+        seeds: opts.seeds.clone(),
+        criterion: opts.criterion,
+        tolerance: a.tolerance,
+        limits,
+        runs,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    })
+}

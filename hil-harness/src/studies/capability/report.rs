@@ -1,0 +1,243 @@
+//! What `hil capability` writes: `capability.csv` (one row per level, condition and heading),
+//! `capability.json` (everything, with the inputs and the notation) and the polar plots.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::level1::Hull;
+use super::level3::{Criterion, Level3Limit};
+use super::{Condition, ConditionResult, Group, HeadingLimit, Notation, worst_failure};
+use crate::results::output::atomic_write;
+use crate::results::plots::{PlotError, Ring, capability_polar};
+use crate::studies::run::RunFailure;
+
+/// How a heading is read, for the files and the plots.
+pub const CONVENTION: &str = "heading: where wind, waves and current come from,\n\
+0° = from the bow, clockwise seen from above\n(90° = from starboard, 180° = from astern)";
+
+/// One static level.
+#[derive(Debug, Clone, Serialize)]
+pub struct LevelReport {
+    /// 1 or 2.
+    pub level: u8,
+    /// The factor on the environmental loads.
+    pub dynamic_factor: f64,
+    /// The fraction of each thruster's rating used.
+    pub thrust_factor: f64,
+    /// Per condition.
+    pub results: Vec<ConditionResult>,
+    /// The notation.
+    pub notation: Option<Notation>,
+}
+
+/// The time-domain level.
+#[derive(Debug, Clone, Serialize)]
+pub struct Level3Report {
+    /// The law.
+    pub law: &'static str,
+    /// Where the controller ran and over what (`inproc`, `iceoryx2`, `qemu`).
+    pub transport: &'static str,
+    /// Statistics window per run (s).
+    pub window_s: f64,
+    /// The seeds.
+    pub seeds: Vec<u64>,
+    /// The criterion.
+    pub criterion: Criterion,
+    /// The bisection's tolerance (numbers).
+    pub tolerance: f64,
+    /// Per target.
+    pub limits: Vec<Level3Limit>,
+    /// Runs executed.
+    pub runs: usize,
+    /// Wall time of the Level 3 campaign (s).
+    pub wall_time_s: f64,
+}
+
+/// `capability.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CapabilityReport {
+    /// How a heading is read.
+    pub convention: &'static str,
+    /// The headings (deg).
+    pub headings_deg: Vec<f64>,
+    /// The redundancy groups.
+    pub groups: Vec<Group>,
+    /// Level 1's main dimensions.
+    pub level1_hull: Hull,
+    /// JONSWAP γ of the Level 2 and 3 seas.
+    pub gamma: f64,
+    /// Levels 1 and 2.
+    pub levels: Vec<LevelReport>,
+    /// Level 3, if run.
+    pub level3: Option<Level3Report>,
+}
+
+/// The columns of `capability.csv`.
+pub const CSV_HEAD: &str = "level,condition,heading_deg,number,number_fraction,limiting_wind_ms,\
+holds_all,utilisation,limiting_surge,limiting_sway,limiting_yaw,binding_thrusters,\
+seed_limit_min,seed_limit_max,ratio_to_level2";
+
+fn row(out: &mut String, level: u8, cond: &str, l: &HeadingLimit) {
+    let binding: Vec<String> = l.binding_thrusters.iter().map(|k| k.to_string()).collect();
+    let _ = writeln!(
+        out,
+        "{level},{cond},{},{},{:.4},{:.3},{},{:.4},{:.4},{:.4},{:.4},{},,,",
+        l.heading_deg,
+        l.number,
+        l.number_fraction,
+        l.limiting_wind_ms,
+        l.holds_all,
+        l.utilisation,
+        l.limiting[0],
+        l.limiting[1],
+        l.limiting[2],
+        binding.join(" ")
+    );
+}
+
+/// Writes `capability.csv` and `capability.json` into `dir`.
+pub fn write_files(dir: &Path, r: &CapabilityReport) -> Result<(), RunFailure> {
+    let mut out = format!("{CSV_HEAD}\n");
+    for lv in &r.levels {
+        for c in &lv.results {
+            for l in &c.limits {
+                row(&mut out, lv.level, &c.condition.name(), l);
+            }
+        }
+    }
+    if let Some(l3) = &r.level3 {
+        for l in &l3.limits {
+            let _ = writeln!(
+                out,
+                "3,{},{},{},{:.4},{:.3},{},,,,,,{:.4},{:.4},{:.4}",
+                l.target.condition,
+                l.target.heading_deg,
+                l.number,
+                l.number_fraction,
+                l.limiting_wind_ms,
+                l.failed_number.is_none(),
+                l.per_seed_spread.0,
+                l.per_seed_spread.1,
+                l.ratio_to_level2
+            );
+        }
+    }
+    atomic_write(&dir.join("capability.csv"), out.as_bytes())?;
+    let json = serde_json::to_string_pretty(r)?;
+    atomic_write(&dir.join("capability.json"), format!("{json}\n").as_bytes())?;
+    Ok(())
+}
+
+/// The T-U barge's waterline (docs/MODEL.md §2.2: the U-shaped stern with its slot, the mid
+/// body, the T-bow) as (starboard, forward) in units of the plot's outer ring, its length a
+/// third of the ring's diameter, centred at mid-length.
+pub fn tu_barge_outline() -> Vec<(f64, f64)> {
+    let pts = [
+        (0.0, -29.0),
+        (40.0, -29.0),
+        (40.0, -25.5),
+        (88.0, -25.5),
+        (88.0, -16.0),
+        (180.0, -16.0),
+        (180.0, 16.0),
+        (88.0, 16.0),
+        (88.0, 25.5),
+        (40.0, 25.5),
+        (40.0, 29.0),
+        (0.0, 29.0),
+        (0.0, 18.0),
+        (30.0, 18.0),
+        (30.0, -18.0),
+        (0.0, -18.0),
+        (0.0, -29.0),
+    ];
+    let scale = (2.0 / 3.0) / 180.0;
+    pts.iter().map(|&(x, y)| (y * scale, (x - 90.0) * scale)).collect()
+}
+
+fn winds(limits: &[HeadingLimit]) -> Vec<(f64, f64)> {
+    limits.iter().map(|l| (l.heading_deg, l.limiting_wind_ms)).collect()
+}
+
+/// The plot of one static level: intact, each group lost and the worst single thruster.
+pub fn draw_level(dir: &Path, lv: &LevelReport) -> Result<(), PlotError> {
+    let path = dir.join(format!("capability_l{}.png", lv.level));
+    let mut rings = Vec::new();
+    let mut names = Vec::new();
+    for c in &lv.results {
+        if matches!(c.condition, Condition::Thruster { .. }) {
+            continue;
+        }
+        names.push(c.condition.name());
+        rings.push((winds(&c.limits), c.condition != Condition::Intact));
+    }
+    let singles: Vec<ConditionResult> = lv
+        .results
+        .iter()
+        .filter(|c| matches!(c.condition, Condition::Thruster { .. }))
+        .cloned()
+        .collect();
+    if let Some(w) = worst_failure(&singles) {
+        names.push("worst single thruster lost".to_string());
+        rings.push((winds(&w), true));
+    }
+    let rs: Vec<Ring> = rings
+        .into_iter()
+        .zip(&names)
+        .enumerate()
+        .map(|(i, ((points, dashed), name))| Ring { name, points, closed: true, dashed, colour: i })
+        .collect();
+    let title = match &lv.notation {
+        Some(n) => format!("DNV-ST-0111 Level {}: {}", lv.level, n.text),
+        None => format!("DNV-ST-0111 Level {}", lv.level),
+    };
+    capability_polar(
+        &path,
+        &title,
+        "limiting wind (m/s, 10-min mean at 10 m)",
+        CONVENTION,
+        &rs,
+        &tu_barge_outline(),
+    )
+}
+
+/// The Level 2 and Level 3 limits on one plot: intact and worst-case failure of each.
+pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(), PlotError> {
+    let path = dir.join("capability_l2_l3.png");
+    let intact2 = l2.results.iter().find(|c| c.condition == Condition::Intact);
+    let wcf2 = worst_failure(&l2.results);
+    let l3_of = |intact: bool| -> Vec<(f64, f64)> {
+        l3.limits
+            .iter()
+            .filter(|l| (l.target.lost == 0) == intact)
+            .map(|l| (l.target.heading_deg, l.limiting_wind_ms))
+            .collect()
+    };
+    let (i3, w3) = (l3_of(true), l3_of(false));
+    let all_round = |v: &[(f64, f64)]| v.len() >= l2.results.first().map_or(0, |c| c.limits.len());
+    let name3 = format!("Level 3 intact ({})", l3.law);
+    let name3w = format!("Level 3 worst-case failure ({})", l3.law);
+    let mut rs = Vec::new();
+    if let Some(c) = intact2 {
+        rs.push(Ring { name: "Level 2 intact", points: winds(&c.limits), closed: true, dashed: false, colour: 0 });
+    }
+    if let Some(w) = &wcf2 {
+        rs.push(Ring { name: "Level 2 worst-case failure", points: winds(w), closed: true, dashed: true, colour: 0 });
+    }
+    if !i3.is_empty() {
+        rs.push(Ring { name: &name3, closed: all_round(&i3), points: i3, dashed: false, colour: 3 });
+    }
+    if !w3.is_empty() {
+        rs.push(Ring { name: &name3w, closed: all_round(&w3), points: w3, dashed: true, colour: 3 });
+    }
+    capability_polar(
+        &path,
+        "DNV-ST-0111 Levels 2 and 3",
+        "limiting wind (m/s, 10-min mean at 10 m)",
+        CONVENTION,
+        &rs,
+        &tu_barge_outline(),
+    )
+}
