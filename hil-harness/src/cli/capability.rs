@@ -8,7 +8,7 @@ use clap::Args;
 
 use crate::cli::args::{TransportKind, parse_seed};
 use crate::cli::error::CliError;
-use crate::dp::scenario::{Law, Preset};
+use crate::dp::scenario::{Estimator, Law, Preset};
 use crate::studies::capability::environment::{GAMMA, headings};
 use crate::studies::capability::level1::{self, Hull};
 use crate::studies::capability::level2::Level2Loads;
@@ -45,6 +45,10 @@ pub struct CapabilityArgs {
     /// Level 3: the control law.
     #[arg(long, value_enum, default_value_t = Law::Obrc)]
     pub controller: Law,
+    /// Level 3: what position the law sees (`passive-observer`: the wave filter of a DP
+    /// system, so that the thrusters do not follow the first-order wave motion).
+    #[arg(long, value_enum, default_value_t = Estimator::PassiveObserver)]
+    pub estimator: Estimator,
     /// Level 3: the link to the controller (`qemu`: the firmware itself).
     #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
     pub transport: TransportKind,
@@ -239,6 +243,7 @@ fn run_level3(
     }
     let opts = Level3Options {
         law: a.controller,
+        estimator: a.estimator,
         controller: ctrl,
         link,
         window_s: a.duration,
@@ -261,6 +266,7 @@ fn run_level3(
     let runs = limits.iter().map(|l| l.cases.len()).sum();
     Ok(Level3Report {
         law: a.controller.name(),
+        estimator: a.estimator,
         transport,
         window_s: a.duration,
         seeds: opts.seeds.clone(),

@@ -33,7 +33,7 @@ use serde::Serialize;
 
 use super::environment::{MAX_NUMBER, weather};
 use super::level2::scenario_in;
-use crate::dp::scenario::{Actuation, Law, Scenario};
+use crate::dp::scenario::{Actuation, Estimator, Law, Scenario};
 use crate::dp::sensor_noise::SensorNoise;
 use crate::studies::run::{ControllerKind, LinkKind, RunFailure};
 use crate::studies::run_id::RunId;
@@ -75,6 +75,8 @@ pub fn sensor_noise() -> SensorNoise {
 pub struct Level3Options {
     /// The law.
     pub law: Law,
+    /// What position the law sees: the raw measurement or the wave filter's estimate.
+    pub estimator: Estimator,
     /// Native or the firmware in QEMU.
     pub controller: ControllerKind,
     /// The link.
@@ -116,6 +118,7 @@ pub fn case_scenario(
 ) -> Result<Scenario, RunFailure> {
     let mut s = scenario_in(&weather(number), t.heading_deg);
     s.controller = opts.law;
+    s.estimator = opts.estimator;
     s.actuation = Actuation::Thrusters;
     if opts.law == Law::Obrc {
         s.obrc = crate::studies::thrusters::tuned_obrc();

@@ -37,6 +37,8 @@ pub struct LevelReport {
 pub struct Level3Report {
     /// The law.
     pub law: &'static str,
+    /// What position the law sees.
+    pub estimator: crate::dp::scenario::Estimator,
     /// Where the controller ran and over what (`inproc`, `iceoryx2`, `qemu`).
     pub transport: &'static str,
     /// Statistics window per run (s).
