@@ -28,7 +28,13 @@ fn tu_thrusters(db: &plant::HydroDatabase) -> Vec<Thruster<f64>> {
 }
 
 fn azimuth(x: f64, y: f64, f: f64) -> Thruster<f64> {
-    Thruster { x_m: x, y_m: y, max_thrust_n: f, weight: 1.0, kind: Kind::Azimuth { max_rate_radps: 0.1 } }
+    Thruster {
+        x_m: x,
+        y_m: y,
+        max_thrust_n: f,
+        weight: 1.0,
+        kind: Kind::Azimuth { max_rate_radps: 0.1 },
+    }
 }
 
 /// A layout symmetric fore–aft and port–starboard, four azimuths of 500 kN, under a beam wind
@@ -38,7 +44,12 @@ fn azimuth(x: f64, y: f64, f: f64) -> Thruster<f64> {
 #[test]
 fn pure_sway_on_a_symmetric_layout_has_the_closed_form_limit() {
     let f = 500e3;
-    let thr = [azimuth(-50.0, -10.0, f), azimuth(-50.0, 10.0, f), azimuth(50.0, -10.0, f), azimuth(50.0, 10.0, f)];
+    let thr = [
+        azimuth(-50.0, -10.0, f),
+        azimuth(-50.0, 10.0, f),
+        azimuth(50.0, -10.0, f),
+        azimuth(50.0, 10.0, f),
+    ];
     let part = DragPart {
         frontal_area_m2: 500.0,
         lateral_area_m2: 3000.0,
@@ -90,7 +101,10 @@ fn level2_is_symmetric_and_a_failure_never_raises_it() {
         worst = worst.max(rel);
         assert!(rel < 0.01, "{th}°: {} against {} m/s", a.limiting_wind_ms, b.limiting_wind_ms);
     }
-    println!("largest port/starboard difference of the intact limiting wind: {:.3} %", worst * 100.0);
+    println!(
+        "largest port/starboard difference of the intact limiting wind: {:.3} %",
+        worst * 100.0
+    );
     for c in &r {
         for (l, i) in c.limits.iter().zip(&intact.limits) {
             assert!(
@@ -135,7 +149,10 @@ fn static_loads_match_a_runs_mean_loads() {
         let scale = stat[0].hypot(stat[1]);
         println!("{name}: static {stat:.0?}, run mean {run:.0?}");
         for k in 0..2 {
-            assert!((stat[k] - run[k]).abs() <= tol * scale, "{name}[{k}]: {stat:?} against {run:?}");
+            assert!(
+                (stat[k] - run[k]).abs() <= tol * scale,
+                "{name}[{k}]: {stat:?} against {run:?}"
+            );
         }
     };
     check("wind", wind, m.wind, 0.02);
@@ -160,4 +177,77 @@ fn bad_input_is_refused_naming_the_value() {
     refused(&["capability", "--out", out, "--radius", "0"], "--radius 0");
     refused(&["capability", "--out", out, "--heading-limit", "-3"], "--heading-limit -3");
     refused(&["capability", "--out", out, "--level3-headings", "15"], "--level3-headings 15");
+}
+
+/// Level 3 on a short version (300 s windows, two headings, one seed, a coarse tolerance)
+/// against Level 2: dynamics only cost capability, so no heading's Level 3 limit is above its
+/// Level 2 limit. The search starts at the Level 2 limit and goes up when that holds, so a
+/// Level 3 above Level 2 would be found.
+#[test]
+fn level3_is_not_above_level2_on_a_short_version() {
+    use hil_harness::studies::capability::level3::{Criterion, Level3Options, Target, rate};
+    let (thetas, r) = level2(10.0);
+    let intact = r.iter().find(|c| c.condition == Condition::Intact).unwrap();
+    let wcf = hil_harness::studies::capability::worst_failure(&r).unwrap();
+    let groups = tu_barge_groups();
+    let mut targets = Vec::new();
+    for h in [0.0, 90.0] {
+        let k = thetas.iter().position(|&t| t == h).unwrap();
+        targets.push(Target {
+            lost: 0,
+            condition: "intact".into(),
+            heading_deg: h,
+            level2_number: intact.limits[k].number_fraction,
+        });
+        // the group whose loss is worst at this heading
+        let worst = r
+            .iter()
+            .filter(|c| matches!(c.condition, Condition::Group { .. }))
+            .min_by(|a, b| a.limits[k].number_fraction.total_cmp(&b.limits[k].number_fraction))
+            .unwrap();
+        let Condition::Group { mask, .. } = worst.condition else { unreachable!() };
+        assert!(groups.iter().any(|g| g.mask == mask));
+        assert_eq!(worst.limits[k].number_fraction, wcf[k].number_fraction);
+        targets.push(Target {
+            lost: mask,
+            condition: "wcf".into(),
+            heading_deg: h,
+            level2_number: wcf[k].number_fraction,
+        });
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let campaign = hil_harness::studies::runner::CampaignOptions {
+        preset: hil_harness::studies::runner::CampaignPreset::Thrusters,
+        jobs: 2,
+        out: dir.path().to_path_buf(),
+        db: hil_harness::dp::default_db(),
+        actuation: hil_harness::dp::scenario::Actuation::Thrusters,
+        duration_s: None,
+        seed: 1,
+        base: None,
+    };
+    let opts = Level3Options {
+        law: hil_harness::dp::scenario::Law::Obrc,
+        estimator: hil_harness::dp::scenario::Estimator::PassiveObserver,
+        controller: hil_harness::studies::run::ControllerKind::Native,
+        link: hil_harness::studies::run::LinkKind::Inproc,
+        window_s: 300.0,
+        seeds: vec![1],
+        criterion: Criterion::default(),
+        tolerance: 1.0,
+    };
+    let limits = rate(&campaign, &opts, &targets).unwrap();
+    for l in &limits {
+        println!(
+            "{} {}°: Level 3 {:.2}, Level 2 {:.2}, ratio {:.3} ({} runs)",
+            l.target.condition,
+            l.target.heading_deg,
+            l.number_fraction,
+            l.target.level2_number,
+            l.ratio_to_level2,
+            l.cases.len()
+        );
+        assert!(!l.cases.is_empty());
+        assert!(l.number_fraction <= l.target.level2_number + 1e-9, "{l:?}");
+    }
 }

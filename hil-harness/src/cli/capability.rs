@@ -13,7 +13,9 @@ use crate::studies::capability::environment::{GAMMA, headings};
 use crate::studies::capability::level1::{self, Hull};
 use crate::studies::capability::level2::Level2Loads;
 use crate::studies::capability::level3::{self, Criterion, Level3Options, Target};
-use crate::studies::capability::report::{self, CONVENTION, CapabilityReport, Level3Report, LevelReport};
+use crate::studies::capability::report::{
+    self, CONVENTION, CapabilityReport, Level3Report, LevelReport,
+};
 use crate::studies::capability::{
     Condition, ConditionResult, analyse, notation, parse_groups, tu_barge_groups,
 };
@@ -165,11 +167,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         conditions.len()
     );
 
-    let level3 = if a.level3 {
-        Some(run_level3(a, &db_path, &lv2, &l3_headings)?)
-    } else {
-        None
-    };
+    let level3 = if a.level3 { Some(run_level3(a, &db_path, &lv2, &l3_headings)?) } else { None };
     let rep = CapabilityReport {
         convention: CONVENTION,
         headings_deg: thetas,
@@ -222,7 +220,12 @@ fn run_level3(
             c.limits.iter().find(|l| (l.heading_deg - h).abs() < 1e-9).map(|l| l.number_fraction)
         };
         if let Some(x) = intact.and_then(at) {
-            targets.push(Target { lost: 0, condition: "intact".into(), heading_deg: h, level2_number: x });
+            targets.push(Target {
+                lost: 0,
+                condition: "intact".into(),
+                heading_deg: h,
+                level2_number: x,
+            });
         }
         let worst = lv2
             .results

@@ -300,10 +300,16 @@ pub fn capability_polar(
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .filter(|r| r.is_finite())
         .fold(0.0f64, f64::max);
-    let step = if vmax > 20.0 { 5.0 } else if vmax > 8.0 { 2.0 } else { 1.0 };
+    let step = if vmax > 20.0 {
+        5.0
+    } else if vmax > 8.0 {
+        2.0
+    } else {
+        1.0
+    };
     let rtop = ((vmax / step).ceil().max(1.0)) * step;
     let lim = rtop * 1.18;
-    let root = BitMapBackend::new(path, (1100, 820)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1160, 820)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let (left, right) = root.split_horizontally(800);
     let mut chart = ChartBuilder::on(&left)
@@ -345,14 +351,19 @@ pub fn capability_polar(
     if !outline.is_empty() {
         let pts: Vec<(f64, f64)> = outline.iter().map(|&(x, y)| (x * rtop, y * rtop)).collect();
         chart
-            .draw_series(std::iter::once(Polygon::new(pts.clone(), RGBColor(225, 225, 225).filled())))
+            .draw_series(std::iter::once(Polygon::new(
+                pts.clone(),
+                RGBColor(225, 225, 225).filled(),
+            )))
             .map_err(|e| perr(&e))?;
         chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(1))).map_err(|e| perr(&e))?;
     }
     for s in rings {
         let color = case_colour(s.colour);
         let mut pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, r)| xy(a, r)).collect();
-        if s.closed && let Some(&p) = pts.first() {
+        if s.closed
+            && let Some(&p) = pts.first()
+        {
             pts.push(p);
         }
         let style = color.stroke_width(if s.dashed { 2 } else { 3 });

@@ -10,8 +10,8 @@
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
 
 pub mod bench;
-pub mod capability;
 pub mod campaign;
+pub mod capability;
 pub mod firmware_perf;
 pub mod paper;
 pub mod run;

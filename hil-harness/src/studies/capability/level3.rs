@@ -282,7 +282,8 @@ fn limit_of(t: &Target, s: Search, seeds: &[u64]) -> Level3Limit {
         .iter()
         .map(|&seed| {
             let mine = s.cases.iter().filter(|c| c.seed == seed);
-            let fail = mine.clone().filter(|c| !c.held).map(|c| c.number).fold(f64::INFINITY, f64::min);
+            let fail =
+                mine.clone().filter(|c| !c.held).map(|c| c.number).fold(f64::INFINITY, f64::min);
             mine.filter(|c| c.held && c.number < fail).map(|c| c.number).fold(0.0, f64::max)
         })
         .collect();

@@ -54,9 +54,10 @@ pub fn parse_groups(text: &str, n_thrusters: usize) -> Result<Vec<Group>, String
         }
         let mut mask = 0u8;
         for t in g.split('+') {
-            let k: usize = t.trim().parse().map_err(|_| {
-                format!("--groups `{text}`: `{t}` is not a thruster number")
-            })?;
+            let k: usize = t
+                .trim()
+                .parse()
+                .map_err(|_| format!("--groups `{text}`: `{t}` is not a thruster number"))?;
             if k == 0 || k > n_thrusters {
                 return Err(format!(
                     "--groups `{text}`: thruster {k} is not one of the {n_thrusters} thrusters"
@@ -196,7 +197,9 @@ pub fn limit_at(
         .enumerate()
         .filter(|&(k, t)| {
             available.get(k).copied().unwrap_or(false)
-                && b.forces.get(k).is_some_and(|f| f.norm() >= 0.995 * t.max_thrust_n)
+                && b.forces
+                    .get(k)
+                    .is_some_and(|f| f.norm() >= 0.995 * b.utilisation * t.max_thrust_n)
         })
         .map(|(k, _)| k + 1)
         .collect();

@@ -15,7 +15,7 @@ use crate::studies::run::RunFailure;
 
 /// How a heading is read, for the files and the plots.
 pub const CONVENTION: &str = "heading: where wind, waves and current come from,\n\
-0° = from the bow, clockwise seen from above\n(90° = from starboard, 180° = from astern)";
+0° = from the bow, clockwise seen from above\n(90° = from starboard, 180° = from astern)\n\n32.6 m/s (number 11) is the table's end:\na point there holds at least that";
 
 /// One static level.
 #[derive(Debug, Clone, Serialize)]
@@ -223,16 +223,40 @@ pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(),
     let name3w = format!("Level 3 worst-case failure ({})", l3.law);
     let mut rs = Vec::new();
     if let Some(c) = intact2 {
-        rs.push(Ring { name: "Level 2 intact", points: winds(&c.limits), closed: true, dashed: false, colour: 0 });
+        rs.push(Ring {
+            name: "Level 2 intact",
+            points: winds(&c.limits),
+            closed: true,
+            dashed: false,
+            colour: 0,
+        });
     }
     if let Some(w) = &wcf2 {
-        rs.push(Ring { name: "Level 2 worst-case failure", points: winds(w), closed: true, dashed: true, colour: 0 });
+        rs.push(Ring {
+            name: "Level 2 worst-case failure",
+            points: winds(w),
+            closed: true,
+            dashed: true,
+            colour: 1,
+        });
     }
     if !i3.is_empty() {
-        rs.push(Ring { name: &name3, closed: all_round(&i3), points: i3, dashed: false, colour: 3 });
+        rs.push(Ring {
+            name: &name3,
+            closed: all_round(&i3),
+            points: i3,
+            dashed: false,
+            colour: 3,
+        });
     }
     if !w3.is_empty() {
-        rs.push(Ring { name: &name3w, closed: all_round(&w3), points: w3, dashed: true, colour: 3 });
+        rs.push(Ring {
+            name: &name3w,
+            closed: all_round(&w3),
+            points: w3,
+            dashed: true,
+            colour: 4,
+        });
     }
     capability_polar(
         &path,
