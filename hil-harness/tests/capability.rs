@@ -37,13 +37,13 @@ fn azimuth(x: f64, y: f64, f: f64) -> Thruster<f64> {
     }
 }
 
-/// A layout symmetric fore–aft and port–starboard, four azimuths of 500 kN, under a beam wind
+/// A layout symmetric fore–aft and port–starboard, four azimuths of 300 kN, under a beam wind
 /// on one block centred on the CoG: the load is pure sway `½ ρ C_y A_L V²` (the plant's drag,
 /// `plant::loads::drag_load`), the four thrusters push sideways together with no moment, so the
 /// limiting wind is `√(4 F / (½ ρ C_y A_L))` in closed form.
 #[test]
 fn pure_sway_on_a_symmetric_layout_has_the_closed_form_limit() {
-    let f = 500e3;
+    let f = 300e3;
     let thr = [
         azimuth(-50.0, -10.0, f),
         azimuth(-50.0, 10.0, f),
@@ -71,9 +71,9 @@ fn pure_sway_on_a_symmetric_layout_has_the_closed_form_limit() {
     let want = (4.0 * f / (0.5 * rho * 0.9 * 3000.0)).sqrt();
     println!("pure sway: limiting wind {:.4} m/s, closed form {want:.4} m/s", lim.limiting_wind_ms);
     assert!((lim.limiting_wind_ms - want).abs() < 0.1, "{lim:?} against {want}");
-    // one thruster lost: the other three cannot push 4F without a moment; by the same
-    // symmetry two on the side left balance… the closed form is the dual bound, checked below
-    // the intact limit only.
+    // within the table (the limit is not its end)
+    assert!(!lim.holds_all && want < 32.6);
+    // one thruster lost: less than intact
     let lost = Condition::Thruster { thruster: 1 }.available(thr.len());
     let lim1 = limit_at(&cap, &thr, &lost, 90.0, 1.0, &load);
     assert!(lim1.limiting_wind_ms < lim.limiting_wind_ms);
