@@ -54,10 +54,9 @@ pub fn mean_drift_at_headings(
 ) -> Result<Vec<[f64; 6]>> {
     let psi0 = cfg.initial_heading_rad;
     Ok(match wave_field(db, cfg)? {
-        Some(w) if cfg.wave_drift => headings_rad
-            .iter()
-            .map(|&b| w.mean_drift(relative_heading(b, psi0, psi0)))
-            .collect(),
+        Some(w) if cfg.wave_drift => {
+            headings_rad.iter().map(|&b| w.mean_drift(relative_heading(b, psi0, psi0))).collect()
+        }
         _ => vec![[0.0; 6]; headings_rad.len()],
     })
 }
