@@ -138,7 +138,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         .iter()
         .map(|t| controller::allocation::Thruster {
             max_thrust_n: t.max_thrust_n * level1::THRUST_FACTOR,
-            ..t.clone()
+            ..*t
         })
         .collect();
     let r1 = analyse(&thr1, &conditions, &thetas, level1::DYNAMIC_FACTOR, &|k, w| {
