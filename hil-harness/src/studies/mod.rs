@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod campaign;
+pub mod capability;
 pub mod firmware_perf;
 pub mod paper;
 pub mod run;

@@ -112,7 +112,18 @@ pub fn execute(
     list: &[(RunId, Scenario)],
     stage: &str,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
-    execute_stage(opts, list, stage, false)
+    execute_stage(opts, list, stage, false, &ControllerKind::Native, LinkKind::Inproc)
+}
+
+/// [`execute`] with the controller `controller` (native or the firmware in QEMU) over `link`.
+pub fn execute_with(
+    opts: &CampaignOptions,
+    list: &[(RunId, Scenario)],
+    stage: &str,
+    controller: &ControllerKind,
+    link: LinkKind,
+) -> Result<Vec<CampaignRun>, RunFailure> {
+    execute_stage(opts, list, stage, false, controller, link)
 }
 
 /// [`execute`] for a study's last stage, whose results only go into its tables and figures: a
@@ -122,7 +133,7 @@ pub fn execute_last(
     list: &[(RunId, Scenario)],
     stage: &str,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
-    execute_stage(opts, list, stage, true)
+    execute_stage(opts, list, stage, true, &ControllerKind::Native, LinkKind::Inproc)
 }
 
 fn execute_stage(
@@ -130,6 +141,8 @@ fn execute_stage(
     list: &[(RunId, Scenario)],
     stage: &str,
     last: bool,
+    controller: &ControllerKind,
+    link: LinkKind,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
     let names: Vec<String> = list.iter().map(|(id, _)| id.to_string()).collect();
     let mut found: Vec<Option<CaseResult>> = (0..list.len()).map(|_| None).collect();
@@ -153,7 +166,7 @@ fn execute_stage(
             Vec::new()
         }
     };
-    let ran = run_cases(opts, list, &names, &todo, stage)?;
+    let ran = run_cases(opts, list, &names, &todo, stage, controller, link)?;
     for (i, r) in todo.into_iter().zip(ran) {
         found[i] = Some(r);
     }
@@ -317,6 +330,8 @@ fn run_cases(
     names: &[String],
     todo: &[usize],
     stage: &str,
+    controller: &ControllerKind,
+    link: LinkKind,
 ) -> Result<Vec<CaseResult>, RunFailure> {
     if todo.is_empty() {
         return Ok(Vec::new());
@@ -343,9 +358,9 @@ fn run_cases(
                     out: Some(dir),
                     record: None,
                     output_every_s: 1.0,
-                    controller: ControllerKind::Native,
+                    controller: controller.clone(),
                     plots: false,
-                    link: LinkKind::Inproc,
+                    link,
                     clock: Clock::Lockstep,
                 };
                 let t0 = Instant::now();
