@@ -1,32 +1,64 @@
 //! Thrust allocation: τ (3-DOF) to N thrusters, azimuthing and fixed-direction.
 //!
-//! Method: **weighted pseudo-inverse with iterative redistribution** (a "redistributed
-//! pseudo-inverse"). Each azimuth thruster contributes two decision variables (its force
-//! components fx, fy in the body frame, the extended-thrust formulation), a fixed thruster one
-//! (its thrust along its axis). The minimum-weighted-norm solution of B f = τ,
-//! f = W⁻¹Bᵀ(BW⁻¹Bᵀ)⁻¹τ, needs one 3×3 Cholesky solve. If a thruster exceeds its limit (the
-//! thrust circle of an azimuth, the [min, max] range of a fixed one) the worst one is clipped,
-//! frozen, its force taken off the demand, and the rest re-solved; at most N rounds. If that
-//! cannot meet τ, the demand is scaled back along its own direction to the largest fraction
-//! that can be met (bisection), so the vessel is pushed the way the law asked, only less: the
-//! `SATURATED` status bit and the `CAPACITY` alarm are raised and every limit stays respected.
-//! (Not a QP optimum: the redistribution can miss a few feasible demands near the edge of the
-//! attainable set, which then count as saturated and are scaled by a few per cent.)
+//! Each azimuth thruster contributes two decision variables (its force components fx, fy in the
+//! body frame, the extended-thrust formulation), a fixed thruster one (its thrust along its
+//! axis).
 //!
-//! After the force split, azimuths are rate limited: each turns at most `max_rate_radps · h`
-//! towards its target and delivers the projection of its desired force on the direction it
-//! actually points (never thrust the wrong way). While an azimuth slews the delivered τ is
-//! therefore less than allocated; that transient is reported through the achieved τ (which the
-//! observers use), not as saturation. Below `hold_thrust_frac` of its rating an azimuth keeps
-//! its angle, so that near-zero demands do not spin it around.
+//! **Fast path: weighted pseudo-inverse with iterative redistribution.** The minimum-weighted-norm
+//! solution of B f = τ, f = W⁻¹Bᵀ(BW⁻¹Bᵀ)⁻¹τ, needs one 3×3 Cholesky solve. If a thruster exceeds
+//! its limit (the thrust circle of an azimuth, the [min, max] range of a fixed one) the worst one
+//! is clipped, frozen, its force taken off the demand, and the rest re-solved; at most N rounds.
+//! When that meets τ its result is the allocation.
+//!
+//! **Otherwise: the constrained allocation, a convex QP with priorities.** When the fast path
+//! cannot meet τ (the demand is outside the attainable set, or near its edge where the
+//! redistribution misses), the allocation solves
+//!
+//! ```text
+//! min  ½ Σᵢ wᵢ ‖fᵢ/F‖² + ½ Σₖ qₖ (sₖ/Sₖ)²    s.t.  B f + s = τ,   fᵢ ∈ Cᵢ
+//! ```
+//!
+//! with Cᵢ the thrust disc of an azimuth (exactly, not a polygon) or the [min, max] range of a
+//! fixed thruster, s the shortfall per axis, F the largest rating, S the layout's force and
+//! moment scales, and slack weights q (surge, sway, yaw; [`DEFAULT_SLACK_WEIGHTS`], configured in
+//! `AllocationConfig::slack_weights`) whose ratios set the priority: by default yaw ≫ sway =
+//! surge, so the yaw moment is met first and the horizontal force gets what is left; a
+//! configured order yaw ≫ sway ≫ surge makes surge give way to sway. The problem is strictly convex and
+//! separable per thruster once the multiplier λ of the equality is fixed: fᵢ(λ) is the
+//! projection of W⁻¹Bᵢᵀλ on Cᵢ and s(λ) = Q⁻¹λ. So it is solved in its **dual**, a smooth
+//! concave function of λ ∈ R³ whose gradient is the residual τ − B f(λ) − s(λ): a (semismooth)
+//! Newton method with a backtracking line search on the dual value, each iteration one pass over
+//! the thrusters and one 3×3 Cholesky solve, at most [`QP_MAX_ITERATIONS`], warm-started from
+//! the previous period's λ. At its fixed point f(λ), s(λ) satisfy every KKT condition (the
+//! crate's tests check the optimum with an independent certificate: the duality gap of the
+//! primal result, evaluated by separate code). The shortfall is then B f − τ; `SATURATED` and
+//! the `CAPACITY` alarm are raised; every limit stays respected.
+//!
+//! After the force split, azimuths are rate limited (the rate limits are not constraints of the
+//! QP): each turns at most `max_rate_radps · h` towards its target and delivers the projection
+//! of its desired force on the direction it actually points (never thrust the wrong way). While
+//! an azimuth slews the delivered τ is therefore less than allocated; that transient is reported
+//! through the achieved τ (which the laws and observers use), not as saturation. Below
+//! `hold_thrust_frac` of its rating an azimuth keeps its angle, so that near-zero demands do not
+//! spin it around.
 
 use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
 use crate::math::{Real, clamp, wrap_pi};
 
-/// Halvings of the scale factor when a demand is infeasible (c to 2⁻¹⁰ ≈ 0.1 %).
-pub const SCALE_BISECTIONS: usize = 10;
+/// Default slack weights q (surge, sway, yaw) of the constrained allocation, in the normalised
+/// units of the module docs (thrust weight 1 per thruster): yaw 10⁴ times surge and sway, so that
+/// heading authority is kept first; surge and sway share what is left. A strict order yaw, sway,
+/// surge (e.g. [10, 10³, 10⁷]) starved surge in the beam-sea stern-pair loss of the tuned OBRC
+/// and let it oscillate in surge (docs/MODEL.md §5.3).
+pub const DEFAULT_SLACK_WEIGHTS: [f64; 3] = [1e3, 1e3, 1e7];
+
+/// Most Newton iterations of the constrained allocation per period.
+pub const QP_MAX_ITERATIONS: usize = 40;
+
+/// Most halvings of a Newton step in its line search.
+pub const QP_LINE_SEARCH_HALVINGS: usize = 20;
 
 /// The kind of a thruster, with its kind-specific limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,6 +140,26 @@ pub struct Allocator<T: Real> {
     hold_thrust_frac: T,
     force_scale_n: T,
     moment_scale_nm: T,
+    /// Per thruster, its data in the constrained allocation's normalised units.
+    qp: [QpThruster<T>; MAX_THRUSTERS],
+    /// 1/q per axis (surge, sway, yaw), the slack weights' inverses.
+    inv_q: Vector3<T>,
+    /// F, the largest rating (N): the unit of the normalised forces.
+    f_ref_n: T,
+}
+
+/// One thruster in the constrained allocation's normalised units (forces in F, τ in S): its
+/// columns S⁻¹cF of B, its weight, and its limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct QpThruster<T: Real> {
+    b1: Vector3<T>,
+    b2: Vector3<T>,
+    azimuth: bool,
+    w: T,
+    /// Largest thrust / F.
+    hi: T,
+    /// Lowest thrust / F (fixed thrusters; 0 for an azimuth).
+    lo: T,
 }
 
 /// The allocator's state: the azimuths it last commanded.
@@ -117,6 +169,8 @@ pub struct AllocatorState<T: Real> {
     azimuth_rad: [T; MAX_THRUSTERS],
     /// cos and sin of `azimuth_rad`, kept with it so that the step needs no trigonometry.
     dir: [Vector2<T>; MAX_THRUSTERS],
+    /// The constrained allocation's last multiplier λ (its warm start).
+    lambda: Vector3<T>,
 }
 
 impl<T: Real> AllocatorState<T> {
@@ -208,6 +262,30 @@ impl<T: Real> Allocator<T> {
             let (s, c) = step.sin_cos_fast();
             [step, c, s, ComplexField::tan(RealField::min(step, T::c(1.5)))]
         });
+        let f_ref = arr.iter().take(n).fold(z, |m, t| RealField::max(m, t.max_thrust_n));
+        let (fs, ms) =
+            (RealField::max(force_scale, T::c(1.0)), RealField::max(moment_scale, T::c(1.0)));
+        let qp = arr.map(|t| {
+            let c = columns(&t);
+            let sc =
+                |v: Vector3<T>| Vector3::new(v.x * f_ref / fs, v.y * f_ref / fs, v.z * f_ref / ms);
+            let f_unit = RealField::max(f_ref, T::c(1.0));
+            let (azimuth, lo) = match t.kind {
+                Kind::Azimuth { .. } => (true, z),
+                Kind::Fixed { min_thrust_n, .. } => {
+                    (false, RealField::min(min_thrust_n, z) / f_unit)
+                }
+            };
+            QpThruster {
+                b1: sc(c.c1),
+                b2: sc(c.c2),
+                azimuth,
+                w: t.weight,
+                hi: t.max_thrust_n / f_unit,
+                lo,
+            }
+        });
+        let q = DEFAULT_SLACK_WEIGHTS;
         Allocator {
             n,
             thrusters: arr,
@@ -216,7 +294,18 @@ impl<T: Real> Allocator<T> {
             hold_thrust_frac,
             force_scale_n: force_scale,
             moment_scale_nm: moment_scale,
+            qp,
+            inv_q: Vector3::new(T::c(1.0 / q[0]), T::c(1.0 / q[1]), T::c(1.0 / q[2])),
+            f_ref_n: RealField::max(f_ref, T::c(1.0)),
         }
+    }
+
+    /// The same allocator with slack weights `q` (surge, sway, yaw; each > 0, checked by the
+    /// caller) for the constrained allocation, instead of [`DEFAULT_SLACK_WEIGHTS`].
+    pub fn with_slack_weights(mut self, q: &Vector3<T>) -> Self {
+        let o = T::c(1.0);
+        self.inv_q = Vector3::new(o / q.x, o / q.y, o / q.z);
+        self
     }
 
     /// The state at the start: the azimuth thrusters pointing forward (0 rad), the fixed ones
@@ -233,7 +322,7 @@ impl<T: Real> Allocator<T> {
             let (s, c) = a.sin_cos_fast();
             Vector2::new(c, s)
         });
-        AllocatorState { n: self.n, azimuth_rad: az, dir }
+        AllocatorState { n: self.n, azimuth_rad: az, dir, lambda: Vector3::zeros() }
     }
 
     /// Number of thrusters.
@@ -255,37 +344,149 @@ impl<T: Real> Allocator<T> {
     /// returns the per-thruster force (fx, fy for azimuths, (f, 0) for fixed ones, N), the τ
     /// they produce, and whether τ was met.
     ///
-    /// When the redistribution cannot meet τ, the demand is scaled down along its own direction
-    /// to the largest c·τ it can meet (bisection on c ∈ [0, 1], [`SCALE_BISECTIONS`] halvings),
-    /// so that an infeasible demand degrades without turning: the delivered force keeps the
-    /// demanded proportions of surge, sway and yaw. The result is flagged as not met.
+    /// The fast path (the redistributed pseudo-inverse) when it meets τ, else the constrained
+    /// allocation from a cold start (see the module docs): the yaw moment is met first, then
+    /// sway, then surge, and the result is flagged as not met unless the QP meets τ.
     pub fn split(
         &self,
         tau: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
     ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
+        let mut lambda = Vector3::zeros();
+        self.split_from(tau, available, &mut lambda)
+    }
+
+    /// [`Allocator::split`] with the constrained allocation started from (and leaving) the
+    /// multiplier `lambda`.
+    fn split_from(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        lambda: &mut Vector3<T>,
+    ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
         let full = self.split_rpi(tau, available);
         if full.2 {
             return full;
         }
-        let (mut lo, mut hi) = (T::c(0.0), T::c(1.0));
-        let mut best: Option<([Vector2<T>; MAX_THRUSTERS], Vector3<T>)> = None;
-        for _ in 0..SCALE_BISECTIONS {
-            let c = (lo + hi) * T::c(0.5);
-            let r = self.split_rpi(&(tau * c), available);
-            if r.2 {
-                lo = c;
-                best = Some((r.0, r.1));
-            } else {
-                hi = c;
-            }
-        }
-        match best {
-            Some((f, achieved)) => (f, achieved, false),
-            None => (full.0, full.1, false),
-        }
+        let f = self.split_qp(tau, available, lambda);
+        let achieved = self.tau_of_forces(&f, available);
+        let met = self.meets(tau, &achieved);
+        (f, achieved, met)
     }
 
+    /// τ of forces `f` (N, N, N·m) of the available thrusters.
+    fn tau_of_forces(
+        &self,
+        f: &[Vector2<T>; MAX_THRUSTERS],
+        available: &[bool; MAX_THRUSTERS],
+    ) -> Vector3<T> {
+        let mut achieved = Vector3::zeros();
+        for ((c, fi), _) in
+            self.cols.iter().zip(f.iter()).zip(available.iter()).take(self.n).filter(|(_, a)| **a)
+        {
+            achieved += c.c1 * fi.x + c.c2 * fi.y;
+        }
+        achieved
+    }
+
+    /// `true` when `achieved` equals `tau` to the allocation's tolerance (√ε of the force and
+    /// moment scales).
+    fn meets(&self, tau: &Vector3<T>, achieved: &Vector3<T>) -> bool {
+        let tol = ComplexField::sqrt(T::default_epsilon());
+        let e = tau - achieved;
+        ComplexField::abs(e.x) <= tol * self.force_scale_n
+            && ComplexField::abs(e.y) <= tol * self.force_scale_n
+            && ComplexField::abs(e.z) <= tol * self.moment_scale_nm
+            && e.iter().all(|x| ComplexField::is_finite(x))
+    }
+
+    /// The constrained allocation (the module docs' QP) by Newton's method on its dual, from
+    /// and back into `lambda`; returns the per-thruster forces (N). Every force is inside its
+    /// thruster's limits whatever the iteration reached: it is a projection on them.
+    fn split_qp(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        lambda: &mut Vector3<T>,
+    ) -> [Vector2<T>; MAX_THRUSTERS] {
+        let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
+        let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
+        if !all_finite3(&tau_s) || !all_finite3(lambda) {
+            *lambda = Vector3::zeros();
+        }
+        let mut lam = *lambda;
+        let mut cur = self.dual_pass(&lam, &tau_s, available);
+        let tol = T::default_epsilon() * T::c(64.0);
+        let armijo = T::c(1e-4);
+        for _ in 0..QP_MAX_ITERATIONS {
+            if cur.grad.amax() <= tol {
+                break;
+            }
+            let Some(step) = newton_step(&cur.hess, &cur.grad) else { break };
+            let slope = cur.grad.dot(&step);
+            if !(slope > T::c(0.0)) {
+                break;
+            }
+            let mut t = T::c(1.0);
+            let mut accepted = None;
+            for _ in 0..QP_LINE_SEARCH_HALVINGS {
+                let trial = lam + step * t;
+                let p = self.dual_pass(&trial, &tau_s, available);
+                if p.value >= cur.value + armijo * t * slope {
+                    accepted = Some((trial, p));
+                    break;
+                }
+                t *= T::c(0.5);
+            }
+            let Some((trial, p)) = accepted else { break };
+            lam = trial;
+            cur = p;
+        }
+        *lambda = lam;
+        // The forces of the final multiplier, in N.
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        for ((fi, q), _) in
+            f.iter_mut().zip(self.qp.iter()).zip(available.iter()).take(self.n).filter(|(_, a)| **a)
+        {
+            let (u, _) = q.response(&lam);
+            *fi = u * self.f_ref_n;
+        }
+        // Rounding in the scaling must not leave a thruster a hair beyond its rating.
+        for ((fi, t), _) in
+            f.iter_mut().zip(self.thrusters.iter()).zip(available.iter()).take(self.n)
+        {
+            *fi = limit_force(t, *fi);
+        }
+        f
+    }
+
+    /// The dual of the constrained allocation at multiplier `lam` (normalised units): its value
+    /// g(λ) = λᵀτ − ½λᵀQ⁻¹λ − Σᵢ φᵢ*(Bᵢᵀλ), its gradient τ − B f(λ) − Q⁻¹λ, and the negated
+    /// (generalised) Hessian Σᵢ Bᵢ Jᵢ Bᵢᵀ + Q⁻¹, Jᵢ the Jacobian of thruster i's response.
+    fn dual_pass(
+        &self,
+        lam: &Vector3<T>,
+        tau_s: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+    ) -> DualPoint<T> {
+        let iq = &self.inv_q;
+        let s = Vector3::new(lam.x * iq.x, lam.y * iq.y, lam.z * iq.z);
+        let mut value = lam.dot(tau_s) - lam.dot(&s) * T::c(0.5);
+        let mut grad = tau_s - s;
+        let mut hess = Matrix3::from_diagonal(iq);
+        for (q, _) in self.qp.iter().zip(available.iter()).take(self.n).filter(|(_, a)| **a) {
+            let (f, j) = q.response(lam);
+            let v = Vector2::new(q.b1.dot(lam), q.b2.dot(lam));
+            value -= v.dot(&f) - f.dot(&f) * q.w * T::c(0.5);
+            grad -= q.b1 * f.x + q.b2 * f.y;
+            // B J Bᵀ with B = [b1 b2] and J symmetric 2×2.
+            let (j11, j12, j22) = j;
+            let bj1 = q.b1 * j11 + q.b2 * j12;
+            let bj2 = q.b1 * j12 + q.b2 * j22;
+            hess += bj1 * q.b1.transpose() + bj2 * q.b2.transpose();
+        }
+        DualPoint { value, grad, hess }
+    }
     /// The redistributed pseudo-inverse itself (see the module docs).
     fn split_rpi(
         &self,
@@ -354,12 +555,7 @@ impl<T: Real> Allocator<T> {
             *fi = if a { limit_force(t, *fi) } else { Vector2::zeros() };
             achieved += c.c1 * fi.x + c.c2 * fi.y;
         }
-        let tol = ComplexField::sqrt(T::default_epsilon());
-        let e = tau - achieved;
-        let met = ComplexField::abs(e.x) <= tol * self.force_scale_n
-            && ComplexField::abs(e.y) <= tol * self.force_scale_n
-            && ComplexField::abs(e.z) <= tol * self.moment_scale_nm
-            && e.iter().all(|x| ComplexField::is_finite(x));
+        let met = self.meets(tau, &achieved);
         (f, achieved, met)
     }
 
@@ -372,7 +568,7 @@ impl<T: Real> Allocator<T> {
         available: &[bool; MAX_THRUSTERS],
     ) -> Allocation<T> {
         let z = T::c(0.0);
-        let (f, allocated, met) = self.split(tau, available);
+        let (f, allocated, met) = self.split_from(tau, available, &mut s.lambda);
         let mut out = Allocation {
             thrust_n: [z; MAX_THRUSTERS],
             azimuth_rad: s.azimuth_rad,
@@ -473,4 +669,63 @@ fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>) -> Vector2<T> {
             Vector2::new(clamp(x, RealField::min(min_thrust_n, z), t.max_thrust_n), z)
         }
     }
+}
+
+/// The dual of the constrained allocation at one multiplier (see [`Allocator::dual_pass`]).
+#[derive(Debug, Clone, Copy)]
+struct DualPoint<T: Real> {
+    value: T,
+    grad: Vector3<T>,
+    hess: Matrix3<T>,
+}
+
+impl<T: Real> QpThruster<T> {
+    /// The thruster's force (normalised) at multiplier λ, the projection of Bᵢᵀλ/wᵢ on its
+    /// limits, and the Jacobian (j11, j12, j22) of that force with respect to Bᵢᵀλ.
+    fn response(&self, lam: &Vector3<T>) -> (Vector2<T>, (T, T, T)) {
+        let z = T::c(0.0);
+        let inv_w = T::c(1.0) / self.w;
+        let v1 = self.b1.dot(lam);
+        if self.azimuth {
+            let u = Vector2::new(v1, self.b2.dot(lam)) * inv_w;
+            let n = (u.x * u.x + u.y * u.y).sqrt_fast();
+            if n <= self.hi {
+                (u, (inv_w, z, inv_w))
+            } else {
+                // On the circle: f = hi·u/‖u‖, df/dv = (hi/‖v‖)(I − ûûᵀ) with ‖v‖ = w‖u‖.
+                let d = u / n;
+                let k = self.hi / n * inv_w;
+                (
+                    d * self.hi,
+                    (k * (T::c(1.0) - d.x * d.x), -k * d.x * d.y, k * (T::c(1.0) - d.y * d.y)),
+                )
+            }
+        } else {
+            let u = v1 * inv_w;
+            if u >= self.hi {
+                (Vector2::new(self.hi, z), (z, z, z))
+            } else if u <= self.lo {
+                (Vector2::new(self.lo, z), (z, z, z))
+            } else {
+                (Vector2::new(u, z), (inv_w, z, z))
+            }
+        }
+    }
+}
+
+/// The Newton step H⁻¹g of the dual for the SPD matrix H; when H is (near) singular in the
+/// controller's precision (every thruster on a limit in some direction, only a tiny 1/q left
+/// there), H + μI with μ = √ε·max diag, a damped step that still ascends.
+fn newton_step<T: Real>(h: &Matrix3<T>, g: &Vector3<T>) -> Option<Vector3<T>> {
+    chol_solve(h, g)
+        .or_else(|| {
+            let mu = ComplexField::sqrt(T::default_epsilon())
+                * RealField::max(RealField::max(h.m11, h.m22), h.m33);
+            chol_solve(&(h + Matrix3::identity() * mu), g)
+        })
+        .filter(all_finite3)
+}
+
+fn all_finite3<T: Real>(v: &Vector3<T>) -> bool {
+    v.iter().all(|x| ComplexField::is_finite(x))
 }

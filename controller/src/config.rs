@@ -331,13 +331,22 @@ pub struct AllocationConfig {
     /// demands do not spin it. Default 0.001 (600 N of 600 kN): at 0.01 the held azimuths leave
     /// a PID residual of a few cm and 2.6 mrad on the test barge (test `pid_with_thrusters_converges`).
     pub hold_thrust_frac: f64,
+    /// Slack weights q (surge, sway, yaw; –, each > 0) of the constrained allocation that runs
+    /// when the demand cannot be met (`controller::allocation`'s module docs): their ratios
+    /// are the priority order under saturation. Default
+    /// [`crate::allocation::DEFAULT_SLACK_WEIGHTS`]: yaw first, then sway, then surge.
+    pub slack_weights: [f64; 3],
     /// Thruster feedback monitoring.
     pub monitor: ThrusterMonitorConfig,
 }
 
 impl Default for AllocationConfig {
     fn default() -> Self {
-        AllocationConfig { hold_thrust_frac: 0.001, monitor: ThrusterMonitorConfig::default() }
+        AllocationConfig {
+            hold_thrust_frac: 0.001,
+            slack_weights: crate::allocation::DEFAULT_SLACK_WEIGHTS,
+            monitor: ThrusterMonitorConfig::default(),
+        }
     }
 }
 
@@ -675,6 +684,15 @@ impl ControllerConfig {
     fn check_allocation(&self) -> Result<(), ConfigError> {
         let a = &self.allocation;
         nonneg(a.hold_thrust_frac, "allocation.hold_thrust_frac")?;
+        for q in a.slack_weights {
+            pos(q, "allocation.slack_weights")?;
+            if q > 1e12 {
+                return Err(ConfigError::Invalid {
+                    field: "allocation.slack_weights",
+                    reason: "beyond 10¹² (the allocation's dual would be singular in f32)",
+                });
+            }
+        }
         nonneg(a.monitor.expected_lag_s, "allocation.monitor.expected_lag_s")?;
         pos(a.monitor.thrust_tol_frac, "allocation.monitor.thrust_tol_frac")?;
         pos(a.monitor.azimuth_tol_rad, "allocation.monitor.azimuth_tol_rad")?;
@@ -879,6 +897,7 @@ impl Fnv {
             a.monitor.azimuth_check_min_frac,
         ]);
         self.u(a.monitor.mismatch_time_us);
+        self.fs(&a.slack_weights);
     }
     fn input(&mut self, i: &InputConfig) {
         self.fs(&[

@@ -16,7 +16,7 @@ use crate::math::{
     Real, Yaw, all_finite, clamp, mat_vec, mat3, norm3, to_f32x3, us_to_s, vec3, wrap_pi,
 };
 use crate::obrc::{DesignModel, Obrc, ObrcGains, ObrcState};
-use crate::pid::{Pid, PidGains, PidState};
+use crate::pid::{Pid, PidGains, PidState, advances, winding_direction};
 use crate::reference::{Reference, ReferenceLimits, ReferenceModel};
 use crate::wave_filter::{
     ObserverModel, PassiveObserver, PassiveObserverGains, PassiveObserverState,
@@ -108,6 +108,116 @@ struct ThrusterTrack<T: Real> {
     mismatch_since_us: Option<u64>,
 }
 
+/// Spacing of the thruster monitor's history of expected states (µs): 1 s. The expected thrust
+/// is a first-order lag of seconds and the azimuth turns at a fraction of a radian per second,
+/// so linear interpolation between entries is well inside the monitor's tolerances.
+pub const EXPECTED_HISTORY_STEP_US: u64 = 1_000_000;
+/// Entries of that history: 32, reaching 31 s back, beyond the sensor delays any law here
+/// holds position with (docs/VALIDATION.md, "delay margin").
+pub const EXPECTED_HISTORY_LEN: usize = 32;
+
+/// One entry of the monitor's history: the expected (thrust N, azimuth rad) per thruster at
+/// `tick_us`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ExpectedState<T: Real> {
+    tick_us: u64,
+    state: [(T, T); MAX_THRUSTERS],
+}
+
+/// A ring of [`ExpectedState`]s, one every [`EXPECTED_HISTORY_STEP_US`], newest last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ExpectedHistory<T: Real> {
+    ring: [ExpectedState<T>; EXPECTED_HISTORY_LEN],
+    /// The slot the next entry goes to.
+    next: usize,
+    len: usize,
+    /// The time of the newest expectation, recorded or not (µs).
+    newest_us: Option<u64>,
+}
+
+/// Where the expectation for a feedback's time stamp lies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ExpectedAt<T: Real> {
+    /// Within half a period of the newest expectation: that one (the thruster tracks).
+    Now,
+    /// Between two recorded entries (or the newest expectation), the fraction of the way.
+    Past([(T, T); MAX_THRUSTERS], [(T, T); MAX_THRUSTERS], T),
+    /// Older than the history, or nothing recorded yet.
+    Unknown,
+}
+
+impl<T: Real> ExpectedHistory<T> {
+    fn new() -> Self {
+        let z = T::c(0.0);
+        let e = ExpectedState { tick_us: 0, state: [(z, z); MAX_THRUSTERS] };
+        ExpectedHistory { ring: [e; EXPECTED_HISTORY_LEN], next: 0, len: 0, newest_us: None }
+    }
+
+    /// Records the expectation for `tick_us` when the newest entry is at least a history step
+    /// older.
+    fn record(&mut self, tick_us: u64, thr: &[ThrusterTrack<T>; MAX_THRUSTERS]) {
+        self.newest_us = Some(tick_us);
+        let last = self.next.checked_sub(1).unwrap_or(EXPECTED_HISTORY_LEN - 1);
+        let due = self.len == 0
+            || self
+                .ring
+                .get(last)
+                .is_some_and(|e| tick_us >= e.tick_us.saturating_add(EXPECTED_HISTORY_STEP_US));
+        if !due {
+            return;
+        }
+        if let Some(slot) = self.ring.get_mut(self.next) {
+            slot.tick_us = tick_us;
+            for (s, t) in slot.state.iter_mut().zip(thr.iter()) {
+                *s = (t.exp_thrust_n, t.exp_azimuth_rad);
+            }
+        }
+        self.next = (self.next + 1) % EXPECTED_HISTORY_LEN;
+        self.len = (self.len + 1).min(EXPECTED_HISTORY_LEN);
+    }
+
+    /// The expectation at `t_us` in a loop of period `period_us`: the newest one when `t_us`
+    /// is within half a period of it, else the two entries around `t_us`, the newest
+    /// expectation (`thr`'s) counting as the last entry.
+    fn at(
+        &self,
+        t_us: u64,
+        period_us: u64,
+        thr: &[ThrusterTrack<T>; MAX_THRUSTERS],
+    ) -> ExpectedAt<T> {
+        let Some(newest) = self.newest_us else { return ExpectedAt::Unknown };
+        if t_us.saturating_add(period_us / 2) >= newest {
+            return ExpectedAt::Now;
+        }
+        let z = T::c(0.0);
+        let mut live = ExpectedState { tick_us: newest, state: [(z, z); MAX_THRUSTERS] };
+        for (s, t) in live.state.iter_mut().zip(thr.iter()) {
+            *s = (t.exp_thrust_n, t.exp_azimuth_rad);
+        }
+        // Walk from the newest recorded entry back to the first at or before t_us.
+        let mut later = &live;
+        for k in 1..=self.len {
+            let idx = (self.next + EXPECTED_HISTORY_LEN - k) % EXPECTED_HISTORY_LEN;
+            let Some(e) = self.ring.get(idx) else { return ExpectedAt::Unknown };
+            if e.tick_us <= t_us {
+                if later.tick_us <= e.tick_us {
+                    return ExpectedAt::Past(e.state, e.state, z);
+                }
+                let frac = us_to_s::<T>(t_us - e.tick_us) / us_to_s::<T>(later.tick_us - e.tick_us);
+                return ExpectedAt::Past(e.state, later.state, frac);
+            }
+            later = e;
+        }
+        ExpectedAt::Unknown
+    }
+}
+
+/// The expectation the fraction `frac` of the way from `a` to `b` (thrust N, azimuth rad; the
+/// azimuth the short way round).
+fn interpolate<T: Real>(a: &(T, T), b: &(T, T), frac: T) -> (T, T) {
+    (a.0 + (b.0 - a.0) * frac, wrap_pi(a.1 + wrap_pi(b.1 - a.1) * frac))
+}
+
 /// The runtime controller in scalar `T` (`f32` target, `f64` host). Build it with
 /// [`ControllerConfig::try_build`]; drive it with [`Controller::step`].
 ///
@@ -184,10 +294,17 @@ struct State<T: Real> {
     last_ref: Reference<T>,
     last_eta: Vector3<T>,
     last_tau_applied: Vector3<T>,
-    last_saturated: bool,
+    /// The laws' integrators' wind-up direction from the last allocation
+    /// ([`crate::pid::winding_direction`]); zero when it was not saturated.
+    winding: Vector3<T>,
     thr: [ThrusterTrack<T>; MAX_THRUSTERS],
     last_fb_us: Option<u64>,
+    /// The time stamp of the last accepted thruster feedback (µs): the plant's time of the
+    /// state it reports, earlier than its arrival by the sensor path's delay.
+    last_fb_tick_us: u64,
     fb_fresh: bool,
+    /// The thruster states expected in the recent past, for the feedback of that time.
+    expected: ExpectedHistory<T>,
     last_hb_us: Option<u64>,
     event_until_us: [u64; 16],
     diag: Diagnostics,
@@ -459,7 +576,8 @@ impl<T: Real> Params<T> {
         for t in &cfg.thrusters {
             let _ = ths.push(Thruster::from_config(t));
         }
-        let alloc = Allocator::new(&ths, T::c(cfg.allocation.hold_thrust_frac), h_s);
+        let alloc = Allocator::new(&ths, T::c(cfg.allocation.hold_thrust_frac), h_s)
+            .with_slack_weights(&vec3(&cfg.allocation.slack_weights));
         let lag = cfg.allocation.monitor.expected_lag_s;
         let lag_alpha = if lag > 0.0 { T::c(1.0 - libm::exp(-h / lag)) } else { T::c(1.0) };
         let r = &cfg.reference;
@@ -706,7 +824,7 @@ impl<T: Real> Params<T> {
             }
             ControlLaw::Pid => {
                 let eta_dot = yaw.body_to_earth(&st.est_vel_body);
-                self.pid.step(&mut st.pid, eta, &eta_dot, yaw, st.last_saturated)
+                self.pid.step(&mut st.pid, eta, &eta_dot, yaw, &st.winding)
             }
         }
     }
@@ -763,12 +881,15 @@ impl<T: Real> Params<T> {
                 let _ = thrusters.push(ThrusterCommand { thrust_n: 0.0, azimuth_rad: a.to_wire() });
             }
         }
-        // Expected thruster state for the next comparison.
+        // Expected thruster state for the next comparison, which is the state at the next
+        // step's time; kept in the history for feedback that arrives later.
         for (tr, c) in st.thr.iter_mut().zip(thrusters.iter()) {
             let f = T::from_wire(c.thrust_n);
             tr.exp_thrust_n += (f - tr.exp_thrust_n) * self.lag_alpha;
             tr.exp_azimuth_rad = T::from_wire(c.azimuth_rad);
         }
+        let now_us = st.last_step_us.unwrap_or(0);
+        st.expected.record(now_us.saturating_add(self.period_us), &st.thr);
         Delivered { thrusters, applied, saturated }
     }
 
@@ -777,8 +898,15 @@ impl<T: Real> Params<T> {
     #[inline(always)]
     fn advance_observers(&self, st: &mut State<T>, demand: &Demand<T>, out: &Delivered<T>) {
         let active = demand.flags & status::ACTIVE != 0;
+        let winding = winding_direction(
+            &self.obrc.model.m_inv,
+            &demand.yaw,
+            &demand.tau,
+            &out.applied,
+            out.saturated,
+        );
         if active && st.law == ControlLaw::Obrc {
-            self.advance_obrc(st, demand, out);
+            self.advance_obrc(st, demand, out, &winding);
         } else {
             st.obrc = None;
             st.b_hat = Vector3::zeros();
@@ -787,12 +915,18 @@ impl<T: Real> Params<T> {
             st.pid = PidState::default();
         }
         st.last_tau_applied = out.applied;
-        st.last_saturated = out.saturated;
+        st.winding = winding;
     }
 
     /// The OBRC observer and the disturbance estimate over the coming period.
     #[inline(always)]
-    fn advance_obrc(&self, st: &mut State<T>, demand: &Demand<T>, out: &Delivered<T>) {
+    fn advance_obrc(
+        &self,
+        st: &mut State<T>,
+        demand: &Demand<T>,
+        out: &Delivered<T>,
+        w: &Vector3<T>,
+    ) {
         let (eta, yaw) = (&demand.eta, &demand.yaw);
         let sigma = self.obrc.gains.rho + st.rho1;
         // The observer sees only the allocation shortfall (zero in paper actuation): the
@@ -804,10 +938,18 @@ impl<T: Real> Params<T> {
                 *s = ObrcState::at(*eta);
             }
         }
-        if let Some((g, lim)) = self.dist_gain
-            && !out.saturated
-        {
-            let nb = st.b_hat + g.component_mul(eta) * self.h_s;
+        // The disturbance estimate is an integral term of the same form as the PID's: it
+        // advances per axis where the allocation delivers what it asks for (conditional
+        // integration, `crate::pid::advances`).
+        if let Some((g, lim)) = self.dist_gain {
+            let step =
+                |b: T, g: T, e: T, w: T| if advances(e, w) { b + g * e * self.h_s } else { b };
+            let b = &st.b_hat;
+            let nb = Vector3::new(
+                step(b.x, g.x, eta.x, w.x),
+                step(b.y, g.y, eta.y, w.y),
+                step(b.z, g.z, eta.z, w.z),
+            );
             st.b_hat = nb.zip_zip_map(&(-lim), &lim, |x, lo, hi| clamp(x, lo, hi));
         }
     }
@@ -1049,6 +1191,7 @@ impl<T: Real> Params<T> {
             tr.fb_azimuth_rad = T::from_wire(f.azimuth_rad);
         }
         st.last_fb_us = Some(now_us);
+        st.last_fb_tick_us = fb.tick_us.min(now_us);
         st.fb_fresh = true;
     }
 
@@ -1059,7 +1202,11 @@ impl<T: Real> Params<T> {
         }
         let mon = self.monitor;
         let lim = self.step_lim;
-        for (tr, t) in st.thr.iter_mut().zip(self.alloc.thrusters()) {
+        // The feedback is compared with what was expected at its own time stamp, not now: it
+        // reports the thrusters as they were when the plant sampled them. Feedback older than
+        // the history cannot be judged and leaves the mismatch timers as they are.
+        let at = st.expected.at(st.last_fb_tick_us, self.period_us, &st.thr);
+        for (i, (tr, t)) in st.thr.iter_mut().zip(self.alloc.thrusters()).enumerate() {
             if tr.tripped {
                 alarms |= alarm::THRUSTER_TRIPPED;
                 tr.mismatch_since_us = None;
@@ -1071,12 +1218,20 @@ impl<T: Real> Params<T> {
             if !st.fb_fresh || tr.tripped || tr.dropped {
                 continue;
             }
+            let (exp_thrust_n, exp_azimuth_rad) = match at {
+                ExpectedAt::Now => (tr.exp_thrust_n, tr.exp_azimuth_rad),
+                ExpectedAt::Past(a, b, frac) => match (a.get(i), b.get(i)) {
+                    (Some(a), Some(b)) => interpolate(a, b, frac),
+                    _ => continue,
+                },
+                ExpectedAt::Unknown => continue,
+            };
             let tol = lim.thrust_tol_frac * t.max_thrust_n;
-            let mut bad = ComplexField::abs(tr.fb_thrust_n - tr.exp_thrust_n) > tol;
+            let mut bad = ComplexField::abs(tr.fb_thrust_n - exp_thrust_n) > tol;
             if let Kind::Azimuth { .. } = t.kind
-                && tr.exp_thrust_n > lim.azimuth_check_min_frac * t.max_thrust_n
+                && exp_thrust_n > lim.azimuth_check_min_frac * t.max_thrust_n
             {
-                bad |= ComplexField::abs(wrap_pi(tr.fb_azimuth_rad - tr.exp_azimuth_rad))
+                bad |= ComplexField::abs(wrap_pi(tr.fb_azimuth_rad - exp_azimuth_rad))
                     > lim.azimuth_tol_rad;
             }
             if bad {
@@ -1192,10 +1347,12 @@ impl<T: Real> State<T> {
             last_ref: ReferenceModel::new().at(0),
             last_eta: Vector3::zeros(),
             last_tau_applied: Vector3::zeros(),
-            last_saturated: false,
+            winding: Vector3::zeros(),
             thr,
             last_fb_us: None,
+            last_fb_tick_us: 0,
             fb_fresh: false,
+            expected: ExpectedHistory::new(),
             last_hb_us: None,
             event_until_us: [0; 16],
             diag: Diagnostics::default(),

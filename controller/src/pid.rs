@@ -9,8 +9,11 @@
 //! [`crate::math::wrap_pi`]). The derivative acts on the *measurement*: η̇ is the vessel's own
 //! earth-frame velocity J ν, not the rate of the error, so a setpoint change gives no kick.
 //! Anti-windup: the integral is clamped so that |KI ∫η| stays within `integral_limit`
-//! (a mass-normalised acceleration), and it is not advanced while the previous command was
-//! saturated (conditional integration).
+//! (a mass-normalised acceleration), and, per axis, it is not advanced while the allocation
+//! delivers less than the demand on that axis and advancing would ask for still more
+//! (conditional integration on what was delivered, [`winding_direction`]). An axis the
+//! allocation still meets under saturation (the yaw moment, which it serves first) keeps
+//! integrating.
 
 use nalgebra::{ComplexField, Matrix3, Vector3};
 
@@ -55,7 +58,8 @@ pub struct Pid<T: Real> {
 }
 
 impl<T: Real> Pid<T> {
-    /// One PID step: advances the integral (unless `freeze_integral`) and returns τ (N, N, N·m).
+    /// One PID step: advances the integral on the axes where `winding` allows it (see
+    /// [`advances`]) and returns τ (N, N, N·m).
     ///
     /// `eta` is the earth-frame error (m, m, rad, heading wrapped), `eta_dot` the vessel's
     /// measured earth-frame velocity J ν (m/s, m/s, rad/s), `yaw` J(ψ) of the heading. Written
@@ -67,13 +71,16 @@ impl<T: Real> Pid<T> {
         eta: &Vector3<T>,
         eta_dot: &Vector3<T>,
         yaw: &Yaw<T>,
-        freeze_integral: bool,
+        winding: &Vector3<T>,
     ) -> Vector3<T> {
         let (g, h_s) = (&self.gains, self.h_s);
         let i = &mut s.integral;
-        if !freeze_integral {
-            *i = Vector3::new(i.x + eta.x * h_s, i.y + eta.y * h_s, i.z + eta.z * h_s);
-        }
+        let step = |i: T, e: T, w: T| if advances(e, w) { i + e * h_s } else { i };
+        *i = Vector3::new(
+            step(i.x, eta.x, winding.x),
+            step(i.y, eta.y, winding.y),
+            step(i.z, eta.z, winding.z),
+        );
         let zero = T::c(0.0);
         let bounded = |i: T, ki: T, lim: T| -> T {
             let i = if ki > zero {
@@ -100,6 +107,46 @@ impl<T: Real> Pid<T> {
     }
 }
 
+/// An axis counts as short when it delivers less than this fraction of its demand below the
+/// demand (–): 5 %. Smaller shortfalls are the priority trade-off of the constrained allocation
+/// on an axis it serves (a few per mille of the yaw moment), not a limit.
+pub const SHORT_AXIS_FRACTION: f64 = 0.05;
+
+/// The direction in which the integrators of the laws wind up: per earth-frame axis, the excess
+/// e = a_demanded − a_delivered of the mass-normalised acceleration (a = −J M⁻¹ τ, the form of
+/// both laws' integral terms −M Jᵀ(·)) on the axes short by more than [`SHORT_AXIS_FRACTION`]
+/// of their demand, zero on the others; all zero when the allocation was not saturated.
+pub fn winding_direction<T: Real>(
+    m_inv: &Matrix3<T>,
+    yaw: &Yaw<T>,
+    demanded: &Vector3<T>,
+    delivered: &Vector3<T>,
+    saturated: bool,
+) -> Vector3<T> {
+    if !saturated {
+        return Vector3::zeros();
+    }
+    let a_dem = -yaw.body_to_earth(&mat_vec(m_inv, demanded));
+    let a_del = -yaw.body_to_earth(&mat_vec(m_inv, delivered));
+    let frac = T::c(SHORT_AXIS_FRACTION);
+    let short = |d: T, l: T| {
+        let e = d - l;
+        if ComplexField::abs(e) > frac * ComplexField::abs(d) && ComplexField::is_finite(&e) {
+            e
+        } else {
+            T::c(0.0)
+        }
+    };
+    Vector3::new(short(a_dem.x, a_del.x), short(a_dem.y, a_del.y), short(a_dem.z, a_del.z))
+}
+
+/// Whether an integral of the error `e` on one axis advances, given that axis's component `w`
+/// of [`winding_direction`]: not when the increment (the sign of e, as the laws' integral
+/// gains are positive) would push the demand further beyond what is delivered.
+pub fn advances<T: Real>(e: T, w: T) -> bool {
+    !(e * w > T::c(0.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,14 +163,19 @@ mod tests {
         let mut s = PidState::default();
         let eta = Vector3::new(100.0, -100.0, 0.0);
         let north = Yaw::new(0.0);
+        let free = Vector3::zeros();
         for _ in 0..100_000 {
-            pid.step(&mut s, &eta, &Vector3::zeros(), &north, false);
+            pid.step(&mut s, &eta, &Vector3::zeros(), &north, &free);
         }
         assert!((s.integral.x * 1e-5 - 0.01).abs() < 1e-12);
         assert!((s.integral.y * 1e-5 + 0.01).abs() < 1e-12);
+        // Winding up on x (its excess has the error's sign): x holds, y and yaw advance.
         let before = s.integral;
-        pid.step(&mut s, &Vector3::new(-5.0, 5.0, 0.1), &Vector3::zeros(), &north, true);
-        assert_eq!(before, s.integral);
+        let e = Vector3::new(-5.0, 5.0, 0.1);
+        pid.step(&mut s, &e, &Vector3::zeros(), &north, &Vector3::new(-1.0, -1.0, 0.0));
+        assert_eq!(before.x, s.integral.x);
+        assert!((s.integral.y - (before.y + 0.5)).abs() < 1e-9);
+        assert!((s.integral.z - (before.z + 0.01)).abs() < 1e-12);
     }
 
     #[test]
@@ -140,7 +192,13 @@ mod tests {
         // Heading east (ψ = π/2): the vessel north of its target needs a force to the south,
         // which is +y (starboard) in the body frame.
         let east = Yaw::new(core::f64::consts::FRAC_PI_2);
-        let t = pid.step(&mut s, &Vector3::new(1.0, 0.0, 0.0), &Vector3::zeros(), &east, false);
+        let t = pid.step(
+            &mut s,
+            &Vector3::new(1.0, 0.0, 0.0),
+            &Vector3::zeros(),
+            &east,
+            &Vector3::zeros(),
+        );
         assert!(t.x.abs() < 1e-6 && (t.y - 2e4).abs() < 1e-6, "{t}");
     }
 }

@@ -109,25 +109,34 @@ fn limits_hold_for_any_demand_and_mask() {
 }
 
 #[test]
-fn infeasible_demand_degrades_gracefully_and_is_flagged() {
+fn infeasible_demand_keeps_yaw_first_and_is_flagged() {
     let al = default_alloc();
     // 10 MN ahead: the six thrusters can give 3.6 MN ahead with no yaw moment.
     let tau = Vector3::new(1e7, 0.0, 0.0);
     let (f, achieved, met) = al.split(&tau, &all());
     assert!(!met);
-    assert!(achieved.x > 0.95 * 3.6e6, "{achieved}");
-    // Scaled along the demand: no sway or yaw appears.
-    assert!(achieved.y.abs() < 1e-6 * 3.6e6 && achieved.z.abs() < 1e-6 * 3.6e6 * L, "{achieved}");
+    assert!(achieved.x > 0.99 * 3.6e6, "{achieved}");
+    // No sway or yaw appears that was not asked for (they are served first).
+    assert!(achieved.y.abs() < 1e-3 * 3.6e6 && achieved.z.abs() < 1e-3 * 3.6e6 * L, "{achieved}");
     for fi in f.iter().take(6) {
         assert!(fi.norm() <= 600e3 * (1.0 + 1e-12));
     }
-    // A demand beyond capacity in every axis still gives finite, limited, same-signed forces.
-    let tau = Vector3::new(-2e7, 2e7, -5e9);
-    let (_, achieved, met) = al.split(&tau, &all());
-    assert!(!met);
-    let c = achieved.x / tau.x;
-    assert!(c > 0.0 && c < 1.0, "{achieved}");
-    assert!(rel_err(&achieved, &(tau * c)) < 1e-6, "{achieved} is not along {tau}");
+    // Beyond capacity in every axis, with a yaw moment the layout can give on its own: the yaw
+    // moment is met (to the priority trade-off of the slack weights, < 1 %), sway gets what is
+    // left, surge gives way. Scaling the demand along its own direction would cut all three.
+    for &tau in &[Vector3::new(-2e7, 2e7, -5e7), Vector3::new(3e6, -5e6, 8e7)] {
+        let (_, achieved, met) = al.split(&tau, &all());
+        assert!(!met);
+        assert!((achieved.z - tau.z).abs() < 0.01 * tau.z.abs(), "{tau} -> {achieved}");
+        assert!(achieved.y.signum() == tau.y.signum() && achieved.y.abs() < tau.y.abs());
+    }
+    // With sway weighted above surge (a configured order yaw, sway, surge), surge gives way.
+    let q = Vector3::new(1e1, 1e3, 1e7);
+    let strict = default_alloc().with_slack_weights(&q);
+    let tau = Vector3::new(-2e7, 2e7, -5e7);
+    let (_, achieved, _) = strict.split(&tau, &all());
+    assert!((achieved.z - tau.z).abs() < 0.01 * tau.z.abs(), "{tau} -> {achieved}");
+    assert!(achieved.y.abs() > 10.0 * achieved.x.abs(), "{tau} -> {achieved}");
 }
 
 /// docs/MODEL.md §3: the standby beam-sea load (≈1.25 MN, about a third of the capacity) stays
@@ -176,4 +185,149 @@ fn mixed_layout_with_fixed_tunnels() {
     // A sway demand beyond the tunnels and azimuths together is flagged.
     let (_, _, met) = al.split(&Vector3::new(0.0, 5e6, 0.0), &all());
     assert!(!met);
+}
+
+/// The six 600 kN azimuths of the default layout with thrusters `a` and `b` lost.
+fn pair_mask(a: usize, b: usize) -> [bool; MAX_THRUSTERS] {
+    let mut m = [false; MAX_THRUSTERS];
+    for (i, x) in m.iter_mut().enumerate().take(6) {
+        *x = i != a && i != b;
+    }
+    m
+}
+
+/// Every pair of the six lost (15 cases, the stern pair among them): a demand the remaining
+/// four can produce (τ = B f of random forces within 80 % of each rating, so attainable by
+/// construction) is met exactly, by zero force on the lost ones.
+#[test]
+fn any_pair_loss_meets_a_demand_inside_the_remaining_capacity() {
+    let mut rng = Rng(11);
+    let al = default_alloc();
+    for a in 0..6 {
+        for b in a + 1..6 {
+            let mask = pair_mask(a, b);
+            for case in 0..300 {
+                let mut thrust = [0.0; 6];
+                let mut az = [0.0; 6];
+                for i in (0..6).filter(|&i| mask[i]) {
+                    thrust[i] = 0.8 * 600e3 * rng.uni(0.0, 1.0).sqrt();
+                    az[i] = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+                }
+                let tau = al.tau_of(&thrust, &az);
+                let (f, achieved, met) = al.split(&tau, &mask);
+                assert!(met, "lost {a}+{b}, case {case}: {tau} -> {achieved}");
+                assert!(rel_err(&achieved, &tau) < 1e-6);
+                assert_eq!(f[a].norm() + f[b].norm(), 0.0);
+            }
+        }
+    }
+}
+
+/// The QP of the module docs in its normalised units, written out here from its definition
+/// (independently of the solver): the primal objective of forces `f` (N) for demand `tau`,
+/// and the dual function at multiplier λ. By weak duality dual(λ) ≤ primal(f) for every λ and
+/// every feasible f, with equality only at the optimum: a zero gap certifies optimality.
+struct QpCheck {
+    cols: Vec<(Vector3<f64>, Vector3<f64>)>,
+    r: Vec<f64>,
+    q: [f64; 3],
+}
+
+impl QpCheck {
+    fn new(al: &Allocator<f64>, mask: &[bool; MAX_THRUSTERS]) -> Self {
+        let th = al.thrusters();
+        let fr = th.iter().map(|t| t.max_thrust_n).fold(0.0, f64::max);
+        let fs: f64 = th.iter().map(|t| t.max_thrust_n).sum();
+        let ms: f64 = th.iter().map(|t| t.max_thrust_n * t.x_m.hypot(t.y_m)).sum();
+        let mut cols = Vec::new();
+        let mut r = Vec::new();
+        for (i, t) in th.iter().enumerate().filter(|(i, _)| mask[*i]) {
+            assert!(matches!(t.kind, Kind::Azimuth { .. }) && t.weight == 1.0, "thruster {i}");
+            let s = |v: Vector3<f64>| Vector3::new(v.x * fr / fs, v.y * fr / fs, v.z * fr / ms);
+            cols.push((s(Vector3::new(1.0, 0.0, -t.y_m)), s(Vector3::new(0.0, 1.0, t.x_m))));
+            r.push(t.max_thrust_n / fr);
+        }
+        QpCheck { cols, r, q: controller::allocation::DEFAULT_SLACK_WEIGHTS }
+    }
+    fn scaled(tau: &Vector3<f64>, al: &Allocator<f64>) -> Vector3<f64> {
+        let th = al.thrusters();
+        let fs: f64 = th.iter().map(|t| t.max_thrust_n).sum();
+        let ms: f64 = th.iter().map(|t| t.max_thrust_n * t.x_m.hypot(t.y_m)).sum();
+        Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms)
+    }
+    /// Primal objective and slack of normalised forces `f` (one per available thruster).
+    fn primal(&self, f: &[nalgebra::Vector2<f64>], tau: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let mut bf = Vector3::zeros();
+        let mut p = 0.0;
+        for ((b1, b2), fi) in self.cols.iter().zip(f) {
+            bf += b1 * fi.x + b2 * fi.y;
+            p += 0.5 * fi.norm_squared();
+        }
+        let s = tau - bf;
+        (p + 0.5 * (0..3).map(|k| self.q[k] * s[k] * s[k]).sum::<f64>(), s)
+    }
+    /// The dual function: λᵀτ − ½λᵀQ⁻¹λ − Σ sup_{‖f‖≤r} (vᵀf − ½‖f‖²), v = Bᵢᵀλ.
+    fn dual(&self, lam: &Vector3<f64>, tau: &Vector3<f64>) -> f64 {
+        let mut d = lam.dot(tau) - 0.5 * (0..3).map(|k| lam[k] * lam[k] / self.q[k]).sum::<f64>();
+        for ((b1, b2), &r) in self.cols.iter().zip(&self.r) {
+            let v = nalgebra::Vector2::new(b1.dot(lam), b2.dot(lam));
+            let n = v.norm();
+            d -= if n <= r { 0.5 * n * n } else { r * n - 0.5 * r * r };
+        }
+        d
+    }
+}
+
+/// The relative duality gap the bounded Newton iteration ([`controller::allocation::QP_MAX_ITERATIONS`])
+/// reaches on these cases from a cold start: measured 4.5e-9.
+const QP_GAP_BOUND: f64 = 1e-8;
+
+/// For demands beyond what the remaining thrusters can give, after every pair loss, the split
+/// is the QP optimum: the duality gap at the multiplier λ = Q s read off its own slack is zero
+/// (to 10⁻⁹ of the objective), and no random feasible perturbation of its forces does better.
+#[test]
+fn saturated_split_is_the_qp_optimum_by_its_duality_gap() {
+    let mut rng = Rng(12);
+    let mut worst_gap: f64 = 0.0;
+    let al = default_alloc();
+    for a in 0..6 {
+        for b in a + 1..6 {
+            let mask = pair_mask(a, b);
+            let chk = QpCheck::new(&al, &mask);
+            let mut beyond = 0;
+            for case in 0..40 {
+                let ang = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+                let mag = rng.uni(2e6, 2e7);
+                let tau = Vector3::new(mag * ang.cos(), mag * ang.sin(), rng.uni(-2e8, 2e8));
+                let (f, _, met) = al.split(&tau, &mask);
+                if met {
+                    // Within what is left: the previous test's case.
+                    continue;
+                }
+                beyond += 1;
+                let fr = 600e3;
+                let fa: Vec<nalgebra::Vector2<f64>> =
+                    (0..6).filter(|&i| mask[i]).map(|i| f[i] / fr).collect();
+                let ts = QpCheck::scaled(&tau, &al);
+                let (p, s) = chk.primal(&fa, &ts);
+                let lam = Vector3::new(chk.q[0] * s.x, chk.q[1] * s.y, chk.q[2] * s.z);
+                let gap = p - chk.dual(&lam, &ts);
+                assert!(gap >= -1e-9 * p, "{a}+{b} {case}: negative gap {gap} of {p}");
+                worst_gap = worst_gap.max(gap / p);
+                for _ in 0..200 {
+                    let mut g = fa.clone();
+                    let k = (rng.uni(0.0, 4.0) as usize).min(3);
+                    g[k] += nalgebra::Vector2::new(rng.uni(-1e-3, 1e-3), rng.uni(-1e-3, 1e-3));
+                    let n = g[k].norm();
+                    if n > 1.0 {
+                        g[k] /= n;
+                    }
+                    assert!(chk.primal(&g, &ts).0 >= p - 1e-12 * p, "{a}+{b} {case}: beaten");
+                }
+            }
+            assert!(beyond >= 30, "lost {a}+{b}: only {beyond} of 40 demands beyond capacity");
+        }
+    }
+    eprintln!("largest relative duality gap {worst_gap:.2e}");
+    assert!(worst_gap <= QP_GAP_BOUND, "relative duality gap {worst_gap:e}");
 }
