@@ -424,7 +424,7 @@ impl<T: Real> Allocator<T> {
             }
             let Some(step) = newton_step(&cur.hess, &cur.grad) else { break };
             let slope = cur.grad.dot(&step);
-            if !(slope > T::c(0.0)) {
+            if !matches!(slope.partial_cmp(&T::c(0.0)), Some(core::cmp::Ordering::Greater)) {
                 break;
             }
             let mut t = T::c(1.0);

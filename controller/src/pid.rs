@@ -144,7 +144,7 @@ pub fn winding_direction<T: Real>(
 /// of [`winding_direction`]: not when the increment (the sign of e, as the laws' integral
 /// gains are positive) would push the demand further beyond what is delivered.
 pub fn advances<T: Real>(e: T, w: T) -> bool {
-    !(e * w > T::c(0.0))
+    !matches!((e * w).partial_cmp(&T::c(0.0)), Some(core::cmp::Ordering::Greater))
 }
 
 #[cfg(test)]

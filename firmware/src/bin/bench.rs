@@ -12,7 +12,10 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use firmware::board::active as board;
 use firmware::vessel;
-use protocol::{ControlLaw, SensorSample, Setpoint, ToController, valid};
+use protocol::{
+    ControlLaw, SensorSample, Setpoint, ThrusterFeedback, ThrusterState, ThrusterStatus,
+    ToController, valid,
+};
 
 const STEPS: u32 = 2000;
 
@@ -64,12 +67,63 @@ fn run(name: &str, law: ControlLaw) {
     hprintln!("{} steps {} ticks_total {} ticks_max {}", name, STEPS, total, max);
 }
 
+/// The tuned OBRC on the default six azimuths with the stern pair tripped, 30 m off in sway:
+/// every step saturated, so the constrained allocation runs (the worst case of the step).
+fn run_thrusters_saturated(name: &str) {
+    let mut cfg = controller::ControllerConfig::with_thrusters(
+        vessel::MASS,
+        vessel::DAMPING,
+        ControlLaw::Obrc,
+        controller::default_layout(86.422, 0.0),
+    );
+    cfg.obrc.stiffness_weight = [0.01, 0.01, 0.008];
+    cfg.obrc.rho1_max_per_s = Some(0.05);
+    let Ok(mut ctl) = cfg.try_build::<f32>() else { halt(debug::EXIT_FAILURE) };
+    let sp = ToController::Setpoint(Setpoint { north_m: 0.0, east_m: 0.0, heading_rad: 0.0 });
+    let _ = ctl.step(0, &[sp]);
+    let (mut total, mut max, mut saturated) = (0u64, 0u32, 0u32);
+    let mut fb = ThrusterFeedback { seq: 0, tick_us: 0, thrusters: heapless::Vec::new() };
+    for i in 0..6 {
+        let status = if i < 2 { ThrusterStatus::Tripped } else { ThrusterStatus::Available };
+        let _ = fb.thrusters.push(ThrusterState { thrust_n: 0.0, azimuth_rad: 0.0, status });
+    }
+    for k in 1..=STEPS {
+        let mut s = sample(k);
+        s.east_m += 30.0;
+        fb.seq = k;
+        fb.tick_us = u64::from(k) * 100_000;
+        let inbox = [ToController::Sensor(s), ToController::Thrusters(fb.clone())];
+        let t0 = board::systick_now();
+        let cmd = ctl.step(u64::from(k) * 100_000, &inbox);
+        let t1 = board::systick_now();
+        saturated += u32::from(cmd.status & protocol::status::SATURATED != 0);
+        // The healthy thrusters report what they were told, so the monitor keeps them.
+        for (st, c) in fb.thrusters.iter_mut().zip(cmd.thrusters.iter()).skip(2) {
+            st.thrust_n = c.thrust_n;
+            st.azimuth_rad = c.azimuth_rad;
+        }
+        core::hint::black_box(&cmd);
+        let d = board::systick_elapsed(t0, t1);
+        total += u64::from(d);
+        max = max.max(d);
+    }
+    hprintln!(
+        "{} steps {} ticks_total {} ticks_max {} saturated {}",
+        name,
+        STEPS,
+        total,
+        max,
+        saturated
+    );
+}
+
 #[entry]
 fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else { halt(debug::EXIT_FAILURE) };
     board::init(cp.SYST, None);
     run("obrc", ControlLaw::Obrc);
     run("pid", ControlLaw::Pid);
+    run_thrusters_saturated("obrc_thrusters_saturated_stern_pair_lost");
     halt(debug::EXIT_SUCCESS)
 }
 
