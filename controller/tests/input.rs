@@ -428,10 +428,26 @@ fn infeasible_demand_is_flagged_in_the_command() {
     let mut c: Controller<f64> = cfg.try_build().unwrap();
     // 1 km off: the PID asks ≈ 84 MN of sway, far beyond 3.6 MN.
     let sp = Setpoint { north_m: 0.0, east_m: 1000.0, heading_rad: 0.0 };
-    let cmd =
+    let mut cmd =
         c.step(0, &[ToController::Setpoint(sp), ToController::Sensor(sample(0, 0, 0.0, 0.0, 0.0))]);
     assert!(cmd.status & status::SATURATED != 0 && cmd.alarms & alarm::CAPACITY != 0);
-    assert!(c.tau_applied().y > 0.0 && c.tau_applied().y < 3.6e6 * 1.000_001);
+    // Once the azimuths have turned (0.2 rad/s from forward: 20 s), the thrusters deliver what
+    // the allocation can: within the installed thrust (a utilisation of at most 1 on the static
+    // capability solver), the yaw moment first (the PID's demand couples sway into yaw through
+    // M), in the demand's sense.
+    for k in 1..=200u64 {
+        let t = k * H_US;
+        cmd = c.step(t, &[ToController::Sensor(sample(k as u32, t, 0.0, 0.0, 0.0))]);
+    }
+    assert!(cmd.status & status::SATURATED != 0 && cmd.alarms & alarm::CAPACITY != 0);
+    let tau = c.tau_applied();
+    let thr: Vec<controller::allocation::Thruster<f64>> =
+        cfg.thrusters.iter().map(controller::allocation::Thruster::from_config).collect();
+    let u = controller::capability::Capability::new(&thr)
+        .utilisation(&tau, &[true; protocol::MAX_THRUSTERS])
+        .utilisation;
+    assert!(u <= 1.0 + 1e-6 && u > 0.99, "{tau:?}: utilisation {u}");
+    assert!(tau.z * f64::from(cmd.tau[2]) > 0.0, "{tau:?} against the demand {:?}", cmd.tau);
 }
 
 #[test]
