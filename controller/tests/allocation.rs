@@ -331,4 +331,3 @@ fn saturated_split_is_the_qp_optimum_by_its_duality_gap() {
     eprintln!("largest relative duality gap {worst_gap:.2e}");
     assert!(worst_gap <= QP_GAP_BOUND, "relative duality gap {worst_gap:e}");
 }
-
