@@ -15,7 +15,7 @@
 //! previous period's answer for the same group, at most [`ConsequenceConfig::max_iterations`]
 //! Newton iterations per group per period, no allocation.
 
-use nalgebra::Vector3;
+use nalgebra::{ComplexField, Vector3};
 use protocol::{MAX_GROUPS, MAX_THRUSTERS};
 
 use crate::capability::{Capability, Warm};
@@ -128,13 +128,18 @@ impl<T: Real> ConsequenceCheck<T> {
                 }
             }
             *u = self.cap.utilisation_warm(&st.load, &left, warm, self.max_iter);
-            // Written so that a NaN (never expected) carries through and raises the alarm.
-            if !(*u <= worst) {
+            // A non-finite value (infinite: the load cannot be produced; NaN: never expected)
+            // is carried through and raises the alarm.
+            if !ComplexField::is_finite(u) || *u > worst {
                 worst = *u;
             }
         }
-        st.alarm =
-            if st.alarm { !(worst < self.clear_below) } else { !(worst <= self.alarm_above) };
+        let unbounded = !ComplexField::is_finite(&worst);
+        st.alarm = if st.alarm {
+            unbounded || worst >= self.clear_below
+        } else {
+            unbounded || worst > self.alarm_above
+        };
         st.alarm
     }
 }

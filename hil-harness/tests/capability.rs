@@ -225,6 +225,7 @@ fn level3_is_not_above_level2_on_a_short_version() {
         duration_s: None,
         seed: 1,
         base: None,
+        execution: Default::default(),
     };
     let opts = Level3Options {
         law: hil_harness::dp::scenario::Law::Obrc,

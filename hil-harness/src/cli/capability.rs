@@ -119,7 +119,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     let db_path = a.db.clone().unwrap_or_else(crate::dp::default_db);
     let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
     let lc = db
-        .loading_condition(crate::dp::setup::loading_name(Preset::Standby))
+        .loading_condition(crate::dp::vessel::Vessel::tu_barge().loading_name(Preset::Standby))
         .map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let layout = controller::default_layout(lcg, 0.0);
@@ -263,6 +263,7 @@ fn run_level3(
         duration_s: None,
         seed: a.seed,
         base: None,
+        execution: Default::default(),
     };
     let t0 = Instant::now();
     let limits = level3::rate(&campaign, &opts, &targets)?;
