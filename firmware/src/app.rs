@@ -178,8 +178,7 @@ impl ConfigLoad {
     /// Copies `c`'s bytes in, when `c` continues the load.
     fn append(&mut self, c: &ConfigChunk) -> Result<(), ChunkError> {
         let expected_offset = self.len as u16;
-        if c.offset != expected_offset || c.total_len != self.total_len || c.digest != self.digest
-        {
+        if c.offset != expected_offset || c.total_len != self.total_len || c.digest != self.digest {
             return Err(ChunkError::OutOfOrder { expected_offset, offset: c.offset });
         }
         let total = usize::from(c.total_len);

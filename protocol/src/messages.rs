@@ -224,7 +224,7 @@ pub mod alarm {
     pub const INTERNAL_FAULT: u32 = 1 << 11;
     /// Consequence analysis: if one of the configured redundancy groups failed now, the
     /// thrusters left could not hold the present load (post-failure utilisation above the
-    /// configured limit; see [`ActuatorCommand::post_failure_utilisation`]).
+    /// configured limit; see [`super::ActuatorCommand::post_failure_utilisation`]).
     pub const CONSEQUENCE: u32 = 1 << 12;
 
     /// The name of one alarm bit (its constant's name), `"UNKNOWN"` for any other value.
