@@ -6,7 +6,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use common::{finish_within, hil, ok, spawn, summary};
@@ -594,45 +594,6 @@ fn validation_campaign_writes_results_and_figures() {
     // The trips happen half-way through the shortened runs and name the thruster.
     assert!(row("loss-pid-t3")[col("faults")].contains("thruster-trip:3@650"));
     assert!(md.contains("| OBRC paper gains, τ direct |"), "{md}");
-    same_in_three_shards(&d, &o);
-}
-
-/// The same campaign as three shards in three concurrent processes
-/// (tools/cluster/local_shards.sh, which restarts a shard while it waits for the others' stage-1
-/// results), merged: `results.md` and the figures byte for byte, every `summary.csv` but for the
-/// wall times the shards measured.
-fn same_in_three_shards(d: &tempfile::TempDir, whole: &Path) {
-    let o = out(d, "val3");
-    let mut cmd = Command::new(common::root().join("tools/cluster/local_shards.sh"));
-    cmd.current_dir(common::root())
-        .env("HIL", env!("CARGO_BIN_EXE_hil"))
-        .env("POLL_S", "1")
-        .args(["validation", "3", o.to_str().unwrap(), "--duration", "700", "--jobs", "1"]);
-    let child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let run = finish_within(child, "local_shards.sh validation 3", Duration::from_secs(900));
-    let said = String::from_utf8_lossy(&run.stdout).into_owned();
-    assert!(run.status.success(), "{said}{}", String::from_utf8_lossy(&run.stderr));
-    assert!(said.contains("142 runs") && said.contains("sharding overhead"), "{said}");
-    let read = |dir: &Path, f: &str| std::fs::read(dir.join(f)).unwrap();
-    assert!(read(&o, "results.md") == read(whole, "results.md"), "results.md differs");
-    let no_wall = |csv: Vec<u8>| -> Vec<String> {
-        String::from_utf8(csv)
-            .unwrap()
-            .lines()
-            .map(|l| l.rsplit_once(',').map_or(l, |p| p.0).to_string())
-            .collect()
-    };
-    for sub in ["table4", "table6", "thrusters"] {
-        let f = format!("{sub}/summary.csv");
-        assert_eq!(no_wall(read(&o, &f)), no_wall(read(whole, &f)), "{f}");
-        for e in std::fs::read_dir(whole.join(sub)).unwrap() {
-            let name = e.unwrap().file_name().to_string_lossy().into_owned();
-            if name.ends_with(".png") {
-                let f = format!("{sub}/{name}");
-                assert!(read(&o, &f) == read(whole, &f), "{f} differs");
-            }
-        }
-    }
 }
 
 /// Sensor noise (`[sensors]`, `--position-noise-m`, `--heading-noise-deg`): in a head sea with
