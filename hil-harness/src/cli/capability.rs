@@ -119,7 +119,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     let db_path = a.db.clone().unwrap_or_else(crate::dp::default_db);
     let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
     let lc = db
-        .loading_condition(crate::dp::vessel::Vessel::tu_barge().loading_name(Preset::Standby))
+        .loading_condition(Preset::Standby.loading_name(&crate::dp::vessel::Vessel::tu_barge()))
         .map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let layout = controller::default_layout(lcg, 0.0);

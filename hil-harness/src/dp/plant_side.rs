@@ -83,7 +83,7 @@ impl DpPlant {
         let mut scenario = scenario.clone();
         scenario.bind_groups().map_err(SetupError::NoSuchGroup)?;
         let scenario = &scenario;
-        let lc = db.loading_condition(scenario.vessel.loading_name(scenario.preset))?;
+        let lc = db.loading_condition(scenario.preset.loading_name(&scenario.vessel))?;
         let lcg = lcg_from_stern_m(db, lc)?;
         let cfg = plant_config(scenario, db, lc)?;
         let rated_n = match &cfg.actuation {

@@ -38,8 +38,6 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::dp::scenario::Preset;
-
 /// The committed default vessel, as compiled in.
 pub const TU_BARGE_TOML: &str = include_str!("../../../vessels/tu-barge.toml");
 
@@ -256,15 +254,6 @@ impl Vessel {
             }
         }
         Ok(())
-    }
-
-    /// The loading condition of `preset`.
-    pub fn loading_name(&self, preset: Preset) -> &str {
-        match preset {
-            Preset::Standby => &self.loading.standby,
-            Preset::EntryBow => &self.loading.entry_bow,
-            Preset::EntryStern => &self.loading.entry_stern,
-        }
     }
 
     /// The group called `name`.

@@ -19,5 +19,6 @@ pub mod run;
 pub mod run_id;
 pub mod runner;
 pub mod shard;
+pub mod shard_error;
 pub mod thrusters;
 pub mod validation;

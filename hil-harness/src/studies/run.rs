@@ -159,7 +159,7 @@ pub enum RunFailure {
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
     /// A sharded campaign waits for other shards, or its merge or a record is refused.
     #[error(transparent)]
-    Shard(#[from] crate::studies::shard::ShardError),
+    Shard(#[from] crate::studies::shard_error::ShardError),
     /// One run of a campaign failed.
     #[error("{run}: {source}")]
     InRun {

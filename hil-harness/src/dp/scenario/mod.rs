@@ -29,6 +29,15 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// The loading condition of this preset on the vessel `v`.
+    pub fn loading_name(self, v: &Vessel) -> &str {
+        match self {
+            Preset::Standby => &v.loading.standby,
+            Preset::EntryBow => &v.loading.entry_bow,
+            Preset::EntryStern => &v.loading.entry_stern,
+        }
+    }
+
     /// The name used on the command line and in the outputs.
     pub fn name(self) -> &'static str {
         match self {

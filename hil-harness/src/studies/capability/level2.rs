@@ -68,7 +68,7 @@ pub fn scenario_in(w: &Weather, theta_deg: f64) -> Scenario {
 impl Level2Loads {
     /// The loads at `thetas_deg` (capability headings) from the database `db`.
     pub fn new(db: &HydroDatabase, thetas_deg: &[f64]) -> Result<Level2Loads, RunFailure> {
-        let lc = db.loading_condition(Vessel::tu_barge().loading_name(Preset::Standby))?;
+        let lc = db.loading_condition(Preset::Standby.loading_name(&Vessel::tu_barge()))?;
         let unit = Weather { number: 0.0, wind_ms: 1.0, hs_m: 0.0, tp_s: 7.0, current_ms: 1.0 };
         let mut wind = Vec::with_capacity(thetas_deg.len());
         let mut current = Vec::with_capacity(thetas_deg.len());
