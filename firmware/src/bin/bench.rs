@@ -67,15 +67,18 @@ fn run(name: &str, law: ControlLaw) {
     hprintln!("{} steps {} ticks_total {} ticks_max {}", name, STEPS, total, max);
 }
 
-/// The tuned OBRC on the default six azimuths with the stern pair tripped, 30 m off in sway:
-/// every step saturated, so the constrained allocation runs (the worst case of the step).
-fn run_thrusters_saturated(name: &str) {
+/// The tuned OBRC on the default six azimuths with the default redundancy groups, so that the
+/// consequence analysis runs every step. `stern_lost`: the stern pair (group A) tripped and the
+/// barge held 30 m off in sway, so that every step saturates and the constrained allocation runs
+/// (the worst case of the step); otherwise all six available near the setpoint (the fast path).
+fn run_thrusters(name: &str, stern_lost: bool) {
     let mut cfg = controller::ControllerConfig::with_thrusters(
         vessel::MASS,
         vessel::DAMPING,
         ControlLaw::Obrc,
         controller::default_layout(86.422, 0.0),
     );
+    cfg.redundancy_groups = controller::default_groups();
     cfg.obrc.stiffness_weight = [0.01, 0.01, 0.008];
     cfg.obrc.rho1_max_per_s = Some(0.05);
     let Ok(mut ctl) = cfg.try_build::<f32>() else { halt(debug::EXIT_FAILURE) };
@@ -84,12 +87,15 @@ fn run_thrusters_saturated(name: &str) {
     let (mut total, mut max, mut saturated) = (0u64, 0u32, 0u32);
     let mut fb = ThrusterFeedback { seq: 0, tick_us: 0, thrusters: heapless::Vec::new() };
     for i in 0..6 {
-        let status = if i < 2 { ThrusterStatus::Tripped } else { ThrusterStatus::Available };
+        let status =
+            if stern_lost && i < 2 { ThrusterStatus::Tripped } else { ThrusterStatus::Available };
         let _ = fb.thrusters.push(ThrusterState { thrust_n: 0.0, azimuth_rad: 0.0, status });
     }
     for k in 1..=STEPS {
         let mut s = sample(k);
-        s.east_m += 30.0;
+        if stern_lost {
+            s.east_m += 30.0;
+        }
         fb.seq = k;
         fb.tick_us = u64::from(k) * 100_000;
         let inbox = [ToController::Sensor(s), ToController::Thrusters(fb.clone())];
@@ -97,10 +103,12 @@ fn run_thrusters_saturated(name: &str) {
         let cmd = ctl.step(u64::from(k) * 100_000, &inbox);
         let t1 = board::systick_now();
         saturated += u32::from(cmd.status & protocol::status::SATURATED != 0);
-        // The healthy thrusters report what they were told, so the monitor keeps them.
-        for (st, c) in fb.thrusters.iter_mut().zip(cmd.thrusters.iter()).skip(2) {
-            st.thrust_n = c.thrust_n;
-            st.azimuth_rad = c.azimuth_rad;
+        // The available thrusters report what they were told, so the monitor keeps them.
+        for (st, c) in fb.thrusters.iter_mut().zip(cmd.thrusters.iter()) {
+            if st.status == ThrusterStatus::Available {
+                st.thrust_n = c.thrust_n;
+                st.azimuth_rad = c.azimuth_rad;
+            }
         }
         core::hint::black_box(&cmd);
         let d = board::systick_elapsed(t0, t1);
@@ -123,7 +131,8 @@ fn main() -> ! {
     board::init(cp.SYST, None);
     run("obrc", ControlLaw::Obrc);
     run("pid", ControlLaw::Pid);
-    run_thrusters_saturated("obrc_thrusters_saturated_stern_pair_lost");
+    run_thrusters("obrc_thrusters", false);
+    run_thrusters("obrc_thrusters_saturated_stern_pair_lost", true);
     halt(debug::EXIT_SUCCESS)
 }
 

@@ -22,6 +22,25 @@ pub struct FirmwarePerf {
     pub obrc_instructions: f64,
     /// Mean instructions per PID step.
     pub pid_instructions: f64,
+    /// The tuned OBRC in thrusters mode with the consequence analysis, all six thrusters
+    /// available near the setpoint (the pseudo-inverse fast path).
+    pub thrusters: StepCount,
+    /// The same with the stern pair (redundancy group A) tripped and the barge 30 m off: every
+    /// step saturated (the constrained allocation), the worst case of the step.
+    pub saturated_group_lost: StepCount,
+}
+
+/// Instructions per step of one bench case: mean and worst over its steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCount {
+    /// Mean instructions per step.
+    pub mean: f64,
+    /// Most instructions in one step.
+    pub worst: f64,
+    /// Steps measured.
+    pub steps: u32,
+    /// Of those, steps whose command was flagged `SATURATED`.
+    pub saturated_steps: u32,
 }
 
 impl FirmwarePerf {
@@ -35,21 +54,42 @@ impl FirmwarePerf {
         self.obrc_step_s_at(168e6) < OBRC_STEP_BUDGET_S
     }
 
+    /// Whether the worst step of the saturated, group-lost thrusters case at 168 MHz is within
+    /// [`OBRC_STEP_BUDGET_S`] (the worst case the budget is about).
+    pub fn worst_case_budget_met(&self) -> bool {
+        self.saturated_group_lost.worst / 168e6 < OBRC_STEP_BUDGET_S
+    }
+
     /// The table of docs/PERFORMANCE.md.
     pub fn table(&self) -> String {
+        let us = |instructions: f64| instructions / 168e6 * 1e6;
+        let flag = |met: bool| if met { "" } else { ": **not met**" };
+        let (th, sat) = (&self.thrusters, &self.saturated_group_lost);
         format!(
             "| figure | value | target |\n|---|---|---|\n\
              | flash (`size`: text + data) | {} B | < 131072 B |\n\
              | static RAM (`size`: data + bss) | {} B | < 32768 B |\n\
              | instructions per OBRC step | {:.0} | — |\n\
              | instructions per PID step | {:.0} | — |\n\
-             | implied OBRC step at 168 MHz (1 instruction per cycle) | {:.1} µs | < 20 µs{} |\n",
+             | implied OBRC step at 168 MHz (1 instruction per cycle) | {:.1} µs | < 20 µs{} |\n\
+             | instructions per OBRC step, thrusters, unsaturated: mean / worst | {:.0} / {:.0} | — |\n\
+             | instructions per OBRC step, thrusters, saturated, group A lost: mean / worst | {:.0} / {:.0} | — |\n\
+             | steps saturated in that case | {} of {} | all |\n\
+             | implied worst saturated step at 168 MHz | {:.1} µs | < 20 µs{} |\n",
             self.flash_bytes,
             self.static_ram_bytes,
             self.obrc_instructions,
             self.pid_instructions,
-            self.obrc_step_s_at(168e6) * 1e6,
-            if self.obrc_budget_met() { "" } else { ": **not met**" }
+            us(self.obrc_instructions),
+            flag(self.obrc_budget_met()),
+            th.mean,
+            th.worst,
+            sat.mean,
+            sat.worst,
+            sat.saturated_steps,
+            sat.steps,
+            us(sat.worst),
+            flag(self.worst_case_budget_met()),
         )
     }
 
@@ -95,6 +135,13 @@ impl FirmwarePerf {
             " µs",
             1,
         );
+        let (bt, nt) = (&baseline.thrusters, &self.thrusters);
+        t += &row("OBRC step, thrusters, unsaturated: mean", bt.mean, nt.mean, "", 0);
+        t += &row("OBRC step, thrusters, unsaturated: worst", bt.worst, nt.worst, "", 0);
+        let (bs, ns) = (&baseline.saturated_group_lost, &self.saturated_group_lost);
+        t += &row("OBRC step, thrusters, saturated, group A lost: mean", bs.mean, ns.mean, "", 0);
+        t +=
+            &row("OBRC step, thrusters, saturated, group A lost: worst", bs.worst, ns.worst, "", 0);
         t
     }
 }
@@ -133,24 +180,52 @@ pub fn measure(dir: &Path) -> Result<FirmwarePerf, String> {
         .output()
         .map_err(|e| format!("cannot run qemu-system-arm ({e}); install it with `apt-get install qemu-system-arm`"))?;
     let out = String::from_utf8_lossy(&q.stdout);
-    let per_tick = 40.0 / f64::from(1u32 << ICOUNT_SHIFT);
-    let law = |name: &str| -> Result<f64, String> {
-        // "obrc steps 2000 ticks_total 3748597 ticks_max 1877"
-        let l = out
-            .lines()
-            .find(|l| l.starts_with(name))
-            .ok_or_else(|| format!("bench printed no `{name}` line: {out}"))?;
-        let w: Vec<&str> = l.split_whitespace().collect();
-        let num = |k: usize| {
-            w.get(k).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| format!("bench line {l:?}"))
-        };
-        Ok(num(4)? * per_tick / num(2)?)
-    };
+    if !q.status.success() {
+        return Err(format!("the bench binary failed in QEMU ({}): {out}", q.status));
+    }
+    let case = |name: &str| bench_case(&out, name);
     Ok(FirmwarePerf {
         flash_bytes: t + d,
         static_ram_bytes: d + b,
-        obrc_instructions: law("obrc")?,
-        pid_instructions: law("pid")?,
+        obrc_instructions: case("obrc")?.mean,
+        pid_instructions: case("pid")?.mean,
+        thrusters: case("obrc_thrusters")?,
+        saturated_group_lost: case("obrc_thrusters_saturated_stern_pair_lost")?,
+    })
+}
+
+/// The bench binary's line for case `name` in `out`, in instructions:
+/// `NAME steps N ticks_total T ticks_max M [saturated S]` (SysTick ticks, [`ICOUNT_SHIFT`]).
+fn bench_case(out: &str, name: &str) -> Result<StepCount, String> {
+    let per_tick = 40.0 / f64::from(1u32 << ICOUNT_SHIFT);
+    let l = out
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(name))
+        .ok_or_else(|| format!("bench printed no `{name}` line: {out}"))?;
+    let w: Vec<&str> = l.split_whitespace().collect();
+    let field = |key: &str| -> Result<Option<u64>, String> {
+        match w.iter().position(|x| *x == key) {
+            None => Ok(None),
+            Some(k) => w
+                .get(k + 1)
+                .and_then(|x| x.parse::<u64>().ok())
+                .map(Some)
+                .ok_or_else(|| format!("bench line {l:?}: no number after `{key}`")),
+        }
+    };
+    let need = |key: &str| field(key)?.ok_or_else(|| format!("bench line {l:?}: no `{key}`"));
+    let steps = need("steps")?;
+    if steps == 0 {
+        return Err(format!("bench line {l:?}: no steps measured"));
+    }
+    let steps32 = u32::try_from(steps).map_err(|_| format!("bench line {l:?}: steps"))?;
+    let saturated = u32::try_from(field("saturated")?.unwrap_or(0))
+        .map_err(|_| format!("bench line {l:?}: saturated"))?;
+    Ok(StepCount {
+        mean: need("ticks_total")? as f64 * per_tick / steps as f64,
+        worst: need("ticks_max")? as f64 * per_tick,
+        steps: steps32,
+        saturated_steps: saturated,
     })
 }
 
@@ -160,18 +235,44 @@ mod tests {
 
     #[test]
     fn table_flags_a_missed_budget_and_comparison_gives_ratios() {
+        let sc = |mean, worst| StepCount { mean, worst, steps: 2000, saturated_steps: 2000 };
         let over = FirmwarePerf {
             flash_bytes: 98496,
             static_ram_bytes: 2088,
             obrc_instructions: 4677.0,
             pid_instructions: 2732.0,
+            thrusters: sc(3000.0, 3100.0),
+            saturated_group_lost: sc(5000.0, 6720.0),
         };
         assert!(!over.obrc_budget_met());
         assert!(over.table().contains("| 27.8 µs | < 20 µs: **not met** |"), "{}", over.table());
-        let under = FirmwarePerf { obrc_instructions: 2338.4, ..over.clone() };
+        let under = FirmwarePerf {
+            obrc_instructions: 2338.4,
+            saturated_group_lost: sc(2000.0, 3000.0),
+            ..over.clone()
+        };
         assert!(under.obrc_budget_met() && !under.table().contains("not met"));
         let c = under.comparison(&over);
         assert!(c.contains("| instructions per OBRC step | 4677 | 2338 | 0.500 |"), "{c}");
         assert!(c.contains("| flash (`size`: text + data) | 98496 B | 98496 B | 1.000 |"), "{c}");
+        // The worst saturated step: 6720 instructions is 40 µs at 168 MHz.
+        assert!(!over.worst_case_budget_met() && under.worst_case_budget_met());
+        assert!(over.table().contains("| 40.0 µs | < 20 µs: **not met** |"), "{}", over.table());
+    }
+
+    #[test]
+    fn bench_lines_are_parsed_by_their_exact_name() {
+        let out = "obrc steps 2000 ticks_total 1712000 ticks_max 900\n\
+                   obrc_thrusters steps 2000 ticks_total 2400000 ticks_max 1300 saturated 0\n";
+        let o = bench_case(out, "obrc").unwrap();
+        assert_eq!((o.mean, o.worst, o.saturated_steps), (2140.0, 2250.0, 0));
+        let t = bench_case(out, "obrc_thrusters").unwrap();
+        assert_eq!((t.mean, t.worst, t.steps), (3000.0, 3250.0, 2000));
+        let e = bench_case(out, "pid").unwrap_err();
+        assert!(e.contains("no `pid` line"), "{e}");
+        let e = bench_case("pid steps 0 ticks_total 0 ticks_max 0", "pid").unwrap_err();
+        assert!(e.contains("no steps"), "{e}");
+        let e = bench_case("pid steps 10 ticks_total x ticks_max 0", "pid").unwrap_err();
+        assert!(e.contains("no number after `ticks_total`"), "{e}");
     }
 }
