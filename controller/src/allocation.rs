@@ -45,7 +45,7 @@
 use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
-use crate::math::{Real, clamp, wrap_pi};
+use crate::math::{Real, clamp, norm2, wrap_pi};
 
 /// Default slack weights q (surge, sway, yaw) of the constrained allocation, in the normalised
 /// units of the module docs (thrust weight 1 per thruster): yaw 10⁴ times surge and sway, so that
@@ -54,11 +54,13 @@ use crate::math::{Real, clamp, wrap_pi};
 /// and let it oscillate in surge (docs/MODEL.md §5.3).
 pub const DEFAULT_SLACK_WEIGHTS: [f64; 3] = [1e3, 1e3, 1e7];
 
-/// Most Newton iterations of the constrained allocation per period.
-pub const QP_MAX_ITERATIONS: usize = 40;
+/// Most passes over the thrusters (evaluations of the dual: the Newton iterations and their
+/// line-search trials together) of the constrained allocation in one period
+/// ([`Allocator::allocate`], warm-started from the previous period's multiplier).
+pub const QP_PASSES_PER_PERIOD: usize = 6;
 
-/// Most halvings of a Newton step in its line search.
-pub const QP_LINE_SEARCH_HALVINGS: usize = 20;
+/// Most passes of a cold solve ([`Allocator::split`], from λ = 0).
+pub const QP_PASSES_COLD: usize = 60;
 
 /// The kind of a thruster, with its kind-specific limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -155,7 +157,8 @@ struct QpThruster<T: Real> {
     b1: Vector3<T>,
     b2: Vector3<T>,
     azimuth: bool,
-    w: T,
+    /// 1 / the thruster's weight.
+    inv_w: T,
     /// Largest thrust / F.
     hi: T,
     /// Lowest thrust / F (fixed thrusters; 0 for an azimuth).
@@ -213,8 +216,7 @@ fn chol_solve<T: Real>(g: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
     if scale <= T::c(0.0) || !ComplexField::is_finite(&scale) {
         return None;
     }
-    let piv =
-        |x: T, d: T| -> Option<T> { if x > tiny * d { Some(ComplexField::sqrt(x)) } else { None } };
+    let piv = |x: T, d: T| -> Option<T> { if x > tiny * d { Some(x.sqrt_fast()) } else { None } };
     let l11 = piv(g.m11, scale)?;
     let l21 = g.m21 / l11;
     let l31 = g.m31 / l11;
@@ -280,7 +282,7 @@ impl<T: Real> Allocator<T> {
                 b1: sc(c.c1),
                 b2: sc(c.c2),
                 azimuth,
-                w: t.weight,
+                inv_w: T::c(1.0) / t.weight,
                 hi: t.max_thrust_n / f_unit,
                 lo,
             }
@@ -353,22 +355,24 @@ impl<T: Real> Allocator<T> {
         available: &[bool; MAX_THRUSTERS],
     ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
         let mut lambda = Vector3::zeros();
-        self.split_from(tau, available, &mut lambda)
+        self.split_from(tau, available, &mut lambda, QP_PASSES_COLD)
     }
 
     /// [`Allocator::split`] with the constrained allocation started from (and leaving) the
-    /// multiplier `lambda`.
-    fn split_from(
+    /// multiplier `lambda` (normalised units), in at most `max_passes` passes over the
+    /// thrusters: what [`Allocator::allocate`] does each period with [`QP_PASSES_PER_PERIOD`].
+    pub fn split_from(
         &self,
         tau: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
         lambda: &mut Vector3<T>,
+        max_passes: usize,
     ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
         let full = self.split_rpi(tau, available);
         if full.2 {
             return full;
         }
-        let f = self.split_qp(tau, available, lambda);
+        let f = self.split_qp(tau, available, lambda, max_passes);
         let achieved = self.tau_of_forces(&f, available);
         let met = self.meets(tau, &achieved);
         (f, achieved, met)
@@ -392,7 +396,7 @@ impl<T: Real> Allocator<T> {
     /// `true` when `achieved` equals `tau` to the allocation's tolerance (√ε of the force and
     /// moment scales).
     fn meets(&self, tau: &Vector3<T>, achieved: &Vector3<T>) -> bool {
-        let tol = ComplexField::sqrt(T::default_epsilon());
+        let tol = T::default_epsilon().sqrt_fast();
         let e = tau - achieved;
         ComplexField::abs(e.x) <= tol * self.force_scale_n
             && ComplexField::abs(e.y) <= tol * self.force_scale_n
@@ -401,91 +405,111 @@ impl<T: Real> Allocator<T> {
     }
 
     /// The constrained allocation (the module docs' QP) by Newton's method on its dual, from
-    /// and back into `lambda`; returns the per-thruster forces (N). Every force is inside its
-    /// thruster's limits whatever the iteration reached: it is a projection on them.
+    /// and back into `lambda`, with at most `max_passes` passes over the thrusters; returns the
+    /// per-thruster forces (N). Every force is inside its thruster's limits whatever the
+    /// iteration reached: it is a projection on them.
+    ///
+    /// The line search tests the slope φ'(t) = ∇g(λ + t d)·d of the dual along the Newton step
+    /// d, not its value: the value is a sum of terms of the size of λᵀτ whose differences near
+    /// the optimum are below f32's resolution (there the value test rejected good Newton steps
+    /// and the search stalled), while the gradient, the residual τ − B f − s, is computed to the
+    /// precision of the forces themselves. A step is taken when it does not overshoot the
+    /// maximum along d by more than half the initial slope (φ'(t) ≥ −φ'(0)/2; for a dual linear
+    /// in its slope along d, as it is between kinks, that is an increase of at least φ'(0)·t/4);
+    /// otherwise t moves to the zero of the secant of φ' (at least a tenth of t).
     fn split_qp(
         &self,
         tau: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
         lambda: &mut Vector3<T>,
+        max_passes: usize,
     ) -> [Vector2<T>; MAX_THRUSTERS] {
         let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
         let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
         if !all_finite3(&tau_s) || !all_finite3(lambda) {
             *lambda = Vector3::zeros();
         }
+        let z = T::c(0.0);
         let mut lam = *lambda;
-        let mut cur = self.dual_pass(&lam, &tau_s, available);
-        let tol = T::default_epsilon() * T::c(64.0);
-        let armijo = T::c(1e-4);
-        for _ in 0..QP_MAX_ITERATIONS {
-            if cur.grad.amax() <= tol {
-                break;
-            }
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut trial_f = f;
+        let mut cur = self.dual_pass(&lam, &tau_s, available, &mut f);
+        let mut passes = 1;
+        let eps = T::default_epsilon();
+        let (tol, resolution) = (eps * T::c(64.0), eps * T::c(4.0));
+        'newton: while passes < max_passes && cur.grad.amax() > tol {
             let Some(step) = newton_step(&cur.hess, &cur.grad) else { break };
             let slope = cur.grad.dot(&step);
-            if !matches!(slope.partial_cmp(&T::c(0.0)), Some(core::cmp::Ordering::Greater)) {
+            // No ascent left, or a step below what λ resolves: as far as the precision goes.
+            if !matches!(slope.partial_cmp(&z), Some(core::cmp::Ordering::Greater))
+                || step.amax() <= resolution * lam.amax()
+            {
                 break;
             }
             let mut t = T::c(1.0);
-            let mut accepted = None;
-            for _ in 0..QP_LINE_SEARCH_HALVINGS {
+            loop {
+                if passes >= max_passes {
+                    break 'newton;
+                }
                 let trial = lam + step * t;
-                let p = self.dual_pass(&trial, &tau_s, available);
-                if p.value >= cur.value + armijo * t * slope {
-                    accepted = Some((trial, p));
+                let p = self.dual_pass(&trial, &tau_s, available, &mut trial_f);
+                passes += 1;
+                let end_slope = p.grad.dot(&step);
+                if end_slope >= -slope * T::c(0.5) {
+                    lam = trial;
+                    cur = p;
+                    f = trial_f;
                     break;
                 }
-                t *= T::c(0.5);
+                if !ComplexField::is_finite(&end_slope) {
+                    break 'newton;
+                }
+                t *= RealField::max(slope / (slope - end_slope), T::c(0.1));
             }
-            let Some((trial, p)) = accepted else { break };
-            lam = trial;
-            cur = p;
         }
         *lambda = lam;
-        // The forces of the final multiplier, in N.
-        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
-        for ((fi, q), _) in
-            f.iter_mut().zip(self.qp.iter()).zip(available.iter()).take(self.n).filter(|(_, a)| **a)
-        {
-            let (u, _) = q.response(&lam);
-            *fi = u * self.f_ref_n;
-        }
-        // Rounding in the scaling must not leave a thruster a hair beyond its rating.
+        // The forces of the final multiplier in N; rounding in the scaling must not leave a
+        // thruster a hair beyond its rating.
         for ((fi, t), _) in
             f.iter_mut().zip(self.thrusters.iter()).zip(available.iter()).take(self.n)
         {
-            *fi = limit_force(t, *fi);
+            *fi = limit_force(t, *fi * self.f_ref_n);
         }
         f
     }
 
-    /// The dual of the constrained allocation at multiplier `lam` (normalised units): its value
-    /// g(λ) = λᵀτ − ½λᵀQ⁻¹λ − Σᵢ φᵢ*(Bᵢᵀλ), its gradient τ − B f(λ) − Q⁻¹λ, and the negated
-    /// (generalised) Hessian Σᵢ Bᵢ Jᵢ Bᵢᵀ + Q⁻¹, Jᵢ the Jacobian of thruster i's response.
+    /// The dual of the constrained allocation at multiplier `lam` (normalised units), g(λ) =
+    /// λᵀτ − ½λᵀQ⁻¹λ − Σᵢ φᵢ*(Bᵢᵀλ): its gradient τ − B f(λ) − Q⁻¹λ and the lower triangle of
+    /// its negated (generalised) Hessian Σᵢ Bᵢ Jᵢ Bᵢᵀ + Q⁻¹, Jᵢ the Jacobian of thruster i's
+    /// response; the responses f(λ) of the available thrusters are written to `f`.
     fn dual_pass(
         &self,
         lam: &Vector3<T>,
         tau_s: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
+        f: &mut [Vector2<T>; MAX_THRUSTERS],
     ) -> DualPoint<T> {
         let iq = &self.inv_q;
-        let s = Vector3::new(lam.x * iq.x, lam.y * iq.y, lam.z * iq.z);
-        let mut value = lam.dot(tau_s) - lam.dot(&s) * T::c(0.5);
-        let mut grad = tau_s - s;
+        let mut grad = tau_s - Vector3::new(lam.x * iq.x, lam.y * iq.y, lam.z * iq.z);
         let mut hess = Matrix3::from_diagonal(iq);
-        for (q, _) in self.qp.iter().zip(available.iter()).take(self.n).filter(|(_, a)| **a) {
-            let (f, j) = q.response(lam);
-            let v = Vector2::new(q.b1.dot(lam), q.b2.dot(lam));
-            value -= v.dot(&f) - f.dot(&f) * q.w * T::c(0.5);
-            grad -= q.b1 * f.x + q.b2 * f.y;
-            // B J Bᵀ with B = [b1 b2] and J symmetric 2×2.
-            let (j11, j12, j22) = j;
+        let each = self.qp.iter().zip(f.iter_mut()).zip(available.iter()).take(self.n);
+        for ((q, fi), _) in each.filter(|(_, a)| **a) {
+            let (r, (j11, j12, j22)) = q.response(lam);
+            *fi = r;
+            grad -= q.b1 * r.x + q.b2 * r.y;
+            // B J Bᵀ with B = [b1 b2] and J symmetric 2×2; the lower triangle only (all that
+            // the Cholesky factorisation reads).
             let bj1 = q.b1 * j11 + q.b2 * j12;
             let bj2 = q.b1 * j12 + q.b2 * j22;
-            hess += bj1 * q.b1.transpose() + bj2 * q.b2.transpose();
+            let (b1, b2) = (&q.b1, &q.b2);
+            hess.m11 += bj1.x * b1.x + bj2.x * b2.x;
+            hess.m21 += bj1.y * b1.x + bj2.y * b2.x;
+            hess.m31 += bj1.z * b1.x + bj2.z * b2.x;
+            hess.m22 += bj1.y * b1.y + bj2.y * b2.y;
+            hess.m32 += bj1.z * b1.y + bj2.z * b2.y;
+            hess.m33 += bj1.z * b1.z + bj2.z * b2.z;
         }
-        DualPoint { value, grad, hess }
+        DualPoint { grad, hess }
     }
     /// The redistributed pseudo-inverse itself (see the module docs).
     fn split_rpi(
@@ -524,7 +548,7 @@ impl<T: Real> Allocator<T> {
                     if c.two { c.c2.dot(&lam) * c.w_inv } else { z },
                 );
                 let excess = match t.kind {
-                    Kind::Azimuth { .. } => fi.norm() / t.max_thrust_n,
+                    Kind::Azimuth { .. } => norm2(fi) / t.max_thrust_n,
                     Kind::Fixed { min_thrust_n, .. } => {
                         if fi.x >= z {
                             fi.x / t.max_thrust_n
@@ -568,7 +592,8 @@ impl<T: Real> Allocator<T> {
         available: &[bool; MAX_THRUSTERS],
     ) -> Allocation<T> {
         let z = T::c(0.0);
-        let (f, allocated, met) = self.split_from(tau, available, &mut s.lambda);
+        let (f, allocated, met) =
+            self.split_from(tau, available, &mut s.lambda, QP_PASSES_PER_PERIOD);
         let mut out = Allocation {
             thrust_n: [z; MAX_THRUSTERS],
             azimuth_rad: s.azimuth_rad,
@@ -590,7 +615,7 @@ impl<T: Real> Allocator<T> {
         for ((((((t, c), sl), fi), (az, dir)), (thr, az_out)), &a) in per {
             match t.kind {
                 Kind::Azimuth { .. } => {
-                    let mag = fi.norm();
+                    let mag = norm2(fi);
                     if a && mag > self.hold_thrust_frac * t.max_thrust_n {
                         slew(az, dir, fi, mag, sl);
                     }
@@ -646,7 +671,7 @@ fn slew<T: Real>(az: &mut T, dir: &mut Vector2<T>, f: &Vector2<T>, mag: T, sl: &
         let s = ss * sgn;
         let nd = Vector2::new(dir.x * cs - dir.y * s, dir.x * s + dir.y * cs);
         // Renormalise so that rounding does not accumulate over many slews.
-        *dir = nd / nd.norm();
+        *dir = nd / norm2(&nd);
     }
 }
 
@@ -655,7 +680,7 @@ fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>) -> Vector2<T> {
     let z = T::c(0.0);
     match t.kind {
         Kind::Azimuth { .. } => {
-            let n = f.norm();
+            let n = norm2(&f);
             if n > t.max_thrust_n && n > z {
                 f * (t.max_thrust_n / n)
             } else if ComplexField::is_finite(&n) {
@@ -674,7 +699,6 @@ fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>) -> Vector2<T> {
 /// The dual of the constrained allocation at one multiplier (see [`Allocator::dual_pass`]).
 #[derive(Debug, Clone, Copy)]
 struct DualPoint<T: Real> {
-    value: T,
     grad: Vector3<T>,
     hess: Matrix3<T>,
 }
@@ -684,11 +708,11 @@ impl<T: Real> QpThruster<T> {
     /// limits, and the Jacobian (j11, j12, j22) of that force with respect to Bᵢᵀλ.
     fn response(&self, lam: &Vector3<T>) -> (Vector2<T>, (T, T, T)) {
         let z = T::c(0.0);
-        let inv_w = T::c(1.0) / self.w;
+        let inv_w = self.inv_w;
         let v1 = self.b1.dot(lam);
         if self.azimuth {
             let u = Vector2::new(v1, self.b2.dot(lam)) * inv_w;
-            let n = (u.x * u.x + u.y * u.y).sqrt_fast();
+            let n = norm2(&u);
             if n <= self.hi {
                 (u, (inv_w, z, inv_w))
             } else {
@@ -719,7 +743,7 @@ impl<T: Real> QpThruster<T> {
 fn newton_step<T: Real>(h: &Matrix3<T>, g: &Vector3<T>) -> Option<Vector3<T>> {
     chol_solve(h, g)
         .or_else(|| {
-            let mu = ComplexField::sqrt(T::default_epsilon())
+            let mu = T::default_epsilon().sqrt_fast()
                 * RealField::max(RealField::max(h.m11, h.m22), h.m33);
             chol_solve(&(h + Matrix3::identity() * mu), g)
         })

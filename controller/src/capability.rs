@@ -40,7 +40,7 @@ use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
 use crate::allocation::{Kind, Thruster};
-use crate::math::Real;
+use crate::math::{Real, mat_vec, norm2, norm3};
 
 /// Relative gap between the upper and lower bound at which an answer counts as converged.
 pub const GAP_TOL: f64 = 1e-5;
@@ -55,8 +55,12 @@ fn eps_final<T: Real>() -> T {
 /// Newton iterations per continuation stage (each stage starts from the last one's answer).
 const ITER_PER_STAGE: u32 = 12;
 
-/// Halvings of the line search.
-const LINE_SEARCH: u32 = 40;
+/// Halvings of the line search: 40 in f64; 8 in f32, where a Newton step that must be cut
+/// below 2⁻⁸ is one whose decrease the value test can no longer tell from rounding (each
+/// halving is one more pass over the thrusters, in the on-board check's every period).
+fn line_search<T: Real>() -> u32 {
+    if T::default_epsilon() > T::c(1e-10) { 8 } else { 40 }
+}
 
 /// Largest utilisation reported as a number; beyond it the load cannot be held by any margin
 /// that matters and the answer is `INFINITY` (the thrusters do not span τ's direction).
@@ -122,6 +126,30 @@ pub struct Capability<T: Real> {
     length_scale_m: T,
 }
 
+/// Adds the symmetric matrix with entries `e(uᵢ, uⱼ, vᵢ, vⱼ)` to `h`, u and v the components of
+/// `u` and `v`: the six distinct entries computed once, each with the same operations as the
+/// full product it stands for (nalgebra's generic 3×3 products cost several times the
+/// instructions on the M4F).
+#[inline(always)]
+fn add_sym<T: Real>(
+    h: &mut Matrix3<T>,
+    u: &Vector3<T>,
+    v: &Vector3<T>,
+    e: impl Fn(T, T, T, T) -> T,
+) {
+    let (e11, e22, e33) = (e(u.x, u.x, v.x, v.x), e(u.y, u.y, v.y, v.y), e(u.z, u.z, v.z, v.z));
+    let (e21, e31, e32) = (e(u.y, u.x, v.y, v.x), e(u.z, u.x, v.z, v.x), e(u.z, u.y, v.z, v.y));
+    h.m11 += e11;
+    h.m22 += e22;
+    h.m33 += e33;
+    h.m21 += e21;
+    h.m12 += e21;
+    h.m31 += e31;
+    h.m13 += e31;
+    h.m32 += e32;
+    h.m23 += e32;
+}
+
 /// The plane d·y = 1, parametrised as y = d + P z.
 struct Plane<T: Real> {
     d: Vector3<T>,
@@ -141,7 +169,7 @@ impl<T: Real> Plane<T> {
             Vector3::z()
         };
         let c = d.cross(&axis);
-        let e1 = c / c.norm();
+        let e1 = c / norm3(&c);
         let e2 = d.cross(&e1);
         Plane { d, e1, e2 }
     }
@@ -245,16 +273,16 @@ impl<T: Real> Capability<T> {
                 let h11 = k * (one - w1 * w1 / q2);
                 let h12 = -k * w1 * w2 / q2;
                 let h22 = k * (one - w2 * w2 / q2);
-                h += c.c1 * c.c1.transpose() * h11
-                    + (c.c1 * c.c2.transpose() + c.c2 * c.c1.transpose()) * h12
-                    + c.c2 * c.c2.transpose() * h22;
+                add_sym(&mut h, &c.c1, &c.c2, |ai, aj, bi, bj| {
+                    ai * aj * h11 + (ai * bj + bi * aj) * h12 + bi * bj * h22
+                });
             } else {
                 let q = (w1 * w1 + e2).sqrt_fast();
                 s += c.f_max * (w1 + q) * half + c.f_rev * (q - w1) * half;
                 let d1 = c.f_max * (one + w1 / q) * half - c.f_rev * (one - w1 / q) * half;
                 let d2 = (c.f_max + c.f_rev) * half * e2 / (q * q * q);
                 g += c.c1 * d1;
-                h += c.c1 * c.c1.transpose() * d2;
+                add_sym(&mut h, &c.c1, &c.c1, |ai, aj, _, _| ai * aj * d2);
             }
         }
         (s, g, h)
@@ -292,8 +320,8 @@ impl<T: Real> Capability<T> {
         for _ in 0..max_iter {
             used += 1;
             let g = Vector2::new(plane.e1.dot(&g3), plane.e2.dot(&g3));
-            let he1 = h3 * plane.e1;
-            let he2 = h3 * plane.e2;
+            let he1 = mat_vec(&h3, &plane.e1);
+            let he2 = mat_vec(&h3, &plane.e2);
             let h12 = plane.e1.dot(&he2);
             let mut h = Matrix2::new(plane.e1.dot(&he1), h12, h12, plane.e2.dot(&he2));
             // A little Levenberg damping keeps the step defined where σ is flat in one direction.
@@ -310,13 +338,16 @@ impl<T: Real> Capability<T> {
             if slope >= T::c(0.0) || !ComplexField::is_finite(&slope) {
                 break;
             }
-            // Newton decrement: predicted decrease −slope/2, relative to σ.
-            if -slope <= s * T::c(1e-14) + tiny * tiny {
+            // Newton decrement: predicted decrease −slope/2, relative to σ, down to what the
+            // precision resolves of σ (10⁻¹⁴ in f64; in f32 the value test of the line search
+            // below cannot see a smaller decrease and would only halve the step 40 times).
+            let resolved = RealField::max(T::c(1e-14), T::default_epsilon() * T::c(32.0));
+            if -slope <= s * resolved + tiny * tiny {
                 break;
             }
             let mut t = T::c(1.0);
             let mut accepted = false;
-            for _ in 0..LINE_SEARCH {
+            for _ in 0..line_search::<T>() {
                 let zn = *z + step * t;
                 let (sn, gn, hn) = self.support(&plane.point(&zn), eps, available);
                 if sn <= s + T::c(1e-4) * t * slope && ComplexField::is_finite(&sn) {
@@ -355,7 +386,7 @@ impl<T: Real> Capability<T> {
         max_iter: u32,
     ) -> T {
         let t = self.normalise(tau);
-        let r = t.norm();
+        let r = norm3(&t);
         if r <= T::c(0.0) || !ComplexField::is_finite(&r) {
             return if r <= T::c(0.0) { T::c(0.0) } else { T::c(f64::INFINITY) };
         }
@@ -391,7 +422,7 @@ impl<T: Real> Capability<T> {
     /// The starting point on `plane`: the warm y scaled onto the plane, or the plane's origin.
     fn start(&self, plane: &Plane<T>, warm: &Warm<T>) -> Vector2<T> {
         let dy = plane.d.dot(&warm.y);
-        if warm.valid && dy > T::c(1e-6) * warm.y.norm() {
+        if warm.valid && dy > T::c(1e-6) * norm3(&warm.y) {
             let y = warm.y / dy - plane.d;
             Vector2::new(plane.e1.dot(&y), plane.e2.dot(&y))
         } else {
@@ -417,7 +448,7 @@ impl<T: Real> Capability<T> {
             iterations: 0,
         };
         let t = self.normalise(tau);
-        let r = t.norm();
+        let r = norm3(&t);
         if !ComplexField::is_finite(&r) {
             out.utilisation = T::c(f64::INFINITY);
             out.lower_bound = out.utilisation;
@@ -442,7 +473,7 @@ impl<T: Real> Capability<T> {
         }
         let y = plane.point(&z);
         *warm = Warm { y, valid: true };
-        out.limiting = y / y.norm();
+        out.limiting = y / norm3(&y);
         let (s, _, _) = self.support(&y, eps, available);
         let u = self.gauge(r, s, eps, available);
         if !ComplexField::is_finite(&u) {
@@ -527,7 +558,7 @@ impl<T: Real> Capability<T> {
                 }
             }
             let used = if c.azimuth {
-                fi.norm() / c.f_max
+                norm2(fi) / c.f_max
             } else if fi.x >= zero {
                 fi.x / c.f_max
             } else if c.f_rev > zero {

@@ -1,7 +1,7 @@
 //! Small numeric helpers shared by the modules: the scalar trait, angle wrapping, the yaw
 //! rotation and conversions between `nalgebra` types and the wire's `f32` arrays.
 
-use nalgebra::{ComplexField, Matrix3, RealField, Vector3};
+use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 
 /// The scalar the controller runs in: `f32` on the target, `f64` on the host.
 ///
@@ -266,6 +266,12 @@ pub fn mat_vec<T: Real>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
 #[inline]
 pub fn norm3<T: Real>(v: &Vector3<T>) -> T {
     (v.x * v.x + v.y * v.y + v.z * v.z).sqrt_fast()
+}
+
+/// ‖v‖ of a 2-vector, as nalgebra's `norm` computes it (√(x² + y²)) with [`Real::sqrt_fast`].
+#[inline]
+pub fn norm2<T: Real>(v: &Vector2<T>) -> T {
+    (v.x * v.x + v.y * v.y).sqrt_fast()
 }
 
 /// `max(acc, b)` for a running maximum `acc` that is not NaN: a NaN `b` is ignored, as `fmax`

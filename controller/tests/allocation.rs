@@ -278,7 +278,7 @@ impl QpCheck {
     }
 }
 
-/// The relative duality gap the bounded Newton iteration ([`controller::allocation::QP_MAX_ITERATIONS`])
+/// The relative duality gap the bounded Newton iteration ([`controller::allocation::QP_PASSES_COLD`])
 /// reaches on these cases from a cold start: measured 4.5e-9.
 const QP_GAP_BOUND: f64 = 1e-8;
 
@@ -330,4 +330,115 @@ fn saturated_split_is_the_qp_optimum_by_its_duality_gap() {
     }
     eprintln!("largest relative duality gap {worst_gap:.2e}");
     assert!(worst_gap <= QP_GAP_BOUND, "relative duality gap {worst_gap:e}");
+}
+
+fn alloc_f32() -> Allocator<f32> {
+    let th: Vec<Thruster<f32>> =
+        default_layout(86.422, 0.0).iter().map(Thruster::from_config).collect();
+    Allocator::new(&th, 0.01, 0.1)
+}
+
+fn v32(v: &Vector3<f64>) -> Vector3<f32> {
+    Vector3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+fn v64(v: &Vector3<f32>) -> Vector3<f64> {
+    Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z))
+}
+
+/// |a − b| per axis in the QP's normalised units (forces per the sum of the ratings, moments
+/// per the sum of rating × lever arm): the largest of the three.
+fn scaled_diff(al: &Allocator<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let d = QpCheck::scaled(&(a - b), al);
+    d.amax()
+}
+
+/// The f32 constrained allocation (the firmware's) against the f64 optimum: in the QP's
+/// normalised units (forces per the sum of the ratings, 3.6 MN; moments per the sum of rating ×
+/// lever arm), f32 reaches the f64 optimum's τ to 6.1·10⁻⁵ on these cases (measured; the same
+/// with 1000 passes instead of the cold solve's 60, so it is f32's floor: the priority weights'
+/// 10⁴ between the axes on f32's 1.2·10⁻⁷).
+const F32_TOL: f64 = 1e-4;
+
+/// Every pair of the six lost, demands beyond what is left: the f32 cold solve (from λ = 0,
+/// [`controller::allocation::QP_PASSES_COLD`] passes) gives the f64 optimum's τ (itself
+/// certified by its duality gap above) to [`F32_TOL`], and the yaw moment of that optimum is
+/// met first wherever the layout can give it.
+#[test]
+fn f32_saturated_split_reaches_the_f64_optimum() {
+    let mut rng = Rng(13);
+    let al = default_alloc();
+    let a32 = alloc_f32();
+    let mut worst: f64 = 0.0;
+    let mut cases = 0;
+    for a in 0..6 {
+        for b in a + 1..6 {
+            let mask = pair_mask(a, b);
+            for case in 0..40 {
+                let ang = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+                let mag = rng.uni(2e6, 2e7);
+                let tau = Vector3::new(mag * ang.cos(), mag * ang.sin(), rng.uni(-2e8, 2e8));
+                let (_, exact, met) = al.split(&tau, &mask);
+                if met {
+                    continue;
+                }
+                let (f, got, met32) = a32.split(&v32(&tau), &mask);
+                if met32 {
+                    // The fast path's tolerance is √ε of the scales, 3.5·10⁻⁴ in f32: a demand
+                    // that close to the edge counts as met there, and the f64 optimum is as close.
+                    let d = scaled_diff(&al, &exact, &tau);
+                    assert!(
+                        d < 3.5e-4,
+                        "{a}+{b} {case}: f32 met {tau} with {got:?}, f64 {exact}: {d:e}"
+                    );
+                    continue;
+                }
+                for (i, t) in a32.thrusters().iter().enumerate() {
+                    assert!(f[i].norm() <= t.max_thrust_n, "{a}+{b} {case}: thruster {i}");
+                }
+                let d = scaled_diff(&al, &v64(&got), &exact);
+                assert!(d < F32_TOL, "{a}+{b} {case}: {tau} f32 {got} f64 {exact}: {d:e}");
+                worst = worst.max(d);
+                cases += 1;
+            }
+        }
+    }
+    eprintln!("{cases} cases, largest f32/f64 difference {worst:.2e}");
+    assert!(cases >= 450, "{cases}");
+}
+
+/// The period's bounded solve ([`controller::allocation::QP_PASSES_PER_PERIOD`] passes, warm
+/// from the last period's λ) along a slowly turning demand beyond the capacity left after the
+/// stern pair's loss, as the firmware runs it: from the cold start at the loss it reaches the
+/// f64 optimum to [`F32_TOL`] within a few periods and then stays on it every period.
+#[test]
+fn f32_period_solve_tracks_the_optimum_from_the_loss_on() {
+    use controller::allocation::QP_PASSES_PER_PERIOD;
+    let al = default_alloc();
+    let a32 = alloc_f32();
+    let mask = pair_mask(0, 1);
+    let mut lam = Vector3::zeros();
+    let mut first_on = None;
+    let mut worst_after: f64 = 0.0;
+    for k in 0..600 {
+        let t = k as f64 * 0.1;
+        let tau = Vector3::new(
+            3e5 * (0.05 * t).sin(),
+            2.0e6 + 4e5 * (0.03 * t).cos(),
+            1.6e7 + 2e7 * (0.02 * t).sin(),
+        );
+        let (_, exact, met) = al.split(&tau, &mask);
+        assert!(!met, "period {k}: inside the capacity");
+        let (_, got, _) = a32.split_from(&v32(&tau), &mask, &mut lam, QP_PASSES_PER_PERIOD);
+        let d = scaled_diff(&al, &v64(&got), &exact);
+        match first_on {
+            None if d < F32_TOL => first_on = Some(k),
+            Some(_) => worst_after = worst_after.max(d),
+            None => {}
+        }
+    }
+    let first = first_on.expect("never reached the optimum");
+    eprintln!("on the optimum from period {first}; then within {worst_after:.2e}");
+    assert!(first <= 10, "reached the optimum only at period {first}");
+    assert!(worst_after < F32_TOL, "left the optimum by {worst_after:e}");
 }
