@@ -1,15 +1,19 @@
-//! Criterion benchmarks of the thrust allocation alone on the default six-thruster layout, in
-//! f64 and f32: the fast path (the redistributed pseudo-inverse, a demand within capacity) and
-//! the constrained allocation (a demand beyond what is left after the stern pair is lost), cold
-//! (`split`, from λ = 0) and warm (`allocate` from the previous period's λ, as in the step).
-//! Run: `cargo bench -p controller --bench allocation`; compare the times as ratios.
+//! Criterion benchmarks of the thrust allocation and the consequence check on the default
+//! six-thruster layout, in f64 and f32: the fast path (the redistributed pseudo-inverse, a demand
+//! within capacity) and the constrained allocation (a demand beyond what is left after the stern
+//! pair is lost), cold (`split`, from λ = 0) and warm (`allocate` from the previous period's λ,
+//! as in the step); the consequence check of the default three groups for the same two loads
+//! (all six available, and the stern pair lost). Run: `cargo bench -p controller --bench
+//! allocation`; compare the times as ratios to `alloc_*_pseudo_inverse_unsaturated`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 
 use controller::allocation::{Allocator, Thruster};
-use controller::{Real, default_layout};
+use controller::capability::Capability;
+use controller::consequence::{ConsequenceCheck, ConsequenceState};
+use controller::{ConsequenceConfig, Real, default_groups, default_layout};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use protocol::MAX_THRUSTERS;
@@ -77,6 +81,28 @@ fn bench<T: Real>(c: &mut Criterion, prec: &str) {
             black_box(al.allocate(&mut s, black_box(&inside[k]), &all))
         })
     });
+    // The consequence check of the three default groups, each period warm from the last: the
+    // load within capacity with all six available, and the saturated load with the stern
+    // pair lost (then every group's loss leaves two or four thrusters).
+    let th: Vec<Thruster<T>> =
+        default_layout(86.422, 0.0).iter().map(Thruster::from_config).collect();
+    let chk = ConsequenceCheck::new(
+        Capability::new(&th),
+        &default_groups(),
+        &ConsequenceConfig { load_filter_s: 0.0, ..ConsequenceConfig::default() },
+        0.1,
+    );
+    for (name, loads, mask) in
+        [("unsaturated", &inside, &all), ("saturated_stern_pair_lost", &beyond, &stern_lost)]
+    {
+        let mut st = ConsequenceState::default();
+        c.bench_function(&format!("consequence_{prec}_{name}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % loads.len();
+                black_box(chk.step(&mut st, black_box(&loads[k]), mask))
+            })
+        });
+    }
 }
 
 fn benches(c: &mut Criterion) {

@@ -27,9 +27,10 @@
 //! separable per thruster once the multiplier λ of the equality is fixed: fᵢ(λ) is the
 //! projection of W⁻¹Bᵢᵀλ on Cᵢ and s(λ) = Q⁻¹λ. So it is solved in its **dual**, a smooth
 //! concave function of λ ∈ R³ whose gradient is the residual τ − B f(λ) − s(λ): a (semismooth)
-//! Newton method with a backtracking line search on the dual value, each iteration one pass over
-//! the thrusters and one 3×3 Cholesky solve, at most [`QP_MAX_ITERATIONS`], warm-started from
-//! the previous period's λ. At its fixed point f(λ), s(λ) satisfy every KKT condition (the
+//! Newton method, each iteration one pass over the thrusters and one 3×3 Cholesky solve, with a
+//! line search on the dual's slope along the step (robust in f32, where the dual value's changes
+//! near the optimum are below its rounding), at most [`QP_PASSES_PER_PERIOD`] passes in a period
+//! warm-started from the previous period's λ ([`QP_PASSES_COLD`] from a cold start). At its fixed point f(λ), s(λ) satisfy every KKT condition (the
 //! crate's tests check the optimum with an independent certificate: the duality gap of the
 //! primal result, evaluated by separate code). The shortfall is then B f − τ; `SATURATED` and
 //! the `CAPACITY` alarm are raised; every limit stays respected.
