@@ -442,3 +442,46 @@ fn f32_period_solve_tracks_the_optimum_from_the_loss_on() {
     assert!(first <= 10, "reached the optimum only at period {first}");
     assert!(worst_after < F32_TOL, "left the optimum by {worst_after:e}");
 }
+
+/// With any default redundancy group lost (docs/MODEL.md §2.3: the stern, midship and bow
+/// pairs), a demand far beyond what is left, with a yaw moment the remaining four can give on
+/// their own: the yaw moment is met first, in f64 and in the firmware's f32 (its shortfall, in
+/// the QP's normalised units, below 10⁻³ of the horizontal force's: the slack weights put yaw
+/// 10⁴ above surge and sway; measured up to 1.0·10⁻⁴), and the horizontal force gets what is left
+/// (along the demand, less than it).
+#[test]
+fn any_group_lost_keeps_yaw_first_beyond_capacity() {
+    let mut rng = Rng(14);
+    let al = default_alloc();
+    let a32 = alloc_f32();
+    let mut worst: f64 = 0.0;
+    for &group in controller::default_groups().iter() {
+        let mut mask = all();
+        for (i, m) in mask.iter_mut().enumerate() {
+            *m = i < 6 && group & (1 << i) == 0;
+        }
+        let mut checked = 0;
+        for case in 0..200 {
+            let n = rng.uni(-6e7, 6e7);
+            if !al.split(&Vector3::new(0.0, 0.0, n), &mask).2 {
+                continue;
+            }
+            let ang = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+            let tau = Vector3::new(1e7 * ang.cos(), 1e7 * ang.sin(), n);
+            let (_, got, met) = al.split(&tau, &mask);
+            let (_, got32, met32) = a32.split(&v32(&tau), &mask);
+            assert!(!met && !met32, "group {group:#b} case {case}: {tau} met");
+            for g in [got, v64(&got32)] {
+                let short = QpCheck::scaled(&(tau - g), &al);
+                let (yaw, force) = (short.z.abs(), short.xy().norm());
+                assert!(yaw <= 1e-3 * force, "{group:#b} {case}: {tau} -> {g}: {yaw:e} {force:e}");
+                worst = worst.max(yaw / force);
+                let (h, t) = (g.xy(), tau.xy());
+                assert!(h.dot(&t) > 0.0 && h.norm() < t.norm(), "{group:#b} {case}: {tau} -> {g}");
+            }
+            checked += 1;
+        }
+        assert!(checked >= 50, "group {group:#b}: {checked} attainable yaw moments");
+    }
+    eprintln!("largest yaw / force shortfall {worst:.1e}");
+}
