@@ -305,7 +305,7 @@ impl<T: Real> Capability<T> {
     }
 
     /// Newton on the plane at smoothing `eps` from `z`, at most `max_iter` iterations; returns
-    /// the iterations used.
+    /// the iterations used and σ_ε at the final `z`.
     fn newton(
         &self,
         plane: &Plane<T>,
@@ -313,7 +313,7 @@ impl<T: Real> Capability<T> {
         eps: T,
         max_iter: u32,
         available: &[bool; MAX_THRUSTERS],
-    ) -> u32 {
+    ) -> (u32, T) {
         let mut used = 0;
         let (mut s, mut g3, mut h3) = self.support(&plane.point(z), eps, available);
         let tiny = T::default_epsilon() * T::c(16.0);
@@ -364,7 +364,7 @@ impl<T: Real> Capability<T> {
                 break;
             }
         }
-        used
+        (used, s)
     }
 
     /// u(τ) for the thrusters with `available[i]`, solved to convergence from a cold start,
@@ -393,9 +393,8 @@ impl<T: Real> Capability<T> {
         let plane = Plane::new(t / r);
         let mut z = self.start(&plane, warm);
         let eps = eps_final::<T>();
-        self.newton(&plane, &mut z, eps, max_iter, available);
+        let (_, s) = self.newton(&plane, &mut z, eps, max_iter, available);
         let y = plane.point(&z);
-        let (s, _, _) = self.support(&y, eps, available);
         *warm = Warm { y, valid: true };
         let u = self.gauge(r, s, eps, available);
         // Weak duality makes |τ|/σ(y) with the exact σ a lower bound at any y, and a tighter
@@ -465,7 +464,8 @@ impl<T: Real> Capability<T> {
         let budget = max_iter.unwrap_or(u32::MAX);
         loop {
             let left = budget.saturating_sub(out.iterations);
-            out.iterations += self.newton(&plane, &mut z, eps, ITER_PER_STAGE.min(left), available);
+            out.iterations +=
+                self.newton(&plane, &mut z, eps, ITER_PER_STAGE.min(left), available).0;
             if eps <= last || out.iterations >= budget {
                 break;
             }
