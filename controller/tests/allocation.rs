@@ -278,9 +278,10 @@ impl QpCheck {
     }
 }
 
-/// The relative duality gap the bounded Newton iteration ([`controller::allocation::QP_PASSES_COLD`])
-/// reaches on these cases from a cold start: measured 4.5e-9.
-const QP_GAP_BOUND: f64 = 1e-8;
+/// The relative duality gap the bounded Newton iteration ([`controller::allocation::QP_PASSES_COLD`]
+/// passes) reaches on these cases from a cold start: measured 1.2e-14 (4.5e-9 with the line
+/// search on the dual value it replaced).
+const QP_GAP_BOUND: f64 = 1e-12;
 
 /// For demands beyond what the remaining thrusters can give, after every pair loss, the split
 /// is the QP optimum: the duality gap at the multiplier λ = Q s read off its own slack is zero
