@@ -13,7 +13,7 @@ use controller::capability::Capability;
 use criterion::{Criterion, criterion_group, criterion_main};
 use hil_harness::studies::capability::environment::{headings, weather};
 use hil_harness::studies::capability::level2::Level2Loads;
-use hil_harness::studies::capability::{Condition, analyse, tu_barge_groups};
+use hil_harness::studies::capability::{Condition, analyse, vessel_groups};
 
 fn bench(c: &mut Criterion) {
     let db = plant::HydroDatabase::load(&hil_harness::dp::default_db()).unwrap();
@@ -22,7 +22,8 @@ fn bench(c: &mut Criterion) {
     let thr: Vec<Thruster<f64>> =
         controller::default_layout(lcg, 0.0).iter().map(Thruster::from_config).collect();
     let thetas = headings(10.0).unwrap();
-    let conditions = Condition::all(thr.len(), &tu_barge_groups());
+    let conditions =
+        Condition::all(thr.len(), &vessel_groups(&hil_harness::dp::vessel::Vessel::tu_barge()));
     let mut g = c.benchmark_group("capability");
     g.sample_size(10);
     g.bench_function("level2_loads_36_headings", |b| {

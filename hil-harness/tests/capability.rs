@@ -13,9 +13,10 @@ use controller::capability::Capability;
 use hil_harness::studies::capability::environment::{headings, weather};
 use hil_harness::studies::capability::level2::{Level2Loads, scenario_in};
 use hil_harness::studies::capability::{
-    Condition, ConditionResult, analyse, limit_at, tu_barge_groups,
+    Condition, ConditionResult, analyse, limit_at, vessel_groups,
 };
 use plant::loads::{DragPart, drag_load};
+use std::time::Duration;
 
 fn db() -> plant::HydroDatabase {
     plant::HydroDatabase::load(&hil_harness::dp::default_db()).unwrap()
@@ -84,7 +85,8 @@ fn level2(step: f64) -> (Vec<f64>, Vec<ConditionResult>) {
     let thr = tu_thrusters(&db);
     let thetas = headings(step).unwrap();
     let loads = Level2Loads::new(&db, &thetas).unwrap();
-    let conditions = Condition::all(thr.len(), &tu_barge_groups());
+    let conditions =
+        Condition::all(thr.len(), &vessel_groups(&hil_harness::dp::vessel::Vessel::tu_barge()));
     let r = analyse(&thr, &conditions, &thetas, 1.0, &|k, w| loads.load(k, w));
     (thetas, r)
 }
@@ -179,76 +181,98 @@ fn bad_input_is_refused_naming_the_value() {
     refused(&["capability", "--out", out, "--level3-headings", "15"], "--level3-headings 15");
 }
 
-/// Level 3 on a short version (300 s windows, two headings, one seed, a coarse tolerance)
-/// against Level 2: dynamics only cost capability, so no heading's Level 3 limit is above its
-/// Level 2 limit. The search starts at the Level 2 limit and goes up when that holds, so a
-/// Level 3 above Level 2 would be found.
+/// Runs `cmd` (a campaign: minutes on a loaded 2-core machine) under a watchdog of 30 min.
+fn long(mut cmd: std::process::Command, what: &str) -> std::process::Output {
+    use std::process::Stdio;
+    let child = cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    common::finish_within(child.spawn().unwrap(), what, Duration::from_secs(1800))
+}
+
+/// Level 3 on a short version (200 s windows, two headings, two seeds, a tolerance of one
+/// number), run whole and as three shards in separate processes (`tools/cluster/local_shards.sh`,
+/// the index from `SLURM_ARRAY_TASK_ID`) and merged:
+///
+/// - dynamics only cost capability, so no Level 3 limit is above its Level 2 limit (the search
+///   starts at the Level 2 limit and goes up when that holds, so one above would be found);
+/// - the merge writes the same `capability.csv`, `capability.json` and plot as the whole run;
+/// - a shard run again runs nothing (resumed from its records);
+/// - a merge missing a case, or holding one twice, is refused naming it.
 #[test]
-fn level3_is_not_above_level2_on_a_short_version() {
-    use hil_harness::studies::capability::level3::{Criterion, Level3Options, Target, rate};
-    let (thetas, r) = level2(10.0);
-    let intact = r.iter().find(|c| c.condition == Condition::Intact).unwrap();
-    let wcf = hil_harness::studies::capability::worst_failure(&r).unwrap();
-    let groups = tu_barge_groups();
-    let mut targets = Vec::new();
-    for h in [0.0, 90.0] {
-        let k = thetas.iter().position(|&t| t == h).unwrap();
-        targets.push(Target {
-            lost: 0,
-            condition: "intact".into(),
-            heading_deg: h,
-            level2_number: intact.limits[k].number_fraction,
-        });
-        // the group whose loss is worst at this heading
-        let worst = r
-            .iter()
-            .filter(|c| matches!(c.condition, Condition::Group { .. }))
-            .min_by(|a, b| a.limits[k].number_fraction.total_cmp(&b.limits[k].number_fraction))
-            .unwrap();
-        let Condition::Group { mask, .. } = worst.condition else { unreachable!() };
-        assert!(groups.iter().any(|g| g.mask == mask));
-        assert_eq!(worst.limits[k].number_fraction, wcf[k].number_fraction);
-        targets.push(Target {
-            lost: mask,
-            condition: "wcf".into(),
-            heading_deg: h,
-            level2_number: wcf[k].number_fraction,
-        });
-    }
+fn level3_in_shards_merges_to_the_whole_run_and_is_not_above_level2() {
     let dir = tempfile::tempdir().unwrap();
-    let campaign = hil_harness::studies::runner::CampaignOptions {
-        preset: hil_harness::studies::runner::CampaignPreset::Thrusters,
-        jobs: 2,
-        out: dir.path().to_path_buf(),
-        db: hil_harness::dp::default_db(),
-        actuation: hil_harness::dp::scenario::Actuation::Thrusters,
-        duration_s: None,
-        seed: 1,
-        base: None,
-        execution: Default::default(),
-    };
-    let opts = Level3Options {
-        law: hil_harness::dp::scenario::Law::Obrc,
-        estimator: hil_harness::dp::scenario::Estimator::PassiveObserver,
-        controller: hil_harness::studies::run::ControllerKind::Native,
-        link: hil_harness::studies::run::LinkKind::Inproc,
-        window_s: 300.0,
-        seeds: vec![1],
-        criterion: Criterion::default(),
-        tolerance: 1.0,
-    };
-    let limits = rate(&campaign, &opts, &targets).unwrap();
-    for l in &limits {
-        println!(
-            "{} {}°: Level 3 {:.2}, Level 2 {:.2}, ratio {:.3} ({} runs)",
-            l.target.condition,
-            l.target.heading_deg,
-            l.number_fraction,
-            l.target.level2_number,
-            l.ratio_to_level2,
-            l.cases.len()
-        );
-        assert!(!l.cases.is_empty());
-        assert!(l.number_fraction <= l.target.level2_number + 1e-9, "{l:?}");
+    // `local_shards.sh capability` runs `hil capability --level3`: the others add it
+    let opts =
+        ["--level3-headings", "0,90", "--seeds", "2", "--duration", "200", "--tolerance", "1"];
+    let whole = dir.path().join("whole");
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_hil"));
+    cmd.current_dir(common::root())
+        .args(["capability", "--level3", "--out", whole.to_str().unwrap(), "--jobs", "2"])
+        .args(opts);
+    let o = long(cmd, "capability --level3");
+    let said = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{said}{}", String::from_utf8_lossy(&o.stderr));
+    println!("{said}");
+
+    let csv = std::fs::read_to_string(whole.join("capability.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let level3: Vec<Vec<&str>> =
+        csv.lines().map(|l| l.split(',').collect::<Vec<_>>()).filter(|r| r[0] == "3").collect();
+    assert_eq!(level3.len(), 4, "intact and worst-case failure at two headings:\n{csv}");
+    for r in &level3 {
+        let ratio: f64 = r[col("ratio_to_level2")].parse().unwrap();
+        assert!(ratio > 0.0 && ratio <= 1.0 + 1e-9, "Level 3 above Level 2: {r:?}");
     }
+
+    let sharded = dir.path().join("sharded");
+    let mut cmd = std::process::Command::new(common::root().join("tools/cluster/local_shards.sh"));
+    cmd.current_dir(common::root())
+        .env("HIL", env!("CARGO_BIN_EXE_hil"))
+        .args(["capability", "3", sharded.to_str().unwrap(), "--jobs", "1"])
+        .args(opts);
+    let o = long(cmd, "local_shards.sh capability");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    println!("{}", String::from_utf8_lossy(&o.stdout));
+    for f in ["capability.csv", "capability.json", "capability_l2_l3.png"] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(sharded.join(f)).unwrap(),
+            "{f}: the merge of three shards differs from the whole run"
+        );
+    }
+
+    let shard_dir = |m: usize| sharded.join(format!("shard-{m}-of-3"));
+    let mut again =
+        vec!["capability", "--level3", "--out", sharded.to_str().unwrap(), "--shard", "1/3"];
+    again.extend(opts);
+    let said = String::from_utf8_lossy(&common::hil(&again).stdout).to_string();
+    assert!(said.contains(": 0 cases run,"), "a finished shard ran cases again: {said}");
+
+    let merge = |dirs: &[std::path::PathBuf]| {
+        let out = dir.path().join("merge-check");
+        let mut a = vec!["capability".to_string(), "--level3".into(), "--out".into()];
+        a.push(out.display().to_string());
+        a.extend(opts.iter().map(|s| s.to_string()));
+        a.push("--merge".into());
+        a.extend(dirs.iter().map(|d| d.display().to_string()));
+        let refs: Vec<&str> = a.iter().map(String::as_str).collect();
+        common::hil(&refs)
+    };
+    let all: Vec<_> = (0..3).map(shard_dir).collect();
+    // a record held twice
+    let runs = shard_dir(0).join("runs");
+    let case = std::fs::read_dir(&runs).unwrap().next().unwrap().unwrap().file_name();
+    let twin = shard_dir(2).join("runs").join(&case);
+    std::fs::create_dir_all(&twin).unwrap();
+    std::fs::copy(runs.join(&case).join("case.json"), twin.join("case.json")).unwrap();
+    let o = merge(&all);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(case.to_str().unwrap()), "the duplicate not named: {err}");
+    // a record missing
+    std::fs::remove_dir_all(&twin).unwrap();
+    std::fs::remove_file(runs.join(&case).join("case.json")).unwrap();
+    let o = merge(&all);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(case.to_str().unwrap()), "the missing case not named: {err}");
 }

@@ -2,6 +2,7 @@
 # A campaign as a HyperQueue task array (docs/CLUSTER.md), with a running HQ server and workers:
 #
 #   tools/cluster/hq_array.sh PRESET N OUT [hil campaign options...]
+#   tools/cluster/hq_array.sh capability N OUT [hil capability options...]   # the Level 3 rose
 #
 # HQ gives each task its HQ_TASK_ID from the array submitted, here 0..N-1; the script waits for
 # the tasks and then merges. Every node must see OUT.
@@ -17,4 +18,6 @@ hq submit --array "0-$((n - 1))" --cpus "${CPUS:-4}" --wait -- \
     "$here/run_shard.sh" "$preset" "$n" "$out" --jobs "${CPUS:-4}" "$@"
 dirs=()
 for ((m = 0; m < n; m++)); do dirs+=("$out/shard-$m-of-$n"); done
-"${HIL:-hil}" campaign --preset "$preset" --out "$out" "$@" --merge "${dirs[@]}"
+. "$here/campaign_command.sh"
+campaign_command "$preset"
+"${campaign[@]}" --out "$out" "$@" --merge "${dirs[@]}"

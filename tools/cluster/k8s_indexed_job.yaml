@@ -9,6 +9,9 @@
 # then the merge (one pod on the same volume, e.g. `kubectl run` with the image):
 #   hil campaign --preset $PRESET --out /results/$PRESET --merge /results/$PRESET/shard-*-of-$SHARDS
 #
+# PRESET=capability runs the capability Level 3 rose (merge with
+#   hil capability --level3 --out /results/capability --merge /results/capability/shard-*-of-$SHARDS).
+#
 # The image holds `hil` on its PATH and this repository's tools/ and data/ in /opt/dp-hil.
 # parallelism = completions: a shard waiting for the others' results of an earlier stage needs
 # them running at the same time.

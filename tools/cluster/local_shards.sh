@@ -4,6 +4,8 @@
 #
 #   tools/cluster/local_shards.sh PRESET N OUT [hil campaign options...]
 #   e.g. tools/cluster/local_shards.sh validation 3 /tmp/val3 --duration 700 --jobs 1
+#        tools/cluster/local_shards.sh capability 3 /tmp/cap3 --level3-headings 0,90 --jobs 1
+#   (PRESET `capability`: the capability Level 3 rose, `hil capability --level3`)
 #
 # Every shard writes OUT/shard-M-of-N/ (log: OUT/logs/shard-M-of-N.log). A shard waiting for the
 # others' results of an earlier stage is started again after POLL_S seconds [1] and skips what
@@ -49,7 +51,9 @@ done
 
 dirs=()
 for ((m = 0; m < n; m++)); do dirs+=("$out/shard-$m-of-$n"); done
-"$hil" campaign --preset "$preset" --out "$out" "$@" --merge "${dirs[@]}" | tee "$out/logs/merge.log"
+HIL=$hil . "$here/campaign_command.sh"
+HIL=$hil campaign_command "$preset"
+"${campaign[@]}" --out "$out" "$@" --merge "${dirs[@]}" | tee "$out/logs/merge.log"
 
 # "... X s in runs, Y s in sharding ..." from every shard round and the merge.
 cat "$out"/logs/shard-*-of-"$n".log "$out/logs/merge.log" |

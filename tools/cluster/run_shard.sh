@@ -4,6 +4,7 @@
 # the count from N.
 #
 #   tools/cluster/run_shard.sh PRESET N OUT [hil campaign options...]
+#   tools/cluster/run_shard.sh capability N OUT [hil capability options...]   # the Level 3 rose
 #
 # The shard writes OUT/shard-M-of-N/. While it waits for the other shards' results of an earlier
 # stage (`hil campaign` exits 75) it is started again every POLL_S seconds [60]; a rerun skips
@@ -15,9 +16,11 @@ if [ $# -lt 3 ]; then
 fi
 preset=$1 n=$2 out=$3
 shift 3
+. "$(dirname "$0")/campaign_command.sh"
+campaign_command "$preset"
 while :; do
     rc=0
-    "${HIL:-hil}" campaign --preset "$preset" --out "$out" --shards "$n" "$@" || rc=$?
+    "${campaign[@]}" --out "$out" --shards "$n" "$@" || rc=$?
     [ "$rc" -eq 75 ] || exit "$rc"
     sleep "${POLL_S:-60}"
 done

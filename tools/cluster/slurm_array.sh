@@ -8,6 +8,11 @@
 #       "hil campaign --preset $PRESET --out $OUT --duration 700 --merge $OUT/shard-*-of-$N"
 #
 # The options after the script (here --duration 700) go to every shard; give the merge the same.
+# PRESET=capability runs the capability Level 3 rose (`hil capability --level3`), e.g.
+#   jid=$(sbatch --parsable --array=0-63 --export=ALL,PRESET=capability,SHARDS=64,OUT=$OUT \
+#         tools/cluster/slurm_array.sh --controller pid --seeds 5)
+#   sbatch --dependency=afterok:$jid --wrap \
+#       "hil capability --level3 --out $OUT --controller pid --seeds 5 --merge $OUT/shard-*-of-64"
 # Array indices are the shard indices, from 0 (--array=0-$((N-1))).
 #SBATCH --job-name=hil-campaign
 #SBATCH --cpus-per-task=4

@@ -2,21 +2,17 @@
 //! one shard of them, or the merge of the shards.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Args;
 
 use crate::cli::args::parse_seed;
 use crate::cli::error::CliError;
+use crate::cli::sharding::{EXIT_WAITING, ShardArgs, tally_line, tally_who};
 use crate::dp::scenario::Actuation;
 use crate::studies::run::RunFailure;
 use crate::studies::runner::{CampaignOptions, CampaignPreset};
-use crate::studies::shard::{Execution, Shard, ShardError, Tally};
-
-/// Exit code of a shard that has run its share of every stage it can but waits for other
-/// shards' results before a later stage (sysexits' EX_TEMPFAIL): run it again later.
-pub const EXIT_WAITING: u8 = 75;
+use crate::studies::shard::{Execution, ShardError};
 
 /// Arguments of `hil campaign`.
 #[derive(Debug, Args)]
@@ -44,43 +40,9 @@ pub struct CampaignArgs {
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
-    /// Run only shard M of N (from 0), skipping its cases already finished (docs/CLUSTER.md).
-    #[arg(long, value_name = "M/N", conflicts_with_all = ["shards", "merge"])]
-    pub shard: Option<String>,
-    /// Run one shard of N, its index M from HQ_TASK_ID, JOB_COMPLETION_INDEX or
-    /// SLURM_ARRAY_TASK_ID (0-based).
-    #[arg(long, value_name = "N", conflicts_with = "merge")]
-    pub shards: Option<usize>,
-    /// Run nothing: read every case from exactly one of these shard directories and write the
-    /// tables and figures of the whole campaign into --out.
-    #[arg(long, value_name = "DIR", num_args = 1..)]
-    pub merge: Vec<PathBuf>,
-}
-
-/// Which execution the arguments ask for, with where a shard's index came from.
-/// A shard and the option or variable its index came from.
-type PickedShard = (Shard, &'static str);
-
-fn execution(a: &CampaignArgs) -> Result<(Execution, Option<PickedShard>), CliError> {
-    let picked = match (&a.shard, a.shards) {
-        (Some(text), _) => Some((Shard::parse(text).map_err(CliError::usage)?, "--shard")),
-        (None, Some(n)) => {
-            Some(Shard::from_env(n, |k| std::env::var(k).ok()).map_err(CliError::usage)?)
-        }
-        (None, None) => None,
-    };
-    let tally = Arc::new(Tally::default());
-    let exec = match picked {
-        Some((shard, _)) => Execution::Shard { shard, top: a.out.join(shard.dir_name()), tally },
-        None if !a.merge.is_empty() => {
-            if let Some(d) = a.merge.iter().find(|d| !d.is_dir()) {
-                return Err(CliError::usage(format!("--merge {}: not a directory", d.display())));
-            }
-            Execution::Merge { dirs: a.merge.clone(), top: a.out.clone(), tally }
-        }
-        None => Execution::Whole,
-    };
-    Ok((exec, picked))
+    /// Sharding.
+    #[command(flatten)]
+    pub sharding: ShardArgs,
 }
 
 /// `hil campaign`: runs the preset's campaign (or a shard of it, or merges the shards) and says
@@ -91,7 +53,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
-    let (execution, picked) = execution(a)?;
+    let (execution, picked) = a.sharding.execution(&a.out)?;
     let out = match &execution {
         Execution::Shard { top, .. } => top.clone(),
         _ => a.out.clone(),
@@ -111,20 +73,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     let result = crate::studies::campaign::run_campaign(&opts);
     let wall_s = t0.elapsed().as_secs_f64();
     if let Some(t) = opts.execution.tally() {
-        let s = |ns: u64| ns as f64 * 1e-9;
-        let who = match picked {
-            Some((shard, from)) => format!("shard {shard} (index from {from})"),
-            None => format!("merge of {} directories", a.merge.len()),
-        };
-        println!(
-            "{who}: {} cases run, {} already finished, {} read from other directories; \
-             {:.3} s in runs, {:.3} s in sharding (assignment, records); {wall_s:.1} s wall",
-            Tally::get(&t.ran),
-            Tally::get(&t.skipped),
-            Tally::get(&t.read),
-            s(Tally::get(&t.run_ns)),
-            s(Tally::get(&t.shard_ns)),
-        );
+        println!("{}", tally_line(&tally_who(picked, a.sharding.merge.len()), t, wall_s));
     }
     let runs = match result {
         Ok(runs) => runs,

@@ -2,24 +2,29 @@
 //! (docs/CAPABILITY.md).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Args;
 
 use crate::cli::args::{TransportKind, parse_seed};
 use crate::cli::error::CliError;
+use crate::cli::sharding::{ShardArgs, tally_line, tally_who};
 use crate::dp::scenario::{Estimator, Law, Preset};
+use crate::dp::vessel::Vessel;
 use crate::studies::capability::environment::{GAMMA, headings};
 use crate::studies::capability::level1::{self, Hull};
 use crate::studies::capability::level2::Level2Loads;
-use crate::studies::capability::level3::{self, Criterion, Level3Options, Target};
+use crate::studies::capability::level3::{self, Criterion, Level3Options};
 use crate::studies::capability::report::{
     self, CONVENTION, CapabilityReport, Level3Report, LevelReport,
 };
 use crate::studies::capability::{
-    Condition, ConditionResult, analyse, notation, parse_groups, tu_barge_groups,
+    Condition, ConditionResult, analyse, notation, parse_groups, vessel_groups,
 };
 use crate::studies::run::{ControllerKind, LinkKind, RunFailure};
+use crate::studies::runner::{CampaignOptions, CampaignPreset};
+use crate::studies::shard::{Execution, Shard, Tally};
 
 /// Arguments of `hil capability`.
 #[derive(Debug, Args)]
@@ -33,8 +38,8 @@ pub struct CapabilityArgs {
     /// Heading step (deg); must divide 360.
     #[arg(long, value_name = "DEG", default_value_t = 10.0, allow_negative_numbers = true)]
     pub heading_step: f64,
-    /// Redundancy groups: `+`-joined thruster numbers, comma-separated [default: the T-U
-    /// barge's assumed pairs 1+2,3+4,5+6].
+    /// Redundancy groups: `+`-joined thruster numbers, comma-separated [default: the groups of
+    /// vessels/tu-barge.toml, A (1+2), B (3+4), C (5+6)].
     #[arg(long, value_name = "GROUPS")]
     pub groups: Option<String>,
     /// Factor on the Level 2 environmental loads (1: the mean loads, so that Level 3 measures
@@ -81,6 +86,11 @@ pub struct CapabilityArgs {
     /// Level 3: parallel runs [default: the number of cores].
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Level 3: sharding. A shard rates its share of the (condition, heading) targets into
+    /// OUT/shard-M-of-N/ and writes no tables; the merge, given the shards' other options,
+    /// writes them into OUT. Every Level 3 run resumes: a case already finished is read back.
+    #[command(flatten)]
+    pub sharding: ShardArgs,
 }
 
 fn positive(name: &str, v: f64) -> Result<(), CliError> {
@@ -99,6 +109,14 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     positive("--heading-limit", a.heading_limit)?;
     positive("--duration", a.duration)?;
     positive("--tolerance", a.tolerance)?;
+    let sharded =
+        a.sharding.shard.is_some() || a.sharding.shards.is_some() || !a.sharding.merge.is_empty();
+    if sharded && !a.level3 {
+        return Err(CliError::usage(
+            "--shard, --shards and --merge shard the Level 3 runs: give --level3 (Levels 1 and \
+             2 take about a second whole)",
+        ));
+    }
     if a.seeds == 0 {
         return Err(CliError::usage("--seeds 0: at least one seed per case"));
     }
@@ -118,16 +136,18 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     };
     let db_path = a.db.clone().unwrap_or_else(crate::dp::default_db);
     let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
-    let lc = db
-        .loading_condition(Preset::Standby.loading_name(&crate::dp::vessel::Vessel::tu_barge()))
-        .map_err(RunFailure::from)?;
+    let vessel = Vessel::tu_barge();
+    let lc =
+        db.loading_condition(Preset::Standby.loading_name(&vessel)).map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
-    let layout = controller::default_layout(lcg, 0.0);
-    let thr: Vec<controller::allocation::Thruster<f64>> =
-        layout.iter().map(controller::allocation::Thruster::from_config).collect();
+    let thr: Vec<controller::allocation::Thruster<f64>> = vessel
+        .controller_thrusters(lcg)
+        .iter()
+        .map(controller::allocation::Thruster::from_config)
+        .collect();
     let groups = match &a.groups {
         Some(t) => parse_groups(t, thr.len()).map_err(CliError::usage)?,
-        None => tu_barge_groups(),
+        None => vessel_groups(&vessel),
     };
     let conditions = Condition::all(thr.len(), &groups);
     std::fs::create_dir_all(&a.out)
@@ -167,7 +187,15 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         conditions.len()
     );
 
-    let level3 = if a.level3 { Some(run_level3(a, &db_path, &lv2, &l3_headings)?) } else { None };
+    let level3 = if a.level3 {
+        match run_level3(a, &db_path, &lv2, &l3_headings)? {
+            Some(l3) => Some(l3),
+            // a shard holds part of the targets: the merge writes the tables and plots
+            None => return Ok(()),
+        }
+    } else {
+        None
+    };
     let rep = CapabilityReport {
         convention: CONVENTION,
         headings_deg: thetas,
@@ -183,67 +211,26 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     }
     if let (Some(l3), Some(lv2)) = (&rep.level3, rep.levels.get(1)) {
         report::draw_l2_l3(&a.out, lv2, l3).map_err(RunFailure::from)?;
-        for l in &l3.limits {
-            println!(
-                "Level 3 {} {:>5.1}°: number {:.2} (wind {:.1} m/s; seeds {:.2}–{:.2}), Level 2 {:.2}, ratio {:.3}",
-                l.target.condition,
-                l.target.heading_deg,
-                l.number_fraction,
-                l.limiting_wind_ms,
-                l.per_seed_spread.0,
-                l.per_seed_spread.1,
-                l.target.level2_number,
-                l.ratio_to_level2
-            );
-        }
     }
     println!("capability.csv, capability.json and the plots in {}", a.out.display());
     Ok(())
 }
 
-/// The Level 3 targets (intact and the worst group at each heading, from Level 2) rated.
+/// The Level 3 targets (intact and the worst group at each heading, from Level 2) rated, whole
+/// or merged from the shards' records; `None` when this process is one shard (its share
+/// rated into OUT/shard-M-of-N/).
 fn run_level3(
     a: &CapabilityArgs,
     db: &std::path::Path,
     lv2: &LevelReport,
     l3_headings: &[f64],
-) -> Result<Level3Report, CliError> {
+) -> Result<Option<Level3Report>, CliError> {
     let (link, ctrl, transport) = match a.transport {
         TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native, "inproc"),
         TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native, "iceoryx2"),
         TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone()), "qemu"),
     };
-    let mut targets = Vec::new();
-    let intact = lv2.results.iter().find(|c| c.condition == Condition::Intact);
-    for &h in l3_headings {
-        let at = |c: &ConditionResult| {
-            c.limits.iter().find(|l| (l.heading_deg - h).abs() < 1e-9).map(|l| l.number_fraction)
-        };
-        if let Some(x) = intact.and_then(at) {
-            targets.push(Target {
-                lost: 0,
-                condition: "intact".into(),
-                heading_deg: h,
-                level2_number: x,
-            });
-        }
-        let worst = lv2
-            .results
-            .iter()
-            .filter_map(|c| match &c.condition {
-                Condition::Group { name, mask } => at(c).map(|x| (x, name.clone(), *mask)),
-                _ => None,
-            })
-            .min_by(|p, q| p.0.total_cmp(&q.0));
-        if let Some((x, name, mask)) = worst {
-            targets.push(Target {
-                lost: mask,
-                condition: format!("worst-case failure (group {name} lost)"),
-                heading_deg: h,
-                level2_number: x,
-            });
-        }
-    }
+    let targets = level3::targets(&lv2.results, l3_headings);
     let opts = Level3Options {
         law: a.controller,
         estimator: a.estimator,
@@ -254,21 +241,72 @@ fn run_level3(
         criterion: Criterion { radius_m: a.radius, heading_deg: a.heading_limit },
         tolerance: a.tolerance,
     };
-    let campaign = crate::studies::runner::CampaignOptions {
-        preset: crate::studies::runner::CampaignPreset::Thrusters,
+    // A shard rates its targets whole, so within it the runner sees one resumable shard of one;
+    // the unsharded run is that shard of everything, into OUT.
+    let picked = a.sharding.picked()?;
+    let merge = a.sharding.merge_dirs()?;
+    let tally = Arc::new(Tally::default());
+    let resumable = |top: PathBuf| Execution::Shard {
+        shard: Shard { index: 0, count: 1 },
+        top,
+        tally: tally.clone(),
+    };
+    let (out, mine, execution) = match (picked, merge) {
+        (Some((shard, _)), _) => {
+            let top = a.out.join(shard.dir_name());
+            (top.clone(), level3::share(a.controller, &targets, shard), resumable(top))
+        }
+        (None, Some(dirs)) => (
+            a.out.clone(),
+            targets.clone(),
+            Execution::Merge { dirs, top: a.out.clone(), tally: tally.clone() },
+        ),
+        (None, None) => (a.out.clone(), targets.clone(), resumable(a.out.clone())),
+    };
+    let campaign = CampaignOptions {
+        preset: CampaignPreset::Thrusters,
         jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        out: a.out.clone(),
+        out,
         db: db.to_path_buf(),
         actuation: crate::dp::scenario::Actuation::Thrusters,
         duration_s: None,
         seed: a.seed,
         base: None,
-        execution: Default::default(),
+        execution,
     };
     let t0 = Instant::now();
-    let limits = level3::rate(&campaign, &opts, &targets)?;
+    let limits = level3::rate(&campaign, &opts, &mine)?;
+    let wall_time_s = t0.elapsed().as_secs_f64();
+    let who = match (picked, a.sharding.merge.len()) {
+        (None, 0) => "level 3".to_string(),
+        (p, n) => tally_who(p, n),
+    };
+    println!("{}", tally_line(&who, &tally, wall_time_s));
+    for l in &limits {
+        println!(
+            "Level 3 {} {:>5.1}°: number {:.2} (wind {:.1} m/s; seeds {:.2}–{:.2}), Level 2 {:.2}, ratio {:.3}",
+            l.target.condition,
+            l.target.heading_deg,
+            l.number_fraction,
+            l.limiting_wind_ms,
+            l.per_seed_spread.0,
+            l.per_seed_spread.1,
+            l.target.level2_number,
+            l.ratio_to_level2
+        );
+    }
+    if let Some((shard, _)) = picked {
+        println!(
+            "shard {shard}: {} of {} targets rated, records in {}; merge the shards with \
+             --merge",
+            mine.len(),
+            targets.len(),
+            campaign.out.display()
+        );
+        return Ok(None);
+    }
     let runs = limits.iter().map(|l| l.cases.len()).sum();
-    Ok(Level3Report {
+    Ok(Some(Level3Report {
         law: a.controller.name(),
         estimator: a.estimator,
         transport,
@@ -278,6 +316,6 @@ fn run_level3(
         tolerance: a.tolerance,
         limits,
         runs,
-        wall_time_s: t0.elapsed().as_secs_f64(),
-    })
+        wall_time_s,
+    }))
 }

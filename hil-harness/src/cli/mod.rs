@@ -8,6 +8,7 @@
 //!   transport) and their checks; [`error`]: [`CliError`] and its exit code.
 //! - [`run`](mod@run), [`campaign`], [`capability`], [`replay`], [`side`] (`hil plant`, `hil controller`), [`bench`](mod@bench)
 //!   (`hil bench`, the hidden `hil peer`), [`firmware`], [`hydro`]: one file per subcommand.
+//! - [`sharding`]: the options of a campaign that shards (`--shard`, `--shards`, `--merge`).
 //! - [`setup`]: what several subcommands build: the DP controller of a scenario, the plant side of
 //!   a two-process run, the `hil controller` child; [`report`]: the summaries they print.
 
@@ -22,6 +23,7 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod setup;
+pub mod sharding;
 pub mod side;
 
 use clap::{Parser, Subcommand};

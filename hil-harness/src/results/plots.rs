@@ -267,16 +267,22 @@ pub struct Ring<'a> {
     pub name: &'a str,
     /// (heading deg, radius) points, in heading order.
     pub points: Vec<(f64, f64)>,
-    /// Whether the curve closes all round (the headings cover the circle).
-    pub closed: bool,
-    /// Dashed (a failure case) or solid.
+    /// Whether the points are every heading of the grid: then they are joined and closed all
+    /// round; else each is a marker alone, so that no line suggests a value between headings
+    /// that were never computed.
+    pub joined: bool,
+    /// Dashed with hollow triangles (a failure case) or solid with filled circles.
     pub dashed: bool,
+    /// (heading deg, lowest, highest): a radial bar per heading for a spread (over seeds);
+    /// empty for none.
+    pub spread: Vec<(f64, f64, f64)>,
     /// Index into the palette, so a case keeps its colour from plot to plot.
     pub colour: usize,
 }
 
 /// A DP capability plot in the practice of the industry: the limiting value per heading as a
-/// closed curve per case with markers at the computed headings, heading 0° at the top (the
+/// closed curve per case with markers at the computed headings (markers alone where only some
+/// headings were computed, with the spread over seeds as radial bars), heading 0° at the top (the
 /// bow) running clockwise, rings with their values, the vessel's `outline` (points in units of
 /// the ring radius: x to starboard, y forward) in the middle, the legend to the right of the
 /// polar area and `convention` (how a heading is read) under it.
@@ -360,23 +366,38 @@ pub fn capability_polar(
     }
     for s in rings {
         let color = case_colour(s.colour);
-        let mut pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, r)| xy(a, r)).collect();
-        if s.closed
-            && let Some(&p) = pts.first()
-        {
-            pts.push(p);
+        for &(deg, lo, hi) in &s.spread {
+            chart
+                .draw_series(LineSeries::new(vec![xy(deg, lo), xy(deg, hi)], color.stroke_width(2)))
+                .map_err(|e| perr(&e))?;
         }
-        let style = color.stroke_width(if s.dashed { 2 } else { 3 });
+        let mut pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, r)| xy(a, r)).collect();
+        if s.joined {
+            if let Some(&p) = pts.first() {
+                pts.push(p);
+            }
+            let style = color.stroke_width(if s.dashed { 2 } else { 3 });
+            if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                    .map_err(|e| perr(&e))?;
+            } else {
+                chart.draw_series(LineSeries::new(pts.clone(), style)).map_err(|e| perr(&e))?;
+            }
+        }
+        let size = if s.joined { 3 } else { 6 };
         if s.dashed {
             chart
-                .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                .draw_series(
+                    pts.into_iter()
+                        .map(|p| TriangleMarker::new(p, size + 2, color.stroke_width(2))),
+                )
                 .map_err(|e| perr(&e))?;
         } else {
-            chart.draw_series(LineSeries::new(pts.clone(), style)).map_err(|e| perr(&e))?;
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, size, color.filled())))
+                .map_err(|e| perr(&e))?;
         }
-        chart
-            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-            .map_err(|e| perr(&e))?;
     }
     // the legend, outside the polar area
     let mut y = 60;
@@ -393,7 +414,13 @@ pub fn capability_polar(
         } else {
             right.draw(&PathElement::new(seg, color.stroke_width(3))).map_err(|e| perr(&e))?;
         }
-        right.draw(&Circle::new((30, y + 7), 3, color.filled())).map_err(|e| perr(&e))?;
+        if s.dashed {
+            right
+                .draw(&TriangleMarker::new((30, y + 7), 5, color.stroke_width(2)))
+                .map_err(|e| perr(&e))?;
+        } else {
+            right.draw(&Circle::new((30, y + 7), 4, color.filled())).map_err(|e| perr(&e))?;
+        }
         right.draw(&Text::new(s.name.to_string(), (58, y), font(14))).map_err(|e| perr(&e))?;
         y += 26;
     }

@@ -157,6 +157,25 @@ pub enum RunId {
     },
 }
 
+/// The stem of a Level 3 target's case names: `cap-obrc-lost56-h090` (law, thrusters lost,
+/// heading; a heading off the whole degrees with its tenth, `h002.5`, so that a fine heading
+/// grid gives every heading its own name).
+pub fn capability_target(law: Law, lost: u8, heading_deg: f64) -> String {
+    let what = if lost == 0 {
+        "intact".to_string()
+    } else {
+        let ks: String =
+            (0..8).filter(|k| lost >> k & 1 == 1).map(|k| (k + 1).to_string()).collect();
+        format!("lost{ks}")
+    };
+    let h = if (heading_deg - heading_deg.round()).abs() < 1e-9 {
+        format!("{heading_deg:03.0}")
+    } else {
+        format!("{heading_deg:05.1}")
+    };
+    format!("cap-{}-{what}-h{h}", law.name())
+}
+
 impl fmt::Display for RunId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -169,17 +188,8 @@ impl fmt::Display for RunId {
             RunId::Saturation { case, heading_deg: b } => write!(f, "thr-{}-b{b:03.0}", case.tag()),
             RunId::Loss { case, thruster: k } => write!(f, "loss-{}-t{k}", case.tag()),
             RunId::Delay { case, delay_ms: ms } => write!(f, "delay-{}-{ms:05.0}ms", case.tag()),
-            RunId::Capability { law, lost, heading_deg: h, number: x, seed } => {
-                write!(f, "cap-{}-", law.name())?;
-                if lost == 0 {
-                    f.write_str("intact")?;
-                } else {
-                    f.write_str("lost")?;
-                    for k in (0..8).filter(|k| lost >> k & 1 == 1) {
-                        write!(f, "{}", k + 1)?;
-                    }
-                }
-                write!(f, "-h{h:03.0}-n{x:05.2}-s{seed}")
+            RunId::Capability { law, lost, heading_deg, number: x, seed } => {
+                write!(f, "{}-n{x:05.2}-s{seed}", capability_target(law, lost, heading_deg))
             }
         }
     }
@@ -237,6 +247,8 @@ mod tests {
             }),
             "cap-pid-intact-h000-n11.00-s12"
         );
+        assert_eq!(capability_target(Law::Obrc, 0b11_0000, 2.5), "cap-obrc-lost56-h002.5");
+        assert_ne!(capability_target(Law::Obrc, 0, 0.4), capability_target(Law::Obrc, 0, 0.0));
     }
 
     #[test]

@@ -26,6 +26,12 @@
 //! then one number up from a held `lo` or down from a failed `hi` until both are known, then
 //! the midpoint, until `hi − lo` is at most the tolerance. A round is one runner execution of
 //! every pending case × seed, so the rounds are where a campaign waits.
+//!
+//! **Shards.** The targets are shared out ([`share`]); a shard rates its own whole, its rounds
+//! on the campaign runner with resume (a case whose record holds the same scenario is read, not
+//! run). The merge runs [`rate`] on every target with the runner reading each case from exactly
+//! one shard's records: the bisection is a function of the cases' results, so it takes the
+//! same steps and gives the same limits as the unsharded run.
 
 use std::collections::BTreeMap;
 
@@ -33,11 +39,13 @@ use serde::Serialize;
 
 use super::environment::{MAX_NUMBER, weather};
 use super::level2::scenario_in;
+use super::{Condition, ConditionResult};
 use crate::dp::scenario::{Actuation, Estimator, Law, Scenario};
 use crate::dp::sensor_noise::SensorNoise;
 use crate::studies::run::{ControllerKind, LinkKind, RunFailure};
-use crate::studies::run_id::RunId;
+use crate::studies::run_id::{RunId, capability_target};
 use crate::studies::runner::{CampaignOptions, CampaignRun, execute_with};
+use crate::studies::shard::Shard;
 
 /// The grid of the numbers a case runs at.
 pub const NUMBER_GRID: f64 = 0.01;
@@ -102,6 +110,59 @@ pub struct Target {
     pub heading_deg: f64,
     /// The Level 2 limit (fractional number).
     pub level2_number: f64,
+}
+
+impl Target {
+    /// Its name, the stem of its cases' names: `cap-obrc-lost56-h090` (law, thrusters lost,
+    /// heading).
+    pub fn name(&self, law: Law) -> String {
+        capability_target(law, self.lost, self.heading_deg)
+    }
+}
+
+/// What Level 3 rates at each heading: intact, and the worst-case failure there (the group
+/// whose loss gives the lowest Level 2 limit), from the Level 2 results `level2`.
+pub fn targets(level2: &[ConditionResult], headings_deg: &[f64]) -> Vec<Target> {
+    let mut targets = Vec::new();
+    let intact = level2.iter().find(|c| c.condition == Condition::Intact);
+    for &h in headings_deg {
+        let at = |c: &ConditionResult| {
+            c.limits.iter().find(|l| (l.heading_deg - h).abs() < 1e-9).map(|l| l.number_fraction)
+        };
+        if let Some(x) = intact.and_then(at) {
+            targets.push(Target {
+                lost: 0,
+                condition: "intact".into(),
+                heading_deg: h,
+                level2_number: x,
+            });
+        }
+        let worst = level2
+            .iter()
+            .filter_map(|c| match &c.condition {
+                Condition::Group { name, mask } => at(c).map(|x| (x, name.clone(), *mask)),
+                _ => None,
+            })
+            .min_by(|p, q| p.0.total_cmp(&q.0));
+        if let Some((x, name, mask)) = worst {
+            targets.push(Target {
+                lost: mask,
+                condition: format!("worst-case failure (group {name} lost)"),
+                heading_deg: h,
+                level2_number: x,
+            });
+        }
+    }
+    targets
+}
+
+/// The targets a shard rates: the k-th of the targets in the order of their names goes to
+/// shard k mod N. A shard rates its targets whole (every round of their bisections), so the
+/// shards never wait for one another; a target's cases, and so their randomness, depend only on
+/// the target and the seeds, never on the shard.
+pub fn share(law: Law, targets: &[Target], shard: Shard) -> Vec<Target> {
+    let names: Vec<String> = targets.iter().map(|t| t.name(law)).collect();
+    targets.iter().zip(shard.runs(&names)).filter(|p| p.1).map(|p| p.0.clone()).collect()
 }
 
 /// A case's number on the grid.

@@ -24,6 +24,8 @@ use serde::Serialize;
 
 use environment::{MAX_NUMBER, Weather, weather};
 
+use crate::dp::vessel::Vessel;
+
 /// A redundancy group: the thrusters one single failure takes out (bit k: thruster k + 1).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct Group {
@@ -33,13 +35,18 @@ pub struct Group {
     pub mask: u8,
 }
 
-/// The T-U barge's redundancy groups, assumed until the vessel file carries them: the stern
-/// pair {1, 2}, the mid pair {3, 4}, the bow pair {5, 6} (`controller::default_layout` numbers
-/// port then starboard, aft to forward). One switchboard per pair is the assumption.
-pub fn tu_barge_groups() -> Vec<Group> {
-    [("stern 1+2", 0b00_0011), ("mid 3+4", 0b00_1100), ("bow 5+6", 0b11_0000)]
+/// The redundancy groups of `vessel` (its vessel file's `[[group]]`s), each named by its name
+/// and thrusters, e.g. `A (1+2)`: the vessel file is the one home of the groups, so the
+/// capability analysis, the faults and the on-board consequence analysis lose the same ones.
+pub fn vessel_groups(vessel: &Vessel) -> Vec<Group> {
+    vessel
+        .groups
         .iter()
-        .map(|&(n, m)| Group { name: n.to_string(), mask: m })
+        .map(|g| {
+            let ks: Vec<String> = g.thrusters.iter().map(|k| k.to_string()).collect();
+            let mask = g.thrusters.iter().fold(0u8, |m, &k| m | (1u8 << (k - 1)));
+            Group { name: format!("{} ({})", g.name, ks.join("+")), mask }
+        })
         .collect()
 }
 

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::environment::weather;
 use super::level1::Hull;
 use super::level3::{Criterion, Level3Limit};
 use super::{Condition, ConditionResult, Group, HeadingLimit, Notation, worst_failure};
@@ -53,7 +54,9 @@ pub struct Level3Report {
     pub limits: Vec<Level3Limit>,
     /// Runs executed.
     pub runs: usize,
-    /// Wall time of the Level 3 campaign (s).
+    /// Wall time of the Level 3 campaign (s): printed, not written, so that the files of a
+    /// merge of shards and of the unsharded run are the same bytes.
+    #[serde(skip)]
     pub wall_time_s: f64,
 }
 
@@ -134,7 +137,7 @@ pub fn write_files(dir: &Path, r: &CapabilityReport) -> Result<(), RunFailure> {
 
 /// The T-U barge's waterline (docs/MODEL.md §2.2: the U-shaped stern with its slot, the mid
 /// body, the T-bow) as (starboard, forward) in units of the plot's outer ring, its length a
-/// third of the ring's diameter, centred at mid-length.
+/// fifth of the ring's diameter (small enough to leave the low limits of Level 3 readable), centred at mid-length.
 pub fn tu_barge_outline() -> Vec<(f64, f64)> {
     let pts = [
         (0.0, -29.0),
@@ -155,7 +158,7 @@ pub fn tu_barge_outline() -> Vec<(f64, f64)> {
         (0.0, -18.0),
         (0.0, -29.0),
     ];
-    let scale = (2.0 / 3.0) / 180.0;
+    let scale = 0.4 / 180.0;
     pts.iter().map(|&(x, y)| (y * scale, (x - 90.0) * scale)).collect()
 }
 
@@ -189,7 +192,14 @@ pub fn draw_level(dir: &Path, lv: &LevelReport) -> Result<(), PlotError> {
         .into_iter()
         .zip(&names)
         .enumerate()
-        .map(|(i, ((points, dashed), name))| Ring { name, points, closed: true, dashed, colour: i })
+        .map(|(i, ((points, dashed), name))| Ring {
+            name,
+            points,
+            joined: true,
+            dashed,
+            spread: Vec::new(),
+            colour: i,
+        })
         .collect();
     let title = match &lv.notation {
         Some(n) => format!("DNV-ST-0111 Level {}: {}", lv.level, n.text),
@@ -210,24 +220,21 @@ pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(),
     let path = dir.join("capability_l2_l3.png");
     let intact2 = l2.results.iter().find(|c| c.condition == Condition::Intact);
     let wcf2 = worst_failure(&l2.results);
-    let l3_of = |intact: bool| -> Vec<(f64, f64)> {
-        l3.limits
-            .iter()
-            .filter(|l| (l.target.lost == 0) == intact)
-            .map(|l| (l.target.heading_deg, l.limiting_wind_ms))
-            .collect()
+    let l3_of = |intact: bool| -> Vec<&Level3Limit> {
+        l3.limits.iter().filter(|l| (l.target.lost == 0) == intact).collect()
     };
     let (i3, w3) = (l3_of(true), l3_of(false));
-    let all_round = |v: &[(f64, f64)]| v.len() >= l2.results.first().map_or(0, |c| c.limits.len());
-    let name3 = format!("Level 3 intact ({})", l3.law);
-    let name3w = format!("Level 3 worst-case failure ({})", l3.law);
+    let grid = l2.results.first().map_or(0, |c| c.limits.len());
+    let name3 = format!("Level 3 intact ({}, {} seeds)", l3.law, l3.seeds.len());
+    let name3w = format!("Level 3 worst-case failure ({}, {} seeds)", l3.law, l3.seeds.len());
     let mut rs = Vec::new();
     if let Some(c) = intact2 {
         rs.push(Ring {
             name: "Level 2 intact",
             points: winds(&c.limits),
-            closed: true,
+            joined: true,
             dashed: false,
+            spread: Vec::new(),
             colour: 0,
         });
     }
@@ -235,34 +242,42 @@ pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(),
         rs.push(Ring {
             name: "Level 2 worst-case failure",
             points: winds(w),
-            closed: true,
+            joined: true,
             dashed: true,
+            spread: Vec::new(),
             colour: 1,
         });
     }
-    if !i3.is_empty() {
+    for (name, limits, dashed, colour) in [(&name3, &i3, false, 3), (&name3w, &w3, true, 4)] {
+        if limits.is_empty() {
+            continue;
+        }
+        // the bar: the lowest and highest per-seed limit's wind
+        let spread = limits
+            .iter()
+            .filter(|_| l3.seeds.len() > 1)
+            .map(|l| {
+                let (lo, hi) = l.per_seed_spread;
+                (l.target.heading_deg, weather(lo).wind_ms, weather(hi).wind_ms)
+            })
+            .collect();
         rs.push(Ring {
-            name: &name3,
-            closed: all_round(&i3),
-            points: i3,
-            dashed: false,
-            colour: 3,
-        });
-    }
-    if !w3.is_empty() {
-        rs.push(Ring {
-            name: &name3w,
-            closed: all_round(&w3),
-            points: w3,
-            dashed: true,
-            colour: 4,
+            name,
+            points: limits.iter().map(|l| (l.target.heading_deg, l.limiting_wind_ms)).collect(),
+            joined: limits.len() >= grid,
+            dashed,
+            spread,
+            colour,
         });
     }
     capability_polar(
         &path,
         "DNV-ST-0111 Levels 2 and 3",
         "limiting wind (m/s, 10-min mean at 10 m)",
-        CONVENTION,
+        &format!(
+            "{CONVENTION}\n\nLevel 3: the highest number every seed held;\n\
+             a bar spans the seeds' own limits"
+        ),
         &rs,
         &tu_barge_outline(),
     )
