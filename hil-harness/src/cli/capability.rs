@@ -306,6 +306,15 @@ fn run_level3(
         return Ok(None);
     }
     let runs = limits.iter().map(|l| l.cases.len()).sum();
+    let notation = level3::notation(&limits);
+    let all_round = l3_headings.len() == lv2.results.first().map_or(0, |c| c.limits.len());
+    match &notation {
+        Some(n) if all_round => println!("Level 3: {}", n.text),
+        Some(n) => {
+            println!("Level 3: {} over the {} headings rated only", n.text, l3_headings.len())
+        }
+        None => println!("Level 3: no notation (no heading within ±30° of the bow rated)"),
+    }
     Ok(Some(Level3Report {
         law: a.controller.name(),
         estimator: a.estimator,
@@ -314,6 +323,8 @@ fn run_level3(
         seeds: opts.seeds.clone(),
         criterion: opts.criterion,
         tolerance: a.tolerance,
+        notation,
+        all_round,
         limits,
         runs,
         wall_time_s,

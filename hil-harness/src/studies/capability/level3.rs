@@ -363,3 +363,21 @@ fn limit_of(t: &Target, s: Search, seeds: &[u64]) -> Level3Limit {
         cases: s.cases,
     }
 }
+
+/// `DP Capability-L3(A,B,C,D)` of the rated targets, as the static levels' [`super::notation`]
+/// (A, B intact within ±30° of the bow and all round; C, D the same after the worst-case
+/// failure), over the headings rated only: `None` when no heading within ±30° of the bow, or no
+/// failure, was rated. With fewer headings than the rose it is an upper bound of the rose's.
+pub fn notation(limits: &[Level3Limit]) -> Option<super::Notation> {
+    let lowest = |intact: bool, bow: bool| {
+        limits
+            .iter()
+            .filter(|l| (l.target.lost == 0) == intact)
+            .filter(|l| !bow || super::near_bow(l.target.heading_deg))
+            .map(|l| l.number)
+            .min()
+    };
+    let (a, b) = (lowest(true, true)?, lowest(true, false)?);
+    let (c, d) = (lowest(false, true)?, lowest(false, false)?);
+    Some(super::Notation { a, b, c, d, text: format!("DP Capability-L3({a},{b},{c},{d})") })
+}

@@ -50,6 +50,10 @@ pub struct Level3Report {
     pub criterion: Criterion,
     /// The bisection's tolerance (numbers).
     pub tolerance: f64,
+    /// The notation over the headings rated ([`super::level3::notation`]).
+    pub notation: Option<Notation>,
+    /// Whether the headings rated are the whole rose (else the notation is over those only).
+    pub all_round: bool,
     /// Per target.
     pub limits: Vec<Level3Limit>,
     /// Runs executed.
