@@ -165,6 +165,17 @@ fn shards_merge_to_the_unsharded_campaign_and_refuse_gaps() {
     let o = watched(other, "merge with another duration");
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("another scenario"), "{}", text(&o));
+
+    // A record written by another build of hil is refused by the merge and run again by a shard.
+    let rec = dirs[0].join("runs").join(&cases(&dirs[0])[0]).join("case.json");
+    let json = std::fs::read_to_string(&rec).unwrap();
+    let at = json.find("\"build\":\"").unwrap() + "\"build\":\"".len();
+    std::fs::write(&rec, format!("{}x{}", &json[..at], &json[at + 1..])).unwrap();
+    let o = merge(&d.path().join("other-build"), &dirs);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("another build"), "{}", text(&o));
+    let said = succeeded(&campaign(&in3, &["--shard", "0/3"], &[]));
+    assert!(said.contains(": 1 cases run,"), "{said}");
 }
 
 #[test]
