@@ -142,6 +142,7 @@ fn static_loads_match_a_runs_mean_loads() {
         plots: false,
         link: hil_harness::studies::run::LinkKind::Inproc,
         clock: hil_harness::engine::clock::Clock::Lockstep,
+        criterion: Default::default(),
     };
     let m = hil_harness::studies::run::run(&o).unwrap().summary.mean_loads;
     let check = |name: &str, stat: [f64; 3], run: Option<[f64; 3]>, tol: f64| {

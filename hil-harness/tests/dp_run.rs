@@ -145,7 +145,7 @@ fn lockstep_runs_are_identical_and_iceoryx2_gives_the_same_run() {
     assert_eq!(ts(&a), ts(&c), "iceoryx2 and inproc give the same run");
     assert_eq!(summary(&a)["digest"], summary(&c)["digest"]);
     assert!(
-        summary(&a)["frames_dropped"][0].as_u64().unwrap() > 0,
+        summary(&a)["frames_dropped"]["plant_to_controller"]["random"].as_u64().unwrap() > 0,
         "the link really dropped frames"
     );
 }

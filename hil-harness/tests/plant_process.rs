@@ -72,8 +72,14 @@ fn plant_and_controller_processes_give_the_inproc_run_bit_for_bit() {
     assert_eq!(ts(&one), ts(&two), "timeseries.csv differs");
     let (a, b) = (summary_without_timing(&one), summary_without_timing(&two));
     assert_eq!(a, b, "summary.json differs");
-    assert!(a["frames_dropped"][0].as_u64().unwrap() > 0, "the sensor link dropped frames");
-    assert!(a["frames_dropped"][1].as_u64().unwrap() > 0, "the command link dropped frames");
+    assert!(
+        a["frames_dropped"]["plant_to_controller"]["total"].as_u64().unwrap() > 0,
+        "the sensor link dropped frames"
+    );
+    assert!(
+        a["frames_dropped"]["controller_to_plant"]["total"].as_u64().unwrap() > 0,
+        "the command link dropped frames"
+    );
     // The controller process reports the same digest the plant's summary holds.
     let digest = a["digest"].as_str().unwrap();
     assert!(text(&c.stdout).contains(digest), "{}", text(&c.stdout));

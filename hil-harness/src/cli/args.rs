@@ -14,6 +14,7 @@ use crate::dp::scenario::file::{
 use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::engine::clock::Clock;
 use crate::engine::config::RunConfig;
+use crate::results::verdict::Criterion;
 
 /// Everything that fixes the scenario of a run: preset, TOML file, then flags.
 #[derive(Debug, Args, Clone, Default)]
@@ -263,6 +264,40 @@ pub fn check_output_every(every_s: f64, period_us: u64) -> Result<(), CliError> 
             secs(2),
             secs(3)
         )))
+    }
+}
+
+/// How the summary of a DP run judges it (`verdict` in `summary.json`), and whether a failed
+/// verdict fails the command.
+#[derive(Debug, Args, Clone)]
+pub struct VerdictArgs {
+    /// The verdict's position criterion: the largest offset from the set point over the
+    /// statistics window (m) [default: 5, the DNV-ST-0111 Level 3 criterion of
+    /// docs/CAPABILITY.md].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub criterion_radius: Option<f64>,
+    /// The verdict's heading criterion: the largest heading error over the statistics window
+    /// (deg) [default: 3].
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub criterion_heading: Option<f64>,
+    /// Exit with code 3 when the verdict fails (loss of position or heading by the criterion,
+    /// divergence, no samples to judge), for scripted test suites; without it a failed verdict
+    /// is reported and the exit code is 0 unless the run had other problems.
+    #[arg(long)]
+    pub fail_on_loss: bool,
+}
+
+impl VerdictArgs {
+    /// The criterion of the flags, the defaults where not given.
+    pub fn criterion(&self) -> Result<Criterion, CliError> {
+        let d = Criterion::default();
+        Criterion::new(
+            self.criterion_radius.unwrap_or(d.radius_m),
+            self.criterion_heading.unwrap_or(d.heading_deg),
+            "--criterion-radius",
+            "--criterion-heading",
+        )
+        .map_err(CliError::usage)
     }
 }
 

@@ -131,6 +131,21 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         Err(RunFailure::Shard(e @ ShardError::Waiting { .. })) => {
             return Err(CliError { code: EXIT_WAITING, message: e.to_string() });
         }
+        Err(e) if e.is_stopped() => {
+            let kept = match &opts.execution {
+                Execution::Shard { top, .. } => format!(
+                    "{e}; the finished cases' records are in {}/runs: the same command resumes \
+                     from them",
+                    top.display()
+                ),
+                _ => format!(
+                    "{e}; the finished runs are in {}/runs, but a campaign without --shard \
+                     starts again from the beginning (run it as --shard 0/1 to resume)",
+                    opts.out.display()
+                ),
+            };
+            return Err(crate::cli::signals::stopped(kept));
+        }
         Err(e) => return Err(e.into()),
     };
     if let Execution::Shard { top, .. } = &opts.execution {

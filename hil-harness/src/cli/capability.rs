@@ -70,10 +70,20 @@ pub struct CapabilityArgs {
     #[arg(long, value_name = "DEGS", value_delimiter = ',', allow_negative_numbers = true)]
     pub level3_headings: Option<Vec<f64>>,
     /// Level 3: largest distance from the set point of a held run (m).
-    #[arg(long, value_name = "M", default_value_t = 5.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = Criterion::default().radius_m,
+        allow_negative_numbers = true
+    )]
     pub radius: f64,
     /// Level 3: largest heading error of a held run (deg).
-    #[arg(long, value_name = "DEG", default_value_t = 3.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = Criterion::default().heading_deg,
+        allow_negative_numbers = true
+    )]
     pub heading_limit: f64,
     /// Level 3: the bisection stops when the limit is known to this many capability numbers.
     #[arg(long, value_name = "N", default_value_t = 0.25, allow_negative_numbers = true)]

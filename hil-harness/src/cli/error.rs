@@ -7,7 +7,8 @@ use crate::engine::session::SessionError;
 /// A failure with its exit code.
 #[derive(Debug)]
 pub struct CliError {
-    /// 1: the run or check failed; 2: bad input.
+    /// 1: the run or check failed; 2: bad input; 3: the verdict failed (`--fail-on-loss`);
+    /// 130, 143: stopped by SIGINT, SIGTERM.
     pub code: u8,
     /// What went wrong.
     pub message: String,
@@ -34,7 +35,9 @@ impl std::error::Error for CliError {}
 
 impl From<crate::studies::run::RunFailure> for CliError {
     fn from(e: crate::studies::run::RunFailure) -> Self {
-        if e.is_bad_input() {
+        if e.is_stopped() {
+            crate::cli::signals::stopped(e)
+        } else if e.is_bad_input() {
             CliError::usage(e.to_string())
         } else {
             CliError::failed(e.to_string())
@@ -42,10 +45,12 @@ impl From<crate::studies::run::RunFailure> for CliError {
     }
 }
 
-/// Exit codes of a failed session: a mismatch of the two sides is bad input (2), the rest (no
-/// peer, lost peer, link failure) a failed run (1).
+/// Exit codes of a failed session: a mismatch of the two sides is bad input (2), a stop before
+/// the run began 130 or 143 ([`crate::cli::signals`]), the rest (no peer, lost peer, link
+/// failure) a failed run (1).
 pub fn session_error(e: SessionError) -> CliError {
     match e {
+        e @ SessionError::Stopped { .. } => crate::cli::signals::stopped(e),
         e if e.is_refusal() => CliError { code: 2, message: e.to_string() },
         e => CliError { code: 1, message: e.to_string() },
     }

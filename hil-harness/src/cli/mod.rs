@@ -1,13 +1,16 @@
 //! The `hil` command line (clap derive): the argument types and one file per subcommand.
 //!
-//! Exit codes: 0 success; 1 the run or check failed (a replay diverged, a link broke);
-//! 2 the command line or a configuration file is wrong, or the two sides of a two-process run
-//! disagree (clap's own usage errors also exit with 2).
+//! Exit codes: 0 success; 1 the run or check failed (a replay diverged, a link broke, the run
+//! had problems); 2 the command line or a configuration file is wrong, or the two sides of a
+//! two-process run disagree (clap's own usage errors also exit with 2); 3 the verdict of a DP
+//! run failed and `--fail-on-loss` was given; 130 and 143 a run, two-process side or campaign
+//! stopped by SIGINT (Ctrl-C) or SIGTERM, its partial results written ([`signals`]).
 //!
 //! - [`args`]: the argument types several subcommands share (the scenario flags, clock,
 //!   transport) and their checks; [`error`]: [`CliError`] and its exit code.
 //! - [`run`](mod@run), [`campaign`], [`capability`], [`replay`], [`side`] (`hil plant`, `hil controller`), [`bench`](mod@bench)
 //!   (`hil bench`, the hidden `hil peer`), [`firmware`], [`hydro`]: one file per subcommand.
+//! - [`signals`]: SIGINT and SIGTERM stop a run at its next tick; a second one ends the process.
 //! - [`setup`]: what several subcommands build: the DP controller of a scenario, the plant side of
 //!   a two-process run, the `hil controller` child; [`report`]: the summaries they print.
 
@@ -23,6 +26,7 @@ pub mod report;
 pub mod run;
 pub mod setup;
 pub mod side;
+pub mod signals;
 
 use clap::{Parser, Subcommand};
 
@@ -73,6 +77,9 @@ pub enum Cmd {
 
 /// Runs one parsed command line.
 pub fn run(cli: &Cli) -> Result<(), CliError> {
+    if matches!(cli.command, Cmd::Run(_) | Cmd::Plant(_) | Cmd::Controller(_) | Cmd::Campaign(_)) {
+        signals::install()?;
+    }
     match &cli.command {
         Cmd::Run(a) => run::cmd_run(a),
         Cmd::Campaign(a) => campaign::cmd_campaign(a),

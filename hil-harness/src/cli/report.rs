@@ -17,10 +17,13 @@ pub fn print_summary(s: &RunSummary) {
     println!("digest            {:#018x}", s.digest);
 }
 
-/// Prints a DP run's summary to stdout; a run with problems is an error (exit code 1).
+/// Prints a DP run's summary to stdout and says how the command ends: a stopped run ends with
+/// the signal's code (130, 143), a run with problems other than a loss of position with 1, a
+/// failed verdict with 3 when `fail_on_loss`, else 0.
 pub fn print_run_summary(
     summary: &crate::studies::run::RunSummaryFile,
     out: Option<&std::path::Path>,
+    fail_on_loss: bool,
 ) -> Result<(), CliError> {
     let s = summary;
     let st = &s.stats;
@@ -50,6 +53,17 @@ pub fn print_run_summary(
     for al in &s.alarms {
         println!("alarm           {} from t = {:.1} s", al.alarm, al.first_t_s);
     }
+    let lost = |d: &crate::results::metrics::DirectionDrops| {
+        format!("{} (random {}, burst {}, link-loss {})", d.total, d.random, d.burst, d.link_loss)
+    };
+    let fd = &s.frames_dropped;
+    if fd.plant_to_controller.total + fd.controller_to_plant.total > 0 {
+        println!(
+            "frames lost     plant→controller {}; controller→plant {}",
+            lost(&fd.plant_to_controller),
+            lost(&fd.controller_to_plant)
+        );
+    }
     for p in &s.problems {
         println!("problem         {p}");
     }
@@ -67,11 +81,31 @@ pub fn print_run_summary(
         "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",
         s.steps, s.wall_time_s, s.realtime_factor, s.digest
     );
+    let v = &s.verdict;
+    println!("verdict         {}: {}", if v.pass { "PASS" } else { "FAIL" }, v.reason);
     if let Some(dir) = out {
         println!("results in {}", dir.display());
     }
-    if !s.problems.is_empty() {
+    if let Some(t) = s.stopped_at_s {
+        let kept = match out {
+            Some(dir) => format!(
+                "the partial run (to t = {t:.1} s) is in {} (summary.json with \"completed\": \
+                 false)",
+                dir.display()
+            ),
+            None => format!("the run ended at t = {t:.1} s (no --out: nothing written)"),
+        };
+        return Err(crate::cli::signals::stopped(kept));
+    }
+    let loss = crate::results::verdict::LOSS_OF_POSITION;
+    if s.problems.iter().any(|p| !p.starts_with(loss)) {
         return Err(CliError::failed("the run had problems (listed above)".to_string()));
+    }
+    if fail_on_loss && !v.pass {
+        return Err(CliError {
+            code: 3,
+            message: format!("the verdict failed (--fail-on-loss): {}", v.reason),
+        });
     }
     Ok(())
 }

@@ -7,13 +7,13 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, TransportKind, check_output_every, clock_of, load_config,
+    ClockKind, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, clock_of, load_config,
 };
 use crate::cli::error::CliError;
 use crate::cli::report::{print_run_summary, print_summary};
 use crate::cli::setup::{
-    RUN_CONNECT_TIMEOUT, dp_plant_side, resolved_scenario_flags, spawn_controller, toy_plant_side,
-    wait_controller,
+    RUN_CONNECT_TIMEOUT, dp_plant_side, grace_controller, resolved_scenario_flags,
+    spawn_controller, toy_plant_side, wait_controller,
 };
 use crate::engine::clock::Clock;
 use crate::engine::fixture::{ToyController, ToyPlant};
@@ -29,9 +29,20 @@ pub struct RunArgs {
     /// The scenario: preset, file and flags.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Write summary.json, timeseries.csv and the PNG plots into DIR.
+    /// Write summary.json, timeseries.csv and the PNG plots into DIR: a new or empty folder
+    /// (created if missing), checked before the run starts. Ctrl-C or SIGTERM ends the run at
+    /// its next tick with what it has there (`"completed": false`; exit code 130, 143); the
+    /// fields and exit codes are in docs/RUN_OUTPUTS.md.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Let --out be a folder that is not empty: the outputs an earlier run left there
+    /// (summary.json, timeseries.csv, the PNG plots) are removed before this run starts; other
+    /// files are left alone.
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// The verdict's criterion and `--fail-on-loss`.
+    #[command(flatten)]
+    pub verdict: VerdictArgs,
     /// Interval of the rows of timeseries.csv (s): a whole multiple of the controller period
     /// (the plant records one sample per period).
     #[arg(long, value_name = "S", default_value_t = 1.0, allow_negative_numbers = true)]
@@ -57,6 +68,10 @@ pub struct RunArgs {
     /// Transport between the two sides.
     #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
     pub transport: TransportKind,
+    /// With `--transport iceoryx2`: the name of the iceoryx2 link between the two processes
+    /// [default: one unique to this run].
+    #[arg(long, value_name = "NAME")]
+    pub link: Option<String>,
     /// Log every frame that crosses the link to FILE.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
@@ -69,6 +84,11 @@ pub struct RunArgs {
 /// `hil run`: the DP run, or with `--toy` the harness's toy pair in one or two processes.
 pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     let clock = clock_of(a.clock, a.speedup)?;
+    if a.link.is_some() && a.transport != TransportKind::Iceoryx2 {
+        return Err(CliError::usage(
+            "--link names the iceoryx2 link: give it with --transport iceoryx2",
+        ));
+    }
     if !a.toy {
         return cmd_run_dp(a, clock);
     }
@@ -114,7 +134,7 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
         println!("real time ×{speedup}, {} µs simulated", loop_cfg.duration_us);
         println!("{summary}");
         println!("toy plant offset         {:.4} m", plant.offset_m());
-        return Ok(());
+        return toy_end();
     }
     let mut rec = match &a.record {
         Some(p) => Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?),
@@ -135,6 +155,14 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     }
     print_summary(&summary);
     println!("toy plant offset  {:.4} m", plant.offset_m());
+    toy_end()
+}
+
+/// How a toy run ends: stopped (its counts printed above), or done.
+fn toy_end() -> Result<(), CliError> {
+    if crate::cli::signals::stop_requested() {
+        return Err(crate::cli::signals::stopped("the toy run's counts so far are above"));
+    }
     Ok(())
 }
 
@@ -153,7 +181,7 @@ fn toy_two_processes(
         args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
     }
     let session = crate::engine::session::Session {
-        link: unique_link_name("run"),
+        link: a.link.clone().unwrap_or_else(|| unique_link_name("run")),
         clock,
         scenario_digest: crate::engine::session::scenario_digest(&"toy", cfg),
         config_digest: 0,
@@ -167,7 +195,7 @@ fn toy_two_processes(
     if let Some(p) = &a.record {
         println!("log               {} (written by the controller process)", p.display());
     }
-    Ok(())
+    toy_end()
 }
 
 /// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
@@ -177,9 +205,14 @@ fn unreachable_qemu<T>() -> Result<T, CliError> {
 
 /// `hil run` of the DP model on `clock`: in this process, or the controller in a child process.
 pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
-    use crate::studies::run::{ControllerKind, LinkKind, RunOptions};
+    use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
+    let criterion = a.verdict.criterion()?;
+    if let Some(dir) = &a.out {
+        crate::studies::run::prepare_out_dir(dir, a.force)
+            .map_err(|e| CliError::usage(e.to_string()))?;
+    }
     let (link, controller) = match a.transport {
         TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native),
         TransportKind::Iceoryx2 if a.clock == ClockKind::Realtime => {
@@ -198,6 +231,7 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         plots: !a.no_plots,
         link,
         clock,
+        criterion,
     };
     let long = opts.scenario.duration_s > 1800.0;
     if long {
@@ -213,7 +247,7 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         // The controller in its own process (`hil controller`, given the resolved scenario), the
         // plant side here: the code of `hil plant`.
         let session = crate::engine::session::Session {
-            link: unique_link_name("run"),
+            link: a.link.clone().unwrap_or_else(|| unique_link_name("run")),
             clock,
             scenario_digest: 0,
             config_digest: 0,
@@ -226,12 +260,25 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
             .map_err(|e| CliError::failed(format!("temporary directory: {e}")))?;
         let flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
         let child = spawn_controller(&session.link, clock, a.record.as_ref(), &flags)?;
-        let summary = dp_plant_side(&opts, session)?;
+        let summary = match dp_plant_side(&opts, session) {
+            Ok(s) => s,
+            Err(e) => {
+                if crate::cli::signals::stop_requested() {
+                    // Stopped before the run began: the controller was told and stops too.
+                    grace_controller(child, Duration::from_secs(3));
+                }
+                return Err(e);
+            }
+        };
         wait_controller(child)?;
         drop(dir);
         summary
     } else {
-        crate::studies::run::run(&opts)?.summary
+        match crate::studies::run::run(&opts) {
+            Ok(o) => o.summary,
+            Err(RunFailure::Stopped { summary: Some(s) }) => *s,
+            Err(e) => return Err(e.into()),
+        }
     };
-    print_run_summary(&summary, a.out.as_deref())
+    print_run_summary(&summary, a.out.as_deref(), a.verdict.fail_on_loss)
 }

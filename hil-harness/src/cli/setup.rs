@@ -140,17 +140,31 @@ pub fn spawn_controller(
 /// How long `hil run --transport iceoryx2` lets its two processes take to meet.
 pub const RUN_CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
 
-/// Waits for a `hil controller` child to exit and checks that it succeeded.
+/// Waits for a `hil controller` child to exit and checks that it succeeded (or, when this
+/// process was asked to stop, that it stopped: the terminal's Ctrl-C reaches it too).
 pub fn wait_controller(mut child: Spawned) -> Result<(), CliError> {
     let status = child
         .child
         .0
         .wait()
         .map_err(|e| CliError { code: 1, message: format!("controller process: {e}") })?;
-    if !status.success() {
+    let stopped = crate::cli::signals::stop_requested() && matches!(status.code(), Some(130 | 143));
+    if !status.success() && !stopped {
         return Err(CliError { code: 1, message: format!("controller process failed ({status})") });
     }
     Ok(())
+}
+
+/// Gives a `hil controller` child that is stopping on its own up to `grace` to exit (and so
+/// remove its iceoryx2 resources) before it is killed.
+pub fn grace_controller(mut child: Spawned, grace: Duration) {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < grace {
+        if !matches!(child.child.0.try_wait(), Ok(None)) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
 }
 
 /// The flags that hand a `hil controller` child the resolved `scenario` and the database `db`:

@@ -21,7 +21,9 @@ use std::time::Duration;
 
 use clap::Args;
 
-use crate::cli::args::{ClockKind, ScenarioArgs, check_output_every, clock_of, load_config};
+use crate::cli::args::{
+    ClockKind, ScenarioArgs, VerdictArgs, check_output_every, clock_of, load_config,
+};
 use crate::cli::error::{CliError, session_error};
 use crate::cli::report::print_run_summary;
 use crate::cli::setup::{dp_controller, dp_plant_side, toy_plant_side};
@@ -92,9 +94,17 @@ pub struct PlantArgs {
     /// Link, scenario, clock and timeouts.
     #[command(flatten)]
     pub side: SideArgs,
-    /// Write summary.json, timeseries.csv and the PNG plots into DIR.
+    /// Write summary.json, timeseries.csv and the PNG plots into DIR: a new or empty folder
+    /// (created if missing), checked before the run starts.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Let --out be a folder that is not empty: the outputs an earlier run left there are
+    /// removed before this run starts (as `hil run --force`).
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// The verdict's criterion and `--fail-on-loss`.
+    #[command(flatten)]
+    pub verdict: VerdictArgs,
     /// Interval of the rows of timeseries.csv (s): a whole multiple of the controller period.
     #[arg(long, value_name = "S", default_value_t = 1.0, allow_negative_numbers = true)]
     pub output_every: f64,
@@ -164,6 +174,16 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
         }
     }
     println!("controller decode errors {}", r.decode_errors);
+    if crate::cli::signals::stop_requested() {
+        return Err(crate::cli::signals::stopped(format!(
+            "the controller ran {} steps; the plant side writes the partial results",
+            r.steps
+        )));
+    }
+    let full = cfg.duration_us.div_ceil(cfg.controller_period_us);
+    if r.steps < full {
+        println!("stopped by the plant side after {} of {full} steps", r.steps);
+    }
     Ok(())
 }
 
@@ -202,7 +222,7 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
         eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
     }
     let summary = dp_plant_side(&opts, session)?;
-    print_run_summary(&summary, opts.out.as_deref())
+    print_run_summary(&summary, opts.out.as_deref(), a.verdict.fail_on_loss)
 }
 
 fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
@@ -211,6 +231,11 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
         s.scenario.resolve().map_err(|e| CliError { code: 2, message: e.to_string() })?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
     let clock = clock_of(s.clock, s.speedup)?;
+    let criterion = a.verdict.criterion()?;
+    if let Some(dir) = &a.out {
+        crate::studies::run::prepare_out_dir(dir, a.force)
+            .map_err(|e| CliError::usage(e.to_string()))?;
+    }
     Ok(RunOptions {
         db: s.scenario.db(&scenario),
         scenario,
@@ -221,5 +246,6 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
         plots: !a.no_plots,
         link: LinkKind::Iceoryx2,
         clock,
+        criterion,
     })
 }

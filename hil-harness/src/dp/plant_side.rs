@@ -54,6 +54,9 @@ pub struct DpPlant {
     pub diverged_at_s: Option<f64>,
     /// Measurement noise added to every sensor sample (before the sensor faults act).
     noise: Option<crate::dp::sensor_noise::SensorNoiseGen>,
+    /// Messages lost to a `link-loss` fault: (not sent to the controller, taken in from it and
+    /// discarded).
+    pub link_loss_lost: (u64, u64),
 }
 
 /// Roll or pitch beyond this (deg) ends the simulation: the linear hydrostatics and radiation of
@@ -126,6 +129,7 @@ impl DpPlant {
                 noise: (!scenario.sensors.is_off()).then(|| {
                     crate::dp::sensor_noise::SensorNoiseGen::new(scenario.sensors, scenario.seed)
                 }),
+                link_loss_lost: (0, 0),
             },
             ccfg,
         ))
@@ -292,6 +296,8 @@ impl PlantSide for DpPlant {
         // A lost link loses what was sent: the sequence numbers go on, so the gap shows.
         if self.active(t_s).any(|f| matches!(f.kind, FaultKind::LinkLoss)) {
             self.feedback_seq = self.feedback_seq.wrapping_add(1);
+            // The sensor sample and, with thrusters, their feedback.
+            self.link_loss_lost.0 += 1 + u64::from(!self.rated_n.is_empty());
             return;
         }
         self.operator(now_us, out);
@@ -346,6 +352,7 @@ impl PlantSide for DpPlant {
     fn receive(&mut self, now_us: u64, msg: &ToPlant) {
         let t_s = now_us as f64 * 1e-6;
         if self.active(t_s).any(|f| matches!(f.kind, FaultKind::LinkLoss)) {
+            self.link_loss_lost.1 += 1;
             return;
         }
         match msg {

@@ -15,6 +15,7 @@ use protocol::MAX_FRAME_LEN;
 use crate::engine::impair::Impairer;
 use crate::engine::run::{LoopConfig, RunError, RunSummary, Sink};
 use crate::engine::sides::{ControllerSide, PlantSide};
+use crate::engine::stop;
 use crate::engine::tick::{ControllerHalf, PlantHalf};
 use crate::link::{Direction, Transport};
 
@@ -74,6 +75,8 @@ impl Wire<'_> {
 
 /// Runs `plant` and `controller` in lockstep for `cfg.duration_us`, the plant on `plant_end`
 /// and the controller on `controller_end` (two ends of one link), logging to `record` if given.
+/// A stop request ([`crate::engine::stop`]) ends the run before the next tick; the summary's
+/// `end_us` then says where.
 pub fn run_lockstep<W: Write>(
     plant: &mut dyn PlantSide,
     controller: &mut dyn ControllerSide,
@@ -87,7 +90,7 @@ pub fn run_lockstep<W: Write>(
     let mut controller = ControllerHalf::new(controller, cfg, record)?;
     let mut wire =
         Wire { plant_end, controller_end, timeout: cfg.link_timeout, buf: [0; MAX_FRAME_LEN] };
-    while clock.now_us() < cfg.duration_us {
+    while clock.now_us() < cfg.duration_us && !stop::requested() {
         let t = clock.now_us();
         if clock.is_sample_tick() {
             plant.sample(t, |_| {})?;

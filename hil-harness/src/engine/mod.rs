@@ -14,6 +14,7 @@
 //! - [`session`]: one run in two processes (`hil plant`, `hil controller`) over iceoryx2: start
 //!   handshake, lockstep by tick barriers, the controller's report, lost-peer detection.
 //! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
+//! - [`stop`]: the request to end every run of the process at its next tick (Ctrl-C, SIGTERM).
 //! - [`config`]: the harness's own TOML configuration of a toy run (seed, timing, impairments).
 //! - [`fixture`]: a toy plant and controller that exercise the engine without the real ones.
 
@@ -28,4 +29,5 @@ pub mod rng;
 pub mod run;
 pub mod session;
 pub mod sides;
+pub mod stop;
 pub mod tick;

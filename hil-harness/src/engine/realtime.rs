@@ -71,6 +71,9 @@ pub struct RealtimeSummary {
     pub plant_overruns: u64,
     /// Frames that did not decode, at the controller and at the plant.
     pub decode_errors: (u64, u64),
+    /// The plant's tick when the loop ended (µs): the run's duration, or earlier if it was
+    /// stopped ([`crate::engine::stop`]).
+    pub end_us: u64,
 }
 
 fn show(p: &Option<Percentiles>) -> String {
@@ -110,11 +113,11 @@ impl std::fmt::Display for RealtimeSummary {
 }
 
 impl RealtimeSummary {
-    /// The counts of this run as a [`RunSummary`] ending at `end_us` (a real-time run has no
-    /// digest and counts no frames).
-    pub fn run_summary(&self, end_us: u64) -> RunSummary {
+    /// The counts of this run as a [`RunSummary`] (a real-time run has no digest and counts no
+    /// frames).
+    pub fn run_summary(&self) -> RunSummary {
         RunSummary {
-            end_us,
+            end_us: self.end_us,
             controller_steps: self.controller_steps,
             decode_errors_at_controller: self.decode_errors.0,
             decode_errors_at_plant: self.decode_errors.1,
@@ -154,7 +157,8 @@ impl ControllerTiming {
 pub struct Pacing<'p> {
     /// The wall-clock grid of the run.
     pub pacer: &'p Pacer,
-    /// Set (by another thread) to stop the loop before the end of the run.
+    /// Set (by another thread) to stop the loop before the end of the run; a stop request of
+    /// the process ([`crate::engine::stop`]) stops it too.
     pub stop: Option<&'p AtomicBool>,
     /// Stop with [`RunError::PeerLost`] when no frame has arrived for this long (wall time).
     pub peer_timeout: Option<Duration>,
@@ -162,7 +166,7 @@ pub struct Pacing<'p> {
 
 impl Pacing<'_> {
     fn stopped(&self) -> bool {
-        self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
+        crate::engine::stop::requested() || self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
     }
 
     /// Waits for the next event of a loop whose next tick is `next_tick`: that tick, or earlier
@@ -277,7 +281,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
             s.spawn(|| controller_loop(controller, controller_end, cfg, controller_pacing, record));
         let plant_result = plant_loop(plant, plant_end, cfg, plant_pacing);
         // The controller runs its periods to the end on its own; it is stopped early only if the
-        // plant side failed.
+        // plant side failed (a stop request reaches both loops).
         if plant_result.is_err() {
             stop.store(true, Ordering::Relaxed);
         }
@@ -286,7 +290,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
     })
 }
 
-/// Runs `plant` on `end` in real time until `cfg.duration_us` (the plant half of
+/// Runs `plant` on `end` in real time until `cfg.duration_us` or a stop (the plant half of
 /// [`run_realtime`], for a controller in another thread or process). The controller fields of
 /// the summary are left empty.
 pub fn plant_loop(
@@ -346,6 +350,7 @@ pub fn plant_loop(
         plant_wake: wake.percentiles(),
         plant_overruns: wake.deadline_misses(),
         decode_errors: (0, half.intake.decode_errors),
+        end_us: next_tick.min(cfg.duration_us),
     })
 }
 

@@ -371,6 +371,36 @@ pub fn percentile(values: &mut [f64], p: f64) -> Option<f64> {
     Some(values[rank.clamp(1, values.len()) - 1])
 }
 
+/// Frames lost on one direction of the link, by cause.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DirectionDrops {
+    /// Lost on their own by the link's random drops (`--drop`).
+    pub random: u64,
+    /// Lost in bursts (`--burst-*`).
+    pub burst: u64,
+    /// Lost to a `link-loss` fault: the messages the plant did not send, or took in and
+    /// discarded, while the link was down.
+    pub link_loss: u64,
+    /// All of them.
+    pub total: u64,
+}
+
+impl DirectionDrops {
+    /// The counts of one direction; the total is their sum.
+    pub fn new(random: u64, burst: u64, link_loss: u64) -> Self {
+        DirectionDrops { random, burst, link_loss, total: random + burst + link_loss }
+    }
+}
+
+/// Frames the links lost, per direction (`frames_dropped` in `summary.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FramesDropped {
+    /// The sensor path: sensor samples, thruster feedback, heartbeats.
+    pub plant_to_controller: DirectionDrops,
+    /// The command path: commands, heartbeats.
+    pub controller_to_plant: DirectionDrops,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

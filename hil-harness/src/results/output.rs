@@ -45,6 +45,75 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+/// Why a folder cannot take a run's outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum OutDirError {
+    /// The path is a file (or anything else but a folder).
+    #[error("--out {0}: is a file, not a folder")]
+    NotAFolder(PathBuf),
+    /// The folder holds something already and `--force` was not given.
+    #[error(
+        "--out {path}: the folder is not empty (it holds {first}{more}): give a new or empty \
+         folder, or --force to replace a run's outputs there"
+    )]
+    NotEmpty {
+        /// The folder.
+        path: PathBuf,
+        /// One of its entries.
+        first: String,
+        /// ", …" when it holds more than one.
+        more: &'static str,
+    },
+    /// The folder cannot be created, read or written.
+    #[error("--out {path}: cannot write there: {source}")]
+    NotWritable {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// An earlier run's output could not be removed.
+    #[error("--out {path}: cannot remove the earlier run's output: {source}")]
+    Stale {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// Makes `dir` ready for a run's outputs before the run starts: it must be a folder (created
+/// if missing) that this process can write to, and empty unless `force`, in which case every
+/// file of `outputs` (a run's own file names) an earlier run left there is removed, so that no
+/// old output (a plot a `--no-plots` run would not redraw, a summary of another run) stays
+/// beside the new ones. Other files in it are left alone.
+pub fn prepare_out_dir(dir: &Path, force: bool, outputs: &[&str]) -> Result<(), OutDirError> {
+    let unwritable = |source| OutDirError::NotWritable { path: dir.to_path_buf(), source };
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutDirError::NotAFolder(dir.to_path_buf()));
+    }
+    if dir.is_dir() {
+        let mut entries = fs::read_dir(dir).map_err(unwritable)?;
+        if let Some(first) = entries.next() {
+            if !force {
+                let first = first.map_err(unwritable)?.file_name().to_string_lossy().into_owned();
+                let more = if entries.next().is_some() { ", …" } else { "" };
+                return Err(OutDirError::NotEmpty { path: dir.to_path_buf(), first, more });
+            }
+            for name in outputs {
+                let old = dir.join(name);
+                if old.is_file() {
+                    fs::remove_file(&old)
+                        .map_err(|source| OutDirError::Stale { path: old.clone(), source })?;
+                }
+            }
+        }
+    }
+    fs::create_dir_all(dir).map_err(unwritable)?;
+    tempfile::NamedTempFile::new_in(dir).map_err(unwritable)?;
+    Ok(())
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let werr = |source| WriteError { path: path.to_path_buf(), source };

@@ -28,6 +28,28 @@ fn ensure_font() {
     });
 }
 
+/// A temporary PNG file beside `path` to draw into; [`persist_png`] renames it to `path`, so a
+/// reader never sees half a figure and a failed drawing leaves no file (as
+/// [`crate::results::output::atomic_write`] does for text).
+fn temp_png(path: &Path) -> Result<tempfile::NamedTempFile, PlotError> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    tempfile::Builder::new()
+        .prefix(".")
+        .suffix(".png")
+        .tempfile_in(dir)
+        .map_err(|e| PlotError { path: path.display().to_string(), message: e.to_string() })
+}
+
+/// Moves the drawn `tmp` to `path`, readable by everyone like the other outputs.
+fn persist_png(tmp: tempfile::NamedTempFile, path: &Path) -> Result<(), PlotError> {
+    use std::os::unix::fs::PermissionsExt;
+    let perr =
+        |e: std::io::Error| PlotError { path: path.display().to_string(), message: e.to_string() };
+    tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(perr)?;
+    tmp.persist(path).map_err(|e| perr(e.error))?;
+    Ok(())
+}
+
 /// One curve: its legend name and (x, y) points.
 pub struct Series<'a> {
     /// Legend text.
@@ -84,7 +106,9 @@ pub fn line_panels(
         message: e.to_string(),
     };
     let height = panel_height * panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    let tmp = temp_png(path)?;
+    let drawn = tmp.path().to_path_buf();
+    let root = BitMapBackend::new(&drawn, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (panel, area) in panels.iter().zip(areas.iter()) {
@@ -126,7 +150,7 @@ pub fn line_panels(
         }
     }
     root.present().map_err(|e| perr(&e))?;
-    Ok(())
+    persist_png(tmp, path)
 }
 
 #[cfg(test)]
@@ -183,7 +207,9 @@ pub fn polar(
         .fold(0.0f64, f64::max)
         .max(1e-12)
         * 1.1;
-    let root = BitMapBackend::new(path, (size, size)).into_drawing_area();
+    let tmp = temp_png(path)?;
+    let drawn = tmp.path().to_path_buf();
+    let root = BitMapBackend::new(&drawn, (size, size)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{title} ({unit})"), (FontFamily::Name(FAMILY), 20))
@@ -244,7 +270,7 @@ pub fn polar(
         .draw()
         .map_err(|e| perr(&e))?;
     root.present().map_err(|e| perr(&e))?;
-    Ok(())
+    persist_png(tmp, path)
 }
 
 /// Colours of the capability plots' cases, distinct on white and in print.
@@ -309,7 +335,9 @@ pub fn capability_polar(
     };
     let rtop = ((vmax / step).ceil().max(1.0)) * step;
     let lim = rtop * 1.18;
-    let root = BitMapBackend::new(path, (1160, 820)).into_drawing_area();
+    let tmp = temp_png(path)?;
+    let drawn = tmp.path().to_path_buf();
+    let root = BitMapBackend::new(&drawn, (1160, 820)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let (left, right) = root.split_horizontally(800);
     let mut chart = ChartBuilder::on(&left)
@@ -403,7 +431,7 @@ pub fn capability_polar(
         y += 19;
     }
     root.present().map_err(|e| perr(&e))?;
-    Ok(())
+    persist_png(tmp, path)
 }
 
 /// Grouped bars: one group per category (named under the axis, `x_label` describing them), one
@@ -431,7 +459,9 @@ pub fn bars(
         .max(1e-12)
         * 1.15;
     let n = categories.len().max(1);
-    let root = BitMapBackend::new(path, size).into_drawing_area();
+    let tmp = temp_png(path)?;
+    let drawn = tmp.path().to_path_buf();
+    let root = BitMapBackend::new(&drawn, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FontFamily::Name(FAMILY), 20))
@@ -481,7 +511,7 @@ pub fn bars(
         .draw()
         .map_err(|e| perr(&e))?;
     root.present().map_err(|e| perr(&e))?;
-    Ok(())
+    persist_png(tmp, path)
 }
 
 #[cfg(test)]

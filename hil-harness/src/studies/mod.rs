@@ -1,6 +1,7 @@
 //! Runs and sets of runs: one DP run with its outputs, and the studies built from many.
 //!
-//! - [`run`]: one DP run: the sides, the link and the clock chosen, the outputs written.
+//! - [`run`]: one DP run: the sides, the link and the clock chosen, the outputs written
+//!   ([`run_plots`]: its figures).
 //! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
 //!   thrusters, thruster loss, delay margin) and [`validation`] (all of them and the
@@ -17,6 +18,7 @@ pub mod firmware_perf;
 pub mod paper;
 pub mod run;
 pub mod run_id;
+pub mod run_plots;
 pub mod runner;
 pub mod shard;
 pub mod shard_error;

@@ -15,9 +15,10 @@ use crate::engine::lockstep::run_lockstep;
 use crate::engine::run::{LoopConfig, RunSummary};
 use crate::engine::sides::ControllerSide;
 use crate::link::Transport;
-use crate::results::metrics::{StatsSummary, TopsideLimits};
+use crate::results::metrics::{DirectionDrops, FramesDropped, StatsSummary, TopsideLimits};
 use crate::results::output::{atomic_write, timeseries_csv};
-use crate::results::plots::{Panel, Series, line_panels};
+use crate::results::verdict::{Criterion, Ending, Verdict, judge};
+use crate::studies::run_plots::{RUN_PLOTS, draw_run_plots};
 
 /// Which controller runs.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,6 +98,8 @@ pub struct RunOptions {
     pub link: LinkKind,
     /// The clock (real time: the controller in its own thread).
     pub clock: Clock,
+    /// The criterion of the summary's verdict.
+    pub criterion: Criterion,
 }
 
 /// Why a run failed.
@@ -160,6 +163,13 @@ pub enum RunFailure {
     /// A sharded campaign waits for other shards, or its merge or a record is refused.
     #[error(transparent)]
     Shard(#[from] crate::studies::shard_error::ShardError),
+    /// A stop was asked for ([`crate::engine::stop`]): the run ended early, its partial outputs
+    /// written (`summary` is `None` when it was stopped before it began).
+    #[error("{}", stopped_text(summary.as_deref()))]
+    Stopped {
+        /// The partial run's summary (`completed: false`).
+        summary: Option<Box<RunSummaryFile>>,
+    },
     /// One run of a campaign failed.
     #[error("{run}: {source}")]
     InRun {
@@ -170,7 +180,23 @@ pub enum RunFailure {
     },
 }
 
+fn stopped_text(summary: Option<&RunSummaryFile>) -> String {
+    match summary.and_then(|s| s.stopped_at_s) {
+        Some(t) => format!("stopped at t = {t:.1} s"),
+        None => "stopped before the run began".into(),
+    }
+}
+
 impl RunFailure {
+    /// Whether the run (or a run of a campaign) was stopped by a stop request.
+    pub fn is_stopped(&self) -> bool {
+        match self {
+            RunFailure::Stopped { .. } => true,
+            RunFailure::InRun { source, .. } => source.is_stopped(),
+            _ => false,
+        }
+    }
+
     /// Whether the input is at fault (the database, the scenario, the firmware's build, the
     /// combination of options: exit code 2) rather than the run (exit code 1).
     pub fn is_bad_input(&self) -> bool {
@@ -187,6 +213,7 @@ impl RunFailure {
             RunFailure::InRun { source, .. } => source.is_bad_input(),
             RunFailure::Shard(e) => e.is_bad_input(),
             RunFailure::Qemu(_)
+            | RunFailure::Stopped { .. }
             | RunFailure::Loop(_)
             | RunFailure::Io { .. }
             | RunFailure::Write(_)
@@ -260,8 +287,13 @@ pub struct RunSummaryFile {
     pub wind_gusts: bool,
     /// Current speed (m/s).
     pub current_ms: f64,
-    /// Simulated time (s).
+    /// Simulated time (s): the scenario's, whether or not the run got there.
     pub duration_s: f64,
+    /// Whether the run reached its end (`false`: stopped by SIGINT or SIGTERM; the statistics,
+    /// `timeseries.csv` and the plots cover the time it ran).
+    pub completed: bool,
+    /// When it was stopped (s of simulated time), `null` when it completed.
+    pub stopped_at_s: Option<f64>,
     /// Initialisation time excluded from the statistics (s).
     pub init_s: f64,
     /// Seed.
@@ -287,7 +319,7 @@ pub struct RunSummaryFile {
     pub steps: u64,
     /// Wall-clock time of the loop (s).
     pub wall_time_s: f64,
-    /// Simulated time over wall-clock time.
+    /// Simulated time (to the stop, if stopped) over wall-clock time.
     pub realtime_factor: f64,
     /// Faults injected, as given.
     pub faults: Vec<String>,
@@ -296,11 +328,13 @@ pub struct RunSummaryFile {
     pub controller_host: Name,
     /// FNV-1a digest of every frame at the controller's boundary: equal digests, equal runs.
     pub digest: String,
-    /// Frames the links dropped (sensor path, command path).
-    pub frames_dropped: [u64; 2],
-    /// Problems met during the run (refused handshake, rejected commands, a diverged plant);
-    /// empty when clean.
+    /// Frames the links lost, per direction and cause.
+    pub frames_dropped: FramesDropped,
+    /// Problems met during the run (refused handshake, rejected commands, a diverged plant, a
+    /// loss of position by the verdict's criterion); empty when clean.
     pub problems: Vec<String>,
+    /// Whether the run held its position by the criterion, and why.
+    pub verdict: Verdict,
     /// When the plant diverged (s): non-finite, or capsized (`dp::divergence`); the statistics
     /// end there. `null` when it did not.
     pub diverged_at_s: Option<f64>,
@@ -374,7 +408,12 @@ pub fn loop_config(s: &Scenario) -> LoopConfig {
 
 /// Runs one scenario in this process: lockstep over `opts.link`, or real time over the in-process
 /// channel.
+/// A stop request ([`crate::engine::stop`]) ends it early with [`RunFailure::Stopped`], after
+/// its partial outputs are written.
 pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
+    if crate::engine::stop::requested() {
+        return Err(RunFailure::Stopped { summary: None });
+    }
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db)?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
@@ -420,7 +459,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
                 rec.as_mut(),
             )?;
             realtime = Some(realtime_file(speedup, &r));
-            r.run_summary(cfg.duration_us)
+            r.run_summary()
         }
     };
     let wall_time_s = t0.elapsed().as_secs_f64();
@@ -433,6 +472,9 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime);
     if let Some(dir) = &opts.out {
         write_outputs(dir, &summary, &plant, opts.plots)?;
+    }
+    if !summary.completed {
+        return Err(RunFailure::Stopped { summary: Some(Box::new(summary)) });
     }
     let series = plant.samples.iter().map(SeriesPoint::of).collect();
     Ok(RunOutcome { summary, loop_summary, series })
@@ -518,6 +560,31 @@ pub fn summary_file(
 ) -> RunSummaryFile {
     let s = &opts.scenario;
     let stats = plant.stats.summary(&TopsideLimits::default());
+    let duration_us = loop_config(s).duration_us;
+    let stopped_at_s =
+        (loop_summary.end_us < duration_us).then(|| loop_summary.end_us as f64 * 1e-6);
+    let ending = Ending {
+        diverged_at_s: plant.diverged_at_s,
+        stopped_at_s,
+        duration_s: s.duration_s,
+        init_s: s.init_s,
+    };
+    let (verdict, loss) = judge(&stats, &ending, &opts.criterion);
+    let mut problems = plant.problems.clone();
+    problems.extend(loss);
+    let (sensor, command) = (&loop_summary.sensor_link, &loop_summary.command_link);
+    let frames_dropped = FramesDropped {
+        plant_to_controller: DirectionDrops::new(
+            sensor.dropped,
+            sensor.dropped_in_burst,
+            plant.link_loss_lost.0,
+        ),
+        controller_to_plant: DirectionDrops::new(
+            command.dropped,
+            command.dropped_in_burst,
+            plant.link_loss_lost.1,
+        ),
+    };
     let alarms = plant
         .stats
         .alarms()
@@ -547,6 +614,8 @@ pub fn summary_file(
         wind_gusts: s.environment.wind_gusts,
         current_ms: s.environment.current_ms,
         duration_s: s.duration_s,
+        completed: stopped_at_s.is_none(),
+        stopped_at_s,
         init_s: s.init_s,
         seed: s.seed,
         obrc: s.obrc,
@@ -559,15 +628,16 @@ pub fn summary_file(
         alarms,
         steps: loop_summary.controller_steps,
         wall_time_s,
-        realtime_factor: s.duration_s / wall_time_s.max(1e-9),
+        realtime_factor: stopped_at_s.unwrap_or(s.duration_s) / wall_time_s.max(1e-9),
         faults: s.faults.iter().map(|f| f.text.clone()).collect(),
         controller_host: match opts.controller {
             ControllerKind::Native => "native",
             ControllerKind::Qemu(_) => "qemu",
         },
         digest: format!("{:016x}", loop_summary.digest),
-        frames_dropped: [loop_summary.sensor_link.dropped, loop_summary.command_link.dropped],
-        problems: plant.problems.clone(),
+        frames_dropped,
+        problems,
+        verdict,
         diverged_at_s: plant.diverged_at_s,
         clock: opts.clock.name(),
         transport: match (&opts.controller, opts.link) {
@@ -577,6 +647,17 @@ pub fn summary_file(
         },
         realtime,
     }
+}
+
+/// Every file a run writes into its output folder.
+pub const RUN_OUTPUTS: [&str; 5] =
+    ["summary.json", "timeseries.csv", RUN_PLOTS[0], RUN_PLOTS[1], RUN_PLOTS[2]];
+
+/// Checks, before the run, that `dir` can take a run's outputs
+/// ([`crate::results::output::prepare_out_dir`]; with `force` an earlier run's outputs there are
+/// removed).
+pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), crate::results::output::OutDirError> {
+    crate::results::output::prepare_out_dir(dir, force, &RUN_OUTPUTS)
 }
 
 /// Writes `summary.json`, `timeseries.csv` and the plots into `dir`.
@@ -605,95 +686,15 @@ pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result
     atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())?;
     if plots {
         draw_run_plots(dir, plant)?;
+    } else {
+        // No figure of another run beside this run's data.
+        for name in RUN_PLOTS {
+            let old = dir.join(name);
+            if old.is_file() {
+                std::fs::remove_file(&old)
+                    .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
+            }
+        }
     }
-    Ok(())
-}
-
-fn draw_run_plots(dir: &Path, plant: &DpPlant) -> Result<(), crate::results::plots::PlotError> {
-    let s = &plant.samples;
-    let pts = |f: &dyn Fn(&crate::results::metrics::Sample) -> f64| -> Vec<(f64, f64)> {
-        s.iter().map(|x| (x.t_s, f(x))).collect()
-    };
-    line_panels(
-        &dir.join("offset.png"),
-        &[
-            Panel {
-                title: "Offset radius from the reference",
-                x_label: "t (s)",
-                y_label: "offset (m)",
-                series: vec![Series { name: "offset", points: pts(&|x| x.offset_m()) }],
-            },
-            Panel {
-                title: "Heading error",
-                x_label: "t (s)",
-                y_label: "heading error (deg)",
-                series: vec![Series {
-                    name: "heading error",
-                    points: pts(&|x| x.heading_error_rad().to_degrees()),
-                }],
-            },
-        ],
-        1000,
-        350,
-    )?;
-    let n_thr = s.iter().map(|x| x.thrusters.len()).max().unwrap_or(0);
-    let names: Vec<String> = (1..=n_thr).map(|k| format!("thruster {k}")).collect();
-    let mut thrust_panels = vec![Panel {
-        title: "Demanded generalised force",
-        x_label: "t (s)",
-        y_label: "X, Y (MN); N (100 MN·m)",
-        series: vec![
-            Series { name: "X", points: pts(&|x| x.tau[0] * 1e-6) },
-            Series { name: "Y", points: pts(&|x| x.tau[1] * 1e-6) },
-            Series { name: "N", points: pts(&|x| x.tau[2] * 1e-8) },
-        ],
-    }];
-    if n_thr > 0 {
-        thrust_panels.push(Panel {
-            title: "Delivered thrust per thruster",
-            x_label: "t (s)",
-            y_label: "thrust (kN)",
-            series: names
-                .iter()
-                .enumerate()
-                .map(|(k, name)| Series {
-                    name,
-                    points: pts(&|x| x.thrusters.get(k).map_or(0.0, |t| t.thrust_n * 1e-3)),
-                })
-                .collect(),
-        });
-    }
-    line_panels(&dir.join("thrust.png"), &thrust_panels, 1000, 350)?;
-    line_panels(
-        &dir.join("motions.png"),
-        &[
-            Panel {
-                title: "Roll and pitch",
-                x_label: "t (s)",
-                y_label: "angle (deg)",
-                series: vec![
-                    Series { name: "roll", points: pts(&|x| x.eta[3].to_degrees()) },
-                    Series { name: "pitch", points: pts(&|x| x.eta[4].to_degrees()) },
-                ],
-            },
-            Panel {
-                title: "Heave (down) of the CoG",
-                x_label: "t (s)",
-                y_label: "heave (m)",
-                series: vec![Series { name: "heave", points: pts(&|x| x.eta[2]) }],
-            },
-            Panel {
-                title: "Horizontal position of the CoG",
-                x_label: "t (s)",
-                y_label: "m",
-                series: vec![
-                    Series { name: "north", points: pts(&|x| x.eta[0]) },
-                    Series { name: "east", points: pts(&|x| x.eta[1]) },
-                ],
-            },
-        ],
-        1000,
-        300,
-    )?;
     Ok(())
 }

@@ -362,6 +362,7 @@ fn run_cases(
                     plots: false,
                     link,
                     clock: Clock::Lockstep,
+                    criterion: Default::default(),
                 };
                 let t0 = Instant::now();
                 let r = run(&o).map(|o| CaseResult { summary: o.summary, series: o.series });

@@ -81,6 +81,9 @@ pub enum Control {
     Refuse(String),
     /// The sender has sent every frame of this tick (µs).
     Barrier(u64),
+    /// The sender was asked to stop ([`crate::engine::stop`]) and runs no tick from this one
+    /// (µs) on.
+    Stop(u64),
     /// The controller side's report at the end of the run.
     Done(ControllerReport),
     /// The plant side has the report.
@@ -95,6 +98,7 @@ impl Control {
             Control::Start { .. } => "start",
             Control::Refuse(_) => "refuse",
             Control::Barrier(_) => "barrier",
+            Control::Stop(_) => "stop",
             Control::Done(_) => "done",
             Control::Bye => "bye",
         }
@@ -208,6 +212,7 @@ mod tests {
             Control::Start { hello: Hello::new(Role::Plant), start_unix_ns: u128::MAX },
             Control::refuse(&"é".repeat(400)),
             Control::Barrier(m),
+            Control::Stop(m),
             Control::Done(report),
             Control::Bye,
         ];

@@ -2,6 +2,7 @@
 //! controller's half of every tick and reports at the end.
 
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use protocol::{Hello, MAX_FRAME_LEN, Role};
@@ -13,7 +14,7 @@ use crate::engine::session::control::{self, Announce, Control, Peer};
 use crate::engine::session::error::{Mismatch, SessionError};
 use crate::engine::session::terms::{ANNOUNCE_EVERY, SPIN, Session};
 use crate::engine::session::wait::{
-    Watch, barrier, drain_frames, lost_or, open, refuse, until_barrier,
+    Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
 };
 use crate::engine::sides::ControllerSide;
 use crate::engine::tick::ControllerReport;
@@ -46,6 +47,7 @@ fn controller_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionEr
                 Ok(Control::Refuse(why)) => {
                     return Err(SessionError::RefusedBy { peer: Peer::Plant, why });
                 }
+                Ok(Control::Stop(_)) => return Err(SessionError::Stopped { peer: Peer::Plant }),
                 Ok(_) => {}
                 Err(e) => return Err(refuse(end, Peer::Plant, Mismatch::Unreadable(e))),
             }
@@ -54,12 +56,17 @@ fn controller_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionEr
             let (link, waited) = (s.link.clone(), s.connect_timeout);
             return Err(SessionError::NoPeer { peer: Peer::Plant, link, waited });
         }
+        if crate::engine::stop::requested() {
+            return Err(SessionError::Stopped { peer: Peer::Plant });
+        }
         std::thread::sleep(Duration::from_millis(1));
     }
 }
 
 /// Runs the controller side of a session on link `s.link`: announces itself, runs the loop,
-/// logs the controller's boundary to `record` and reports to the plant side.
+/// logs the controller's boundary to `record` and reports to the plant side. A stop request
+/// ([`crate::engine::stop`]) here or on the plant side ends the loop early; the report covers
+/// the steps run.
 pub fn run_controller_side<W: Write>(
     controller: &mut dyn ControllerSide,
     cfg: &LoopConfig,
@@ -76,10 +83,22 @@ pub fn run_controller_side<W: Write>(
         Clock::Lockstep => controller_lockstep(controller, &mut end, cfg, &mut watch, record)?,
         Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)?;
-            let pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: Some(s.peer_timeout) };
-            controller_loop(controller, &mut end, cfg, pacing, record)
-                .map_err(|e| lost_or(&end, e))?
-                .report()
+            let peer_stopped = AtomicBool::new(false);
+            let pacing = Pacing {
+                pacer: &pacer,
+                stop: Some(&peer_stopped),
+                peer_timeout: Some(s.peer_timeout),
+            };
+            // Nothing but the plant's stop comes during the run; the rest of what it may send
+            // (its bye) comes after the report.
+            let mut wire =
+                WatchStop { end: &mut end, peer_stopped: &peer_stopped, kept: Vec::new() };
+            let r = controller_loop(controller, &mut wire, cfg, pacing, record);
+            let r = r.map_err(|e| lost_or(&end, e))?;
+            if crate::engine::stop::requested() && !peer_stopped.load(Ordering::Relaxed) {
+                control::send(&mut end, &Control::Stop(r.steps * cfg.controller_period_us))?;
+            }
+            r.report()
         }
     };
     control::send(&mut end, &Control::Done(report.clone()))?;
@@ -118,8 +137,14 @@ fn controller_lockstep<W: Write>(
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
+        if stop_here(end, t)? {
+            break;
+        }
         if clock.is_controller_tick() {
-            until_barrier(end, &mut buf, watch, t, |frame| half.deliver(t, frame))?;
+            let step = until_barrier(end, &mut buf, watch, t, |frame| half.deliver(t, frame))?;
+            if step == Step::PeerStopped {
+                break;
+            }
             half.step(t)?;
         }
         send_due(&mut half.command, t, end)?;

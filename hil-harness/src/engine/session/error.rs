@@ -192,6 +192,12 @@ pub enum SessionError {
     /// The common start instant is unusable.
     #[error("{0}")]
     Timing(#[from] TimingError),
+    /// A stop was asked for ([`crate::engine::stop`]) before the run began.
+    #[error("stopped while waiting for the {peer}: the run did not begin")]
+    Stopped {
+        /// The side waited for.
+        peer: Peer,
+    },
 }
 
 fn loop_lost(dead: &[String], cleaned: u64) -> String {

@@ -1,6 +1,7 @@
 //! The plant side of a session: waits for the controller's announce, checks and answers it, runs
 //! the plant's half of every tick and collects the controller's report.
 
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use protocol::{Hello, MAX_FRAME_LEN, Role};
@@ -13,7 +14,7 @@ use crate::engine::session::control::{self, Announce, Control, Peer};
 use crate::engine::session::error::{Mismatch, SessionError};
 use crate::engine::session::terms::{SPIN, Session};
 use crate::engine::session::wait::{
-    Watch, barrier, drain_frames, lost_or, open, refuse, until_barrier,
+    Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
 };
 use crate::engine::sides::PlantSide;
 use crate::engine::tick::ControllerReport;
@@ -82,13 +83,20 @@ fn plant_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionError> 
             let (link, waited) = (s.link.clone(), s.connect_timeout);
             return Err(SessionError::NoPeer { peer: Peer::Controller, link, waited });
         }
+        if crate::engine::stop::requested() {
+            // A controller already announcing is told, so that it does not wait on.
+            let _ = control::send(end, &Control::Stop(0));
+            return Err(SessionError::Stopped { peer: Peer::Controller });
+        }
         std::thread::sleep(Duration::from_millis(1));
     }
 }
 
 /// Runs the plant side of a session on link `s.link`: waits for the controller side, runs the
 /// loop and collects the controller's report. `plant` holds what ran even when this fails (a
-/// lost controller leaves a partial run).
+/// lost controller leaves a partial run). A stop request ([`crate::engine::stop`]) of either
+/// side ends both before the same tick, or in real time each at its next tick; the summary's
+/// `end_us` says where the plant stopped.
 pub fn run_plant_side(
     plant: &mut dyn PlantSide,
     cfg: &LoopConfig,
@@ -102,30 +110,49 @@ pub fn run_plant_side(
     }
     let mut watch = Watch::new(Peer::Controller, s.peer_timeout, &end);
     // The plant's part of the summary (the real-time loop's counts in real time).
-    let (plant_part, realtime) = match s.clock {
-        Clock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None),
+    let (plant_part, realtime, kept) = match s.clock {
+        Clock::Lockstep => (plant_lockstep(plant, &mut end, cfg, &mut watch)?, None, Vec::new()),
         Clock::Realtime { speedup } => {
             let pacer = Pacer::starting_at_unix_ns(start_ns, speedup, SPIN)?;
-            let pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: Some(s.peer_timeout) };
-            let r = plant_loop(plant, &mut end, cfg, pacing).map_err(|e| lost_or(&end, e))?;
-            (r.run_summary(cfg.duration_us), Some(r))
+            let peer_stopped = AtomicBool::new(false);
+            let pacing = Pacing {
+                pacer: &pacer,
+                stop: Some(&peer_stopped),
+                peer_timeout: Some(s.peer_timeout),
+            };
+            let mut wire =
+                WatchStop { end: &mut end, peer_stopped: &peer_stopped, kept: Vec::new() };
+            let r = plant_loop(plant, &mut wire, cfg, pacing);
+            let kept = std::mem::take(&mut wire.kept);
+            let r = r.map_err(|e| lost_or(&end, e))?;
+            if r.end_us < cfg.duration_us && crate::engine::stop::requested() {
+                control::send(&mut end, &Control::Stop(r.end_us))?;
+            }
+            (r.run_summary(), Some(r), kept)
         }
     };
-    let report = controller_report(&mut end, &mut watch, plant_part.end_us)?;
+    let report = controller_report(&mut end, &mut watch, plant_part.end_us, kept)?;
     let loop_summary = plant_part.with_controller(&report);
     let realtime = realtime.map(|r| r.with_controller(&report));
     Ok(PlantOutcome { loop_summary, realtime, report, wall: t0.elapsed() })
 }
 
-/// Waits for the controller's report at the end of the run (tick `end_us`) and acknowledges it.
+/// Waits for the controller's report at the end of the run (tick `end_us`) and acknowledges it;
+/// `kept` are control messages the real-time loop already took, oldest first.
 fn controller_report(
     end: &mut IpcEnd,
     watch: &mut Watch,
     end_us: u64,
+    kept: Vec<Vec<u8>>,
 ) -> Result<ControllerReport, SessionError> {
     watch.since = Instant::now();
+    let mut kept = kept.into_iter();
     let report = loop {
-        match end.recv_control()?.map(|b| Control::decode(&b)) {
+        let next = match kept.next() {
+            Some(b) => Some(b),
+            None => end.recv_control()?,
+        };
+        match next.map(|b| Control::decode(&b)) {
             Some(Ok(Control::Done(report))) => break report,
             Some(Ok(_)) => {}
             Some(Err(error)) => {
@@ -156,6 +183,9 @@ fn plant_lockstep(
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
+        if stop_here(end, t)? {
+            break;
+        }
         if clock.is_sample_tick() {
             half.sample(t, |_| {})?;
         }
@@ -163,10 +193,13 @@ fn plant_lockstep(
             send_due(&mut half.sensor, t, end)?;
             barrier(end, t)?;
         }
-        until_barrier(end, &mut buf, watch, t, |frame| {
+        let step = until_barrier(end, &mut buf, watch, t, |frame| {
             half.deliver(t, frame, |_| {});
             Ok(())
         })?;
+        if step == Step::PeerStopped {
+            break;
+        }
         half.step(t, cfg.plant_step_us);
         clock.advance();
     }

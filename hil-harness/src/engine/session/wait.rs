@@ -1,6 +1,7 @@
 //! What a side of a session does while it waits for its peer: open the link, watch the peer,
 //! take frames until the peer's barrier, name a lost peer.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use protocol::MAX_FRAME_LEN;
@@ -9,8 +10,8 @@ use crate::engine::run::RunError;
 use crate::engine::session::control::{self, Control, Peer};
 use crate::engine::session::error::{Lost, Mismatch, SessionError};
 use crate::engine::session::terms::Session;
-use crate::link::Transport;
 use crate::link::ipc::{End, Incoming, IpcEnd};
+use crate::link::{LinkError, Transport};
 
 /// How often a waiting side looks at the peer's node (iceoryx2's node list is not free).
 const WATCH_EVERY: Duration = Duration::from_millis(20);
@@ -104,14 +105,24 @@ fn next(
     }
 }
 
-/// Waits for the peer's barrier of `tick_us`, handing every frame before it to `frame`.
+/// What came instead of the next tick's work: the peer's barrier, or its stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Step {
+    /// The peer's barrier of this tick: go on.
+    Go,
+    /// The peer stopped ([`Control::Stop`]): the run ends before this tick.
+    PeerStopped,
+}
+
+/// Waits for the peer's barrier of `tick_us`, handing every frame before it to `frame`; a stop
+/// of the peer instead ends the wait with [`Step::PeerStopped`].
 pub(super) fn until_barrier(
     end: &mut IpcEnd,
     buf: &mut [u8; MAX_FRAME_LEN],
     watch: &mut Watch,
     tick_us: u64,
     mut frame: impl FnMut(&[u8]) -> Result<(), RunError>,
-) -> Result<(), SessionError> {
+) -> Result<Step, SessionError> {
     watch.since = Instant::now();
     let peer = watch.peer;
     loop {
@@ -128,7 +139,8 @@ pub(super) fn until_barrier(
             error,
         })?;
         match msg {
-            Control::Barrier(t) if t == tick_us => return Ok(()),
+            Control::Barrier(t) if t == tick_us => return Ok(Step::Go),
+            Control::Stop(_) => return Ok(Step::PeerStopped),
             Control::Barrier(peer_tick_us) => {
                 return Err(SessionError::OutOfStep { peer, tick_us, peer_tick_us });
             }
@@ -137,6 +149,49 @@ pub(super) fn until_barrier(
             Control::Refuse(why) => return Err(SessionError::RefusedBy { peer, why }),
             other => return Err(SessionError::Unexpected { peer, tick_us, got: other.name() }),
         }
+    }
+}
+
+/// This side's stop at the top of tick `tick_us`, if one was asked for: the peer is told
+/// ([`Control::Stop`]) so that it ends too.
+pub(super) fn stop_here(end: &mut IpcEnd, tick_us: u64) -> Result<bool, SessionError> {
+    if !crate::engine::stop::requested() {
+        return Ok(false);
+    }
+    control::send(end, &Control::Stop(tick_us))?;
+    Ok(true)
+}
+
+/// A side's end during a real-time run: passes frames, and watches the control messages for
+/// the peer's stop, which it raises in `peer_stopped` (the loop's [`crate::engine::realtime::Pacing::stop`]).
+/// Any other control message met (the controller's report, an announce repeated before the
+/// start) is kept, in order, in `kept` for the code after the loop.
+pub(super) struct WatchStop<'e> {
+    pub(super) end: &'e mut IpcEnd,
+    pub(super) peer_stopped: &'e AtomicBool,
+    pub(super) kept: Vec<Vec<u8>>,
+}
+
+impl Transport for WatchStop<'_> {
+    fn send(&mut self, frame: &[u8]) -> Result<(), LinkError> {
+        self.end.send(frame)
+    }
+
+    fn stats(&self) -> crate::link::LinkStats {
+        self.end.stats()
+    }
+
+    fn try_recv(&mut self, buf: &mut [u8]) -> Result<Option<usize>, LinkError> {
+        let got = self.end.try_recv(buf)?;
+        if got.is_none() && !self.peer_stopped.load(Ordering::Relaxed) {
+            if let Some(bytes) = self.end.recv_control()? {
+                match Control::decode(&bytes) {
+                    Ok(Control::Stop(_)) => self.peer_stopped.store(true, Ordering::Relaxed),
+                    _ => self.kept.push(bytes),
+                }
+            }
+        }
+        Ok(got)
     }
 }
 

@@ -44,20 +44,8 @@ pub const NUMBER_GRID: f64 = 0.01;
 /// The most rounds of a bisection.
 pub const MAX_ROUNDS: usize = 16;
 
-/// The position criterion of a held run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Criterion {
-    /// Largest distance from the set point (m).
-    pub radius_m: f64,
-    /// Largest heading error (deg).
-    pub heading_deg: f64,
-}
-
-impl Default for Criterion {
-    fn default() -> Self {
-        Criterion { radius_m: 5.0, heading_deg: 3.0 }
-    }
-}
+/// The position criterion of a held run (its home is the verdict every run's summary carries).
+pub use crate::results::verdict::Criterion;
 
 /// The sensor noise of every case (1σ, white): a DGNSS position of 0.3 m, a gyro heading of
 /// 0.05°, a yaw rate of 0.01 °/s (assumed typical values).
