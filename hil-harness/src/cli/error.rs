@@ -23,6 +23,15 @@ impl CliError {
     pub fn failed(message: impl Into<String>) -> Self {
         Self { code: 1, message: message.into() }
     }
+    /// The run was stopped ([`crate::cli::signals`]); `what` says what was kept. The exit code
+    /// is that of the signal this process received (130, 143); a run stopped by the other side
+    /// of a two-process run (its signal, not this process's) is a failed run (1).
+    pub fn stopped(what: impl fmt::Display) -> Self {
+        match crate::cli::signals::received() {
+            Some((name, code)) => Self { code, message: format!("stopped by {name}: {what}") },
+            None => Self::failed(format!("the run was stopped by its other side: {what}")),
+        }
+    }
 }
 
 impl fmt::Display for CliError {
@@ -36,7 +45,7 @@ impl std::error::Error for CliError {}
 impl From<crate::studies::run::RunFailure> for CliError {
     fn from(e: crate::studies::run::RunFailure) -> Self {
         if e.is_stopped() {
-            crate::cli::signals::stopped(e)
+            CliError::stopped(e)
         } else if e.is_bad_input() {
             CliError::usage(e.to_string())
         } else {
@@ -50,7 +59,7 @@ impl From<crate::studies::run::RunFailure> for CliError {
 /// failure) a failed run (1).
 pub fn session_error(e: SessionError) -> CliError {
     match e {
-        e @ SessionError::Stopped { .. } => crate::cli::signals::stopped(e),
+        e @ SessionError::Stopped { .. } => CliError::stopped(e),
         e if e.is_refusal() => CliError { code: 2, message: e.to_string() },
         e => CliError { code: 1, message: e.to_string() },
     }

@@ -11,6 +11,7 @@
 //! - [`run`](mod@run), [`campaign`], [`capability`], [`replay`], [`side`] (`hil plant`, `hil controller`), [`bench`](mod@bench)
 //!   (`hil bench`, the hidden `hil peer`), [`firmware`], [`hydro`]: one file per subcommand.
 //! - [`signals`]: SIGINT and SIGTERM stop a run at its next tick; a second one ends the process.
+//! - [`sharding`]: the options of a campaign that shards (`--shard`, `--shards`, `--merge`).
 //! - [`setup`]: what several subcommands build: the DP controller of a scenario, the plant side of
 //!   a two-process run, the `hil controller` child; [`report`]: the summaries they print.
 
@@ -25,6 +26,7 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod setup;
+pub mod sharding;
 pub mod side;
 pub mod signals;
 
@@ -78,7 +80,8 @@ pub enum Cmd {
 /// Runs one parsed command line.
 pub fn run(cli: &Cli) -> Result<(), CliError> {
     if matches!(cli.command, Cmd::Run(_) | Cmd::Plant(_) | Cmd::Controller(_) | Cmd::Campaign(_)) {
-        signals::install()?;
+        signals::install()
+            .map_err(|e| CliError::failed(format!("installing the signal handlers: {e}")))?;
     }
     match &cli.command {
         Cmd::Run(a) => run::cmd_run(a),

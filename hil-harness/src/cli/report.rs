@@ -95,7 +95,7 @@ pub fn print_run_summary(
             ),
             None => format!("the run ended at t = {t:.1} s (no --out: nothing written)"),
         };
-        return Err(crate::cli::signals::stopped(kept));
+        return Err(CliError::stopped(kept));
     }
     let loss = crate::results::verdict::LOSS_OF_POSITION;
     if s.problems.iter().any(|p| !p.starts_with(loss)) {

@@ -161,7 +161,7 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
 /// How a toy run ends: stopped (its counts printed above), or done.
 fn toy_end() -> Result<(), CliError> {
     if crate::cli::signals::stop_requested() {
-        return Err(crate::cli::signals::stopped("the toy run's counts so far are above"));
+        return Err(CliError::stopped("the toy run's counts so far are above"));
     }
     Ok(())
 }

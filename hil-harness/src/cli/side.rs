@@ -175,7 +175,7 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     }
     println!("controller decode errors {}", r.decode_errors);
     if crate::cli::signals::stop_requested() {
-        return Err(crate::cli::signals::stopped(format!(
+        return Err(CliError::stopped(format!(
             "the controller ran {} steps; the plant side writes the partial results",
             r.steps
         )));

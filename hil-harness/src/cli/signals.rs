@@ -9,20 +9,18 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::flag;
 
-use crate::cli::error::CliError;
 use crate::engine::stop;
 
 /// The signal that asked for the stop (0: none).
 static SIGNAL: AtomicUsize = AtomicUsize::new(0);
 
 /// Installs the handlers: a first signal stops the run, a second ends the process.
-pub fn install() -> Result<(), CliError> {
+pub fn install() -> std::io::Result<()> {
     for sig in [SIGINT, SIGTERM] {
-        let failed = |e: std::io::Error| CliError::failed(format!("signal handler: {e}"));
         // In this order: the shutdown sees the flag the first signal set only on the second.
-        flag::register_conditional_shutdown(sig, 128 + sig, stop::flag()).map_err(failed)?;
-        flag::register_usize(sig, &SIGNAL, sig as usize).map_err(failed)?;
-        flag::register(sig, stop::flag()).map_err(failed)?;
+        flag::register_conditional_shutdown(sig, 128 + sig, stop::flag())?;
+        flag::register_usize(sig, &SIGNAL, sig as usize)?;
+        flag::register(sig, stop::flag())?;
     }
     Ok(())
 }
@@ -32,18 +30,14 @@ pub fn stop_requested() -> bool {
     stop::requested()
 }
 
-/// The error a stopped command ends with: `what` says what was kept. The exit code is 128 +
-/// the number of the signal this process received; a run stopped by the other side of a
-/// two-process run (its signal, not this process's) is a failed run, exit code 1.
-pub fn stopped(what: impl std::fmt::Display) -> CliError {
-    let (name, sig) = match SIGNAL.load(Ordering::SeqCst) {
-        s if s == SIGTERM as usize => ("SIGTERM", SIGTERM),
-        s if s == SIGINT as usize => ("SIGINT", SIGINT),
-        _ => {
-            let message = format!("the run was stopped by its other side: {what}");
-            return CliError { code: 1, message };
-        }
+/// The signal this process received, by name, and the exit code it gives (128 + its number);
+/// `None` when none came.
+pub fn received() -> Option<(&'static str, u8)> {
+    let sig = SIGNAL.load(Ordering::SeqCst);
+    let name = match sig {
+        s if s == SIGTERM as usize => "SIGTERM",
+        s if s == SIGINT as usize => "SIGINT",
+        _ => return None,
     };
-    let code = u8::try_from(128 + sig).unwrap_or(u8::MAX);
-    CliError { code, message: format!("stopped by {name}: {what}") }
+    Some((name, u8::try_from(128 + sig).unwrap_or(u8::MAX)))
 }
