@@ -562,7 +562,7 @@ pub fn summary_file(
     let stats = plant.stats.summary(&TopsideLimits::default());
     let duration_us = loop_config(s).duration_us;
     let stopped_at_s =
-        (loop_summary.end_us < duration_us).then(|| loop_summary.end_us as f64 * 1e-6);
+        (loop_summary.end_us < duration_us).then_some(loop_summary.end_us as f64 * 1e-6);
     let ending = Ending {
         diverged_at_s: plant.diverged_at_s,
         stopped_at_s,

@@ -183,12 +183,13 @@ impl Transport for WatchStop<'_> {
 
     fn try_recv(&mut self, buf: &mut [u8]) -> Result<Option<usize>, LinkError> {
         let got = self.end.try_recv(buf)?;
-        if got.is_none() && !self.peer_stopped.load(Ordering::Relaxed) {
-            if let Some(bytes) = self.end.recv_control()? {
-                match Control::decode(&bytes) {
-                    Ok(Control::Stop(_)) => self.peer_stopped.store(true, Ordering::Relaxed),
-                    _ => self.kept.push(bytes),
-                }
+        if got.is_none()
+            && !self.peer_stopped.load(Ordering::Relaxed)
+            && let Some(bytes) = self.end.recv_control()?
+        {
+            match Control::decode(&bytes) {
+                Ok(Control::Stop(_)) => self.peer_stopped.store(true, Ordering::Relaxed),
+                _ => self.kept.push(bytes),
             }
         }
         Ok(got)
