@@ -157,6 +157,7 @@ fn shards_merge_to_the_unsharded_campaign_and_refuse_gaps() {
         "{t}"
     );
     assert!(!d.path().join("dup/summary.csv").exists(), "a refused merge writes nothing");
+    std::fs::remove_dir_all(&copy).unwrap();
 
     // Records of another scenario (another --duration) are refused by the merge.
     let mut other = Command::new(env!("CARGO_BIN_EXE_hil"));

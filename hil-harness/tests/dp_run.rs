@@ -567,6 +567,9 @@ fn validation_campaign_writes_results_and_figures() {
     ] {
         assert!(md.contains(section), "{section} missing");
     }
+    // Where it was written does not enter it, so a merge of shards into another folder writes
+    // the same bytes.
+    assert!(!md.contains(o.to_str().unwrap()), "results.md names its folder");
     for f in [
         "table4/polar_offset.png",
         "table4/offset_obrc_vs_pid.png",

@@ -141,12 +141,11 @@ fn results_md(
     let lim = TopsideLimits::default();
     let _ = writeln!(
         o,
-        "# Validation results (generated)\n\nWritten by `hil campaign --preset validation --out {}` \
-         (seed {}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
+        "# Validation results (generated)\n\nWritten by `hil campaign --preset validation --out DIR` \
+         into DIR, this file's folder (seed {}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
          numbers. Statistics are over the time after each run's 600 s initialisation. Topside \
          limits (paper §3.2.3): {:.3} m/s² (0.1 g) acceleration, {}° roll, {}° pitch; ⚠ marks \
          every run over one.\n",
-        opts.out.display(),
         opts.seed,
         opts.duration_s.map_or(String::new(), |d| format!(", every run shortened to {d} s")),
         lim.acc_ms2,
