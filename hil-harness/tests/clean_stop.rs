@@ -88,9 +88,10 @@ fn sigint_ends_a_run_with_its_partial_results() {
     let o = finish(child, "run");
     assert_stopped(&o, 130, "SIGINT");
     let t = check_partial(&dir);
-    // Whole controller periods only: the steps are those of the time it ran.
+    // The loop stops between plant steps (0.05 s), so a stop can fall inside a controller
+    // period: the steps are the controller ticks 0, 0.1, ... strictly before the stop time.
     let steps = summary(&dir)["steps"].as_u64().unwrap();
-    assert_eq!(steps, (t * 10.0).round() as u64, "stopped at {t} s after {steps} steps");
+    assert_eq!(steps, (t * 10.0 - 1e-6).ceil() as u64, "stopped at {t} s after {steps} steps");
 }
 
 #[test]
