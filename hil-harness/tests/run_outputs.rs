@@ -171,3 +171,109 @@ fn frames_lost_are_counted_per_direction_and_cause() {
     assert!(n > 0, "{down}");
     assert_eq!(down["total"].as_u64().unwrap(), n + down["random"].as_u64().unwrap(), "{down}");
 }
+
+/// FNV-1a (64 bit) as its authors publish it, written here apart from the code under test.
+fn fnv1a64(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+#[test]
+fn a_summary_records_every_setting_the_build_and_the_data_it_read() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("run");
+    let vessel = "vessels/tu-barge.toml";
+    ok(&[
+        "run",
+        "--duration",
+        "20",
+        "--no-plots",
+        "--heading",
+        "45",
+        "--seed",
+        "3",
+        "--jitter-ms",
+        "4",
+        "--vessel",
+        vessel,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let s = summary(&dir);
+    let sc = &s["scenario"];
+    assert_eq!(sc["environment"]["heading_deg"], 45.0);
+    assert_eq!(sc["seed"], 3);
+    assert_eq!(sc["link"]["sensor"]["jitter_us"], 4000);
+    assert_eq!(sc["link"]["command"]["jitter_us"], 4000);
+    // Settings the flat fields never showed.
+    for key in ["gamma", "wave_components"] {
+        assert!(sc["environment"][key].is_number(), "environment.{key} missing: {sc}");
+    }
+    assert!(sc["estimator"].is_string() && sc["timing"]["plant_step_s"].is_number(), "{sc}");
+    let p = &s["provenance"];
+    let db = common::root().join(p["database"]["path"].as_str().unwrap());
+    let bytes = std::fs::read(&db).unwrap();
+    assert_eq!(p["database"]["fnv1a64"], fnv1a64(&bytes).as_str());
+    assert_eq!(p["database"]["bytes"], bytes.len());
+    let v = std::fs::read(common::root().join(vessel)).unwrap();
+    assert_eq!(p["vessel_file"]["fnv1a64"], fnv1a64(&v).as_str());
+    let exe = std::fs::metadata(env!("CARGO_BIN_EXE_hil")).unwrap().len();
+    let id = p["build"]["executable"].as_str().unwrap();
+    assert!(id.ends_with(&format!("-{exe}")), "{id} is not the hil binary of {exe} bytes");
+    assert!(!p["build"]["git"].as_str().unwrap().is_empty());
+    assert!(p["host"]["cpus"].as_u64().unwrap() >= 1);
+}
+
+#[test]
+fn every_column_and_bit_a_run_writes_is_documented() {
+    let doc = std::fs::read_to_string(common::root().join("docs/RUN_OUTPUTS.md")).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("run");
+    // The thrusters and the consequence analysis add their per-thruster and per-group columns.
+    ok(&[
+        "run",
+        "--duration",
+        "5",
+        "--no-plots",
+        "--actuation",
+        "thrusters",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let head = csv.lines().next().unwrap();
+    let columns: Vec<&str> = head.split(',').collect();
+    assert!(
+        columns.iter().any(|c| c.starts_with("t6_"))
+            && columns.iter().any(|c| c.starts_with("g3_"))
+    );
+    for c in columns {
+        // Numbered columns are documented with K for the number.
+        let generic: String = match c.split_once('_') {
+            Some((k, rest)) if k.len() > 1 && k[1..].chars().all(|x| x.is_ascii_digit()) => {
+                format!("{}K_{rest}", &k[..1])
+            }
+            _ => c.to_string(),
+        };
+        assert!(
+            doc.contains(&format!("`{generic}`")),
+            "column {c} (`{generic}`) not in docs/RUN_OUTPUTS.md"
+        );
+    }
+    for bit in 0..32 {
+        for (word, name) in [
+            ("status", protocol::status::name(1 << bit)),
+            ("alarms", protocol::alarm::name(1 << bit)),
+        ] {
+            if name != "UNKNOWN" {
+                assert!(
+                    doc.contains(&format!("| {bit} | `{name}` |")),
+                    "{word} bit {bit} {name} not in docs/RUN_OUTPUTS.md"
+                );
+            }
+        }
+    }
+}

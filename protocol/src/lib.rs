@@ -218,6 +218,15 @@ mod tests {
     }
 
     #[test]
+    fn every_status_bit_has_its_own_name() {
+        let names: std::vec::Vec<&str> = (0..7).map(|i| status::name(1 << i)).collect();
+        assert!(names.iter().all(|&n| n != "UNKNOWN"), "{names:?}");
+        assert!(names.iter().enumerate().all(|(i, n)| !names[..i].contains(n)), "{names:?}");
+        assert_eq!(status::name(status::SATURATED), "SATURATED");
+        assert_eq!(status::name(1 << 7), "UNKNOWN");
+    }
+
+    #[test]
     fn schema_hash_is_not_trivial() {
         assert_ne!(schema_hash(), 0);
         // Hashing only one direction gives a different key: the hash covers both.

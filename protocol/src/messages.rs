@@ -192,6 +192,20 @@ pub mod status {
     pub const TAU_ONLY: u32 = 1 << 5;
     /// A reference model is moving the setpoint along a path.
     pub const TRACKING_PATH: u32 = 1 << 6;
+
+    /// The name of one status bit (its constant's name), `"UNKNOWN"` for any other value.
+    pub const fn name(bit: u32) -> &'static str {
+        match bit {
+            ACTIVE => "ACTIVE",
+            LAW_OBRC => "LAW_OBRC",
+            DEAD_RECKONING => "DEAD_RECKONING",
+            FAIL_SAFE => "FAIL_SAFE",
+            SATURATED => "SATURATED",
+            TAU_ONLY => "TAU_ONLY",
+            TRACKING_PATH => "TRACKING_PATH",
+            _ => "UNKNOWN",
+        }
+    }
 }
 
 /// Bit flags of [`ActuatorCommand::alarms`]. An alarm stays set while its cause lasts.

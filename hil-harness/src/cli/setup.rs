@@ -64,6 +64,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let failed = |e: &dyn std::fmt::Display| CliError { code: 1, message: e.to_string() };
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db).map_err(|e| usage(&e))?;
+    let provenance = crate::studies::run::provenance(opts).map_err(|e| usage(&e))?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) =
         crate::dp::plant_side::DpPlant::new(&db, s, every_us).map_err(|e| usage(&e))?;
@@ -94,7 +95,14 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
         }
         _ => None,
     };
-    let summary = crate::studies::run::summary_file(opts, &plant, &outcome.loop_summary, wall, rt);
+    let summary = crate::studies::run::summary_file(
+        opts,
+        &plant,
+        &outcome.loop_summary,
+        wall,
+        rt,
+        provenance,
+    );
     if let Some(dir) = &opts.out {
         crate::studies::run::write_outputs(dir, &summary, &plant, opts.plots)
             .map_err(|e| failed(&e))?;

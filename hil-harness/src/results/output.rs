@@ -1,26 +1,8 @@
 //! Run outputs: `timeseries.csv` and `summary.json`, written so that a reader never sees half a
 //! file (each is written to a temporary name in the same directory, flushed, then renamed).
 //!
-//! # `timeseries.csv` columns
-//!
-//! SI units, angles in degrees, one row per output interval:
-//!
-//! | column | unit | meaning |
-//! |---|---|---|
-//! | `t_s` | s | simulated time |
-//! | `north_m`, `east_m`, `down_m` | m | CoG position in the earth (NED) frame |
-//! | `roll_deg`, `pitch_deg`, `heading_deg` | deg | Euler angles |
-//! | `offset_m` | m | horizontal distance from the reference point |
-//! | `heading_error_deg` | deg | heading minus reference heading, wrapped to (−180, 180] |
-//! | `u_mps`, `v_mps`, `w_mps` | m/s | body velocities |
-//! | `p_degps`, `q_degps`, `r_degps` | deg/s | body angular rates |
-//! | `surge_acc_ms2`, `sway_acc_ms2`, `heave_acc_ms2` | m/s² | body linear accelerations at the CoG |
-//! | `ref_north_m`, `ref_east_m`, `ref_heading_deg` | m, deg | the reference tracked |
-//! | `path_error_m` | m | signed along-path error, positive ahead of the reference |
-//! | `tau_x_n`, `tau_y_n`, `tau_n_nm` | N, N·m | generalised force demanded |
-//! | `status`, `alarms` | — | status and alarm words of the command (see `protocol::messages`) |
-//! | `tK_cmd_thrust_n`, `tK_cmd_azimuth_deg`, `tK_thrust_n`, `tK_azimuth_deg` | N, deg | per thruster K (from 1): command and delivered |
-//! | `gK_post_failure_util` | – | per redundancy group K (from 1): the controller's consequence analysis, the utilisation of the present load if that group failed now (`inf`: cannot be produced) |
+//! The columns of `timeseries.csv`, their units and the bit fields, are documented in
+//! docs/RUN_OUTPUTS.md (checked against [`timeseries_csv`] by `tests/run_outputs.rs`).
 
 use std::{
     fmt::Write as _,

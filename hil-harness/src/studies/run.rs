@@ -17,6 +17,7 @@ use crate::engine::sides::ControllerSide;
 use crate::link::Transport;
 use crate::results::metrics::{DirectionDrops, FramesDropped, StatsSummary, TopsideLimits};
 use crate::results::output::{atomic_write, timeseries_csv};
+use crate::results::provenance::{Build, DataFile, Host, Provenance};
 use crate::results::verdict::{Criterion, Ending, Verdict, judge};
 use crate::studies::run_plots::{RUN_PLOTS, draw_run_plots};
 
@@ -346,6 +347,11 @@ pub struct RunSummaryFile {
     pub transport: Name,
     /// Real-time measurements (`null` in lockstep).
     pub realtime: Option<RealtimeFile>,
+    /// The resolved scenario: every setting the run used, defaults included (the fields above
+    /// repeat the main ones for scripts).
+    pub scenario: Scenario,
+    /// The build of `hil`, the data files by their hash and the machine.
+    pub provenance: Provenance,
 }
 
 /// What a run produced.
@@ -416,6 +422,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     }
     let s = &opts.scenario;
     let db = plant::HydroDatabase::load(&opts.db)?;
+    let provenance = provenance(opts)?;
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
     let (mut native, mut qemu) = start_controller(opts, ccfg)?;
@@ -469,7 +476,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     if let Some(e) = qemu.as_mut().and_then(|q| q.error.take()) {
         return Err(RunFailure::Qemu(e));
     }
-    let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime);
+    let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime, provenance);
     if let Some(dir) = &opts.out {
         write_outputs(dir, &summary, &plant, opts.plots)?;
     }
@@ -557,6 +564,7 @@ pub fn summary_file(
     loop_summary: &RunSummary,
     wall_time_s: f64,
     realtime: Option<RealtimeFile>,
+    provenance: Provenance,
 ) -> RunSummaryFile {
     let s = &opts.scenario;
     let stats = plant.stats.summary(&TopsideLimits::default());
@@ -646,7 +654,23 @@ pub fn summary_file(
             (_, LinkKind::Iceoryx2) => "iceoryx2",
         },
         realtime,
+        scenario: s.clone(),
+        provenance,
     }
+}
+
+/// The provenance of `opts`'s run: this build, the database and vessel file it reads (hashed
+/// before the run, so the hash is of what the plant read), this machine.
+pub fn provenance(opts: &RunOptions) -> Result<Provenance, RunFailure> {
+    let file = |p: &Path| {
+        DataFile::of(p).map_err(|source| RunFailure::Io { path: p.to_path_buf(), source })
+    };
+    Ok(Provenance {
+        build: Build::this(),
+        database: file(&opts.db)?,
+        vessel_file: opts.scenario.vessel.file.as_deref().map(file).transpose()?,
+        host: Host::this(),
+    })
 }
 
 /// Every file a run writes into its output folder.

@@ -15,7 +15,8 @@
 //! - **Records**: a finished case leaves `runs/NAME/case.json` (its scenario, summary and
 //!   series, floats exact), written to a temporary name and renamed, so a record is whole or
 //!   absent. A shard skips its cases whose record holds the same scenario and was written by the
-//!   same build ([`build_id`]): a killed shard rerun resumes, and an upgraded program reruns. A stage whose list depends on an earlier stage's results (the thruster study's
+//!   same build ([`executable_id`]): a killed shard rerun resumes, and an upgraded program
+//!   reruns. A stage whose list depends on an earlier stage's results (the thruster study's
 //!   worst heading) waits until the other shards' records of that earlier stage exist.
 //! - **Merge**: every case of the campaign read from exactly one of the given directories;
 //!   the studies then write `summary.csv`, the figures and `results.md` from the records as the
@@ -29,6 +30,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::dp::scenario::Scenario;
 use crate::results::output::atomic_write;
+use crate::results::provenance::executable_id;
 use crate::studies::run::{RunSummaryFile, SeriesPoint};
 
 /// The environment variables that carry a shard's index, in the order they are read.
@@ -39,24 +41,7 @@ pub const INDEX_VARIABLES: [&str; 3] =
 pub const RECORD_FILE: &str = "case.json";
 
 /// The version of [`RECORD_FILE`]'s layout; records of another are not read.
-const RECORD_FORMAT: u32 = 2;
-
-/// The build of this program: a hash of its executable's bytes (hex), `unknown` when the
-/// executable cannot be read. A record holds the build that wrote it, and a record of another
-/// build is run again (a shard, a resumed run) or refused (the merge): a case's scenario alone
-/// does not say that the code that ran it is this code.
-pub fn build_id() -> &'static str {
-    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    ID.get_or_init(|| {
-        use std::hash::Hasher;
-        let Some(bytes) = std::env::current_exe().ok().and_then(|p| std::fs::read(p).ok()) else {
-            return "unknown".to_string();
-        };
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        h.write(&bytes);
-        format!("{:016x}-{}", h.finish(), bytes.len())
-    })
-}
+const RECORD_FORMAT: u32 = 3;
 
 /// One shard of a campaign: the `index`-th of `count`, from 0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -258,7 +243,7 @@ impl<'de> Deserialize<'de> for Exact {
 #[serde(deny_unknown_fields)]
 struct Record {
     format: u32,
-    /// [`build_id`] of the program that wrote it.
+    /// [`executable_id`] of the program that wrote it.
     build: String,
     run: String,
     scenario: Scenario,
@@ -286,7 +271,7 @@ fn record_text(name: &str, scenario: &Scenario, r: &CaseResult) -> Result<String
         .collect();
     let rec = Record {
         format: RECORD_FORMAT,
-        build: build_id().to_string(),
+        build: executable_id().to_string(),
         run: name.to_string(),
         scenario: scenario.clone(),
         summary: r.summary.clone(),
@@ -300,11 +285,11 @@ fn parse_record(text: &str) -> Result<(String, Scenario, CaseResult), String> {
     if rec.format != RECORD_FORMAT {
         return Err(format!("record format {}, this build reads {RECORD_FORMAT}", rec.format));
     }
-    if rec.build != build_id() {
+    if rec.build != executable_id() {
         return Err(format!(
             "written by another build of hil ({}, this one is {}): run it again with this one",
             rec.build,
-            build_id()
+            executable_id()
         ));
     }
     let series = rec
