@@ -22,7 +22,8 @@ pub struct ScenarioArgs {
     /// The paper's scenario to start from [default: standby].
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
-    /// A scenario file (TOML, schema in `hil_harness::dp::scenario::file`); flags override it.
+    /// A scenario file (TOML; schema, fault syntax and examples: docs/SCENARIO.md,
+    /// examples/scenarios/); flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
     /// Heading β of the waves, and of the wind and current unless they have their own (deg):
@@ -107,7 +108,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub heading_noise_deg: Option<f64>,
     /// The vessel file (TOML: database, loading conditions, thrusters, redundancy groups; schema
-    /// in `hil_harness::dp::vessel`) [default: vessels/tu-barge.toml, compiled in].
+    /// in docs/SCENARIO.md) [default: vessels/tu-barge.toml, compiled in].
     #[arg(long, value_name = "FILE.toml")]
     pub vessel: Option<PathBuf>,
     /// The hydrodynamic database [default: the vessel's, data/tu-barge/tu_barge.db.json for the

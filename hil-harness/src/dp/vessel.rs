@@ -2,34 +2,8 @@
 //! hydrodynamic database, the loading condition of each preset, the thruster layout and the
 //! redundancy groups. The default, the T-U barge, is `vessels/tu-barge.toml`, compiled in.
 //!
-//! # TOML schema
-//!
-//! An unknown key is an error (so a typo is not silently ignored); `database`, `[loading]`,
-//! `weight` and `[[group]]` are optional.
-//!
-//! ```toml
-//! name = "T-U barge"
-//! database = "../data/tu-barge/tu_barge.db.json"   # relative to the vessel file [default: the
-//!                                                  # T-U barge's]; `--db` overrides it
-//! [loading]                     # the database's loading condition of each preset
-//! standby = "standby"
-//! entry_bow = "standby"
-//! entry_stern = "stern"
-//!
-//! [[thruster]]                  # one table per thruster, in layout order (numbers from 1)
-//! x_from_stern_m = 15.0         # position forward of the stern (m)
-//! y_m = -23.5                   # position from the centreline, + starboard (m)
-//! kind = "azimuth"              # azimuth (the plant models azimuth thrusters only)
-//! max_thrust_n = 600e3          # rating (N)
-//! azimuth_rate_radps = 0.2      # slew rate limit (rad/s)
-//! lag_s = 2.0                   # first-order thrust lag (s)
-//! thrust_rate_n_per_s = 120e3   # thrust rate limit (N/s)
-//! weight = 1.0                  # allocation weight (> 0; larger is used less) [default 1]
-//!
-//! [[group]]                     # thrusters that fail together (a switchboard section)
-//! name = "A"                    # letters, digits, `_`; `--fault thruster-trip:group-A@T`
-//! thrusters = [1, 2]            # numbers from 1, each once, not every thruster
-//! ```
+//! The TOML schema is docs/SCENARIO.md (checked by `tests/scenario_docs.rs`); an unknown key is
+//! an error.
 //!
 //! Wind and current areas are not in the file: the plant's wind blocks and current model are the
 //! T-U barge's (`plant::env::wind::tu_barge_wind_blocks`, `FlowConfig::tu_barge_current`).

@@ -1,82 +1,8 @@
 //! The partial layers of a scenario laid over its preset: the TOML file (`--scenario`) and the
-//! command-line flags; their loading, the refusals, and the TOML schema.
+//! command-line flags; their loading and the refusals.
 //!
-//! # TOML schema
-//!
-//! Every key is optional; an unknown key is an error (so a typo is not silently ignored).
-//!
-//! ```toml
-//! preset = "standby"            # standby | entry-bow | entry-stern: the base the rest overrides
-//! vessel = "vessels/tu-barge.toml"  # the vessel file (crate::dp::vessel), relative to this
-//!                               # file [default: the T-U barge, compiled in]
-//! controller = "obrc"           # obrc | pid
-//! actuation = "paper"           # paper (tau applied directly, as the paper) | thrusters
-//! estimator = "passthrough"     # passthrough (raw measurement, as the paper) | passive-observer
-//! duration_s = 11400.0          # total simulated time, initialisation included
-//! init_s = 600.0                # initialisation period excluded from the statistics
-//! seed = 1
-//! faults = ["thruster-trip:3@600", "thruster-trip:group-A@1800"]   # see faults.rs
-//! thruster_monitor = true       # false: the controller never drops a thruster whose feedback
-//!                               # disagrees with its command (a diagnostic setting)
-//!
-//! [environment]
-//! heading_deg = 90.0            # β: where the waves go relative to the bow, counter-clockwise
-//!                               # from above (WAMIT): 0 following, 90 beam from starboard to
-//!                               # port, 180 head sea; in the earth frame towards ψ0 − β
-//! wind_heading_deg = 90.0       # where the wind blows, same convention [default: heading_deg]
-//! current_heading_deg = 90.0    # where the current sets, same convention [default: heading_deg]
-//! hs_m = 2.0                    # significant wave height
-//! tp_s = 7.0                    # peak period
-//! gamma = 1.4                   # JONSWAP peak factor (the paper's value)
-//! wind_ms = 15.0                # mean wind speed: 10-minute mean at 10 m above the water
-//! wind_profile_exponent = 0.12  # power law U(z) = U10 (z/10)^α (DNV-RP-C205 open sea); 0 uniform
-//! current_ms = 1.0              # current speed, uniform over the draft
-//! wave_components = 200         # first-order wave components
-//! wind_gusts = false            # true: NPD (Frøya) gusts on the mean wind (longitudinal, the
-//!                               # same over the barge; seeded from `seed`; plant::env::wind)
-//! wind_gust_components = 100    # harmonic components of the gusts (1/3600–0.5 Hz)
-//!
-//! [timing]
-//! controller_period_s = 0.1     # h_c
-//! plant_step_s = 0.05           # h_p; must divide h_c
-//!
-//! [link]                        # shortcuts; they override the tables below
-//! sensor_delay_ms = 0.0         # latency plant → controller
-//! command_delay_ms = 0.0        # latency controller → plant
-//! jitter_ms = 0.0               # bounded uniform extra delay, both ways
-//! drop = 0.0                    # Bernoulli drop probability of each frame, both ways
-//!
-//! [link.sensor]                 # full impairments of one direction (also [link.command]):
-//! latency_us = 20_000           # fixed latency (µs)
-//! jitter_us = 5_000             # uniform extra delay up to this (µs)
-//! drop_prob = 0.01              # independent loss
-//! burst_start_prob = 0.001      # start of a burst of losses
-//! burst_mean_len_frames = 5.0
-//! duplicate_prob = 0.0
-//! reorder_prob = 0.0            # held back by reorder_extra_us
-//! reorder_extra_us = 0
-//! stale_start_prob = 0.0        # start of a run of frozen (repeated) frames
-//! stale_len_frames = 0
-//!
-//! [sensors]                     # measurement noise (first-order Gauss–Markov; sensor_noise.rs)
-//! position_noise_m = 0.0        # σ of the north and of the east position (m); 0: perfect
-//! heading_noise_deg = 0.0       # σ of the heading (deg)
-//! yaw_rate_noise_degps = 0.0    # σ of the yaw rate (deg/s)
-//! noise_time_constant_s = 0.0   # correlation time of the errors (s); 0: white
-//!
-//! [path]                        # entry presets only
-//! start_s = 600.0               # when the barge starts moving
-//! length_m = 80.0
-//! speed_mps = 0.02
-//!
-//! [obrc]                        # documented OBRC extensions (docs/MODEL.md §5.1); absent = the paper's law
-//! stiffness_weight = [0.004, 0.004, 0.004]   # Λ diagonal (s⁻²): surge, sway, yaw; paper [1, 1, 1]
-//! rho1_max_per_s = 0.2          # cap on ρ1 (s⁻¹); paper: none
-//! disturbance_gain_per_s3 = [2e-5, 2e-5, 2e-5]  # integral disturbance estimate k_b (s⁻³); paper: none
-//! ```
-//!
-//! TOML puts a key after a `[table]` header into that table, so top-level keys (`faults` too)
-//! come before the first table.
+//! The TOML schema, with every key and its default, is docs/SCENARIO.md (checked against
+//! [`ScenarioFile`] by `tests/scenario_docs.rs`); `examples/scenarios/` holds a file per preset.
 
 use std::path::{Path, PathBuf};
 
