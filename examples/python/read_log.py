@@ -21,11 +21,12 @@ import zlib
 from cobs import cobs
 
 MAGIC = b"DPHILLOG"
-LOG_VERSION = 1
+LOG_VERSION = 2
 HEADER_LEN = 20
 RECORD_HEAD_LEN = 11
+RECORD_CRC_LEN = 4
 MAX_FRAME_LEN = 263
-KIND_TO_CONTROLLER, KIND_TO_PLANT, KIND_STEP = 0, 1, 2
+KIND_TO_CONTROLLER, KIND_TO_PLANT, KIND_STEP, KIND_META, KIND_END = 0, 1, 2, 3, 4
 
 # Variant indices of ToController, in declaration order (protocol/src/messages.rs).
 TO_CONTROLLER = ["Hello", "Sensor", "Thrusters", "Setpoint", "Path", "Mode", "Heartbeat"]
@@ -45,20 +46,36 @@ def read_records(data, path):
     if version != LOG_VERSION:
         raise LogError(f"{path}: byte 8: log layout version {version}, this reads {LOG_VERSION}")
     at, index = HEADER_LEN, 0
-    while at < len(data):
+    while True:
+        if at == len(data):
+            raise LogError(f"{path}: byte {at} (record {index}): cut short, no end record")
         if at + RECORD_HEAD_LEN > len(data):
             raise LogError(f"{path}: byte {at} (record {index}): truncated record head")
         tick_us, kind, length = struct.unpack_from("<QBH", data, at)
-        if kind not in (KIND_TO_CONTROLLER, KIND_TO_PLANT, KIND_STEP):
+        if kind not in (KIND_TO_CONTROLLER, KIND_TO_PLANT, KIND_STEP, KIND_META, KIND_END):
             raise LogError(f"{path}: byte {at + 8} (record {index}): unknown kind {kind}")
-        ok = length == 0 if kind == KIND_STEP else 1 <= length <= MAX_FRAME_LEN
+        ok = {
+            KIND_STEP: length == 0,
+            KIND_META: length >= 1,
+            KIND_END: length == 8,
+        }.get(kind, 1 <= length <= MAX_FRAME_LEN)
         if not ok:
             raise LogError(f"{path}: byte {at + 9} (record {index}): bad length {length}")
         start = at + RECORD_HEAD_LEN
-        if start + length > len(data):
-            raise LogError(f"{path}: byte {start} (record {index}): truncated frame")
-        yield index, tick_us, kind, data[start:start + length]
-        at, index = start + length, index + 1
+        end = start + length
+        if end + RECORD_CRC_LEN > len(data):
+            raise LogError(f"{path}: byte {start} (record {index}): truncated record")
+        (crc,) = struct.unpack_from("<I", data, end)
+        if zlib.crc32(data[at:end]) != crc:
+            raise LogError(f"{path}: byte {at} (record {index}): damaged (checksum)")
+        if kind == KIND_END:
+            (count,) = struct.unpack_from("<Q", data, start)
+            if count != index or end + RECORD_CRC_LEN != len(data):
+                raise LogError(f"{path}: byte {at} (record {index}): bad end record")
+            return
+        if kind != KIND_META:
+            yield index, tick_us, kind, data[start:end]
+        at, index = end + RECORD_CRC_LEN, index + 1
 
 
 def unframe(frame):

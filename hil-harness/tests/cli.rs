@@ -109,25 +109,47 @@ fn a_recorded_run_replays_bit_for_bit_and_a_tampered_log_is_caught() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 
-    let o = hil(&["replay", "--toy", log.to_str().unwrap()]);
+    // The log says it is the toy's: no flag needed.
+    let o = hil(&["replay", log.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stdout(&o).contains("matches"), "{}", stdout(&o));
 
-    // Change one byte inside the last command frame: the replay must name its tick.
-    let mut bytes = std::fs::read(&log).unwrap();
+    // One byte of the file changed: damage, refused as bad input naming the record, not taken
+    // for a controller that behaves differently.
+    let bytes = std::fs::read(&log).unwrap();
     let n = bytes.len();
-    bytes[n - 6] ^= 0x01;
+    let mut flipped = bytes.clone();
+    flipped[n - 30] ^= 0x01;
     let bad = tmp("tampered.log");
-    std::fs::write(&bad, &bytes).unwrap();
-    let o = hil(&["replay", "--toy", bad.to_str().unwrap()]);
+    std::fs::write(&bad, &flipped).unwrap();
+    let o = hil(&["replay", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("damaged: the record's checksum does not match"), "{}", stderr(&o));
+
+    // The last command frame altered and the log written whole: the content differs, and the
+    // replay names the tick.
+    let mut altered = hil_harness::link::record::read_file(&log).unwrap();
+    let last = altered.records.iter_mut().rev().find(|r| r.kind.code() == 1).unwrap();
+    let k = last.frame.len() - 3;
+    last.frame[k] ^= 0x01;
+    common::rewrite_log(&altered, altered.meta.clone().as_deref(), &bad);
+    let o = hil(&["replay", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("commands differ first at tick 19900000 µs"), "{}", stderr(&o));
 
-    // A truncated log is bad input, named with its byte offset.
+    // A log cut short, in a record or between two, is bad input named with its byte offset.
     std::fs::write(&bad, &bytes[..n - 3]).unwrap();
-    let o = hil(&["replay", "--toy", bad.to_str().unwrap()]);
+    let o = hil(&["replay", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("truncated frame"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cut short: truncated record"), "{}", stderr(&o));
+    std::fs::write(&bad, &bytes[..n - 23]).unwrap();
+    let o = hil(&["replay", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("without its end record"), "{}", stderr(&o));
+    std::fs::write(&bad, &bytes[..20]).unwrap();
+    let o = hil(&["replay", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("after 0 records without its end record"), "{}", stderr(&o));
 }
 
 #[test]
@@ -221,7 +243,7 @@ fn realtime_run_with_the_controller_in_its_own_process() {
     ] {
         assert!(out.contains(key), "{key:?} missing in\n{out}");
     }
-    let o = hil(&["replay", "--toy", log.to_str().unwrap()]);
+    let o = hil(&["replay", log.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stdout(&o).contains("50 steps"), "{}", stdout(&o));
 }

@@ -270,26 +270,23 @@ fn a_recorded_dp_run_replays_bit_for_bit() {
     let mut run = vec!["run", "--no-plots", "--record", log.to_str().unwrap()];
     run.extend(flags);
     ok(&run);
-    let mut rep = vec!["replay", log.to_str().unwrap()];
-    rep.extend(flags);
-    let text = ok(&rep);
-    assert!(text.contains("matches"), "{text}");
-    // Replayed into another controller configuration, it must diverge and say where.
-    let mut other = vec!["replay", log.to_str().unwrap()];
-    other.extend([
-        "--duration",
-        "200",
-        "--controller",
-        "obrc",
-        "--actuation",
-        "thrusters",
-        "--drop",
-        "0.02",
-        "--seed",
-        "3",
-    ]);
-    let o = hil(&other);
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    // The log carries its scenario: no flags.
+    let text = ok(&["replay", log.to_str().unwrap()]);
+    assert!(text.contains("matches: 2000 steps"), "{text}");
+    // The same log described as a run of the OBRC: the replay must diverge and say where and
+    // in what, by the outputs' names.
+    let mut other = hil_harness::link::record::read_file(&log).unwrap();
+    let mut meta: serde_json::Value = serde_json::from_str(other.meta.as_deref().unwrap()).unwrap();
+    assert_eq!(meta["scenario"]["controller"], "pid", "{meta}");
+    meta["scenario"]["controller"] = "obrc".into();
+    other.meta = Some(meta.to_string());
+    let obrc = out(&d, "obrc.log");
+    common::rewrite_log(&other, other.meta.as_deref(), &obrc);
+    let o = hil(&["replay", obrc.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("commands differ first at tick 0 µs"), "{e}");
+    assert!(e.contains("configured otherwise than the logged one"), "{e}");
 }
 
 /// Whether `qemu-system-arm` and the built firmware file `elf` are there. Missing, the test is

@@ -46,7 +46,7 @@ fn cfg() -> LoopConfig {
 fn run_on(p: &mut dyn Transport, c: &mut dyn Transport) -> (RunSummary, Vec<u8>, f64) {
     let mut plant = ToyPlant::new(8.0, 2.0, 0.1);
     let mut ctrl = ToyController::new();
-    let mut rec = Recorder::new(Vec::new()).unwrap();
+    let mut rec = Recorder::new(Vec::new(), None).unwrap();
     let s = run_lockstep(&mut plant, &mut ctrl, p, c, &cfg(), Some(&mut rec)).unwrap();
     (s, rec.finish().unwrap(), plant.north_m)
 }

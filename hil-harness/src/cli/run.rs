@@ -15,6 +15,7 @@ use crate::cli::setup::{
     RUN_CONNECT_TIMEOUT, dp_plant_side, grace_controller, resolved_scenario_flags,
     spawn_controller, toy_plant_side, wait_controller,
 };
+use crate::dp::log_meta::LogMeta;
 use crate::engine::clock::Clock;
 use crate::engine::fixture::{ToyController, ToyPlant};
 use crate::engine::lockstep::run_lockstep;
@@ -108,9 +109,10 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
         let summary = match a.transport {
             TransportKind::Inproc => {
                 let mut rec = match &a.record {
-                    Some(p) => {
-                        Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?)
-                    }
+                    Some(p) => Some(
+                        record::create_file(p, Some(&LogMeta::toy().to_json()))
+                            .map_err(|e| CliError::failed(e.to_string()))?,
+                    ),
                     None => None,
                 };
                 let (mut p, mut c) = inproc_pair();
@@ -137,7 +139,10 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
         return toy_end();
     }
     let mut rec = match &a.record {
-        Some(p) => Some(record::create_file(p).map_err(|e| CliError::failed(e.to_string()))?),
+        Some(p) => Some(
+            record::create_file(p, Some(&LogMeta::toy().to_json()))
+                .map_err(|e| CliError::failed(e.to_string()))?,
+        ),
         None => None,
     };
     let result = match a.transport {

@@ -27,6 +27,7 @@ use crate::cli::args::{
 use crate::cli::error::{CliError, session_error};
 use crate::cli::report::print_run_summary;
 use crate::cli::setup::{dp_controller, dp_plant_side, toy_plant_side};
+use crate::dp::log_meta::{LogMeta, LoggedController};
 use crate::dp::scenario::Scenario;
 use crate::dp::scenario::file::ScenarioFile;
 use crate::engine::clock::Clock;
@@ -132,20 +133,22 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
 /// `hil controller`.
 pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
-    let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::engine::sides::ControllerSide>) = if s.toy
-    {
+    type Side = Box<dyn crate::engine::sides::ControllerSide>;
+    let (cfg, sd, cd, mut side, meta): (_, _, _, Side, _) = if s.toy {
         let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
         let sd = scenario_digest(&"toy", &cfg);
-        (cfg, sd, 0, Box::new(ToyController::new()))
+        (cfg, sd, 0, Box::new(ToyController::new()), LogMeta::toy())
     } else {
         let scenario = match &a.resolved_scenario {
             Some(file) => read_resolved_scenario(file, &s.scenario)?,
             None => s.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?,
         };
-        let (ctl, cd) = dp_controller(&scenario, &s.scenario.db(&scenario))?;
+        let db = s.scenario.db(&scenario);
+        let (ctl, cd) = dp_controller(&scenario, &db)?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
-        (cfg, sd, cd, Box::new(ctl))
+        let meta = LogMeta::dp(LoggedController::Native, &scenario, &db);
+        (cfg, sd, cd, Box::new(ctl), meta)
     };
     let session = session(s, sd, cd)?;
     if !s.quiet {
@@ -153,7 +156,13 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     }
     let failed = |m: String| CliError { code: 1, message: m };
     let mut rec = match &a.record {
-        Some(p) => Some(crate::link::record::create_file(p).map_err(|e| failed(e.to_string()))?),
+        Some(p) => {
+            let meta = meta.to_json();
+            Some(
+                crate::link::record::create_file(p, Some(&meta))
+                    .map_err(|e| failed(e.to_string()))?,
+            )
+        }
         None => None,
     };
     let r =

@@ -12,10 +12,12 @@
 //!   [`sensor_noise`]: the sensors' measurement noise.
 //! - [`qemu`]: the firmware in QEMU as a controller side, loaded with the run's configuration;
 //!   [`firmware_cfg`]: the firmware's built-in configuration (for a board without a host).
+//! - [`log_meta`]: what a frame log says of its run, for `hil replay`.
 
 pub mod controller_side;
 pub mod faults;
 pub mod firmware_cfg;
+pub mod log_meta;
 pub mod plant_side;
 pub mod qemu;
 pub mod scenario;

@@ -149,7 +149,7 @@ mod tests {
         let (mut p, mut c) = inproc_pair();
         let mut plant = ToyPlant::new(10.0, -5.0, 0.2);
         let mut ctrl = ToyController::new();
-        let mut rec = Recorder::new(Vec::new()).unwrap();
+        let mut rec = Recorder::new(Vec::new(), None).unwrap();
         let s = run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, cfg, Some(&mut rec)).unwrap();
         (s, rec.finish().unwrap(), plant)
     }

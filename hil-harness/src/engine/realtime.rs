@@ -374,7 +374,7 @@ mod tests {
         let (mut p, mut c) = inproc_pair();
         let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
         let mut ctrl = ToyController::new();
-        let mut rec = crate::link::record::Recorder::new(Vec::new()).unwrap();
+        let mut rec = crate::link::record::Recorder::new(Vec::new(), None).unwrap();
         let s = run_realtime(&mut plant, &mut ctrl, &mut p, &mut c, &cfg, 20.0, Some(&mut rec))
             .unwrap();
         // Whatever the timing did, the log of the run replays bit for bit.

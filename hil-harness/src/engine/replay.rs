@@ -8,7 +8,7 @@
 
 use std::fmt;
 
-use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
+use protocol::{ActuatorCommand, MAX_FRAME_LEN, ToController, ToPlant, alarm, status};
 
 use crate::engine::sides::ControllerSide;
 use crate::link::Direction;
@@ -37,11 +37,11 @@ pub enum ReplayError {
         record: usize,
         /// Which of the step's frames (from 0) differs first.
         index: usize,
-        /// What the log holds there (`None`: the log has fewer frames).
-        recorded: Option<String>,
-        /// What the replay sent (`None`: the replay sent fewer frames).
-        replayed: Option<String>,
+        /// What differs, field by field ([`difference`]).
+        what: String,
     },
+    /// The log holds no controller step: nothing was checked.
+    NoSteps,
 }
 
 impl fmt::Display for ReplayError {
@@ -56,15 +56,14 @@ impl fmt::Display for ReplayError {
             ReplayError::CommandWithoutStep { record } => {
                 write!(f, "record {record}: a command frame before any controller step")
             }
-            ReplayError::Diverged { tick_us, record, index, recorded, replayed } => {
-                let show = |o: &Option<String>| o.clone().unwrap_or_else(|| "nothing".into());
-                write!(
-                    f,
-                    "commands differ first at tick {tick_us} µs (step record {record}, frame \
-                     {index} of the step): recorded {}, replayed {}",
-                    show(recorded),
-                    show(replayed)
-                )
+            ReplayError::Diverged { tick_us, record, index, what } => write!(
+                f,
+                "commands differ first at tick {tick_us} µs (t = {:.2} s; step record {record}, \
+                 frame {index} of the step): {what}",
+                *tick_us as f64 * 1e-6
+            ),
+            ReplayError::NoSteps => {
+                write!(f, "the log holds no controller step: there is nothing to replay")
             }
         }
     }
@@ -86,13 +85,91 @@ pub struct ReplaySummary {
     pub frames_compared: u64,
 }
 
-fn describe(frame: &[u8]) -> String {
-    let mut buf = [0u8; MAX_FRAME_LEN];
-    let n = frame.len().min(MAX_FRAME_LEN);
-    buf[..n].copy_from_slice(&frame[..n]);
-    match ToPlant::decode_frame(&mut buf[..n]) {
-        Ok(m) => format!("{m:?}"),
-        Err(e) => format!("undecodable frame {frame:02x?} ({e})"),
+/// What a message is, in words.
+fn kind(m: &ToPlant) -> &'static str {
+    match m {
+        ToPlant::HelloReply(_) => "a handshake reply",
+        ToPlant::Command(_) => "a command",
+        ToPlant::Heartbeat(_) => "a heartbeat",
+        ToPlant::ConfigReply(_) => "a configuration reply",
+    }
+}
+
+/// The fields of two commands that differ, named as `summary.json` and `timeseries.csv` name
+/// them (thrusters and groups numbered from 1), with both values.
+fn command_difference(a: &ActuatorCommand, b: &ActuatorCommand) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut field = |name: String, x: String, y: String| {
+        if x != y {
+            out.push(format!("{name}: recorded {x}, replayed {y}"));
+        }
+    };
+    field("sequence number".into(), a.seq.to_string(), b.seq.to_string());
+    field("tick".into(), format!("{} µs", a.tick_us), format!("{} µs", b.tick_us));
+    field("answers sample".into(), a.answers_seq.to_string(), b.answers_seq.to_string());
+    let tau = ["tau_x (N)", "tau_y (N)", "tau_n (N·m)"];
+    for (k, name) in tau.iter().enumerate() {
+        field(name.to_string(), format!("{:e}", a.tau[k]), format!("{:e}", b.tau[k]));
+    }
+    let bits = |w: u32, name: fn(u32) -> &'static str| {
+        let set: Vec<&str> = (0..32).filter(|i| w & (1 << i) != 0).map(|i| name(1 << i)).collect();
+        format!("[{}]", set.join(", "))
+    };
+    field("status".into(), bits(a.status, status::name), bits(b.status, status::name));
+    field("alarms".into(), bits(a.alarms, alarm::name), bits(b.alarms, alarm::name));
+    field("thrusters".into(), a.thrusters.len().to_string(), b.thrusters.len().to_string());
+    for (k, (x, y)) in a.thrusters.iter().zip(&b.thrusters).enumerate() {
+        let t = k + 1;
+        field(format!("t{t} thrust (N)"), format!("{:e}", x.thrust_n), format!("{:e}", y.thrust_n));
+        field(
+            format!("t{t} azimuth (deg)"),
+            format!("{:.6}", x.azimuth_rad.to_degrees()),
+            format!("{:.6}", y.azimuth_rad.to_degrees()),
+        );
+    }
+    let (u, v) = (&a.post_failure_utilisation, &b.post_failure_utilisation);
+    field("groups".into(), u.len().to_string(), v.len().to_string());
+    for (k, (x, y)) in u.iter().zip(v).enumerate() {
+        field(format!("g{} post-failure utilisation", k + 1), x.to_string(), y.to_string());
+    }
+    out
+}
+
+/// What differs between a recorded frame and what the replay sent, in the terms of the run's
+/// outputs; `None` on either side: that side sent nothing there.
+pub fn difference(recorded: Option<&[u8]>, replayed: Option<&ToPlant>) -> String {
+    let rec = recorded.map(|frame| {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let n = frame.len().min(MAX_FRAME_LEN);
+        buf[..n].copy_from_slice(&frame[..n]);
+        ToPlant::decode_frame(&mut buf[..n])
+    });
+    match (rec, replayed) {
+        (None, None) => "nothing on either side".into(),
+        (None, Some(m)) => format!("the log holds nothing more, the replay sent {}", kind(m)),
+        (Some(Ok(m)), None) => format!("the log holds {}, the replay sent nothing", kind(&m)),
+        (Some(Err(e)), _) => format!("the recorded frame does not decode ({e})"),
+        (Some(Ok(ToPlant::Command(a))), Some(ToPlant::Command(b))) => {
+            let d = command_difference(&a, b);
+            if d.is_empty() {
+                "the commands' fields agree, their encodings differ".into()
+            } else {
+                d.join("; ")
+            }
+        }
+        (Some(Ok(a)), Some(b)) if std::mem::discriminant(&a) != std::mem::discriminant(b) => {
+            format!("recorded {}, replayed {}", kind(&a), kind(b))
+        }
+        (Some(Ok(ToPlant::HelloReply(a))), Some(ToPlant::HelloReply(b)))
+            if a.config_digest != b.config_digest && a.result == b.result =>
+        {
+            format!(
+                "the handshake reply's configuration digest: recorded {:#018x}, replayed \
+                 {:#018x}: the replayed controller is configured otherwise than the logged one",
+                a.config_digest, b.config_digest
+            )
+        }
+        (Some(Ok(a)), Some(b)) => format!("{}: recorded {a:?}, replayed {b:?}", kind(b)),
     }
 }
 
@@ -132,6 +209,8 @@ pub fn replay(
             RecordKind::Frame(Direction::ToPlant) => {
                 return Err(ReplayError::CommandWithoutStep { record: i });
             }
+            // The parser keeps these out of `records`; nothing to replay in them.
+            RecordKind::Meta | RecordKind::End => i += 1,
             RecordKind::Step => {
                 let step_record = i;
                 out.clear();
@@ -160,14 +239,16 @@ pub fn replay(
                             tick_us: r.tick_us,
                             record: step_record,
                             index: k,
-                            recorded: rec.as_deref().map(describe),
-                            replayed: out.get(k).map(|m| format!("{m:?}")),
+                            what: difference(rec.as_deref(), out.get(k)),
                         });
                     }
                     summary.frames_compared += 1;
                 }
             }
         }
+    }
+    if summary.steps == 0 {
+        return Err(ReplayError::NoSteps);
     }
     Ok(summary)
 }
@@ -198,7 +279,7 @@ mod tests {
             ..Default::default()
         };
         let (mut p, mut c) = inproc_pair();
-        let mut rec = Recorder::new(Vec::new()).unwrap();
+        let mut rec = Recorder::new(Vec::new(), None).unwrap();
         run_lockstep(
             &mut ToyPlant::new(4.0, 3.0, -0.1),
             &mut ToyController::new(),
@@ -245,7 +326,10 @@ mod tests {
             }
             other => panic!("{other}"),
         }
-        assert!(e.to_string().contains("tick 1500000 µs"), "{e}");
+        assert!(e.to_string().contains("tick 1500000 µs (t = 1.50 s"), "{e}");
+        // Named as the outputs name it, with both values; the fields that agree are not listed.
+        assert!(e.to_string().contains("tau_n (N·m): recorded "), "{e}");
+        assert!(!e.to_string().contains("tau_x"), "{e}");
     }
 
     #[test]
@@ -258,7 +342,11 @@ mod tests {
             .unwrap();
         log.records.remove(k);
         let e = replay(&log, &mut ToyController::new()).unwrap_err();
-        assert!(matches!(e, ReplayError::Diverged { tick_us: 900_000, recorded: None, .. }), "{e}");
+        assert!(matches!(e, ReplayError::Diverged { tick_us: 900_000, .. }), "{e}");
+        assert!(
+            e.to_string().contains("the log holds nothing more, the replay sent a command"),
+            "{e}"
+        );
     }
 
     /// A corrupt input frame is skipped and counted, as the live loop does with one; the
@@ -284,5 +372,15 @@ mod tests {
         log.header.schema_hash ^= 1;
         let e = replay(&log, &mut ToyController::new()).unwrap_err();
         assert!(matches!(e, ReplayError::IncompatibleLog { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_log_without_a_step_checks_nothing_and_says_so() {
+        let mut log = recorded_run();
+        log.records.retain(|r| r.kind == RecordKind::Frame(Direction::ToController));
+        let e = replay(&log, &mut ToyController::new()).unwrap_err();
+        assert_eq!(e, ReplayError::NoSteps);
+        log.records.clear();
+        assert_eq!(replay(&log, &mut ToyController::new()).unwrap_err(), ReplayError::NoSteps);
     }
 }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dp::SetupError;
 use crate::dp::controller_side::{DpController, restart_times};
+use crate::dp::log_meta::{LogMeta, LoggedController};
 use crate::dp::plant_side::DpPlant;
 use crate::dp::scenario::{Actuation, Scenario};
 use crate::engine::clock::Clock;
@@ -435,7 +436,14 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     };
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
-        Some(p) => Some(crate::link::record::create_file(p)?),
+        Some(p) => {
+            let who = match opts.controller {
+                ControllerKind::Native => LoggedController::Native,
+                ControllerKind::Qemu(_) => LoggedController::Qemu,
+            };
+            let meta = LogMeta::dp(who, s, &opts.db).to_json();
+            Some(crate::link::record::create_file(p, Some(&meta))?)
+        }
         None => None,
     };
     let (mut pe, mut ce) = open_link(opts.link)?;

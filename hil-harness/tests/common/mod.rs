@@ -73,3 +73,14 @@ pub fn ok(args: &[&str]) -> String {
 pub fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
 }
+
+/// Writes `log` to `path` as `hil` writes a log, with `meta` as its description: a log altered
+/// on purpose that is not damaged (every record checksum right), to test what replay says of
+/// its content.
+pub fn rewrite_log(log: &hil_harness::link::record::Log, meta: Option<&str>, path: &Path) {
+    let mut r = hil_harness::link::record::create_file(path, meta).unwrap();
+    for x in &log.records {
+        r.record(x.tick_us, x.kind, &x.frame).unwrap();
+    }
+    r.finish().unwrap();
+}

@@ -125,7 +125,7 @@ mod tests {
         };
         let (mut a, mut b) = crate::link::inproc_pair();
         let mut plant = ToyPlant::new(8.0, 2.0, 0.1);
-        let mut rec = Recorder::new(Vec::new()).unwrap();
+        let mut rec = Recorder::new(Vec::new(), None).unwrap();
         let one = run_lockstep(
             &mut plant,
             &mut ToyController::new(),
@@ -140,7 +140,7 @@ mod tests {
         let s = session(&unique_link_name("split"));
         let (outcome, two_log, split_plant) = std::thread::scope(|sc| {
             let c = sc.spawn(|| {
-                let mut rec = Recorder::new(Vec::new()).unwrap();
+                let mut rec = Recorder::new(Vec::new(), None).unwrap();
                 run_controller_side(&mut ToyController::new(), &cfg, &s, Some(&mut rec)).unwrap();
                 rec.finish().unwrap()
             });
