@@ -338,6 +338,34 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
     );
 }
 
+/// A log of the firmware in QEMU replays into the firmware again, bit for bit, from the log
+/// alone (the host controller could not: it computes in f64).
+#[test]
+fn a_firmware_log_replays_into_the_firmware() {
+    let root = common::root();
+    if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let log = out(&d, "pil.log");
+    ok(&[
+        "run",
+        "--transport",
+        "qemu",
+        "--duration",
+        "30",
+        "--actuation",
+        "thrusters",
+        "--fault",
+        "thruster-trip:3@15",
+        "--no-plots",
+        "--record",
+        log.to_str().unwrap(),
+    ]);
+    let text = ok(&["replay", log.to_str().unwrap()]);
+    assert!(text.contains("matches: 300 steps"), "{text}");
+}
+
 /// The firmware refuses a configuration load that fails its check, or whose bytes are not the
 /// announced digest's, says why, keeps running what it ran, and takes a good one after.
 #[test]

@@ -23,6 +23,10 @@ pub struct ReplayArgs {
     /// differently).
     #[arg(long, value_name = "FILE")]
     pub db: Option<PathBuf>,
+    /// The firmware ELF file, for a log of the firmware in QEMU, where it is not where the log
+    /// says it was.
+    #[arg(long, value_name = "ELF")]
+    pub firmware: Option<PathBuf>,
 }
 
 /// `hil replay`: the log's sensor frames into the controller again, every command compared.
@@ -36,14 +40,16 @@ pub fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
             let (mut ctl, _) = dp_controller(scenario, a.db.as_ref().unwrap_or(db))?;
             replay(&log, &mut ctl)
         }
-        (LoggedController::Qemu, ..) => {
-            return Err(CliError::usage(format!(
-                "{path}: a log of the firmware in QEMU; replaying it (into the firmware, or \
-                 into the host controller, which computes in f64 where the firmware uses f32 \
-                 and so cannot agree bit for bit) is not supported"
-            )));
+        (LoggedController::Qemu, Some(scenario), Some(db)) => {
+            // Into the firmware again: the host controller computes in f64 where the firmware
+            // uses f32, so only the firmware can answer bit for bit.
+            let Some(elf) = a.firmware.as_ref().or(meta.firmware.as_ref()) else {
+                return Err(CliError::usage(format!("{path}: the log names no firmware file")));
+            };
+            let mut q = qemu_controller(scenario, a.db.as_ref().unwrap_or(db), elf)?;
+            replay(&log, &mut q)
         }
-        (LoggedController::Native, ..) => {
+        (LoggedController::Native | LoggedController::Qemu, ..) => {
             return Err(CliError::usage(format!("{path}: its description names no scenario")));
         }
     }
@@ -55,4 +61,27 @@ pub fn cmd_replay(a: &ReplayArgs) -> Result<(), CliError> {
         s.steps, s.frames_in, s.undecodable_in, s.frames_compared
     );
     Ok(())
+}
+
+/// The firmware `elf` in QEMU, loaded with the configuration `hil run --transport qemu` gives it
+/// for `scenario` on `db`.
+fn qemu_controller(
+    scenario: &crate::dp::scenario::Scenario,
+    db: &std::path::Path,
+    elf: &std::path::Path,
+) -> Result<crate::dp::qemu::QemuController, CliError> {
+    use crate::dp::qemu::{LoadError, QemuController};
+    let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
+    let hydro = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
+    let (_, ccfg) =
+        crate::dp::plant_side::DpPlant::new(&hydro, scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let mut q = QemuController::start(elf, None)
+        .map_err(|e| CliError::failed(format!("{}: {e}", elf.display())))?;
+    q.load_config(&ccfg).map_err(|e| match e {
+        LoadError::Link(e) => CliError::failed(format!("{}: {e}", elf.display())),
+        LoadError::Refused(why) => {
+            CliError::usage(format!("the firmware refused its configuration: {why}"))
+        }
+    })?;
+    Ok(q)
 }

@@ -33,6 +33,9 @@ pub struct LogMeta {
     /// The hydrodynamic database the controller's configuration was built from (`None` for
     /// the toy).
     pub database: Option<PathBuf>,
+    /// The firmware ELF file, for [`LoggedController::Qemu`].
+    #[serde(default)]
+    pub firmware: Option<PathBuf>,
     /// The `hil` that wrote the log.
     pub build: Build,
 }
@@ -44,6 +47,7 @@ impl LogMeta {
             controller,
             scenario: Some(scenario.clone()),
             database: Some(database.to_path_buf()),
+            firmware: None,
             build: Build::this(),
         }
     }
@@ -54,6 +58,7 @@ impl LogMeta {
             controller: LoggedController::Toy,
             scenario: None,
             database: None,
+            firmware: None,
             build: Build::this(),
         }
     }

@@ -437,11 +437,14 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
         Some(p) => {
-            let who = match opts.controller {
-                ControllerKind::Native => LoggedController::Native,
-                ControllerKind::Qemu(_) => LoggedController::Qemu,
-            };
-            let meta = LogMeta::dp(who, s, &opts.db).to_json();
+            let meta = match &opts.controller {
+                ControllerKind::Native => LogMeta::dp(LoggedController::Native, s, &opts.db),
+                ControllerKind::Qemu(elf) => LogMeta {
+                    firmware: Some(elf.clone()),
+                    ..LogMeta::dp(LoggedController::Qemu, s, &opts.db)
+                },
+            }
+            .to_json();
             Some(crate::link::record::create_file(p, Some(&meta))?)
         }
         None => None,
