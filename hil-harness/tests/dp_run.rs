@@ -513,6 +513,73 @@ fn realtime_runs_measure_latency_in_one_process_and_in_two() {
     }
 }
 
+/// With perfect links and the controller's periods 50 ms after the samples (25 ms of wall time
+/// at ×2), every sample is answered, in one process and in two: no answer before the phase, the
+/// median within 5 ms of it (tens of µs on an idle machine; the rest is room for a loaded one;
+/// the tail is not asserted). The distribution, its histogram and the two timing figures are
+/// written.
+#[test]
+fn a_controller_phase_answers_every_sample_in_one_process_and_in_two() {
+    let d = tempfile::tempdir().unwrap();
+    for transport in ["inproc", "iceoryx2"] {
+        let o = out(&d, &format!("phase-{transport}"));
+        let text = ok(&[
+            "run",
+            "--clock",
+            "realtime",
+            "--speedup",
+            "2",
+            "--controller-phase-ms",
+            "50",
+            "--transport",
+            transport,
+            "--duration",
+            "10",
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        assert!(text.contains("answered        100 of 100 samples"), "{transport}: {text}");
+        let rt = &summary(&o)["realtime"];
+        assert_eq!(rt["controller_phase_ms"], 50.0);
+        let l = &rt["latency"];
+        assert_eq!((l["count"].as_u64(), l["unanswered"].as_u64()), (Some(100), Some(0)), "{rt}");
+        let phase_us = 25_000.0;
+        assert!(l["min_us"].as_f64().unwrap() >= phase_us, "{transport}: {l}");
+        assert!(l["p50_us"].as_f64().unwrap() < phase_us + 5_000.0, "{transport}: {l}");
+        let (p50, p90, p99, p999, max) = (
+            l["p50_us"].as_f64().unwrap(),
+            l["p90_us"].as_f64().unwrap(),
+            l["p99_us"].as_f64().unwrap(),
+            l["p999_us"].as_f64().unwrap(),
+            l["max_us"].as_f64().unwrap(),
+        );
+        assert!(p50 <= p90 && p90 <= p99 && p99 <= p999 && p999 <= max, "{l}");
+        let binned: u64 = l["histogram"]["bins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["count"].as_u64().unwrap())
+            .sum();
+        assert_eq!(binned, 100);
+        for f in ["latency_histogram.png", "period_jitter.png"] {
+            assert_eq!(&std::fs::read(o.join(f)).unwrap()[1..4], b"PNG", "{transport}: {f}");
+        }
+    }
+}
+
+/// A controller phase is refused in lockstep, where it would mean nothing.
+#[test]
+fn a_controller_phase_in_lockstep_is_refused() {
+    let o = hil(&["run", "--controller-phase-ms", "5", "--duration", "10", "--no-plots"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("applies to `--clock realtime` only"), "{e}");
+    let o = hil(&["run", "--clock", "realtime", "--controller-phase-ms", "100", "--duration", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("timing.controller_phase_ms = 100: must be in [0, 100) ms"), "{e}");
+}
+
 /// `hil firmware perf` measures the built firmware (same QEMU requirement as the PIL test).
 #[test]
 fn firmware_perf_reports_size_and_instructions() {

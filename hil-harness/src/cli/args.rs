@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use crate::cli::error::CliError;
 use crate::dp::faults::FaultSpec;
 use crate::dp::scenario::file::{
-    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile,
+    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile, TimingFile,
 };
 use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::engine::clock::Clock;
@@ -80,6 +80,11 @@ pub struct ScenarioArgs {
     /// Bounded uniform random extra latency, both ways (ms).
     #[arg(long, value_name = "MS", allow_negative_numbers = true)]
     pub jitter_ms: Option<f64>,
+    /// Real time only: the controller's periods start this long after the plant's samples (ms,
+    /// below the controller period), so that with perfect links every sample is answered at
+    /// the period after it [default: 0, the same instant: a race].
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    pub controller_phase_ms: Option<f64>,
     /// Probability that a frame is dropped, both ways.
     #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub drop: Option<f64>,
@@ -170,6 +175,9 @@ impl ScenarioArgs {
                 wind_gusts: self.wind_gusts.then_some(true),
                 ..Default::default()
             }),
+            timing: self
+                .controller_phase_ms
+                .map(|ms| TimingFile { controller_phase_ms: Some(ms), ..Default::default() }),
             link: given(LinkFile {
                 sensor_delay_ms: self.sensor_delay_ms,
                 command_delay_ms: self.command_delay_ms,
@@ -236,6 +244,20 @@ pub fn clock_of(clock: ClockKind, speedup: Option<f64>) -> Result<Clock, CliErro
     }
 }
 
+/// Refuses a controller phase in lockstep, where both sides run on one grid of virtual time and
+/// a phase would be ignored.
+pub fn check_phase(clock: Clock, scenario: &Scenario) -> Result<(), CliError> {
+    let ms = scenario.timing.controller_phase_ms;
+    if clock == Clock::Lockstep && ms != 0.0 {
+        return Err(CliError::usage(format!(
+            "a controller phase of {ms} ms (--controller-phase-ms or the scenario's \
+             timing.controller_phase_ms) applies to `--clock realtime` only: add `--clock \
+             realtime` or drop it"
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses a speed-up that is not a finite number above zero.
 pub fn check_speedup(speedup: f64) -> Result<(), CliError> {
     if speedup.is_finite() && speedup > 0.0 {
@@ -299,6 +321,33 @@ impl VerdictArgs {
         )
         .map_err(CliError::usage)
     }
+}
+
+/// The toy run's loop configuration ([`load_config`]) with `--controller-phase-ms` of
+/// `scenario`, refused in lockstep and checked against the controller period.
+pub fn toy_loop_config(
+    path: &Option<PathBuf>,
+    scenario: &ScenarioArgs,
+    duration_us: Option<u64>,
+    clock: Clock,
+) -> Result<crate::engine::run::LoopConfig, CliError> {
+    let mut cfg = load_config(path, scenario.seed, duration_us)?.to_loop_config();
+    if let Some(ms) = scenario.controller_phase_ms {
+        if clock == Clock::Lockstep {
+            return Err(CliError::usage(format!(
+                "--controller-phase-ms {ms} applies to `--clock realtime` only"
+            )));
+        }
+        let period_ms = cfg.controller_period_us as f64 * 1e-3;
+        if !(ms.is_finite() && ms >= 0.0 && ms < period_ms) {
+            return Err(CliError::usage(format!(
+                "--controller-phase-ms {ms}: must be in [0, {period_ms}) ms (below the \
+                 controller period)"
+            )));
+        }
+        cfg.controller_phase_us = (ms * 1e3).round() as u64;
+    }
+    Ok(cfg)
 }
 
 /// The toy run's configuration: the TOML file if given, else the defaults, then `--seed` and

@@ -73,13 +73,32 @@ pub fn print_run_summary(
                 format!("p50 {:.0} µs  p99 {:.0} µs  max {:.0} µs", t.p50_us, t.p99_us, t.max_us)
             })
         };
-        println!("latency         {}", f(&rt.latency));
+        match &rt.latency {
+            Some(l) => println!(
+                "latency         p50 {:.0} µs  p90 {:.0} µs  p99 {:.0} µs  p99.9 {:.0} µs  max \
+                 {:.0} µs (sample → command applied; phase {} ms)",
+                l.p50_us, l.p90_us, l.p99_us, l.p999_us, l.max_us, rt.controller_phase_ms
+            ),
+            None => println!("latency         no sample answered"),
+        }
+        println!(
+            "answered        {} of {} samples",
+            rt.latency.as_ref().map_or(0, |l| l.count),
+            rt.samples
+        );
         println!("period jitter   {}", f(&rt.controller_jitter));
+        println!("compute         {}", f(&rt.controller_compute));
         println!("deadline misses {}", rt.deadline_misses);
     }
+    let digest = match s.realtime {
+        None => format!("digest {}", s.digest),
+        // The digest of this run's controller boundary, what its `--record` log holds: another
+        // real-time run repeats it only if every frame made the same controller period.
+        Some(_) => format!("digest {} (of this real-time run's frames)", s.digest),
+    };
     println!(
-        "steps {}  wall {:.2} s  ×{:.0} real time  digest {}",
-        s.steps, s.wall_time_s, s.realtime_factor, s.digest
+        "steps {}  wall {:.2} s  ×{:.0} real time  {digest}",
+        s.steps, s.wall_time_s, s.realtime_factor
     );
     let v = &s.verdict;
     println!("verdict         {}: {}", if v.pass { "PASS" } else { "FAIL" }, v.reason);

@@ -7,7 +7,8 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, clock_of, load_config,
+    ClockKind, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, check_phase, clock_of,
+    toy_loop_config,
 };
 use crate::cli::error::CliError;
 use crate::cli::report::{print_run_summary, print_summary};
@@ -92,13 +93,12 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     if !a.toy {
         return cmd_run_dp(a, clock);
     }
-    let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
     if a.transport == TransportKind::Qemu {
         return Err(CliError::usage(
             "`--toy` has no firmware: use `--transport inproc` or `iceoryx2`",
         ));
     }
-    let loop_cfg = cfg.to_loop_config();
+    let loop_cfg = toy_loop_config(&a.config, &a.scenario, a.duration_us, clock)?;
     if a.transport == TransportKind::Iceoryx2 {
         return toy_two_processes(a, &loop_cfg, clock);
     }
@@ -180,6 +180,9 @@ fn toy_two_processes(
     if let Some(p) = &a.config {
         args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
     }
+    if let Some(ms) = a.scenario.controller_phase_ms {
+        args.extend(["--controller-phase-ms".to_string(), ms.to_string()]);
+    }
     let session = crate::engine::session::Session {
         link: a.link.clone().unwrap_or_else(|| unique_link_name("run")),
         clock,
@@ -208,6 +211,7 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
     use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
+    check_phase(clock, &scenario)?;
     let criterion = a.verdict.criterion()?;
     if let Some(dir) = &a.out {
         crate::studies::run::prepare_out_dir(dir, a.force)

@@ -96,8 +96,14 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     };
     let summary = crate::studies::run::summary_file(opts, &plant, &outcome.loop_summary, wall, rt);
     if let Some(dir) = &opts.out {
-        crate::studies::run::write_outputs(dir, &summary, &plant, opts.plots)
-            .map_err(|e| failed(&e))?;
+        crate::studies::run::write_outputs(
+            dir,
+            &summary,
+            &plant,
+            opts.plots,
+            outcome.realtime.as_ref(),
+        )
+        .map_err(|e| failed(&e))?;
     }
     Ok(summary)
 }

@@ -22,7 +22,8 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, VerdictArgs, check_output_every, clock_of, load_config,
+    ClockKind, ScenarioArgs, VerdictArgs, check_output_every, check_phase, clock_of,
+    toy_loop_config,
 };
 use crate::cli::error::{CliError, session_error};
 use crate::cli::report::print_run_summary;
@@ -134,7 +135,8 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
     let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::engine::sides::ControllerSide>) = if s.toy
     {
-        let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
+        let cfg =
+            toy_loop_config(&s.config, &s.scenario, s.duration_us, clock_of(s.clock, s.speedup)?)?;
         let sd = scenario_digest(&"toy", &cfg);
         (cfg, sd, 0, Box::new(ToyController::new()))
     } else {
@@ -142,6 +144,7 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
             Some(file) => read_resolved_scenario(file, &s.scenario)?,
             None => s.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?,
         };
+        check_phase(clock_of(s.clock, s.speedup)?, &scenario)?;
         let (ctl, cd) = dp_controller(&scenario, &s.scenario.db(&scenario))?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
@@ -209,7 +212,8 @@ fn read_resolved_scenario(file: &Path, flags: &ScenarioArgs) -> Result<Scenario,
 pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
     let s = &a.side;
     if s.toy {
-        let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
+        let cfg =
+            toy_loop_config(&s.config, &s.scenario, s.duration_us, clock_of(s.clock, s.speedup)?)?;
         let session = session(s, scenario_digest(&"toy", &cfg), 0)?;
         if !s.quiet {
             eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
@@ -231,6 +235,7 @@ fn plant_options(s: &SideArgs, a: &PlantArgs) -> Result<RunOptions, CliError> {
         s.scenario.resolve().map_err(|e| CliError { code: 2, message: e.to_string() })?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
     let clock = clock_of(s.clock, s.speedup)?;
+    check_phase(clock, &scenario)?;
     let criterion = a.verdict.criterion()?;
     if let Some(dir) = &a.out {
         crate::studies::run::prepare_out_dir(dir, a.force)

@@ -166,6 +166,11 @@ impl Pacer {
         Ok(p)
     }
 
+    /// How long before a deadline the pacer stops sleeping and spins.
+    pub fn spin(&self) -> Duration {
+        self.spin
+    }
+
     /// The speed-up factor.
     pub fn speedup(&self) -> f64 {
         self.speedup
@@ -268,16 +273,33 @@ impl TimingStats {
         self.values.is_empty()
     }
 
+    /// The values in the order they were pushed.
+    pub fn values(&self) -> &[Duration] {
+        &self.values
+    }
+
+    /// The values, sorted.
+    pub fn sorted(&self) -> Vec<Duration> {
+        let mut v = self.values.clone();
+        v.sort_unstable();
+        v
+    }
+
     /// p50, p99 and max by the nearest-rank method (the value at rank ⌈p·n⌉), or `None` when
     /// empty.
     pub fn percentiles(&self) -> Option<Percentiles> {
-        let mut v = self.values.clone();
-        v.sort_unstable();
-        let n = v.len();
-        let rank = |p: f64| v[((p * n as f64).ceil() as usize).clamp(1, n) - 1];
+        let v = self.sorted();
         let max = *v.last()?;
-        Some(Percentiles { count: n, p50: rank(0.50), p99: rank(0.99), max })
+        let rank = |p| nearest_rank(&v, p).unwrap_or(max);
+        Some(Percentiles { count: v.len(), p50: rank(0.50), p99: rank(0.99), max })
     }
+}
+
+/// The value at rank ⌈p·n⌉ (from 1) of the sorted values `sorted`, or `None` when empty.
+pub fn nearest_rank(sorted: &[Duration], p: f64) -> Option<Duration> {
+    let n = sorted.len();
+    let rank = ((p * n as f64).ceil() as usize).clamp(1, n.max(1));
+    sorted.get(rank - 1).copied()
 }
 
 #[cfg(test)]

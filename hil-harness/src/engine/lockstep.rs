@@ -85,7 +85,7 @@ pub fn run_lockstep<W: Write>(
     cfg: &LoopConfig,
     record: Sink<'_, W>,
 ) -> Result<RunSummary, RunError> {
-    let mut clock = cfg.clock()?;
+    let mut clock = cfg.check_lockstep()?;
     let mut plant = PlantHalf::new(plant, cfg)?;
     let mut controller = ControllerHalf::new(controller, cfg, record)?;
     let mut wire =

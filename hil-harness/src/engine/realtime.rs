@@ -6,10 +6,14 @@
 //! period, or the moment the [`Impairer`] in front of its sending side has a frame due, so that
 //! injected delays are not rounded up to a period. What is measured:
 //!
-//! - **end-to-end latency**: from the wall-clock instant the plant takes a sample to the instant
-//!   it takes in the first command that answers it (`ActuatorCommand::answers_seq`), the moment
-//!   the command is applied. It includes the link delays, the controller's wait for its next
-//!   period and the plant's wait for its next step;
+//! - **end-to-end latency**: from the wall-clock instant of the sample's tick (the instant the
+//!   sampled state stands for, so a late plant wake-up counts) to the instant the plant takes in
+//!   the first command that answers it (`ActuatorCommand::answers_seq`), the moment the command
+//!   is applied to the plant's actuators. The plant loop waits on its link between its steps and
+//!   takes a command in when it arrives, so the latency is the controller's phase
+//!   ([`LoopConfig::controller_phase_us`]), its compute and the link's transport and delays, not
+//!   rounded up to a plant step. (The simulated hull feels the command from the next plant step
+//!   on: the plant's zero-order hold of h_p, as in lockstep.)
 //! - **controller wake-up lateness**: how late each period started against the ideal grid (the
 //!   jitter of the controller period);
 //! - **controller deadline misses**: periods whose step finished after the next period began;
@@ -44,6 +48,8 @@ pub struct ControllerTiming {
     pub deadline_misses: u64,
     /// Frames received that did not decode.
     pub decode_errors: u64,
+    /// The digest of the controller's boundary (what a `--record` log of the run holds).
+    pub digest: u64,
 }
 
 /// What a real-time run measured.
@@ -51,6 +57,14 @@ pub struct ControllerTiming {
 pub struct RealtimeSummary {
     /// Sample → command applied, per answered sample.
     pub latency: Option<Percentiles>,
+    /// The same, every answered sample, in the order the commands were applied.
+    pub latency_values: Vec<Duration>,
+    /// The controller's phase against the sampling (µs).
+    pub controller_phase_us: u64,
+    /// The controller period (µs).
+    pub controller_period_us: u64,
+    /// The plant step (µs).
+    pub plant_step_us: u64,
     /// Samples taken.
     pub samples: u64,
     /// Samples answered by a command that reached the plant. The rest were superseded (the
@@ -59,6 +73,9 @@ pub struct RealtimeSummary {
     pub answered: u64,
     /// Controller period start lateness.
     pub controller_wake: Option<Percentiles>,
+    /// The same, every period in order, when the controller ran in this process (empty when it
+    /// ran in another: only its percentiles come back).
+    pub controller_wake_values: Vec<Duration>,
     /// Controller work per period.
     pub controller_compute: Option<Percentiles>,
     /// Controller periods that overran.
@@ -67,6 +84,8 @@ pub struct RealtimeSummary {
     pub controller_steps: u64,
     /// Plant step start lateness.
     pub plant_wake: Option<Percentiles>,
+    /// The same, every plant step in order.
+    pub plant_wake_values: Vec<Duration>,
     /// Plant steps that started more than one step late.
     pub plant_overruns: u64,
     /// Frames that did not decode, at the controller and at the plant.
@@ -74,6 +93,8 @@ pub struct RealtimeSummary {
     /// The plant's tick when the loop ended (µs): the run's duration, or earlier if it was
     /// stopped ([`crate::engine::stop`]).
     pub end_us: u64,
+    /// The digest of the controller's boundary ([`ControllerTiming::digest`]).
+    pub digest: u64,
 }
 
 fn show(p: &Option<Percentiles>) -> String {
@@ -113,11 +134,13 @@ impl std::fmt::Display for RealtimeSummary {
 }
 
 impl RealtimeSummary {
-    /// The counts of this run as a [`RunSummary`] (a real-time run has no digest and counts no
-    /// frames).
+    /// The counts of this run as a [`RunSummary`] (a real-time run counts no frames; its
+    /// digest is that of this run's controller boundary, which another run of the same scenario
+    /// will not repeat).
     pub fn run_summary(&self) -> RunSummary {
         RunSummary {
             end_us: self.end_us,
+            digest: self.digest,
             controller_steps: self.controller_steps,
             decode_errors_at_controller: self.decode_errors.0,
             decode_errors_at_plant: self.decode_errors.1,
@@ -133,6 +156,7 @@ impl RealtimeSummary {
             controller_deadline_misses: r.deadline_misses,
             controller_steps: r.steps,
             decode_errors: (r.decode_errors, self.decode_errors.1),
+            digest: r.digest,
             ..self
         }
     }
@@ -147,6 +171,7 @@ impl ControllerTiming {
             deadline_misses: self.deadline_misses,
             wake: self.wake_lateness.percentiles(),
             compute: self.compute.percentiles(),
+            digest: self.digest,
             ..ControllerReport::default()
         }
     }
@@ -219,7 +244,8 @@ impl Receiver {
 }
 
 /// Runs `controller` on `end` in real time until `cfg.duration_us`, or until `pacing.stop` is
-/// set. With `record`, the controller's boundary is logged as in lockstep (see
+/// set. Its periods start at `cfg.controller_phase_us + k·h_c`, the ticks its side and the log
+/// see. With `record`, the controller's boundary is logged as in lockstep (see
 /// [`crate::link::record`]), so a real-time run can be replayed.
 pub fn controller_loop<W: Write>(
     controller: &mut dyn ControllerSide,
@@ -228,9 +254,11 @@ pub fn controller_loop<W: Write>(
     pacing: Pacing<'_>,
     record: Sink<'_, W>,
 ) -> Result<ControllerTiming, RunError> {
+    cfg.check_realtime()?;
     let pacer = pacing.pacer;
     let mut rx = Receiver::new(pacing.peer_timeout);
     let h_c = cfg.controller_period_us;
+    let phase = cfg.controller_phase_us;
     let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut t = ControllerTiming {
         wake_lateness: TimingStats::with_deadline(Duration::from_secs_f64(
@@ -238,8 +266,9 @@ pub fn controller_loop<W: Write>(
         )),
         ..Default::default()
     };
-    let mut next_tick = 0u64;
-    while next_tick < cfg.duration_us && !pacing.stopped() {
+    // Period k runs at phase + k·h_c, for every k·h_c within the run.
+    let mut next_tick = phase;
+    while next_tick - phase < cfg.duration_us && !pacing.stopped() {
         let Some(late) = pacing.wait_for_tick(next_tick, &mut half.command, end)? else {
             continue;
         };
@@ -257,6 +286,7 @@ pub fn controller_loop<W: Write>(
     }
     t.steps = half.steps;
     t.decode_errors = half.intake.decode_errors;
+    t.digest = half.boundary.digest();
     Ok(t)
 }
 
@@ -272,7 +302,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
     record: Sink<'_, W>,
 ) -> Result<RealtimeSummary, RunError> {
     let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
-    cfg.clock()?;
+    cfg.check_realtime()?;
     let stop = AtomicBool::new(false);
     let plant_pacing = Pacing { pacer: &pacer, stop: None, peer_timeout: None };
     let controller_pacing = Pacing { stop: Some(&stop), ..plant_pacing };
@@ -286,50 +316,74 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
             stop.store(true, Ordering::Relaxed);
         }
         let ctrl_result = ctrl.join().unwrap_or(Err(RunError::ControllerPanicked));
-        Ok(plant_result?.with_controller(&ctrl_result?.report()))
+        let ctrl = ctrl_result?;
+        Ok(RealtimeSummary {
+            controller_wake_values: ctrl.wake_lateness.values().to_vec(),
+            ..plant_result?.with_controller(&ctrl.report())
+        })
     })
 }
 
 /// Runs `plant` on `end` in real time until `cfg.duration_us` or a stop (the plant half of
-/// [`run_realtime`], for a controller in another thread or process). The controller fields of
-/// the summary are left empty.
+/// [`run_realtime`], for a controller in another thread or process). Between its steps it waits
+/// on `end` and takes each command in as it arrives. The controller fields of the summary are
+/// left empty.
 pub fn plant_loop(
     plant: &mut dyn PlantSide,
     end: &mut dyn Transport,
     cfg: &LoopConfig,
     pacing: Pacing<'_>,
 ) -> Result<RealtimeSummary, RunError> {
+    cfg.check_realtime()?;
+    let pacer = pacing.pacer;
     let mut rx = Receiver::new(pacing.peer_timeout);
     let h_p = cfg.plant_step_us;
     let mut half = PlantHalf::new(plant, cfg)?;
-    let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacing.pacer.speedup());
+    let step_wall = Duration::from_secs_f64(h_p as f64 * 1e-6 / pacer.speedup());
     let mut wake = TimingStats::with_deadline(step_wall);
     let mut latency = TimingStats::new();
     let mut sampled_at: HashMap<u32, Instant> = HashMap::new();
     let mut samples = 0u64;
-    let mut next_tick = 0u64;
-    while next_tick < cfg.duration_us && !pacing.stopped() {
-        let Some(late) = pacing.wait_for_tick(next_tick, &mut half.sensor, end)? else {
-            continue;
-        };
-        let tick = next_tick;
-        wake.push(late);
-        rx.take_all(end, tick, |frame| {
-            half.deliver(tick, frame, |m| {
-                if let ToPlant::Command(c) = m
-                    && let Some(t0) = sampled_at.remove(&c.answers_seq)
-                {
-                    latency.push(t0.elapsed());
+    // The plant's state is at `tick`; its next step starts there.
+    let mut tick = 0u64;
+    loop {
+        // Until the wall clock reaches `tick`: commands as they arrive, sensor frames as they
+        // fall due.
+        let late = loop {
+            rx.take_all(end, tick, |frame| {
+                half.deliver(tick, frame, |m| {
+                    if let ToPlant::Command(c) = m
+                        && let Some(t0) = sampled_at.remove(&c.answers_seq)
+                    {
+                        latency.push(t0.elapsed());
+                    }
+                });
+                Ok(())
+            })?;
+            let ev = half.sensor.next_due_us().map_or(tick, |d| d.min(tick));
+            let deadline = pacer.instant_of(ev);
+            let now = Instant::now();
+            if now >= deadline {
+                send_due(&mut half.sensor, ev, end)?;
+                if ev >= tick {
+                    break now - deadline;
                 }
-            });
-            Ok(())
-        })?;
+            } else if deadline - now > pacer.spin() {
+                end.wait_readable(deadline - pacer.spin())
+                    .map_err(|error| RunError::Link { tick_us: tick, error })?;
+            } else {
+                std::hint::spin_loop();
+            }
+        };
+        if tick >= cfg.duration_us || pacing.stopped() {
+            break;
+        }
+        wake.push(late);
         if tick.is_multiple_of(cfg.sample_period_us) {
             half.sample(tick, |out| {
-                let now = Instant::now();
                 for m in out {
                     if let ToController::Sensor(s) = m {
-                        sampled_at.insert(s.seq, now);
+                        sampled_at.insert(s.seq, pacer.instant_of(tick));
                         samples += 1;
                     }
                 }
@@ -337,20 +391,27 @@ pub fn plant_loop(
             send_due(&mut half.sensor, tick, end)?;
         }
         half.step(tick, h_p);
-        next_tick += h_p;
+        tick += h_p;
     }
     Ok(RealtimeSummary {
         latency: latency.percentiles(),
+        latency_values: latency.values().to_vec(),
+        controller_phase_us: cfg.controller_phase_us,
+        controller_period_us: cfg.controller_period_us,
+        plant_step_us: h_p,
         samples,
         answered: latency.len() as u64,
         controller_wake: None,
+        controller_wake_values: Vec::new(),
         controller_compute: None,
         controller_deadline_misses: 0,
         controller_steps: 0,
         plant_wake: wake.percentiles(),
+        plant_wake_values: wake.values().to_vec(),
         plant_overruns: wake.deadline_misses(),
         decode_errors: (0, half.intake.decode_errors),
-        end_us: next_tick.min(cfg.duration_us),
+        end_us: tick.min(cfg.duration_us),
+        digest: 0,
     })
 }
 
@@ -394,5 +455,67 @@ mod tests {
         assert_eq!(s.controller_wake.unwrap().count, 100);
         assert_eq!(s.plant_wake.unwrap().count, 200);
         assert_eq!(s.decode_errors, (0, 0));
+    }
+
+    /// With perfect links and the controller's periods 50 ms (of harness time) after the
+    /// samples, every sample is answered in the period after it: no answer can come before the
+    /// period starts, and the median is the phase plus the compute and transport. At ×2 the
+    /// phase is 25 ms of wall time, which a sample on a loaded machine still makes; the bound
+    /// on the median (5 ms over the phase, against tens of µs on an idle machine) leaves room for
+    /// the load, and nothing is asserted of the tail.
+    #[test]
+    fn a_controller_phase_answers_every_sample_after_the_phase() {
+        let cfg = LoopConfig {
+            duration_us: 5_000_000,
+            controller_phase_us: 50_000,
+            ..Default::default()
+        };
+        let (mut p, mut c) = inproc_pair();
+        let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
+        let s = run_realtime::<_, _, Vec<u8>>(
+            &mut plant,
+            &mut ToyController::new(),
+            &mut p,
+            &mut c,
+            &cfg,
+            2.0,
+            None,
+        )
+        .unwrap();
+        assert_eq!((s.samples, s.answered, s.controller_steps), (50, 50, 50), "{s:?}");
+        let phase_wall = Duration::from_micros(25_000);
+        assert!(s.latency_values.iter().all(|&l| l >= phase_wall), "{:?}", s.latency_values);
+        let lat = s.latency.unwrap();
+        assert!(lat.p50 < phase_wall + Duration::from_millis(5), "{lat}");
+        assert_eq!(s.controller_wake_values.len(), 50);
+        assert_eq!(s.plant_wake_values.len(), 100);
+    }
+
+    #[test]
+    fn a_phase_of_a_period_or_more_is_refused() {
+        let cfg = LoopConfig { controller_phase_us: 100_000, ..Default::default() };
+        let (mut p, mut c) = inproc_pair();
+        let e = run_realtime::<_, _, Vec<u8>>(
+            &mut ToyPlant::new(5.0, 0.0, 0.0),
+            &mut ToyController::new(),
+            &mut p,
+            &mut c,
+            &cfg,
+            2.0,
+            None,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("controller phase 100000 µs must be below"), "{e}");
+        let (mut p, mut c) = inproc_pair();
+        let e = crate::engine::lockstep::run_lockstep::<Vec<u8>>(
+            &mut ToyPlant::new(5.0, 0.0, 0.0),
+            &mut ToyController::new(),
+            &mut p,
+            &mut c,
+            &LoopConfig { controller_phase_us: 5_000, ..Default::default() },
+            None,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("applies to real-time runs only"), "{e}");
     }
 }

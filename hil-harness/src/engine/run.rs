@@ -23,6 +23,11 @@ pub struct LoopConfig {
     pub controller_period_us: u64,
     /// Sensor sample period (µs); a multiple of the plant step.
     pub sample_period_us: u64,
+    /// Offset of the controller's periods against the plant's sampling (µs, below the period),
+    /// real-time runs only: the controller runs at `phase + k·h_c` while the plant samples at
+    /// `k·h_s`, so a sample taken at a period's start has `phase` to reach the controller
+    /// before it runs (0: both at the same instant, and which goes first is a race).
+    pub controller_phase_us: u64,
     /// Length of the run (µs of virtual time).
     pub duration_us: u64,
     /// Seed of every random draw of the harness.
@@ -44,6 +49,7 @@ impl Default for LoopConfig {
             plant_step_us: 50_000,
             controller_period_us: 100_000,
             sample_period_us: 100_000,
+            controller_phase_us: 0,
             duration_us: 60_000_000,
             seed: 0,
             sensor_link: ImpairConfig::default(),
@@ -58,6 +64,31 @@ impl LoopConfig {
     pub fn clock(&self) -> Result<LockstepClock, RunError> {
         LockstepClock::new(self.plant_step_us, self.controller_period_us, self.sample_period_us)
             .map_err(RunError::Timing)
+    }
+
+    /// The checks of [`LoopConfig::clock`], and the controller's phase below its period (a
+    /// real-time loop's configuration).
+    pub fn check_realtime(&self) -> Result<(), RunError> {
+        self.clock()?;
+        if self.controller_phase_us >= self.controller_period_us {
+            return Err(RunError::Timing(TimingError(format!(
+                "controller phase {} µs must be below the controller period {} µs",
+                self.controller_phase_us, self.controller_period_us
+            ))));
+        }
+        Ok(())
+    }
+
+    /// The checks of [`LoopConfig::clock`], and no controller phase (a lockstep loop runs both
+    /// sides on one grid of virtual time, where a phase means nothing).
+    pub fn check_lockstep(&self) -> Result<LockstepClock, RunError> {
+        if self.controller_phase_us != 0 {
+            return Err(RunError::Timing(TimingError(format!(
+                "a controller phase ({} µs) applies to real-time runs only",
+                self.controller_phase_us
+            ))));
+        }
+        self.clock()
     }
 
     /// The sensor path's impairer, on its own substream of the seed (every loop, in one

@@ -10,6 +10,7 @@ pub mod record;
 use std::collections::VecDeque;
 use std::fmt;
 use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use protocol::MAX_FRAME_LEN;
 
@@ -103,7 +104,24 @@ pub trait Transport {
 
     /// The counters so far.
     fn stats(&self) -> LinkStats;
+
+    /// Waits until a frame may be waiting or until `deadline`, whichever is first, so that a
+    /// real-time loop can take frames in as they arrive without spinning. It may return early
+    /// with nothing waiting; the caller then calls [`Transport::try_recv`] and waits again. The
+    /// default sleeps at most [`POLL_INTERVAL`] (a transport with no wake-up of its own is
+    /// polled).
+    fn wait_readable(&mut self, deadline: Instant) -> Result<(), LinkError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if !left.is_zero() {
+            std::thread::sleep(left.min(POLL_INTERVAL));
+        }
+        Ok(())
+    }
 }
+
+/// How often [`Transport::wait_readable`] looks again on a transport that cannot wake its
+/// receiver.
+pub const POLL_INTERVAL: Duration = Duration::from_micros(50);
 
 /// Checks a frame's length against the protocol's limits.
 pub fn check_frame_len(frame: &[u8]) -> Result<(), LinkError> {
@@ -118,7 +136,8 @@ pub fn check_frame_len(frame: &[u8]) -> Result<(), LinkError> {
 pub struct InProcEnd {
     tx: mpsc::Sender<Vec<u8>>,
     rx: mpsc::Receiver<Vec<u8>>,
-    /// A frame taken from the channel that did not fit the caller's buffer.
+    /// Frames taken from the channel and not yet returned: one that did not fit the caller's
+    /// buffer, or one a wait took.
     held: VecDeque<Vec<u8>>,
     stats: LinkStats,
 }
@@ -164,6 +183,22 @@ impl Transport for InProcEnd {
 
     fn stats(&self) -> LinkStats {
         self.stats
+    }
+
+    /// Blocks on the channel: the sender's frame wakes it.
+    fn wait_readable(&mut self, deadline: Instant) -> Result<(), LinkError> {
+        if !self.held.is_empty() {
+            return Ok(());
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        match self.rx.recv_timeout(left) {
+            Ok(f) => self.held.push_back(f),
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(LinkError::PeerGone("in-process channel closed"));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -3,9 +3,11 @@
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
+//! - [`timing`]: the latency distribution of a real-time run.
 //! - [`verdict`]: the position criterion and the verdict of a run.
 
 pub mod metrics;
 pub mod output;
 pub mod plots;
+pub mod timing;
 pub mod verdict;

@@ -541,6 +541,53 @@ pub fn bars(
     persist_png(tmp, path)
 }
 
+/// A histogram: one bar per bin of `width` from each `(lower edge, count)` of `bins`, the counts
+/// on a logarithmic axis so that a tail of single values shows beside the mode.
+pub fn histogram(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    width: f64,
+    bins: &[(f64, u64)],
+    size: (u32, u32),
+) -> Result<(), PlotError> {
+    ensure_font();
+    let perr = |e: &dyn std::fmt::Display| PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let x0 = bins.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    let x1 = bins.iter().map(|b| b.0 + width).fold(f64::NEG_INFINITY, f64::max);
+    let (x0, x1) = if x0 < x1 { (x0 - width, x1 + width) } else { (0.0, 1.0) };
+    let ymax = bins.iter().map(|b| b.1).max().unwrap_or(1).max(1) as f64 * 2.0;
+    let tmp = temp_png(path)?;
+    let drawn = tmp.path().to_path_buf();
+    let root = BitMapBackend::new(&drawn, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| perr(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FontFamily::Name(FAMILY), 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (0.5..ymax).log_scale())
+        .map_err(|e| perr(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("samples per bin (log)")
+        .label_style((FontFamily::Name(FAMILY), 14))
+        .draw()
+        .map_err(|e| perr(&e))?;
+    let color = Palette99::pick(0).to_rgba();
+    chart
+        .draw_series(bins.iter().map(|&(from, n)| {
+            Rectangle::new([(from, 0.5), (from + width, n as f64)], color.filled())
+        }))
+        .map_err(|e| perr(&e))?;
+    root.present().map_err(|e| perr(&e))?;
+    persist_png(tmp, path)
+}
+
 #[cfg(test)]
 mod more_tests {
     use super::*;

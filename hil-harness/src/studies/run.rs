@@ -18,7 +18,7 @@ use crate::link::Transport;
 use crate::results::metrics::{DirectionDrops, FramesDropped, StatsSummary, TopsideLimits};
 use crate::results::output::{atomic_write, timeseries_csv};
 use crate::results::verdict::{Criterion, Ending, Verdict, judge};
-use crate::studies::run_plots::{RUN_PLOTS, draw_run_plots};
+use crate::studies::run_plots::{RUN_PLOTS, TIMING_PLOTS, draw_run_plots, draw_timing_plots};
 
 /// Which controller runs.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,8 +65,13 @@ impl From<&crate::engine::clock::Percentiles> for TimingFile {
 pub struct RealtimeFile {
     /// Speed-up over real time.
     pub speedup: f64,
-    /// End-to-end latency, sample taken → command applied at the plant.
-    pub latency: Option<TimingFile>,
+    /// Offset of the controller's periods against the plant's sampling (ms).
+    pub controller_phase_ms: f64,
+    /// Samples the plant took.
+    pub samples: u64,
+    /// End-to-end latency, sample instant → command applied at the plant: its distribution
+    /// and histogram (`null` when no sample was answered).
+    pub latency: Option<crate::results::timing::LatencyFile>,
     /// Lateness of each controller period's start (the jitter of the period).
     pub controller_jitter: Option<TimingFile>,
     /// Compute time of a controller period.
@@ -75,6 +80,8 @@ pub struct RealtimeFile {
     pub deadline_misses: u64,
     /// Plant steps that overran.
     pub plant_overruns: u64,
+    /// Lateness of each plant step's start.
+    pub plant_jitter: Option<TimingFile>,
 }
 
 /// Everything one run needs.
@@ -398,6 +405,7 @@ pub fn loop_config(s: &Scenario) -> LoopConfig {
         plant_step_us: s.plant_step_us(),
         controller_period_us: s.controller_period_us(),
         sample_period_us: s.controller_period_us(),
+        controller_phase_us: s.controller_phase_us(),
         duration_us: (s.duration_s * 1e6).round() as u64,
         seed: s.seed,
         sensor_link: s.link.sensor_impairment(),
@@ -434,6 +442,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let (mut pe, mut ce) = open_link(opts.link)?;
     let t0 = Instant::now();
     let mut realtime = None;
+    let mut measured = None;
     let loop_summary = match opts.clock {
         Clock::Lockstep => {
             run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())?
@@ -459,7 +468,9 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
                 rec.as_mut(),
             )?;
             realtime = Some(realtime_file(speedup, &r));
-            r.run_summary()
+            let s = r.run_summary();
+            measured = Some(r);
+            s
         }
     };
     let wall_time_s = t0.elapsed().as_secs_f64();
@@ -471,7 +482,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     }
     let summary = summary_file(opts, &plant, &loop_summary, wall_time_s, realtime);
     if let Some(dir) = &opts.out {
-        write_outputs(dir, &summary, &plant, opts.plots)?;
+        write_outputs(dir, &summary, &plant, opts.plots, measured.as_ref())?;
     }
     if !summary.completed {
         return Err(RunFailure::Stopped { summary: Some(Box::new(summary)) });
@@ -529,11 +540,14 @@ fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
 pub fn realtime_file(speedup: f64, r: &crate::engine::realtime::RealtimeSummary) -> RealtimeFile {
     RealtimeFile {
         speedup,
-        latency: r.latency.as_ref().map(TimingFile::from),
+        controller_phase_ms: r.controller_phase_us as f64 * 1e-3,
+        samples: r.samples,
+        latency: crate::results::timing::LatencyFile::of(&r.latency_values, r.samples),
         controller_jitter: r.controller_wake.as_ref().map(TimingFile::from),
         controller_compute: r.controller_compute.as_ref().map(TimingFile::from),
         deadline_misses: r.controller_deadline_misses,
         plant_overruns: r.plant_overruns,
+        plant_jitter: r.plant_wake.as_ref().map(TimingFile::from),
     }
 }
 
@@ -650,8 +664,15 @@ pub fn summary_file(
 }
 
 /// Every file a run writes into its output folder.
-pub const RUN_OUTPUTS: [&str; 5] =
-    ["summary.json", "timeseries.csv", RUN_PLOTS[0], RUN_PLOTS[1], RUN_PLOTS[2]];
+pub const RUN_OUTPUTS: [&str; 7] = [
+    "summary.json",
+    "timeseries.csv",
+    RUN_PLOTS[0],
+    RUN_PLOTS[1],
+    RUN_PLOTS[2],
+    TIMING_PLOTS[0],
+    TIMING_PLOTS[1],
+];
 
 /// Checks, before the run, that `dir` can take a run's outputs
 /// ([`crate::results::output::prepare_out_dir`]; with `force` an earlier run's outputs there are
@@ -660,15 +681,20 @@ pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), crate::results::ou
     crate::results::output::prepare_out_dir(dir, force, &RUN_OUTPUTS)
 }
 
-/// Writes `summary.json`, `timeseries.csv` and the plots into `dir`.
+/// Writes `summary.json`, `timeseries.csv` and the plots into `dir` (with `timing`, the
+/// measurements of a real-time run, its timing plots too).
 pub fn write_outputs(
     dir: &Path,
     summary: &RunSummaryFile,
     plant: &DpPlant,
     plots: bool,
+    timing: Option<&crate::engine::realtime::RealtimeSummary>,
 ) -> Result<(), RunFailure> {
     let json = serde_json::to_string_pretty(summary)?;
     write_partial_outputs(dir, plant, plots)?;
+    if let (true, Some(rt)) = (plots, timing) {
+        draw_timing_plots(dir, rt)?;
+    }
     // The summary last: its presence means the run's outputs are complete.
     atomic_write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
     Ok(())
@@ -684,17 +710,18 @@ pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result
             .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
     }
     atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())?;
+    // No figure of another run beside this run's data (a real-time run's timing plots are
+    // drawn after this).
+    let stale = TIMING_PLOTS.iter().chain(if plots { [].iter() } else { RUN_PLOTS.iter() });
+    for name in stale {
+        let old = dir.join(name);
+        if old.is_file() {
+            std::fs::remove_file(&old)
+                .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
+        }
+    }
     if plots {
         draw_run_plots(dir, plant)?;
-    } else {
-        // No figure of another run beside this run's data.
-        for name in RUN_PLOTS {
-            let old = dir.join(name);
-            if old.is_file() {
-                std::fs::remove_file(&old)
-                    .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
-            }
-        }
     }
     Ok(())
 }

@@ -98,3 +98,76 @@ pub fn draw_run_plots(dir: &Path, plant: &DpPlant) -> Result<(), PlotError> {
     )?;
     Ok(())
 }
+
+/// The figures of a real-time run: the latency histogram and the period jitter.
+pub const TIMING_PLOTS: [&str; 2] = ["latency_histogram.png", "period_jitter.png"];
+
+/// Draws the figures of the real-time measurements `rt` into `dir`: the histogram of the
+/// end-to-end latency, and the wake-up lateness of every plant step and (when the controller
+/// ran in this process) of every controller period against the ideal grid.
+pub fn draw_timing_plots(
+    dir: &Path,
+    rt: &crate::engine::realtime::RealtimeSummary,
+) -> Result<(), PlotError> {
+    let latency = crate::results::timing::LatencyFile::of(&rt.latency_values, rt.samples);
+    let bins: Vec<(f64, u64)> = latency
+        .as_ref()
+        .map(|l| l.histogram.bins.iter().map(|b| (b.from_us, b.count)).collect())
+        .unwrap_or_default();
+    let title = match &latency {
+        Some(l) => format!(
+            "Latency sample → command applied: {} answered, {} not; phase {} ms",
+            l.count,
+            l.unanswered,
+            rt.controller_phase_us as f64 * 1e-3
+        ),
+        None => "Latency sample → command applied: no sample answered".into(),
+    };
+    crate::results::plots::histogram(
+        &dir.join(TIMING_PLOTS[0]),
+        &title,
+        "latency (µs)",
+        latency.as_ref().map_or(1.0, |l| l.histogram.bin_width_us),
+        &bins,
+        (900, 500),
+    )?;
+    // Lateness (µs of wall time) against the run's time (s) of each wake-up.
+    let series = |values: &[std::time::Duration],
+                  first_us: u64,
+                  every_us: u64|
+     -> Vec<(f64, f64)> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, d)| ((first_us + k as u64 * every_us) as f64 * 1e-6, d.as_secs_f64() * 1e6))
+            .collect()
+    };
+    let mut panels = vec![Panel {
+        title: "Plant step wake-up lateness against the ideal grid",
+        x_label: "t (s of the run)",
+        y_label: "lateness (µs, wall clock)",
+        series: vec![Series {
+            name: "plant step",
+            points: series(&rt.plant_wake_values, 0, rt.plant_step_us),
+        }],
+    }];
+    let controller_title = if rt.controller_wake_values.is_empty() {
+        "Controller period lateness: in another process (percentiles in summary.json)"
+    } else {
+        "Controller period wake-up lateness against the ideal grid"
+    };
+    panels.push(Panel {
+        title: controller_title,
+        x_label: "t (s of the run)",
+        y_label: "lateness (µs, wall clock)",
+        series: vec![Series {
+            name: "controller period",
+            points: series(
+                &rt.controller_wake_values,
+                rt.controller_phase_us,
+                rt.controller_period_us,
+            ),
+        }],
+    });
+    line_panels(&dir.join(TIMING_PLOTS[1]), &panels, 1000, 350)
+}

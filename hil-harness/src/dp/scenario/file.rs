@@ -39,6 +39,8 @@
 //! [timing]
 //! controller_period_s = 0.1     # h_c
 //! plant_step_s = 0.05           # h_p; must divide h_c
+//! controller_phase_ms = 0.0     # real time only: the controller's periods start this long
+//!                               # after the plant's samples, in [0, h_c) (docs/PERFORMANCE.md)
 //!
 //! [link]                        # shortcuts; they override the tables below
 //! sensor_delay_ms = 0.0         # latency plant → controller
@@ -172,6 +174,7 @@ pub struct EnvironmentFile {
 pub struct TimingFile {
     pub controller_period_s: Option<f64>,
     pub plant_step_s: Option<f64>,
+    pub controller_phase_ms: Option<f64>,
 }
 
 /// Optional link fields of the TOML file: the shortcuts, and full impairment tables per
@@ -323,6 +326,7 @@ impl Scenario {
         if let Some(t) = &l.timing {
             set(&mut self.timing.controller_period_s, t.controller_period_s);
             set(&mut self.timing.plant_step_s, t.plant_step_s);
+            set(&mut self.timing.controller_phase_ms, t.controller_phase_ms);
         }
         if let Some(k) = &l.link {
             set(&mut self.link.sensor, k.sensor.clone());
@@ -456,6 +460,22 @@ mod tests {
         assert_eq!(s.environment.hs_m, 1.25, "flags override the file");
         assert_eq!(s.path.unwrap().speed_mps, 0.04);
         assert_eq!(s.environment.wind_ms, 10.0, "entry preset default kept");
+    }
+
+    #[test]
+    fn controller_phase_from_the_file_and_the_flag() {
+        let f = write("[timing]\ncontroller_phase_ms = 5.5\n");
+        let s = Scenario::resolve(Some(f.path()), &flags()).unwrap();
+        assert_eq!(s.controller_phase_us(), 5_500);
+        let flag = ScenarioFile {
+            timing: Some(TimingFile { controller_phase_ms: Some(20.0), ..Default::default() }),
+            ..Default::default()
+        };
+        let s = Scenario::resolve(Some(f.path()), &flag).unwrap();
+        assert_eq!(s.controller_phase_us(), 20_000, "the flag overrides the file");
+        let f = write("[timing]\ncontroller_phase_ms = -1\n");
+        let e = Scenario::resolve(Some(f.path()), &flags()).unwrap_err().to_string();
+        assert!(e.contains("timing.controller_phase_ms = -1: must be in [0, 100) ms"), "{e}");
     }
 
     #[test]

@@ -153,6 +153,10 @@ pub struct Timing {
     pub controller_period_s: f64,
     /// Plant integration step h_p (s); divides h_c.
     pub plant_step_s: f64,
+    /// Offset of the controller's periods against the plant's sampling (ms), in `[0, h_c)`:
+    /// real-time runs only ([`crate::engine::run::LoopConfig::controller_phase_us`]).
+    #[serde(default)]
+    pub controller_phase_ms: f64,
 }
 
 /// Link impairments between plant and controller (docs/MODEL.md §7): one full
@@ -375,6 +379,14 @@ impl Scenario {
                 t.controller_period_s
             ));
         }
+        let phase_ms = t.controller_phase_ms;
+        if !(phase_ms.is_finite() && phase_ms >= 0.0 && phase_ms < t.controller_period_s * 1e3) {
+            return bad(format!(
+                "timing.controller_phase_ms = {phase_ms}: must be in [0, {}) ms (below the \
+                 controller period)",
+                t.controller_period_s * 1e3
+            ));
+        }
         let ratio = t.controller_period_s / t.plant_step_s;
         if (ratio - ratio.round()).abs() > 1e-9 {
             return bad(format!(
@@ -431,6 +443,11 @@ impl Scenario {
     /// The controller period in integer microseconds.
     pub fn controller_period_us(&self) -> u64 {
         (self.timing.controller_period_s * 1e6).round() as u64
+    }
+
+    /// The controller's phase against the sampling in integer microseconds.
+    pub fn controller_phase_us(&self) -> u64 {
+        ms_to_us(self.timing.controller_phase_ms)
     }
 
     /// The plant step in integer microseconds.

@@ -58,7 +58,11 @@ impl Scenario {
             actuation: Actuation::Paper,
             estimator: Estimator::Passthrough,
             environment,
-            timing: Timing { controller_period_s: 0.1, plant_step_s: 0.05 },
+            timing: Timing {
+                controller_period_s: 0.1,
+                plant_step_s: 0.05,
+                controller_phase_ms: 0.0,
+            },
             link: LinkSpec::default(),
             path,
             duration_s,

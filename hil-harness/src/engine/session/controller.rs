@@ -132,7 +132,7 @@ fn controller_lockstep<W: Write>(
     watch: &mut Watch,
     record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
-    let mut clock = cfg.clock()?;
+    let mut clock = cfg.check_lockstep()?;
     let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {

@@ -178,7 +178,7 @@ fn plant_lockstep(
     cfg: &LoopConfig,
     watch: &mut Watch,
 ) -> Result<RunSummary, SessionError> {
-    let mut clock = cfg.clock()?;
+    let mut clock = cfg.check_lockstep()?;
     let mut half = PlantHalf::new(plant, cfg)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
