@@ -567,6 +567,56 @@ fn a_controller_phase_answers_every_sample_in_one_process_and_in_two() {
     }
 }
 
+/// Real-time conditions the OS refuses (CPU 63 on this 2-CPU machine) are a warning and the run
+/// goes on; what was granted is in `summary.json` (CPU 0 for the controller; SCHED_FIFO if the
+/// OS grants it, said so either way); the request is recorded beside it.
+#[test]
+fn refused_realtime_conditions_warn_and_what_was_granted_is_reported() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "rt-conditions");
+    let run = hil(&[
+        "run",
+        "--clock",
+        "realtime",
+        "--speedup",
+        "10",
+        "--duration",
+        "2",
+        "--no-plots",
+        "--rt-priority",
+        "10",
+        "--mlockall",
+        "--plant-cpu",
+        "63",
+        "--controller-cpu",
+        "0",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{err}");
+    assert!(err.contains("hil: warning: plant loop: CPUs [63] refused"), "{err}");
+    let c = &summary(&o)["realtime"]["conditions"];
+    assert_eq!(c["requested"]["plant_cpus"], serde_json::json!([63]), "{c}");
+    assert_ne!(c["plant"]["cpus"], serde_json::json!([63]), "{c}");
+    assert_eq!(c["controller"]["cpus"], serde_json::json!([0]), "{c}");
+    assert!(c["warnings"][0].as_str().unwrap().contains("CPUs [63] refused"), "{c}");
+    for side in ["plant", "controller"] {
+        match c[side]["policy"].as_str().unwrap() {
+            "SCHED_FIFO" => assert_eq!(c[side]["priority"], 10, "{c}"),
+            "SCHED_OTHER" => assert!(err.contains("SCHED_FIFO priority 10 refused"), "{err}"),
+            other => panic!("{side}: policy {other}"),
+        }
+        let locked = c[side]["memory_locked"].as_bool().unwrap();
+        assert!(locked || err.contains("--mlockall refused"), "{c} {err}");
+    }
+    assert!(!c["kernel"].as_str().unwrap().is_empty(), "{c}");
+    assert_eq!(c["load_average"].as_array().unwrap().len(), 3);
+    let lockstep = hil(&["run", "--rt-priority", "10", "--duration", "1", "--no-plots"]);
+    assert_eq!(lockstep.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&lockstep.stderr).contains("apply to `--clock realtime` only"));
+}
+
 /// A controller phase is refused in lockstep, where it would mean nothing.
 #[test]
 fn a_controller_phase_in_lockstep_is_refused() {

@@ -244,6 +244,82 @@ pub fn clock_of(clock: ClockKind, speedup: Option<f64>) -> Result<Clock, CliErro
     }
 }
 
+/// The real-time conditions a run's loops ask for (docs/PERFORMANCE.md): refused by the OS,
+/// each is a warning and the run goes on; what was in force is in `summary.json`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RtArgs {
+    /// Run each real-time loop's thread under SCHED_FIFO at this priority (1–99).
+    #[arg(long, value_name = "1-99", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub rt_priority: Option<u8>,
+    /// Lock the process's memory (mlockall) before a real-time run.
+    #[arg(long)]
+    pub mlockall: bool,
+    /// The CPUs the plant loop's thread may run on, e.g. `0` or `0,1` or `0-3`.
+    #[arg(long, value_name = "LIST", value_parser = parse_cpus)]
+    pub plant_cpu: Option<CpuList>,
+    /// The CPUs the controller loop's thread may run on, e.g. `1`.
+    #[arg(long, value_name = "LIST", value_parser = parse_cpus)]
+    pub controller_cpu: Option<CpuList>,
+}
+
+/// A list of CPU numbers (`--plant-cpu`, `--controller-cpu`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CpuList(pub Vec<usize>);
+
+/// `0,2-3` → [0, 2, 3].
+fn parse_cpus(s: &str) -> Result<CpuList, String> {
+    let num = |t: &str| {
+        t.trim().parse::<usize>().map_err(|_| format!("`{t}` in `{s}` is not a CPU number"))
+    };
+    let mut cpus = Vec::new();
+    for part in s.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => cpus.extend(num(a)?..=num(b)?),
+            None => cpus.push(num(part)?),
+        }
+    }
+    if cpus.is_empty() {
+        return Err(format!("`{s}`: no CPU"));
+    }
+    Ok(CpuList(cpus))
+}
+
+impl RtArgs {
+    /// The request of these flags on `clock`: refused in lockstep, where there is no wall clock
+    /// to keep.
+    pub fn request(&self, clock: Clock) -> Result<crate::engine::rt::RtRequest, CliError> {
+        let r = crate::engine::rt::RtRequest {
+            fifo_priority: self.rt_priority,
+            lock_memory: self.mlockall,
+            plant_cpus: self.plant_cpu.clone().map(|c| c.0).unwrap_or_default(),
+            controller_cpus: self.controller_cpu.clone().map(|c| c.0).unwrap_or_default(),
+        };
+        if clock == Clock::Lockstep && !r.is_empty() {
+            return Err(CliError::usage(
+                "--rt-priority, --mlockall, --plant-cpu and --controller-cpu apply to `--clock \
+                 realtime` only",
+            ));
+        }
+        Ok(r)
+    }
+
+    /// The flags that ask a `hil controller` child for the controller's part of `r`.
+    pub fn controller_flags(r: &crate::engine::rt::RtRequest) -> Vec<String> {
+        let mut f = Vec::new();
+        if let Some(p) = r.fifo_priority {
+            f.extend(["--rt-priority".to_string(), p.to_string()]);
+        }
+        if r.lock_memory {
+            f.push("--mlockall".into());
+        }
+        if !r.controller_cpus.is_empty() {
+            let list: Vec<String> = r.controller_cpus.iter().map(usize::to_string).collect();
+            f.extend(["--controller-cpu".to_string(), list.join(",")]);
+        }
+        f
+    }
+}
+
 /// Refuses a controller phase in lockstep, where both sides run on one grid of virtual time and
 /// a phase would be ignored.
 pub fn check_phase(clock: Clock, scenario: &Scenario) -> Result<(), CliError> {

@@ -89,6 +89,20 @@ pub fn print_run_summary(
         println!("period jitter   {}", f(&rt.controller_jitter));
         println!("compute         {}", f(&rt.controller_compute));
         println!("deadline misses {}", rt.deadline_misses);
+        let c = &rt.conditions;
+        let show = |t: &crate::results::timing::ThreadFile| {
+            let prio = if t.priority > 0 { format!(" {}", t.priority) } else { String::new() };
+            let locked = if t.memory_locked { ", memory locked" } else { "" };
+            format!("{}{prio}, CPUs {:?}{locked}", t.policy, t.cpus)
+        };
+        println!("plant loop      {}", show(&c.plant));
+        if let Some(t) = &c.controller {
+            println!("controller loop {}", show(t));
+        }
+        println!(
+            "machine         {}, kernel {}, load average {:.2} {:.2} {:.2} at the start",
+            c.cpu_model, c.kernel, c.load_average[0], c.load_average[1], c.load_average[2]
+        );
     }
     let digest = match s.realtime {
         None => format!("digest {}", s.digest),

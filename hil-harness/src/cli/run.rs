@@ -7,8 +7,8 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, check_phase, clock_of,
-    toy_loop_config,
+    ClockKind, RtArgs, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, check_phase,
+    clock_of, toy_loop_config,
 };
 use crate::cli::error::CliError;
 use crate::cli::report::{print_run_summary, print_summary};
@@ -69,6 +69,9 @@ pub struct RunArgs {
     /// Transport between the two sides.
     #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
     pub transport: TransportKind,
+    /// Real-time conditions of the loops.
+    #[command(flatten)]
+    pub rt: RtArgs,
     /// With `--transport iceoryx2`: the name of the iceoryx2 link between the two processes
     /// [default: one unique to this run].
     #[arg(long, value_name = "NAME")]
@@ -85,6 +88,8 @@ pub struct RunArgs {
 /// `hil run`: the DP run, or with `--toy` the harness's toy pair in one or two processes.
 pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     let clock = clock_of(a.clock, a.speedup)?;
+    let rt = a.rt.request(clock)?;
+    crate::engine::rt::set_request(rt);
     if a.link.is_some() && a.transport != TransportKind::Iceoryx2 {
         return Err(CliError::usage(
             "--link names the iceoryx2 link: give it with --transport iceoryx2",
@@ -183,6 +188,7 @@ fn toy_two_processes(
     if let Some(ms) = a.scenario.controller_phase_ms {
         args.extend(["--controller-phase-ms".to_string(), ms.to_string()]);
     }
+    args.extend(RtArgs::controller_flags(&crate::engine::rt::request()));
     let session = crate::engine::session::Session {
         link: a.link.clone().unwrap_or_else(|| unique_link_name("run")),
         clock,
@@ -262,7 +268,8 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         // The scenario's file lives until the controller is done.
         let dir = tempfile::tempdir()
             .map_err(|e| CliError::failed(format!("temporary directory: {e}")))?;
-        let flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        let mut flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        flags.extend(RtArgs::controller_flags(&crate::engine::rt::request()));
         let child = spawn_controller(&session.link, clock, a.record.as_ref(), &flags)?;
         let summary = match dp_plant_side(&opts, session) {
             Ok(s) => s,

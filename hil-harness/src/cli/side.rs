@@ -22,7 +22,7 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, VerdictArgs, check_output_every, check_phase, clock_of,
+    ClockKind, RtArgs, ScenarioArgs, VerdictArgs, check_output_every, check_phase, clock_of,
     toy_loop_config,
 };
 use crate::cli::error::{CliError, session_error};
@@ -69,6 +69,10 @@ pub struct SideArgs {
     /// With `--toy`: the run's duration (µs of simulated time).
     #[arg(long, value_name = "US", requires = "toy", allow_negative_numbers = true)]
     pub duration_us: Option<u64>,
+    /// Real-time conditions of this side's loop (`--plant-cpu` on `hil plant`,
+    /// `--controller-cpu` on `hil controller`).
+    #[command(flatten)]
+    pub rt: RtArgs,
     /// Do not say on stderr what this side waits for (`hil run` starts its controller so).
     #[arg(long, hide = true)]
     pub quiet: bool,
@@ -114,6 +118,26 @@ pub struct PlantArgs {
     pub no_plots: bool,
 }
 
+/// Sets this process's real-time request from the flags of side `a` (the CPUs of the other
+/// side's loop are refused: that loop is in the other process).
+fn set_rt_request(a: &SideArgs, controller: bool) -> Result<(), CliError> {
+    let r = a.rt.request(clock_of(a.clock, a.speedup)?)?;
+    let other = if controller { &r.plant_cpus } else { &r.controller_cpus };
+    if !other.is_empty() {
+        let (flag, here) = if controller {
+            ("--plant-cpu", "hil controller")
+        } else {
+            ("--controller-cpu", "hil plant")
+        };
+        return Err(CliError::usage(format!(
+            "{flag} names the other side's loop, which `{here}` does not run: give it to the \
+             other side"
+        )));
+    }
+    crate::engine::rt::set_request(r);
+    Ok(())
+}
+
 fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Session, CliError> {
     let t = a.connect_timeout_s;
     if !(t.is_finite() && t > 0.0 && t < 1e9) {
@@ -133,6 +157,7 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
 /// `hil controller`.
 pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
+    set_rt_request(s, true)?;
     let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::engine::sides::ControllerSide>) = if s.toy
     {
         let cfg =
@@ -211,6 +236,7 @@ fn read_resolved_scenario(file: &Path, flags: &ScenarioArgs) -> Result<Scenario,
 /// `hil plant`.
 pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
     let s = &a.side;
+    set_rt_request(s, false)?;
     if s.toy {
         let cfg =
             toy_loop_config(&s.config, &s.scenario, s.duration_us, clock_of(s.clock, s.speedup)?)?;

@@ -14,6 +14,8 @@
 //! - [`session`]: one run in two processes (`hil plant`, `hil controller`) over iceoryx2: start
 //!   handshake, lockstep by tick barriers, the controller's report, lost-peer detection.
 //! - [`replay`]: feeds recorded frames to a controller and names the first differing command.
+//! - [`rt`]: the real-time conditions of a loop (SCHED_FIFO, mlockall, CPU affinity), asked
+//!   for, granted or refused, and reported with the machine.
 //! - [`stop`]: the request to end every run of the process at its next tick (Ctrl-C, SIGTERM).
 //! - [`config`]: the harness's own TOML configuration of a toy run (seed, timing, impairments).
 //! - [`fixture`]: a toy plant and controller that exercise the engine without the real ones.
@@ -26,6 +28,7 @@ pub mod lockstep;
 pub mod realtime;
 pub mod replay;
 pub mod rng;
+pub mod rt;
 pub mod run;
 pub mod session;
 pub mod sides;

@@ -30,6 +30,7 @@ use protocol::{MAX_FRAME_LEN, ToController, ToPlant};
 
 use crate::engine::clock::{Pacer, Percentiles, TimingStats};
 use crate::engine::impair::Impairer;
+use crate::engine::rt::{Conditions, ThreadConditions};
 use crate::engine::run::{LoopConfig, RunError, RunSummary, Sink};
 use crate::engine::sides::{ControllerSide, PlantSide};
 use crate::engine::tick::{ControllerHalf, ControllerReport, PlantHalf, send_due};
@@ -50,6 +51,8 @@ pub struct ControllerTiming {
     pub decode_errors: u64,
     /// The digest of the controller's boundary (what a `--record` log of the run holds).
     pub digest: u64,
+    /// The real-time conditions in force for the loop's thread.
+    pub conditions: ThreadConditions,
 }
 
 /// What a real-time run measured.
@@ -95,6 +98,8 @@ pub struct RealtimeSummary {
     pub end_us: u64,
     /// The digest of the controller's boundary ([`ControllerTiming::digest`]).
     pub digest: u64,
+    /// The real-time conditions in force, the machine, and the refusals met.
+    pub conditions: Conditions,
 }
 
 fn show(p: &Option<Percentiles>) -> String {
@@ -157,6 +162,7 @@ impl RealtimeSummary {
             controller_steps: r.steps,
             decode_errors: (r.decode_errors, self.decode_errors.1),
             digest: r.digest,
+            conditions: Conditions { controller: r.conditions.clone(), ..self.conditions },
             ..self
         }
     }
@@ -172,6 +178,7 @@ impl ControllerTiming {
             wake: self.wake_lateness.percentiles(),
             compute: self.compute.percentiles(),
             digest: self.digest,
+            conditions: Some(self.conditions.clone()),
             ..ControllerReport::default()
         }
     }
@@ -255,6 +262,7 @@ pub fn controller_loop<W: Write>(
     record: Sink<'_, W>,
 ) -> Result<ControllerTiming, RunError> {
     cfg.check_realtime()?;
+    let (conditions, _) = crate::engine::rt::apply_request(true);
     let pacer = pacing.pacer;
     let mut rx = Receiver::new(pacing.peer_timeout);
     let h_c = cfg.controller_period_us;
@@ -264,6 +272,7 @@ pub fn controller_loop<W: Write>(
         wake_lateness: TimingStats::with_deadline(Duration::from_secs_f64(
             h_c as f64 * 1e-6 / pacer.speedup(),
         )),
+        conditions,
         ..Default::default()
     };
     // Period k runs at phase + k·h_c, for every k·h_c within the run.
@@ -301,6 +310,7 @@ pub fn run_realtime<C: ControllerSide + Send, T: Transport + Send, W: Write + Se
     speedup: f64,
     record: Sink<'_, W>,
 ) -> Result<RealtimeSummary, RunError> {
+    crate::engine::rt::lock_requested_memory();
     let pacer = Pacer::new(speedup, Duration::from_micros(200)).map_err(RunError::Timing)?;
     cfg.check_realtime()?;
     let stop = AtomicBool::new(false);
@@ -335,6 +345,8 @@ pub fn plant_loop(
     pacing: Pacing<'_>,
 ) -> Result<RealtimeSummary, RunError> {
     cfg.check_realtime()?;
+    let machine = crate::engine::rt::Machine::read();
+    let (plant_conditions, warnings) = crate::engine::rt::apply_request(false);
     let pacer = pacing.pacer;
     let mut rx = Receiver::new(pacing.peer_timeout);
     let h_p = cfg.plant_step_us;
@@ -412,6 +424,13 @@ pub fn plant_loop(
         decode_errors: (0, half.intake.decode_errors),
         end_us: tick.min(cfg.duration_us),
         digest: 0,
+        conditions: Conditions {
+            requested: crate::engine::rt::request(),
+            plant: plant_conditions,
+            controller: None,
+            machine,
+            warnings,
+        },
     })
 }
 

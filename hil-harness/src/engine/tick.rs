@@ -200,6 +200,8 @@ pub struct ControllerReport {
     pub wake: Option<Percentiles>,
     /// Work per period (real time).
     pub compute: Option<Percentiles>,
+    /// The real-time conditions in force for the controller loop's thread (real time).
+    pub conditions: Option<crate::engine::rt::ThreadConditions>,
 }
 
 impl RunSummary {

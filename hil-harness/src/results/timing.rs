@@ -1,11 +1,13 @@
-//! The distribution of a real-time run's end-to-end latency as `summary.json` holds it:
-//! nearest-rank percentiles and a histogram of fixed-width bins, in µs.
+//! What `summary.json` holds of a real-time run's timing: the distribution of its end-to-end
+//! latency (nearest-rank percentiles and a histogram of fixed-width bins, in µs) and the
+//! real-time conditions in force.
 
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
 use crate::engine::clock::nearest_rank;
+use crate::engine::rt::{Conditions, RtRequest, ThreadConditions};
 
 /// At most this many bins between the smallest and the largest value.
 const MAX_BINS: f64 = 50.0;
@@ -108,6 +110,66 @@ impl LatencyFile {
             max_us: us(1.0)?,
             histogram: Histogram::of(&all_us)?,
         })
+    }
+}
+
+/// What was in force for one loop's thread, as `summary.json` holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThreadFile {
+    /// `SCHED_FIFO` or `SCHED_OTHER`.
+    pub policy: String,
+    /// The `SCHED_FIFO` priority (0 under `SCHED_OTHER`).
+    pub priority: u8,
+    /// Whether the process's memory was locked (`mlockall`).
+    pub memory_locked: bool,
+    /// The CPUs the thread could run on.
+    pub cpus: Vec<usize>,
+}
+
+impl From<&ThreadConditions> for ThreadFile {
+    fn from(t: &ThreadConditions) -> Self {
+        ThreadFile {
+            policy: t.policy().to_string(),
+            priority: t.fifo_priority.unwrap_or(0),
+            memory_locked: t.memory_locked,
+            cpus: t.cpus(),
+        }
+    }
+}
+
+/// The real-time conditions of a run, as `summary.json` holds them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionsFile {
+    /// What was asked for (`--rt-priority`, `--mlockall`, `--plant-cpu`, `--controller-cpu`).
+    pub requested: RtRequest,
+    /// What was in force for the plant loop's thread.
+    pub plant: ThreadFile,
+    /// What was in force for the controller loop's thread (in its process, if another).
+    pub controller: Option<ThreadFile>,
+    /// The kernel's release.
+    pub kernel: String,
+    /// The CPU's model name.
+    pub cpu_model: String,
+    /// CPUs online.
+    pub cpus_online: usize,
+    /// Load average over 1, 5 and 15 minutes at the start.
+    pub load_average: [f64; 3],
+    /// What the OS refused, in the plant's process (a controller process prints its own).
+    pub warnings: Vec<String>,
+}
+
+impl From<&Conditions> for ConditionsFile {
+    fn from(c: &Conditions) -> Self {
+        ConditionsFile {
+            requested: c.requested.clone(),
+            plant: ThreadFile::from(&c.plant),
+            controller: c.controller.as_ref().map(ThreadFile::from),
+            kernel: c.machine.kernel.clone(),
+            cpu_model: c.machine.cpu_model.clone(),
+            cpus_online: c.machine.cpus_online,
+            load_average: c.machine.load_average,
+            warnings: c.warnings.clone(),
+        }
     }
 }
 

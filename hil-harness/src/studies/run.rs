@@ -82,6 +82,8 @@ pub struct RealtimeFile {
     pub plant_overruns: u64,
     /// Lateness of each plant step's start.
     pub plant_jitter: Option<TimingFile>,
+    /// The real-time conditions in force (scheduling, memory locking, CPUs) and the machine.
+    pub conditions: crate::results::timing::ConditionsFile,
 }
 
 /// Everything one run needs.
@@ -548,6 +550,7 @@ pub fn realtime_file(speedup: f64, r: &crate::engine::realtime::RealtimeSummary)
         deadline_misses: r.controller_deadline_misses,
         plant_overruns: r.plant_overruns,
         plant_jitter: r.plant_wake.as_ref().map(TimingFile::from),
+        conditions: (&r.conditions).into(),
     }
 }
 

@@ -201,6 +201,11 @@ mod tests {
             deadline_misses: m,
             wake: Some(most),
             compute: Some(most),
+            conditions: Some(crate::engine::rt::ThreadConditions {
+                fifo_priority: Some(u8::MAX),
+                memory_locked: true,
+                cpu_mask: u64::MAX,
+            }),
         };
         let all = [
             Control::Announce(Announce {

@@ -73,6 +73,9 @@ pub fn run_controller_side<W: Write>(
     s: &Session,
     record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
+    if s.clock != Clock::Lockstep {
+        crate::engine::rt::lock_requested_memory();
+    }
     let mut end = open(s, End::Controller, "hil-controller")?;
     let start_ns = controller_handshake(&mut end, s)?;
     if s.announce_start {

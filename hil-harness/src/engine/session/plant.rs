@@ -102,6 +102,9 @@ pub fn run_plant_side(
     cfg: &LoopConfig,
     s: &Session,
 ) -> Result<PlantOutcome, SessionError> {
+    if s.clock != Clock::Lockstep {
+        crate::engine::rt::lock_requested_memory();
+    }
     let mut end = open(s, End::Plant, "hil-plant")?;
     let start_ns = plant_handshake(&mut end, s)?;
     let t0 = Instant::now();
