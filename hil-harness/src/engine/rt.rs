@@ -119,18 +119,17 @@ pub fn apply_to_this_thread(
     who: &str,
 ) -> (ThreadConditions, Vec<String>) {
     let mut warnings = Vec::new();
-    if !cpus.is_empty() {
-        if let Err(e) = set_affinity(cpus) {
-            warnings
-                .push(format!("{who}: CPUs {cpus:?} refused ({e}): the thread runs on any CPU"));
-        }
+    if !cpus.is_empty()
+        && let Err(e) = set_affinity(cpus)
+    {
+        warnings.push(format!("{who}: CPUs {cpus:?} refused ({e}): the thread runs on any CPU"));
     }
-    if let Some(p) = fifo_priority {
-        if let Err(e) = set_fifo(p) {
-            warnings.push(format!(
-                "{who}: SCHED_FIFO priority {p} refused ({e}): the thread runs under SCHED_OTHER"
-            ));
-        }
+    if let Some(p) = fifo_priority
+        && let Err(e) = set_fifo(p)
+    {
+        warnings.push(format!(
+            "{who}: SCHED_FIFO priority {p} refused ({e}): the thread runs under SCHED_OTHER"
+        ));
     }
     let granted =
         ThreadConditions { fifo_priority: fifo_now(), memory_locked, cpu_mask: cpu_mask_now() };
