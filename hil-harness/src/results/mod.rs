@@ -3,11 +3,13 @@
 //! - [`metrics`]: what a sample records and the run statistics of `summary.json`.
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
-//! - [`timing`]: the latency distribution of a real-time run.
+//! - [`provenance`]: the build, data files and machine a result was made with.
+//! - [`timing`]: the latency distribution and the real-time conditions of a real-time run.
 //! - [`verdict`]: the position criterion and the verdict of a run.
 
 pub mod metrics;
 pub mod output;
 pub mod plots;
+pub mod provenance;
 pub mod timing;
 pub mod verdict;
