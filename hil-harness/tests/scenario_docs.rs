@@ -62,6 +62,7 @@ fn the_scenario_schema_parses_with_every_key() {
     ] {
         assert!(present, "[{table}] missing from the schema in docs/SCENARIO.md");
     }
+    assert!(file.timing.as_ref().is_some_and(|t| t.controller_phase_ms.is_some()));
     let e = file.environment.unwrap();
     assert!(e.gamma.is_some() && e.wind_gust_components.is_some() && e.wave_components.is_some());
 }

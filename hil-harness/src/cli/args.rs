@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use crate::cli::error::CliError;
 use crate::dp::faults::FaultSpec;
 use crate::dp::scenario::file::{
-    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile,
+    EnvironmentFile, LinkFile, ObrcFile, ScenarioError, ScenarioFile, SensorsFile, TimingFile,
 };
 use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
 use crate::engine::clock::Clock;
@@ -81,6 +81,11 @@ pub struct ScenarioArgs {
     /// Bounded uniform random extra latency, both ways (ms).
     #[arg(long, value_name = "MS", allow_negative_numbers = true)]
     pub jitter_ms: Option<f64>,
+    /// Real time only: the controller's periods start this long after the plant's samples (ms,
+    /// below the controller period), so that with perfect links every sample is answered at
+    /// the period after it [default: 0, the same instant: a race].
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    pub controller_phase_ms: Option<f64>,
     /// Probability that a frame is dropped, both ways.
     #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub drop: Option<f64>,
@@ -171,6 +176,9 @@ impl ScenarioArgs {
                 wind_gusts: self.wind_gusts.then_some(true),
                 ..Default::default()
             }),
+            timing: self
+                .controller_phase_ms
+                .map(|ms| TimingFile { controller_phase_ms: Some(ms), ..Default::default() }),
             link: given(LinkFile {
                 sensor_delay_ms: self.sensor_delay_ms,
                 command_delay_ms: self.command_delay_ms,
@@ -237,6 +245,96 @@ pub fn clock_of(clock: ClockKind, speedup: Option<f64>) -> Result<Clock, CliErro
     }
 }
 
+/// The real-time conditions a run's loops ask for (docs/PERFORMANCE.md): refused by the OS,
+/// each is a warning and the run goes on; what was in force is in `summary.json`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RtArgs {
+    /// Run each real-time loop's thread under SCHED_FIFO at this priority (1–99).
+    #[arg(long, value_name = "1-99", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub rt_priority: Option<u8>,
+    /// Lock the process's memory (mlockall) before a real-time run.
+    #[arg(long)]
+    pub mlockall: bool,
+    /// The CPUs the plant loop's thread may run on, e.g. `0` or `0,1` or `0-3`.
+    #[arg(long, value_name = "LIST", value_parser = parse_cpus)]
+    pub plant_cpu: Option<CpuList>,
+    /// The CPUs the controller loop's thread may run on, e.g. `1`.
+    #[arg(long, value_name = "LIST", value_parser = parse_cpus)]
+    pub controller_cpu: Option<CpuList>,
+}
+
+/// A list of CPU numbers (`--plant-cpu`, `--controller-cpu`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CpuList(pub Vec<usize>);
+
+/// `0,2-3` → [0, 2, 3].
+fn parse_cpus(s: &str) -> Result<CpuList, String> {
+    let num = |t: &str| {
+        t.trim().parse::<usize>().map_err(|_| format!("`{t}` in `{s}` is not a CPU number"))
+    };
+    let mut cpus = Vec::new();
+    for part in s.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => cpus.extend(num(a)?..=num(b)?),
+            None => cpus.push(num(part)?),
+        }
+    }
+    if cpus.is_empty() {
+        return Err(format!("`{s}`: no CPU"));
+    }
+    Ok(CpuList(cpus))
+}
+
+impl RtArgs {
+    /// The request of these flags on `clock`: refused in lockstep, where there is no wall clock
+    /// to keep.
+    pub fn request(&self, clock: Clock) -> Result<crate::engine::rt::RtRequest, CliError> {
+        let r = crate::engine::rt::RtRequest {
+            fifo_priority: self.rt_priority,
+            lock_memory: self.mlockall,
+            plant_cpus: self.plant_cpu.clone().map(|c| c.0).unwrap_or_default(),
+            controller_cpus: self.controller_cpu.clone().map(|c| c.0).unwrap_or_default(),
+        };
+        if clock == Clock::Lockstep && !r.is_empty() {
+            return Err(CliError::usage(
+                "--rt-priority, --mlockall, --plant-cpu and --controller-cpu apply to `--clock \
+                 realtime` only",
+            ));
+        }
+        Ok(r)
+    }
+
+    /// The flags that ask a `hil controller` child for the controller's part of `r`.
+    pub fn controller_flags(r: &crate::engine::rt::RtRequest) -> Vec<String> {
+        let mut f = Vec::new();
+        if let Some(p) = r.fifo_priority {
+            f.extend(["--rt-priority".to_string(), p.to_string()]);
+        }
+        if r.lock_memory {
+            f.push("--mlockall".into());
+        }
+        if !r.controller_cpus.is_empty() {
+            let list: Vec<String> = r.controller_cpus.iter().map(usize::to_string).collect();
+            f.extend(["--controller-cpu".to_string(), list.join(",")]);
+        }
+        f
+    }
+}
+
+/// Refuses a controller phase in lockstep, where both sides run on one grid of virtual time and
+/// a phase would be ignored.
+pub fn check_phase(clock: Clock, scenario: &Scenario) -> Result<(), CliError> {
+    let ms = scenario.timing.controller_phase_ms;
+    if clock == Clock::Lockstep && ms != 0.0 {
+        return Err(CliError::usage(format!(
+            "a controller phase of {ms} ms (--controller-phase-ms or the scenario's \
+             timing.controller_phase_ms) applies to `--clock realtime` only: add `--clock \
+             realtime` or drop it"
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses a speed-up that is not a finite number above zero.
 pub fn check_speedup(speedup: f64) -> Result<(), CliError> {
     if speedup.is_finite() && speedup > 0.0 {
@@ -300,6 +398,33 @@ impl VerdictArgs {
         )
         .map_err(CliError::usage)
     }
+}
+
+/// The toy run's loop configuration ([`load_config`]) with `--controller-phase-ms` of
+/// `scenario`, refused in lockstep and checked against the controller period.
+pub fn toy_loop_config(
+    path: &Option<PathBuf>,
+    scenario: &ScenarioArgs,
+    duration_us: Option<u64>,
+    clock: Clock,
+) -> Result<crate::engine::run::LoopConfig, CliError> {
+    let mut cfg = load_config(path, scenario.seed, duration_us)?.to_loop_config();
+    if let Some(ms) = scenario.controller_phase_ms {
+        if clock == Clock::Lockstep {
+            return Err(CliError::usage(format!(
+                "--controller-phase-ms {ms} applies to `--clock realtime` only"
+            )));
+        }
+        let period_ms = cfg.controller_period_us as f64 * 1e-3;
+        if !(ms.is_finite() && ms >= 0.0 && ms < period_ms) {
+            return Err(CliError::usage(format!(
+                "--controller-phase-ms {ms}: must be in [0, {period_ms}) ms (below the \
+                 controller period)"
+            )));
+        }
+        cfg.controller_phase_us = (ms * 1e3).round() as u64;
+    }
+    Ok(cfg)
 }
 
 /// The toy run's configuration: the TOML file if given, else the defaults, then `--seed` and

@@ -7,7 +7,8 @@ use std::time::Duration;
 use clap::Args;
 
 use crate::cli::args::{
-    ClockKind, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, clock_of, load_config,
+    ClockKind, RtArgs, ScenarioArgs, TransportKind, VerdictArgs, check_output_every, check_phase,
+    clock_of, toy_loop_config,
 };
 use crate::cli::error::CliError;
 use crate::cli::report::{print_run_summary, print_summary};
@@ -69,6 +70,9 @@ pub struct RunArgs {
     /// Transport between the two sides.
     #[arg(long, value_enum, default_value_t = TransportKind::Inproc)]
     pub transport: TransportKind,
+    /// Real-time conditions of the loops.
+    #[command(flatten)]
+    pub rt: RtArgs,
     /// With `--transport iceoryx2`: the name of the iceoryx2 link between the two processes
     /// [default: one unique to this run].
     #[arg(long, value_name = "NAME")]
@@ -85,6 +89,8 @@ pub struct RunArgs {
 /// `hil run`: the DP run, or with `--toy` the harness's toy pair in one or two processes.
 pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     let clock = clock_of(a.clock, a.speedup)?;
+    let rt = a.rt.request(clock)?;
+    crate::engine::rt::set_request(rt);
     if a.link.is_some() && a.transport != TransportKind::Iceoryx2 {
         return Err(CliError::usage(
             "--link names the iceoryx2 link: give it with --transport iceoryx2",
@@ -93,13 +99,12 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     if !a.toy {
         return cmd_run_dp(a, clock);
     }
-    let cfg = load_config(&a.config, a.scenario.seed, a.duration_us)?;
     if a.transport == TransportKind::Qemu {
         return Err(CliError::usage(
             "`--toy` has no firmware: use `--transport inproc` or `iceoryx2`",
         ));
     }
-    let loop_cfg = cfg.to_loop_config();
+    let loop_cfg = toy_loop_config(&a.config, &a.scenario, a.duration_us, clock)?;
     if a.transport == TransportKind::Iceoryx2 {
         return toy_two_processes(a, &loop_cfg, clock);
     }
@@ -185,6 +190,10 @@ fn toy_two_processes(
     if let Some(p) = &a.config {
         args.extend(["--config".to_string(), p.to_string_lossy().into_owned()]);
     }
+    if let Some(ms) = a.scenario.controller_phase_ms {
+        args.extend(["--controller-phase-ms".to_string(), ms.to_string()]);
+    }
+    args.extend(RtArgs::controller_flags(&crate::engine::rt::request()));
     let session = crate::engine::session::Session {
         link: a.link.clone().unwrap_or_else(|| unique_link_name("run")),
         clock,
@@ -213,6 +222,7 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
     use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions};
     let scenario = a.scenario.resolve().map_err(|e| CliError::usage(e.to_string()))?;
     check_output_every(a.output_every, scenario.controller_period_us())?;
+    check_phase(clock, &scenario)?;
     let criterion = a.verdict.criterion()?;
     if let Some(dir) = &a.out {
         crate::studies::run::prepare_out_dir(dir, a.force)
@@ -263,7 +273,8 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         // The scenario's file lives until the controller is done.
         let dir = tempfile::tempdir()
             .map_err(|e| CliError::failed(format!("temporary directory: {e}")))?;
-        let flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        let mut flags = resolved_scenario_flags(dir.path(), &opts.scenario, &opts.db)?;
+        flags.extend(RtArgs::controller_flags(&crate::engine::rt::request()));
         let child = spawn_controller(&session.link, clock, a.record.as_ref(), &flags)?;
         let summary = match dp_plant_side(&opts, session) {
             Ok(s) => s,

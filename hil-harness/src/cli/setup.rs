@@ -104,8 +104,14 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
         provenance,
     );
     if let Some(dir) = &opts.out {
-        crate::studies::run::write_outputs(dir, &summary, &plant, opts.plots)
-            .map_err(|e| failed(&e))?;
+        crate::studies::run::write_outputs(
+            dir,
+            &summary,
+            &plant,
+            opts.plots,
+            outcome.realtime.as_ref(),
+        )
+        .map_err(|e| failed(&e))?;
     }
     Ok(summary)
 }

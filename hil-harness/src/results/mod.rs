@@ -4,10 +4,12 @@
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
 //! - [`provenance`]: the build, data files and machine a result was made with.
+//! - [`timing`]: the latency distribution and the real-time conditions of a real-time run.
 //! - [`verdict`]: the position criterion and the verdict of a run.
 
 pub mod metrics;
 pub mod output;
 pub mod plots;
 pub mod provenance;
+pub mod timing;
 pub mod verdict;

@@ -73,6 +73,9 @@ pub fn run_controller_side<W: Write>(
     s: &Session,
     record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
+    if s.clock != Clock::Lockstep {
+        crate::engine::rt::lock_requested_memory();
+    }
     let mut end = open(s, End::Controller, "hil-controller")?;
     let start_ns = controller_handshake(&mut end, s)?;
     if s.announce_start {
@@ -132,7 +135,7 @@ fn controller_lockstep<W: Write>(
     watch: &mut Watch,
     record: Sink<'_, W>,
 ) -> Result<ControllerReport, SessionError> {
-    let mut clock = cfg.clock()?;
+    let mut clock = cfg.check_lockstep()?;
     let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {

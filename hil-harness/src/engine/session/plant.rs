@@ -102,6 +102,9 @@ pub fn run_plant_side(
     cfg: &LoopConfig,
     s: &Session,
 ) -> Result<PlantOutcome, SessionError> {
+    if s.clock != Clock::Lockstep {
+        crate::engine::rt::lock_requested_memory();
+    }
     let mut end = open(s, End::Plant, "hil-plant")?;
     let start_ns = plant_handshake(&mut end, s)?;
     let t0 = Instant::now();
@@ -178,7 +181,7 @@ fn plant_lockstep(
     cfg: &LoopConfig,
     watch: &mut Watch,
 ) -> Result<RunSummary, SessionError> {
-    let mut clock = cfg.clock()?;
+    let mut clock = cfg.check_lockstep()?;
     let mut half = PlantHalf::new(plant, cfg)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
     while clock.now_us() < cfg.duration_us {
