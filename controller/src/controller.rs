@@ -104,6 +104,8 @@ struct WindFf<T: Real> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ThrusterTrack<T: Real> {
     tripped: bool,
+    /// The thruster reports itself degraded: alarmed, but kept in the allocation.
+    degraded: bool,
     dropped: bool,
     fb_thrust_n: T,
     fb_azimuth_rad: T,
@@ -1243,6 +1245,7 @@ impl<T: Real> Params<T> {
         }
         for (tr, f) in st.thr.iter_mut().zip(fb.thrusters.iter()) {
             tr.tripped = f.status == ThrusterStatus::Tripped;
+            tr.degraded = f.status == ThrusterStatus::Degraded;
             tr.fb_thrust_n = T::from_wire(f.thrust_n);
             tr.fb_azimuth_rad = T::from_wire(f.azimuth_rad);
         }
@@ -1267,6 +1270,9 @@ impl<T: Real> Params<T> {
                 alarms |= alarm::THRUSTER_TRIPPED;
                 tr.mismatch_since_us = None;
                 tr.exp_thrust_n = T::c(0.0);
+            }
+            if tr.degraded {
+                alarms |= alarm::THRUSTER_DEGRADED;
             }
             if tr.dropped {
                 alarms |= alarm::THRUSTER_MISMATCH;
@@ -1364,6 +1370,7 @@ impl<T: Real> State<T> {
         let z = T::c(0.0);
         let track = ThrusterTrack {
             tripped: false,
+            degraded: false,
             dropped: false,
             fb_thrust_n: z,
             fb_azimuth_rad: z,

@@ -422,6 +422,36 @@ fn mismatch_and_trip_drop_thrusters() {
     assert!(cmd.alarms & alarm::FEEDBACK_TIMEOUT != 0);
 }
 
+/// A thruster that reports itself degraded raises THRUSTER_DEGRADED while it does, and stays
+/// in the allocation (the status carries no capacity to plan with); back to available, the
+/// alarm clears.
+#[test]
+fn a_degraded_thruster_raises_its_alarm_and_stays_allocated() {
+    let cfg = thruster_cfg();
+    let mut c: Controller<f64> = cfg.try_build().unwrap();
+    let sp = Setpoint { north_m: 0.0, east_m: 15.0, heading_rad: 0.0 };
+    let mut cmd =
+        c.step(0, &[ToController::Setpoint(sp), ToController::Sensor(sample(0, 0, 0.0, 0.0, 0.0))]);
+    let mut t = 0;
+    for k in 1..=20u32 {
+        t = u64::from(k) * H_US;
+        let degraded = k > 10;
+        let fb = feedback(k, t, &cmd, |i, s| {
+            if i == 3 && degraded {
+                s.status = ThrusterStatus::Degraded
+            }
+        });
+        cmd = c.step(t, &[ToController::Sensor(sample(k, t, 0.0, 0.0, 0.0)), fb]);
+        assert_eq!(cmd.alarms & alarm::THRUSTER_DEGRADED != 0, degraded, "step {k}: {cmd:?}");
+        assert!(cmd.alarms & (alarm::THRUSTER_TRIPPED | alarm::THRUSTER_MISMATCH) == 0);
+    }
+    assert!(c.thruster_available()[3], "a degraded thruster is not dropped");
+    t += H_US;
+    let fb = feedback(21, t, &cmd, |_, _| {});
+    let cmd = c.step(t, &[ToController::Sensor(sample(21, t, 0.0, 0.0, 0.0)), fb]);
+    assert!(cmd.alarms & alarm::THRUSTER_DEGRADED == 0, "cleared once available again");
+}
+
 #[test]
 fn infeasible_demand_is_flagged_in_the_command() {
     let cfg = thruster_cfg();

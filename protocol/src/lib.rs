@@ -210,11 +210,12 @@ mod tests {
 
     #[test]
     fn every_alarm_bit_has_its_own_name() {
-        let names: std::vec::Vec<&str> = (0..13).map(|i| alarm::name(1 << i)).collect();
+        let names: std::vec::Vec<&str> = (0..14).map(|i| alarm::name(1 << i)).collect();
         assert!(names.iter().all(|&n| n != "UNKNOWN"), "{names:?}");
         assert!(names.iter().enumerate().all(|(i, n)| !names[..i].contains(n)), "{names:?}");
         assert_eq!(alarm::name(alarm::CAPACITY), "CAPACITY");
-        assert_eq!(alarm::name(1 << 13), "UNKNOWN");
+        assert_eq!(alarm::name(alarm::THRUSTER_DEGRADED), "THRUSTER_DEGRADED");
+        assert_eq!(alarm::name(1 << 14), "UNKNOWN");
     }
 
     #[test]

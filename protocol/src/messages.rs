@@ -226,6 +226,10 @@ pub mod alarm {
     /// thrusters left could not hold the present load (post-failure utilisation above the
     /// configured limit; see [`super::ActuatorCommand::post_failure_utilisation`]).
     pub const CONSEQUENCE: u32 = 1 << 12;
+    /// A thruster reported itself degraded (running with reduced capacity or a known defect,
+    /// [`super::ThrusterStatus::Degraded`]). It stays in the allocation: the status carries no
+    /// capacity, so the allocation cannot plan with one.
+    pub const THRUSTER_DEGRADED: u32 = 1 << 13;
 
     /// The name of one alarm bit (its constant's name), `"UNKNOWN"` for any other value.
     pub const fn name(bit: u32) -> &'static str {
@@ -243,6 +247,7 @@ pub mod alarm {
             LINK_LOST => "LINK_LOST",
             INTERNAL_FAULT => "INTERNAL_FAULT",
             CONSEQUENCE => "CONSEQUENCE",
+            THRUSTER_DEGRADED => "THRUSTER_DEGRADED",
             _ => "UNKNOWN",
         }
     }

@@ -94,6 +94,58 @@ pub fn config_chunks(cfg: &ControllerConfig) -> Result<Vec<ConfigChunk>, QemuErr
         .collect())
 }
 
+/// `e_machine` of an ELF for ARM (32-bit, the Cortex-M4F of `mps2-an386`).
+const EM_ARM: u16 = 40;
+
+/// Checks that `firmware` is what QEMU's `-kernel` can boot on `mps2-an386`: an existing file
+/// that is a 32-bit little-endian ELF executable for ARM. QEMU given anything else exits and
+/// the link reports only a closed socket, so the file is checked before QEMU starts.
+pub fn check_firmware(firmware: &Path) -> Result<(), QemuError> {
+    let build = "build it with `(cd firmware && cargo build --release)`";
+    if !firmware.is_file() {
+        return Err(QemuError(format!("no firmware at {}: {build}", firmware.display())));
+    }
+    let mut head = [0u8; 20];
+    let n = std::fs::File::open(firmware)
+        .and_then(|mut f| {
+            let mut n = 0;
+            while n < head.len() {
+                match f.read(&mut head[n..])? {
+                    0 => break,
+                    k => n += k,
+                }
+            }
+            Ok(n)
+        })
+        .map_err(|e| QemuError(format!("cannot read firmware {}: {e}", firmware.display())))?;
+    let not = |what: String| {
+        QemuError(format!(
+            "--firmware {}: {what}; QEMU's mps2-an386 boots a 32-bit ARM ELF executable, such as \
+             {DEFAULT_FIRMWARE} ({build})",
+            firmware.display()
+        ))
+    };
+    if n < head.len() || head[..4] != *b"\x7fELF" {
+        return Err(not("not an ELF file (it does not start with the ELF magic 7f 45 4c 46)".into()));
+    }
+    let half = |i: usize| match head[5] {
+        2 => u16::from_be_bytes([head[i], head[i + 1]]),
+        _ => u16::from_le_bytes([head[i], head[i + 1]]),
+    };
+    let (e_type, machine) = (half(16), half(18));
+    if head[4] != 1 || head[5] != 1 || machine != EM_ARM {
+        return Err(not(format!(
+            "an ELF for another machine ({}-bit, {} endian, e_machine {machine}; ARM is {EM_ARM})",
+            if head[4] == 2 { 64 } else { 32 },
+            if head[5] == 2 { "big" } else { "little" },
+        )));
+    }
+    if e_type != 2 {
+        return Err(not(format!("an ARM ELF but not an executable (e_type {e_type}, want 2)")));
+    }
+    Ok(())
+}
+
 /// The firmware in QEMU.
 pub struct QemuController {
     child: Child,
@@ -111,12 +163,7 @@ impl QemuController {
     /// Starts QEMU with `firmware` (an ELF for `thumbv7em-none-eabihf`), connects to its UART0 and
     /// performs the handshake. `icount_shift` runs QEMU with `-icount shift=N`.
     pub fn start(firmware: &Path, icount_shift: Option<u32>) -> Result<QemuController, QemuError> {
-        if !firmware.is_file() {
-            return Err(QemuError(format!(
-                "no firmware at {}: build it with `(cd firmware && cargo build --release)`",
-                firmware.display()
-            )));
-        }
+        check_firmware(firmware)?;
         let dir =
             tempfile::tempdir().map_err(|e| QemuError(format!("temporary directory: {e}")))?;
         let socket = dir.path().join("uart0.sock");
@@ -309,5 +356,43 @@ impl Drop for QemuController {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refusal(bytes: &[u8]) -> String {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("fw");
+        std::fs::write(&f, bytes).unwrap();
+        check_firmware(&f).unwrap_err().to_string()
+    }
+
+    /// Anything but a 32-bit little-endian ARM ELF executable is refused before QEMU starts,
+    /// naming the file and what it is.
+    #[test]
+    fn only_an_arm_elf_executable_is_taken_as_firmware() {
+        let e = refusal(b"hello\n");
+        assert!(e.contains("/fw: not an ELF file"), "{e}");
+        assert!(e.contains(DEFAULT_FIRMWARE), "{e}");
+        let e = check_firmware(&std::env::current_exe().unwrap()).unwrap_err().to_string();
+        // The host's own executable (64-bit, x86-64 or aarch64 on the machines this runs on).
+        assert!(e.contains("an ELF for another machine (64-bit"), "{e}");
+        assert!(e.contains("ARM is 40"), "{e}");
+        let mut arm = [0u8; 52];
+        arm[..6].copy_from_slice(b"\x7fELF\x01\x01");
+        arm[18] = 40;
+        arm[16] = 1;
+        let e = refusal(&arm);
+        assert!(e.contains("an ARM ELF but not an executable (e_type 1"), "{e}");
+        arm[16] = 2;
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("fw");
+        std::fs::write(&f, arm).unwrap();
+        assert!(check_firmware(&f).is_ok());
+        let e = check_firmware(&d.path().join("none")).unwrap_err().to_string();
+        assert!(e.contains("no firmware at"), "{e}");
     }
 }

@@ -23,8 +23,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::node::NodeView;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use protocol::MAX_FRAME_LEN;
@@ -122,8 +122,10 @@ fn open_service(
             .user_header::<u64>()
             .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
             .history_size(0)
-            .max_publishers(2)
-            .max_subscribers(2)
+            // One plant and one controller per link: a second of either cannot attach
+            // ([`LinkError::EndTaken`]).
+            .max_publishers(1)
+            .max_subscribers(1)
             .max_nodes(4)
             .open_or_create();
         match r {
@@ -154,9 +156,18 @@ impl IpcEnd {
             .name(&name)
             .create::<ipc::Service>()
             .map_err(|e| err("creating node", None, e))?;
+        // A crashed earlier run's ports would hold this end's one place on the services.
+        node.try_cleanup_dead_nodes();
         let (tx_name, rx_name) = match end {
             End::Plant => (service_name(link, true), service_name(link, false)),
             End::Controller => (service_name(link, false), service_name(link, true)),
+        };
+        let taken = || LinkError::EndTaken {
+            link: link.to_owned(),
+            end: match end {
+                End::Plant => "plant",
+                End::Controller => "controller",
+            },
         };
         let to_ctrl = open_service(&node, &service_name(link, true), timeout)?;
         let to_plant = open_service(&node, &service_name(link, false), timeout)?;
@@ -168,12 +179,18 @@ impl IpcEnd {
             .publisher_builder()
             .initial_max_slice_len(MAX_FRAME_LEN)
             .create()
-            .map_err(|e| err("creating publisher", Some(&tx_name), e))?;
+            .map_err(|e| match e {
+                PublisherCreateError::ExceedsMaxSupportedPublishers => taken(),
+                e => err("creating publisher", Some(&tx_name), e),
+            })?;
         let subscriber = rx_service
             .subscriber_builder()
             .buffer_size(SUBSCRIBER_BUFFER)
             .create()
-            .map_err(|e| err("creating subscriber", Some(&rx_name), e))?;
+            .map_err(|e| match e {
+                SubscriberCreateError::ExceedsMaxSupportedSubscribers => taken(),
+                e => err("creating subscriber", Some(&rx_name), e),
+            })?;
         Ok(Self {
             node,
             tx_service,
@@ -418,6 +435,24 @@ mod tests {
             assert!(link_exists(&link).unwrap());
         }
         assert!(!link_exists(&link).unwrap(), "services must be removed when both ends close");
+    }
+
+    /// A second end of the same kind on a link is refused when it opens, naming the link and
+    /// the end; the first pair goes on undisturbed.
+    #[test]
+    fn a_second_plant_or_controller_is_refused() {
+        let link = unique_link_name("unit");
+        let mut p = IpcEnd::open(&link, End::Plant, "unit-plant", T).unwrap();
+        let mut c = IpcEnd::open(&link, End::Controller, "unit-ctrl", T).unwrap();
+        for (end, name) in [(End::Plant, "plant"), (End::Controller, "controller")] {
+            let e = IpcEnd::open(&link, end, "unit-second", T).err().unwrap();
+            assert_eq!(e, LinkError::EndTaken { link: link.clone(), end: name });
+            assert!(e.to_string().contains(&format!("already has a {name} attached")), "{e}");
+        }
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        p.send(&[1, 2]).unwrap();
+        assert_eq!(recv_within(&mut c, &mut buf), 2);
+        assert_eq!(c.stats().lost, 0);
     }
 
     #[test]

@@ -65,6 +65,19 @@ pub enum LinkError {
     /// The other end is gone (channel closed, or the peer's process died).
     #[error("peer gone: {0}")]
     PeerGone(&'static str),
+    /// Another process holds this end of the link already (a second plant or a second
+    /// controller on one link name).
+    #[error(
+        "link `{link}` already has a {end} attached (another `hil {end} --link {link}`, or a \
+         `hil run --link {link}`, is using it): a link takes one plant and one controller; stop \
+         the other {end} or give this one another --link"
+    )]
+    EndTaken {
+        /// The link name.
+        link: String,
+        /// The end taken: "plant" or "controller".
+        end: &'static str,
+    },
     /// iceoryx2 failed an operation on a node, service or port.
     #[error("transport failure: iceoryx2: {op}{}: {reason}", on_service(service))]
     Iceoryx2 {

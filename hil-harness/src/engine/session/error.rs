@@ -209,9 +209,15 @@ fn loop_lost(dead: &[String], cleaned: u64) -> String {
 }
 
 impl SessionError {
-    /// Whether the two sides disagree (bad input: exit code 2), not a failed run.
+    /// Whether the two sides disagree, or this side's place on the link is taken (bad input:
+    /// exit code 2), not a failed run.
     pub fn is_refusal(&self) -> bool {
-        matches!(self, SessionError::Refused { .. } | SessionError::RefusedBy { .. })
+        matches!(
+            self,
+            SessionError::Refused { .. }
+                | SessionError::RefusedBy { .. }
+                | SessionError::Link(LinkError::EndTaken { .. })
+        )
     }
 
     /// Whether the peer was lost during the run (the plant keeps what ran).

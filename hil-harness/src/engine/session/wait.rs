@@ -18,10 +18,8 @@ const WATCH_EVERY: Duration = Duration::from_millis(20);
 
 /// Opens this side's end of the session's link.
 pub(super) fn open(s: &Session, end: End, node: &str) -> Result<IpcEnd, SessionError> {
-    let e = IpcEnd::open(&s.link, end, node, s.connect_timeout.max(Duration::from_secs(1)))?;
-    // Whatever a crashed earlier run left behind goes first.
-    e.cleanup_dead_nodes();
-    Ok(e)
+    // Whatever a crashed earlier run left behind goes first (in `IpcEnd::open`).
+    Ok(IpcEnd::open(&s.link, end, node, s.connect_timeout.max(Duration::from_secs(1)))?)
 }
 
 /// Sends a refusal of `peer` naming `why` and returns the error this side stops with.
