@@ -197,12 +197,12 @@ fn every_fault_kind_runs_and_raises_its_alarm() {
         ("heading-freeze@100", Some("HEADING_FROZEN")),
         ("sensor-nonfinite@100-110", Some("SENSOR_INVALID")),
         ("link-loss@100-105", Some("SENSOR_SEQ_GAP")),
-        // No alarm by design: a stuck azimuth shows only once the commanded azimuth moves away
-        // (not in 300 s of standby), a degraded thruster stays in the allocation, a slow drift
-        // of the position reference is not detectable from one reference, and a restart is
-        // silent. These must still run cleanly.
+        // Told by default: the thruster reports itself degraded (it stays in the allocation).
+        ("thruster-degraded:4:0.3@100", Some("THRUSTER_DEGRADED")),
+        // No alarm by design: a silent stuck azimuth shows only once the commanded azimuth
+        // moves away (not in 300 s of standby), a slow drift of the position reference is not
+        // detectable from one reference, and a restart is silent. These must still run cleanly.
         ("thruster-stuck:2@100", None),
-        ("thruster-degraded:4:0.3@100", None),
         ("posref-drift:0.05@100", None),
         ("controller-restart@100", None),
     ] {

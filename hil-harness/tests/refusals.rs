@@ -278,3 +278,153 @@ fn a_bad_vessel_file_is_refused_naming_file_and_item() {
         &["no redundancy group `Z`", "groups: A, B, C"],
     );
 }
+
+/// A non-ELF or non-ARM `--firmware` is refused before QEMU starts, naming the file and what
+/// QEMU needs (without the check, QEMU exits and the link reports "Connection reset by peer").
+#[test]
+fn a_firmware_that_is_not_an_arm_elf_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let text = d.path().join("firmware.txt");
+    std::fs::write(&text, "not a firmware\n").unwrap();
+    let host = env!("CARGO_BIN_EXE_hil");
+    for (file, why) in
+        [(text.to_str().unwrap(), "not an ELF file"), (host, "an ELF for another machine (64-bit")]
+    {
+        refused(
+            &["run", "--transport", "qemu", "--firmware", file, "--duration", "10"],
+            &[&format!("--firmware {file}: {why}"), "boots a 32-bit ARM ELF executable"],
+        );
+    }
+}
+
+/// A told thruster fault raises its alarm: a degraded (or stuck) thruster that reports itself
+/// so sets THRUSTER_DEGRADED; the same fault `/silent` does not.
+#[test]
+fn a_told_thruster_fault_raises_its_alarm() {
+    let d = tempfile::tempdir().unwrap();
+    for (fault, raised) in [
+        ("thruster-degraded:4:0.3@100", true),
+        ("thruster-degraded:4:0.3@100/silent", false),
+        ("thruster-stuck:2@100/told", true),
+    ] {
+        let out = d.path().join(fault.replace([':', '@', '/'], "_"));
+        let o = out.to_str().unwrap();
+        ok(&[
+            "run",
+            "--duration",
+            "120",
+            "--controller",
+            "pid",
+            "--actuation",
+            "thrusters",
+            "--fault",
+            fault,
+            "--no-plots",
+            "--out",
+            o,
+        ]);
+        let s = common::summary(&out);
+        let first = s["alarms"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["alarm"] == "THRUSTER_DEGRADED")
+            .map(|a| a["first_t_s"].as_f64().unwrap());
+        assert_eq!(first.is_some(), raised, "{fault}: {}", s["alarms"]);
+        if let Some(t) = first {
+            assert!((100.0..=100.5).contains(&t), "{fault}: raised at {t} s");
+        }
+    }
+}
+
+/// The link names from the two-process tests: unique per test and process.
+fn link(name: &str) -> String {
+    format!("refuse-{name}-{}", std::process::id())
+}
+
+/// Polls until `link`'s services exist (the first side has opened its end).
+fn wait_for_link(link: &str) {
+    let t0 = std::time::Instant::now();
+    while !hil_harness::link::ipc::link_exists(link).unwrap() {
+        assert!(t0.elapsed() < common::WATCHDOG, "watchdog: link {link} never opened");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Plant and controller started with different scenarios: both are refused, and the message
+/// names each setting that differs with both values, not only two digests.
+#[test]
+fn a_scenario_mismatch_names_the_settings_that_differ() {
+    let l = link("mismatch");
+    let c = common::spawn(&[
+        "controller",
+        "--link",
+        &l,
+        "--heading",
+        "45",
+        "--duration",
+        "10",
+        "--seed",
+        "3",
+        "--connect-timeout-s",
+        "60",
+    ]);
+    wait_for_link(&l);
+    let want = [
+        "another scenario (",
+        "environment.heading_deg: plant 90, controller 45",
+        "seed: plant 1, controller 3",
+    ];
+    refused(
+        &[
+            "plant",
+            "--link",
+            &l,
+            "--heading",
+            "90",
+            "--duration",
+            "10",
+            "--connect-timeout-s",
+            "60",
+        ],
+        &want,
+    );
+    let o = common::finish(c, "controller");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("the plant refused this controller"), "{err}");
+    for n in want {
+        assert!(err.contains(n), "{n:?} not in {err}");
+    }
+}
+
+/// A second controller (or plant) on a link that has one is refused at once, naming the link,
+/// and the first pair then runs as if it had not come.
+#[test]
+fn a_second_plant_or_controller_on_a_link_is_refused_at_once() {
+    for (first, second) in [("controller", "plant"), ("plant", "controller")] {
+        let l = link(first);
+        let side = |role: &str| {
+            vec![role.to_string(), "--link".into(), l.clone(), "--duration".into(), "10".into()]
+        };
+        let args = side(first);
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let waiting = common::spawn(&a);
+        wait_for_link(&l);
+        let t0 = std::time::Instant::now();
+        refused(
+            &a,
+            &[
+                &format!("link `{l}` already has a {first} attached"),
+                "a link takes one plant and one controller",
+            ],
+        );
+        assert!(t0.elapsed() < std::time::Duration::from_secs(30), "refused at once");
+        let args = side(second);
+        let b: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = common::hil(&b);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = common::finish(waiting, first);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}

@@ -10,7 +10,7 @@ use crate::cli::report::print_summary;
 use crate::dp::scenario::Scenario;
 use crate::engine::clock::Clock;
 use crate::engine::fixture::ToyPlant;
-use crate::engine::session::{Session, run_plant_side, scenario_digest};
+use crate::engine::session::{Session, run_plant_side, scenario_digest, settings};
 use crate::studies::bench::{Spawned, spawn_child};
 use crate::studies::run::{RunOptions, RunSummaryFile};
 
@@ -70,6 +70,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let cfg = crate::studies::run::loop_config(s);
     session.config_digest = ccfg.digest();
     session.scenario_digest = scenario_digest(s, &cfg);
+    session.settings = settings(s, &cfg);
     let outcome = match run_plant_side(&mut plant, &cfg, &session) {
         Ok(o) => o,
         Err(m) if m.lost_peer() => {

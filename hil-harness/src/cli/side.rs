@@ -31,7 +31,8 @@ use crate::dp::scenario::Scenario;
 use crate::dp::scenario::file::ScenarioFile;
 use crate::engine::clock::Clock;
 use crate::engine::fixture::ToyController;
-use crate::engine::session::{Session, run_controller_side, scenario_digest};
+use crate::engine::session::settings::Setting;
+use crate::engine::session::{Session, run_controller_side, scenario_digest, settings};
 use crate::studies::run::RunOptions;
 
 /// The link name both sides use when `--link` is not given.
@@ -113,7 +114,12 @@ pub struct PlantArgs {
     pub no_plots: bool,
 }
 
-fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Session, CliError> {
+fn session(
+    a: &SideArgs,
+    scenario_digest: u64,
+    config_digest: u64,
+    settings: Vec<Setting>,
+) -> Result<Session, CliError> {
     let t = a.connect_timeout_s;
     if !(t.is_finite() && t > 0.0 && t < 1e9) {
         return Err(CliError { code: 2, message: format!("--connect-timeout-s {t}: must be > 0") });
@@ -123,6 +129,7 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
         clock: clock_of(a.clock, a.speedup)?,
         scenario_digest,
         config_digest,
+        settings,
         connect_timeout: Duration::from_secs_f64(t),
         peer_timeout: Duration::from_millis(a.peer_timeout_ms),
         announce_start: !a.quiet,
@@ -132,11 +139,12 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
 /// `hil controller`.
 pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
-    let (cfg, sd, cd, mut side): (_, _, _, Box<dyn crate::engine::sides::ControllerSide>) = if s.toy
-    {
+    type Side = Box<dyn crate::engine::sides::ControllerSide>;
+    let (cfg, sd, cd, words, mut side): (_, _, _, _, Side) = if s.toy {
         let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
         let sd = scenario_digest(&"toy", &cfg);
-        (cfg, sd, 0, Box::new(ToyController::new()))
+        let words = settings(&"toy", &cfg);
+        (cfg, sd, 0, words, Box::new(ToyController::new()))
     } else {
         let scenario = match &a.resolved_scenario {
             Some(file) => read_resolved_scenario(file, &s.scenario)?,
@@ -145,9 +153,10 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
         let (ctl, cd) = dp_controller(&scenario, &s.scenario.db(&scenario))?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
-        (cfg, sd, cd, Box::new(ctl))
+        let words = settings(&scenario, &cfg);
+        (cfg, sd, cd, words, Box::new(ctl))
     };
-    let session = session(s, sd, cd)?;
+    let session = session(s, sd, cd, words)?;
     if !s.quiet {
         eprintln!("hil controller: waiting for `hil plant` on link `{}`", session.link);
     }
@@ -210,14 +219,14 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
     let s = &a.side;
     if s.toy {
         let cfg = load_config(&s.config, s.scenario.seed, s.duration_us)?.to_loop_config();
-        let session = session(s, scenario_digest(&"toy", &cfg), 0)?;
+        let session = session(s, scenario_digest(&"toy", &cfg), 0, settings(&"toy", &cfg))?;
         if !s.quiet {
             eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
         }
         return toy_plant_side(&cfg, &session);
     }
     let opts = plant_options(s, a)?;
-    let session = session(s, 0, 0)?;
+    let session = session(s, 0, 0, Vec::new())?;
     if !s.quiet {
         eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
     }

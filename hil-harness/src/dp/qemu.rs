@@ -126,7 +126,9 @@ pub fn check_firmware(firmware: &Path) -> Result<(), QemuError> {
         ))
     };
     if n < head.len() || head[..4] != *b"\x7fELF" {
-        return Err(not("not an ELF file (it does not start with the ELF magic 7f 45 4c 46)".into()));
+        return Err(not(
+            "not an ELF file (it does not start with the ELF magic 7f 45 4c 46)".into()
+        ));
     }
     let half = |i: usize| match head[5] {
         2 => u16::from_be_bytes([head[i], head[i + 1]]),

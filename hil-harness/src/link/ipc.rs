@@ -175,22 +175,20 @@ impl IpcEnd {
             End::Plant => (to_ctrl, to_plant),
             End::Controller => (to_plant, to_ctrl),
         };
-        let publisher = tx_service
-            .publisher_builder()
-            .initial_max_slice_len(MAX_FRAME_LEN)
-            .create()
-            .map_err(|e| match e {
-                PublisherCreateError::ExceedsMaxSupportedPublishers => taken(),
-                e => err("creating publisher", Some(&tx_name), e),
-            })?;
-        let subscriber = rx_service
-            .subscriber_builder()
-            .buffer_size(SUBSCRIBER_BUFFER)
-            .create()
-            .map_err(|e| match e {
-                SubscriberCreateError::ExceedsMaxSupportedSubscribers => taken(),
-                e => err("creating subscriber", Some(&rx_name), e),
-            })?;
+        let publisher =
+            tx_service.publisher_builder().initial_max_slice_len(MAX_FRAME_LEN).create().map_err(
+                |e| match e {
+                    PublisherCreateError::ExceedsMaxSupportedPublishers => taken(),
+                    e => err("creating publisher", Some(&tx_name), e),
+                },
+            )?;
+        let subscriber =
+            rx_service.subscriber_builder().buffer_size(SUBSCRIBER_BUFFER).create().map_err(
+                |e| match e {
+                    SubscriberCreateError::ExceedsMaxSupportedSubscribers => taken(),
+                    e => err("creating subscriber", Some(&rx_name), e),
+                },
+            )?;
         Ok(Self {
             node,
             tx_service,

@@ -69,6 +69,17 @@ pub struct Announce {
 pub enum Control {
     /// The controller side's announce.
     Announce(Announce),
+    /// Part `part` of `parts` of the controller side's settings (their JSON), sent before each
+    /// announce so that the plant side can name the settings that differ
+    /// ([`crate::engine::session::settings`]).
+    Settings {
+        /// This part's index.
+        part: u16,
+        /// How many parts there are.
+        parts: u16,
+        /// Its bytes.
+        bytes: Vec<u8>,
+    },
     /// The plant side's answer: its `Hello` and the wall-clock instant (Unix ns) both real-time
     /// pacers start on (0 in lockstep).
     Start {
@@ -95,6 +106,7 @@ impl Control {
     pub fn name(&self) -> &'static str {
         match self {
             Control::Announce(_) => "announce",
+            Control::Settings { .. } => "settings",
             Control::Start { .. } => "start",
             Control::Refuse(_) => "refuse",
             Control::Barrier(_) => "barrier",
@@ -209,6 +221,7 @@ mod tests {
                 scenario_digest: m,
                 config_digest: 1,
             }),
+            Control::Settings { part: u16::MAX, parts: u16::MAX, bytes: vec![0xff; 240] },
             Control::Start { hello: Hello::new(Role::Plant), start_unix_ns: u128::MAX },
             Control::refuse(&"é".repeat(400)),
             Control::Barrier(m),

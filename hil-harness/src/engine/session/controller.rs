@@ -12,6 +12,7 @@ use crate::engine::realtime::{Pacing, controller_loop};
 use crate::engine::run::{LoopConfig, Sink};
 use crate::engine::session::control::{self, Announce, Control, Peer};
 use crate::engine::session::error::{Mismatch, SessionError};
+use crate::engine::session::settings::parts;
 use crate::engine::session::terms::{ANNOUNCE_EVERY, SPIN, Session};
 use crate::engine::session::wait::{
     Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
@@ -30,9 +31,13 @@ fn controller_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionEr
         scenario_digest: s.scenario_digest,
         config_digest: s.config_digest,
     });
+    let settings = parts(&s.settings);
     let mut last: Option<Instant> = None;
     loop {
         if last.is_none_or(|l| l.elapsed() >= ANNOUNCE_EVERY) {
+            for p in &settings {
+                control::send(end, p)?;
+            }
             control::send(end, &announce)?;
             last = Some(Instant::now());
         }

@@ -5,6 +5,7 @@ use std::time::Duration;
 use crate::engine::clock::{Clock, TimingError};
 use crate::engine::run::RunError;
 use crate::engine::session::control::{ControlError, Peer};
+use crate::engine::session::settings::Difference;
 use crate::link::LinkError;
 use crate::link::ipc::SUBSCRIBER_BUFFER;
 
@@ -34,16 +35,20 @@ pub enum Mismatch {
         /// What the plant side's scenario needs.
         plant: u64,
     },
-    /// The scenarios (digests).
+    /// The scenarios: the settings that differ, or (when the controller's settings did not
+    /// arrive, or all agree) the digests.
     #[error(
-        "the controller was started with another scenario (digest {controller:#018x}, here \
-         {plant:#018x}): start both sides with the same scenario flags"
+        "the controller was started with another scenario ({}): start both sides with the same \
+         scenario flags",
+        scenario_differences(differ, *controller, *plant)
     )]
     Scenario {
-        /// The controller side's.
+        /// The controller side's digest.
         controller: u64,
-        /// The plant side's.
+        /// The plant side's digest.
         plant: u64,
+        /// The settings that differ.
+        differ: Vec<Difference>,
     },
     /// The peer's handshake message does not parse.
     #[error("{0}")]
@@ -198,6 +203,20 @@ pub enum SessionError {
         /// The side waited for.
         peer: Peer,
     },
+}
+
+/// At most this many differing settings are listed, then how many more.
+const LISTED: usize = 8;
+
+fn scenario_differences(differ: &[Difference], controller: u64, plant: u64) -> String {
+    if differ.is_empty() {
+        return format!("digest {controller:#018x}, here {plant:#018x}");
+    }
+    let mut list: Vec<String> = differ.iter().take(LISTED).map(|d| d.to_string()).collect();
+    if differ.len() > LISTED {
+        list.push(format!("and {} more", differ.len() - LISTED));
+    }
+    list.join("; ")
 }
 
 fn loop_lost(dead: &[String], cleaned: u64) -> String {

@@ -15,10 +15,12 @@
 //!    it is answered: its [`protocol::Hello`] (protocol version, schema hash, role), its clock
 //!    and speed-up, the digest of its scenario and the digest of its controller configuration
 //!    (`controller::ControllerConfig::digest`, the one `HelloReply::config_digest` carries).
+//!    Before each announce it sends its settings in words ([`settings`], in *settings* parts).
 //! 2. The plant side waits for an announce, at most [`Session::connect_timeout`]. It checks the
 //!    `Hello` with [`protocol::Hello::check`] (version, then schema, then role), then the clock,
 //!    the scenario digest and the configuration digest. If anything differs it sends a *refuse*
-//!    naming what, and both sides stop (exit code 2; [`SessionError::is_refusal`]). Otherwise it sends *start*: its own
+//!    naming what (for the scenario: each setting that differs, with both values, from the
+//!    settings parts), and both sides stop (exit code 2; [`SessionError::is_refusal`]). Otherwise it sends *start*: its own
 //!    `Hello` and, in real time, the wall-clock instant (Unix ns) both pacers start on.
 //! 3. The controller side checks the plant's `Hello` and the run begins. It too gives up after
 //!    [`Session::connect_timeout`] without an answer.
@@ -59,6 +61,7 @@ pub mod control;
 mod controller;
 mod error;
 mod plant;
+pub mod settings;
 mod terms;
 mod wait;
 
@@ -66,6 +69,7 @@ pub use control::{ControlError, Peer};
 pub use controller::run_controller_side;
 pub use error::{Lost, Mismatch, SessionError};
 pub use plant::{PlantOutcome, run_plant_side};
+pub use settings::settings;
 pub use terms::{ANNOUNCE_EVERY, Session, scenario_digest};
 
 #[cfg(doc)]
@@ -90,6 +94,7 @@ mod tests {
             clock: Clock::Lockstep,
             scenario_digest: 1,
             config_digest: 2,
+            settings: settings(&"toy", &LoopConfig::default()),
             connect_timeout: Duration::from_secs(10),
             peer_timeout: Duration::from_secs(10),
             announce_start: false,
@@ -159,7 +164,11 @@ mod tests {
     fn a_mismatched_scenario_is_refused_on_both_sides() {
         let link = unique_link_name("mismatch");
         let plant_s = session(&link);
-        let ctrl_s = Session { scenario_digest: 99, ..session(&link) };
+        let ctrl_s = Session {
+            scenario_digest: 99,
+            settings: settings(&"toy", &LoopConfig { seed: 4, ..Default::default() }),
+            ..session(&link)
+        };
         let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
         let (p, c) = std::thread::scope(|sc| {
             let c = sc.spawn(|| {
@@ -170,7 +179,7 @@ mod tests {
         });
         let p = p.unwrap_err();
         assert!(p.is_refusal(), "{p}");
-        assert!(p.to_string().contains("another scenario (digest 0x0000000000000063"), "{p}");
+        assert!(p.to_string().contains("loop.seed: plant 0, controller 4"), "{p}");
         let c = c.unwrap_err();
         assert!(c.is_refusal(), "{c}");
         assert!(c.to_string().contains("the plant refused this controller"), "{c}");

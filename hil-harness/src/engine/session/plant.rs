@@ -12,6 +12,7 @@ use crate::engine::realtime::{Pacing, plant_loop};
 use crate::engine::run::{LoopConfig, RunSummary};
 use crate::engine::session::control::{self, Announce, Control, Peer};
 use crate::engine::session::error::{Mismatch, SessionError};
+use crate::engine::session::settings::{Collected, differences};
 use crate::engine::session::terms::{SPIN, Session};
 use crate::engine::session::wait::{
     Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
@@ -38,20 +39,41 @@ pub struct PlantOutcome {
 /// How far ahead of the start message the real-time pacers start.
 const START_AHEAD: Duration = Duration::from_millis(200);
 
+/// How long the plant side waits for the rest of the controller's settings once it knows the
+/// scenarios differ (they come every [`crate::engine::session::ANNOUNCE_EVERY`]); without them
+/// the refusal names the digests only.
+const SETTINGS_WAIT: Duration = Duration::from_secs(1);
+
 /// Checks a controller's announce against this plant side's session; the error names the first
-/// difference.
-fn check_announce(a: &Announce, s: &Session) -> Result<(), Mismatch> {
+/// difference. The scenario comes before the controller configuration, which follows from it:
+/// different scenario settings are named, and a different configuration under the same
+/// scenario is a different database or build. `theirs` are the controller's settings, if all
+/// arrived; `Ok(false)`: the scenarios differ but the settings are not all in yet.
+fn check_announce(
+    a: &Announce,
+    s: &Session,
+    theirs: Option<Vec<crate::engine::session::settings::Setting>>,
+    give_up: bool,
+) -> Result<bool, Mismatch> {
     a.hello.check(Role::Controller).map_err(Mismatch::Protocol)?;
     if a.clock != s.clock {
         return Err(Mismatch::Clock { controller: a.clock, plant: s.clock });
     }
+    if a.scenario_digest != s.scenario_digest {
+        if theirs.is_none() && !give_up {
+            return Ok(false);
+        }
+        let differ = theirs.map_or_else(Vec::new, |t| differences(&s.settings, &t));
+        return Err(Mismatch::Scenario {
+            controller: a.scenario_digest,
+            plant: s.scenario_digest,
+            differ,
+        });
+    }
     if a.config_digest != s.config_digest {
         return Err(Mismatch::Config { controller: a.config_digest, plant: s.config_digest });
     }
-    if a.scenario_digest != s.scenario_digest {
-        return Err(Mismatch::Scenario { controller: a.scenario_digest, plant: s.scenario_digest });
-    }
-    Ok(())
+    Ok(true)
 }
 
 fn unix_ns() -> u128 {
@@ -62,15 +84,27 @@ fn unix_ns() -> u128 {
 /// the start instant (Unix ns; 0 in lockstep).
 fn plant_handshake(end: &mut IpcEnd, s: &Session) -> Result<u128, SessionError> {
     let t0 = Instant::now();
+    let mut theirs = Collected::default();
+    let mut differs_since: Option<Instant> = None;
     loop {
         while let Some(bytes) = end.recv_control()? {
             let announce = match Control::decode(&bytes) {
                 Ok(Control::Announce(a)) => a,
+                Ok(Control::Settings { part, parts, bytes }) => {
+                    theirs.take(part, parts, bytes);
+                    continue;
+                }
                 Ok(_) => continue,
                 Err(e) => return Err(refuse(end, Peer::Controller, Mismatch::Unreadable(e))),
             };
-            if let Err(why) = check_announce(&announce, s) {
-                return Err(refuse(end, Peer::Controller, why));
+            let give_up = differs_since.is_some_and(|t| t.elapsed() > SETTINGS_WAIT);
+            match check_announce(&announce, s, theirs.settings(), give_up) {
+                Ok(true) => {}
+                Ok(false) => {
+                    differs_since.get_or_insert_with(Instant::now);
+                    continue;
+                }
+                Err(why) => return Err(refuse(end, Peer::Controller, why)),
             }
             let start_unix_ns = match s.clock {
                 Clock::Lockstep => 0,

@@ -6,6 +6,7 @@ use protocol::Fnv1a64;
 
 use crate::engine::clock::Clock;
 use crate::engine::run::LoopConfig;
+use crate::engine::session::settings::Setting;
 
 /// How often the controller side repeats its announce while nobody answers.
 pub const ANNOUNCE_EVERY: Duration = Duration::from_millis(50);
@@ -23,6 +24,9 @@ pub struct Session {
     pub scenario_digest: u64,
     /// Digest of the controller configuration the scenario needs (0 for the toy controller).
     pub config_digest: u64,
+    /// The settings behind `scenario_digest`, in words ([`crate::engine::session::settings`]):
+    /// the controller side sends them, the plant side names those that differ.
+    pub settings: Vec<Setting>,
     /// Longest wait for the peer to show up at the start.
     pub connect_timeout: Duration,
     /// Longest silence of the peer during and at the end of the run.

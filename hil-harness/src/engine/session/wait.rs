@@ -142,8 +142,8 @@ pub(super) fn until_barrier(
             Control::Barrier(peer_tick_us) => {
                 return Err(SessionError::OutOfStep { peer, tick_us, peer_tick_us });
             }
-            // Repeats of the announce sent before the start arrived.
-            Control::Announce(_) => {}
+            // Repeats of the announce (and its settings) sent before the start arrived.
+            Control::Announce(_) | Control::Settings { .. } => {}
             Control::Refuse(why) => return Err(SessionError::RefusedBy { peer, why }),
             other => return Err(SessionError::Unexpected { peer, tick_us, got: other.name() }),
         }
