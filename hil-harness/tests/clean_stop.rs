@@ -147,7 +147,9 @@ fn a_stopped_plant_stops_its_controller() {
     assert!(c.status.success(), "{}\n{}", text(&c.stdout), text(&c.stderr));
     let t = check_partial(&dir);
     let out = text(&c.stdout);
-    let steps = (t * 10.0).round() as u64;
+    // The controller ticks strictly before the stop time (as in the one-process test above: a
+    // stop can fall inside a controller period).
+    let steps = (t * 10.0 - 1e-6).ceil() as u64;
     assert!(out.contains(&format!("stopped by the plant side after {steps} of")), "{out}\n{t}");
     assert!(!link_exists(&link).unwrap(), "the link's shared memory is left behind");
 }

@@ -112,7 +112,7 @@ fn a_controller_with_another_law_is_refused() {
     let (p, c) = (finish(plant, "plant"), finish(controller, "controller"));
     assert_eq!(p.status.code(), Some(2), "{}", text(&p.stderr));
     assert!(
-        text(&p.stderr).contains("the controller runs another controller configuration"),
+        text(&p.stderr).contains("another scenario (controller: plant obrc, controller pid)"),
         "{}",
         text(&p.stderr)
     );

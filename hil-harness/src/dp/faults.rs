@@ -10,10 +10,11 @@
 //! be joined with `+` for a failure group (`thruster-trip:1+2@600`); `group-NAME` names one of the
 //! vessel's redundancy groups (`thruster-trip:group-A@600`, [`crate::dp::vessel`]), resolved to
 //! its thrusters with the scenario ([`FaultSpec::bind_group`]). Without `-END` a fault lasts to
-//! the end of the run. `/told` makes the plant report the fault in its thruster status; `/silent`
-//! hides it so the controller must detect it. Each kind has a default, listed below. Only the
-//! thruster kinds have a status to report the fault in, so only they accept `/told`; a thruster
-//! may appear once per fault. The start must lie before the end of the run (checked with the
+//! the end of the run. `/told` makes the plant report the fault in its thruster status (tripped
+//! for a trip, degraded for the others; the controller raises `THRUSTER_TRIPPED` or
+//! `THRUSTER_DEGRADED`); `/silent` hides it so the controller must detect it. Each kind has a
+//! default, listed below. Only the thruster kinds have a status to report the fault in, so only
+//! they accept `/told`; a thruster may appear once per fault. The start must lie before the end of the run (checked with the
 //! scenario, [`crate::dp::scenario::Scenario::validate`]).
 //!
 //! | kind | arguments | default | effect |

@@ -15,7 +15,9 @@
 //! reports the peer's node dead). [`IpcEnd::cleanup_dead_nodes`] then removes the dead node's
 //! shared memory and its ports from the services, so nothing stale stays behind.
 //!
-//! Link names must be unique per run ([`unique_link_name`]) so that parallel runs and tests do
+//! Each service takes one publisher and one subscriber, so a link has one plant end and one
+//! controller end: a second of either fails to open ([`LinkError::EndTaken`]), and the pair on
+//! the link is not disturbed. Link names must be unique per run ([`unique_link_name`]) so that parallel runs and tests do
 //! not meet on the same services.
 
 use std::collections::VecDeque;

@@ -71,7 +71,7 @@ pub enum Control {
     Announce(Announce),
     /// Part `part` of `parts` of the controller side's settings (their JSON), sent before each
     /// announce so that the plant side can name the settings that differ
-    /// ([`crate::engine::session::settings`]).
+    /// ([`crate::engine::session::settings()`]).
     Settings {
         /// This part's index.
         part: u16,

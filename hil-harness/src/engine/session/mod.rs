@@ -7,15 +7,18 @@
 //! one-process run.
 //!
 //! The files: [`control`] the messages, `plant` and `controller` the two sides, `wait` what a
-//! side does while it waits for its peer.
+//! side does while it waits for its peer, [`settings`](mod@settings) the scenario in words for a refusal.
 //!
 //! # Start handshake
+//!
+//! A link takes one plant side and one controller side: a second of either is refused when it
+//! opens its end ([`crate::link::LinkError::EndTaken`]), before any message.
 //!
 //! 1. The controller side opens its end and sends an *announce* every [`ANNOUNCE_EVERY`] until
 //!    it is answered: its [`protocol::Hello`] (protocol version, schema hash, role), its clock
 //!    and speed-up, the digest of its scenario and the digest of its controller configuration
 //!    (`controller::ControllerConfig::digest`, the one `HelloReply::config_digest` carries).
-//!    Before each announce it sends its settings in words ([`settings`], in *settings* parts).
+//!    Before each announce it sends its settings in words ([`settings()`], in *settings* parts).
 //! 2. The plant side waits for an announce, at most [`Session::connect_timeout`]. It checks the
 //!    `Hello` with [`protocol::Hello::check`] (version, then schema, then role), then the clock,
 //!    the scenario digest and the configuration digest. If anything differs it sends a *refuse*
@@ -183,6 +186,26 @@ mod tests {
         let c = c.unwrap_err();
         assert!(c.is_refusal(), "{c}");
         assert!(c.to_string().contains("the plant refused this controller"), "{c}");
+    }
+
+    /// The same scenario with another controller configuration (another database or build) is
+    /// refused by its digests.
+    #[test]
+    fn a_mismatched_configuration_under_the_same_scenario_is_refused() {
+        let link = unique_link_name("config");
+        let plant_s = session(&link);
+        let ctrl_s = Session { config_digest: 3, ..session(&link) };
+        let cfg = LoopConfig { duration_us: 1_000_000, ..Default::default() };
+        let p = std::thread::scope(|sc| {
+            let c = sc.spawn(|| {
+                run_controller_side::<Vec<u8>>(&mut ToyController::new(), &cfg, &ctrl_s, None)
+            });
+            let p = run_plant_side(&mut ToyPlant::new(1.0, 0.0, 0.0), &cfg, &plant_s);
+            assert!(c.join().unwrap().is_err_and(|e| e.is_refusal()));
+            p
+        });
+        let e = p.unwrap_err().to_string();
+        assert!(e.contains("another controller configuration (digest 0x0000000000000003)"), "{e}");
     }
 
     #[test]

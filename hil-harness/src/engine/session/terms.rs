@@ -24,7 +24,7 @@ pub struct Session {
     pub scenario_digest: u64,
     /// Digest of the controller configuration the scenario needs (0 for the toy controller).
     pub config_digest: u64,
-    /// The settings behind `scenario_digest`, in words ([`crate::engine::session::settings`]):
+    /// The settings behind `scenario_digest`, in words ([`crate::engine::session::settings()`]):
     /// the controller side sends them, the plant side names those that differ.
     pub settings: Vec<Setting>,
     /// Longest wait for the peer to show up at the start.
