@@ -33,7 +33,8 @@ use crate::dp::scenario::Scenario;
 use crate::dp::scenario::file::ScenarioFile;
 use crate::engine::clock::Clock;
 use crate::engine::fixture::ToyController;
-use crate::engine::session::{Session, run_controller_side, scenario_digest};
+use crate::engine::session::settings::Setting;
+use crate::engine::session::{Session, run_controller_side, scenario_digest, settings};
 use crate::studies::run::RunOptions;
 
 /// The link name both sides use when `--link` is not given.
@@ -139,7 +140,12 @@ fn set_rt_request(a: &SideArgs, controller: bool) -> Result<(), CliError> {
     Ok(())
 }
 
-fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Session, CliError> {
+fn session(
+    a: &SideArgs,
+    scenario_digest: u64,
+    config_digest: u64,
+    settings: Vec<Setting>,
+) -> Result<Session, CliError> {
     let t = a.connect_timeout_s;
     if !(t.is_finite() && t > 0.0 && t < 1e9) {
         return Err(CliError { code: 2, message: format!("--connect-timeout-s {t}: must be > 0") });
@@ -149,6 +155,7 @@ fn session(a: &SideArgs, scenario_digest: u64, config_digest: u64) -> Result<Ses
         clock: clock_of(a.clock, a.speedup)?,
         scenario_digest,
         config_digest,
+        settings,
         connect_timeout: Duration::from_secs_f64(t),
         peer_timeout: Duration::from_millis(a.peer_timeout_ms),
         announce_start: !a.quiet,
@@ -160,11 +167,12 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
     let s = &a.side;
     set_rt_request(s, true)?;
     type Side = Box<dyn crate::engine::sides::ControllerSide>;
-    let (cfg, sd, cd, mut side, meta): (_, _, _, Side, _) = if s.toy {
+    let (cfg, sd, cd, words, mut side, meta): (_, _, _, _, Side, _) = if s.toy {
         let cfg =
             toy_loop_config(&s.config, &s.scenario, s.duration_us, clock_of(s.clock, s.speedup)?)?;
         let sd = scenario_digest(&"toy", &cfg);
-        (cfg, sd, 0, Box::new(ToyController::new()), LogMeta::toy())
+        let words = settings(&"toy", &cfg);
+        (cfg, sd, 0, words, Box::new(ToyController::new()), LogMeta::toy())
     } else {
         let scenario = match &a.resolved_scenario {
             Some(file) => read_resolved_scenario(file, &s.scenario)?,
@@ -175,10 +183,11 @@ pub fn cmd_controller(a: &ControllerArgs) -> Result<(), CliError> {
         let (ctl, cd) = dp_controller(&scenario, &db)?;
         let cfg = crate::studies::run::loop_config(&scenario);
         let sd = scenario_digest(&scenario, &cfg);
+        let words = settings(&scenario, &cfg);
         let meta = LogMeta::dp(LoggedController::Native, &scenario, &db);
-        (cfg, sd, cd, Box::new(ctl), meta)
+        (cfg, sd, cd, words, Box::new(ctl), meta)
     };
-    let session = session(s, sd, cd)?;
+    let session = session(s, sd, cd, words)?;
     if !s.quiet {
         eprintln!("hil controller: waiting for `hil plant` on link `{}`", session.link);
     }
@@ -249,14 +258,14 @@ pub fn cmd_plant(a: &PlantArgs) -> Result<(), CliError> {
     if s.toy {
         let cfg =
             toy_loop_config(&s.config, &s.scenario, s.duration_us, clock_of(s.clock, s.speedup)?)?;
-        let session = session(s, scenario_digest(&"toy", &cfg), 0)?;
+        let session = session(s, scenario_digest(&"toy", &cfg), 0, settings(&"toy", &cfg))?;
         if !s.quiet {
             eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
         }
         return toy_plant_side(&cfg, &session);
     }
     let opts = plant_options(s, a)?;
-    let session = session(s, 0, 0)?;
+    let session = session(s, 0, 0, Vec::new())?;
     if !s.quiet {
         eprintln!("hil plant: waiting for `hil controller` on link `{}`", session.link);
     }

@@ -18,10 +18,8 @@ const WATCH_EVERY: Duration = Duration::from_millis(20);
 
 /// Opens this side's end of the session's link.
 pub(super) fn open(s: &Session, end: End, node: &str) -> Result<IpcEnd, SessionError> {
-    let e = IpcEnd::open(&s.link, end, node, s.connect_timeout.max(Duration::from_secs(1)))?;
-    // Whatever a crashed earlier run left behind goes first.
-    e.cleanup_dead_nodes();
-    Ok(e)
+    // Whatever a crashed earlier run left behind goes first (in `IpcEnd::open`).
+    Ok(IpcEnd::open(&s.link, end, node, s.connect_timeout.max(Duration::from_secs(1)))?)
 }
 
 /// Sends a refusal of `peer` naming `why` and returns the error this side stops with.
@@ -144,8 +142,8 @@ pub(super) fn until_barrier(
             Control::Barrier(peer_tick_us) => {
                 return Err(SessionError::OutOfStep { peer, tick_us, peer_tick_us });
             }
-            // Repeats of the announce sent before the start arrived.
-            Control::Announce(_) => {}
+            // Repeats of the announce (and its settings) sent before the start arrived.
+            Control::Announce(_) | Control::Settings { .. } => {}
             Control::Refuse(why) => return Err(SessionError::RefusedBy { peer, why }),
             other => return Err(SessionError::Unexpected { peer, tick_us, got: other.name() }),
         }
