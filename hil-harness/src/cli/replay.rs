@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::cli::error::CliError;
-use crate::cli::setup::dp_controller;
+use crate::cli::setup::{controller_config, dp_controller};
 use crate::dp::log_meta::{LogMeta, LoggedController};
 use crate::engine::fixture::ToyController;
 use crate::engine::replay::replay;
@@ -71,17 +71,11 @@ fn qemu_controller(
     elf: &std::path::Path,
 ) -> Result<crate::dp::qemu::QemuController, CliError> {
     use crate::dp::qemu::{LoadError, QemuController};
-    let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
-    let hydro = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
-    let (_, ccfg) =
-        crate::dp::plant_side::DpPlant::new(&hydro, scenario, 1_000_000).map_err(|e| usage(&e))?;
-    let mut q = QemuController::start(elf, None)
-        .map_err(|e| CliError::failed(format!("{}: {e}", elf.display())))?;
-    q.load_config(&ccfg).map_err(|e| match e {
+    let ccfg = controller_config(scenario, db)?;
+    QemuController::start_loaded(elf, &ccfg).map_err(|e| match e {
         LoadError::Link(e) => CliError::failed(format!("{}: {e}", elf.display())),
         LoadError::Refused(why) => {
             CliError::usage(format!("the firmware refused its configuration: {why}"))
         }
-    })?;
-    Ok(q)
+    })
 }

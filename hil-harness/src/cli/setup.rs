@@ -15,23 +15,32 @@ use crate::studies::bench::{Spawned, spawn_child};
 use crate::studies::run::{RunOptions, RunSummaryFile};
 
 /// The host-native DP controller of a scenario, configured exactly as `hil run` configures it
-/// (the plant is built once from the database `db` to derive the controller's vessel model),
-/// and the digest of its configuration.
+/// ([`controller_config`]), and the digest of its configuration.
 pub fn dp_controller(
     scenario: &crate::dp::scenario::Scenario,
     db: &std::path::Path,
 ) -> Result<(crate::dp::controller_side::DpController, u64), CliError> {
-    let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
-    let db = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
-    let (_, ccfg) =
-        crate::dp::plant_side::DpPlant::new(&db, scenario, 1_000_000).map_err(|e| usage(&e))?;
+    let ccfg = controller_config(scenario, db)?;
     let digest = ccfg.digest();
     let ctl = crate::dp::controller_side::DpController::new(
         ccfg,
         crate::dp::controller_side::restart_times(scenario),
     )
-    .map_err(|e| usage(&e))?;
+    .map_err(|e| CliError::usage(e.to_string()))?;
     Ok((ctl, digest))
+}
+
+/// The controller configuration `hil run` gives a scenario's controller (the plant is built
+/// once from the database `db` to derive the controller's vessel model).
+pub fn controller_config(
+    scenario: &crate::dp::scenario::Scenario,
+    db: &std::path::Path,
+) -> Result<controller::ControllerConfig, CliError> {
+    let usage = |e: &dyn std::fmt::Display| CliError::usage(e.to_string());
+    let db = plant::HydroDatabase::load(db).map_err(|e| usage(&e))?;
+    let (_, ccfg) =
+        crate::dp::plant_side::DpPlant::new(&db, scenario, 1_000_000).map_err(|e| usage(&e))?;
+    Ok(ccfg)
 }
 
 /// The toy plant side: prints what `hil run --toy` prints.

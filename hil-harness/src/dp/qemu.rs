@@ -248,6 +248,14 @@ impl QemuController {
         }
     }
 
+    /// Starts `firmware` in QEMU (no `-icount` shift) and loads `cfg` into it: the controller of
+    /// a run (and of its replay) in QEMU.
+    pub fn start_loaded(firmware: &Path, cfg: &ControllerConfig) -> Result<Self, LoadError> {
+        let mut q = Self::start(firmware, None)?;
+        q.load_config(cfg)?;
+        Ok(q)
+    }
+
     /// Loads `cfg` into the firmware (in place of its built-in configuration) and waits for its
     /// answer; on success the firmware runs `cfg`, and [`QemuController::config_digest`] is its
     /// digest.

@@ -523,8 +523,7 @@ fn start_controller(
         }
         ControllerKind::Qemu(elf) => {
             use crate::dp::qemu::{LoadError, QemuController};
-            let mut q = QemuController::start(elf, None).map_err(RunFailure::QemuStart)?;
-            q.load_config(&ccfg).map_err(|e| match e {
+            let q = QemuController::start_loaded(elf, &ccfg).map_err(|e| match e {
                 LoadError::Link(e) => RunFailure::QemuStart(e),
                 LoadError::Refused(why) => RunFailure::FirmwareConfig(why),
             })?;
