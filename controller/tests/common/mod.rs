@@ -114,13 +114,14 @@ pub struct Rec {
 }
 
 /// Runs `ctl` against a vessel starting at `eta0` for `steps` periods, setpoint at the origin.
-/// `each` sees the controller after every step. In thrusters mode the vessel gets the τ the
-/// commands produce (ideal thrusters, which report what they were told).
+/// `each` sees the controller after every step, and may change the vessel's disturbance. In
+/// thrusters mode the vessel gets the τ the commands produce (ideal thrusters, which report what
+/// they were told).
 pub fn run<T: Real>(
     ctl: &mut Controller<T>,
     v: &mut Vessel,
     steps: usize,
-    mut each: impl FnMut(usize, &Controller<T>, &Vessel),
+    mut each: impl FnMut(usize, &Controller<T>, &mut Vessel),
 ) -> Vec<Rec> {
     let h_us = ctl.period_us();
     let h = h_us as f64 * 1e-6;
