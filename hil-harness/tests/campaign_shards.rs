@@ -205,3 +205,55 @@ fn bad_shard_indices_are_refused_naming_value_and_source() {
     assert!(text(&o).contains("--shards 0"), "{}", text(&o));
     assert!(!out.exists(), "nothing written");
 }
+
+/// `hil campaign --preset wcf`, short: one heading, one seed, 1000 s runs with the group lost at
+/// 400 s (12 runs: two laws × three groups × inside and outside the post-failure envelope). Each
+/// row of `wcf.csv` is judged by the rule results.md states, the pass counts of results.md are
+/// those of the CSV, and outside the envelope (120 % of the group's static limiting wind) the
+/// consequence analysis warns before the failure, with a predicted utilisation above 1.
+#[test]
+fn the_wcf_study_judges_every_run_and_warns_outside_the_envelope() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("wcf");
+    let args = ["campaign", "--preset", "wcf", "--headings", "90", "--seeds", "1"];
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hil"));
+    cmd.current_dir(root()).args(args).args(["--duration", "1000", "--jobs", "2", "--out"]);
+    let child = cmd.arg(&out).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    succeeded(&finish_within(child.spawn().unwrap(), "wcf campaign", Duration::from_secs(900)));
+    let csv = std::fs::read_to_string(out.join("wcf.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 12, "{csv}");
+    let mut passes = std::collections::BTreeMap::new();
+    for r in &rows {
+        let num = |name: &str| r[col(name)].parse::<f64>().unwrap();
+        let alarm_before = !r[col("consequence_before_s")].is_empty();
+        let pass = match r[col("envelope")] {
+            "Inside" => {
+                num("max_offset_m") < 5.0
+                    && num("max_heading_error_deg") < 3.0
+                    && r[col("diverged")] == "false"
+                    && !alarm_before
+            }
+            "Outside" => {
+                assert!(alarm_before, "no warning before the failure outside the envelope: {r:?}");
+                assert!(num("predicted_utilisation") > 1.0, "{r:?}");
+                true
+            }
+            other => panic!("envelope {other}"),
+        };
+        assert_eq!(r[col("pass")], pass.to_string(), "{r:?}");
+        *passes.entry((r[col("law")], r[col("envelope")])).or_insert(0) += usize::from(pass);
+    }
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    for law in ["pid", "obrc"] {
+        let (a, b) = (passes[&(law, "Inside")], passes[&(law, "Outside")]);
+        let line = format!("(a) inside: {a} of 3 runs pass; (b) outside: {b} of 3 runs raise");
+        let section = md.split("\n## ").find(|s| s.starts_with(&law.to_uppercase())).unwrap();
+        assert!(section.contains(&line), "{law}: `{line}` not in its section:\n{md}");
+    }
+    for f in ["summary.csv", "wcf.json", "wcf_footprint_pid.png", "wcf_footprint_obrc.png"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+}

@@ -34,9 +34,16 @@ pub struct CampaignArgs {
     /// Shorten every run to this simulated time (s), for a quick look.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub duration: Option<f64>,
-    /// Seed of every run.
+    /// Seed of every run; with `--seeds N`, the first of N consecutive seeds.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
     pub seed: u64,
+    /// Seeds per case (wcf only) [default: 5].
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub seeds: Option<usize>,
+    /// Capability headings (deg, where the environment comes from), comma-separated (wcf only)
+    /// [default: every 30°].
+    #[arg(long, value_name = "DEG,...", value_delimiter = ',', allow_negative_numbers = true)]
+    pub headings: Option<Vec<f64>>,
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
@@ -53,6 +60,25 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
+    if a.preset != CampaignPreset::Wcf {
+        for (flag, given) in [("--seeds", a.seeds.is_some()), ("--headings", a.headings.is_some())]
+        {
+            if given {
+                return Err(CliError::usage(format!(
+                    "{flag} is read only by `--preset wcf`; the other presets run one seed on \
+                     their own headings"
+                )));
+            }
+        }
+    }
+    if a.seeds == Some(0) {
+        return Err(CliError::usage("--seeds 0: a case needs at least one seed".to_string()));
+    }
+    if let Some(h) = &a.headings
+        && let Some(bad) = h.iter().find(|x| !(x.is_finite() && (0.0..360.0).contains(*x)))
+    {
+        return Err(CliError::usage(format!("--headings: {bad} is not a heading in [0, 360)°")));
+    }
     let (execution, picked) = a.sharding.execution(&a.out)?;
     let out = match &execution {
         Execution::Shard { top, .. } => top.clone(),
@@ -66,6 +92,8 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         actuation: a.actuation,
         duration_s: a.duration,
         seed: a.seed,
+        seeds: a.seeds,
+        headings_deg: a.headings.clone(),
         base: None,
         execution,
     };
@@ -102,7 +130,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let table = match a.preset {
-        CampaignPreset::Validation => a.out.join("results.md"),
+        CampaignPreset::Validation | CampaignPreset::Wcf => a.out.join("results.md"),
         _ => a.out.join("summary.csv"),
     };
     println!(

@@ -281,6 +281,8 @@ fn run_level3(
         actuation: crate::dp::scenario::Actuation::Thrusters,
         duration_s: None,
         seed: a.seed,
+        seeds: None,
+        headings_deg: None,
         base: None,
         execution,
     };

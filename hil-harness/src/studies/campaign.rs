@@ -3,14 +3,15 @@
 //! - `table4`, `table6`: the paper's sweeps ([`crate::studies::paper`]);
 //! - `thrusters`: beyond the paper, the same laws on the thrusters ([`crate::studies::thrusters`]);
 //! - `validation`: all three into `OUT/table4`, `OUT/table6`, `OUT/thrusters`, then
-//!   `OUT/results.md` ([`crate::studies::validation`]): the numbers of docs/VALIDATION.md.
+//!   `OUT/results.md` ([`crate::studies::validation`]): the numbers of docs/VALIDATION.md;
+//! - `wcf`: the worst-case failure study ([`crate::studies::wcf`]), `OUT/results.md`.
 //!
 //! Every study writes its runs into `OUT/runs/NAME/`, `OUT/summary.csv` and its figures
 //! ([`crate::studies::runner`]).
 
 use crate::studies::run::RunFailure;
 use crate::studies::runner::{CampaignOptions, CampaignPreset, CampaignRun};
-use crate::studies::{paper, thrusters, validation};
+use crate::studies::{paper, thrusters, validation, wcf};
 
 /// Runs the campaign `opts.preset`; its runs, in the order of `summary.csv`.
 pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
@@ -19,5 +20,6 @@ pub fn run_campaign(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailu
         CampaignPreset::Table6 => paper::run_table6(opts),
         CampaignPreset::Thrusters => thrusters::run_study(opts),
         CampaignPreset::Validation => validation::run_validation(opts),
+        CampaignPreset::Wcf => wcf::run_study(opts),
     }
 }

@@ -4,8 +4,8 @@
 //!   ([`run_plots`]: its figures).
 //! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
-//!   thrusters, thruster loss, delay margin) and [`validation`] (all of them and the
-//!   `results.md` of docs/VALIDATION.md). They share [`runner`] (options, parallel execution,
+//!   thrusters, thruster loss, delay margin), [`validation`] (all of them and the
+//!   `results.md` of docs/VALIDATION.md) and [`wcf`] (the worst-case failure study). They share [`runner`] (options, parallel execution,
 //!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
 //!   [`run_id`].
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
@@ -24,3 +24,4 @@ pub mod shard;
 pub mod shard_error;
 pub mod thrusters;
 pub mod validation;
+pub mod wcf;

@@ -389,6 +389,12 @@ pub struct SeriesPoint {
     pub north_m: f64,
     /// East position of the CoG (m).
     pub east_m: f64,
+    /// The controller's alarm word (`protocol::alarm` bits).
+    pub alarms: u32,
+    /// The consequence analysis per redundancy group: the utilisation of the present load if
+    /// that group failed now (-; infinite: cannot be produced at all); NaN past the vessel's
+    /// groups, and for every group in paper actuation.
+    pub post_failure_utilisation: [f64; protocol::MAX_GROUPS],
 }
 
 /// One column of [`RunOutcome::series`], e.g. `|p| p.offset_m`.
@@ -404,6 +410,10 @@ impl SeriesPoint {
             path_error_m: x.along_path_error_m(),
             north_m: x.eta[0],
             east_m: x.eta[1],
+            alarms: x.alarms,
+            post_failure_utilisation: std::array::from_fn(|k| {
+                x.post_failure_utilisation.get(k).copied().unwrap_or(f64::NAN)
+            }),
         }
     }
 }

@@ -155,25 +155,47 @@ pub enum RunId {
         /// The seed.
         seed: u64,
     },
+    /// Worst-case failure study, one case and seed: `wcf-pid-lost12-h090-p080-s1` (law, the
+    /// group's thrusters, capability heading, percent of the post-failure limiting wind).
+    Wcf {
+        /// The law.
+        law: Law,
+        /// The thrusters lost at the failure (bit k: thruster k + 1).
+        lost: u8,
+        /// Capability heading (deg, where the environment comes from, clockwise from the bow).
+        heading_deg: f64,
+        /// The wind as a percentage of the group's post-failure static limiting wind.
+        percent: u32,
+        /// The seed.
+        seed: u64,
+    },
+}
+
+/// `lost12`: the thrusters of a mask, counted from 1; `intact` for none.
+fn lost_tag(lost: u8) -> String {
+    if lost == 0 {
+        "intact".to_string()
+    } else {
+        let ks: String =
+            (0..8).filter(|k| lost >> k & 1 == 1).map(|k| (k + 1).to_string()).collect();
+        format!("lost{ks}")
+    }
+}
+
+/// `h090`, or with its tenth off the whole degrees, `h002.5`.
+fn heading_tag(heading_deg: f64) -> String {
+    if (heading_deg - heading_deg.round()).abs() < 1e-9 {
+        format!("h{heading_deg:03.0}")
+    } else {
+        format!("h{heading_deg:05.1}")
+    }
 }
 
 /// The stem of a Level 3 target's case names: `cap-obrc-lost56-h090` (law, thrusters lost,
 /// heading; a heading off the whole degrees with its tenth, `h002.5`, so that a fine heading
 /// grid gives every heading its own name).
 pub fn capability_target(law: Law, lost: u8, heading_deg: f64) -> String {
-    let what = if lost == 0 {
-        "intact".to_string()
-    } else {
-        let ks: String =
-            (0..8).filter(|k| lost >> k & 1 == 1).map(|k| (k + 1).to_string()).collect();
-        format!("lost{ks}")
-    };
-    let h = if (heading_deg - heading_deg.round()).abs() < 1e-9 {
-        format!("{heading_deg:03.0}")
-    } else {
-        format!("{heading_deg:05.1}")
-    };
-    format!("cap-{}-{what}-h{h}", law.name())
+    format!("cap-{}-{}-{}", law.name(), lost_tag(lost), heading_tag(heading_deg))
 }
 
 impl fmt::Display for RunId {
@@ -191,6 +213,13 @@ impl fmt::Display for RunId {
             RunId::Capability { law, lost, heading_deg, number: x, seed } => {
                 write!(f, "{}-n{x:05.2}-s{seed}", capability_target(law, lost, heading_deg))
             }
+            RunId::Wcf { law, lost, heading_deg, percent, seed } => write!(
+                f,
+                "wcf-{}-{}-{}-p{percent:03}-s{seed}",
+                law.name(),
+                lost_tag(lost),
+                heading_tag(heading_deg)
+            ),
         }
     }
 }
@@ -248,6 +277,10 @@ mod tests {
             "cap-pid-intact-h000-n11.00-s12"
         );
         assert_eq!(capability_target(Law::Obrc, 0b11_0000, 2.5), "cap-obrc-lost56-h002.5");
+        assert_eq!(
+            name(RunId::Wcf { law: Law::Pid, lost: 0b11, heading_deg: 90.0, percent: 80, seed: 3 }),
+            "wcf-pid-lost12-h090-p080-s3"
+        );
         assert_ne!(capability_target(Law::Obrc, 0, 0.4), capability_target(Law::Obrc, 0, 0.0));
     }
 

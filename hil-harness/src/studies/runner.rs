@@ -28,6 +28,9 @@ pub enum CampaignPreset {
     Thrusters,
     /// Everything docs/VALIDATION.md reports: table4, table6, thrusters and `results.md`.
     Validation,
+    /// Worst-case failure: each redundancy group lost inside and outside its post-failure
+    /// static envelope, both laws, several seeds.
+    Wcf,
 }
 
 /// The wave headings of every campaign (deg).
@@ -48,8 +51,13 @@ pub struct CampaignOptions {
     pub actuation: Actuation,
     /// Override of every run's duration (s), for quick looks.
     pub duration_s: Option<f64>,
-    /// Seed of every run.
+    /// Seed of every run; the first of `seeds` where a study runs several.
     pub seed: u64,
+    /// Seeds per case, for a study that runs several (`wcf`); `None`: the study's default.
+    pub seeds: Option<usize>,
+    /// Headings of a study that takes them (`wcf`, capability headings in degrees); `None`:
+    /// the study's default grid.
+    pub headings_deg: Option<Vec<f64>>,
     /// Extra `controller` stiffness weight etc. are set through a base scenario.
     pub base: Option<Scenario>,
     /// Every run here, one shard of them, or the merge of the shards' records.

@@ -41,7 +41,7 @@ pub const INDEX_VARIABLES: [&str; 3] =
 pub const RECORD_FILE: &str = "case.json";
 
 /// The version of [`RECORD_FILE`]'s layout; records of another are not read.
-const RECORD_FORMAT: u32 = 3;
+const RECORD_FORMAT: u32 = 4;
 
 /// One shard of a campaign: the `index`-th of `count`, from 0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -248,8 +248,44 @@ struct Record {
     run: String,
     scenario: Scenario,
     summary: RunSummaryFile,
-    /// [`SeriesPoint`]s: t, offset, heading error, path error, north, east.
-    series: Vec<[Exact; 6]>,
+    /// [`SeriesPoint`]s.
+    series: Vec<SeriesRow>,
+}
+
+/// One [`SeriesPoint`] in a record: t, offset, heading error, path error, north, east; the
+/// alarm word; the post-failure utilisation of the vessel's groups (the NaN tail left out).
+#[derive(Serialize, Deserialize)]
+struct SeriesRow(
+    [Exact; 6],
+    u32,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")] Vec<Exact>,
+);
+
+impl SeriesRow {
+    fn of(p: &SeriesPoint) -> SeriesRow {
+        let groups =
+            p.post_failure_utilisation.iter().rposition(|u| !u.is_nan()).map_or(0, |k| k + 1);
+        SeriesRow(
+            [p.t_s, p.offset_m, p.heading_error_deg, p.path_error_m, p.north_m, p.east_m]
+                .map(Exact),
+            p.alarms,
+            p.post_failure_utilisation[..groups].iter().map(|&u| Exact(u)).collect(),
+        )
+    }
+
+    fn point(&self) -> SeriesPoint {
+        let SeriesRow([t, o, h, p, n, e], alarms, pfu) = self;
+        SeriesPoint {
+            t_s: t.0,
+            offset_m: o.0,
+            heading_error_deg: h.0,
+            path_error_m: p.0,
+            north_m: n.0,
+            east_m: e.0,
+            alarms: *alarms,
+            post_failure_utilisation: std::array::from_fn(|k| pfu.get(k).map_or(f64::NAN, |u| u.0)),
+        }
+    }
 }
 
 /// What a finished case produced, as a campaign's tables and figures read it.
@@ -262,13 +298,7 @@ pub struct CaseResult {
 }
 
 fn record_text(name: &str, scenario: &Scenario, r: &CaseResult) -> Result<String, String> {
-    let series = r
-        .series
-        .iter()
-        .map(|p| {
-            [p.t_s, p.offset_m, p.heading_error_deg, p.path_error_m, p.north_m, p.east_m].map(Exact)
-        })
-        .collect();
+    let series = r.series.iter().map(SeriesRow::of).collect();
     let rec = Record {
         format: RECORD_FORMAT,
         build: executable_id().to_string(),
@@ -292,18 +322,7 @@ fn parse_record(text: &str) -> Result<(String, Scenario, CaseResult), String> {
             executable_id()
         ));
     }
-    let series = rec
-        .series
-        .iter()
-        .map(|[t, o, h, p, n, e]| SeriesPoint {
-            t_s: t.0,
-            offset_m: o.0,
-            heading_error_deg: h.0,
-            path_error_m: p.0,
-            north_m: n.0,
-            east_m: e.0,
-        })
-        .collect();
+    let series = rec.series.iter().map(SeriesRow::point).collect();
     Ok((rec.run, rec.scenario, CaseResult { summary: rec.summary, series }))
 }
 

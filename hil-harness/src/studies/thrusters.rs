@@ -371,6 +371,8 @@ mod tests {
             actuation: Actuation::Paper,
             duration_s: None,
             seed: 1,
+            seeds: None,
+            headings_deg: None,
             base: None,
             execution: Default::default(),
         }

@@ -626,6 +626,8 @@ mod tests {
                     path_error_m: 0.0,
                     north_m: 0.01 * (t / 7.0).sin(),
                     east_m: e,
+                    alarms: 0,
+                    post_failure_utilisation: [f64::NAN; protocol::MAX_GROUPS],
                 }
             })
             .collect();
