@@ -27,15 +27,26 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("capability");
     g.sample_size(10);
     g.bench_function("level2_loads_36_headings", |b| {
-        b.iter(|| black_box(Level2Loads::new(&db, black_box(&thetas)).unwrap()))
+        b.iter(|| {
+            black_box(
+                Level2Loads::new(
+                    &db,
+                    &hil_harness::dp::vessel::Vessel::tu_barge(),
+                    black_box(&thetas),
+                )
+                .unwrap(),
+            )
+        })
     });
-    let loads = Level2Loads::new(&db, &thetas).unwrap();
+    let loads =
+        Level2Loads::new(&db, &hil_harness::dp::vessel::Vessel::tu_barge(), &thetas).unwrap();
     g.bench_function("level2_balance_36_headings_x_10_conditions", |b| {
         b.iter(|| black_box(analyse(&thr, &conditions, &thetas, 1.0, &|k, w| loads.load(k, w))))
     });
     g.bench_function("level2_all", |b| {
         b.iter(|| {
-            let l = Level2Loads::new(&db, &thetas).unwrap();
+            let l = Level2Loads::new(&db, &hil_harness::dp::vessel::Vessel::tu_barge(), &thetas)
+                .unwrap();
             black_box(analyse(&thr, &conditions, &thetas, 1.0, &|k, w| l.load(k, w)))
         })
     });

@@ -84,7 +84,8 @@ fn level2(step: f64) -> (Vec<f64>, Vec<ConditionResult>) {
     let db = db();
     let thr = tu_thrusters(&db);
     let thetas = headings(step).unwrap();
-    let loads = Level2Loads::new(&db, &thetas).unwrap();
+    let loads =
+        Level2Loads::new(&db, &hil_harness::dp::vessel::Vessel::tu_barge(), &thetas).unwrap();
     let conditions =
         Condition::all(thr.len(), &vessel_groups(&hil_harness::dp::vessel::Vessel::tu_barge()));
     let r = analyse(&thr, &conditions, &thetas, 1.0, &|k, w| loads.load(k, w));
@@ -129,7 +130,7 @@ fn static_loads_match_a_runs_mean_loads() {
     let db = db();
     let th = 60.0;
     let w = weather(5.0);
-    let loads = Level2Loads::new(&db, &[th]).unwrap();
+    let loads = Level2Loads::new(&db, &hil_harness::dp::vessel::Vessel::tu_barge(), &[th]).unwrap();
     let [wind, current, drift] = loads.parts(0, &w);
     let mut s = scenario_in(&w, th);
     s.init_s = 300.0;

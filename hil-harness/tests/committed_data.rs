@@ -37,6 +37,31 @@ fn committed_database_is_the_import_of_the_wamit_files() {
 }
 
 #[test]
+fn committed_tanker_database_is_the_import_of_the_mss_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("db.json");
+    // The command of data/mss-tanker/README.md.
+    let status = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .current_dir(root())
+        .args(["hydro", "import-wamit", "plant/tests/data/tanker/tanker", "--out"])
+        .arg(&out)
+        .args(["--ref-from-stern", "123", "--ref-description"])
+        .arg("WAMIT origin of the MSS tanker files: still-water plane, centre line, midships (Lpp/2 = 123 m forward of the aft perpendicular)")
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let fresh: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let committed: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(root().join("data/mss-tanker/tanker.db.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        fresh == committed,
+        "data/mss-tanker/tanker.db.json is stale: re-run the import in data/mss-tanker/README.md"
+    );
+}
+
+#[test]
 fn firmware_vessel_model_is_generated_from_the_database() {
     let text = hil_harness::dp::firmware_cfg::vessel_rs(&root().join(hil_harness::dp::DEFAULT_DB))
         .unwrap();

@@ -25,7 +25,7 @@ fn env(e: EnvironmentFile) -> ScenarioFile {
 
 fn plant_for(db: &HydroDatabase, o: &ScenarioFile) -> Plant {
     let s = Scenario::resolve(None, o).unwrap();
-    let lc = db.loading_condition(s.preset.loading_name(&s.vessel)).unwrap();
+    let lc = db.loading_condition(s.preset.loading_name(&s.vessel).unwrap()).unwrap();
     let cfg = setup::plant_config(&s, db, lc).unwrap();
     Plant::new(db, &cfg).unwrap()
 }

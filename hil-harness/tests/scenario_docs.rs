@@ -155,4 +155,50 @@ fn the_vessel_schema_parses() {
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(v.name, "T-U barge");
     assert_eq!(v.groups.len(), 1);
+    // Every optional key is shown (a default left is a key not documented).
+    assert!(v.loading.entry_bow.is_some() && v.loading.entry_stern.is_some());
+    assert_eq!(v.wind_areas.len(), 1);
+    assert_eq!(v.wind_areas[0].x_from_stern_m_by_loading.len(), 1);
+    assert_eq!(v.current_area.cy, 0.85);
+    assert_eq!(v.dimensions.waterline.len(), 4);
+}
+
+/// The MSS tanker's vessel file runs standby from the committed data with its own thrusters,
+/// wind and current areas: the summary names it, the layout has its four thrusters, and the
+/// mean wind and current loads of a beam environment (uniform wind profile, τ applied directly
+/// so that it holds) are the closed forms `½ ρ C A U²` of the file's areas, which the T-U
+/// barge's areas miss by 3 % (wind, 2634 m² at C = 1 against 3026 m² at 0.9) and 20 % (current).
+/// The entry presets are refused for it.
+#[test]
+fn the_mss_tanker_runs_standby_with_its_own_layout_and_areas() {
+    let d = tempfile::tempdir().unwrap();
+    let (paper, thr) = (d.path().join("paper"), d.path().join("thr"));
+    let base = ["run", "--vessel", "vessels/mss-tanker.toml", "--no-plots", "--duration", "900"];
+    let paper_args =
+        ["--hs", "0", "--wind-profile-exponent", "0", "--out", paper.to_str().unwrap()];
+    ok(&[&base[..], &paper_args].concat());
+    let s = summary(&paper);
+    assert_eq!(s["completed"], true);
+    assert_eq!(s["vessel"]["name"], "MSS tanker");
+    assert_eq!(s["scenario"]["vessel"]["thruster"].as_array().unwrap().len(), 4);
+    assert_eq!(s["verdict"]["pass"], true, "{}", s["verdict"]);
+    // Beam from starboard: the loads go to port (−y in the body frame); 15 m/s wind, 1 m/s current.
+    let q_air = 0.5 * 1.226 * 15.0f64.powi(2);
+    let wind_y = q_air * 0.9 * (246.0 * 11.0 + 20.0 * 16.0);
+    let current_y = 0.5 * 1025.0 * 0.6 * 246.0 * 10.0;
+    for (load, expected) in [("wind", wind_y), ("current", current_y)] {
+        let got = -s["mean_loads"][load][1].as_f64().unwrap();
+        assert!((got / expected - 1.0).abs() < 1e-3, "{load}: {got} N, closed form {expected} N");
+    }
+    // On its thrusters, head to the weather (the DP tanker's heading), it holds position.
+    let thr_args = ["--actuation", "thrusters", "--controller", "pid", "--heading", "180"];
+    ok(&[&base[..], &thr_args, &["--out", thr.to_str().unwrap()]].concat());
+    let s = summary(&thr);
+    assert!(s["max_offset_m"].as_f64().unwrap() < 5.0, "{}", s["max_offset_m"]);
+    let head = std::fs::read_to_string(thr.join("timeseries.csv")).unwrap();
+    let head = head.lines().next().unwrap();
+    assert!(head.contains("t4_thrust_n") && !head.contains("t5_"), "{head}");
+    let o = common::hil(&[&base[..], &["--preset", "entry-bow"]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no loading condition"));
 }

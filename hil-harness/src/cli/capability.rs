@@ -1,4 +1,5 @@
-//! `hil capability`: DNV-ST-0111 Levels 1 and 2 of the T-U barge, and Level 3 on request
+//! `hil capability`: DNV-ST-0111 Levels 1 and 2 of a vessel (the T-U barge by default), and
+//! Level 3 of the T-U barge on request
 //! (docs/CAPABILITY.md).
 
 use std::path::PathBuf;
@@ -10,7 +11,7 @@ use clap::Args;
 use crate::cli::args::{TransportKind, parse_seed};
 use crate::cli::error::CliError;
 use crate::cli::sharding::{ShardArgs, tally_line, tally_who};
-use crate::dp::scenario::{Estimator, Law, Preset};
+use crate::dp::scenario::{Estimator, Law};
 use crate::dp::vessel::Vessel;
 use crate::studies::capability::environment::{GAMMA, headings};
 use crate::studies::capability::level1::{self, Hull};
@@ -32,9 +33,12 @@ pub struct CapabilityArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
+    /// The hydrodynamic database [default: the vessel's].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
+    /// The vessel file (Levels 1 and 2) [default: the T-U barge, vessels/tu-barge.toml].
+    #[arg(long, value_name = "FILE")]
+    pub vessel: Option<PathBuf>,
     /// Heading step (deg); must divide 360.
     #[arg(long, value_name = "DEG", default_value_t = 10.0, allow_negative_numbers = true)]
     pub heading_step: f64,
@@ -144,11 +148,20 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         }
         None => thetas.clone(),
     };
-    let db_path = a.db.clone().unwrap_or_else(crate::dp::default_db);
+    if a.level3 && a.vessel.is_some() {
+        return Err(CliError::usage(
+            "--level3 with --vessel: Level 3 rates the compiled-in T-U barge only (its runs are \
+             the thruster campaign's); --vessel rates Levels 1 and 2",
+        ));
+    }
+    let vessel = match &a.vessel {
+        Some(p) => Vessel::load(p).map_err(|e| CliError::usage(e.to_string()))?,
+        None => Vessel::tu_barge(),
+    };
+    let db_path =
+        a.db.clone().or_else(|| vessel.database.clone()).unwrap_or_else(crate::dp::default_db);
     let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
-    let vessel = Vessel::tu_barge();
-    let lc =
-        db.loading_condition(Preset::Standby.loading_name(&vessel)).map_err(RunFailure::from)?;
+    let lc = db.loading_condition(&vessel.loading.standby).map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let thr: Vec<controller::allocation::Thruster<f64>> = vessel
         .controller_thrusters(lcg)
@@ -163,7 +176,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::failed(format!("{}: {e}", a.out.display())))?;
 
-    let hull = Hull::tu_barge(lcg);
+    let hull = Hull::from_vessel(&vessel, lcg);
     let thr1: Vec<_> = thr
         .iter()
         .map(|t| controller::allocation::Thruster {
@@ -175,7 +188,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         level1::loads(&hull, w, thetas.get(k).copied().unwrap_or(0.0))
     });
     let t0 = Instant::now();
-    let loads = Level2Loads::new(&db, &thetas)?;
+    let loads = Level2Loads::new(&db, &vessel, &thetas)?;
     let r2 = analyse(&thr, &conditions, &thetas, a.level2_dynamic_factor, &|k, w| loads.load(k, w));
     let l2_time = t0.elapsed().as_secs_f64();
     let level = |n: u8, f: f64, tf: f64, results: Vec<ConditionResult>| LevelReport {
@@ -216,11 +229,12 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
         level3,
     };
     report::write_files(&a.out, &rep)?;
+    let outline = report::outline(&vessel);
     for lv in &rep.levels {
-        report::draw_level(&a.out, lv).map_err(RunFailure::from)?;
+        report::draw_level(&a.out, lv, &outline).map_err(RunFailure::from)?;
     }
     if let (Some(l3), Some(lv2)) = (&rep.level3, rep.levels.get(1)) {
-        report::draw_l2_l3(&a.out, lv2, l3).map_err(RunFailure::from)?;
+        report::draw_l2_l3(&a.out, lv2, l3, &outline).map_err(RunFailure::from)?;
     }
     println!("capability.csv, capability.json and the plots in {}", a.out.display());
     Ok(())

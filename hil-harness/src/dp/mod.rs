@@ -72,4 +72,14 @@ pub enum SetupError {
         /// The database's name.
         database: String,
     },
+    /// The vessel has no loading condition for the preset.
+    #[error("preset {preset}: vessel `{vessel}` has no loading condition for it ([loading] {key})")]
+    NoLoading {
+        /// The vessel's name.
+        vessel: String,
+        /// The preset.
+        preset: &'static str,
+        /// Its `[loading]` key.
+        key: &'static str,
+    },
 }

@@ -86,7 +86,14 @@ impl DpPlant {
         let mut scenario = scenario.clone();
         scenario.bind_groups().map_err(SetupError::NoSuchGroup)?;
         let scenario = &scenario;
-        let lc = db.loading_condition(scenario.preset.loading_name(&scenario.vessel))?;
+        let loading = scenario.preset.loading_name(&scenario.vessel).ok_or_else(|| {
+            SetupError::NoLoading {
+                vessel: scenario.vessel.name.clone(),
+                preset: scenario.preset.name(),
+                key: scenario.preset.loading_key(),
+            }
+        })?;
+        let lc = db.loading_condition(loading)?;
         let lcg = lcg_from_stern_m(db, lc)?;
         let cfg = plant_config(scenario, db, lc)?;
         let rated_n = match &cfg.actuation {

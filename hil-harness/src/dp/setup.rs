@@ -21,13 +21,16 @@ use controller::ControllerConfig;
 use plant::{HydroDatabase, LoadingCondition};
 use protocol::ControlLaw;
 
-/// Distance from the stern to the topside centre (m), paper Table 2.
+/// Distance from the stern to the topside centre (m), paper Table 2: where the bow entry ends
+/// with the jacket (the T-U barge's wind areas in `vessels/tu-barge.toml` put the topside here,
+/// checked by `dp::vessel`'s tests).
 pub const TOPSIDE_X_FROM_STERN_M: f64 = 120.0;
 
 /// Distance from the stern to the topside centre in stern entry (m): the paper puts the
 /// topside's wind load 86.4 m aft of the CoG (§3.3.2), and the stern loading's CoG is
 /// 86.41 m from the stern, so the topside is centred over the stern slot. (In standby and bow
 /// entry the paper's 33.4 m forward of the CoG is [`TOPSIDE_X_FROM_STERN_M`] − LCG to 0.2 m.)
+/// The T-U barge's vessel file holds it as the topside's position in the stern loading.
 pub const TOPSIDE_X_FROM_STERN_STERN_ENTRY_M: f64 = 0.0;
 
 /// The straight entry path in the earth frame.
@@ -121,11 +124,6 @@ pub fn plant_config(
     let psi0 = 0.0;
     let path = entry_path(s);
     let start = path.map_or([0.0, 0.0], |p| p.from);
-    let topside_x = if s.preset == Preset::EntryStern {
-        TOPSIDE_X_FROM_STERN_STERN_ENTRY_M
-    } else {
-        TOPSIDE_X_FROM_STERN_M
-    };
     let mut cfg = PlantConfig::calm(lc.clone());
     cfg.fit.omega_max_rad_s = Some(RADIATION_FIT_OMEGA_MAX_RAD_S);
     cfg.h_s = s.timing.plant_step_s;
@@ -146,7 +144,7 @@ pub fn plant_config(
     } else {
         Waves::None
     };
-    let blocks = plant::env::wind::tu_barge_wind_blocks(topside_x);
+    let blocks = s.vessel.wind_blocks(&lc.name);
     let profile = plant::env::wind::WindProfile { exponent: e.wind_profile_exponent };
     cfg.wind = FlowConfig::wind(
         e.wind_ms,
@@ -161,8 +159,12 @@ pub fn plant_config(
         n_components: e.wind_gust_components,
         ..plant::env::wind::GustConfig::npd(0)
     });
-    cfg.current =
-        FlowConfig::tu_barge_current(e.current_ms, e.current_heading_deg().to_radians(), lcg, vcg);
+    cfg.current = FlowConfig {
+        speed_mps: e.current_ms,
+        heading_rad: e.current_heading_deg().to_radians(),
+        rho_kg_m3: crate::dp::vessel::SEA_WATER_DENSITY_KG_M3,
+        parts: vec![s.vessel.current_part(lcg, vcg)],
+    };
     if s.actuation == Actuation::Thrusters {
         cfg.actuation = plant::sim::Actuation::Thrusters(s.vessel.plant_thrusters(lcg));
     }

@@ -1,13 +1,12 @@
 //! The vessel description file (`--vessel FILE`, or `vessel = "FILE"` in a scenario): the
-//! hydrodynamic database, the loading condition of each preset, the thruster layout and the
-//! redundancy groups. The default, the T-U barge, is `vessels/tu-barge.toml`, compiled in.
+//! hydrodynamic database, the loading condition of each preset, the thruster layout, the
+//! redundancy groups, and the areas the wind and the current load. The default, the T-U barge,
+//! is `vessels/tu-barge.toml`, compiled in; `vessels/mss-tanker.toml` is a second vessel.
 //!
 //! The TOML schema is docs/SCENARIO.md (checked by `tests/scenario_docs.rs`); an unknown key is
 //! an error.
-//!
-//! Wind and current areas are not in the file: the plant's wind blocks and current model are the
-//! T-U barge's (`plant::env::wind::tu_barge_wind_blocks`, `FlowConfig::tu_barge_current`).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -66,26 +65,100 @@ pub struct Group {
 }
 
 /// The database's loading condition of each preset.
+///
+/// The entry presets are the float-over of docs/MODEL.md §3: the jacket, its fenders and the
+/// entry path are placed for the T-U barge. A vessel that does not name an entry loading
+/// condition runs standby only; the entry presets are refused for it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Loading {
     /// Standby.
     pub standby: String,
-    /// Bow entry.
-    pub entry_bow: String,
-    /// Stern entry.
-    pub entry_stern: String,
+    /// Bow entry (`None`: the preset is refused).
+    #[serde(default)]
+    pub entry_bow: Option<String>,
+    /// Stern entry (`None`: the preset is refused).
+    #[serde(default)]
+    pub entry_stern: Option<String>,
 }
 
 impl Default for Loading {
     fn default() -> Self {
         Loading {
             standby: "standby".into(),
-            entry_bow: "standby".into(),
-            entry_stern: "stern".into(),
+            entry_bow: Some("standby".into()),
+            entry_stern: Some("stern".into()),
         }
     }
 }
+
+/// A part of the vessel above water that the wind loads: a box with its projected areas
+/// (`plant::env::wind::WindBlock`, whose module has the load model).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindArea {
+    /// What it is (for messages).
+    pub name: String,
+    /// Length along the hull (m): the lateral area is `length × (z_top − z_bottom)`.
+    pub length_m: f64,
+    /// Breadth across the hull (m): the frontal area is `breadth × (z_top − z_bottom)`.
+    pub breadth_m: f64,
+    /// Lowest height above the still-water level (m).
+    pub z_bottom_m: f64,
+    /// Highest height above the still-water level (m).
+    pub z_top_m: f64,
+    /// Centre of its lateral area forward of the stern (m).
+    pub x_from_stern_m: f64,
+    /// The centre in the loading conditions that put it elsewhere (a cargo placed differently),
+    /// by the database's loading-condition name.
+    #[serde(default)]
+    pub x_from_stern_m_by_loading: BTreeMap<String, f64>,
+    /// Drag (shape) coefficient for wind along the hull (–).
+    pub cx: f64,
+    /// Drag (shape) coefficient for wind across the hull (–).
+    pub cy: f64,
+}
+
+/// The underwater hull the current loads: its projected areas as one drag part.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentArea {
+    /// Length under water (m): the lateral area is `length × draught`.
+    pub length_m: f64,
+    /// Breadth (m): the frontal area is `breadth × draught`.
+    pub breadth_m: f64,
+    /// Draught (m); the load acts at mid-draught.
+    pub draught_m: f64,
+    /// Centre of the lateral area forward of the stern (m).
+    pub x_from_stern_m: f64,
+    /// Drag coefficient for current along the hull (–).
+    pub cx: f64,
+    /// Drag coefficient for current across the hull (–).
+    pub cy: f64,
+}
+
+/// Main dimensions and the waterline, for `hil capability` (DNV-ST-0111 Level 1, its plots).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dimensions {
+    /// Length between perpendiculars (m).
+    pub lpp_m: f64,
+    /// Breadth (m).
+    pub breadth_m: f64,
+    /// Draught (m).
+    pub draught_m: f64,
+    /// Bow angle (deg, DNV-ST-0111 Figure 3-2; 90 is a square bow).
+    pub bow_angle_deg: f64,
+    /// Waterplane area aft of Lpp/2 (m²).
+    pub waterplane_aft_m2: f64,
+    /// The waterline as `[x from the stern, y + starboard]` points (m), drawn in the capability
+    /// plots (empty: none drawn).
+    #[serde(default)]
+    pub waterline: Vec<[f64; 2]>,
+}
+
+/// Sea-water density of the current load (kg/m³).
+pub const SEA_WATER_DENSITY_KG_M3: f64 = 1025.0;
 
 /// A vessel: what its file says, with the database path made relative to the working directory
 /// (or absolute), and where it was read from.
@@ -109,6 +182,14 @@ pub struct Vessel {
     /// The redundancy groups.
     #[serde(rename = "group", default)]
     pub groups: Vec<Group>,
+    /// The parts the wind loads.
+    #[serde(rename = "wind")]
+    pub wind_areas: Vec<WindArea>,
+    /// The underwater hull the current loads.
+    #[serde(rename = "current")]
+    pub current_area: CurrentArea,
+    /// Main dimensions.
+    pub dimensions: Dimensions,
 }
 
 /// A vessel file that cannot be used; the message names the file and the item.
@@ -227,7 +308,72 @@ impl Vessel {
                 return Err((item, "names every thruster: its loss would leave none".into()));
             }
         }
+        if self.wind_areas.is_empty() {
+            return Err(("wind".into(), "no wind area: a vessel has at least one".into()));
+        }
+        let l = &self.loading;
+        let used: Vec<&str> = [Some(&l.standby), l.entry_bow.as_ref(), l.entry_stern.as_ref()]
+            .into_iter()
+            .flatten()
+            .map(String::as_str)
+            .collect();
+        for (i, w) in self.wind_areas.iter().enumerate() {
+            let item = format!("wind {} (\"{}\")", i + 1, w.name);
+            check_wind_area(w).map_err(|r| (item.clone(), r))?;
+            for (name, x) in &w.x_from_stern_m_by_loading {
+                if !used.contains(&name.as_str()) {
+                    return Err((
+                        item,
+                        format!(
+                            "x_from_stern_m_by_loading names `{name}`, not a loading condition of \
+                             [loading] ({})",
+                            used.join(", ")
+                        ),
+                    ));
+                }
+                within_10_km("x_from_stern_m_by_loading", *x).map_err(|r| (item.clone(), r))?;
+            }
+        }
+        check_current_area(&self.current_area).map_err(|r| ("current".to_string(), r))?;
+        check_dimensions(&self.dimensions).map_err(|r| ("dimensions".to_string(), r))?;
         Ok(())
+    }
+
+    /// The wind blocks of loading condition `loading` (a block's own position there, if it has
+    /// one).
+    pub fn wind_blocks(&self, loading: &str) -> Vec<plant::env::wind::WindBlock> {
+        self.wind_areas
+            .iter()
+            .map(|w| plant::env::wind::WindBlock {
+                name: w.name.clone(),
+                length_m: w.length_m,
+                breadth_m: w.breadth_m,
+                z_bottom_m: w.z_bottom_m,
+                z_top_m: w.z_top_m,
+                x_from_stern_m: w
+                    .x_from_stern_m_by_loading
+                    .get(loading)
+                    .copied()
+                    .unwrap_or(w.x_from_stern_m),
+                cx: w.cx,
+                cy: w.cy,
+            })
+            .collect()
+    }
+
+    /// The current's drag part for a CoG `lcg_from_stern_m` forward of the stern and `vcg_m`
+    /// above the water: the areas at mid-draught and the lateral centre.
+    pub fn current_part(&self, lcg_from_stern_m: f64, vcg_m: f64) -> plant::loads::DragPart {
+        let c = &self.current_area;
+        plant::loads::DragPart {
+            frontal_area_m2: c.breadth_m * c.draught_m,
+            lateral_area_m2: c.length_m * c.draught_m,
+            cx: c.cx,
+            cy: c.cy,
+            x_from_cog_m: c.x_from_stern_m - lcg_from_stern_m,
+            z_from_cog_m: vcg_m + 0.5 * c.draught_m,
+            speed_factor: 1.0,
+        }
     }
 
     /// The group called `name`.
@@ -282,23 +428,78 @@ fn check_thruster(t: &Thruster) -> Result<(), String> {
     if t.kind == ThrusterKind::Fixed {
         return Err("kind = \"fixed\": the plant models azimuth thrusters only".into());
     }
-    for (name, v) in [("x_from_stern_m", t.x_from_stern_m), ("y_m", t.y_m)] {
-        if !(v.is_finite() && v.abs() <= 1e4) {
-            return Err(format!("{name} = {v}: must be finite, within 10 km"));
-        }
-    }
-    for (name, v) in [
+    within_10_km("x_from_stern_m", t.x_from_stern_m)?;
+    within_10_km("y_m", t.y_m)?;
+    positive(&[
         ("max_thrust_n", t.max_thrust_n),
         ("azimuth_rate_radps", t.azimuth_rate_radps),
         ("lag_s", t.lag_s),
         ("thrust_rate_n_per_s", t.thrust_rate_n_per_s),
         ("weight", t.weight),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} = {v}: must be finite and > 0"));
-        }
+    ])
+}
+
+/// One wind area's values; the reason when one is out of range.
+fn check_wind_area(w: &WindArea) -> Result<(), String> {
+    within_10_km("x_from_stern_m", w.x_from_stern_m)?;
+    positive(&[("length_m", w.length_m), ("breadth_m", w.breadth_m), ("cx", w.cx), ("cy", w.cy)])?;
+    if !(w.z_bottom_m.is_finite() && w.z_bottom_m >= 0.0) {
+        return Err(format!("z_bottom_m = {}: must be finite and >= 0", w.z_bottom_m));
+    }
+    if !(w.z_top_m.is_finite() && w.z_top_m > w.z_bottom_m && w.z_top_m <= 1e3) {
+        return Err(format!(
+            "z_top_m = {}: must be finite, above z_bottom_m = {}, within 1 km",
+            w.z_top_m, w.z_bottom_m
+        ));
     }
     Ok(())
+}
+
+/// The current area's values; the reason when one is out of range.
+fn check_current_area(c: &CurrentArea) -> Result<(), String> {
+    within_10_km("x_from_stern_m", c.x_from_stern_m)?;
+    positive(&[
+        ("length_m", c.length_m),
+        ("breadth_m", c.breadth_m),
+        ("draught_m", c.draught_m),
+        ("cx", c.cx),
+        ("cy", c.cy),
+    ])
+}
+
+/// The main dimensions; the reason when one is out of range.
+fn check_dimensions(d: &Dimensions) -> Result<(), String> {
+    positive(&[
+        ("lpp_m", d.lpp_m),
+        ("breadth_m", d.breadth_m),
+        ("draught_m", d.draught_m),
+        ("waterplane_aft_m2", d.waterplane_aft_m2),
+    ])?;
+    if !(d.bow_angle_deg.is_finite() && d.bow_angle_deg > 0.0 && d.bow_angle_deg <= 90.0) {
+        return Err(format!("bow_angle_deg = {}: must be in (0, 90]", d.bow_angle_deg));
+    }
+    for p in &d.waterline {
+        within_10_km("waterline", p[0])?;
+        within_10_km("waterline", p[1])?;
+    }
+    Ok(())
+}
+
+/// `v` finite and within 10 km of the origin.
+fn within_10_km(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v.abs() <= 1e4 {
+        Ok(())
+    } else {
+        Err(format!("{name} = {v}: must be finite, within 10 km"))
+    }
+}
+
+/// Each value finite and > 0.
+fn positive(values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!("{name} = {v}: must be finite and > 0")),
+        None => Ok(()),
+    }
 }
 
 #[cfg(test)]
@@ -324,6 +525,24 @@ mod tests {
         assert_eq!(v.group("A").unwrap().thrusters, [1, 2]);
     }
 
+    /// The committed file's wind and current areas are the plant's T-U barge model
+    /// (`tu_barge_wind_blocks`, `FlowConfig::tu_barge_current`), bit for bit: the topside over
+    /// the jacket in standby and bow entry, over the slot in stern entry
+    /// (`crate::dp::setup::TOPSIDE_X_FROM_STERN_M`, `TOPSIDE_X_FROM_STERN_STERN_ENTRY_M`).
+    #[test]
+    fn the_committed_t_u_barge_has_the_plants_wind_and_current_model() {
+        use crate::dp::setup::{TOPSIDE_X_FROM_STERN_M, TOPSIDE_X_FROM_STERN_STERN_ENTRY_M};
+        use plant::env::wind::tu_barge_wind_blocks;
+        let v = Vessel::tu_barge();
+        assert_eq!(v.wind_blocks("standby"), tu_barge_wind_blocks(TOPSIDE_X_FROM_STERN_M));
+        let stern = tu_barge_wind_blocks(TOPSIDE_X_FROM_STERN_STERN_ENTRY_M);
+        assert_eq!(v.wind_blocks("stern"), stern);
+        let (lcg, vcg) = (86.422, 8.56);
+        let current = plant::sim::FlowConfig::tu_barge_current(1.0, 0.3, lcg, vcg);
+        assert_eq!(current.rho_kg_m3, SEA_WATER_DENSITY_KG_M3);
+        assert_eq!(current.parts, [v.current_part(lcg, vcg)]);
+    }
+
     #[test]
     fn bad_items_are_named() {
         let base = TU_BARGE_TOML;
@@ -338,6 +557,13 @@ mod tests {
             (with_group("name = \"D\"\nthrusters = [1, 2, 3, 4, 5, 6]"), "names every thruster"),
             (base.replacen("lag_s = 2.0", "lag_s = 0.0", 1), "thruster 1: lag_s = 0"),
             (base.replacen("kind = \"azimuth\"", "kind = \"fixed\"", 1), "azimuth thrusters only"),
+            (
+                base.replacen("z_top_m = 55.54", "z_top_m = 20.0", 1),
+                "wind 1 (\"topside\"): z_top_m",
+            ),
+            (base.replacen("\ncy = 0.85", "\ncy = -1.0", 1), "current: cy = -1"),
+            (base.replacen("{ stern = 0.0 }", "{ stren = 0.0 }", 1), "names `stren`"),
+            (base.replacen("bow_angle_deg = 90.0", "bow_angle_deg = 0.0", 1), "dimensions: bow"),
         ] {
             let e = parse(&text).unwrap_err();
             assert!(e.contains(needle) && e.contains("v.toml"), "{needle}: {e}");

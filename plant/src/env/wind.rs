@@ -103,7 +103,7 @@ impl WindProfile {
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindBlock {
     /// What the block is (for messages and reports).
-    pub name: &'static str,
+    pub name: String,
     /// Length along the hull (m): the lateral projected area is `length × height`.
     pub length_m: f64,
     /// Breadth across the hull (m): the frontal projected area is `breadth × height`.
@@ -174,7 +174,7 @@ impl WindBlock {
 pub fn tu_barge_wind_blocks(topside_x_from_stern_m: f64) -> [WindBlock; 2] {
     [
         WindBlock {
-            name: "topside",
+            name: "topside".into(),
             length_m: 62.0,
             breadth_m: 51.0,
             z_bottom_m: 40.54 - 15.0,
@@ -184,7 +184,7 @@ pub fn tu_barge_wind_blocks(topside_x_from_stern_m: f64) -> [WindBlock; 2] {
             cy: 1.0,
         },
         WindBlock {
-            name: "hull freeboard",
+            name: "hull freeboard".into(),
             length_m: 180.0,
             breadth_m: 58.0,
             z_bottom_m: 0.0,

@@ -29,12 +29,22 @@ pub enum Preset {
 }
 
 impl Preset {
-    /// The loading condition of this preset on the vessel `v`.
-    pub fn loading_name(self, v: &Vessel) -> &str {
+    /// The loading condition of this preset on the vessel `v`; `None` for an entry preset the
+    /// vessel has no loading condition for (it runs standby only).
+    pub fn loading_name(self, v: &Vessel) -> Option<&str> {
         match self {
-            Preset::Standby => &v.loading.standby,
-            Preset::EntryBow => &v.loading.entry_bow,
-            Preset::EntryStern => &v.loading.entry_stern,
+            Preset::Standby => Some(&v.loading.standby),
+            Preset::EntryBow => v.loading.entry_bow.as_deref(),
+            Preset::EntryStern => v.loading.entry_stern.as_deref(),
+        }
+    }
+
+    /// The vessel file's `[loading]` key of this preset.
+    pub fn loading_key(self) -> &'static str {
+        match self {
+            Preset::Standby => "standby",
+            Preset::EntryBow => "entry_bow",
+            Preset::EntryStern => "entry_stern",
         }
     }
 
@@ -345,6 +355,16 @@ impl Scenario {
         }
         if let Err((item, reason)) = self.vessel.check() {
             return bad(format!("vessel `{}`: {item}: {reason}", self.vessel.name));
+        }
+        if self.preset.loading_name(&self.vessel).is_none() {
+            return bad(format!(
+                "preset {}: vessel `{}` has no loading condition for it ([loading] {} in its \
+                 file): the entry presets are the float-over into the jacket, placed for a barge \
+                 (docs/MODEL.md §3); this vessel runs standby",
+                self.preset.name(),
+                self.vessel.name,
+                self.preset.loading_key()
+            ));
         }
         for f in &self.faults {
             if let Some(g) = &f.group

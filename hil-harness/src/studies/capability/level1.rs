@@ -100,6 +100,38 @@ impl Hull {
     }
 }
 
+impl Hull {
+    /// The hull of a vessel file (its `[dimensions]`, `[[wind]]` areas in the standby loading
+    /// condition and `[current]`), CoG `lcg_from_stern_m`: the wind areas and their lateral
+    /// centre are the sums over the boxes; the current's lateral area is the standard's default,
+    /// Lpp × T, centred where the file's current area is; L_os = Lpp, centred.
+    pub fn from_vessel(v: &crate::dp::vessel::Vessel, lcg_from_stern_m: f64) -> Hull {
+        let d = &v.dimensions;
+        let mid = 0.5 * d.lpp_m;
+        let blocks = v.wind_blocks(&v.loading.standby);
+        let height = |b: &plant::env::wind::WindBlock| b.z_top_m - b.z_bottom_m;
+        let a_f: f64 = blocks.iter().map(|b| b.breadth_m * height(b)).sum();
+        let lat: Vec<(f64, f64)> =
+            blocks.iter().map(|b| (b.length_m * height(b), b.x_from_stern_m - mid)).collect();
+        let a_l: f64 = lat.iter().map(|p| p.0).sum();
+        Hull {
+            lpp_m: d.lpp_m,
+            breadth_m: d.breadth_m,
+            draught_m: d.draught_m,
+            frontal_wind_area_m2: a_f,
+            lateral_wind_area_m2: a_l,
+            lateral_wind_centre_m: lat.iter().map(|p| p.0 * p.1).sum::<f64>() / a_l,
+            lateral_current_area_m2: d.lpp_m * d.draught_m,
+            lateral_current_centre_m: v.current_area.x_from_stern_m - mid,
+            los_m: d.lpp_m,
+            los_centre_m: 0.0,
+            bow_angle_rad: d.bow_angle_deg.to_radians(),
+            waterplane_aft_m2: d.waterplane_aft_m2,
+            cog_from_midship_m: lcg_from_stern_m - mid,
+        }
+    }
+}
+
 /// `dir` folded onto [0, π] (port mirrors starboard).
 fn folded(dir: f64) -> f64 {
     if dir <= PI { dir } else { 2.0 * PI - dir }
@@ -180,6 +212,14 @@ mod tests {
         let [wind, _, _] = standard_loads(&h, &weather(8.0), 90.0);
         let want = 0.5 * 1.226 * 20.7f64.powi(2) * 2634.0 * 0.9;
         assert!((wind[1] - want).abs() < 1e-6 * want);
+    }
+
+    /// The T-U barge's vessel file gives the hull derived by hand in [`Hull::tu_barge`], bit
+    /// for bit.
+    #[test]
+    fn the_t_u_barge_file_is_the_hand_derived_hull() {
+        let v = crate::dp::vessel::Vessel::tu_barge();
+        assert_eq!(Hull::from_vessel(&v, 86.422), Hull::tu_barge(86.422));
     }
 
     #[test]

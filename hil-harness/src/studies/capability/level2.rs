@@ -1,9 +1,9 @@
 //! DNV-ST-0111 Level 2: the vessel's own load models, here the plant's, on the barge at rest.
 //!
-//! - Wind: the plant's blocks (`plant::env::wind::tu_barge_wind_blocks`) under the scenario's
+//! - Wind: the T-U barge vessel file's wind areas (`Vessel::wind_blocks`) under the scenario's
 //!   profile, through the step's own drag (`plant::sim::flow_load_at_rest`); the load of a
 //!   barge at rest is quadratic in the speed, so it is computed once per heading at 1 m/s.
-//! - Current: the plant's underwater block, the same way.
+//! - Current: the vessel file's underwater area (`Vessel::current_part`), the same way.
 //! - Waves: the mean drift of the plant's wave field (`plant::sim::mean_drift_at_headings`: the
 //!   full QTF's diagonal when the database has one, as in a run) for a JONSWAP sea of γ
 //!   [`GAMMA`]. At a given period the drift is proportional to Hs², so it is computed for
@@ -66,9 +66,15 @@ pub fn scenario_in(w: &Weather, theta_deg: f64) -> Scenario {
 }
 
 impl Level2Loads {
-    /// The loads at `thetas_deg` (capability headings) from the database `db`.
-    pub fn new(db: &HydroDatabase, thetas_deg: &[f64]) -> Result<Level2Loads, RunFailure> {
-        let lc = db.loading_condition(Preset::Standby.loading_name(&Vessel::tu_barge()))?;
+    /// The loads on `vessel` at `thetas_deg` (capability headings) from the database `db`.
+    pub fn new(
+        db: &HydroDatabase,
+        vessel: &Vessel,
+        thetas_deg: &[f64],
+    ) -> Result<Level2Loads, RunFailure> {
+        let lc = db.loading_condition(&vessel.loading.standby)?;
+        let scenario_in =
+            |w: &Weather, th: f64| Scenario { vessel: vessel.clone(), ..scenario_in(w, th) };
         let unit = Weather { number: 0.0, wind_ms: 1.0, hs_m: 0.0, tp_s: 7.0, current_ms: 1.0 };
         let mut wind = Vec::with_capacity(thetas_deg.len());
         let mut current = Vec::with_capacity(thetas_deg.len());

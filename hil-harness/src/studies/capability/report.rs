@@ -139,31 +139,20 @@ pub fn write_files(dir: &Path, r: &CapabilityReport) -> Result<(), RunFailure> {
     Ok(())
 }
 
-/// The T-U barge's waterline (docs/MODEL.md §2.2: the U-shaped stern with its slot, the mid
-/// body, the T-bow) as (starboard, forward) in units of the plot's outer ring, its length a
-/// fifth of the ring's diameter (small enough to leave the low limits of Level 3 readable), centred at mid-length.
-pub fn tu_barge_outline() -> Vec<(f64, f64)> {
-    let pts = [
-        (0.0, -29.0),
-        (40.0, -29.0),
-        (40.0, -25.5),
-        (88.0, -25.5),
-        (88.0, -16.0),
-        (180.0, -16.0),
-        (180.0, 16.0),
-        (88.0, 16.0),
-        (88.0, 25.5),
-        (40.0, 25.5),
-        (40.0, 29.0),
-        (0.0, 29.0),
-        (0.0, 18.0),
-        (30.0, 18.0),
-        (30.0, -18.0),
-        (0.0, -18.0),
-        (0.0, -29.0),
-    ];
-    let scale = 0.4 / 180.0;
-    pts.iter().map(|&(x, y)| (y * scale, (x - 90.0) * scale)).collect()
+/// A vessel's waterline (its file's `[dimensions] waterline`) as (starboard, forward) in units
+/// of the plot's outer ring, its length a fifth of the ring's diameter (small enough to leave the
+/// low limits of Level 3 readable), centred at mid-length.
+pub fn outline(v: &crate::dp::vessel::Vessel) -> Vec<(f64, f64)> {
+    let pts = &v.dimensions.waterline;
+    let (lo, hi) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[0]), hi.max(p[0])));
+    if hi <= lo {
+        return Vec::new();
+    }
+    let scale = 0.4 / (hi - lo);
+    let mid = 0.5 * (lo + hi);
+    pts.iter().map(|p| (p[1] * scale, (p[0] - mid) * scale)).collect()
 }
 
 fn winds(limits: &[HeadingLimit]) -> Vec<(f64, f64)> {
@@ -171,7 +160,7 @@ fn winds(limits: &[HeadingLimit]) -> Vec<(f64, f64)> {
 }
 
 /// The plot of one static level: intact, each group lost and the worst single thruster.
-pub fn draw_level(dir: &Path, lv: &LevelReport) -> Result<(), PlotError> {
+pub fn draw_level(dir: &Path, lv: &LevelReport, outline: &[(f64, f64)]) -> Result<(), PlotError> {
     let path = dir.join(format!("capability_l{}.png", lv.level));
     let mut rings = Vec::new();
     let mut names = Vec::new();
@@ -215,12 +204,17 @@ pub fn draw_level(dir: &Path, lv: &LevelReport) -> Result<(), PlotError> {
         "limiting wind (m/s, 10-min mean at 10 m)",
         CONVENTION,
         &rs,
-        &tu_barge_outline(),
+        outline,
     )
 }
 
 /// The Level 2 and Level 3 limits on one plot: intact and worst-case failure of each.
-pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(), PlotError> {
+pub fn draw_l2_l3(
+    dir: &Path,
+    l2: &LevelReport,
+    l3: &Level3Report,
+    outline: &[(f64, f64)],
+) -> Result<(), PlotError> {
     let path = dir.join("capability_l2_l3.png");
     let intact2 = l2.results.iter().find(|c| c.condition == Condition::Intact);
     let wcf2 = worst_failure(&l2.results);
@@ -283,6 +277,6 @@ pub fn draw_l2_l3(dir: &Path, l2: &LevelReport, l3: &Level3Report) -> Result<(),
              a bar spans the seeds' own limits"
         ),
         &rs,
-        &tu_barge_outline(),
+        outline,
     )
 }
