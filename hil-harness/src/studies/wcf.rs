@@ -27,14 +27,14 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::dp::scenario::{Actuation, Estimator, Law, Preset, Scenario};
+use crate::dp::scenario::{Actuation, Estimator, Law, Scenario};
 use crate::dp::vessel::Vessel;
 use crate::results::output::atomic_write;
 use crate::results::plots::{Ring, capability_polar};
 use crate::studies::capability::environment::{MAX_NUMBER, TABLE, headings, weather};
 use crate::studies::capability::level2::{Level2Loads, scenario_in};
 use crate::studies::capability::level3::{Criterion, sensor_noise};
-use crate::studies::capability::report::tu_barge_outline;
+use crate::studies::capability::report::outline;
 use crate::studies::capability::{Condition, Group, analyse, vessel_groups};
 use crate::studies::run::RunFailure;
 use crate::studies::run_id::RunId;
@@ -139,7 +139,7 @@ pub fn cases(opts: &CampaignOptions) -> Result<Vec<WcfCase>, RunFailure> {
     let (vessel, groups) = vessel();
     let db = plant::HydroDatabase::load(&opts.db).map_err(RunFailure::from)?;
     let lc =
-        db.loading_condition(Preset::Standby.loading_name(&vessel)).map_err(RunFailure::from)?;
+        db.loading_condition(&vessel.loading.standby).map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let thr: Vec<controller::allocation::Thruster<f64>> = vessel
         .controller_thrusters(lcg)
@@ -148,7 +148,7 @@ pub fn cases(opts: &CampaignOptions) -> Result<Vec<WcfCase>, RunFailure> {
         .collect();
     let conditions: Vec<Condition> =
         groups.iter().map(|g| Condition::Group { name: g.name.clone(), mask: g.mask }).collect();
-    let loads = Level2Loads::new(&db, &thetas)?;
+    let loads = Level2Loads::new(&db, &vessel, &thetas)?;
     // The static balance of the mean loads themselves (factor 1): what the on-board consequence
     // analysis checks against.
     let results = analyse(&thr, &conditions, &thetas, 1.0, &|k, w| loads.load(k, w));
@@ -541,7 +541,7 @@ pub fn footprint(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailure> {
             "largest offset after the failure (m)",
             FOOTPRINT_NOTE,
             &rings,
-            &tu_barge_outline(),
+            &outline(&vessel().0),
         )
         .map_err(figure_failure)?;
     }
