@@ -10,6 +10,12 @@
 //! [`crate::engine::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
 //! only frames and queues control messages for [`IpcEnd::recv_control`].
 //!
+//! A receiver that has nothing to do sleeps ([`Transport::wait_readable`]) and is woken by the
+//! peer's next sample: see [`crate::link::wake`] for how, without a system call on the sender's
+//! side unless the receiver sleeps. Each end therefore has four more ports: a listener and an
+//! asleep-notice publisher of its own (`dp-hil/<link>/wake-<end>`, `…/asleep-<end>`), the
+//! notifier and the notice subscriber of the peer's.
+//!
 //! A peer that dies is noticed two ways: [`IpcEnd::silent_for`] (no frame, heartbeat or other,
 //! for longer than the caller's timeout) and [`IpcEnd::dead_peers`] (iceoryx2's node monitoring
 //! reports the peer's node dead). [`IpcEnd::cleanup_dead_nodes`] then removes the dead node's
@@ -31,6 +37,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use protocol::MAX_FRAME_LEN;
 
+use crate::link::wake::{Wake, WakeStats};
 use crate::link::{LinkError, LinkStats, Transport, check_frame_len};
 
 /// Samples a subscriber holds before the oldest is overwritten (and counted as lost).
@@ -108,6 +115,8 @@ pub struct IpcEnd {
     controls: VecDeque<Vec<u8>>,
     /// Frames [`IpcEnd::recv_control`] met, in arrival order; `try_recv` returns them first.
     frames: VecDeque<Vec<u8>>,
+    /// Sleeping until the peer sends, and waking it when it sleeps.
+    wake: Wake,
 }
 
 fn open_service(
@@ -191,6 +200,11 @@ impl IpcEnd {
                     e => err("creating subscriber", Some(&rx_name), e),
                 },
             )?;
+        let (me, peer) = match end {
+            End::Plant => ("plant", "controller"),
+            End::Controller => ("controller", "plant"),
+        };
+        let wake = Wake::open(&node, link, me, peer, timeout)?;
         Ok(Self {
             node,
             tx_service,
@@ -205,7 +219,21 @@ impl IpcEnd {
             stats: LinkStats::default(),
             controls: VecDeque::new(),
             frames: VecDeque::new(),
+            wake,
         })
+    }
+
+    /// How often this end slept waiting for the peer and woke it.
+    pub fn wake_stats(&self) -> WakeStats {
+        self.wake.stats()
+    }
+
+    /// Whether a sample is waiting (taken or not).
+    fn readable(&self) -> Result<bool, LinkError> {
+        if !self.frames.is_empty() || !self.controls.is_empty() {
+            return Ok(true);
+        }
+        self.subscriber.has_samples().map_err(|e| err("receive", Some(&self.rx_name), e))
     }
 
     /// The node of this end (for `wait`, and to list nodes).
@@ -263,7 +291,7 @@ impl IpcEnd {
         let sample = sample.write_from_slice(payload);
         sample.send().map_err(|e| err("send", tx, e))?;
         self.tx_seq += 1;
-        Ok(())
+        self.wake.wake_peer()
     }
 
     /// Sends a control message of 1..=[`MAX_FRAME_LEN`] bytes. It travels in order with the
@@ -354,6 +382,18 @@ impl Transport for IpcEnd {
     fn stats(&self) -> LinkStats {
         self.stats
     }
+
+    /// Sleeps until the peer's next sample (of any kind) or `deadline`, costing no CPU meanwhile
+    /// ([`crate::link::wake`]).
+    fn wait_readable(&mut self, deadline: Instant) -> Result<(), LinkError> {
+        if self.readable()? {
+            return Ok(());
+        }
+        let (subscriber, rx) = (&self.subscriber, self.rx_name.as_str());
+        self.wake.sleep_until(deadline, || {
+            subscriber.has_samples().map_err(|e| err("receive", Some(rx), e))
+        })
+    }
 }
 
 fn node_label<V: NodeView>(view: &V) -> String {
@@ -375,19 +415,23 @@ pub fn dead_nodes_system_wide() -> Result<Vec<String>, LinkError> {
     Ok(dead)
 }
 
-/// Whether either service of link `link` still exists in the system.
+/// Whether any service of link `link` (frames or wake-ups) still exists in the system.
 pub fn link_exists(link: &str) -> Result<bool, LinkError> {
     quiet_logging();
-    for to_controller in [true, false] {
-        let service = service_name(link, to_controller);
+    let mut services = vec![
+        (service_name(link, true), MessagingPattern::PublishSubscribe),
+        (service_name(link, false), MessagingPattern::PublishSubscribe),
+    ];
+    for end in ["plant", "controller"] {
+        let [wake, asleep] = crate::link::wake::service_names(link, end);
+        services.push((wake, MessagingPattern::Event));
+        services.push((asleep, MessagingPattern::PublishSubscribe));
+    }
+    for (service, pattern) in services {
         let name =
             ServiceName::new(&service).map_err(|e| err("service name", Some(&service), e))?;
-        let exists = ipc::Service::does_exist(
-            &name,
-            Config::global_config(),
-            MessagingPattern::PublishSubscribe,
-        )
-        .map_err(|e| err("service lookup", Some(&service), e))?;
+        let exists = ipc::Service::does_exist(&name, Config::global_config(), pattern)
+            .map_err(|e| err("service lookup", Some(&service), e))?;
         if exists {
             return Ok(true);
         }
@@ -453,6 +497,40 @@ mod tests {
         p.send(&[1, 2]).unwrap();
         assert_eq!(recv_within(&mut c, &mut buf), 2);
         assert_eq!(c.stats().lost, 0);
+    }
+
+    /// A receiver sleeping with a far deadline is woken by the peer's sample, frame or control
+    /// message, and not before it (a polling wait would return with nothing waiting). The
+    /// deadline is a watchdog, not a bound on the wake-up's latency.
+    #[test]
+    fn a_sleeping_receiver_is_woken_by_the_next_sample() {
+        let link = unique_link_name("unit");
+        let mut c = IpcEnd::open(&link, End::Controller, "unit-ctrl", T).unwrap();
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let (ready_tx, ready) = std::sync::mpsc::channel();
+        let notifies = std::thread::scope(|s| {
+            // An end is not `Send`: the sender opens its own in its thread.
+            let sender = s.spawn(|| {
+                let mut p = IpcEnd::open(&link, End::Plant, "unit-plant", T).unwrap();
+                ready_tx.send(()).unwrap();
+                std::thread::sleep(Duration::from_millis(100));
+                p.send(&[4, 2, 0]).unwrap();
+                std::thread::sleep(Duration::from_millis(100));
+                p.send_control(&[9]).unwrap();
+                ready_tx.send(()).unwrap();
+                p.wake_stats().notifies
+            });
+            ready.recv().unwrap();
+            let start = Instant::now();
+            c.wait_readable(start + 3 * T).unwrap();
+            assert!(start.elapsed() < 3 * T, "watchdog: not woken by the frame");
+            assert_eq!(c.try_recv(&mut buf).unwrap(), Some(3), "woken with the frame waiting");
+            c.wait_readable(Instant::now() + 3 * T).unwrap();
+            assert_eq!(c.try_recv_any(&mut buf).unwrap(), Some(Incoming::Control(1)));
+            ready.recv().unwrap();
+            sender.join().unwrap()
+        });
+        assert!(notifies >= 1 && c.wake_stats().sleeps >= 1, "it slept and was woken");
     }
 
     #[test]

@@ -6,6 +6,7 @@
 
 pub mod ipc;
 pub mod record;
+pub mod wake;
 
 use std::collections::VecDeque;
 use std::fmt;

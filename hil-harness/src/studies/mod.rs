@@ -8,7 +8,8 @@
 //!   `results.md` of docs/VALIDATION.md). They share [`runner`] (options, parallel execution,
 //!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
 //!   [`run_id`].
-//! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`.
+//! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`;
+//!   [`session_bench`]: its one-process against two-process lockstep (`hil bench --lockstep`).
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
 
 pub mod bench;
@@ -20,6 +21,7 @@ pub mod run;
 pub mod run_id;
 pub mod run_plots;
 pub mod runner;
+pub mod session_bench;
 pub mod shard;
 pub mod shard_error;
 pub mod thrusters;

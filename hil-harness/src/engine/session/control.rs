@@ -90,8 +90,14 @@ pub enum Control {
     },
     /// A refusal, naming what differs.
     Refuse(String),
-    /// The sender has sent every frame of this tick (µs).
-    Barrier(u64),
+    /// The sender has sent every frame due through tick `tick_us`, and sends none before
+    /// tick `next_us`, its next barrier (µs).
+    Barrier {
+        /// This tick.
+        tick_us: u64,
+        /// The sender's next barrier.
+        next_us: u64,
+    },
     /// The sender was asked to stop ([`crate::engine::stop`]) and runs no tick from this one
     /// (µs) on.
     Stop(u64),
@@ -109,7 +115,7 @@ impl Control {
             Control::Settings { .. } => "settings",
             Control::Start { .. } => "start",
             Control::Refuse(_) => "refuse",
-            Control::Barrier(_) => "barrier",
+            Control::Barrier { .. } => "barrier",
             Control::Stop(_) => "stop",
             Control::Done(_) => "done",
             Control::Bye => "bye",
@@ -229,7 +235,7 @@ mod tests {
             Control::Settings { part: u16::MAX, parts: u16::MAX, bytes: vec![0xff; 240] },
             Control::Start { hello: Hello::new(Role::Plant), start_unix_ns: u128::MAX },
             Control::refuse(&"é".repeat(400)),
-            Control::Barrier(m),
+            Control::Barrier { tick_us: m, next_us: m },
             Control::Stop(m),
             Control::Done(report),
             Control::Bye,

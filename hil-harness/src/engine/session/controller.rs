@@ -15,7 +15,8 @@ use crate::engine::session::error::{Mismatch, SessionError};
 use crate::engine::session::settings::parts;
 use crate::engine::session::terms::{ANNOUNCE_EVERY, SPIN, Session};
 use crate::engine::session::wait::{
-    Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
+    Step, Watch, WatchStop, barrier, doze, drain_frames, lost_or, open, refuse, stop_here,
+    until_barrier,
 };
 use crate::engine::sides::ControllerSide;
 use crate::engine::tick::ControllerReport;
@@ -99,8 +100,7 @@ pub fn run_controller_side<W: Write>(
             };
             // Nothing but the plant's stop comes during the run; the rest of what it may send
             // (its bye) comes after the report.
-            let mut wire =
-                WatchStop { end: &mut end, peer_stopped: &peer_stopped, kept: Vec::new() };
+            let mut wire = WatchStop::new(&mut end, &peer_stopped);
             let r = controller_loop(controller, &mut wire, cfg, pacing, record);
             let r = r.map_err(|e| lost_or(&end, e))?;
             if crate::engine::stop::requested() && !peer_stopped.load(Ordering::Relaxed) {
@@ -123,7 +123,7 @@ pub fn run_controller_side<W: Write>(
                     _ if end.peer_publishers() == 0 => break,
                     r => r?,
                 }
-                std::thread::sleep(Duration::from_micros(100));
+                doze(&mut end, cfg.duration_us)?;
             }
         }
     }
@@ -132,7 +132,11 @@ pub fn run_controller_side<W: Write>(
 
 /// The controller's lockstep loop: the order of calls of
 /// [`crate::engine::lockstep::run_lockstep`], the plant's barrier awaited before every
-/// controller step and a barrier sent after the command frames of every plant tick.
+/// controller step, and a barrier sent after the command frames of a plant tick when frames
+/// were due at it or it is a controller tick: each barrier names the next such tick (the command
+/// path's next frame due, or the next controller tick, whichever is first), and no frame is due
+/// and nothing is sent at the ticks between. A stop asked for here is honoured at a barrier
+/// tick, where the plant waits for it.
 fn controller_lockstep<W: Write>(
     controller: &mut dyn ControllerSide,
     end: &mut IpcEnd,
@@ -143,9 +147,13 @@ fn controller_lockstep<W: Write>(
     let mut clock = cfg.check_lockstep()?;
     let mut half = ControllerHalf::new(controller, cfg, record)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
+    let (h_p, h_c) = (cfg.plant_step_us, cfg.controller_period_us);
+    // This side's next barrier.
+    let mut next_us = 0;
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
-        if stop_here(end, t)? {
+        let barrier_tick = t >= next_us;
+        if barrier_tick && stop_here(end, t)? {
             break;
         }
         if clock.is_controller_tick() {
@@ -155,8 +163,18 @@ fn controller_lockstep<W: Write>(
             }
             half.step(t)?;
         }
-        send_due(&mut half.command, t, end)?;
-        barrier(end, t)?;
+        if barrier_tick {
+            send_due(&mut half.command, t, end)?;
+            // Frames are pushed only at controller steps: until the next, the earliest frame
+            // due is the command path's next, sent at the first plant tick at or after it.
+            let next_controller_tick = (t / h_c + 1) * h_c;
+            next_us = half
+                .command
+                .next_due_us()
+                .map_or(next_controller_tick, |d| (d.div_ceil(h_p) * h_p).min(next_controller_tick))
+                .max(t + h_p);
+            barrier(end, t, next_us)?;
+        }
         clock.advance();
     }
     Ok(half.report())

@@ -33,12 +33,19 @@
 //! Both sides step the same virtual clock ([`crate::engine::clock::LockstepClock`]). The plant side owns the sensor
 //! path's impairer, the controller side the command path's. At every controller tick the plant
 //! side sends the sensor frames due and then a *barrier* with the tick; the controller side takes
-//! frames until that barrier, so it steps on exactly the frames a one-process run hands it. At
-//! every plant tick the controller side sends the command frames due and a barrier; the plant
-//! side applies the frames before the barrier, then steps. The order of calls is that of
+//! frames until that barrier, so it steps on exactly the frames a one-process run hands it. The
+//! controller side sends the command frames due and a barrier at every controller tick and at
+//! every plant tick a command frame is due at; each barrier names the tick of the next one (the
+//! next controller tick, or the first plant tick at or after the command path's next frame due:
+//! frames enter that path only at controller steps, so nothing falls due between). The plant
+//! side applies the frames before the barrier, then steps; at the ticks between, no command is
+//! due and it steps without waiting. The order of calls is that of
 //! [`crate::engine::lockstep::run_lockstep`], and the controller side computes the same digest over the
 //! same events (and writes the same log with `--record`), so the run is bit for bit the run of
-//! `hil run --transport inproc`. A side waits for a barrier at most [`Session::peer_timeout`].
+//! `hil run --transport inproc`. A side waits for a barrier at most [`Session::peer_timeout`]:
+//! it spins for a few tens of µs (alone on a machine the peer answers within them), then
+//! sleeps until the peer's next sample wakes it ([`crate::link::wake`]), so that a waiting side
+//! leaves its core to others (another run, or its own peer).
 //!
 //! A limit: a barrier is not acknowledged, so at most [`crate::link::ipc::SUBSCRIBER_BUFFER`] − 1
 //! frames may be due in one direction at one tick; more and iceoryx2 overwrites the oldest,
@@ -54,11 +61,15 @@
 //!
 //! The controller side ends with a *done* message carrying its [`ControllerReport`](crate::engine::tick::ControllerReport) (steps,
 //! digest, command-path statistics, real-time timing) and waits for the plant side's *bye* (or
-//! for the plant's end to close). While it waits for anything, each side watches its peer: a
-//! node iceoryx2 reports dead, a peer whose ports left the link, or silence longer than the peer
-//! timeout stops it with [`SessionError::PeerLost`], naming the peer and the tick
-//! ([`SessionError::lost_peer`]). A dead node's
-//! shared memory is removed on the spot ([`IpcEnd::cleanup_dead_nodes`]).
+//! for the plant's end to close). While it waits for anything, each side watches its peer, at
+//! least every 20 ms of wall time (a sleeping side wakes for it): a node iceoryx2 reports dead
+//! (its process is gone: found at the next look, whatever the peer timeout), a peer whose ports
+//! left the link, or silence longer than the peer timeout stops it with
+//! [`SessionError::PeerLost`] (real time: [`SessionError::LoopLostPeer`]), naming the peer and
+//! the tick ([`SessionError::lost_peer`]). In real time the plant goes on meanwhile with the
+//! controller's last command (the actuators hold it); in lockstep nothing is simulated while a
+//! side waits. A dead node's shared memory is removed on the spot
+//! ([`IpcEnd::cleanup_dead_nodes`]).
 
 pub mod control;
 mod controller;

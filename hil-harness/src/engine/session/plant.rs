@@ -15,7 +15,8 @@ use crate::engine::session::error::{Mismatch, SessionError};
 use crate::engine::session::settings::{Collected, differences};
 use crate::engine::session::terms::{SPIN, Session};
 use crate::engine::session::wait::{
-    Step, Watch, WatchStop, barrier, drain_frames, lost_or, open, refuse, stop_here, until_barrier,
+    Step, Watch, WatchStop, barrier, doze, drain_frames, lost_or, open, refuse, stop_here,
+    until_barrier,
 };
 use crate::engine::sides::PlantSide;
 use crate::engine::tick::ControllerReport;
@@ -157,8 +158,7 @@ pub fn run_plant_side(
                 stop: Some(&peer_stopped),
                 peer_timeout: Some(s.peer_timeout),
             };
-            let mut wire =
-                WatchStop { end: &mut end, peer_stopped: &peer_stopped, kept: Vec::new() };
+            let mut wire = WatchStop::new(&mut end, &peer_stopped);
             let r = plant_loop(plant, &mut wire, cfg, pacing);
             let kept = std::mem::take(&mut wire.kept);
             let r = r.map_err(|e| lost_or(&end, e))?;
@@ -198,7 +198,7 @@ fn controller_report(
             None => {
                 drain_frames(end)?;
                 watch.check(end, end_us)?;
-                std::thread::sleep(Duration::from_micros(100));
+                doze(end, end_us)?;
             }
         }
     };
@@ -207,8 +207,9 @@ fn controller_report(
 }
 
 /// The plant's lockstep loop: the order of calls of [`crate::engine::lockstep::run_lockstep`],
-/// with a barrier after the sensor frames of every controller tick and the controller's
-/// barrier awaited before every plant step.
+/// with a barrier after the sensor frames of every controller tick (the only ticks the plant
+/// sends at), and the controller's barrier awaited before the plant steps at each tick the
+/// controller's last barrier named; at the ticks between, no command is due.
 fn plant_lockstep(
     plant: &mut dyn PlantSide,
     end: &mut IpcEnd,
@@ -218,6 +219,8 @@ fn plant_lockstep(
     let mut clock = cfg.check_lockstep()?;
     let mut half = PlantHalf::new(plant, cfg)?;
     let mut buf = [0u8; MAX_FRAME_LEN];
+    // The controller's next barrier.
+    let mut expect_us = 0;
     while clock.now_us() < cfg.duration_us {
         let t = clock.now_us();
         if stop_here(end, t)? {
@@ -228,14 +231,17 @@ fn plant_lockstep(
         }
         if clock.is_controller_tick() {
             send_due(&mut half.sensor, t, end)?;
-            barrier(end, t)?;
+            barrier(end, t, t + cfg.controller_period_us)?;
         }
-        let step = until_barrier(end, &mut buf, watch, t, |frame| {
-            half.deliver(t, frame, |_| {});
-            Ok(())
-        })?;
-        if step == Step::PeerStopped {
-            break;
+        if t >= expect_us {
+            let step = until_barrier(end, &mut buf, watch, t, |frame| {
+                half.deliver(t, frame, |_| {});
+                Ok(())
+            })?;
+            match step {
+                Step::Go(next_us) => expect_us = next_us,
+                Step::PeerStopped => break,
+            }
         }
         half.step(t, cfg.plant_step_us);
         clock.advance();

@@ -29,10 +29,10 @@ pub(super) fn refuse(end: &mut IpcEnd, peer: Peer, why: Mismatch) -> SessionErro
     SessionError::Refused { peer, why }
 }
 
-/// Sends the barrier of tick `tick_us`.
-pub(super) fn barrier(end: &mut IpcEnd, tick_us: u64) -> Result<(), SessionError> {
+/// Sends the barrier of tick `tick_us`, promising the next at `next_us`.
+pub(super) fn barrier(end: &mut IpcEnd, tick_us: u64, next_us: u64) -> Result<(), SessionError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
-    let bytes = Control::Barrier(tick_us).encode(&mut buf)?;
+    let bytes = Control::Barrier { tick_us, next_us }.encode(&mut buf)?;
     end.send_control(bytes).map_err(|error| RunError::Link { tick_us, error })?;
     Ok(())
 }
@@ -77,14 +77,21 @@ impl Watch {
     }
 }
 
-/// Waits for the next sample of any kind.
+/// How long a waiting side spins before it sleeps. Alone on the machine the peer answers
+/// within a few µs (a plant step or a controller step and their frames), which a spin catches
+/// without the µs of a wake-up; when the peer has no core (other runs share them) the spin
+/// gives its core up soon.
+const SPIN_BEFORE_SLEEP: Duration = Duration::from_micros(50);
+
+/// Waits for the next sample of any kind: spins for [`SPIN_BEFORE_SLEEP`], then sleeps until
+/// the peer sends, waking every [`WATCH_EVERY`] to watch it.
 fn next(
     end: &mut IpcEnd,
     buf: &mut [u8; MAX_FRAME_LEN],
     watch: &mut Watch,
     tick_us: u64,
 ) -> Result<Incoming, SessionError> {
-    let mut spins = 0u32;
+    let spin_until = Instant::now() + SPIN_BEFORE_SLEEP;
     loop {
         if let Some(i) = end.try_recv_any(buf)? {
             let lost = end.stats().lost - watch.lost_before;
@@ -94,20 +101,29 @@ fn next(
             return Ok(i);
         }
         watch.check(end, tick_us)?;
-        spins += 1;
-        if spins < 1_000 {
+        let now = Instant::now();
+        if now < spin_until {
             std::hint::spin_loop();
         } else {
-            std::thread::yield_now();
+            end.wait_readable(now + WATCH_EVERY)
+                .map_err(|error| RunError::Link { tick_us, error })?;
         }
     }
+}
+
+/// Sleeps until the peer sends something, at most [`WATCH_EVERY`] (so that the caller watches
+/// its peer on time); for the waits outside the run's ticks.
+pub(super) fn doze(end: &mut IpcEnd, tick_us: u64) -> Result<(), SessionError> {
+    end.wait_readable(Instant::now() + WATCH_EVERY)
+        .map_err(|error| RunError::Link { tick_us, error })?;
+    Ok(())
 }
 
 /// What came instead of the next tick's work: the peer's barrier, or its stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Step {
-    /// The peer's barrier of this tick: go on.
-    Go,
+    /// The peer's barrier of this tick: go on; its next barrier is at this tick (µs).
+    Go(u64),
     /// The peer stopped ([`Control::Stop`]): the run ends before this tick.
     PeerStopped,
 }
@@ -137,9 +153,11 @@ pub(super) fn until_barrier(
             error,
         })?;
         match msg {
-            Control::Barrier(t) if t == tick_us => return Ok(Step::Go),
+            Control::Barrier { tick_us: t, next_us } if t == tick_us && next_us > t => {
+                return Ok(Step::Go(next_us));
+            }
             Control::Stop(_) => return Ok(Step::PeerStopped),
-            Control::Barrier(peer_tick_us) => {
+            Control::Barrier { tick_us: peer_tick_us, .. } => {
                 return Err(SessionError::OutOfStep { peer, tick_us, peer_tick_us });
             }
             // Repeats of the announce (and its settings) sent before the start arrived.
@@ -163,11 +181,37 @@ pub(super) fn stop_here(end: &mut IpcEnd, tick_us: u64) -> Result<bool, SessionE
 /// A side's end during a real-time run: passes frames, and watches the control messages for
 /// the peer's stop, which it raises in `peer_stopped` (the loop's [`crate::engine::realtime::Pacing::stop`]).
 /// Any other control message met (the controller's report, an announce repeated before the
-/// start) is kept, in order, in `kept` for the code after the loop.
+/// start) is kept, in order, in `kept` for the code after the loop. Every [`WATCH_EVERY`] that
+/// the loop looks and finds nothing, it looks at the peer's node too: a peer whose process died
+/// or whose ports left the link fails the loop's next receive ([`LinkError::PeerGone`]) at
+/// once, whatever the peer timeout; the timeout is for a peer that is alive but silent. The
+/// loop's waits on the link ([`Transport::wait_readable`]) sleep until a sample arrives, at most
+/// [`WATCH_EVERY`] at a time.
 pub(super) struct WatchStop<'e> {
     pub(super) end: &'e mut IpcEnd,
     pub(super) peer_stopped: &'e AtomicBool,
     pub(super) kept: Vec<Vec<u8>>,
+    last_look: Instant,
+}
+
+impl<'e> WatchStop<'e> {
+    pub(super) fn new(end: &'e mut IpcEnd, peer_stopped: &'e AtomicBool) -> Self {
+        Self { end, peer_stopped, kept: Vec::new(), last_look: Instant::now() }
+    }
+
+    fn look_at_peer(&mut self) -> Result<(), LinkError> {
+        if self.last_look.elapsed() < WATCH_EVERY {
+            return Ok(());
+        }
+        self.last_look = Instant::now();
+        if !self.end.dead_peers().is_empty() {
+            return Err(LinkError::PeerGone("iceoryx2 reports the peer's node dead"));
+        }
+        if self.end.peer_publishers() == 0 {
+            return Err(LinkError::PeerGone("the peer's ports left the link"));
+        }
+        Ok(())
+    }
 }
 
 impl Transport for WatchStop<'_> {
@@ -181,16 +225,22 @@ impl Transport for WatchStop<'_> {
 
     fn try_recv(&mut self, buf: &mut [u8]) -> Result<Option<usize>, LinkError> {
         let got = self.end.try_recv(buf)?;
-        if got.is_none()
-            && !self.peer_stopped.load(Ordering::Relaxed)
-            && let Some(bytes) = self.end.recv_control()?
-        {
-            match Control::decode(&bytes) {
-                Ok(Control::Stop(_)) => self.peer_stopped.store(true, Ordering::Relaxed),
-                _ => self.kept.push(bytes),
+        if got.is_none() {
+            if !self.peer_stopped.load(Ordering::Relaxed)
+                && let Some(bytes) = self.end.recv_control()?
+            {
+                match Control::decode(&bytes) {
+                    Ok(Control::Stop(_)) => self.peer_stopped.store(true, Ordering::Relaxed),
+                    _ => self.kept.push(bytes),
+                }
             }
+            self.look_at_peer()?;
         }
         Ok(got)
+    }
+
+    fn wait_readable(&mut self, deadline: Instant) -> Result<(), LinkError> {
+        self.end.wait_readable(deadline.min(Instant::now() + WATCH_EVERY))
     }
 }
 
@@ -201,7 +251,11 @@ pub(super) fn lost_or(end: &IpcEnd, error: RunError) -> SessionError {
         let (cleaned, _) = end.cleanup_dead_nodes();
         return SessionError::LoopLostPeer { error, dead, cleaned };
     }
-    if matches!(error, RunError::PeerLost { .. }) && end.peer_publishers() == 0 {
+    let gone = matches!(
+        error,
+        RunError::PeerLost { .. } | RunError::Link { error: LinkError::PeerGone(_), .. }
+    );
+    if gone && end.peer_publishers() == 0 {
         // Another process's start-up may have removed the dead node's resources already.
         return SessionError::LoopLostPeer { error, dead, cleaned: 0 };
     }
