@@ -61,9 +61,10 @@
 //!
 //! The controller side ends with a *done* message carrying its [`ControllerReport`](crate::engine::tick::ControllerReport) (steps,
 //! digest, command-path statistics, real-time timing) and waits for the plant side's *bye* (or
-//! for the plant's end to close). While it waits for anything, each side watches its peer, at
-//! least every 20 ms of wall time (a sleeping side wakes for it): a node iceoryx2 reports dead
-//! (its process is gone: found at the next look, whatever the peer timeout), a peer whose ports
+//! for the plant's end to close). While it waits for anything, each side watches its peer: once
+//! the peer has been silent for 50 ms of wall time, and every 50 ms after (a sleeping side wakes
+//! for it), it looks at the peer's node. A node iceoryx2 reports dead (its process is gone:
+//! found at that look, whatever the peer timeout), a peer whose ports
 //! left the link, or silence longer than the peer timeout stops it with
 //! [`SessionError::PeerLost`] (real time: [`SessionError::LoopLostPeer`]), naming the peer and
 //! the tick ([`SessionError::lost_peer`]). In real time the plant goes on meanwhile with the

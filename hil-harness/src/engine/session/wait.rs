@@ -13,8 +13,11 @@ use crate::engine::session::terms::Session;
 use crate::link::ipc::{End, Incoming, IpcEnd};
 use crate::link::{LinkError, Transport};
 
-/// How often a waiting side looks at the peer's node (iceoryx2's node list is not free).
-const WATCH_EVERY: Duration = Duration::from_millis(20);
+/// How long a peer may be silent before a waiting side looks at its node, and how often it
+/// looks again: iceoryx2's node list is dear (about 0.7 ms of CPU a look on the development
+/// machine: it reads each node's details from its file), so a side looks only while its peer
+/// is silent, never while it answers.
+const WATCH_EVERY: Duration = Duration::from_millis(50);
 
 /// Opens this side's end of the session's link.
 pub(super) fn open(s: &Session, end: End, node: &str) -> Result<IpcEnd, SessionError> {
@@ -56,7 +59,8 @@ impl Watch {
 
     /// Called whenever nothing was waiting; errs if the peer is gone.
     pub(super) fn check(&mut self, end: &IpcEnd, tick_us: u64) -> Result<(), SessionError> {
-        if self.last_look.elapsed() < WATCH_EVERY {
+        let every = WATCH_EVERY.min(self.timeout);
+        if self.since.elapsed() < every || self.last_look.elapsed() < every {
             return Ok(());
         }
         self.last_look = Instant::now();
@@ -77,13 +81,16 @@ impl Watch {
     }
 }
 
-/// How long a waiting side spins before it sleeps. Alone on the machine the peer answers
-/// within a few µs (a plant step or a controller step and their frames), which a spin catches
-/// without the µs of a wake-up; when the peer has no core (other runs share them) the spin
-/// gives its core up soon.
-const SPIN_BEFORE_SLEEP: Duration = Duration::from_micros(50);
+/// How long a waiting side looks again and again before it sleeps. Alone on the machine the
+/// peer answers within a few µs (a plant step or a controller step and their frames), which
+/// this catches without the µs of a wake-up. Each look that finds nothing yields the core
+/// (`sched_yield`): when other runs or jobs share the cores, the peer may be waiting for this
+/// very core, and a pure spin would hold it from it for the whole budget (measured with
+/// `hil bench --lockstep` on the loaded 2-core machine: a pure spin of 50 µs gave ×350 for two
+/// processes alone, yielding ×3,900; docs/PERFORMANCE.md).
+const SPIN_BEFORE_SLEEP: Duration = Duration::from_micros(100);
 
-/// Waits for the next sample of any kind: spins for [`SPIN_BEFORE_SLEEP`], then sleeps until
+/// Waits for the next sample of any kind: looks for [`SPIN_BEFORE_SLEEP`], then sleeps until
 /// the peer sends, waking every [`WATCH_EVERY`] to watch it.
 fn next(
     end: &mut IpcEnd,
@@ -103,7 +110,7 @@ fn next(
         watch.check(end, tick_us)?;
         let now = Instant::now();
         if now < spin_until {
-            std::hint::spin_loop();
+            std::thread::yield_now();
         } else {
             end.wait_readable(now + WATCH_EVERY)
                 .map_err(|error| RunError::Link { tick_us, error })?;
@@ -181,8 +188,8 @@ pub(super) fn stop_here(end: &mut IpcEnd, tick_us: u64) -> Result<bool, SessionE
 /// A side's end during a real-time run: passes frames, and watches the control messages for
 /// the peer's stop, which it raises in `peer_stopped` (the loop's [`crate::engine::realtime::Pacing::stop`]).
 /// Any other control message met (the controller's report, an announce repeated before the
-/// start) is kept, in order, in `kept` for the code after the loop. Every [`WATCH_EVERY`] that
-/// the loop looks and finds nothing, it looks at the peer's node too: a peer whose process died
+/// start) is kept, in order, in `kept` for the code after the loop. When the peer has been
+/// silent for [`WATCH_EVERY`], and every [`WATCH_EVERY`] after, it looks at the peer's node too: a peer whose process died
 /// or whose ports left the link fails the loop's next receive ([`LinkError::PeerGone`]) at
 /// once, whatever the peer timeout; the timeout is for a peer that is alive but silent. The
 /// loop's waits on the link ([`Transport::wait_readable`]) sleep until a sample arrives, at most
@@ -200,7 +207,7 @@ impl<'e> WatchStop<'e> {
     }
 
     fn look_at_peer(&mut self) -> Result<(), LinkError> {
-        if self.last_look.elapsed() < WATCH_EVERY {
+        if self.end.silent_for() < WATCH_EVERY || self.last_look.elapsed() < WATCH_EVERY {
             return Ok(());
         }
         self.last_look = Instant::now();
