@@ -7,7 +7,10 @@
 //! Every run is a child process of this one. A run's rate is its own `realtime_factor`
 //! (`summary.json`: simulated time over the wall time of its loop, start-up excluded); a
 //! process's CPU time is what `getrusage(RUSAGE_CHILDREN)` gains when it is reaped (the
-//! children are reaped one at a time, and none starts children of its own).
+//! children are reaped one at a time, and none starts children of its own). The CPU time of a
+//! real-time loop is that of a long run less that of a short one over the simulated time they
+//! differ by, which takes the processes' start-up (loading the database, building the plant)
+//! out.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -186,25 +189,11 @@ impl Case {
         self.runs.iter().map(|r| r.iter().map(|x| x.rate).sum::<f64>() / r.len() as f64).collect()
     }
 
-    /// Mean wall time, and CPU time of the plant's and the controller's processes, per
-    /// controller period of the loop (µs): the CPU times less those of `short`, a shorter run of
-    /// the same shape, over the periods they differ by (so that the processes' start-up, loading
-    /// the database and building the plant, drops out).
-    fn per_period_us(&self, short: &Case) -> (f64, f64, f64) {
+    /// Mean wall time of the loop per controller period (µs).
+    fn wall_per_period_us(&self) -> f64 {
         let all: Vec<&RunResult> = self.runs.iter().flatten().collect();
-        let n = all.len().max(1) as f64;
-        let Some(s) = short.runs.first().and_then(|r| r.first()) else {
-            return (f64::NAN, f64::NAN, f64::NAN);
-        };
-        let ctrl = |r: &RunResult| r.controller.map_or(0.0, |c| c.cpu.as_secs_f64());
-        let mut sums = (0.0, 0.0, 0.0);
-        for r in &all {
-            sums.0 += r.simulated_s / r.rate / r.steps.max(1.0);
-            let periods = (r.steps - s.steps).max(1.0);
-            sums.1 += (r.plant.cpu.as_secs_f64() - s.plant.cpu.as_secs_f64()) / periods;
-            sums.2 += (ctrl(r) - ctrl(s)) / periods;
-        }
-        (sums.0 * 1e6 / n, sums.1 * 1e6 / n, sums.2 * 1e6 / n)
+        let sum: f64 = all.iter().map(|r| r.simulated_s / r.rate / r.steps.max(1.0)).sum();
+        sum * 1e6 / all.len().max(1) as f64
     }
 }
 
@@ -235,12 +224,7 @@ struct Binary {
     one_pair: Case,
     two_pair: Case,
     realtime: Case,
-    /// Short runs, one per shape, whose CPU time is the processes' start-up and a little loop.
-    short: [Case; 2],
 }
-
-/// Simulated duration of the short runs (s): just over the default scenario's initialisation.
-const SHORT_S: f64 = 700.0;
 
 /// Runs the benchmark and returns its report.
 pub fn lockstep_bench(o: &LockstepBenchOptions) -> Result<String, BenchError> {
@@ -253,12 +237,6 @@ pub fn lockstep_bench(o: &LockstepBenchOptions) -> Result<String, BenchError> {
     let mut bins: Vec<Binary> = exes.iter().map(|_| Binary::default()).collect();
     let lockstep: Vec<String> =
         o.duration_s.map_or_else(Vec::new, |d| vec!["--duration".into(), d.to_string()]);
-    let short: Vec<String> = vec!["--duration".into(), SHORT_S.to_string()];
-    for ((_, exe), b) in exes.iter().zip(bins.iter_mut()) {
-        for (k, shape) in [Shape::One, Shape::Two].into_iter().enumerate() {
-            b.short[k].runs.push(at_once(exe, shape, 1, &short, dir.path(), &mut n)?);
-        }
-    }
     for round in 0..o.rounds {
         eprintln!("hil bench: round {} of {}", round + 1, o.rounds);
         for ((_, exe), b) in exes.iter().zip(bins.iter_mut()) {
@@ -310,25 +288,22 @@ pub fn lockstep_bench(o: &LockstepBenchOptions) -> Result<String, BenchError> {
         };
         let _ = writeln!(s, "  ratio two/one, alone          {}", r(ratios(&ta, &oa)));
         let _ = writeln!(s, "  ratio two/one, two at once    {}", r(ratios(&tp, &op)));
-        let _ = writeln!(
-            s,
-            "  per controller period of the loop (µs): wall, CPU of the plant's process, CPU of \
-             the controller's (less a {SHORT_S} s run's: start-up removed)"
-        );
-        for (what, case, short) in [
-            ("one process, alone", &b.one_alone, &b.short[0]),
-            ("two processes, alone", &b.two_alone, &b.short[1]),
-            ("one process, two at once", &b.one_pair, &b.short[0]),
-            ("two processes, two at once", &b.two_pair, &b.short[1]),
+        let _ = writeln!(s, "  wall time of the loop per controller period (µs):");
+        for (what, case) in [
+            ("one process, alone", &b.one_alone),
+            ("two processes, alone", &b.two_alone),
+            ("one process, two at once", &b.one_pair),
+            ("two processes, two at once", &b.two_pair),
         ] {
-            let (w, p, c) = case.per_period_us(short);
-            let _ = writeln!(s, "    {what:<28} {w:7.2} {p:7.2} {c:7.2}");
+            let _ = writeln!(s, "    {what:<28} {:7.2}", case.wall_per_period_us());
         }
         if let [Some(short), Some(long)] =
             [0, 1].map(|k| b.realtime.runs.get(k).and_then(|r| r.first()))
         {
+            // Signed: under load the start-up's CPU time varies by more than a short loop's,
+            // and a negative difference says so.
             let per = |f: fn(&RunResult) -> Duration| {
-                f(long).saturating_sub(f(short)).as_secs_f64() * 1e3
+                (f(long).as_secs_f64() - f(short).as_secs_f64()) * 1e3
                     / (long.simulated_s - short.simulated_s).max(1e-9)
             };
             let _ = writeln!(
