@@ -2,7 +2,8 @@
 //! (a file, a non-empty folder without `--force`), a reused folder keeps no earlier run's
 //! figures, every summary carries a verdict by the position criterion, a loss of position is
 //! flagged (and fails the command with `--fail-on-loss`), and the frames the links lost are
-//! counted per direction and cause.
+//! counted per direction and cause, and a run shorter than its initialisation is judged whole
+//! with a warning.
 
 // Test helpers outside #[test] functions may unwrap and panic too.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -115,6 +116,8 @@ fn the_criterion_is_the_users() {
     let s = summary(&held);
     assert_eq!(s["verdict"]["pass"], true, "{}", s["verdict"]);
     assert!(s["problems"].as_array().unwrap().is_empty());
+    assert_eq!(s["statistics_from_s"], 600.0);
+    assert!(s["warnings"].as_array().unwrap().is_empty(), "{}", s["warnings"]);
     let max = s["max_offset_m"].as_f64().unwrap();
     let radius = format!("{}", max / 2.0);
     let mut a = run.to_vec();
@@ -126,6 +129,30 @@ fn the_criterion_is_the_users() {
     let o = hil(&["run", "--criterion-heading", "-3", "--duration", "10"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("--criterion-heading -3: must be"), "{}", text(&o.stderr));
+}
+
+/// A run no longer than its initialisation (600 s) is judged over all of it, and says so on
+/// stdout and in `summary.json`: no statistics of zeros over no samples.
+#[test]
+fn a_run_shorter_than_its_initialisation_is_judged_whole_and_says_so() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("short");
+    let out = ok(&["run", "--duration", "120", "--no-plots", "--out", dir.to_str().unwrap()]);
+    assert!(out.contains("warning") && out.contains("duration_s = 120 s"), "{out}");
+    let s = summary(&dir);
+    assert_eq!(s["init_s"], 600.0);
+    assert_eq!(s["statistics_from_s"], 0.0);
+    let w = s["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    let w = w[0].as_str().unwrap();
+    assert!(w.contains("duration_s = 120 s") && w.contains("init_s = 600 s"), "{w}");
+    // One sample every 0.1 s from t = 0.
+    let n = s["samples"].as_u64().unwrap();
+    assert!((1199..=1201).contains(&n), "{n} samples over 120 s");
+    assert!(s["max_offset_m"].as_f64().unwrap() > 0.0, "{}", s["max_offset_m"]);
+    assert!(s["rms_heading_error_deg"].as_f64().unwrap() > 0.0);
+    let reason = s["verdict"]["reason"].as_str().unwrap();
+    assert!(!reason.contains("nothing to judge"), "{reason}");
 }
 
 /// Frames lost to a link-loss fault and to bursts are counted, per named direction: 20 s of

@@ -67,6 +67,9 @@ pub fn print_run_summary(
     for p in &s.problems {
         println!("problem         {p}");
     }
+    for w in &s.warnings {
+        println!("warning         {w}");
+    }
     if let Some(rt) = &s.realtime {
         let f = |t: &Option<crate::studies::run::TimingFile>| {
             t.as_ref().map_or("-".to_string(), |t| {

@@ -126,7 +126,7 @@ impl DpPlant {
                 frozen_heading: None,
                 operator_sent_us: None,
                 path_sent: false,
-                stats: Stats::new(scenario.init_s, scenario.preset.is_entry()),
+                stats: Stats::new(scenario.statistics_from_s(), scenario.preset.is_entry()),
                 load_means: LoadMeans::default(),
                 samples: Vec::new(),
                 output_every_us: output_every_us.max(1),
@@ -283,7 +283,7 @@ impl DpPlant {
             }),
         };
         self.stats.add(&s);
-        if t_s >= self.scenario.init_s {
+        if t_s >= self.scenario.statistics_from_s() {
             self.load_means.add(&self.environment_loads());
         }
         if now_us.is_multiple_of(self.output_every_us) {

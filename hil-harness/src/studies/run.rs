@@ -305,8 +305,12 @@ pub struct RunSummaryFile {
     pub completed: bool,
     /// When it was stopped (s of simulated time), `null` when it completed.
     pub stopped_at_s: Option<f64>,
-    /// Initialisation time excluded from the statistics (s).
+    /// Initialisation time excluded from the statistics (s), as the scenario sets it.
     pub init_s: f64,
+    /// Where the statistics and the verdict start (s): `init_s`, or 0 for a run that ends
+    /// before it (then `warnings` says so).
+    #[serde(default)]
+    pub statistics_from_s: f64,
     /// Seed.
     pub seed: u64,
     /// OBRC extensions in force (the paper's law: Λ = [1, 1, 1], no cap, no estimate).
@@ -344,6 +348,10 @@ pub struct RunSummaryFile {
     /// Problems met during the run (refused handshake, rejected commands, a diverged plant, a
     /// loss of position by the verdict's criterion); empty when clean.
     pub problems: Vec<String>,
+    /// What the reader should know about how the results were taken that is not a problem of
+    /// the run (e.g. statistics that include the start-up of a short run); empty usually.
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Whether the run held its position by the criterion, and why.
     pub verdict: Verdict,
     /// When the plant diverged (s): non-finite, or capsized (`dp::divergence`); the statistics
@@ -612,7 +620,7 @@ pub fn summary_file(
         diverged_at_s: plant.diverged_at_s,
         stopped_at_s,
         duration_s: s.duration_s,
-        init_s: s.init_s,
+        init_s: s.statistics_from_s(),
     };
     let (verdict, loss) = judge(&stats, &ending, &opts.criterion);
     let mut problems = plant.problems.clone();
@@ -662,6 +670,7 @@ pub fn summary_file(
         completed: stopped_at_s.is_none(),
         stopped_at_s,
         init_s: s.init_s,
+        statistics_from_s: s.statistics_from_s(),
         seed: s.seed,
         obrc: s.obrc,
         sensor_delay_ms: s.link.sensor.latency_us as f64 * 1e-3,
@@ -682,6 +691,7 @@ pub fn summary_file(
         digest: format!("{:016x}", loop_summary.digest),
         frames_dropped,
         problems,
+        warnings: s.statistics_warning().into_iter().collect(),
         verdict,
         diverged_at_s: plant.diverged_at_s,
         clock: opts.clock.name(),

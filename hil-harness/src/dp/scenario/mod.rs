@@ -302,6 +302,27 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Where the statistics start (s): after the initialisation `init_s`, or at 0 when the
+    /// run ends at or before it. A short run is then judged over all of it, start-up
+    /// included, and says so ([`Scenario::statistics_warning`]), instead of reporting zeros
+    /// over no samples.
+    pub fn statistics_from_s(&self) -> f64 {
+        if self.init_s < self.duration_s { self.init_s } else { 0.0 }
+    }
+
+    /// The warning of a run whose statistics cover the start-up (see
+    /// [`Scenario::statistics_from_s`]); `None` when they start after the initialisation.
+    pub fn statistics_warning(&self) -> Option<String> {
+        (self.statistics_from_s() != self.init_s).then(|| {
+            format!(
+                "duration_s = {} s ends at or before the initialisation (init_s = {} s): the \
+                 statistics and the verdict cover the whole run, start-up included; run longer \
+                 than init_s, or set init_s in a scenario file, to judge the settled barge",
+                self.duration_s, self.init_s
+            )
+        })
+    }
+
     /// Checks every value's range; the message names the field.
     // A flat list of independent range checks, one per setting in the schema's order; split, it
     // would only scatter them. Runs once per run.
