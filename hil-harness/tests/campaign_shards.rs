@@ -229,6 +229,9 @@ fn the_wcf_study_judges_every_run_and_warns_outside_the_envelope() {
     for r in &rows {
         let num = |name: &str| r[col(name)].parse::<f64>().unwrap();
         let alarm_before = !r[col("consequence_before_s")].is_empty();
+        // The intact offset before the failure, from the record: a real value, not a default.
+        let before = num("max_offset_before_m");
+        assert!(before.is_finite() && before > 0.0, "{r:?}");
         let pass = match r[col("envelope")] {
             "Inside" => {
                 num("max_offset_m") < 5.0

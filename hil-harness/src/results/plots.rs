@@ -158,6 +158,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn ring_steps_keep_at_most_ten_rings_on_round_values() {
+        for (vmax, step) in [
+            (0.0, 1.0),
+            (5.0, 1.0),
+            (10.0, 1.0),
+            (20.0, 2.0),
+            (35.0, 5.0),
+            (46.4, 5.0),
+            (294.3, 50.0),
+        ] {
+            assert_eq!(ring_step(vmax), step, "vmax {vmax}");
+        }
+        assert_eq!(ring_step(f64::NAN), 1.0);
+    }
+
+    #[test]
     fn draws_a_png() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("x.png");
@@ -287,6 +303,24 @@ fn case_colour(i: usize) -> RGBColor {
     CASE_COLOURS.get(i % CASE_COLOURS.len()).copied().unwrap_or(BLACK)
 }
 
+/// The spacing of a polar plot's rings for values up to `vmax`: the smallest of 1, 2 or 5 × 10^k
+/// (k ≥ 0) that needs at most [`MAX_RINGS`] rings, so the ring labels never crowd each other.
+fn ring_step(vmax: f64) -> f64 {
+    let mut scale = 1.0;
+    loop {
+        for m in [1.0, 2.0, 5.0] {
+            let step = m * scale;
+            if vmax.is_nan() || vmax / step <= MAX_RINGS {
+                return step;
+            }
+        }
+        scale *= 10.0;
+    }
+}
+
+/// The most rings a polar plot draws.
+const MAX_RINGS: f64 = 10.0;
+
 /// One curve of a capability plot: (heading deg, radius) points at the computed headings.
 pub struct Ring<'a> {
     /// Legend text.
@@ -332,13 +366,7 @@ pub fn capability_polar(
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .filter(|r| r.is_finite())
         .fold(0.0f64, f64::max);
-    let step = if vmax > 20.0 {
-        5.0
-    } else if vmax > 8.0 {
-        2.0
-    } else {
-        1.0
-    };
+    let step = ring_step(vmax);
     let rtop = ((vmax / step).ceil().max(1.0)) * step;
     let lim = rtop * 1.18;
     let tmp = temp_png(path)?;
@@ -484,7 +512,9 @@ pub fn bars(
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max)
         .max(1e-12)
-        * 1.15;
+        // Headroom above the tallest bar for the legend, which goes there: about 8 % of the
+        // plot's height per entry, so that it never covers a bar.
+        * (1.15 + 0.08 * series.len() as f64);
     let n = categories.len().max(1);
     let tmp = temp_png(path)?;
     let drawn = tmp.path().to_path_buf();
@@ -532,6 +562,7 @@ pub fn bars(
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font((FontFamily::Name(FAMILY), 13))

@@ -264,10 +264,10 @@ fn saturation_figures(dir: &Path, st: &Study) -> Result<(), PlotError> {
         (
             "thr_saturated_fraction.png",
             "Thrusters: fraction of time a thruster is saturated",
-            "-",
+            "fraction of the run (-)",
             |r| r.outcome.summary.stats.saturated_fraction.unwrap_or(f64::NAN),
         ),
-        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "-", |r| {
+        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "of the rating (-)", |r| {
             r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN)
         }),
     ];
@@ -317,42 +317,56 @@ fn loss_figure(dir: &Path, st: &Study) -> Result<(), PlotError> {
     )
 }
 
-/// Stage 3: the maximum offset against the sensor delay, per case.
+/// Stage 3: the maximum offset against the sensor delay, per case: one panel with the thruster
+/// monitor on, one with it off, so that curves which coincide are still both seen. A law keeps
+/// its colour in both panels, and the 5 m line its own.
 fn delay_figure(dir: &Path, st: &Study) -> Result<(), PlotError> {
-    let names = [
-        (Case::Pid, "PID (thrusters)"),
-        (Case::ObrcTuned, "OBRC tuned (thrusters)"),
-        (Case::PidNoMonitor, "PID, monitor off"),
-        (Case::ObrcTunedNoMonitor, "OBRC tuned, monitor off"),
-        (Case::ObrcPaperTau, "OBRC paper (τ direct)"),
+    let curve = |case: Case, name: &'static str| {
+        // A diverged run or a non-finite offset plots at the clip.
+        let mut pts: Vec<(f64, f64)> = delay_case_runs(&st.delay, case)
+            .map(|r| (r.outcome.summary.sensor_delay_ms * 1e-3, held_offset_m(r).min(CLIP_M)))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Series { name, points: pts }
+    };
+    let limit = || Series {
+        name: "5 m",
+        points: vec![
+            (0.0, DELAY_MARGIN_OFFSET_M),
+            (DELAYS_MS[DELAYS_MS.len() - 1] * 1e-3, DELAY_MARGIN_OFFSET_M),
+        ],
+    };
+    let on = vec![
+        curve(Case::Pid, "PID (thrusters)"),
+        curve(Case::ObrcTuned, "OBRC tuned (thrusters)"),
+        limit(),
+        curve(Case::ObrcPaperTau, "OBRC paper (τ direct)"),
     ];
-    let series = names
-        .into_iter()
-        .map(|(case, name)| {
-            // A diverged run or a non-finite offset plots at the clip.
-            let mut pts: Vec<(f64, f64)> = delay_case_runs(&st.delay, case)
-                .map(|r| (r.outcome.summary.sensor_delay_ms * 1e-3, held_offset_m(r).min(CLIP_M)))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series { name, points: pts }
-        })
-        .chain(std::iter::once(Series {
-            name: "5 m",
-            points: vec![
-                (0.0, DELAY_MARGIN_OFFSET_M),
-                (DELAYS_MS[DELAYS_MS.len() - 1] * 1e-3, DELAY_MARGIN_OFFSET_M),
-            ],
-        }))
-        .collect();
-    let title = format!(
-        "Maximum offset against sensor delay, β = {:.0}° (clipped at 20 m; diverged runs at 20 m)",
+    let off = vec![
+        curve(Case::PidNoMonitor, "PID (thrusters)"),
+        curve(Case::ObrcTunedNoMonitor, "OBRC tuned (thrusters)"),
+        limit(),
+    ];
+    let title_on = format!(
+        "Maximum offset against sensor delay, β = {:.0}°, thruster monitor on (clipped at 20 m; \
+         diverged runs at 20 m)",
         st.delay_heading_deg
     );
+    let title_off = format!(
+        "The same with the thruster monitor off (--no-thruster-monitor), β = {:.0}°",
+        st.delay_heading_deg
+    );
+    let panel = |title, series| Panel {
+        title,
+        x_label: "sensor delay (s)",
+        y_label: "max offset (m)",
+        series,
+    };
     line_panels(
         &dir.join("thr_delay_margin.png"),
-        &[Panel { title: &title, x_label: "sensor delay (s)", y_label: "max offset (m)", series }],
+        &[panel(&title_on, on), panel(&title_off, off)],
         1100,
-        420,
+        380,
     )
 }
 

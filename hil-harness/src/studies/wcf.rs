@@ -227,6 +227,11 @@ pub struct RunVerdict {
     pub max_offset_m: f64,
     /// Largest heading error after the failure (deg).
     pub max_heading_error_deg: f64,
+    /// Largest offset before the failure, intact, in the pre-failure window (m), from the run's
+    /// record rows (one per output interval, so it may miss a peak between rows).
+    pub max_offset_before_m: f64,
+    /// Largest heading error in that window (deg), likewise.
+    pub max_heading_error_before_deg: f64,
     /// The plant diverged.
     pub diverged: bool,
     /// `CONSEQUENCE` raised in the pre-failure window; the first time (s).
@@ -245,6 +250,9 @@ pub fn verdict(c: &WcfCase, r: &CampaignRun, fail_s: f64, crit: &Criterion) -> R
         r.outcome.series.iter().filter(|p| p.t_s >= PRE_FROM_S.min(0.5 * fail_s) && p.t_s < fail_s);
     let consequence_before_s =
         before.clone().find(|p| p.alarms & protocol::alarm::CONSEQUENCE != 0).map(|p| p.t_s);
+    let max_offset_before_m = before.clone().map(|p| p.offset_m).fold(f64::NAN, f64::max);
+    let max_heading_error_before_deg =
+        before.clone().map(|p| p.heading_error_deg.abs()).fold(f64::NAN, f64::max);
     let group_index = vessel().1.iter().position(|g| g.mask == c.mask);
     let predicted_utilisation = group_index.and_then(|k| {
         before
@@ -265,6 +273,8 @@ pub fn verdict(c: &WcfCase, r: &CampaignRun, fail_s: f64, crit: &Criterion) -> R
         seed: r.scenario.seed,
         max_offset_m: s.stats.max_offset_m,
         max_heading_error_deg: s.stats.max_heading_error_deg,
+        max_offset_before_m,
+        max_heading_error_before_deg,
         diverged,
         consequence_before_s,
         predicted_utilisation,
@@ -346,14 +356,15 @@ pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure>
 pub fn write_outputs(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailure> {
     let mut csv = String::from(
         "law,heading_deg,group,envelope,limiting_wind_ms,number,seed,max_offset_m,\
-         max_heading_error_deg,diverged,consequence_before_s,predicted_utilisation,pass\n",
+         max_heading_error_deg,max_offset_before_m,max_heading_error_before_deg,diverged,\
+         consequence_before_s,predicted_utilisation,pass\n",
     );
     for r in results {
         let c = &r.case;
         if r.runs.is_empty() {
             let _ = writeln!(
                 csv,
-                "{},{:.0},{},{:?},{:.3},,,,,,,,",
+                "{},{:.0},{},{:?},{:.3},,,,,,,,,,",
                 c.law.name(),
                 c.heading_deg,
                 c.group,
@@ -365,7 +376,7 @@ pub fn write_outputs(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailur
             let opt = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x:.3}"));
             let _ = writeln!(
                 csv,
-                "{},{:.0},{},{:?},{:.3},{},{},{:.3},{:.3},{},{},{},{}",
+                "{},{:.0},{},{:?},{:.3},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{},{}",
                 c.law.name(),
                 c.heading_deg,
                 c.group,
@@ -375,6 +386,8 @@ pub fn write_outputs(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailur
                 v.seed,
                 v.max_offset_m,
                 v.max_heading_error_deg,
+                v.max_offset_before_m,
+                v.max_heading_error_before_deg,
                 v.diverged,
                 opt(v.consequence_before_s),
                 opt(v.predicted_utilisation),
@@ -395,7 +408,9 @@ pub fn report(results: &[CaseResult]) -> String {
         "# Worst-case failure study\n\nWritten by `hil campaign --preset wcf` \
          (`hil_harness::studies::wcf`); one row per case, statistics over its seeds \
          (mean ± sample standard deviation, and the largest). Offsets and heading errors are \
-         the maxima after the failure. (a) inside: the wind is 80 % of the group's post-failure \
+         the maxima after the failure; \"intact before\" is the largest offset in the \
+         pre-failure window (from 600 s, or half the failure time in a shortened study, to the \
+         failure), read from the run's record rows. (a) inside: the wind is 80 % of the group's post-failure \
          static limit at that heading; pass = every criterion held after the failure (offset < \
          5 m, heading error < 3°) and no `CONSEQUENCE` alarm before it. (b) outside: 120 %; pass \
          = `CONSEQUENCE` raised before the failure.\n\n",
@@ -421,10 +436,12 @@ pub fn report(results: &[CaseResult]) -> String {
              `CONSEQUENCE` before the failure.\n",
             law.name().to_uppercase()
         );
+        md.push_str(&group_summary(&rows));
         md.push_str(
             "| heading (°, from) | group lost | env | limit wind (m/s) | case wind (m/s) | pass | \
-             max offset (m) | max heading error (°) | alarm before | predicted utilisation |\n\
-             |---|---|---|---|---|---|---|---|---|---|\n",
+             max offset (m) | max heading error (°) | intact before: max offset (m) | alarm \
+             before | predicted utilisation |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in rows {
             let c = &r.case;
@@ -435,7 +452,7 @@ pub fn report(results: &[CaseResult]) -> String {
             let Some(x) = c.number else {
                 let _ = writeln!(
                     md,
-                    "| {:.0} | {} | {env} | {:.1} | beyond Table 2-1 | not run | | | | |",
+                    "| {:.0} | {} | {env} | {:.1} | beyond Table 2-1 | not run | | | | | |",
                     c.heading_deg, c.group, c.limiting_wind_ms
                 );
                 continue;
@@ -445,6 +462,8 @@ pub fn report(results: &[CaseResult]) -> String {
             let pu: Vec<f64> = r.runs.iter().filter_map(|v| v.predicted_utilisation).collect();
             let (mo, so) = mean_sd(&off);
             let (mh, sh) = mean_sd(&hd);
+            let pre: Vec<f64> = r.runs.iter().map(|v| v.max_offset_before_m).collect();
+            let (mp, sp) = mean_sd(&pre);
             let alarms = r.runs.iter().filter(|v| v.consequence_before_s.is_some()).count();
             let n = r.runs.len();
             let big = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
@@ -459,7 +478,7 @@ pub fn report(results: &[CaseResult]) -> String {
             let _ = writeln!(
                 md,
                 "| {:.0} | {} | {env} | {:.1} | {:.1} | {}/{n}{div} | {mo:.2} ± {so:.2} ({:.2}) | \
-                 {mh:.2} ± {sh:.2} ({:.2}) | {alarms}/{n} | {pred} |",
+                 {mh:.2} ± {sh:.2} ({:.2}) | {mp:.2} ± {sp:.2} ({:.2}) | {alarms}/{n} | {pred} |",
                 c.heading_deg,
                 c.group,
                 c.limiting_wind_ms,
@@ -467,10 +486,89 @@ pub fn report(results: &[CaseResult]) -> String {
                 r.passed(),
                 big(&off),
                 big(&hd),
+                big(&pre),
             );
         }
         md.push('\n');
     }
+    md
+}
+
+/// The median of `xs` (the mean of the middle two for an even count); NaN for none.
+fn median(xs: &[f64]) -> f64 {
+    let mut v: Vec<f64> = xs.iter().copied().filter(|x| !x.is_nan()).collect();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// One law's runs summed up per group and environment, over all headings and seeds: how many
+/// passed, how many kept the heading, the offsets after the failure and intact before it, the
+/// warnings and the predicted utilisation (median [lowest–largest]).
+fn group_summary(rows: &[&CaseResult]) -> String {
+    let crit = Criterion::default();
+    let mut md = String::from(
+        "Over all headings and seeds:\n\n| group lost | env | runs | pass | heading < 3° after | \
+         offset after: median [range] (m) | intact before: median [range] (m) | CONSEQUENCE \
+         before | predicted utilisation: median [range] |\n\
+         |---|---|---:|---:|---:|---|---|---:|---|\n",
+    );
+    let span = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::NAN, f64::min);
+        let hi = v.iter().copied().fold(f64::NAN, f64::max);
+        if v.is_empty() {
+            "—".to_string()
+        } else {
+            format!("{:.1} [{lo:.1}–{hi:.1}]", median(v))
+        }
+    };
+    let mut groups: Vec<&str> = Vec::new();
+    for r in rows {
+        if !groups.contains(&r.case.group.as_str()) {
+            groups.push(&r.case.group);
+        }
+    }
+    for g in groups {
+        for env in [Envelope::Inside, Envelope::Outside] {
+            let cases: Vec<&&CaseResult> =
+                rows.iter().filter(|r| r.case.group == g && r.case.envelope == env).collect();
+            let runs: Vec<&RunVerdict> = cases.iter().flat_map(|r| &r.runs).collect();
+            let not_run = cases.iter().filter(|r| r.runs.is_empty()).count();
+            let after: Vec<f64> = runs.iter().map(|v| v.max_offset_m).collect();
+            let before: Vec<f64> = runs.iter().map(|v| v.max_offset_before_m).collect();
+            let pred: Vec<f64> = runs.iter().filter_map(|v| v.predicted_utilisation).collect();
+            let pred = if pred.is_empty() {
+                "—".to_string()
+            } else {
+                let lo = pred.iter().copied().fold(f64::NAN, f64::min);
+                let hi = pred.iter().copied().fold(f64::NAN, f64::max);
+                format!("{:.2} [{lo:.2}–{hi:.2}]", median(&pred))
+            };
+            let beyond = if not_run > 0 {
+                format!(" ({not_run} headings beyond Table 2-1)")
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                md,
+                "| {g} | {} | {}{beyond} | {} | {} | {} | {} | {} | {pred} |",
+                match env {
+                    Envelope::Inside => "(a) 80 %",
+                    Envelope::Outside => "(b) 120 %",
+                },
+                runs.len(),
+                runs.iter().filter(|v| v.pass).count(),
+                runs.iter().filter(|v| v.max_heading_error_deg < crit.heading_deg).count(),
+                span(&after),
+                span(&before),
+                runs.iter().filter(|v| v.consequence_before_s.is_some()).count(),
+            );
+        }
+    }
+    md.push('\n');
     md
 }
 
@@ -481,7 +579,12 @@ const GREY: usize = 5;
 const FOOTPRINT_NOTE: &str = "heading: where wind, waves and current come from,\n\
 0° = from the bow, clockwise seen from above\n(90° = from starboard, 180° = from astern)\n\n\
 marker: the largest over the seeds; bar: lowest to largest\n\
+groups drawn 3° apart about each heading,\nso that no bar hides another\n\
 grey circle: the position criterion";
+
+/// The angular step (deg) between the groups' markers and bars at one heading: a dodge, so that
+/// the radial bars of three groups on one spoke stay visible.
+const DODGE_DEG: f64 = 3.0;
 
 /// `wcf_footprint_LAW.png`: per heading, the largest offset after the failure over the seeds,
 /// one ring per group lost, environment (a); the spread over the seeds as radial bars. Headings
@@ -517,14 +620,18 @@ pub fn footprint(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailure> {
                 };
                 let big = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
                 let small = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::min);
+                let dodge = (i as f64 - 0.5 * (groups.len() as f64 - 1.0)) * DODGE_DEG;
                 Ring {
                     name,
-                    points: cases.iter().map(|r| (r.case.heading_deg, big(&offsets(r)))).collect(),
+                    points: cases
+                        .iter()
+                        .map(|r| (r.case.heading_deg + dodge, big(&offsets(r))))
+                        .collect(),
                     joined: cases.len() == whole_grid,
                     dashed: true,
                     spread: cases
                         .iter()
-                        .map(|r| (r.case.heading_deg, small(&offsets(r)), big(&offsets(r))))
+                        .map(|r| (r.case.heading_deg + dodge, small(&offsets(r)), big(&offsets(r))))
                         .collect(),
                     colour: i + 1,
                 }

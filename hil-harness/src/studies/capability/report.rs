@@ -223,8 +223,12 @@ pub fn draw_l2_l3(
     };
     let (i3, w3) = (l3_of(true), l3_of(false));
     let grid = l2.results.first().map_or(0, |c| c.limits.len());
-    let name3 = format!("Level 3 intact ({}, {} seeds)", l3.law, l3.seeds.len());
-    let name3w = format!("Level 3 worst-case failure ({}, {} seeds)", l3.law, l3.seeds.len());
+    let seeds = match l3.seeds.len() {
+        1 => "1 seed".to_string(),
+        n => format!("{n} seeds"),
+    };
+    let name3 = format!("Level 3 intact ({}, {seeds})", l3.law);
+    let name3w = format!("Level 3 worst-case failure ({}, {seeds})", l3.law);
     let mut rs = Vec::new();
     if let Some(c) = intact2 {
         rs.push(Ring {
