@@ -267,9 +267,12 @@ fn saturation_figures(dir: &Path, st: &Study) -> Result<(), PlotError> {
             "fraction of the run (-)",
             |r| r.outcome.summary.stats.saturated_fraction.unwrap_or(f64::NAN),
         ),
-        ("thr_max_utilisation.png", "Thrusters: maximum thrust utilisation", "of the rating (-)", |r| {
-            r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN)
-        }),
+        (
+            "thr_max_utilisation.png",
+            "Thrusters: maximum thrust utilisation",
+            "of the rating (-)",
+            |r| r.outcome.summary.stats.max_thrust_utilisation.unwrap_or(f64::NAN),
+        ),
     ];
     for (file, title, unit, pick) in metrics {
         let groups: Vec<(&str, Vec<f64>)> =
