@@ -2,8 +2,8 @@
 //! (a file, a non-empty folder without `--force`), a reused folder keeps no earlier run's
 //! figures, every summary carries a verdict by the position criterion, a loss of position is
 //! flagged (and fails the command with `--fail-on-loss`), and the frames the links lost are
-//! counted per direction and cause, and a run shorter than its initialisation is judged whole
-//! with a warning.
+//! counted per direction and cause, and a run shorter than its initialisation reports its
+//! start-up with a warning and is not judged.
 
 // Test helpers outside #[test] functions may unwrap and panic too.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -131,10 +131,11 @@ fn the_criterion_is_the_users() {
     assert!(text(&o.stderr).contains("--criterion-heading -3: must be"), "{}", text(&o.stderr));
 }
 
-/// A run no longer than its initialisation (600 s) is judged over all of it, and says so on
-/// stdout and in `summary.json`: no statistics of zeros over no samples.
+/// A run no longer than its initialisation (600 s) reports statistics over all of it and says
+/// so on stdout and in `summary.json` (no statistics of zeros over no samples); its verdict is
+/// not judged: a start-up transient is no loss of position.
 #[test]
-fn a_run_shorter_than_its_initialisation_is_judged_whole_and_says_so() {
+fn a_run_shorter_than_its_initialisation_reports_its_start_up_and_is_not_judged() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path().join("short");
     let out = ok(&["run", "--duration", "120", "--no-plots", "--out", dir.to_str().unwrap()]);
@@ -151,8 +152,10 @@ fn a_run_shorter_than_its_initialisation_is_judged_whole_and_says_so() {
     assert!((1199..=1201).contains(&n), "{n} samples over 120 s");
     assert!(s["max_offset_m"].as_f64().unwrap() > 0.0, "{}", s["max_offset_m"]);
     assert!(s["rms_heading_error_deg"].as_f64().unwrap() > 0.0);
+    assert_eq!(s["verdict"]["pass"], false);
     let reason = s["verdict"]["reason"].as_str().unwrap();
-    assert!(!reason.contains("nothing to judge"), "{reason}");
+    assert!(reason.contains("no settled window to judge"), "{reason}");
+    assert!(s["problems"].as_array().unwrap().is_empty(), "{}", s["problems"]);
 }
 
 /// Frames lost to a link-loss fault and to bursts are counted, per named direction: 20 s of

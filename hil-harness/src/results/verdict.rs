@@ -82,6 +82,16 @@ pub fn judge(stats: &StatsSummary, end: &Ending, c: &Criterion) -> (Verdict, Opt
     if let Some(t) = end.diverged_at_s {
         fails.push(format!("the plant diverged at t = {t:.1} s"));
     }
+    if end.duration_s <= end.init_s {
+        // The statistics then cover the start-up (`Scenario::statistics_from_s`): a transient
+        // from the initial state, not station keeping, so it is reported but not judged.
+        fails.push(format!(
+            "the run ends at t = {} s, at or before the initialisation (init_s = {} s): no \
+             settled window to judge (the statistics cover the whole run, start-up included)",
+            end.duration_s, end.init_s
+        ));
+        return (Verdict { pass: false, reason: fails.join("; "), criterion: *c }, None);
+    }
     if stats.samples == 0 {
         fails.push(format!(
             "no samples after the initialisation (t = {} s): nothing to judge",
@@ -183,6 +193,21 @@ mod tests {
         assert!(judge(&stats(0.1, 0.1, 10), &diverged, &c).0.reason.contains("diverged"));
         let (v, _) = judge(&stats(0.0, 0.0, 0), &END, &c);
         assert!(!v.pass && v.reason.contains("no samples"), "{}", v.reason);
+    }
+
+    #[test]
+    fn a_run_no_longer_than_its_initialisation_is_not_judged() {
+        let c = Criterion::default();
+        let short = Ending { duration_s: 120.0, init_s: 600.0, ..END };
+        // Statistics over its start-up, well beyond the criterion: still no loss of position.
+        let (v, loss) = judge(&stats(13.7, 4.2, 1200), &short, &c);
+        assert!(!v.pass && loss.is_none(), "{}", v.reason);
+        assert!(
+            v.reason.contains("t = 120 s") && v.reason.contains("init_s = 600 s"),
+            "{}",
+            v.reason
+        );
+        assert!(!judge(&stats(0.5, 0.3, 1200), &short, &c).0.pass);
     }
 
     #[test]

@@ -620,7 +620,7 @@ pub fn summary_file(
         diverged_at_s: plant.diverged_at_s,
         stopped_at_s,
         duration_s: s.duration_s,
-        init_s: s.statistics_from_s(),
+        init_s: s.init_s,
     };
     let (verdict, loss) = judge(&stats, &ending, &opts.criterion);
     let mut problems = plant.problems.clone();

@@ -303,9 +303,9 @@ pub struct Scenario {
 
 impl Scenario {
     /// Where the statistics start (s): after the initialisation `init_s`, or at 0 when the
-    /// run ends at or before it. A short run is then judged over all of it, start-up
-    /// included, and says so ([`Scenario::statistics_warning`]), instead of reporting zeros
-    /// over no samples.
+    /// run ends at or before it. A short run then reports statistics over all of it, start-up
+    /// included, and says so ([`Scenario::statistics_warning`]), instead of zeros over no
+    /// samples; its verdict is not judged (`results::verdict::judge`).
     pub fn statistics_from_s(&self) -> f64 {
         if self.init_s < self.duration_s { self.init_s } else { 0.0 }
     }
@@ -316,8 +316,9 @@ impl Scenario {
         (self.statistics_from_s() != self.init_s).then(|| {
             format!(
                 "duration_s = {} s ends at or before the initialisation (init_s = {} s): the \
-                 statistics and the verdict cover the whole run, start-up included; run longer \
-                 than init_s, or set init_s in a scenario file, to judge the settled barge",
+                 statistics cover the whole run, start-up included, and the verdict is not \
+                 judged; run longer than init_s, or set init_s in a scenario file, to judge the \
+                 settled barge",
                 self.duration_s, self.init_s
             )
         })
