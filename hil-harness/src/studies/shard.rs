@@ -338,14 +338,49 @@ pub fn write_record(
     let bad = |why: String| ShardError::Record { path: path.to_path_buf(), why };
     let text = record_text(name, scenario, r).map_err(bad)?;
     let (_, back_scenario, back) = parse_record(&text).map_err(bad)?;
-    // Debug prints every field, floats in their shortest exact form: equal text, equal values.
-    if format!("{back:?}") != format!("{r:?}") || back_scenario != *scenario {
+    // The summary by its Debug text (every field, floats in their shortest exact form: equal
+    // text, equal values, NaN equal to NaN); the series, thousands of points a 3 h run, by its
+    // values directly, which costs a fraction of formatting them.
+    let same_series = back.series.len() == r.series.len()
+        && back.series.iter().zip(&r.series).all(|(a, b)| same_point(a, b));
+    if !same_series
+        || format!("{:?}", back.summary) != format!("{:?}", r.summary)
+        || back_scenario != *scenario
+    {
         return Err(bad("its result does not survive being written as JSON (a non-finite value \
                         in the summary?); it cannot be sharded"
             .into()));
     }
     atomic_write(path, text.as_bytes())?;
     Ok(())
+}
+
+/// Whether two series points hold the same values, bit for bit, a NaN equal to any NaN (a
+/// record keeps NaN as NaN, not its payload). Destructured whole, so a field added to
+/// [`SeriesPoint`] cannot be left out of the check.
+fn same_point(a: &SeriesPoint, b: &SeriesPoint) -> bool {
+    let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+    let values = |p: &SeriesPoint| {
+        let SeriesPoint {
+            t_s,
+            offset_m,
+            heading_error_deg,
+            path_error_m,
+            north_m,
+            east_m,
+            alarms,
+            post_failure_utilisation,
+        } = *p;
+        (
+            [t_s, offset_m, heading_error_deg, path_error_m, north_m, east_m],
+            alarms,
+            post_failure_utilisation,
+        )
+    };
+    let ((va, aa, ua), (vb, ab, ub)) = (values(a), values(b));
+    aa == ab
+        && va.iter().zip(vb).all(|(&x, y)| same(x, y))
+        && ua.iter().zip(ub).all(|(&x, y)| same(x, y))
 }
 
 /// The record at `path` if there is one: `Ok(None)` when absent, an error naming it when it is
@@ -450,6 +485,29 @@ mod tests {
             v
         };
         assert_eq!(by_name(&names, s.runs(&names)), by_name(&shuffled, s.runs(&shuffled)));
+    }
+
+    #[test]
+    fn series_points_compare_bit_for_bit_with_nan_equal_to_nan() {
+        let p = SeriesPoint {
+            t_s: 1.0,
+            offset_m: 0.1 + 0.2,
+            heading_error_deg: -0.0,
+            path_error_m: f64::NAN,
+            north_m: 3.0,
+            east_m: 4.0,
+            alarms: 5,
+            post_failure_utilisation: [f64::NAN; protocol::MAX_GROUPS],
+        };
+        let copy = p;
+        assert!(same_point(&p, &copy));
+        assert!(same_point(&p, &SeriesPoint { path_error_m: -f64::NAN, ..p }));
+        assert!(!same_point(&p, &SeriesPoint { offset_m: 0.3, ..p }), "one ulp apart");
+        assert!(!same_point(&p, &SeriesPoint { heading_error_deg: 0.0, ..p }), "signed zero");
+        assert!(!same_point(&p, &SeriesPoint { alarms: 4, ..p }));
+        let mut u = p;
+        u.post_failure_utilisation[2] = 0.5;
+        assert!(!same_point(&p, &u));
     }
 
     #[test]
