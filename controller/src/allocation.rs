@@ -46,7 +46,12 @@
 use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
+use crate::azimuth_arc::{AzimuthArc, Sector};
 use crate::math::{Real, clamp, norm2, wrap_pi};
+
+/// Per thruster, the convex sector its force is confined to this period (`None`: the whole
+/// thrust disc); see [`crate::azimuth_arc`].
+type Sectors<T> = [Option<Sector<T>>; MAX_THRUSTERS];
 
 /// Default slack weights q (surge, sway, yaw) of the constrained allocation, in the normalised
 /// units of the module docs (thrust weight 1 per thruster): yaw 10⁴ times surge and sway, so that
@@ -63,13 +68,20 @@ pub const QP_PASSES_PER_PERIOD: usize = 6;
 /// Most passes of a cold solve ([`Allocator::split`], from λ = 0).
 pub const QP_PASSES_COLD: usize = 60;
 
+/// The second pass of a split with restricted arcs (`Allocator::split_confined`) gets this
+/// many times the first's passes: the cold solve needed up to 109 passes on the saturated cases
+/// of the tests (every pair lost, arcs on four of the six), against the 60 it has without arcs.
+pub const QP_PASSES_SECTORS: usize = 2;
+
 /// The kind of a thruster, with its kind-specific limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kind<T: Real> {
-    /// An azimuth thruster: thrust 0..=max in any direction.
+    /// An azimuth thruster: thrust 0..=max in any direction of its arc.
     Azimuth {
         /// Azimuth slew rate limit (rad/s).
         max_rate_radps: T,
+        /// The arc it may point in; `None`: any direction.
+        arc: Option<AzimuthArc<T>>,
     },
     /// A fixed-direction thruster (tunnel, fixed propeller).
     Fixed {
@@ -99,9 +111,13 @@ impl<T: Real> Thruster<T> {
     /// The runtime thruster of a configured one.
     pub fn from_config(t: &crate::config::ThrusterConfig) -> Self {
         let kind = match t.kind {
-            crate::config::ThrusterKind::Azimuth { max_rate_radps } => {
-                Kind::Azimuth { max_rate_radps: T::c(max_rate_radps) }
-            }
+            crate::config::ThrusterKind::Azimuth { max_rate_radps, arc_rad } => Kind::Azimuth {
+                max_rate_radps: T::c(max_rate_radps),
+                arc: arc_rad.map(|[from, to]| AzimuthArc {
+                    from_rad: T::c(from),
+                    span_rad: T::c(to - from),
+                }),
+            },
             crate::config::ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
                 Kind::Fixed { angle_rad: T::c(angle_rad), min_thrust_n: T::c(min_thrust_n) }
             }
@@ -175,6 +191,9 @@ pub struct AllocatorState<T: Real> {
     dir: [Vector2<T>; MAX_THRUSTERS],
     /// The constrained allocation's last multiplier λ (its warm start).
     lambda: Vector3<T>,
+    /// The same for the second pass with azimuths confined to their arcs, and whether the
+    /// last period used it (else it starts from the first pass's).
+    confined: (Vector3<T>, bool),
 }
 
 impl<T: Real> AllocatorState<T> {
@@ -208,6 +227,11 @@ fn columns<T: Real>(t: &Thruster<T>) -> Cols<T> {
     let w_inv = o / t.weight;
     let g = (c1 * c1.transpose() + c2 * c2.transpose()) * w_inv;
     Cols { c1, c2, two, w_inv, g }
+}
+
+/// u × v (the z component).
+fn cross2<T: Real>(u: &Vector2<T>, v: &Vector2<T>) -> T {
+    u.x * v.y - u.y * v.x
 }
 
 /// Solves G x = b for symmetric positive-definite 3×3 G; `None` when G is (near) singular.
@@ -244,7 +268,7 @@ impl<T: Real> Allocator<T> {
             y_m: z,
             max_thrust_n: z,
             weight: T::c(1.0),
-            kind: Kind::Azimuth { max_rate_radps: z },
+            kind: Kind::Azimuth { max_rate_radps: z, arc: None },
         };
         let mut arr = [blank; MAX_THRUSTERS];
         let mut n = 0;
@@ -259,7 +283,7 @@ impl<T: Real> Allocator<T> {
         let cols = arr.map(|t| columns(&t));
         let slew = arr.map(|t| {
             let step = match t.kind {
-                Kind::Azimuth { max_rate_radps } => max_rate_radps * h_s,
+                Kind::Azimuth { max_rate_radps, .. } => max_rate_radps * h_s,
                 Kind::Fixed { .. } => z,
             };
             let (s, c) = step.sin_cos_fast();
@@ -325,7 +349,8 @@ impl<T: Real> Allocator<T> {
             let (s, c) = a.sin_cos_fast();
             Vector2::new(c, s)
         });
-        AllocatorState { n: self.n, azimuth_rad: az, dir, lambda: Vector3::zeros() }
+        let lambda = Vector3::zeros();
+        AllocatorState { n: self.n, azimuth_rad: az, dir, lambda, confined: (lambda, false) }
     }
 
     /// Number of thrusters.
@@ -362,6 +387,9 @@ impl<T: Real> Allocator<T> {
     /// [`Allocator::split`] with the constrained allocation started from (and leaving) the
     /// multiplier `lambda` (normalised units), in at most `max_passes` passes over the
     /// thrusters: what [`Allocator::allocate`] does each period with [`QP_PASSES_PER_PERIOD`].
+    /// With azimuths of restricted range, the two passes of `Allocator::split_confined`: the
+    /// first as if every azimuth could point anywhere, the second, when that puts a force in a
+    /// barred zone, with each confined to a convex sector of its arc.
     pub fn split_from(
         &self,
         tau: &Vector3<T>,
@@ -369,14 +397,196 @@ impl<T: Real> Allocator<T> {
         lambda: &mut Vector3<T>,
         max_passes: usize,
     ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
-        let full = self.split_rpi(tau, available);
+        let mut confined = (Vector3::zeros(), false);
+        self.split_confined(tau, available, lambda, &mut confined, max_passes)
+    }
+
+    /// The split for azimuths of restricted range. The first pass allocates as if every
+    /// azimuth could point anywhere, as the allocation treats every azimuth: it turns to the
+    /// force it is given, the rate limit applied after, along its arc, the long way round when
+    /// the short way crosses its barred zone. When that leaves the force of one in its zone,
+    /// the second pass confines every ranged azimuth to a convex sector of its arc and
+    /// allocates again: its whole arc when that is at most π wide, else the half of it that
+    /// holds its first-pass force (the zone's nearer end, for the one in the zone;
+    /// [`AzimuthArc::window`]). The second pass starts from the first's multiplier when
+    /// the last period did not use it, else from its own, and has [`QP_PASSES_SECTORS`] times
+    /// the passes: a sector's edges add kinks that the Newton iteration crosses in more steps.
+    fn split_confined(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        lambda: &mut Vector3<T>,
+        confined: &mut (Vector3<T>, bool),
+        max_passes: usize,
+    ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
+        let free = self.split_in(tau, available, lambda, max_passes, &[None; MAX_THRUSTERS]);
+        let mut sectors: Sectors<T> = [None; MAX_THRUSTERS];
+        let mut in_zone = false;
+        let each = self.thrusters.iter().zip(free.0.iter()).zip(sectors.iter_mut());
+        for ((t, fi), sec) in each.take(self.n) {
+            if let Kind::Azimuth { arc: Some(arc), .. } = t.kind {
+                let angle = RealField::atan2(fi.y, fi.x);
+                in_zone |= norm2(fi) > T::c(0.0) && !arc.contains(angle);
+                *sec = Some(arc.window(angle));
+            }
+        }
+        let (lambda_confined, used_last) = confined;
+        if !in_zone {
+            *used_last = false;
+            return free;
+        }
+        if !*used_last {
+            // The first pass's multiplier is warmer than one left from periods ago.
+            *lambda_confined = *lambda;
+        }
+        *used_last = true;
+        let passes = max_passes * QP_PASSES_SECTORS;
+        self.split_in(tau, available, lambda_confined, passes, &sectors)
+    }
+
+    /// [`Allocator::split_from`] with every thruster confined to its sector in `sectors`.
+    fn split_in(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        lambda: &mut Vector3<T>,
+        max_passes: usize,
+        sectors: &Sectors<T>,
+    ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
+        let full = self.split_rpi(tau, available, sectors);
         if full.2 {
             return full;
         }
-        let f = self.split_qp(tau, available, lambda, max_passes);
+        let f = self.split_qp(tau, available, lambda, max_passes, sectors);
         let achieved = self.tau_of_forces(&f, available);
         let met = self.meets(tau, &achieved);
+        if !met
+            && sectors.iter().any(Option::is_some)
+            && let Some(exact) = self.meet_exactly(tau, available, sectors, &f)
+        {
+            return (exact, self.tau_of_forces(&exact, available), true);
+        }
         (f, achieved, met)
+    }
+
+    /// With thrusters confined to sectors the fast path fails on demands they can make (it
+    /// holds a thruster it clips, where the optimum has it move along its sector's edge), and
+    /// the QP's answer to those falls short of τ by its slack, 1–3 % in the tests. This closes
+    /// that slack from the QP's forces `f`: the least-norm correction over the thrusters not at
+    /// a limit (an azimuth inside its sector in the plane, one on an edge along the edge, a
+    /// fixed one along its axis), a thruster the correction takes past a limit held there and
+    /// the correction repeated (at most once per thruster). `None` when what is left cannot
+    /// meet τ within the limits; every force returned is within them.
+    fn meet_exactly(
+        &self,
+        tau: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
+        f: &[Vector2<T>; MAX_THRUSTERS],
+    ) -> Option<[Vector2<T>; MAX_THRUSTERS]> {
+        #[derive(Clone, Copy, PartialEq)]
+        enum Free<T: Real> {
+            Plane,
+            Along(Vector2<T>),
+            Held,
+        }
+        let z = T::c(0.0);
+        let near = T::c(1e-9);
+        let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
+        let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
+        let mut g = [Vector2::<T>::zeros(); MAX_THRUSTERS];
+        let mut free = [Free::Held; MAX_THRUSTERS];
+        let each = self.qp.iter().zip(available.iter()).zip(sectors.iter()).zip(f.iter());
+        for ((((q, _), sec), fi), (gi, fr)) in each
+            .zip(g.iter_mut().zip(free.iter_mut()))
+            .take(self.n)
+            .filter(|((((_, a), _), _), _)| **a)
+        {
+            *gi = *fi / self.f_ref_n;
+            let slack = q.hi * near;
+            *fr = if !q.azimuth {
+                if gi.x > q.lo + slack && gi.x < q.hi - slack {
+                    Free::Along(Vector2::new(T::c(1.0), z))
+                } else {
+                    Free::Held
+                }
+            } else if norm2(gi) >= q.hi - slack || norm2(gi) <= slack {
+                Free::Held
+            } else {
+                match sec {
+                    Some(sec) if cross2(&sec.a, gi) <= slack => Free::Along(sec.a),
+                    Some(sec) if cross2(gi, &sec.b) <= slack => Free::Along(sec.b),
+                    _ => Free::Plane,
+                }
+            };
+        }
+        for _ in 0..=self.n {
+            let mut r = tau_s;
+            let mut gram = Matrix3::zeros();
+            for (((q, _), gi), fr) in self
+                .qp
+                .iter()
+                .zip(available.iter())
+                .zip(g.iter())
+                .zip(free.iter())
+                .take(self.n)
+                .filter(|(((_, a), _), _)| **a)
+            {
+                let (k1, k2) = if q.azimuth { (q.b1, q.b2) } else { (q.b1, Vector3::zeros()) };
+                r -= k1 * gi.x + k2 * gi.y;
+                gram += match fr {
+                    Free::Plane => (k1 * k1.transpose() + k2 * k2.transpose()) * q.inv_w,
+                    Free::Along(e) => {
+                        let k = k1 * e.x + k2 * e.y;
+                        k * k.transpose() * q.inv_w
+                    }
+                    Free::Held => Matrix3::zeros(),
+                };
+            }
+            let l = chol_solve(&gram, &r)?;
+            let mut held_more = false;
+            let each = self.qp.iter().zip(available.iter()).zip(sectors.iter());
+            for (((q, _), sec), (gi, fr)) in each
+                .zip(g.iter_mut().zip(free.iter_mut()))
+                .take(self.n)
+                .filter(|(((_, a), _), _)| **a)
+            {
+                let (k1, k2) = if q.azimuth { (q.b1, q.b2) } else { (q.b1, Vector3::zeros()) };
+                match *fr {
+                    Free::Held => continue,
+                    Free::Plane => *gi += Vector2::new(k1.dot(&l), k2.dot(&l)) * q.inv_w,
+                    Free::Along(e) => *gi += e * ((k1 * e.x + k2 * e.y).dot(&l) * q.inv_w),
+                }
+                let inside = if q.azimuth {
+                    norm2(gi) <= q.hi && sec.as_ref().is_none_or(|s| s.contains(gi))
+                } else {
+                    gi.x >= q.lo && gi.x <= q.hi
+                };
+                if !inside {
+                    *gi = if q.azimuth {
+                        match sec {
+                            Some(s) => s.project(gi, q.hi),
+                            None => *gi * (q.hi / norm2(gi)),
+                        }
+                    } else {
+                        Vector2::new(clamp(gi.x, q.lo, q.hi), z)
+                    };
+                    *fr = Free::Held;
+                    held_more = true;
+                }
+            }
+            if !held_more {
+                // Rounding in the scaling must not leave a thruster a hair past its limit.
+                let mut out = [Vector2::zeros(); MAX_THRUSTERS];
+                let each =
+                    out.iter_mut().zip(g.iter()).zip(self.thrusters.iter().zip(sectors.iter()));
+                for ((o, gi), (t, sec)) in each.take(self.n) {
+                    *o = limit_force(t, *gi * self.f_ref_n, sec.as_ref());
+                }
+                return self.meets(tau, &self.tau_of_forces(&out, available)).then_some(out);
+            }
+        }
+        None
     }
 
     /// τ of forces `f` (N, N, N·m) of the available thrusters.
@@ -424,6 +634,7 @@ impl<T: Real> Allocator<T> {
         available: &[bool; MAX_THRUSTERS],
         lambda: &mut Vector3<T>,
         max_passes: usize,
+        sectors: &Sectors<T>,
     ) -> [Vector2<T>; MAX_THRUSTERS] {
         let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
         let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
@@ -434,7 +645,7 @@ impl<T: Real> Allocator<T> {
         let mut lam = *lambda;
         let mut f = [Vector2::zeros(); MAX_THRUSTERS];
         let mut trial_f = f;
-        let mut cur = self.dual_pass(&lam, &tau_s, available, &mut f);
+        let mut cur = self.dual_pass(&lam, &tau_s, available, sectors, &mut f);
         let mut passes = 1;
         let eps = T::default_epsilon();
         let (tol, resolution) = (eps * T::c(64.0), eps * T::c(4.0));
@@ -453,7 +664,7 @@ impl<T: Real> Allocator<T> {
                     break 'newton;
                 }
                 let trial = lam + step * t;
-                let p = self.dual_pass(&trial, &tau_s, available, &mut trial_f);
+                let p = self.dual_pass(&trial, &tau_s, available, sectors, &mut trial_f);
                 passes += 1;
                 let end_slope = p.grad.dot(&step);
                 if end_slope >= -slope * T::c(0.5) {
@@ -471,10 +682,10 @@ impl<T: Real> Allocator<T> {
         *lambda = lam;
         // The forces of the final multiplier in N; rounding in the scaling must not leave a
         // thruster a hair beyond its rating.
-        for ((fi, t), _) in
-            f.iter_mut().zip(self.thrusters.iter()).zip(available.iter()).take(self.n)
+        for ((fi, t), sec) in
+            f.iter_mut().zip(self.thrusters.iter()).zip(sectors.iter()).take(self.n)
         {
-            *fi = limit_force(t, *fi * self.f_ref_n);
+            *fi = limit_force(t, *fi * self.f_ref_n, sec.as_ref());
         }
         f
     }
@@ -488,14 +699,15 @@ impl<T: Real> Allocator<T> {
         lam: &Vector3<T>,
         tau_s: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
         f: &mut [Vector2<T>; MAX_THRUSTERS],
     ) -> DualPoint<T> {
         let iq = &self.inv_q;
         let mut grad = tau_s - Vector3::new(lam.x * iq.x, lam.y * iq.y, lam.z * iq.z);
         let mut hess = Matrix3::from_diagonal(iq);
-        let each = self.qp.iter().zip(f.iter_mut()).zip(available.iter()).take(self.n);
-        for ((q, fi), _) in each.filter(|(_, a)| **a) {
-            let (r, (j11, j12, j22)) = q.response(lam);
+        let each = self.qp.iter().zip(f.iter_mut()).zip(available.iter().zip(sectors.iter()));
+        for ((q, fi), (_, sec)) in each.take(self.n).filter(|(_, (a, _))| **a) {
+            let (r, (j11, j12, j22)) = q.response(lam, sec.as_ref());
             *fi = r;
             grad -= q.b1 * r.x + q.b2 * r.y;
             // B J Bᵀ with B = [b1 b2] and J symmetric 2×2; the lower triangle only (all that
@@ -517,6 +729,7 @@ impl<T: Real> Allocator<T> {
         &self,
         tau: &Vector3<T>,
         available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
     ) -> ([Vector2<T>; MAX_THRUSTERS], Vector3<T>, bool) {
         let z = T::c(0.0);
         let mut f = [Vector2::zeros(); MAX_THRUSTERS];
@@ -537,20 +750,25 @@ impl<T: Real> Allocator<T> {
             };
             // Free thrusters' forces and the worst violator.
             let mut worst: Option<(usize, T)> = None;
-            for (i, (((t, c), fi), _)) in ths
+            for (i, ((((t, c), fi), _), sec)) in ths
                 .clone()
                 .zip(f.iter_mut())
                 .zip(free.iter())
+                .zip(sectors.iter())
                 .enumerate()
-                .filter(|(_, (_, fr))| **fr)
+                .filter(|(_, ((_, fr), _))| **fr)
             {
                 *fi = Vector2::new(
                     c.c1.dot(&lam) * c.w_inv,
                     if c.two { c.c2.dot(&lam) * c.w_inv } else { z },
                 );
-                let excess = match t.kind {
-                    Kind::Azimuth { .. } => norm2(fi) / t.max_thrust_n,
-                    Kind::Fixed { min_thrust_n, .. } => {
+                let excess = match (t.kind, sec) {
+                    // Outside its sector: by how far it is from the nearest force it can give.
+                    (Kind::Azimuth { .. }, Some(sec)) if !sec.contains(fi) => {
+                        T::c(1.0) + norm2(&(*fi - sec.project(fi, t.max_thrust_n))) / t.max_thrust_n
+                    }
+                    (Kind::Azimuth { .. }, _) => norm2(fi) / t.max_thrust_n,
+                    (Kind::Fixed { min_thrust_n, .. }, _) => {
                         if fi.x >= z {
                             fi.x / t.max_thrust_n
                         } else if min_thrust_n < z {
@@ -566,18 +784,24 @@ impl<T: Real> Allocator<T> {
                 }
             }
             let Some((wi, _)) = worst else { break };
-            if let (Some(t), Some(c), Some(fw), Some(fr)) =
-                (self.thrusters.get(wi), self.cols.get(wi), f.get_mut(wi), free.get_mut(wi))
-            {
-                *fw = limit_force(t, *fw);
+            if let (Some(t), Some(c), Some(fw), Some(fr), Some(sec)) = (
+                self.thrusters.get(wi),
+                self.cols.get(wi),
+                f.get_mut(wi),
+                free.get_mut(wi),
+                sectors.get(wi),
+            ) {
+                *fw = limit_force(t, *fw, sec.as_ref());
                 *fr = false;
                 resid -= c.c1 * fw.x + c.c2 * fw.y;
             }
         }
         // Whatever happened above, every thruster ends inside its limits.
         let mut achieved = Vector3::zeros();
-        for (((t, c), fi), &a) in ths.zip(f.iter_mut()).zip(available.iter()) {
-            *fi = if a { limit_force(t, *fi) } else { Vector2::zeros() };
+        for ((((t, c), fi), &a), sec) in
+            ths.zip(f.iter_mut()).zip(available.iter()).zip(sectors.iter())
+        {
+            *fi = if a { limit_force(t, *fi, sec.as_ref()) } else { Vector2::zeros() };
             achieved += c.c1 * fi.x + c.c2 * fi.y;
         }
         let met = self.meets(tau, &achieved);
@@ -593,8 +817,13 @@ impl<T: Real> Allocator<T> {
         available: &[bool; MAX_THRUSTERS],
     ) -> Allocation<T> {
         let z = T::c(0.0);
-        let (f, allocated, met) =
-            self.split_from(tau, available, &mut s.lambda, QP_PASSES_PER_PERIOD);
+        let (f, allocated, met) = self.split_confined(
+            tau,
+            available,
+            &mut s.lambda,
+            &mut s.confined,
+            QP_PASSES_PER_PERIOD,
+        );
         let mut out = Allocation {
             thrust_n: [z; MAX_THRUSTERS],
             azimuth_rad: s.azimuth_rad,
@@ -615,10 +844,18 @@ impl<T: Real> Allocator<T> {
             .take(n);
         for ((((((t, c), sl), fi), (az, dir)), (thr, az_out)), &a) in per {
             match t.kind {
-                Kind::Azimuth { .. } => {
+                Kind::Azimuth { arc: None, .. } => {
                     let mag = norm2(fi);
                     if a && mag > self.hold_thrust_frac * t.max_thrust_n {
                         slew(az, dir, fi, mag, sl);
+                    }
+                    let proj = if a { fi.dot(dir) } else { z };
+                    *thr = clamp(proj, z, t.max_thrust_n);
+                    out.tau_delivered += (c.c1 * dir.x + c.c2 * dir.y) * *thr;
+                }
+                Kind::Azimuth { arc: Some(arc), .. } => {
+                    if a && norm2(fi) > self.hold_thrust_frac * t.max_thrust_n {
+                        slew_along(&arc, az, dir, fi, sl[0]);
                     }
                     let proj = if a { fi.dot(dir) } else { z };
                     *thr = clamp(proj, z, t.max_thrust_n);
@@ -676,10 +913,33 @@ fn slew<T: Real>(az: &mut T, dir: &mut Vector2<T>, f: &Vector2<T>, mag: T, sl: &
     }
 }
 
-/// Clips a thruster force to the thruster's limits (the thrust circle, or [min, max]).
-fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>) -> Vector2<T> {
+/// Turns an azimuth with an arc (angle `az`, unit direction `dir`) towards force `f` by at most
+/// `step` = rate·h along the arc, never through the part outside it: the turn is measured as
+/// the change of the offset along the arc, so it may be the long way round.
+fn slew_along<T: Real>(
+    arc: &AzimuthArc<T>,
+    az: &mut T,
+    dir: &mut Vector2<T>,
+    f: &Vector2<T>,
+    step: T,
+) {
+    let from = arc.offset(*az);
+    let to = arc.offset(RealField::atan2(f.y, f.x));
+    let next = from + clamp(to - from, -step, step);
+    *az = arc.angle_at(next);
+    let (s, c) = az.sin_cos_fast();
+    *dir = Vector2::new(c, s);
+}
+
+/// Clips a thruster force to the thruster's limits (the thrust circle and the sector it works
+/// in, or [min, max]).
+fn limit_force<T: Real>(t: &Thruster<T>, f: Vector2<T>, sector: Option<&Sector<T>>) -> Vector2<T> {
     let z = T::c(0.0);
     match t.kind {
+        Kind::Azimuth { .. } if sector.is_some_and(|s| !s.contains(&f)) => match sector {
+            Some(s) if ComplexField::is_finite(&norm2(&f)) => s.project(&f, t.max_thrust_n),
+            _ => Vector2::zeros(),
+        },
         Kind::Azimuth { .. } => {
             let n = norm2(&f);
             if n > t.max_thrust_n && n > z {
@@ -707,12 +967,25 @@ struct DualPoint<T: Real> {
 impl<T: Real> QpThruster<T> {
     /// The thruster's force (normalised) at multiplier λ, the projection of Bᵢᵀλ/wᵢ on its
     /// limits, and the Jacobian (j11, j12, j22) of that force with respect to Bᵢᵀλ.
-    fn response(&self, lam: &Vector3<T>) -> (Vector2<T>, (T, T, T)) {
+    /// An azimuth confined to a sector projects on the sector cut to its disc: outside the
+    /// sector on the nearer edge's ray, f = (e·u)e, whose Jacobian is eeᵀ/w along the ray and 0
+    /// at its ends (the apex and the rating).
+    fn response(&self, lam: &Vector3<T>, sector: Option<&Sector<T>>) -> (Vector2<T>, (T, T, T)) {
         let z = T::c(0.0);
         let inv_w = self.inv_w;
         let v1 = self.b1.dot(lam);
         if self.azimuth {
             let u = Vector2::new(v1, self.b2.dot(lam)) * inv_w;
+            if let Some(sec) = sector.filter(|s| !s.contains(&u)) {
+                let (e, t) = sec.nearer_edge(&u);
+                return if t <= z {
+                    (Vector2::zeros(), (z, z, z))
+                } else if t >= self.hi {
+                    (e * self.hi, (z, z, z))
+                } else {
+                    (e * t, (inv_w * e.x * e.x, inv_w * e.x * e.y, inv_w * e.y * e.y))
+                };
+            }
             let n = norm2(&u);
             if n <= self.hi {
                 (u, (inv_w, z, inv_w))

@@ -40,10 +40,20 @@ use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
 use crate::allocation::{Kind, Thruster};
+use crate::azimuth_arc::{AzimuthArc, Sector};
 use crate::math::{Real, mat_vec, norm2, norm3};
+
+/// Per thruster, the convex sector its force is confined to in one solve (`None`: its whole
+/// disc, or not an azimuth).
+type Sectors<T> = [Option<Sector<T>>; MAX_THRUSTERS];
 
 /// Relative gap between the upper and lower bound at which an answer counts as converged.
 pub const GAP_TOL: f64 = 1e-5;
+
+/// Most iterations of the direct search for an allocation at a degenerate optimum with
+/// restricted arcs (see `Capability::polish`), and how often it tries to close the residual.
+const POLISH_ITERATIONS: u32 = 20_000;
+const POLISH_CHECK_EVERY: u32 = 50;
 
 /// Smoothing at the last stage, relative to the largest rating. In `f32` the smoothing cannot
 /// go below what the precision resolves, so the last stage there is 10⁻⁴ (a utilisation low by
@@ -78,6 +88,17 @@ struct Col<T: Real> {
     f_max: T,
     /// |lowest thrust| of a fixed thruster (normalised); 0 for an azimuth.
     f_rev: T,
+    /// The arc of an azimuth with a restricted range.
+    arc: Option<AzimuthArc<T>>,
+}
+
+/// How [`Capability::recover`] treats a thruster: its whole thrust region, one edge of its
+/// sector (moving only along it), or held at zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode<T: Real> {
+    Disc,
+    Edge(Vector2<T>),
+    Zero,
 }
 
 /// The answer for one load.
@@ -193,20 +214,27 @@ impl<T: Real> Capability<T> {
         if force <= z {
             force = T::c(1.0);
         }
-        let blank =
-            Col { c1: Vector3::zeros(), c2: Vector3::zeros(), azimuth: false, f_max: z, f_rev: z };
+        let blank = Col {
+            c1: Vector3::zeros(),
+            c2: Vector3::zeros(),
+            azimuth: false,
+            f_max: z,
+            f_rev: z,
+            arc: None,
+        };
         let mut cols = [blank; MAX_THRUSTERS];
         let mut n = 0;
         for (c, t) in cols.iter_mut().zip(thrusters.iter()) {
             let (x, y) = (t.x_m / length, t.y_m / length);
             let f_max = RealField::max(t.max_thrust_n, z) / force;
             *c = match t.kind {
-                Kind::Azimuth { .. } => Col {
+                Kind::Azimuth { arc, .. } => Col {
                     c1: Vector3::new(T::c(1.0), z, -y),
                     c2: Vector3::new(z, T::c(1.0), x),
                     azimuth: true,
                     f_max,
                     f_rev: z,
+                    arc,
                 },
                 Kind::Fixed { angle_rad, min_thrust_n } => {
                     let (s, co) = angle_rad.sin_cos_fast();
@@ -216,6 +244,7 @@ impl<T: Real> Capability<T> {
                         azimuth: false,
                         f_max,
                         f_rev: -RealField::min(min_thrust_n, z) / force,
+                        arc: None,
                     }
                 }
             };
@@ -242,16 +271,59 @@ impl<T: Real> Capability<T> {
         )
     }
 
-    fn active(&self, available: &[bool; MAX_THRUSTERS]) -> impl Iterator<Item = &Col<T>> + Clone {
-        self.cols.iter().zip(available.iter()).take(self.n).filter(|(_, a)| **a).map(|(c, _)| c)
+    fn active<'a>(
+        &'a self,
+        available: &'a [bool; MAX_THRUSTERS],
+        sectors: &'a Sectors<T>,
+    ) -> impl Iterator<Item = (&'a Col<T>, Option<&'a Sector<T>>)> + Clone {
+        let each = self.cols.iter().zip(available.iter()).zip(sectors.iter()).take(self.n);
+        each.filter(|((_, a), _)| **a).map(|((c, _), sec)| (c, sec.as_ref()))
+    }
+
+    /// The thrusters whose arc is wider than π, among the available ones: bit i for thruster i.
+    /// Each is confined to one half of its arc per solve, and the answer is the best over the
+    /// combinations of halves (see [`crate::azimuth_arc`]).
+    fn split_arcs(&self, available: &[bool; MAX_THRUSTERS]) -> u32 {
+        let mut bits = 0;
+        for (i, (c, &a)) in self.cols.iter().zip(available.iter()).take(self.n).enumerate() {
+            if a && c.arc.is_some_and(|arc| arc.is_split()) {
+                bits |= 1 << i;
+            }
+        }
+        bits
+    }
+
+    /// The sectors of one combination: thruster i of `split` in the upper half of its arc
+    /// when bit i of `combo` is set, the lower half otherwise; the others in their whole arc.
+    fn sectors(&self, combo: u32) -> Sectors<T> {
+        let mut out = [None; MAX_THRUSTERS];
+        for (i, (o, c)) in out.iter_mut().zip(self.cols.iter()).take(self.n).enumerate() {
+            *o = c.arc.map(|arc| arc.half(((combo >> i) & 1) as usize));
+        }
+        out
+    }
+
+    /// The combinations of halves to try for the split arcs in `split`: every subset of it.
+    fn combos(split: u32) -> impl Iterator<Item = u32> {
+        // The subsets of a bit set in increasing order: (c − split) & split steps through them.
+        let mut next = Some(0u32);
+        core::iter::from_fn(move || {
+            let c = next?;
+            next = if c == split { None } else { Some((c.wrapping_sub(split)) & split) };
+            Some(c)
+        })
     }
 
     /// σ_ε(y) with its gradient and Hessian (in y), over the available thrusters.
+    /// An azimuth confined to a sector whose share w lies outside it is, for σ, a
+    /// non-reversible fixed thruster along the sector's nearer edge e (its support there is
+    /// F_max·max(w·e, 0), and it meets the disc's F_max‖w‖ with the same gradient on the edge).
     fn support(
         &self,
         y: &Vector3<T>,
         eps: T,
         available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
     ) -> (T, Vector3<T>, Matrix3<T>) {
         let half = T::c(0.5);
         let one = T::c(1.0);
@@ -259,9 +331,20 @@ impl<T: Real> Capability<T> {
         let mut s = T::c(0.0);
         let mut g = Vector3::zeros();
         let mut h = Matrix3::zeros();
-        for c in self.active(available) {
+        for (c, sec) in self.active(available, sectors) {
             let w1 = c.c1.dot(y);
-            if c.azimuth {
+            let edge = sec.and_then(|sec| {
+                let w = Vector2::new(w1, c.c2.dot(y));
+                (!sec.contains(&w)).then(|| sec.nearer_edge(&w))
+            });
+            if let Some((e, t)) = edge {
+                let k = c.c1 * e.x + c.c2 * e.y;
+                let q = (t * t + e2).sqrt_fast();
+                s += c.f_max * (t + q) * half;
+                g += k * (c.f_max * (one + t / q) * half);
+                let d2 = c.f_max * half * e2 / (q * q * q);
+                add_sym(&mut h, &k, &k, |ai, aj, _, _| ai * aj * d2);
+            } else if c.azimuth {
                 let w2 = c.c2.dot(y);
                 let q = (w1 * w1 + w2 * w2 + e2).sqrt_fast();
                 s += c.f_max * q;
@@ -289,14 +372,22 @@ impl<T: Real> Capability<T> {
     }
 
     /// The exact σ(y) (no smoothing): the dual's lower bound uses it.
-    fn support_exact(&self, y: &Vector3<T>, available: &[bool; MAX_THRUSTERS]) -> T {
+    fn support_exact(
+        &self,
+        y: &Vector3<T>,
+        available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
+    ) -> T {
         let z = T::c(0.0);
         let mut s = z;
-        for c in self.active(available) {
+        for (c, sec) in self.active(available, sectors) {
             let w1 = c.c1.dot(y);
             s += if c.azimuth {
-                let w2 = c.c2.dot(y);
-                c.f_max * (w1 * w1 + w2 * w2).sqrt_fast()
+                let w = Vector2::new(w1, c.c2.dot(y));
+                match sec.filter(|sec| !sec.contains(&w)) {
+                    Some(sec) => c.f_max * RealField::max(sec.nearer_edge(&w).1, z),
+                    None => c.f_max * (w.x * w.x + w.y * w.y).sqrt_fast(),
+                }
             } else {
                 c.f_max * RealField::max(w1, z) + c.f_rev * RealField::max(-w1, z)
             };
@@ -313,9 +404,10 @@ impl<T: Real> Capability<T> {
         eps: T,
         max_iter: u32,
         available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
     ) -> (u32, T) {
         let mut used = 0;
-        let (mut s, mut g3, mut h3) = self.support(&plane.point(z), eps, available);
+        let (mut s, mut g3, mut h3) = self.support(&plane.point(z), eps, available, sectors);
         let tiny = T::default_epsilon() * T::c(16.0);
         for _ in 0..max_iter {
             used += 1;
@@ -349,7 +441,7 @@ impl<T: Real> Capability<T> {
             let mut accepted = false;
             for _ in 0..line_search::<T>() {
                 let zn = *z + step * t;
-                let (sn, gn, hn) = self.support(&plane.point(&zn), eps, available);
+                let (sn, gn, hn) = self.support(&plane.point(&zn), eps, available, sectors);
                 if sn <= s + T::c(1e-4) * t * slope && ComplexField::is_finite(&sn) {
                     *z = zn;
                     s = sn;
@@ -369,15 +461,43 @@ impl<T: Real> Capability<T> {
 
     /// u(τ) for the thrusters with `available[i]`, solved to convergence from a cold start,
     /// with the allocation at the optimum and its certificate (see the module docs).
+    ///
+    /// With azimuths whose arc is wider than π, the best over the combinations of their arcs'
+    /// halves (2ᵏ solves for k such thrusters).
     pub fn utilisation(&self, tau: &Vector3<T>, available: &[bool; MAX_THRUSTERS]) -> Balance<T> {
-        let mut warm = Warm::default();
-        self.solve(tau, available, &mut warm, None)
+        let mut best: Option<Balance<T>> = None;
+        // The optimum over the union of the combinations is the lowest of theirs, so its lower
+        // bound is the lowest of their lower bounds (not only the best one's).
+        let mut lower = T::c(f64::INFINITY);
+        let mut count = 0;
+        for combo in Self::combos(self.split_arcs(available)) {
+            let mut warm = Warm::default();
+            let b = self.solve(tau, available, &mut warm, None, &self.sectors(combo));
+            lower = RealField::min(lower, b.lower_bound);
+            count += 1;
+            if best.is_none_or(|o| b.utilisation < o.utilisation) {
+                best = Some(b);
+            }
+        }
+        // `combos` yields at least the empty combination.
+        let mut b = best.unwrap_or_else(|| {
+            self.solve(tau, available, &mut Warm::default(), None, &[None; MAX_THRUSTERS])
+        });
+        if count > 1 {
+            b.lower_bound = RealField::min(lower, b.lower_bound);
+            let gap = b.utilisation - b.lower_bound;
+            b.converged = ComplexField::is_finite(&b.utilisation)
+                && gap <= T::c(GAP_TOL) * b.utilisation + T::default_epsilon() * T::c(64.0);
+        }
+        b
     }
 
     /// u(τ) from where `warm` left off, at the last smoothing stage only, at most `max_iter`
     /// Newton iterations: the on-board check's bounded-cost form. Returns the dual's estimate
     /// |τ|/σ(y) at the point reached, with the exact σ (a lower bound on u, tight once
-    /// converged); `warm` is updated.
+    /// converged); `warm` is updated. With azimuths whose arc is wider than π, the lowest over
+    /// the combinations of their arcs' halves, each from the same warm start (up to
+    /// 2ᵏ·`max_iter` iterations), `warm` left at the best.
     pub fn utilisation_warm(
         &self,
         tau: &Vector3<T>,
@@ -391,23 +511,35 @@ impl<T: Real> Capability<T> {
             return if r <= T::c(0.0) { T::c(0.0) } else { T::c(f64::INFINITY) };
         }
         let plane = Plane::new(t / r);
-        let mut z = self.start(&plane, warm);
+        let start = self.start(&plane, warm);
         let eps = eps_final::<T>();
-        let (_, s) = self.newton(&plane, &mut z, eps, max_iter, available);
-        let y = plane.point(&z);
-        *warm = Warm { y, valid: true };
-        let u = self.gauge(r, s, eps, available);
-        // Weak duality makes |τ|/σ(y) with the exact σ a lower bound at any y, and a tighter
-        // one than the smoothed σ gives.
-        let s_exact = self.support_exact(&y, available);
-        if ComplexField::is_finite(&u) && s_exact > T::c(0.0) { r / s_exact } else { u }
+        let mut best = (T::c(f64::INFINITY), None);
+        for combo in Self::combos(self.split_arcs(available)) {
+            let sectors = self.sectors(combo);
+            let mut z = start;
+            let (_, s) = self.newton(&plane, &mut z, eps, max_iter, available, &sectors);
+            let y = plane.point(&z);
+            let u = self.gauge(r, s, eps, available);
+            // Weak duality makes |τ|/σ(y) with the exact σ a lower bound at any y, and a
+            // tighter one than the smoothed σ gives.
+            let s_exact = self.support_exact(&y, available, &sectors);
+            let u =
+                if ComplexField::is_finite(&u) && s_exact > T::c(0.0) { r / s_exact } else { u };
+            if best.1.is_none() || u < best.0 {
+                best = (u, Some(y));
+            }
+        }
+        if let Some(y) = best.1 {
+            *warm = Warm { y, valid: true };
+        }
+        best.0
     }
 
     /// The gauge |τ|/σ, or `INFINITY` when σ is no more than the smoothing itself (τ outside
     /// the span) or the ratio is beyond any margin.
     fn gauge(&self, r: T, s: T, eps: T, available: &[bool; MAX_THRUSTERS]) -> T {
         let mut floor = T::c(0.0);
-        for c in self.active(available) {
+        for (c, _) in self.active(available, &[None; MAX_THRUSTERS]) {
             floor += (c.f_max + c.f_rev) * eps;
         }
         let u = r / s;
@@ -436,6 +568,7 @@ impl<T: Real> Capability<T> {
         available: &[bool; MAX_THRUSTERS],
         warm: &mut Warm<T>,
         max_iter: Option<u32>,
+        sectors: &Sectors<T>,
     ) -> Balance<T> {
         let zero = T::c(0.0);
         let mut out = Balance {
@@ -465,7 +598,7 @@ impl<T: Real> Capability<T> {
         loop {
             let left = budget.saturating_sub(out.iterations);
             out.iterations +=
-                self.newton(&plane, &mut z, eps, ITER_PER_STAGE.min(left), available).0;
+                self.newton(&plane, &mut z, eps, ITER_PER_STAGE.min(left), available, sectors).0;
             if eps <= last || out.iterations >= budget {
                 break;
             }
@@ -474,7 +607,7 @@ impl<T: Real> Capability<T> {
         let y = plane.point(&z);
         *warm = Warm { y, valid: true };
         out.limiting = y / norm3(&y);
-        let (s, _, _) = self.support(&y, eps, available);
+        let (s, _, _) = self.support(&y, eps, available, sectors);
         let u = self.gauge(r, s, eps, available);
         if !ComplexField::is_finite(&u) {
             out.utilisation = u;
@@ -483,9 +616,25 @@ impl<T: Real> Capability<T> {
             return out;
         }
         // Weak duality: any y gives |τ|·(d·y)/σ(y) ≤ u(τ); d·y = 1 on the plane.
-        let s_exact = self.support_exact(&y, available);
+        let s_exact = self.support_exact(&y, available, sectors);
         out.lower_bound = if s_exact > zero { r / s_exact } else { T::c(f64::INFINITY) };
-        self.recover(&t, &y, out.lower_bound, available, &mut out);
+        self.recover(&t, &y, out.lower_bound, available, sectors, &mut out);
+        let gap_tol = |u: T| T::c(GAP_TOL) * u + T::default_epsilon() * T::c(64.0);
+        let sectored = sectors.iter().any(Option::is_some);
+        if sectored && out.utilisation - out.lower_bound > gap_tol(out.utilisation) {
+            // A degenerate optimum recover could not read: search for the allocation directly
+            // a little above the lower bound.
+            let lb = out.lower_bound;
+            let (aim, accept) = (lb * T::c(1.0 + 0.25 * GAP_TOL), lb * T::c(1.0 + 0.5 * GAP_TOL));
+            if let Some((f, worst)) = self.polish(&t, aim, accept, available, sectors)
+                && worst < out.utilisation
+            {
+                out.utilisation = worst;
+                for (o, fi) in out.forces.iter_mut().zip(f.iter()) {
+                    *o = *fi * self.force_scale_n;
+                }
+            }
+        }
         let gap = out.utilisation - out.lower_bound;
         out.converged = ComplexField::is_finite(&out.utilisation)
             && gap <= T::c(GAP_TOL) * out.utilisation + T::default_epsilon() * T::c(64.0);
@@ -499,33 +648,63 @@ impl<T: Real> Capability<T> {
     /// weight 10⁻⁶ of theirs, which keeps it defined when the free ones do not span three degrees
     /// of freedom and corrects the rounding of the busy ones). The allocation then meets τ to
     /// rounding, and its largest utilisation is the upper bound.
+    ///
+    /// An azimuth confined to a sector with w outside it is the fixed thruster along the nearer
+    /// edge that σ made of it: at full utilisation along the edge when w has a share along it,
+    /// at zero when w points away from the whole sector, free along the edge's ray when w is
+    /// square to it. The least-norm solve does not know the sectors, so a free one it leaves
+    /// outside its sector is confined and the solve repeated (an active set: a free azimuth
+    /// goes to its nearer edge, a free edge past the apex to zero), at most once per thruster.
     fn recover(
         &self,
         t: &Vector3<T>,
         y: &Vector3<T>,
         u: T,
         available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
         out: &mut Balance<T>,
     ) {
         let zero = T::c(0.0);
-        let mut f = [Vector2::<T>::zeros(); MAX_THRUSTERS];
         let mut share = [zero; MAX_THRUSTERS];
+        let mut mode = [Mode::Disc; MAX_THRUSTERS];
+        let mut along_w = [zero; MAX_THRUSTERS];
         let mut biggest = zero;
         let each = self.cols.iter().zip(available.iter()).zip(share.iter_mut()).take(self.n);
-        for ((c, _), sh) in each.filter(|((_, a), _)| **a) {
-            let w1 = c.c1.dot(y);
-            let w2 = if c.azimuth { c.c2.dot(y) } else { zero };
-            *sh = (w1 * w1 + w2 * w2).sqrt_fast();
+        let each = each.zip(sectors.iter().zip(mode.iter_mut().zip(along_w.iter_mut())));
+        for (((c, _), sh), (sec, (md, aw))) in each.filter(|(((_, a), _), _)| **a) {
+            let w = Vector2::new(c.c1.dot(y), if c.azimuth { c.c2.dot(y) } else { zero });
+            *sh = match sec.as_ref().filter(|sec| c.azimuth && !sec.contains(&w)) {
+                Some(sec) => {
+                    let (e, along) = sec.nearer_edge(&w);
+                    *md = Mode::Edge(e);
+                    *aw = along;
+                    RealField::max(along, zero)
+                }
+                None => norm2(&w),
+            };
             biggest = RealField::max(biggest, *sh);
         }
         let free_below = biggest * T::c(1e-6);
-        let mut made = Vector3::zeros();
-        let mut gram = Matrix3::zeros();
+        // The forces before the correction and each thruster's weight in it.
+        let mut base = [Vector2::<T>::zeros(); MAX_THRUSTERS];
         let mut weight = [zero; MAX_THRUSTERS];
-        let each = self.cols.iter().zip(available.iter()).zip(f.iter_mut());
-        let each = each.zip(share.iter().zip(weight.iter_mut())).take(self.n);
-        for (((c, _), fi), (&sh, wt)) in each.filter(|(((_, a), _), _)| **a) {
+        let each = self.cols.iter().zip(available.iter()).zip(base.iter_mut());
+        let each = each.zip(share.iter().zip(weight.iter_mut())).zip(mode.iter_mut().zip(along_w));
+        for ((((c, _), fi), (&sh, wt)), (md, aw)) in
+            each.take(self.n).filter(|((((_, a), _), _), _)| **a)
+        {
             let w1 = c.c1.dot(y);
+            if let Mode::Edge(e) = *md {
+                if sh > free_below {
+                    *fi = e * (u * c.f_max);
+                    *wt = c.f_max * T::c(1e-6);
+                } else if aw >= -free_below {
+                    *wt = c.f_max;
+                } else {
+                    *md = Mode::Zero;
+                }
+                continue;
+            }
             if sh > free_below {
                 *fi = if c.azimuth {
                     Vector2::new(w1, c.c2.dot(y)) * (u * c.f_max / sh)
@@ -540,47 +719,277 @@ impl<T: Real> Capability<T> {
             } else {
                 *wt = c.f_max;
             }
-            made += c.c1 * fi.x + c.c2 * fi.y;
-            gram += (c.c1 * c.c1.transpose() + c.c2 * c.c2.transpose()) * *wt;
         }
-        // A relative ridge keeps the solve defined when the thrusters left span fewer than three
-        // degrees of freedom (a τ inside their span is then still met to rounding).
-        let ridge = (gram.m11 + gram.m22 + gram.m33)
-            * RealField::max(T::c(1e-13), T::default_epsilon() * T::c(16.0));
-        let corr = (gram + Matrix3::identity() * ridge).cholesky().map(|ch| ch.solve(&(t - made)));
-        let mut worst = zero;
-        let each = self.cols.iter().zip(available.iter()).zip(f.iter_mut()).zip(weight.iter());
-        for (((c, _), fi), &wt) in each.take(self.n).filter(|(((_, a), _), _)| **a) {
-            if let Some(l) = corr {
-                fi.x += c.c1.dot(&l) * wt;
-                if c.azimuth {
-                    fi.y += c.c2.dot(&l) * wt;
+        let tol = RealField::max(T::c(1e-7), T::default_epsilon() * T::c(64.0));
+        let mut f = base;
+        let mut worst = T::c(f64::INFINITY);
+        for _ in 0..=self.n {
+            let Some((trial, confined)) =
+                self.correct(t, &base, &weight, &mode, available, sectors, tol)
+            else {
+                break;
+            };
+            f = trial;
+            match confined {
+                Some(i) => {
+                    // Confine it and solve again: at its nearer edge from where the
+                    // correction put it, or at zero when that is already an edge.
+                    if let (Some(md), Some(sec), Some(fi)) =
+                        (mode.get_mut(i), sectors.get(i), f.get(i))
+                    {
+                        *md = match (*md, sec) {
+                            (Mode::Disc, Some(sec)) => Mode::Edge(sec.nearer_edge(fi).0),
+                            _ => Mode::Zero,
+                        };
+                    }
+                    if let (Some(Mode::Zero), Some(b), Some(wt)) =
+                        (mode.get(i), base.get_mut(i), weight.get_mut(i))
+                    {
+                        *b = Vector2::zeros();
+                        *wt = zero;
+                    }
+                }
+                None => {
+                    worst = self.worst_use(&f, &mode, available);
+                    break;
                 }
             }
-            let used = if c.azimuth {
-                norm2(fi) / c.f_max
-            } else if fi.x >= zero {
-                fi.x / c.f_max
-            } else if c.f_rev > zero {
-                -fi.x / c.f_rev
-            } else if -fi.x <= c.f_max * T::c(1e-9) {
-                // Rounding of a free, non-reversible thruster's correction below zero.
-                fi.x = zero;
-                zero
-            } else {
-                T::c(f64::INFINITY)
-            };
-            if c.f_max > zero || c.f_rev > zero {
-                worst = RealField::max(worst, used);
-            }
-        }
-        if corr.is_none() {
-            // No full-rank correction: the residual stays, so this allocation proves nothing.
-            worst = T::c(f64::INFINITY);
         }
         out.utilisation = worst;
         for (o, fi) in out.forces.iter_mut().zip(f.iter()) {
             *o = *fi * self.force_scale_n;
         }
+    }
+
+    /// The least-norm correction of `base` to meet `t` (each thruster weighted by `weight`,
+    /// moving along its edge when confined to one). Returns the corrected forces and the first
+    /// free thruster it leaves outside its sector by more than `tol` of its rating (forces
+    /// within `tol` are put back on it). `None` without a full-rank solve: the residual then
+    /// stays, so no allocation proves anything.
+    #[allow(clippy::too_many_arguments)]
+    fn correct(
+        &self,
+        t: &Vector3<T>,
+        base: &[Vector2<T>; MAX_THRUSTERS],
+        weight: &[T; MAX_THRUSTERS],
+        mode: &[Mode<T>; MAX_THRUSTERS],
+        available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
+        tol: T,
+    ) -> Option<([Vector2<T>; MAX_THRUSTERS], Option<usize>)> {
+        let zero = T::c(0.0);
+        let mut made = Vector3::zeros();
+        let mut gram = Matrix3::zeros();
+        let each = self.cols.iter().zip(available.iter()).zip(base.iter());
+        let each = each.zip(weight.iter().zip(mode.iter())).take(self.n);
+        for (((c, _), fi), (&wt, md)) in each.filter(|(((_, a), _), _)| **a) {
+            made += c.c1 * fi.x + c.c2 * fi.y;
+            gram += match md {
+                Mode::Edge(e) => {
+                    let k = c.c1 * e.x + c.c2 * e.y;
+                    k * k.transpose() * wt
+                }
+                Mode::Zero => Matrix3::zeros(),
+                Mode::Disc => (c.c1 * c.c1.transpose() + c.c2 * c.c2.transpose()) * wt,
+            };
+        }
+        // A relative ridge keeps the solve defined when the thrusters left span fewer than three
+        // degrees of freedom (a τ inside their span is then still met to rounding).
+        let ridge = (gram.m11 + gram.m22 + gram.m33)
+            * RealField::max(T::c(1e-13), T::default_epsilon() * T::c(16.0));
+        let mut f = *base;
+        let l = (gram + Matrix3::identity() * ridge).cholesky().map(|ch| ch.solve(&(t - made)))?;
+        let mut confined = None;
+        let each = self.cols.iter().zip(available.iter()).zip(f.iter_mut()).zip(weight.iter());
+        let each = each.zip(sectors.iter().zip(mode.iter())).take(self.n).enumerate();
+        for (i, ((((c, _), fi), &wt), (sec, md))) in each.filter(|(_, ((((_, a), _), _), _))| **a) {
+            match md {
+                Mode::Zero => {}
+                Mode::Edge(e) => {
+                    *fi += *e * ((c.c1 * e.x + c.c2 * e.y).dot(&l) * wt);
+                    let along = fi.dot(e);
+                    if along < zero {
+                        if -along <= c.f_max * tol {
+                            // Rounding: at the apex.
+                            *fi = Vector2::zeros();
+                        } else if wt >= c.f_max && confined.is_none() {
+                            // A free one behind its apex.
+                            confined = Some(i);
+                        }
+                    }
+                }
+                Mode::Disc => {
+                    fi.x += c.c1.dot(&l) * wt;
+                    if c.azimuth {
+                        fi.y += c.c2.dot(&l) * wt;
+                    } else if fi.x < zero && c.f_rev <= zero && -fi.x <= c.f_max * T::c(1e-9) {
+                        // Rounding of a free, non-reversible thruster's correction below zero.
+                        fi.x = zero;
+                    }
+                    if let Some(sec) = sec.as_ref().filter(|sec| !sec.contains(fi)) {
+                        let back = sec.project(fi, T::c(f64::INFINITY));
+                        if norm2(&(*fi - back)) <= c.f_max * tol {
+                            *fi = back;
+                        } else if confined.is_none() {
+                            confined = Some(i);
+                        }
+                    }
+                }
+            }
+        }
+        Some((f, confined))
+    }
+
+    /// An allocation at utilisation `u` found directly, for when [`Capability::recover`] cannot
+    /// read one off y*: at a degenerate optimum (an azimuth free along its sector's edge while
+    /// the rounding of y* moves the busy ones' directions) its least-norm step may need more
+    /// than rounding. Accelerated projected gradient (FISTA) on ½‖Σ Bᵢ fᵢ − τ‖² over each
+    /// thruster's region scaled by `u`, and every [`POLISH_CHECK_EVERY`] iterations the
+    /// least-norm correction of the residual with every thruster free: the first corrected
+    /// allocation within `u_accept` is returned with its largest utilisation. `None` when none
+    /// is within [`POLISH_ITERATIONS`] (u below the optimum, or too close to it).
+    #[allow(clippy::too_many_arguments)]
+    fn polish(
+        &self,
+        t: &Vector3<T>,
+        u: T,
+        u_accept: T,
+        available: &[bool; MAX_THRUSTERS],
+        sectors: &Sectors<T>,
+    ) -> Option<([Vector2<T>; MAX_THRUSTERS], T)> {
+        let zero = T::c(0.0);
+        let mut gram = Matrix3::zeros();
+        for (c, _) in self.active(available, sectors) {
+            gram += c.c1 * c.c1.transpose() + c.c2 * c.c2.transpose();
+        }
+        // The gradient's Lipschitz constant is the largest eigenvalue of the Gram matrix, at
+        // most its trace.
+        let lip = gram.m11 + gram.m22 + gram.m33;
+        let ridge = lip * RealField::max(T::c(1e-13), T::default_epsilon() * T::c(16.0));
+        let chol = (gram + Matrix3::identity() * ridge).cholesky()?;
+        if lip <= zero {
+            return None;
+        }
+        let region = |c: &Col<T>, sec: Option<&Sector<T>>, p: Vector2<T>| -> Vector2<T> {
+            if !c.azimuth {
+                return Vector2::new(RealField::clamp(p.x, -u * c.f_rev, u * c.f_max), zero);
+            }
+            match sec {
+                Some(sec) => sec.project(&p, u * c.f_max),
+                None => {
+                    let n = norm2(&p);
+                    if n > u * c.f_max { p * (u * c.f_max / n) } else { p }
+                }
+            }
+        };
+        let residual = |f: &[Vector2<T>; MAX_THRUSTERS]| {
+            let mut r = -*t;
+            for ((c, _), fi) in
+                self.active(available, sectors).zip(self.each_available(f, available))
+            {
+                r += c.c1 * fi.x + c.c2 * fi.y;
+            }
+            r
+        };
+        let mut f = [Vector2::<T>::zeros(); MAX_THRUSTERS];
+        let mut z = f;
+        let mut momentum = T::c(1.0);
+        for k in 1..=POLISH_ITERATIONS {
+            let r = residual(&z);
+            let prev = f;
+            let each = self.cols.iter().zip(available.iter()).zip(sectors.iter()).take(self.n);
+            for ((((c, _), sec), fi), zi) in
+                each.zip(f.iter_mut()).zip(z.iter()).filter(|((((_, a), _), _), _)| **a)
+            {
+                let g = Vector2::new(c.c1.dot(&r), if c.azimuth { c.c2.dot(&r) } else { zero });
+                *fi = region(c, sec.as_ref(), *zi - g / lip);
+            }
+            let next =
+                (T::c(1.0) + (T::c(1.0) + T::c(4.0) * momentum * momentum).sqrt_fast()) * T::c(0.5);
+            let beta = (momentum - T::c(1.0)) / next;
+            momentum = next;
+            for ((zi, fi), pi) in z.iter_mut().zip(f.iter()).zip(prev.iter()) {
+                *zi = *fi + (*fi - *pi) * beta;
+            }
+            if k % POLISH_CHECK_EVERY != 0 {
+                continue;
+            }
+            // The least-norm correction of what is left, every thruster free.
+            let l = chol.solve(&(-residual(&f)));
+            let mut g = f;
+            let mut worst = zero;
+            let each = self.cols.iter().zip(available.iter()).zip(sectors.iter()).take(self.n);
+            for (((c, _), sec), gi) in each.zip(g.iter_mut()).filter(|(((_, a), _), _)| **a) {
+                gi.x += c.c1.dot(&l);
+                if c.azimuth {
+                    gi.y += c.c2.dot(&l);
+                }
+                let mut used = if c.azimuth {
+                    norm2(gi) / c.f_max
+                } else if gi.x >= zero {
+                    gi.x / c.f_max
+                } else if c.f_rev > zero {
+                    -gi.x / c.f_rev
+                } else {
+                    T::c(f64::INFINITY)
+                };
+                if let Some(sec) = sec.as_ref().filter(|sec| c.azimuth && !sec.contains(gi)) {
+                    let back = sec.project(gi, T::c(f64::INFINITY));
+                    let tol = RealField::max(T::c(1e-9), T::default_epsilon() * T::c(64.0));
+                    if norm2(&(*gi - back)) <= c.f_max * tol {
+                        *gi = back;
+                    } else {
+                        used = T::c(f64::INFINITY);
+                    }
+                }
+                worst = RealField::max(worst, used);
+            }
+            if worst <= u_accept {
+                return Some((g, worst));
+            }
+        }
+        None
+    }
+
+    /// The entries of `f` of the available thrusters, in layout order.
+    fn each_available<'a>(
+        &'a self,
+        f: &'a [Vector2<T>; MAX_THRUSTERS],
+        available: &'a [bool; MAX_THRUSTERS],
+    ) -> impl Iterator<Item = &'a Vector2<T>> {
+        f.iter().zip(available.iter()).take(self.n).filter(|(_, a)| **a).map(|(fi, _)| fi)
+    }
+
+    /// The largest utilisation of forces `f`; infinite when one is past a limit it cannot pass
+    /// (a non-reversible thruster pulling, an edge force behind its apex, no solve).
+    fn worst_use(
+        &self,
+        f: &[Vector2<T>; MAX_THRUSTERS],
+        mode: &[Mode<T>; MAX_THRUSTERS],
+        available: &[bool; MAX_THRUSTERS],
+    ) -> T {
+        let zero = T::c(0.0);
+        let mut worst = zero;
+        let each = self.cols.iter().zip(available.iter()).zip(f.iter().zip(mode.iter()));
+        for ((c, _), (fi, md)) in each.take(self.n).filter(|((_, a), _)| **a) {
+            let used = match md {
+                Mode::Zero => zero,
+                Mode::Edge(e) => {
+                    let along = fi.dot(e);
+                    if along >= zero { along / c.f_max } else { T::c(f64::INFINITY) }
+                }
+                Mode::Disc if c.azimuth => norm2(fi) / c.f_max,
+                Mode::Disc if fi.x >= zero => fi.x / c.f_max,
+                Mode::Disc if c.f_rev > zero => -fi.x / c.f_rev,
+                Mode::Disc => T::c(f64::INFINITY),
+            };
+            if !ComplexField::is_finite(&fi.x) || !ComplexField::is_finite(&fi.y) {
+                return T::c(f64::INFINITY);
+            }
+            if c.f_max > zero || c.f_rev > zero {
+                worst = RealField::max(worst, used);
+            }
+        }
+        worst
     }
 }

@@ -245,6 +245,10 @@ pub enum ThrusterKind {
     Azimuth {
         /// Slew rate limit (rad/s).
         max_rate_radps: f64,
+        /// The arc it may point in, `[from, to]` (rad): from `from` through increasing angle
+        /// to `to`, with from ≤ 0 ≤ to (it starts pointing forward) and to − from < 2π.
+        /// `None`: any direction.
+        arc_rad: Option<[f64; 2]>,
     },
     /// Fixed-direction thruster.
     Fixed {
@@ -283,7 +287,10 @@ pub fn default_layout(cog_from_stern_m: f64, cog_y_m: f64) -> Vec<ThrusterConfig
                 y_m: side * y - cog_y_m,
                 max_thrust_n: DEFAULT_THRUSTER_MAX_N,
                 weight: 1.0,
-                kind: ThrusterKind::Azimuth { max_rate_radps: DEFAULT_AZIMUTH_RATE_RADPS },
+                kind: ThrusterKind::Azimuth {
+                    max_rate_radps: DEFAULT_AZIMUTH_RATE_RADPS,
+                    arc_rad: None,
+                },
             };
             // Six entries always fit in MAX_THRUSTERS = 8.
             let _ = v.push(t);
@@ -896,8 +903,22 @@ fn thruster_gram(t: &ThrusterConfig) -> Result<Matrix3<f64>, ConfigError> {
     pos(t.max_thrust_n, "thrusters.max_thrust_n")?;
     pos(t.weight, "thrusters.weight")?;
     match t.kind {
-        ThrusterKind::Azimuth { max_rate_radps } => {
+        ThrusterKind::Azimuth { max_rate_radps, arc_rad } => {
             pos(max_rate_radps, "thrusters.max_rate_radps")?;
+            if let Some([from, to]) = arc_rad {
+                let ok = from.is_finite()
+                    && to.is_finite()
+                    && from <= 0.0
+                    && to >= 0.0
+                    && to - from > 0.0
+                    && to - from < core::f64::consts::TAU;
+                if !ok {
+                    return Err(E::Invalid {
+                        field: "thrusters.arc_rad",
+                        reason: "not [from, to] with from <= 0 <= to and 0 < to - from < 2 pi",
+                    });
+                }
+            }
             let c1 = Vector3::new(1.0, 0.0, -t.y_m);
             let c2 = Vector3::new(0.0, 1.0, t.x_m);
             Ok(c1 * c1.transpose() + c2 * c2.transpose())
@@ -999,7 +1020,12 @@ impl Fnv {
         for t in ts {
             self.fs(&[t.x_m, t.y_m, t.max_thrust_n, t.weight]);
             match t.kind {
-                ThrusterKind::Azimuth { max_rate_radps } => self.fs(&[30.0, max_rate_radps]),
+                ThrusterKind::Azimuth { max_rate_radps, arc_rad } => {
+                    self.fs(&[30.0, max_rate_radps]);
+                    if let Some([from, to]) = arc_rad {
+                        self.fs(&[32.0, from, to]);
+                    }
+                }
                 ThrusterKind::Fixed { angle_rad, min_thrust_n } => {
                     self.fs(&[31.0, angle_rad, min_thrust_n])
                 }

@@ -89,6 +89,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 pub mod allocation;
+pub mod azimuth_arc;
 pub mod capability;
 pub mod config;
 pub mod consequence;

@@ -7,6 +7,7 @@ mod common;
 
 use common::Rng;
 use controller::allocation::{Allocator, AllocatorState, Kind, Thruster};
+use controller::azimuth_arc::AzimuthArc;
 use controller::{ThrusterConfig, ThrusterKind, default_layout};
 use nalgebra::Vector3;
 use protocol::MAX_THRUSTERS;
@@ -34,7 +35,7 @@ fn check_limits(al: &Allocator<f64>, thrust: &[f64], az: &[f64], prev_az: &[f64]
     for (i, t) in al.thrusters().iter().enumerate() {
         assert!(thrust[i] <= t.max_thrust_n * (1.0 + 1e-12), "thruster {i}: {}", thrust[i]);
         match t.kind {
-            Kind::Azimuth { max_rate_radps } => {
+            Kind::Azimuth { max_rate_radps, .. } => {
                 assert!(thrust[i] >= 0.0, "thruster {i}: {}", thrust[i]);
                 let d = controller::math::wrap_pi(az[i] - prev_az[i]).abs();
                 assert!(
@@ -162,7 +163,7 @@ fn any_single_loss_still_meets_a_demand_within_capacity() {
 
 #[test]
 fn mixed_layout_with_fixed_tunnels() {
-    let az = ThrusterKind::Azimuth { max_rate_radps: 0.2 };
+    let az = ThrusterKind::Azimuth { max_rate_radps: 0.2, arc_rad: None };
     let tunnel =
         ThrusterKind::Fixed { angle_rad: std::f64::consts::FRAC_PI_2, min_thrust_n: -300e3 };
     let cfgs = [
@@ -230,7 +231,25 @@ fn any_pair_loss_meets_a_demand_inside_the_remaining_capacity() {
 struct QpCheck {
     cols: Vec<(Vector3<f64>, Vector3<f64>)>,
     r: Vec<f64>,
+    /// Per thruster, the sector (from, to) (rad) of an arc no wider than π, if it has one.
+    sec: Vec<Option<(f64, f64)>>,
     q: [f64; 3],
+}
+
+/// The point of {f : ‖f‖ ≤ r, direction of f in [lo, hi]} (hi − lo ≤ π) nearest v, found from
+/// its definition: v cut to the disc when its direction is inside, else the nearer of its
+/// projections on the two edge segments.
+fn project_sector(v: nalgebra::Vector2<f64>, lo: f64, hi: f64, r: f64) -> nalgebra::Vector2<f64> {
+    let off = (v.y.atan2(v.x) - lo).rem_euclid(2.0 * std::f64::consts::PI);
+    if off <= hi - lo || v.norm() == 0.0 {
+        return if v.norm() > r { v * (r / v.norm()) } else { v };
+    }
+    let seg = |a: f64| {
+        let e = nalgebra::Vector2::new(a.cos(), a.sin());
+        e * v.dot(&e).clamp(0.0, r)
+    };
+    let (p, q) = (seg(lo), seg(hi));
+    if (v - p).norm() <= (v - q).norm() { p } else { q }
 }
 
 impl QpCheck {
@@ -241,13 +260,21 @@ impl QpCheck {
         let ms: f64 = th.iter().map(|t| t.max_thrust_n * t.x_m.hypot(t.y_m)).sum();
         let mut cols = Vec::new();
         let mut r = Vec::new();
+        let mut sec = Vec::new();
         for (i, t) in th.iter().enumerate().filter(|(i, _)| mask[*i]) {
             assert!(matches!(t.kind, Kind::Azimuth { .. }) && t.weight == 1.0, "thruster {i}");
+            sec.push(match t.kind {
+                Kind::Azimuth { arc: Some(a), .. } => {
+                    assert!(a.span_rad <= std::f64::consts::PI, "thruster {i}: a split arc");
+                    Some((a.from_rad, a.from_rad + a.span_rad))
+                }
+                _ => None,
+            });
             let s = |v: Vector3<f64>| Vector3::new(v.x * fr / fs, v.y * fr / fs, v.z * fr / ms);
             cols.push((s(Vector3::new(1.0, 0.0, -t.y_m)), s(Vector3::new(0.0, 1.0, t.x_m))));
             r.push(t.max_thrust_n / fr);
         }
-        QpCheck { cols, r, q: controller::allocation::DEFAULT_SLACK_WEIGHTS }
+        QpCheck { cols, r, sec, q: controller::allocation::DEFAULT_SLACK_WEIGHTS }
     }
     fn scaled(tau: &Vector3<f64>, al: &Allocator<f64>) -> Vector3<f64> {
         let th = al.thrusters();
@@ -266,15 +293,29 @@ impl QpCheck {
         let s = tau - bf;
         (p + 0.5 * (0..3).map(|k| self.q[k] * s[k] * s[k]).sum::<f64>(), s)
     }
-    /// The dual function: λᵀτ − ½λᵀQ⁻¹λ − Σ sup_{‖f‖≤r} (vᵀf − ½‖f‖²), v = Bᵢᵀλ.
+    /// The dual function: λᵀτ − ½λᵀQ⁻¹λ − Σ sup_{f∈Fᵢ} (vᵀf − ½‖f‖²), v = Bᵢᵀλ, Fᵢ the
+    /// thruster's disc (cut to its sector); the sup is at f = the projection p of v on Fᵢ.
     fn dual(&self, lam: &Vector3<f64>, tau: &Vector3<f64>) -> f64 {
         let mut d = lam.dot(tau) - 0.5 * (0..3).map(|k| lam[k] * lam[k] / self.q[k]).sum::<f64>();
-        for ((b1, b2), &r) in self.cols.iter().zip(&self.r) {
+        for (((b1, b2), &r), sec) in self.cols.iter().zip(&self.r).zip(&self.sec) {
             let v = nalgebra::Vector2::new(b1.dot(lam), b2.dot(lam));
-            let n = v.norm();
-            d -= if n <= r { 0.5 * n * n } else { r * n - 0.5 * r * r };
+            let p = self.feasible(v, r, *sec);
+            d -= v.dot(&p) - 0.5 * p.norm_squared();
         }
         d
+    }
+    /// The nearest force to `v` that a thruster of rating `r` (and sector `sec`) can give.
+    fn feasible(
+        &self,
+        v: nalgebra::Vector2<f64>,
+        r: f64,
+        sec: Option<(f64, f64)>,
+    ) -> nalgebra::Vector2<f64> {
+        match sec {
+            Some((lo, hi)) => project_sector(v, lo, hi, r),
+            None if v.norm() > r => v * (r / v.norm()),
+            None => v,
+        }
     }
 }
 
@@ -485,4 +526,272 @@ fn any_group_lost_keeps_yaw_first_beyond_capacity() {
         assert!(checked >= 50, "group {group:#b}: {checked} attainable yaw moments");
     }
     eprintln!("largest yaw / force shortfall {worst:.1e}");
+}
+
+/// The default layout with restricted arcs: the stern pair's wash kept off each other
+/// (thruster 0, port, may not push to port: −60°..240°; thruster 1 the mirror), the midship
+/// pair clear of the barge's side astern (−90°..60° and its mirror −60°..90°), the bow pair free.
+fn ranged_alloc() -> Allocator<f64> {
+    let arcs: [Option<(f64, f64)>; 6] = [
+        Some((-60.0, 240.0)),
+        Some((-240.0, 60.0)),
+        Some((-90.0, 60.0)),
+        Some((-60.0, 90.0)),
+        None,
+        None,
+    ];
+    let th: Vec<Thruster<f64>> = default_layout(86.422, 0.0)
+        .iter()
+        .map(Thruster::from_config)
+        .zip(arcs)
+        .map(|(t, arc)| match (t.kind, arc) {
+            (Kind::Azimuth { max_rate_radps, .. }, Some((from, to))) => Thruster {
+                kind: Kind::Azimuth {
+                    max_rate_radps,
+                    arc: Some(AzimuthArc {
+                        from_rad: f64::to_radians(from),
+                        span_rad: f64::to_radians(to - from),
+                    }),
+                },
+                ..t
+            },
+            _ => t,
+        })
+        .collect();
+    Allocator::new(&th, 0.01, H)
+}
+
+/// Whether azimuth `az` (rad) lies in thruster `t`'s arc, from the arc's definition.
+fn in_arc(t: &Thruster<f64>, az: f64) -> bool {
+    match t.kind {
+        Kind::Azimuth { arc: Some(a), .. } => {
+            (az - a.from_rad).rem_euclid(2.0 * std::f64::consts::PI) <= a.span_rad + 1e-12
+        }
+        _ => true,
+    }
+}
+
+/// A demand turning twice round the compass over 20 minutes, inside and beyond the capacity,
+/// with the stern or the bow pair lost for part of it: no azimuth is ever commanded into its
+/// forbidden zone, nor slews faster than its rate, and inside the capacity the demand is met
+/// once the azimuths have turned.
+#[test]
+fn restricted_azimuths_never_point_into_their_zones() {
+    let al = ranged_alloc();
+    let mut s = al.start();
+    let mut met_late = 0;
+    let mut inside = 0;
+    let periods = 12_000;
+    for k in 0..periods {
+        let th = 4.0 * std::f64::consts::PI * k as f64 / periods as f64;
+        let mag = if (k / 1500) % 2 == 0 { 1.2e6 } else { 4e6 };
+        let tau = Vector3::new(mag * th.cos(), mag * th.sin(), 2e7 * (3.0 * th).sin());
+        let mask = match (k / 2000) % 3 {
+            0 => all(),
+            1 => pair_mask(0, 1),
+            _ => pair_mask(4, 5),
+        };
+        let prev: Vec<f64> = s.azimuths().to_vec();
+        let out = al.allocate(&mut s, &tau, &mask);
+        check_limits(&al, &out.thrust_n[..al.len()], &out.azimuth_rad[..al.len()], &prev);
+        for (i, t) in al.thrusters().iter().enumerate() {
+            assert!(
+                in_arc(t, out.azimuth_rad[i]),
+                "period {k}: thruster {i} at {} deg",
+                out.azimuth_rad[i].to_degrees()
+            );
+        }
+        if mag < 2e6 && mask == all() && k % 1500 > 600 {
+            inside += 1;
+            if rel_err(&out.tau_delivered, &tau) < 1e-3 {
+                met_late += 1;
+            }
+        }
+    }
+    // The demand turns 0.1° a period: once turned, the azimuths keep up with it.
+    eprintln!("delivered within 10⁻³ in {met_late} of {inside} periods");
+    assert!(inside > 1000, "{inside}");
+    assert!(met_late as f64 >= 0.95 * inside as f64, "met in {met_late} of {inside} periods");
+}
+
+/// A single azimuth with a forbidden zone astern (−150°..150°), holding a demand at 140°,
+/// then asked for one at −140°: the short way is through the zone. It turns the long way
+/// (through forward), never into the zone, and ends meeting the new demand.
+#[test]
+fn an_azimuth_wanted_across_its_zone_turns_the_long_way() {
+    let x = 50.0;
+    let arc = AzimuthArc { from_rad: f64::to_radians(-150.0), span_rad: f64::to_radians(300.0) };
+    let t = Thruster {
+        x_m: x,
+        y_m: 0.0,
+        max_thrust_n: 600e3,
+        weight: 1.0,
+        kind: Kind::Azimuth { max_rate_radps: 0.2, arc: Some(arc) },
+    };
+    let al = Allocator::new(&[t], 0.01, H);
+    let demand = |deg: f64| {
+        let (sn, c) = f64::to_radians(deg).sin_cos();
+        Vector3::new(4e5 * c, 4e5 * sn, x * 4e5 * sn)
+    };
+    let mut s = al.start();
+    for _ in 0..300 {
+        al.allocate(&mut s, &demand(140.0), &all());
+    }
+    // Within 0.1° (one azimuth alone cannot make every τ, so the split is a least-squares
+    // one, a little off the demand's direction).
+    assert!((s.azimuths()[0] - f64::to_radians(140.0)).abs() < 2e-3, "{}", s.azimuths()[0]);
+    let mut passed_forward = false;
+    let mut out = al.allocate(&mut s, &demand(-140.0), &all());
+    for k in 0..400 {
+        let prev = s.azimuths().to_vec();
+        out = al.allocate(&mut s, &demand(-140.0), &all());
+        check_limits(&al, &out.thrust_n[..1], &out.azimuth_rad[..1], &prev);
+        let az = out.azimuth_rad[0];
+        assert!(in_arc(&t, az), "period {k}: at {} deg", az.to_degrees());
+        passed_forward |= az.abs() < 0.05;
+    }
+    assert!(passed_forward, "it did not turn through forward");
+    assert!(
+        (out.azimuth_rad[0] - f64::to_radians(-140.0)).abs() < 2e-3,
+        "at {} deg",
+        out.azimuth_rad[0].to_degrees()
+    );
+    assert!(rel_err(&out.tau_delivered, &demand(-140.0)) < 1e-3, "{}", out.tau_delivered);
+    // A demand in the zone (170°, nearer the 150° end): held at the end, where it can meet
+    // the yaw moment (the allocation's first priority) but not the force: thrust N/(x·sin 150°).
+    for _ in 0..400 {
+        out = al.allocate(&mut s, &demand(170.0), &all());
+        assert!(in_arc(&t, out.azimuth_rad[0]));
+    }
+    let end = f64::to_radians(150.0);
+    assert!((out.azimuth_rad[0] - end).abs() < 1e-9, "at {} deg", out.azimuth_rad[0].to_degrees());
+    let yaw_first = demand(170.0).z / (x * end.sin());
+    assert!((out.thrust_n[0] - yaw_first).abs() < 1e-3 * yaw_first, "{} N", out.thrust_n[0]);
+    assert!(out.saturated);
+}
+
+/// The allocation against the static capability on the same arcs (an independent solver:
+/// the exact optimum over each arc, by its halves): every demand the capability says the
+/// thrusters can make with some margin (utilisation below 0.9), after every pair loss, the
+/// split meets, with every force in its arc.
+#[test]
+fn a_demand_within_the_capability_with_arcs_is_met() {
+    use controller::capability::Capability;
+    let al = ranged_alloc();
+    let cap = Capability::new(al.thrusters());
+    let mut rng = Rng(21);
+    let (mut inside, mut met_count) = (0, 0);
+    let mut missed = Vec::new();
+    for a in 0..6 {
+        for b in a + 1..6 {
+            let mask = pair_mask(a, b);
+            for case in 0..60 {
+                let ang = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+                let mag = rng.uni(2e5, 2.5e6);
+                let tau = Vector3::new(mag * ang.cos(), mag * ang.sin(), rng.uni(-8e7, 8e7));
+                if cap.utilisation(&tau, &mask).utilisation >= 0.9 {
+                    continue;
+                }
+                inside += 1;
+                let (f, achieved, met) = al.split(&tau, &mask);
+                for (i, t) in al.thrusters().iter().enumerate() {
+                    if f[i].norm() > 0.0 {
+                        let a_i = f[i].y.atan2(f[i].x);
+                        assert!(in_arc(t, a_i), "{a}+{b} {case}: thruster {i} {f:?}");
+                    }
+                }
+                if met && rel_err(&achieved, &tau) < 1e-6 {
+                    met_count += 1;
+                } else {
+                    missed.push((a, b, case, met, rel_err(&achieved, &tau)));
+                }
+            }
+        }
+    }
+    eprintln!("{met_count} of {inside} demands within the capability met; missed {missed:?}");
+    assert!(inside >= 500, "{inside}");
+    // Measured: 525 of 529; the four missed (short by 1.4–6.6 %) all have a thruster with an
+    // arc wider than π, whose half the split takes from its first pass.
+    assert!(missed.len() * 100 <= inside, "missed {} of {inside}", missed.len());
+    for &(a, b, case, _, short) in &missed {
+        let wide = [0, 1].iter().any(|&i| i != a && i != b);
+        assert!(wide && short < 0.1, "{a}+{b} {case}: short by {short}");
+    }
+}
+
+/// Saturated demands after every pair loss, arcs no wider than π on four of the six (the
+/// stern pair's narrowed to −60°..110° and its mirror, so each is confined to its whole arc):
+/// the split is the QP optimum over the sectors, certified by its duality gap with the dual
+/// written from the sector's definition ([`project_sector`]), and no feasible perturbation of
+/// its forces does better.
+#[test]
+fn saturated_split_with_sectors_is_the_qp_optimum_by_its_duality_gap() {
+    let arcs: [Option<(f64, f64)>; 6] = [
+        Some((-60.0, 110.0)),
+        Some((-110.0, 60.0)),
+        Some((-90.0, 60.0)),
+        Some((-60.0, 90.0)),
+        None,
+        None,
+    ];
+    let th: Vec<Thruster<f64>> = default_layout(86.422, 0.0)
+        .iter()
+        .map(Thruster::from_config)
+        .zip(arcs)
+        .map(|(t, arc)| match arc {
+            Some((from, to)) => Thruster {
+                kind: Kind::Azimuth {
+                    max_rate_radps: 0.2,
+                    arc: Some(AzimuthArc {
+                        from_rad: f64::to_radians(from),
+                        span_rad: f64::to_radians(to - from),
+                    }),
+                },
+                ..t
+            },
+            None => t,
+        })
+        .collect();
+    let al = Allocator::new(&th, 0.01, H);
+    let mut rng = Rng(21);
+    let mut worst_gap: f64 = 0.0;
+    let mut beyond = 0;
+    for a in 0..6 {
+        for b in a + 1..6 {
+            let mask = pair_mask(a, b);
+            let chk = QpCheck::new(&al, &mask);
+            let idx: Vec<usize> = (0..6).filter(|&i| mask[i]).collect();
+            for case in 0..30 {
+                let ang = rng.uni(-std::f64::consts::PI, std::f64::consts::PI);
+                let mag = rng.uni(2e6, 2e7);
+                let tau = Vector3::new(mag * ang.cos(), mag * ang.sin(), rng.uni(-2e8, 2e8));
+                let (f, _, met) = al.split(&tau, &mask);
+                if met {
+                    continue;
+                }
+                beyond += 1;
+                let fa: Vec<nalgebra::Vector2<f64>> = idx.iter().map(|&i| f[i] / 600e3).collect();
+                for (j, fj) in fa.iter().enumerate() {
+                    let back = chk.feasible(*fj, chk.r[j], chk.sec[j]);
+                    assert!((back - fj).norm() <= 1e-9, "{a}+{b} {case}: thruster {}", idx[j]);
+                }
+                let ts = QpCheck::scaled(&tau, &al);
+                let (p, sl) = chk.primal(&fa, &ts);
+                let lam = Vector3::new(chk.q[0] * sl.x, chk.q[1] * sl.y, chk.q[2] * sl.z);
+                let gap = p - chk.dual(&lam, &ts);
+                assert!(gap >= -1e-9 * p, "{a}+{b} {case}: negative gap {gap} of {p}");
+                worst_gap = worst_gap.max(gap / p);
+                for _ in 0..100 {
+                    let mut g = fa.clone();
+                    let k = (rng.uni(0.0, g.len() as f64) as usize).min(g.len() - 1);
+                    let d = nalgebra::Vector2::new(rng.uni(-1e-3, 1e-3), rng.uni(-1e-3, 1e-3));
+                    g[k] = chk.feasible(g[k] + d, chk.r[k], chk.sec[k]);
+                    assert!(chk.primal(&g, &ts).0 >= p - 1e-12 * p, "{a}+{b} {case}: beaten");
+                }
+            }
+        }
+    }
+    eprintln!("{beyond} saturated cases, largest relative duality gap {worst_gap:.2e}");
+    assert!(beyond >= 300, "{beyond}");
+    assert!(worst_gap <= QP_GAP_BOUND, "relative duality gap {worst_gap:e}");
 }

@@ -7,6 +7,7 @@ mod common;
 
 use common::Rng;
 use controller::allocation::{Kind, Thruster};
+use controller::azimuth_arc::AzimuthArc;
 use controller::capability::{Capability, Warm};
 use controller::default_layout;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
@@ -21,8 +22,15 @@ fn azimuth(x: f64, y: f64, f: f64) -> Thruster<f64> {
         y_m: y,
         max_thrust_n: f,
         weight: 1.0,
-        kind: Kind::Azimuth { max_rate_radps: 0.2 },
+        kind: Kind::Azimuth { max_rate_radps: 0.2, arc: None },
     }
+}
+
+/// An azimuth that may point only from `from_deg` through increasing angle to `to_deg`.
+fn ranged(x: f64, y: f64, f: f64, from_deg: f64, to_deg: f64) -> Thruster<f64> {
+    let arc =
+        AzimuthArc { from_rad: from_deg.to_radians(), span_rad: (to_deg - from_deg).to_radians() };
+    Thruster { kind: Kind::Azimuth { max_rate_radps: 0.2, arc: Some(arc) }, ..azimuth(x, y, f) }
 }
 
 fn fixed(x: f64, y: f64, angle: f64, f: f64, f_min: f64) -> Thruster<f64> {
@@ -74,20 +82,42 @@ fn lp_utilisation(
     tau: &Vector3<f64>,
     k: usize,
 ) -> Option<f64> {
+    lp_in_sectors(thrusters, avail, tau, k, &[None; MAX_THRUSTERS])
+}
+
+/// Directions (unit) of the polygon inscribed in the sector from `lo` to `hi` (rad, hi > lo):
+/// both edges and points between at most 2π/k apart, so the sector cut to the disc contains
+/// the polygon and the polygon contains it scaled by cos(π/k).
+fn sector_dirs(lo: f64, hi: f64, k: usize) -> Vec<(f64, f64)> {
+    let n = ((hi - lo) / (2.0 * std::f64::consts::PI / k as f64)).ceil().max(1.0) as usize;
+    (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).map(|a| (a.cos(), a.sin())).collect()
+}
+
+/// [`lp_utilisation`] with azimuth i confined to the sector `sectors[i]` = (lo, hi) (rad).
+fn lp_in_sectors(
+    thrusters: &[Thruster<f64>],
+    avail: &[bool; MAX_THRUSTERS],
+    tau: &Vector3<f64>,
+    k: usize,
+    sectors: &[Option<(f64, f64)>; MAX_THRUSTERS],
+) -> Option<f64> {
     let l = 100.0;
     let mut p = Problem::new(OptimizationDirection::Minimize);
     let t = p.add_var(1.0, (0.0, f64::INFINITY));
     let mut rows: [Vec<(microlp::Variable, f64)>; 3] = [vec![], vec![], vec![]];
-    for (th, _) in thrusters.iter().zip(avail).filter(|(_, a)| **a) {
+    for ((th, _), sector) in thrusters.iter().zip(avail).zip(sectors).filter(|((_, a), _)| **a) {
         let mut cap = vec![(t, -1.0)];
-        let dirs: Vec<(f64, f64, f64)> = match th.kind {
-            Kind::Azimuth { .. } => (0..k)
+        let dirs: Vec<(f64, f64, f64)> = match (th.kind, sector) {
+            (Kind::Azimuth { .. }, Some((lo, hi))) => {
+                sector_dirs(*lo, *hi, k).into_iter().map(|(c, s)| (c, s, th.max_thrust_n)).collect()
+            }
+            (Kind::Azimuth { .. }, None) => (0..k)
                 .map(|j| {
                     let a = 2.0 * std::f64::consts::PI * j as f64 / k as f64;
                     (a.cos(), a.sin(), th.max_thrust_n)
                 })
                 .collect(),
-            Kind::Fixed { angle_rad, min_thrust_n } => {
+            (Kind::Fixed { angle_rad, min_thrust_n }, _) => {
                 let mut d = vec![(angle_rad.cos(), angle_rad.sin(), th.max_thrust_n)];
                 if min_thrust_n < 0.0 {
                     d.push((-angle_rad.cos(), -angle_rad.sin(), -min_thrust_n));
@@ -141,6 +171,15 @@ fn certified(
                 }
             }
         };
+        if let Kind::Azimuth { arc: Some(arc), .. } = t.kind {
+            // Within the arc, to a rounding of its rating.
+            let off = (f.y.atan2(f.x) - arc.from_rad).rem_euclid(2.0 * std::f64::consts::PI);
+            let outside = (off - arc.span_rad).min(2.0 * std::f64::consts::PI - off).max(0.0);
+            assert!(
+                f.norm() * outside.min(std::f64::consts::FRAC_PI_2).sin() <= 1e-9 * t.max_thrust_n,
+                "thruster {i}: {f:?} outside its arc {arc:?}"
+            );
+        }
         if !avail[i] {
             assert_eq!(f.norm(), 0.0, "thruster {i} is lost but allocated {f:?}");
         } else {
@@ -311,4 +350,94 @@ fn f32_warm_start_tracks_the_f64_cold_solve_along_a_load_ramp() {
         worst = worst.max((f64::from(u) - exact).abs() / exact);
     }
     assert!(worst < 2e-3, "worst relative difference {worst}");
+}
+
+/// Closed forms of restricted arcs, two 600 kN azimuths at the same point (x = 50 m, on the
+/// centreline; every load below has τz = 50·Y, so only the force balance counts). The largest
+/// force along unit direction d that a free azimuth (disc of radius F) and a sector S can make
+/// is the largest t with dist(t·d, S ∩ disc) ≤ F:
+/// - S = [−90°, 0°], d at 45°: the nearest point of S is on its 0° edge, t·sin 45° ≤ F, so
+///   t = √2·F (2F with no arc); d at −45° lies in S: 2F;
+/// - S = [−90°, 60°], d at 120°: on the 60° edge, t·sin 60° ≤ F, t = 2F/√3;
+/// - both on [−150°, 150°] and d astern: each gives at most F·cos 30° astern, t = √3·F;
+/// - one alone on [−150°, 150°]: nothing astern (infinite), F along 150°.
+#[test]
+fn restricted_arcs_match_closed_forms() {
+    let x = 50.0;
+    let load = |mag: f64, deg: f64| {
+        let (s, c) = f64::to_radians(deg).sin_cos();
+        Vector3::new(mag * c, mag * s, x * mag * s)
+    };
+    let d = 1e6;
+    let cases: [(Vec<Thruster<f64>>, f64, f64); 6] = [
+        (vec![azimuth(x, 0.0, F), azimuth(x, 0.0, F)], 45.0, 2.0 * F),
+        (vec![azimuth(x, 0.0, F), ranged(x, 0.0, F, -90.0, 0.0)], 45.0, 2f64.sqrt() * F),
+        (vec![azimuth(x, 0.0, F), ranged(x, 0.0, F, -90.0, 0.0)], -45.0, 2.0 * F),
+        (vec![azimuth(x, 0.0, F), ranged(x, 0.0, F, -90.0, 60.0)], 120.0, 2.0 * F / 3f64.sqrt()),
+        (
+            vec![ranged(x, 0.0, F, -150.0, 150.0), ranged(x, 0.0, F, -150.0, 150.0)],
+            180.0,
+            3f64.sqrt() * F,
+        ),
+        (vec![ranged(x, 0.0, F, -150.0, 150.0)], 150.0, F),
+    ];
+    for (i, (th, deg, capacity)) in cases.iter().enumerate() {
+        let u = check_certificate(th, &all(), &load(d, *deg));
+        assert!(
+            (u - d / capacity).abs() < 1e-6 * u,
+            "case {i}: u {u}, closed form {}",
+            d / capacity
+        );
+    }
+    let one = [ranged(x, 0.0, F, -150.0, 150.0)];
+    let b = Capability::new(&one).utilisation(&load(d, 180.0), &all());
+    assert!(b.utilisation.is_infinite(), "{b:?}");
+}
+
+/// The T-U barge with the stern pair's wash kept off each other (thruster 0, port, may not
+/// push to port: allowed −60°..240°; thruster 1 the mirror, −240°..60°, both wider than π) and
+/// a midship azimuth on −90°..60° (convex): the solver against the LP on the same sectors,
+/// taking the best of the LPs over the four combinations of the stern pair's arc halves (the
+/// union of two halves is the arc, the LP needs each convex).
+#[test]
+fn restricted_arcs_agree_with_the_linear_programme() {
+    let mut th = barge();
+    let arcs = [(0, -60.0, 240.0), (1, -240.0, 60.0), (2, -90.0, 60.0)];
+    for &(i, from, to) in &arcs {
+        th[i] = ranged(th[i].x_m, th[i].y_m, th[i].max_thrust_n, from, to);
+    }
+    let k = 256;
+    let mut rng = Rng(17);
+    let groups: [&[usize]; 3] = [&[], &[4, 5], &[2, 3]];
+    for i in 0..300 {
+        let avail = without(groups[i % groups.len()]);
+        let tau = Vector3::new(rng.uni(-3e6, 3e6), rng.uni(-3e6, 3e6), rng.uni(-2e8, 2e8));
+        let mut lp = f64::INFINITY;
+        for combo in 0..4 {
+            let mut sec = [None; MAX_THRUSTERS];
+            for (bit, &(j, from, to)) in arcs.iter().enumerate() {
+                let (lo, hi) = (f64::to_radians(from), f64::to_radians(to));
+                let mid = 0.5 * (lo + hi);
+                sec[j] = Some(if bit == 2 {
+                    (lo, hi)
+                } else if combo >> bit & 1 == 0 {
+                    (lo, mid)
+                } else {
+                    (mid, hi)
+                });
+            }
+            if let Some(v) = lp_in_sectors(&th, &avail, &tau, k, &sec) {
+                lp = lp.min(v);
+            }
+        }
+        let (ub, lb) = certified(&th, &avail, &tau);
+        let lp_low = lp * (std::f64::consts::PI / k as f64).cos();
+        assert!(
+            lb <= lp * (1.0 + 1e-8) && ub >= lp_low * (1.0 - 1e-8),
+            "case {i} τ {tau:?}: solver [{lb}, {ub}], LP on the {k}-gon sectors [{lp_low}, {lp}]"
+        );
+        // The arcs can only cost capacity.
+        let free = Capability::new(&barge()).utilisation(&tau, &avail).utilisation;
+        assert!(ub >= free * (1.0 - 1e-6), "case {i}: {ub} below the unrestricted {free}");
+    }
 }

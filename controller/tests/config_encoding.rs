@@ -5,7 +5,7 @@ mod common;
 
 use controller::{
     ConfigError, ControllerConfig, DisturbanceEstimate, Estimator, PassiveObserverConfig,
-    WindFeedForward, default_groups, default_layout,
+    ThrusterKind, WindFeedForward, default_groups, default_layout,
 };
 use protocol::{CONFIG_CHUNK_LEN, ControlLaw, MAX_CONFIG_LEN};
 
@@ -35,6 +35,11 @@ fn full() -> ControllerConfig {
     });
     c.obrc.bounds.h_diag = Some([0.1, 0.2, 0.3]);
     c.input.heartbeat_timeout_us = Some(3_000_000);
+    for t in c.thrusters.iter_mut() {
+        if let ThrusterKind::Azimuth { arc_rad, .. } = &mut t.kind {
+            *arc_rad = Some([-1.0, 4.2]);
+        }
+    }
     c
 }
 
@@ -98,4 +103,33 @@ fn the_digest_covers_the_groups() {
     assert_ne!(a.digest(), b.digest());
     assert_ne!(a.digest(), c.digest());
     assert_ne!(b.digest(), c.digest());
+}
+
+#[test]
+fn an_azimuth_arc_is_checked_and_in_the_digest() {
+    let ok = full();
+    assert!(ok.check().is_ok());
+    let tau = std::f64::consts::TAU;
+    for arc in [[0.1, 1.0], [-1.0, -0.1], [-3.2, 3.2], [0.0, 0.0], [f64::NAN, 1.0], [-tau, 0.0]] {
+        let mut c = ok.clone();
+        if let ThrusterKind::Azimuth { arc_rad, .. } = &mut c.thrusters[2].kind {
+            *arc_rad = Some(arc);
+        }
+        assert!(
+            matches!(c.check(), Err(ConfigError::Invalid { field: "thrusters.arc_rad", .. })),
+            "{arc:?}: {:?}",
+            c.check()
+        );
+    }
+    let mut narrower = ok.clone();
+    if let ThrusterKind::Azimuth { arc_rad, .. } = &mut narrower.thrusters[2].kind {
+        *arc_rad = Some([-1.0, 4.1]);
+    }
+    let mut free = ok.clone();
+    if let ThrusterKind::Azimuth { arc_rad, .. } = &mut free.thrusters[2].kind {
+        *arc_rad = None;
+    }
+    assert!(narrower.check().is_ok() && free.check().is_ok());
+    assert_ne!(ok.digest(), narrower.digest());
+    assert_ne!(ok.digest(), free.digest());
 }

@@ -34,7 +34,7 @@ fn azimuth(x: f64, y: f64, f: f64) -> Thruster<f64> {
         y_m: y,
         max_thrust_n: f,
         weight: 1.0,
-        kind: Kind::Azimuth { max_rate_radps: 0.1 },
+        kind: Kind::Azimuth { max_rate_radps: 0.1, arc: None },
     }
 }
 

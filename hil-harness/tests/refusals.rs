@@ -253,6 +253,16 @@ fn a_bad_vessel_file_is_refused_naming_file_and_item() {
         ),
         ("dup.toml", group("name = \"D\"\nthrusters = [4, 4]"), vec!["thruster 4 is listed twice"]),
         ("typo.toml", typo, vec!["unknown field `lag`", &typo_line]),
+        (
+            "arc.toml",
+            base.replacen("lag_s = 2.0", "azimuth_range_deg = [10.0, 200.0]\nlag_s = 2.0", 1),
+            vec!["thruster 1", "azimuth_range_deg = [10, 200]", "from <= 0 <= to"],
+        ),
+        (
+            "arc_whole.toml",
+            base.replacen("lag_s = 2.0", "azimuth_range_deg = [-180.0, 180.0]\nlag_s = 2.0", 1),
+            vec!["thruster 1", "0 < to - from < 360"],
+        ),
     ] {
         let path = write(name, &text);
         let mut want = needles.clone();

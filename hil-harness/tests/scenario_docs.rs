@@ -161,6 +161,7 @@ fn the_vessel_schema_parses() {
     assert_eq!(v.wind_areas[0].x_from_stern_m_by_loading.len(), 1);
     assert_eq!(v.current_area.cy, 0.85);
     assert_eq!(v.dimensions.waterline.len(), 4);
+    assert_eq!(v.thrusters[0].azimuth_range_deg, Some([-150.0, 150.0]));
 }
 
 /// The MSS tanker's vessel file runs standby from the committed data with its own thrusters,

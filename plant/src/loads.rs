@@ -133,6 +133,11 @@ pub struct ThrusterSpec {
     pub thrust_rate_n_per_s: f64,
     /// Azimuth rate limit (rad/s).
     pub azimuth_rate_rad_s: f64,
+    /// The arc the azimuth can turn in, `[from, to]` (rad): from `from` through increasing
+    /// angle to `to`, with from ≤ 0 ≤ to and to − from < 2π; the azimuth turns only through
+    /// it (the long way round when the short way crosses the rest) and stops at its ends.
+    /// `None`: it turns freely, the short way.
+    pub azimuth_arc_rad: Option<[f64; 2]>,
 }
 
 impl ThrusterSpec {
@@ -151,6 +156,7 @@ impl ThrusterSpec {
                 time_constant_s: 2.0,
                 thrust_rate_n_per_s: 120e3,
                 azimuth_rate_rad_s: 0.2,
+                azimuth_arc_rad: None,
             })
             .collect()
     }
@@ -165,6 +171,21 @@ pub struct ThrusterState {
     pub azimuth_rad: f64,
     /// Active fault.
     pub fault: ThrusterFault,
+}
+
+/// The offset of direction `a` (rad) along the arc from `from` to `to` (increasing angle), in
+/// [0, to − from]; a direction outside the arc gives the nearer end.
+pub fn arc_offset(a: f64, from: f64, to: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let span = to - from;
+    let o = (a - from).rem_euclid(tau);
+    if o <= span {
+        o
+    } else if o - span < tau - o {
+        span
+    } else {
+        0.0
+    }
 }
 
 impl ThrusterState {
@@ -190,9 +211,20 @@ impl ThrusterState {
         };
         let cmd = if cmd_thrust_n.is_finite() { cmd_thrust_n.clamp(0.0, cap) } else { 0.0 };
         if !matches!(self.fault, ThrusterFault::StuckAzimuth) && cmd_azimuth_rad.is_finite() {
-            let err = wrap_pi(cmd_azimuth_rad - self.azimuth_rad);
             let max = spec.azimuth_rate_rad_s * h_s;
-            self.azimuth_rad = wrap_pi(self.azimuth_rad + err.clamp(-max, max));
+            self.azimuth_rad = match spec.azimuth_arc_rad {
+                None => {
+                    let err = wrap_pi(cmd_azimuth_rad - self.azimuth_rad);
+                    wrap_pi(self.azimuth_rad + err.clamp(-max, max))
+                }
+                Some([from, to]) => {
+                    // Along the arc: offsets from its start, a command outside it taken to the
+                    // nearer end.
+                    let at = arc_offset(self.azimuth_rad, from, to);
+                    let target = arc_offset(cmd_azimuth_rad, from, to);
+                    wrap_pi(from + at + (target - at).clamp(-max, max))
+                }
+            };
         }
         let magnitude = self.thrust_n.abs();
         let target = if matches!(self.fault, ThrusterFault::Trip) { 0.0 } else { cmd };
@@ -411,7 +443,15 @@ pub fn validate_thrusters(specs: &[ThrusterSpec]) -> Result<()> {
             && s.max_thrust_n > 0.0
             && s.time_constant_s >= 0.0
             && s.thrust_rate_n_per_s > 0.0
-            && s.azimuth_rate_rad_s > 0.0;
+            && s.azimuth_rate_rad_s > 0.0
+            && s.azimuth_arc_rad.is_none_or(|[from, to]| {
+                from.is_finite()
+                    && to.is_finite()
+                    && from <= 0.0
+                    && to >= 0.0
+                    && to - from > 0.0
+                    && to - from < std::f64::consts::TAU
+            });
         if !ok {
             return Err(PlantError::invalid(format!(
                 "thruster {k}: non-finite or non-positive parameter {s:?}"
@@ -583,5 +623,61 @@ mod tests {
         assert!((f[1] - 2.0 * per).abs() < 1e-6, "{f:?}");
         // 40 m before the end the slot is not yet around the jacket
         assert_eq!(lay.load(n_end + 40.0, -0.8, 0.0, 0.0, 0.0, 0.0), [0.0; 6]);
+    }
+
+    /// An azimuth with a forbidden zone astern (allowed −150°..150°): commanded from +140° to
+    /// −140°, 80° apart the short way through the zone, it turns the long way (280° through
+    /// forward) at its rate and never enters the zone; a command inside the zone takes it to
+    /// the nearer end and no further. Checked against the arc's geometry, not `arc_offset`.
+    #[test]
+    fn a_restricted_azimuth_turns_the_long_way_and_stops_at_its_ends() {
+        let deg = std::f64::consts::PI / 180.0;
+        let spec = ThrusterSpec {
+            azimuth_arc_rad: Some([-150.0 * deg, 150.0 * deg]),
+            ..ThrusterSpec::default_layout(86.422)[0]
+        };
+        let h = 0.1;
+        let in_zone = |a: f64| a.abs() > 150.0 * deg + 1e-12;
+        let mut st = ThrusterState { azimuth_rad: 140.0 * deg, ..Default::default() };
+        let mut steps = 0;
+        let mut passed_forward = false;
+        while (st.azimuth_rad + 140.0 * deg).abs() > 1e-9 {
+            let before = st.azimuth_rad;
+            st.step(&spec, 1e5, -140.0 * deg, h);
+            assert!(!in_zone(st.azimuth_rad), "step {steps}: {} deg", st.azimuth_rad / deg);
+            let turned = wrap_pi(st.azimuth_rad - before);
+            assert!(turned <= 0.0 && turned >= -spec.azimuth_rate_rad_s * h * (1.0 + 1e-12));
+            passed_forward |= st.azimuth_rad.abs() < 0.1;
+            steps += 1;
+            assert!(steps < 1000, "did not arrive: at {} deg", st.azimuth_rad / deg);
+        }
+        assert!(passed_forward);
+        // 280° at 0.2 rad/s in 0.1 s steps: 244.3 steps.
+        let expect = (280.0 * deg / (spec.azimuth_rate_rad_s * h)).ceil() as usize;
+        assert_eq!(steps, expect);
+        // A command at 170° (in the zone, nearer the +150° end) from 0°: stops at +150°.
+        let mut st = ThrusterState::default();
+        for _ in 0..200 {
+            st.step(&spec, 1e5, 170.0 * deg, h);
+            assert!(!in_zone(st.azimuth_rad));
+        }
+        assert!((st.azimuth_rad - 150.0 * deg).abs() < 1e-12, "{}", st.azimuth_rad / deg);
+        // Without the arc the same command goes the short way, through the zone.
+        let free = ThrusterSpec { azimuth_arc_rad: None, ..spec };
+        let mut st = ThrusterState { azimuth_rad: 140.0 * deg, ..Default::default() };
+        st.step(&free, 1e5, -140.0 * deg, h);
+        assert!(st.azimuth_rad > 140.0 * deg);
+    }
+
+    #[test]
+    fn an_arc_that_excludes_forward_or_covers_the_circle_is_refused() {
+        let deg = std::f64::consts::PI / 180.0;
+        let base = ThrusterSpec::default_layout(86.422)[0];
+        for arc in [[10.0, 90.0], [-90.0, -10.0], [-180.0, 180.0], [0.0, 0.0], [f64::NAN, 10.0]] {
+            let s = ThrusterSpec { azimuth_arc_rad: Some(arc.map(|a| a * deg)), ..base };
+            assert!(validate_thrusters(&[s]).is_err(), "{arc:?} accepted");
+        }
+        let ok = ThrusterSpec { azimuth_arc_rad: Some([-150.0 * deg, 150.0 * deg]), ..base };
+        assert!(validate_thrusters(&[ok]).is_ok());
     }
 }

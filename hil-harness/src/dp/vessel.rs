@@ -41,6 +41,11 @@ pub struct Thruster {
     pub max_thrust_n: f64,
     /// Azimuth slew rate limit (rad/s).
     pub azimuth_rate_radps: f64,
+    /// The arc the azimuth may point in, `[from, to]` (degrees, 0 = forward, + towards
+    /// starboard): from `from` through increasing angle to `to`, from <= 0 <= to (every azimuth
+    /// starts pointing forward), 0 < to - from < 360. Absent: any direction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub azimuth_range_deg: Option<[f64; 2]>,
     /// First-order thrust lag (s).
     pub lag_s: f64,
     /// Thrust rate limit (N/s).
@@ -393,6 +398,7 @@ impl Vessel {
                 time_constant_s: t.lag_s,
                 thrust_rate_n_per_s: t.thrust_rate_n_per_s,
                 azimuth_rate_rad_s: t.azimuth_rate_radps,
+                azimuth_arc_rad: t.azimuth_range_rad(),
             })
             .collect()
     }
@@ -409,7 +415,10 @@ impl Vessel {
                 y_m: t.y_m,
                 max_thrust_n: t.max_thrust_n,
                 weight: t.weight,
-                kind: controller::ThrusterKind::Azimuth { max_rate_radps: t.azimuth_rate_radps },
+                kind: controller::ThrusterKind::Azimuth {
+                    max_rate_radps: t.azimuth_rate_radps,
+                    arc_rad: t.azimuth_range_rad(),
+                },
             })
             .collect()
     }
@@ -423,10 +432,31 @@ impl Vessel {
     }
 }
 
+impl Thruster {
+    /// `azimuth_range_deg` in radians.
+    pub fn azimuth_range_rad(&self) -> Option<[f64; 2]> {
+        self.azimuth_range_deg.map(|r| r.map(f64::to_radians))
+    }
+}
+
 /// One thruster's values; the reason when one is out of range.
 fn check_thruster(t: &Thruster) -> Result<(), String> {
     if t.kind == ThrusterKind::Fixed {
         return Err("kind = \"fixed\": the plant models azimuth thrusters only".into());
+    }
+    if let Some([from, to]) = t.azimuth_range_deg {
+        let ok = from.is_finite()
+            && to.is_finite()
+            && from <= 0.0
+            && to >= 0.0
+            && to - from > 0.0
+            && to - from < 360.0;
+        if !ok {
+            return Err(format!(
+                "azimuth_range_deg = [{from}, {to}]: must be [from, to] with from <= 0 <= to \
+                 (every azimuth starts pointing forward, 0 degrees) and 0 < to - from < 360"
+            ));
+        }
     }
     within_10_km("x_from_stern_m", t.x_from_stern_m)?;
     within_10_km("y_m", t.y_m)?;
