@@ -71,7 +71,9 @@ fn run(name: &str, law: ControlLaw) {
 /// consequence analysis runs every step. `stern_lost`: the stern pair (group A) tripped and the
 /// barge held 30 m off in sway, so that every step saturates and the constrained allocation runs
 /// (the worst case of the step); otherwise all six available near the setpoint (the fast path).
-fn run_thrusters(name: &str, stern_lost: bool) {
+/// `barred`: barred zones on four of the six (the stern pair's wash kept off each other, the
+/// midship pair clear of the side astern), so that the allocation's second pass runs.
+fn run_thrusters(name: &str, stern_lost: bool, barred: bool) {
     let mut cfg = controller::ControllerConfig::with_thrusters(
         vessel::MASS,
         vessel::DAMPING,
@@ -79,6 +81,15 @@ fn run_thrusters(name: &str, stern_lost: bool) {
         controller::default_layout(86.422, 0.0),
     );
     cfg.redundancy_groups = controller::default_groups();
+    if barred {
+        let deg = core::f64::consts::PI / 180.0;
+        let arcs = [[-60.0, 240.0], [-240.0, 60.0], [-90.0, 60.0], [-60.0, 90.0]];
+        for (t, [from, to]) in cfg.thrusters.iter_mut().zip(arcs) {
+            if let controller::ThrusterKind::Azimuth { arc_rad, .. } = &mut t.kind {
+                *arc_rad = Some([from * deg, to * deg]);
+            }
+        }
+    }
     cfg.obrc.stiffness_weight = [0.01, 0.01, 0.008];
     cfg.obrc.rho1_max_per_s = Some(0.05);
     let Ok(mut ctl) = cfg.try_build::<f32>() else { halt(debug::EXIT_FAILURE) };
@@ -131,8 +142,9 @@ fn main() -> ! {
     board::init(cp.SYST, None);
     run("obrc", ControlLaw::Obrc);
     run("pid", ControlLaw::Pid);
-    run_thrusters("obrc_thrusters", false);
-    run_thrusters("obrc_thrusters_saturated_stern_pair_lost", true);
+    run_thrusters("obrc_thrusters", false, false);
+    run_thrusters("obrc_thrusters_saturated_stern_pair_lost", true, false);
+    run_thrusters("obrc_thrusters_saturated_barred_zones", true, true);
     halt(debug::EXIT_SUCCESS)
 }
 

@@ -28,6 +28,10 @@ pub struct FirmwarePerf {
     /// The same with the stern pair (redundancy group A) tripped and the barge 30 m off: every
     /// step saturated (the constrained allocation), the worst case of the step.
     pub saturated_group_lost: StepCount,
+    /// The same with barred zones on four of the six (the arcs of `firmware/src/bin/bench.rs`):
+    /// the allocation's second pass, confined to the arcs. `None` for a build whose bench has
+    /// no such case.
+    pub saturated_ranged: Option<StepCount>,
 }
 
 /// Instructions per step of one bench case: mean and worst over its steps.
@@ -65,7 +69,14 @@ impl FirmwarePerf {
         let us = |instructions: f64| instructions / 168e6 * 1e6;
         let flag = |met: bool| if met { "" } else { ": **not met**" };
         let (th, sat) = (&self.thrusters, &self.saturated_group_lost);
-        format!(
+        let ranged = self.saturated_ranged.map_or(String::new(), |r| {
+            format!(
+                "| instructions per OBRC step, thrusters, saturated, group A lost, barred zones: \
+                 mean / worst | {:.0} / {:.0} | — |\n",
+                r.mean, r.worst
+            )
+        });
+        let mut t = format!(
             "| figure | value | target |\n|---|---|---|\n\
              | flash (`size`: text + data) | {} B | < 131072 B |\n\
              | static RAM (`size`: data + bss) | {} B | < 32768 B |\n\
@@ -90,7 +101,9 @@ impl FirmwarePerf {
             sat.steps,
             us(sat.worst),
             flag(self.worst_case_budget_met()),
-        )
+        );
+        t += &ranged;
+        t
     }
 
     /// This build against a `baseline` build, measured by the same command: each figure of
@@ -142,6 +155,10 @@ impl FirmwarePerf {
         t += &row("OBRC step, thrusters, saturated, group A lost: mean", bs.mean, ns.mean, "", 0);
         t +=
             &row("OBRC step, thrusters, saturated, group A lost: worst", bs.worst, ns.worst, "", 0);
+        if let (Some(br), Some(nr)) = (baseline.saturated_ranged, self.saturated_ranged) {
+            t += &row("the same with barred zones: mean", br.mean, nr.mean, "", 0);
+            t += &row("the same with barred zones: worst", br.worst, nr.worst, "", 0);
+        }
         t
     }
 }
@@ -191,6 +208,11 @@ pub fn measure(dir: &Path) -> Result<FirmwarePerf, String> {
         pid_instructions: case("pid")?.mean,
         thrusters: case("obrc_thrusters")?,
         saturated_group_lost: case("obrc_thrusters_saturated_stern_pair_lost")?,
+        saturated_ranged: out
+            .lines()
+            .any(|l| l.starts_with("obrc_thrusters_saturated_barred_zones "))
+            .then(|| case("obrc_thrusters_saturated_barred_zones"))
+            .transpose()?,
     })
 }
 
@@ -243,6 +265,7 @@ mod tests {
             pid_instructions: 2732.0,
             thrusters: sc(3000.0, 3100.0),
             saturated_group_lost: sc(5000.0, 6720.0),
+            saturated_ranged: None,
         };
         assert!(!over.obrc_budget_met());
         assert!(over.table().contains("| 27.8 µs | < 20 µs: **not met** |"), "{}", over.table());
