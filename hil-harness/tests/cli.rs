@@ -321,3 +321,22 @@ fn controller_process_detects_a_killed_plant() {
         "the controller cleaned up on exit"
     );
 }
+
+/// A closed stdout (`hil … | head` once head has its lines) ends `hil` as it ends any Unix
+/// tool, with 128 + SIGPIPE and no panic report; `println!` panicked there before.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = tmp("closed-stdout");
+    let child = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(["capability", "--out", out.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = common::finish(child, "capability with a closed stdout");
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
