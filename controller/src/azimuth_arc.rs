@@ -12,8 +12,8 @@
 //!
 //! - the period-by-period allocation allocates as if the thruster could point anywhere, and
 //!   when that puts a force in a barred zone, allocates again with each ranged thruster
-//!   confined to the half of its arc that holds its first-pass force (the zone's nearer end,
-//!   for the one in the zone; [`AzimuthArc::window`]);
+//!   confined to its arc when at most π wide, else to the half of it that holds its first-pass
+//!   force (the zone's nearer end, for the one in the zone; [`AzimuthArc::window`]);
 //! - the static capability on each of the arc's two halves ([`AzimuthArc::half`], each convex),
 //!   and the best of the combinations: the union of the two halves is the arc, so the capability
 //!   is exact, not that of the arc's convex hull.
