@@ -311,18 +311,23 @@ fn qemu_and(elf: &Path) -> bool {
 /// paper's actuation and in thrusters mode with a thruster trip (and its end) and a redundancy
 /// group's loss (the firmware runs the configuration the host loads into it). Measured in
 /// thrusters mode: identical positions and heading at the CSV's resolution, τ within 9e-5 of the
-/// 10 kN floor. The faults leave the allocation unsaturated: saturated (the tuned OBRC, or T3 and
-/// group A lost together), f32 and f64 part by up to 1 % of τ_x within seconds, positions still
-/// within 1 mm over 60 s, which this criterion does not accept. Needs `qemu-system-arm` and
-/// the built firmware; `.ci/run` provides both and sets `DP_HIL_REQUIRE_QEMU=1`, which turns a
-/// missing one into a failure instead of a skip.
+/// 10 kN floor. Those faults leave the allocation unsaturated; the third case saturates it (the
+/// tuned OBRC with group A lost at 15 s, `SATURATED` in 29 of the 45 one-second samples after):
+/// measured there, positions within 0.1 mm and heading within 10⁻⁴° over 60 s, τ within 4.2 N,
+/// 8.3 N and 438 N·m of the host's. Its τ floor is 100 kN and 10 MN·m instead of 10 kN: the
+/// f32 QP reaches the f64 optimum only to 6.1·10⁻⁵ of its scales (3.6 MN and Σ Fᵢrᵢ;
+/// `controller/tests/allocation.rs`, F32_TOL), so 10⁻⁴ of 10 kN (1 N) is below what f32 can
+/// promise for a saturated split. Needs `qemu-system-arm` and the built firmware; `.ci/run`
+/// provides both and sets `DP_HIL_REQUIRE_QEMU=1`, which turns a missing one into a failure
+/// instead of a skip.
 #[test]
 fn firmware_in_qemu_agrees_with_the_native_controller() {
     let root = common::root();
     if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
         return;
     }
-    pil_agrees("paper", &[]);
+    let floor = [1e4; 3];
+    pil_agrees("paper", &[], floor);
     pil_agrees(
         "thrusters",
         &[
@@ -335,7 +340,25 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
             "--fault",
             "thruster-trip:group-A@35",
         ],
+        floor,
     );
+    let saturated = pil_agrees(
+        "saturated",
+        &[
+            "--actuation",
+            "thrusters",
+            "--obrc-lambda",
+            "0.01,0.01,0.008",
+            "--obrc-rho1-max",
+            "0.05",
+            "--obrc-disturbance-gain",
+            "1e-4,1e-4,4e-5",
+            "--fault",
+            "thruster-trip:group-A@15",
+        ],
+        [1e5, 1e5, 1e7],
+    );
+    assert!(saturated >= 20, "saturated in {saturated} of 60 samples");
 }
 
 /// A log of the firmware in QEMU replays into the firmware again, bit for bit, from the log
@@ -413,8 +436,10 @@ fn firmware_in_qemu_refuses_a_bad_configuration() {
     assert_ne!(cfg.digest(), built_in);
 }
 
-/// The run of `extra` over 60 s in QEMU and host-native agree within the tolerance below.
-fn pil_agrees(name: &str, extra: &[&str]) {
+/// The run of `extra` over 60 s in QEMU and host-native agree within the tolerance below, τ
+/// relative to the larger of its value and `floor` (N, N, N·m). Returns the number of samples
+/// the firmware flagged `SATURATED`.
+fn pil_agrees(name: &str, extra: &[&str], floor: [f64; 3]) -> usize {
     let d = tempfile::tempdir().unwrap();
     let (p, n) = (out(&d, "pil"), out(&d, "native"));
     let base = ["run", "--duration", "60", "--no-plots", "--out"];
@@ -458,9 +483,9 @@ fn pil_agrees(name: &str, extra: &[&str]) {
             x[0]
         );
         assert!((x[6] - y[6]).abs() <= 1e-3, "{name}: t = {}", x[0]);
-        for k in 22..25 {
+        for (k, fl) in (22..25).zip(floor) {
             assert!(
-                (x[k] - y[k]).abs() <= 1e-4 * y[k].abs().max(1e4),
+                (x[k] - y[k]).abs() <= 1e-4 * y[k].abs().max(fl),
                 "{name}: t = {} column {k}: {} vs {}",
                 x[0],
                 x[k],
@@ -468,6 +493,15 @@ fn pil_agrees(name: &str, extra: &[&str]) {
             );
         }
     }
+    let status = std::fs::read_to_string(p.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "status")
+        .unwrap();
+    a.iter().filter(|x| (x[status] as u32) & protocol::status::SATURATED != 0).count()
 }
 
 #[test]
