@@ -361,6 +361,53 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
     assert!(saturated >= 20, "saturated in {saturated} of 60 samples");
 }
 
+/// A worst-case failure through the firmware in QEMU: the PID on thrusters in the standby beam
+/// sea, beyond what the thrusters left after the stern pair's loss can hold, the pair lost at
+/// 250 s. The firmware's consequence analysis (f32, warm started, 8 Newton iterations a group
+/// a period) raises `CONSEQUENCE` before the loss in the same period as the host's (f64), every
+/// alarm first raised at the same time, and each group's largest post-failure utilisation
+/// within 2·10⁻³ of the host's (the on-board solve's tolerance against the f64 cold solve in
+/// `controller/tests/consequence.rs`). Measured: all three alarms at the same 0.1 s
+/// (CONSEQUENCE 154.2 s, CAPACITY 204.8 s, THRUSTER_TRIPPED 250.1 s), the utilisations within
+/// 1.8·10⁻⁴.
+#[test]
+fn firmware_in_qemu_warns_of_the_worst_case_failure_as_the_host_does() {
+    let root = common::root();
+    if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, qemu: bool| {
+        let o = out(&d, name);
+        let mut args = vec!["run", "--duration", "300", "--no-plots", "--out", o.to_str().unwrap()];
+        args.extend(["--actuation", "thrusters", "--controller", "pid"]);
+        args.extend(["--fault", "thruster-trip:group-A@250"]);
+        if qemu {
+            args.extend(["--transport", "qemu"]);
+        }
+        ok(&args);
+        summary(&o)
+    };
+    let (fw, host) = (run("fw", true), run("host", false));
+    assert_eq!(fw["controller_host"], "qemu");
+    assert_eq!(fw["alarms"], host["alarms"], "alarms first raised");
+    let first = |s: &serde_json::Value, name: &str| {
+        s["alarms"].as_array().unwrap().iter().find(|a| a["alarm"] == name).unwrap()["first_t_s"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(first(&fw, "CONSEQUENCE") < 250.0, "{}", fw["alarms"]);
+    let u = |s: &serde_json::Value| -> Vec<f64> {
+        let v = s["max_post_failure_utilisation"].as_array().unwrap();
+        v.iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let (uf, uh) = (u(&fw), u(&host));
+    assert_eq!(uf.len(), 3);
+    for (g, (a, b)) in uf.iter().zip(&uh).enumerate() {
+        assert!((a - b).abs() <= 2e-3 * b, "group {g}: firmware {a}, host {b}");
+    }
+}
+
 /// A log of the firmware in QEMU replays into the firmware again, bit for bit, from the log
 /// alone (the host controller could not: it computes in f64).
 #[test]
