@@ -46,12 +46,8 @@
 use nalgebra::{ComplexField, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
-use crate::azimuth_arc::{AzimuthArc, Sector};
+use crate::azimuth_arc::{AzimuthArc, Sector, Sectors, cross, unit};
 use crate::math::{Real, clamp, norm2, wrap_pi};
-
-/// Per thruster, the convex sector its force is confined to this period (`None`: the whole
-/// thrust disc); see [`crate::azimuth_arc`].
-type Sectors<T> = [Option<Sector<T>>; MAX_THRUSTERS];
 
 /// Default slack weights q (surge, sway, yaw) of the constrained allocation, in the normalised
 /// units of the module docs (thrust weight 1 per thruster): yaw 10⁴ times surge and sway, so that
@@ -227,11 +223,6 @@ fn columns<T: Real>(t: &Thruster<T>) -> Cols<T> {
     let w_inv = o / t.weight;
     let g = (c1 * c1.transpose() + c2 * c2.transpose()) * w_inv;
     Cols { c1, c2, two, w_inv, g }
-}
-
-/// u × v (the z component).
-fn cross2<T: Real>(u: &Vector2<T>, v: &Vector2<T>) -> T {
-    u.x * v.y - u.y * v.x
 }
 
 /// Solves G x = b for symmetric positive-definite 3×3 G; `None` when G is (near) singular.
@@ -471,7 +462,8 @@ impl<T: Real> Allocator<T> {
 
     /// With thrusters confined to sectors the fast path fails on demands they can make (it
     /// holds a thruster it clips, where the optimum has it move along its sector's edge), and
-    /// the QP's answer to those falls short of τ by its slack, 1–3 % in the tests. This closes
+    /// the QP's answer to those falls short of τ by its slack, 0.8–6.6 % in the tests (most
+    /// 1–3 %). This closes
     /// that slack from the QP's forces `f`: the least-norm correction over the thrusters not at
     /// a limit (an azimuth inside its sector in the plane, one on an edge along the edge, a
     /// fixed one along its axis), a thruster the correction takes past a limit held there and
@@ -492,8 +484,7 @@ impl<T: Real> Allocator<T> {
         }
         let z = T::c(0.0);
         let near = T::c(1e-9);
-        let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
-        let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
+        let tau_s = self.normalised(tau);
         let mut g = [Vector2::<T>::zeros(); MAX_THRUSTERS];
         let mut free = [Free::Held; MAX_THRUSTERS];
         let each = self.qp.iter().zip(available.iter()).zip(sectors.iter()).zip(f.iter());
@@ -514,8 +505,8 @@ impl<T: Real> Allocator<T> {
                 Free::Held
             } else {
                 match sec {
-                    Some(sec) if cross2(&sec.a, gi) <= slack => Free::Along(sec.a),
-                    Some(sec) if cross2(gi, &sec.b) <= slack => Free::Along(sec.b),
+                    Some(sec) if cross(&sec.a, gi) <= slack => Free::Along(sec.a),
+                    Some(sec) if cross(gi, &sec.b) <= slack => Free::Along(sec.b),
                     _ => Free::Plane,
                 }
             };
@@ -589,6 +580,13 @@ impl<T: Real> Allocator<T> {
         None
     }
 
+    /// τ (N, N, N·m) in the QP's normalised units: forces per the layout's total thrust,
+    /// moments per Σ Fᵢrᵢ.
+    fn normalised(&self, tau: &Vector3<T>) -> Vector3<T> {
+        let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
+        Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms)
+    }
+
     /// τ of forces `f` (N, N, N·m) of the available thrusters.
     fn tau_of_forces(
         &self,
@@ -636,8 +634,7 @@ impl<T: Real> Allocator<T> {
         max_passes: usize,
         sectors: &Sectors<T>,
     ) -> [Vector2<T>; MAX_THRUSTERS] {
-        let (fs, ms) = (self.force_scale_n, self.moment_scale_nm);
-        let tau_s = Vector3::new(tau.x / fs, tau.y / fs, tau.z / ms);
+        let tau_s = self.normalised(tau);
         if !all_finite3(&tau_s) || !all_finite3(lambda) {
             *lambda = Vector3::zeros();
         }
@@ -927,8 +924,7 @@ fn slew_along<T: Real>(
     let to = arc.offset(RealField::atan2(f.y, f.x));
     let next = from + clamp(to - from, -step, step);
     *az = arc.angle_at(next);
-    let (s, c) = az.sin_cos_fast();
-    *dir = Vector2::new(c, s);
+    *dir = unit(*az);
 }
 
 /// Clips a thruster force to the thruster's limits (the thrust circle and the sector it works

@@ -20,6 +20,8 @@
 
 use nalgebra::{ComplexField, RealField, Vector2};
 
+use protocol::MAX_THRUSTERS;
+
 use crate::math::{Real, wrap_pi};
 
 /// The allowed arc of an azimuth thruster (rad, body frame, 0 = forward, + towards starboard).
@@ -31,6 +33,10 @@ pub struct AzimuthArc<T: Real> {
     pub span_rad: T,
 }
 
+/// Per thruster, the convex sector its force is confined to in one solve (`None`: its whole
+/// thrust disc, or not an azimuth).
+pub type Sectors<T> = [Option<Sector<T>>; MAX_THRUSTERS];
+
 /// A convex sector: the directions from edge `a` through increasing angle to edge `b`, at most π
 /// apart (unit vectors, body frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,11 +47,13 @@ pub struct Sector<T: Real> {
     pub b: Vector2<T>,
 }
 
-fn cross<T: Real>(u: &Vector2<T>, v: &Vector2<T>) -> T {
+/// u × v (its z component).
+pub(crate) fn cross<T: Real>(u: &Vector2<T>, v: &Vector2<T>) -> T {
     u.x * v.y - u.y * v.x
 }
 
-fn unit<T: Real>(angle: T) -> Vector2<T> {
+/// The unit vector of direction `angle` (rad).
+pub(crate) fn unit<T: Real>(angle: T) -> Vector2<T> {
     let (s, c) = angle.sin_cos_fast();
     Vector2::new(c, s)
 }

@@ -40,15 +40,17 @@ use nalgebra::{ComplexField, Matrix2, Matrix3, RealField, Vector2, Vector3};
 use protocol::MAX_THRUSTERS;
 
 use crate::allocation::{Kind, Thruster};
-use crate::azimuth_arc::{AzimuthArc, Sector};
+use crate::azimuth_arc::{AzimuthArc, Sector, Sectors};
 use crate::math::{Real, mat_vec, norm2, norm3};
-
-/// Per thruster, the convex sector its force is confined to in one solve (`None`: its whole
-/// disc, or not an azimuth).
-type Sectors<T> = [Option<Sector<T>>; MAX_THRUSTERS];
 
 /// Relative gap between the upper and lower bound at which an answer counts as converged.
 pub const GAP_TOL: f64 = 1e-5;
+
+/// Whether upper bound `u` is finite and within [`GAP_TOL`] of lower bound `lower`.
+fn within_gap<T: Real>(u: T, lower: T) -> bool {
+    ComplexField::is_finite(&u)
+        && u - lower <= T::c(GAP_TOL) * u + T::default_epsilon() * T::c(64.0)
+}
 
 /// Most iterations of the direct search for an allocation at a degenerate optimum with
 /// restricted arcs (see `Capability::polish`), and how often it tries to close the residual.
@@ -485,9 +487,7 @@ impl<T: Real> Capability<T> {
         });
         if count > 1 {
             b.lower_bound = RealField::min(lower, b.lower_bound);
-            let gap = b.utilisation - b.lower_bound;
-            b.converged = ComplexField::is_finite(&b.utilisation)
-                && gap <= T::c(GAP_TOL) * b.utilisation + T::default_epsilon() * T::c(64.0);
+            b.converged = within_gap(b.utilisation, b.lower_bound);
         }
         b
     }
@@ -619,9 +619,9 @@ impl<T: Real> Capability<T> {
         let s_exact = self.support_exact(&y, available, sectors);
         out.lower_bound = if s_exact > zero { r / s_exact } else { T::c(f64::INFINITY) };
         self.recover(&t, &y, out.lower_bound, available, sectors, &mut out);
-        let gap_tol = |u: T| T::c(GAP_TOL) * u + T::default_epsilon() * T::c(64.0);
         let sectored = sectors.iter().any(Option::is_some);
-        if sectored && out.utilisation - out.lower_bound > gap_tol(out.utilisation) {
+        let finite = ComplexField::is_finite(&out.utilisation);
+        if sectored && finite && !within_gap(out.utilisation, out.lower_bound) {
             // A degenerate optimum recover could not read: search for the allocation directly
             // a little above the lower bound.
             let lb = out.lower_bound;
@@ -635,9 +635,7 @@ impl<T: Real> Capability<T> {
                 }
             }
         }
-        let gap = out.utilisation - out.lower_bound;
-        out.converged = ComplexField::is_finite(&out.utilisation)
-            && gap <= T::c(GAP_TOL) * out.utilisation + T::default_epsilon() * T::c(64.0);
+        out.converged = within_gap(out.utilisation, out.lower_bound);
         out
     }
 

@@ -528,22 +528,13 @@ fn any_group_lost_keeps_yaw_first_beyond_capacity() {
     eprintln!("largest yaw / force shortfall {worst:.1e}");
 }
 
-/// The default layout with restricted arcs: the stern pair's wash kept off each other
-/// (thruster 0, port, may not push to port: −60°..240°; thruster 1 the mirror), the midship
-/// pair clear of the barge's side astern (−90°..60° and its mirror −60°..90°), the bow pair free.
-fn ranged_alloc() -> Allocator<f64> {
-    let arcs: [Option<(f64, f64)>; 6] = [
-        Some((-60.0, 240.0)),
-        Some((-240.0, 60.0)),
-        Some((-90.0, 60.0)),
-        Some((-60.0, 90.0)),
-        None,
-        None,
-    ];
+/// The default layout with the azimuths given arcs `arcs_deg` ([from, to], degrees; `None`:
+/// free), each keeping its rate.
+fn with_arcs(arcs_deg: [Option<(f64, f64)>; 6]) -> Allocator<f64> {
     let th: Vec<Thruster<f64>> = default_layout(86.422, 0.0)
         .iter()
         .map(Thruster::from_config)
-        .zip(arcs)
+        .zip(arcs_deg)
         .map(|(t, arc)| match (t.kind, arc) {
             (Kind::Azimuth { max_rate_radps, .. }, Some((from, to))) => Thruster {
                 kind: Kind::Azimuth {
@@ -559,6 +550,20 @@ fn ranged_alloc() -> Allocator<f64> {
         })
         .collect();
     Allocator::new(&th, 0.01, H)
+}
+
+/// The default layout with restricted arcs: the stern pair's wash kept off each other
+/// (thruster 0, port, may not push to port: −60°..240°; thruster 1 the mirror), the midship
+/// pair clear of the barge's side astern (−90°..60° and its mirror −60°..90°), the bow pair free.
+fn ranged_alloc() -> Allocator<f64> {
+    with_arcs([
+        Some((-60.0, 240.0)),
+        Some((-240.0, 60.0)),
+        Some((-90.0, 60.0)),
+        Some((-60.0, 90.0)),
+        None,
+        None,
+    ])
 }
 
 /// Whether azimuth `az` (rad) lies in thruster `t`'s arc, from the arc's definition.
@@ -726,33 +731,14 @@ fn a_demand_within_the_capability_with_arcs_is_met() {
 /// its forces does better.
 #[test]
 fn saturated_split_with_sectors_is_the_qp_optimum_by_its_duality_gap() {
-    let arcs: [Option<(f64, f64)>; 6] = [
+    let al = with_arcs([
         Some((-60.0, 110.0)),
         Some((-110.0, 60.0)),
         Some((-90.0, 60.0)),
         Some((-60.0, 90.0)),
         None,
         None,
-    ];
-    let th: Vec<Thruster<f64>> = default_layout(86.422, 0.0)
-        .iter()
-        .map(Thruster::from_config)
-        .zip(arcs)
-        .map(|(t, arc)| match arc {
-            Some((from, to)) => Thruster {
-                kind: Kind::Azimuth {
-                    max_rate_radps: 0.2,
-                    arc: Some(AzimuthArc {
-                        from_rad: f64::to_radians(from),
-                        span_rad: f64::to_radians(to - from),
-                    }),
-                },
-                ..t
-            },
-            None => t,
-        })
-        .collect();
-    let al = Allocator::new(&th, 0.01, H);
+    ]);
     let mut rng = Rng(21);
     let mut worst_gap: f64 = 0.0;
     let mut beyond = 0;
