@@ -9,7 +9,7 @@ use cortex_m_rt::entry;
 use firmware::app::App;
 use firmware::board::active as board;
 use firmware::link::{Link, send_blocking};
-use protocol::{ActuatorCommand, ToPlant, alarm, status};
+use protocol::{ActuatorCommand, StepTime, ToPlant, alarm, status};
 
 #[entry]
 fn main() -> ! {
@@ -22,7 +22,13 @@ fn main() -> ! {
         match link.poll() {
             Some(Ok(msg)) => {
                 if let Some(now_us) = app.on_message(msg, &mut link) {
+                    // The step's own time, from its trigger to its command queued on the UART,
+                    // follows the command: under QEMU's -icount it counts instructions, which is
+                    // what a real-time run shows as this computer's compute time.
+                    let start = board::systick_now();
                     app.step(now_us, &mut link);
+                    let clock_ticks = board::systick_elapsed(start, board::systick_now());
+                    link.send(&ToPlant::StepTime(StepTime { tick_us: now_us, clock_ticks }));
                 }
             }
             // Bad frames are counted by the link; the controller's input checks see the gap.

@@ -361,6 +361,53 @@ fn firmware_in_qemu_agrees_with_the_native_controller() {
     assert!(saturated >= 20, "saturated in {saturated} of 60 samples");
 }
 
+/// The firmware in QEMU in a real-time loop: it times each of its steps with its own SysTick,
+/// which under `-icount` counts instructions, and the run reports them as time on the 168 MHz
+/// chip beside the latency. Checked: every step timed and every sample answered (a 50 ms phase
+/// leaves the emulated UART's few ms a period plenty of room on a loaded machine), the counts
+/// within the range of a paper-actuation OBRC step (`hil firmware perf`: about 2100
+/// instructions, plus the frames' encoding), no answer before the phase, and nothing asserted of
+/// the wall-clock tail.
+#[test]
+fn firmware_in_qemu_runs_in_real_time_and_reports_its_own_step_time() {
+    let root = common::root();
+    if !qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE)) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("rt");
+    let o = hil(&[
+        "run",
+        "--clock",
+        "realtime",
+        "--transport",
+        "qemu",
+        "--duration",
+        "3",
+        "--controller-phase-ms",
+        "50",
+        "--no-plots",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("firmware step   p50 "), "{text}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let rt = &s["realtime"];
+    let fw = &rt["firmware_step"];
+    assert_eq!(fw["steps"], 30, "{fw}");
+    assert_eq!(rt["samples"], 30, "{rt}");
+    assert_eq!(rt["latency"]["count"], 30, "{rt}");
+    assert!(rt["latency"]["p50_us"].as_f64().unwrap() >= 50_000.0, "{rt}");
+    let (p50, max) =
+        (fw["instructions_p50"].as_f64().unwrap(), fw["instructions_max"].as_f64().unwrap());
+    assert!((2000.0..8000.0).contains(&p50) && p50 <= max, "{fw}");
+    let chip_us = fw["chip_p50_us"].as_f64().unwrap();
+    assert!((chip_us - p50 / 168.0).abs() < 1e-9, "{fw}");
+    assert!(fw["uart_bytes_in_per_step"].as_f64().unwrap() > 0.0, "{fw}");
+}
+
 /// A worst-case failure through the firmware in QEMU: the PID on thrusters in the standby beam
 /// sea, beyond what the thrusters left after the stern pair's loss can hold, the pair lost at
 /// 250 s. The firmware's consequence analysis (f32, warm started, 8 Newton iterations a group

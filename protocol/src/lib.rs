@@ -89,7 +89,7 @@ pub use messages::*;
 pub use ser::to_slice;
 
 /// Version of this protocol. Bumped on every deliberate change of a message layout.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// A 64-bit FNV-1a hash of the postcard schema of both message directions (type names, field
 /// names and types, variant order). Any change of a message layout changes it, so two builds that

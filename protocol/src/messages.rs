@@ -416,6 +416,19 @@ pub struct ConfigReply {
     pub refused: Option<ConfigRefusal>,
 }
 
+/// How long a controller took over one step, by its own clock: sent by the firmware after each
+/// command, so that a harness can show the DP computer's compute time, not the emulator's (QEMU
+/// answers at the host's speed; under `-icount` the firmware's clock counts the instructions it
+/// ran). A host-native controller does not send it.
+#[derive(Serialize, Deserialize, Schema, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepTime {
+    /// The step's tick (µs of the harness clock), as in the command it follows.
+    pub tick_us: u64,
+    /// Ticks of the controller's clock from taking the step's trigger to handing its command
+    /// to the link (the firmware: SysTick on the 25 MHz system clock of `mps2-an386`).
+    pub clock_ticks: u32,
+}
+
 /// Everything that travels *to* the controller: from the plant and from the operator.
 #[derive(Serialize, Deserialize, Schema, Debug, Clone, PartialEq)]
 pub enum ToController {
@@ -448,4 +461,6 @@ pub enum ToPlant {
     Heartbeat(Heartbeat),
     /// The answer to a configuration load.
     ConfigReply(ConfigReply),
+    /// The controller's own measure of the step it has just run (after its command).
+    StepTime(StepTime),
 }

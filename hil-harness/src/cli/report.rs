@@ -91,6 +91,25 @@ pub fn print_run_summary(
         );
         println!("period jitter   {}", f(&rt.controller_jitter));
         println!("compute         {}", f(&rt.controller_compute));
+        if let Some(fw) = &rt.firmware_step {
+            println!(
+                "firmware step   p50 {:.0}  p99 {:.0}  max {:.0} instructions = {:.1} / {:.1} / {:.1} \
+                 µs at {:.0} MHz; {} of {} steps answered later than the chip would have; UART \
+                 {:.0} + {:.0} B a step ({:.1} ms at 115,200 baud)",
+                fw.instructions_p50,
+                fw.instructions_p99,
+                fw.instructions_max,
+                fw.chip_p50_us,
+                fw.chip_p99_us,
+                fw.chip_max_us,
+                fw.chip_hz / 1e6,
+                fw.emulation_late,
+                fw.steps,
+                fw.uart_bytes_in_per_step,
+                fw.uart_bytes_out_per_step,
+                fw.serial_115200_ms
+            );
+        }
         println!("deadline misses {}", rt.deadline_misses);
         let c = &rt.conditions;
         let show = |t: &crate::results::timing::ThreadFile| {

@@ -396,7 +396,9 @@ impl PlantSide for DpPlant {
                 }
                 self.last_cmd = Some(cmd.clone());
             }
-            ToPlant::Heartbeat(_) => {}
+            // The controller's own step time is a measurement for the harness, not an input of
+            // the plant.
+            ToPlant::Heartbeat(_) | ToPlant::StepTime(_) => {}
             // The configuration is loaded before the run starts; an answer during it is not
             // the answer to anything the plant sent.
             ToPlant::ConfigReply(r) => self

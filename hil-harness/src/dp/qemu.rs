@@ -15,13 +15,27 @@ use std::time::{Duration, Instant};
 use controller::ControllerConfig;
 use protocol::{
     CONFIG_CHUNK_LEN, ConfigChunk, ConfigRefusal, FrameAccumulator, HandshakeResult, Heartbeat,
-    Hello, MAX_CONFIG_LEN, MAX_FRAME_LEN, Role, ToController, ToPlant, decode_frame, encode_frame,
+    Hello, MAX_CONFIG_LEN, MAX_FRAME_LEN, Role, StepTime, ToController, ToPlant, decode_frame,
+    encode_frame,
 };
 
 use crate::engine::sides::ControllerSide;
 
 /// Where `cargo build --release` in `firmware/` puts the firmware.
 pub const DEFAULT_FIRMWARE: &str = "firmware/target/thumbv7em-none-eabihf/release/firmware";
+
+/// QEMU's `-icount shift` of timed runs: every instruction is 2^4 ns of virtual time, so one
+/// SysTick tick of the 25 MHz system clock (40 ns) is 2.5 instructions, counted exactly.
+pub const ICOUNT_SHIFT: u32 = 4;
+
+/// The clock of the DP computer the firmware stands for, a Cortex-M4F at 168 MHz (an STM32F4),
+/// taken at one instruction a cycle, as docs/PERFORMANCE.md's firmware budget is.
+pub const CHIP_HZ: f64 = 168e6;
+
+/// The instructions in `ticks` of the firmware's SysTick under `-icount shift=`[`ICOUNT_SHIFT`].
+pub fn instructions_of_ticks(ticks: u32) -> f64 {
+    f64::from(ticks) * 40.0 / f64::from(1u32 << ICOUNT_SHIFT)
+}
 
 /// Longest wait for QEMU to answer (wall clock): a watchdog, not a timing requirement.
 pub const WATCHDOG: Duration = Duration::from_secs(20);
@@ -159,6 +173,18 @@ pub struct QemuController {
     pub config_digest: u64,
     /// The first error met during the run, if any (the seam cannot return one).
     pub error: Option<QemuError>,
+    /// Whether QEMU counts instructions (`-icount shift=`[`ICOUNT_SHIFT`]), so that the
+    /// firmware's [`StepTime`]s are instruction counts.
+    counted: bool,
+    /// Whether each command is held until the chip would have finished its step (real time).
+    paced: bool,
+    /// The firmware's own time of each step, in order (SysTick ticks).
+    pub step_ticks: Vec<u32>,
+    /// Steps QEMU answered later than the chip would have (the host emulated them slower than
+    /// [`CHIP_HZ`], or the emulated UART took longer), when paced.
+    pub emulation_late: u64,
+    /// Bytes written to the firmware's UART and read from it over the steps.
+    pub uart_bytes: (u64, u64),
 }
 
 impl QemuController {
@@ -220,6 +246,11 @@ impl QemuController {
             socket,
             config_digest: 0,
             error: None,
+            counted: icount_shift == Some(ICOUNT_SHIFT),
+            paced: false,
+            step_ticks: Vec::new(),
+            emulation_late: 0,
+            uart_bytes: (0, 0),
         };
         q.handshake()?;
         Ok(q)
@@ -249,11 +280,83 @@ impl QemuController {
     }
 
     /// Starts `firmware` in QEMU (no `-icount` shift) and loads `cfg` into it: the controller of
-    /// a run (and of its replay) in QEMU.
+    /// a lockstep run (and of its replay) in QEMU.
     pub fn start_loaded(firmware: &Path, cfg: &ControllerConfig) -> Result<Self, LoadError> {
         let mut q = Self::start(firmware, None)?;
         q.load_config(cfg)?;
         Ok(q)
+    }
+
+    /// Starts `firmware` in QEMU counting instructions and loads `cfg` into it: the controller
+    /// of a real-time run, whose every command is held until the instant the chip ([`CHIP_HZ`])
+    /// would have queued it, so the firmware's compute time shows in the run's latency even
+    /// when the host emulates faster than the chip.
+    ///
+    /// Why not QEMU's own pacing (`-icount shift=N,align=on`): it lets the guest run up to 3 ms
+    /// ahead of the host clock before it sleeps (`VM_CLOCK_ADVANCE` in QEMU's `cpu-exec.c`), so
+    /// a step of tens to hundreds of µs would still come back at the host's emulation speed.
+    /// The firmware's SysTick under `-icount` counts exactly the instructions of the step.
+    pub fn start_paced(firmware: &Path, cfg: &ControllerConfig) -> Result<Self, LoadError> {
+        let mut q = Self::start(firmware, Some(ICOUNT_SHIFT))?;
+        q.paced = true;
+        q.load_config(cfg)?;
+        Ok(q)
+    }
+
+    /// The firmware's step times (instructions, in order), when QEMU counted them.
+    pub fn step_instructions(&self) -> Option<Vec<f64>> {
+        self.counted.then(|| self.step_ticks.iter().map(|&t| instructions_of_ticks(t)).collect())
+    }
+
+    /// Reads the answer to the step trigger of `tick_us`: its command, and the firmware's
+    /// [`StepTime`] that follows it.
+    fn read_step(&mut self, tick_us: u64) -> Result<(ToPlant, StepTime), QemuError> {
+        let t0 = Instant::now();
+        let mut buf = [0u8; 512];
+        let mut cmd = None;
+        loop {
+            if t0.elapsed() > WATCHDOG {
+                return Err(QemuError(format!(
+                    "no command and step time from the firmware within {WATCHDOG:?}"
+                )));
+            }
+            let n = self.read_some(&mut buf)?;
+            self.uart_bytes.1 += n as u64;
+            let mut rest = &buf[..n];
+            while let Some(frame) = self.acc.feed(&mut rest) {
+                let msg = frame
+                    .and_then(decode_frame::<ToPlant>)
+                    .map_err(|e| QemuError(format!("bad frame from the firmware: {e}")))?;
+                match msg {
+                    ToPlant::Command(_) => cmd = Some(msg),
+                    ToPlant::StepTime(st) => {
+                        let Some(c) = cmd.take() else {
+                            return Err(QemuError(format!(
+                                "the firmware sent a step time (tick {} µs) without a command",
+                                st.tick_us
+                            )));
+                        };
+                        if st.tick_us != tick_us {
+                            return Err(QemuError(format!(
+                                "the firmware timed the step of tick {} µs, not {tick_us} µs",
+                                st.tick_us
+                            )));
+                        }
+                        // The step time is the last frame a trigger is answered with.
+                        return Ok((c, st));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    fn read_some(&mut self, buf: &mut [u8]) -> Result<usize, QemuError> {
+        match self.stream.read(buf) {
+            Ok(0) => Err(QemuError("the firmware's UART closed (QEMU exited)".into())),
+            Ok(n) => Ok(n),
+            Err(e) => Err(QemuError(format!("read from the firmware: {e}"))),
+        }
     }
 
     /// Loads `cfg` into the firmware (in place of its built-in configuration) and waits for its
@@ -313,11 +416,7 @@ impl QemuController {
             if t0.elapsed() > WATCHDOG {
                 return Err(QemuError(format!("no answer from the firmware within {WATCHDOG:?}")));
             }
-            let n = match self.stream.read(&mut buf) {
-                Ok(0) => return Err(QemuError("the firmware's UART closed (QEMU exited)".into())),
-                Ok(n) => n,
-                Err(e) => return Err(QemuError(format!("read from the firmware: {e}"))),
-            };
+            let n = self.read_some(&mut buf)?;
             let mut rest = &buf[..n];
             let mut found = None;
             while let Some(frame) = self.acc.feed(&mut rest) {
@@ -351,15 +450,44 @@ impl ControllerSide for QemuController {
             return;
         }
         let trigger = ToController::Heartbeat(Heartbeat { role: Role::Plant, tick_us: now_us });
-        let r = self
-            .queue(&trigger)
-            .and_then(|()| self.flush())
-            .and_then(|()| self.read_until(|m| matches!(m, ToPlant::Command(_))));
+        let r = self.queue(&trigger).and_then(|()| {
+            self.uart_bytes.0 += self.out.len() as u64;
+            self.flush()?;
+            let sent = Instant::now();
+            let (cmd, st) = self.read_step(now_us)?;
+            Ok((sent, cmd, st))
+        });
         match r {
-            Ok(cmd) => out.push(cmd),
+            Ok((sent, cmd, st)) => {
+                self.step_ticks.push(st.clock_ticks);
+                if self.paced {
+                    let chip = instructions_of_ticks(st.clock_ticks) / CHIP_HZ;
+                    if !hold_until(sent + Duration::from_secs_f64(chip)) {
+                        self.emulation_late += 1;
+                    }
+                }
+                out.push(cmd);
+            }
             Err(e) => self.error = Some(e),
         }
     }
+}
+
+/// Waits until `until` (sleeping, then spinning the last stretch that a sleep would overshoot);
+/// `false` if it had already passed.
+fn hold_until(until: Instant) -> bool {
+    const SPIN: Duration = Duration::from_micros(100);
+    let now = Instant::now();
+    if now >= until {
+        return false;
+    }
+    if until - now > SPIN {
+        std::thread::sleep(until - now - SPIN);
+    }
+    while Instant::now() < until {
+        std::hint::spin_loop();
+    }
+    true
 }
 
 impl Drop for QemuController {
@@ -382,6 +510,16 @@ mod tests {
 
     /// Anything but a 32-bit little-endian ARM ELF executable is refused before QEMU starts,
     /// naming the file and what it is.
+    #[test]
+    fn a_hold_waits_out_its_instant_and_says_when_it_came_too_late() {
+        let until = Instant::now() + Duration::from_micros(800);
+        assert!(hold_until(until));
+        assert!(Instant::now() >= until);
+        assert!(!hold_until(until));
+        // 4000 SysTick ticks at shift 4: 10,000 instructions.
+        assert_eq!(instructions_of_ticks(4000), 10_000.0);
+    }
+
     #[test]
     fn only_an_arm_elf_executable_is_taken_as_firmware() {
         let e = refusal(b"hello\n");

@@ -113,7 +113,7 @@ impl PlantSide for ToyPlant {
             }
             ToPlant::HelloReply(r) => self.handshake = Some(r.result),
             // The toy plant loads no configuration.
-            ToPlant::Heartbeat(_) | ToPlant::ConfigReply(_) => {}
+            ToPlant::Heartbeat(_) | ToPlant::ConfigReply(_) | ToPlant::StepTime(_) => {}
         }
     }
 

@@ -92,6 +92,7 @@ fn kind(m: &ToPlant) -> &'static str {
         ToPlant::Command(_) => "a command",
         ToPlant::Heartbeat(_) => "a heartbeat",
         ToPlant::ConfigReply(_) => "a configuration reply",
+        ToPlant::StepTime(_) => "a step time",
     }
 }
 

@@ -5,8 +5,7 @@
 use std::path::Path;
 use std::process::Command;
 
-/// `-icount shift` used: one SysTick tick of the 25 MHz clock is then 40 / 2^4 = 2.5 instructions.
-pub const ICOUNT_SHIFT: u32 = 4;
+use crate::dp::qemu::ICOUNT_SHIFT;
 
 /// The OBRC step budget at 168 MHz (s): 20 µs (issue #7).
 pub const OBRC_STEP_BUDGET_S: f64 = 20e-6;

@@ -86,6 +86,80 @@ pub struct RealtimeFile {
     pub plant_jitter: Option<TimingFile>,
     /// The real-time conditions in force (scheduling, memory locking, CPUs) and the machine.
     pub conditions: crate::results::timing::ConditionsFile,
+    /// The firmware's own step times, when the controller was the firmware in QEMU (`null`
+    /// otherwise).
+    #[serde(default)]
+    pub firmware_step: Option<FirmwareStepFile>,
+}
+
+/// The firmware's own step times in a real-time run (`protocol::StepTime`, counted by its
+/// SysTick under QEMU's `-icount`): what the step costs on the chip, whatever the host's speed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FirmwareStepFile {
+    /// QEMU's `-icount shift` the counts were taken under.
+    pub icount_shift: u32,
+    /// The chip clock the times are given at (Hz; one instruction a cycle).
+    pub chip_hz: f64,
+    /// Steps timed.
+    pub steps: u64,
+    /// Instructions per step: mean, median, 99th percentile, most.
+    pub instructions_mean: f64,
+    /// See `instructions_mean`.
+    pub instructions_p50: f64,
+    /// See `instructions_mean`.
+    pub instructions_p99: f64,
+    /// See `instructions_mean`.
+    pub instructions_max: f64,
+    /// The median step on the chip (µs).
+    pub chip_p50_us: f64,
+    /// The 99th-percentile step on the chip (µs).
+    pub chip_p99_us: f64,
+    /// The longest step on the chip (µs).
+    pub chip_max_us: f64,
+    /// Steps that QEMU answered later than the chip would have (the host emulated them slower,
+    /// or QEMU's UART model took longer to move the bytes): their commands went when they came,
+    /// so their latency holds the emulator's time.
+    pub emulation_late: u64,
+    /// Bytes written to the firmware's UART a step (its inbox and the trigger), mean.
+    pub uart_bytes_in_per_step: f64,
+    /// Bytes it answered with a step (the command and the step time), mean.
+    pub uart_bytes_out_per_step: f64,
+    /// What both would take on a 115,200-baud serial line (10 bits a byte), ms: the link a
+    /// DP computer's UART would be, for comparison with the emulated one.
+    pub serial_115200_ms: f64,
+}
+
+impl FirmwareStepFile {
+    /// The step times of `q`, if it counted instructions and ran a step.
+    pub fn of(q: &crate::dp::qemu::QemuController) -> Option<Self> {
+        let mut n = q.step_instructions()?;
+        if n.is_empty() {
+            return None;
+        }
+        let mean = n.iter().sum::<f64>() / n.len() as f64;
+        n.sort_by(f64::total_cmp);
+        // Nearest rank, as the latency percentiles are taken.
+        let rank = |p: f64| n[((p * n.len() as f64).ceil() as usize).clamp(1, n.len()) - 1];
+        let chip_us = |i: f64| i / crate::dp::qemu::CHIP_HZ * 1e6;
+        Some(FirmwareStepFile {
+            icount_shift: crate::dp::qemu::ICOUNT_SHIFT,
+            chip_hz: crate::dp::qemu::CHIP_HZ,
+            steps: n.len() as u64,
+            instructions_mean: mean,
+            instructions_p50: rank(0.5),
+            instructions_p99: rank(0.99),
+            instructions_max: n[n.len() - 1],
+            chip_p50_us: chip_us(rank(0.5)),
+            chip_p99_us: chip_us(rank(0.99)),
+            chip_max_us: chip_us(n[n.len() - 1]),
+            emulation_late: q.emulation_late,
+            uart_bytes_in_per_step: q.uart_bytes.0 as f64 / n.len() as f64,
+            uart_bytes_out_per_step: q.uart_bytes.1 as f64 / n.len() as f64,
+            serial_115200_ms: (q.uart_bytes.0 + q.uart_bytes.1) as f64 / n.len() as f64 * 10.0
+                / 115_200.0
+                * 1e3,
+        })
+    }
 }
 
 /// Everything one run needs.
@@ -455,13 +529,6 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let every_us = ((opts.output_every_s * 1e6).round() as u64).max(s.controller_period_us());
     let (mut plant, ccfg) = DpPlant::new(&db, s, every_us)?;
     let (mut native, mut qemu) = start_controller(opts, ccfg)?;
-    let ctrl: &mut dyn ControllerSide = if let Some(n) = native.as_mut() {
-        n
-    } else if let Some(q) = qemu.as_mut() {
-        q
-    } else {
-        return Err(RunFailure::Unsupported("no controller"));
-    };
     let cfg = loop_config(s);
     let mut rec = match &opts.record {
         Some(p) => {
@@ -483,29 +550,45 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
     let mut measured = None;
     let loop_summary = match opts.clock {
         Clock::Lockstep => {
+            let ctrl: &mut dyn ControllerSide = match (native.as_mut(), qemu.as_mut()) {
+                (Some(n), _) => n,
+                (None, Some(q)) => q,
+                (None, None) => return Err(RunFailure::Unsupported("no controller")),
+            };
             run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())?
         }
         Clock::Realtime { speedup } => {
-            let (Some(n), LinkKind::Inproc) = (native.as_mut(), opts.link) else {
+            if opts.link != LinkKind::Inproc {
                 return Err(RunFailure::Unsupported(
-                    "--clock realtime runs here in one process over the in-process link with the \
-                     host-native controller (over iceoryx2 it runs in two processes: \
-                     `hil run --transport iceoryx2` or `hil plant` with `hil controller`; the QEMU \
-                     run is lockstep only)",
+                    "--clock realtime runs here in one process over the in-process link (over \
+                     iceoryx2 it runs in two processes: `hil run --transport iceoryx2` or \
+                     `hil plant` with `hil controller`)",
                 ));
-            };
+            }
             drop((pe, ce));
             let (mut p, mut c) = crate::link::inproc_pair();
-            let r = crate::engine::realtime::run_realtime(
-                &mut plant,
-                n,
-                &mut p,
-                &mut c,
-                &cfg,
-                speedup,
-                rec.as_mut(),
-            )?;
-            realtime = Some(realtime_file(speedup, &r));
+            let r = match (native.as_mut(), qemu.as_mut()) {
+                (Some(n), _) => crate::engine::realtime::run_realtime(
+                    &mut plant,
+                    n,
+                    &mut p,
+                    &mut c,
+                    &cfg,
+                    speedup,
+                    rec.as_mut(),
+                )?,
+                (None, Some(q)) => crate::engine::realtime::run_realtime(
+                    &mut plant,
+                    q,
+                    &mut p,
+                    &mut c,
+                    &cfg,
+                    speedup,
+                    rec.as_mut(),
+                )?,
+                (None, None) => return Err(RunFailure::Unsupported("no controller")),
+            };
+            realtime = Some(realtime_file(speedup, &r, qemu.as_ref()));
             let s = r.run_summary();
             measured = Some(r);
             s
@@ -541,7 +624,11 @@ fn start_controller(
         }
         ControllerKind::Qemu(elf) => {
             use crate::dp::qemu::{LoadError, QemuController};
-            let q = QemuController::start_loaded(elf, &ccfg).map_err(|e| match e {
+            let start = match opts.clock {
+                Clock::Lockstep => QemuController::start_loaded,
+                Clock::Realtime { .. } => QemuController::start_paced,
+            };
+            let q = start(elf, &ccfg).map_err(|e| match e {
                 LoadError::Link(e) => RunFailure::QemuStart(e),
                 LoadError::Refused(why) => RunFailure::FirmwareConfig(why),
             })?;
@@ -573,9 +660,15 @@ fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
     }
 }
 
-/// The real-time measurements of a run as `summary.json` holds them.
-pub fn realtime_file(speedup: f64, r: &crate::engine::realtime::RealtimeSummary) -> RealtimeFile {
+/// The real-time measurements of a run as `summary.json` holds them; with the firmware in QEMU,
+/// its own step times too.
+pub fn realtime_file(
+    speedup: f64,
+    r: &crate::engine::realtime::RealtimeSummary,
+    qemu: Option<&crate::dp::qemu::QemuController>,
+) -> RealtimeFile {
     RealtimeFile {
+        firmware_step: qemu.and_then(FirmwareStepFile::of),
         speedup,
         controller_phase_ms: r.controller_phase_us as f64 * 1e-3,
         samples: r.samples,

@@ -123,6 +123,10 @@ pub fn samples() -> Vec<(&'static str, Msg)> {
             })),
         ),
         (
+            "step_time",
+            Msg::P(ToPlant::StepTime(StepTime { tick_us: 12_300_000, clock_ticks: 0x00ff_ffff })),
+        ),
+        (
             "config_reply_invalid",
             Msg::P(ToPlant::ConfigReply(ConfigReply {
                 config_digest: 0x0123_4567_89ab_cdef,
@@ -328,6 +332,9 @@ pub fn to_plant(finite: bool) -> impl Strategy<Value = ToPlant> {
         (any::<u64>(), proptest::option::of(refusal())).prop_map(|(config_digest, refused)| {
             ToPlant::ConfigReply(ConfigReply { config_digest, refused })
         }),
+        (any::<u64>(), any::<u32>()).prop_map(|(tick_us, clock_ticks)| ToPlant::StepTime(
+            StepTime { tick_us, clock_ticks }
+        )),
     ]
 }
 
