@@ -408,6 +408,65 @@ fn firmware_in_qemu_runs_in_real_time_and_reports_its_own_step_time() {
     assert!(fw["uart_bytes_in_per_step"].as_f64().unwrap() > 0.0, "{fw}");
 }
 
+/// `hil campaign --preset timing`, short: every transport × phase × impairment runs in real time
+/// and lands in `timing.csv`, the delay-margin runs in `summary.csv`, and both figures are
+/// drawn. Checked on structure only (no wall-clock bound): with a 20 ms phase and perfect links
+/// every sample is answered and none faster than the phase; an impaired run answers none faster
+/// than the two injected 50 ms delays less their 10 ms jitter; the QEMU rows carry the firmware's
+/// own step time.
+#[test]
+fn the_timing_campaign_writes_its_table_and_figures() {
+    let root = common::root();
+    let with_qemu = qemu_and(&root.join(hil_harness::dp::qemu::DEFAULT_FIRMWARE));
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("timing");
+    let args = [
+        "campaign",
+        "--preset",
+        "timing",
+        "--duration",
+        "1",
+        "--jobs",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    // A hang guard, not a timing: 16 real-time runs and 28 lockstep runs, a few minutes on a
+    // loaded 2-core machine.
+    let o = finish_within(spawn(&args), "campaign --preset timing", Duration::from_secs(600));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.join("timing.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 16, "{csv}");
+    let num = |r: &[&str], name: &str| r[col(name)].parse::<f64>().unwrap();
+    for r in &rows {
+        if r[col("transport")] == "qemu" && !with_qemu {
+            continue;
+        }
+        assert!(r[col("error")].is_empty(), "{r:?}");
+        assert_eq!(num(r, "samples"), 10.0, "{r:?}");
+        let (phase, delay) = (num(r, "phase_ms"), num(r, "delay_ms"));
+        if delay == 0.0 && phase == 20.0 {
+            assert_eq!(num(r, "answered"), 10.0, "{r:?}");
+            assert!(num(r, "latency_p50_us") >= 20_000.0, "{r:?}");
+        }
+        if delay > 0.0 && num(r, "answered") > 0.0 {
+            assert!(num(r, "latency_p50_us") >= 80_000.0, "{r:?}");
+        }
+        if r[col("transport")] == "qemu" {
+            assert!(num(r, "firmware_chip_p50_us") > 0.0, "{r:?}");
+        }
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 2 * 14, "{summary}");
+    for f in ["timing_latency.png", "timing_delay_margin.png"] {
+        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 10_000, "{f}");
+    }
+}
+
 /// A worst-case failure through the firmware in QEMU: the PID on thrusters in the standby beam
 /// sea, beyond what the thrusters left after the stern pair's loss can hold, the pair lost at
 /// 250 s. The firmware's consequence analysis (f32, warm started, 8 Newton iterations a group

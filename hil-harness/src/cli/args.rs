@@ -224,8 +224,11 @@ pub enum TransportKind {
     /// iceoryx2 shared memory.
     Iceoryx2,
     /// The controller firmware in QEMU's mps2-an386 (Cortex-M4F) over its UART: processor in
-    /// the loop, lockstep.
+    /// the loop, in lockstep or real time.
     Qemu,
+    /// UDP datagrams on the loopback interface between the plant's and the controller's
+    /// threads of this process: the network stack, for comparison (real time only).
+    Udp,
 }
 
 /// The clock of `--clock` and `--speedup`: a lockstep run runs as fast as it can, so a

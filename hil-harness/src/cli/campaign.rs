@@ -79,6 +79,15 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     {
         return Err(CliError::usage(format!("--headings: {bad} is not a heading in [0, 360)°")));
     }
+    if a.preset == CampaignPreset::Timing {
+        let s = &a.sharding;
+        if s.shard.is_some() || s.shards.is_some() || !s.merge.is_empty() {
+            return Err(CliError::usage(
+                "--preset timing does not shard: its real-time runs measure the machine they run \
+                 on, one after another",
+            ));
+        }
+    }
     let (execution, picked) = a.sharding.execution(&a.out)?;
     let out = match &execution {
         Execution::Shard { top, .. } => top.clone(),
@@ -131,6 +140,7 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     }
     let table = match a.preset {
         CampaignPreset::Validation | CampaignPreset::Wcf => a.out.join("results.md"),
+        CampaignPreset::Timing => a.out.join("timing.csv"),
         _ => a.out.join("summary.csv"),
     };
     println!(

@@ -253,6 +253,12 @@ fn run_level3(
         TransportKind::Inproc => (LinkKind::Inproc, ControllerKind::Native, "inproc"),
         TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native, "iceoryx2"),
         TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone()), "qemu"),
+        TransportKind::Udp => {
+            return Err(CliError::usage(
+                "--transport udp runs in real time only; Level 3 runs in lockstep: use inproc, \
+                 iceoryx2 or qemu",
+            ));
+        }
     };
     let targets = level3::targets(&lv2.results, l3_headings);
     let opts = Level3Options {

@@ -99,10 +99,8 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
     if !a.toy {
         return cmd_run_dp(a, clock);
     }
-    if a.transport == TransportKind::Qemu {
-        return Err(CliError::usage(
-            "`--toy` has no firmware: use `--transport inproc` or `iceoryx2`",
-        ));
+    if matches!(a.transport, TransportKind::Qemu | TransportKind::Udp) {
+        return unreachable_qemu();
     }
     let loop_cfg = toy_loop_config(&a.config, &a.scenario, a.duration_us, clock)?;
     if a.transport == TransportKind::Iceoryx2 {
@@ -136,7 +134,9 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
                 }
                 s
             }
-            TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
+            TransportKind::Iceoryx2 | TransportKind::Qemu | TransportKind::Udp => {
+                unreachable_qemu()?
+            }
         };
         println!("real time ×{speedup}, {} µs simulated", loop_cfg.duration_us);
         println!("{summary}");
@@ -155,7 +155,7 @@ pub fn cmd_run(a: &RunArgs) -> Result<(), CliError> {
             let (mut p, mut c) = inproc_pair();
             run_lockstep(&mut plant, &mut ctrl, &mut p, &mut c, &loop_cfg, rec.as_mut())
         }
-        TransportKind::Iceoryx2 | TransportKind::Qemu => unreachable_qemu()?,
+        TransportKind::Iceoryx2 | TransportKind::Qemu | TransportKind::Udp => unreachable_qemu()?,
     };
     let summary = result.map_err(|e| CliError::failed(e.to_string()))?;
     if let (Some(r), Some(p)) = (rec, &a.record) {
@@ -213,9 +213,12 @@ fn toy_two_processes(
     toy_end()
 }
 
-/// `--toy --transport qemu` is refused before any loop starts; this keeps the matches total.
+/// `--toy --transport qemu|udp` is refused before any loop starts; this keeps the matches total.
 fn unreachable_qemu<T>() -> Result<T, CliError> {
-    Err(CliError::usage("`--toy` has no firmware: use `--transport inproc` or `iceoryx2`"))
+    Err(CliError::usage(
+        "`--toy` runs over `--transport inproc` or `iceoryx2` only (it has no firmware, and no \
+         UDP link)",
+    ))
 }
 
 /// `hil run` of the DP model on `clock`: in this process, or the controller in a child process.
@@ -236,6 +239,13 @@ pub fn cmd_run_dp(a: &RunArgs, clock: Clock) -> Result<(), CliError> {
         }
         TransportKind::Iceoryx2 => (LinkKind::Iceoryx2, ControllerKind::Native),
         TransportKind::Qemu => (LinkKind::Inproc, ControllerKind::Qemu(a.firmware.clone())),
+        TransportKind::Udp if a.clock == ClockKind::Lockstep => {
+            return Err(CliError::usage(
+                "--transport udp runs in real time only (give --clock realtime): a lockstep run \
+                 needs a link that has delivered a frame when its send returns",
+            ));
+        }
+        TransportKind::Udp => (LinkKind::Udp, ControllerKind::Native),
     };
     let opts = RunOptions {
         db: a.scenario.db(&scenario),

@@ -510,6 +510,33 @@ mod tests {
         assert_eq!(s.plant_wake_values.len(), 100);
     }
 
+    /// The same over the UDP loopback link.
+    #[test]
+    fn a_controller_phase_answers_every_sample_after_the_phase_over_udp() {
+        let cfg = LoopConfig {
+            duration_us: 5_000_000,
+            controller_phase_us: 50_000,
+            ..Default::default()
+        };
+        let (mut p, mut c) = crate::link::udp::udp_pair().unwrap();
+        let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
+        let s = run_realtime::<_, _, Vec<u8>>(
+            &mut plant,
+            &mut ToyController::new(),
+            &mut p,
+            &mut c,
+            &cfg,
+            2.0,
+            None,
+        )
+        .unwrap();
+        assert_eq!((s.samples, s.answered, s.controller_steps), (50, 50, 50), "{s:?}");
+        let phase_wall = Duration::from_micros(25_000);
+        assert!(s.latency_values.iter().all(|&l| l >= phase_wall), "{:?}", s.latency_values);
+        let lat = s.latency.unwrap();
+        assert!(lat.p50 < phase_wall + Duration::from_millis(5), "{lat}");
+    }
+
     #[test]
     fn a_phase_of_a_period_or_more_is_refused() {
         let cfg = LoopConfig { controller_phase_us: 100_000, ..Default::default() };

@@ -6,6 +6,7 @@
 
 pub mod ipc;
 pub mod record;
+pub mod udp;
 pub mod wake;
 
 use std::collections::VecDeque;
@@ -79,6 +80,14 @@ pub enum LinkError {
         link: String,
         /// The end taken: "plant" or "controller".
         end: &'static str,
+    },
+    /// A UDP socket operation failed.
+    #[error("transport failure: UDP: {op}: {reason}")]
+    Udp {
+        /// What was being done ("bind", "send", …).
+        op: &'static str,
+        /// The operating system's error.
+        reason: String,
     },
     /// iceoryx2 failed an operation on a node, service or port.
     #[error("transport failure: iceoryx2: {op}{}: {reason}", on_service(service))]

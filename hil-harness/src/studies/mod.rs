@@ -5,7 +5,8 @@
 //! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
 //!   thrusters, thruster loss, delay margin), [`validation`] (all of them and the
-//!   `results.md` of docs/VALIDATION.md) and [`wcf`] (the worst-case failure study). They share [`runner`] (options, parallel execution,
+//!   `results.md` of docs/VALIDATION.md), [`wcf`] (the worst-case failure study) and [`timing`]
+//!   (real-time latency over the transports, the laws' delay margins). They share [`runner`] (options, parallel execution,
 //!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
 //!   [`run_id`].
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`;
@@ -25,5 +26,6 @@ pub mod session_bench;
 pub mod shard;
 pub mod shard_error;
 pub mod thrusters;
+pub mod timing;
 pub mod validation;
 pub mod wcf;

@@ -40,6 +40,8 @@ pub enum LinkKind {
     /// --transport iceoryx2` and `hil plant` instead run the controller in its own process
     /// ([`crate::cli::setup::dp_plant_side`]).
     Iceoryx2,
+    /// UDP datagrams on the loopback interface, both ends in this process (real time only).
+    Udp,
 }
 
 /// p50/p99/max of a timing (µs), as `summary.json` holds them.
@@ -544,7 +546,6 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
         }
         None => None,
     };
-    let (mut pe, mut ce) = open_link(opts.link)?;
     let t0 = Instant::now();
     let mut realtime = None;
     let mut measured = None;
@@ -555,37 +556,17 @@ pub fn run(opts: &RunOptions) -> Result<RunOutcome, RunFailure> {
                 (None, Some(q)) => q,
                 (None, None) => return Err(RunFailure::Unsupported("no controller")),
             };
+            let (mut pe, mut ce) = open_link(opts.link)?;
             run_lockstep(&mut plant, ctrl, pe.as_mut(), ce.as_mut(), &cfg, rec.as_mut())?
         }
         Clock::Realtime { speedup } => {
-            if opts.link != LinkKind::Inproc {
-                return Err(RunFailure::Unsupported(
-                    "--clock realtime runs here in one process over the in-process link (over \
-                     iceoryx2 it runs in two processes: `hil run --transport iceoryx2` or \
-                     `hil plant` with `hil controller`)",
-                ));
-            }
-            drop((pe, ce));
-            let (mut p, mut c) = crate::link::inproc_pair();
             let r = match (native.as_mut(), qemu.as_mut()) {
-                (Some(n), _) => crate::engine::realtime::run_realtime(
-                    &mut plant,
-                    n,
-                    &mut p,
-                    &mut c,
-                    &cfg,
-                    speedup,
-                    rec.as_mut(),
-                )?,
-                (None, Some(q)) => crate::engine::realtime::run_realtime(
-                    &mut plant,
-                    q,
-                    &mut p,
-                    &mut c,
-                    &cfg,
-                    speedup,
-                    rec.as_mut(),
-                )?,
+                (Some(n), _) => {
+                    realtime_over(opts.link, &mut plant, n, &cfg, speedup, rec.as_mut())?
+                }
+                (None, Some(q)) => {
+                    realtime_over(opts.link, &mut plant, q, &cfg, speedup, rec.as_mut())?
+                }
                 (None, None) => return Err(RunFailure::Unsupported("no controller")),
             };
             realtime = Some(realtime_file(speedup, &r, qemu.as_ref()));
@@ -637,6 +618,34 @@ fn start_controller(
     }
 }
 
+/// Runs `plant` and `ctrl` in real time over a link of kind `link` opened in this process.
+fn realtime_over<C: ControllerSide + Send, W: std::io::Write + Send>(
+    link: LinkKind,
+    plant: &mut DpPlant,
+    ctrl: &mut C,
+    cfg: &LoopConfig,
+    speedup: f64,
+    rec: crate::engine::run::Sink<'_, W>,
+) -> Result<crate::engine::realtime::RealtimeSummary, RunFailure> {
+    use crate::engine::realtime::run_realtime;
+    Ok(match link {
+        LinkKind::Inproc => {
+            let (mut p, mut c) = crate::link::inproc_pair();
+            run_realtime(plant, ctrl, &mut p, &mut c, cfg, speedup, rec)?
+        }
+        LinkKind::Udp => {
+            let (mut p, mut c) = crate::link::udp::udp_pair()?;
+            run_realtime(plant, ctrl, &mut p, &mut c, cfg, speedup, rec)?
+        }
+        LinkKind::Iceoryx2 => {
+            return Err(RunFailure::Unsupported(
+                "--clock realtime over iceoryx2 runs in two processes: `hil run --transport \
+                 iceoryx2` or `hil plant` with `hil controller`",
+            ));
+        }
+    })
+}
+
 /// The plant's and the controller's ends of a link.
 type LinkEnds = (Box<dyn Transport>, Box<dyn Transport>);
 
@@ -647,6 +656,10 @@ fn open_link(link: LinkKind) -> Result<LinkEnds, RunFailure> {
             let (p, c) = crate::link::inproc_pair();
             Ok((Box::new(p), Box::new(c)))
         }
+        LinkKind::Udp => Err(RunFailure::Unsupported(
+            "--transport udp runs in real time only: a lockstep run needs a link that has \
+             delivered a frame when its send returns",
+        )),
         LinkKind::Iceoryx2 => {
             let link = crate::link::ipc::unique_link_name("run");
             let t = std::time::Duration::from_secs(10);
@@ -792,6 +805,7 @@ pub fn summary_file(
             (ControllerKind::Qemu(_), _) => "qemu",
             (_, LinkKind::Inproc) => "inproc",
             (_, LinkKind::Iceoryx2) => "iceoryx2",
+            (_, LinkKind::Udp) => "udp",
         },
         realtime,
         scenario: s.clone(),

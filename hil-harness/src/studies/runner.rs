@@ -31,6 +31,9 @@ pub enum CampaignPreset {
     /// Worst-case failure: each redundancy group lost inside and outside its post-failure
     /// static envelope, both laws, several seeds.
     Wcf,
+    /// HIL timing: latency and jitter in real time over every transport × controller phase ×
+    /// injected delay, beside each law's delay margin.
+    Timing,
 }
 
 /// The wave headings of every campaign (deg).
