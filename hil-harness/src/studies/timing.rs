@@ -1,7 +1,7 @@
 //! `hil campaign --preset timing`: what a DP computer sees of the rig's timing, and how that
 //! compares with what the control laws tolerate.
 //!
-//! 1. **Real time** ([`REALTIME_CASES`]): the standby OBRC in paper actuation, run in real time
+//! 1. **Real time** ([`realtime_cases`]): the standby OBRC in paper actuation, run in real time
 //!    (×1) over each transport (the controller in a thread of this process, in its own process
 //!    over iceoryx2, in a thread over UDP loopback, and the firmware in QEMU) × controller phase
 //!    ([`PHASES_MS`]) × link impairment (none, or [`DELAY_MS`] of delay with [`JITTER_MS`] of
