@@ -1,12 +1,14 @@
 //! The application: the handshake, the inbox of one period, and the controller step. Board
 //! independent.
 //!
-//! Lockstep (the default, for processor-in-the-loop): the host owns the clock. It sends the
-//! messages due at the controller, then a [`protocol::Heartbeat`] from the plant whose `tick_us` is
-//! the step time; the firmware runs exactly one step per such heartbeat and answers with the
-//! [`protocol::ActuatorCommand`]. So a dropped or delayed sensor frame is handled exactly as on
+//! The host owns the clock. It sends the messages due at the controller, then a
+//! [`protocol::Heartbeat`] from the plant whose `tick_us` is the step time; the firmware runs
+//! exactly one step per such heartbeat and answers with the [`protocol::ActuatorCommand`] (and
+//! its own time of the step, [`protocol::StepTime`]). So a dropped or delayed sensor frame is handled exactly as on
 //! the host (dead reckoning), and the closed loop can be compared with the host-native run.
-//! With the `timer` feature the firmware steps on SysTick instead, at its configured period.
+//! In a real-time run the host sends the trigger on its wall-clock grid; the firmware has no
+//! clock of its own to step on (a board's timer would be the next step for a stand-alone DP
+//! computer).
 //!
 //! Configuration: the firmware starts with its built-in configuration ([`vessel::config`]); a
 //! host may load another with [`protocol::ConfigChunk`]s after the handshake (see the protocol

@@ -1,5 +1,5 @@
 //! The firmware binary: handshake, then one controller step per step trigger from the host
-//! (lockstep, see [`firmware::app`]) or per SysTick period (`timer` feature), over UART0.
+//! (see [`firmware::app`]), over UART0.
 #![no_std]
 #![no_main]
 
@@ -16,7 +16,7 @@ fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else { fail_safe(alarm::INTERNAL_FAULT) };
     // A configuration that fails its own check is a build defect: refuse to run DP with it.
     let Ok(mut app) = App::new() else { fail_safe(alarm::INTERNAL_FAULT) };
-    board::init(cp.SYST, None);
+    board::init(cp.SYST);
     let mut link = Link::new();
     loop {
         match link.poll() {

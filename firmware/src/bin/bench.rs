@@ -139,7 +139,7 @@ fn run_thrusters(name: &str, stern_lost: bool, barred: bool) {
 #[entry]
 fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else { halt(debug::EXIT_FAILURE) };
-    board::init(cp.SYST, None);
+    board::init(cp.SYST);
     run("obrc", ControlLaw::Obrc);
     run("pid", ControlLaw::Pid);
     run_thrusters("obrc_thrusters", false, false);

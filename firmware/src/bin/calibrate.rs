@@ -36,7 +36,7 @@ fn main() -> ! {
             cortex_m::asm::wfi();
         }
     };
-    board::init(cp.SYST, None);
+    board::init(cp.SYST);
     for n in [1_000u32, 10_000, 100_000] {
         let t0 = board::systick_now();
         spin(n);

@@ -70,23 +70,15 @@ unsafe impl cortex_m::interrupt::InterruptNumber for Irq {
     }
 }
 
-/// Sets up UART0 (interrupts in both directions) and SysTick as a free-running 24-bit counter.
-/// With the `timer` feature SysTick instead interrupts every `period_ticks`.
-pub fn init(mut syst: SYST, period_ticks: Option<u32>) {
+/// Sets up UART0 (interrupts in both directions) and SysTick as a free-running 24-bit counter
+/// (the firmware steps when the host's trigger comes; SysTick only measures).
+pub fn init(mut syst: SYST) {
     // 115,200 baud from the 25 MHz APB clock; QEMU ignores the rate but refuses a divider < 16.
     write_reg(BAUDDIV, SYSCLK_HZ / 115_200);
     write_reg(CTRL, CTRL_TXEN | CTRL_RXEN | CTRL_TXINTEN | CTRL_RXINTEN);
     syst.set_clock_source(SystClkSource::Core);
-    match period_ticks {
-        Some(p) => {
-            syst.set_reload(p.clamp(1, 0x00FF_FFFF) - 1);
-            syst.enable_interrupt();
-        }
-        None => {
-            syst.set_reload(0x00FF_FFFF);
-            syst.disable_interrupt();
-        }
-    }
+    syst.set_reload(0x00FF_FFFF);
+    syst.disable_interrupt();
     syst.clear_current();
     syst.enable_counter();
     // SAFETY: the handlers below only touch the lock-free queues, each in its one role.
