@@ -37,7 +37,9 @@ pub struct CampaignArgs {
     /// Seed of every run; with `--seeds N`, the first of N consecutive seeds.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
     pub seed: u64,
-    /// Seeds per case (wcf only) [default: 5].
+    /// Seeds per case: wcf [default: 5]; table4, table6 and thrusters run each seed's campaign
+    /// into OUT/seed-S/ and write the mean, standard deviation and most-probable maximum over
+    /// the seeds into OUT/summary.csv [default: one seed, no spread].
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
     /// Capability headings (deg, where the environment comes from), comma-separated (wcf only)
@@ -60,16 +62,18 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
     {
         return Err(CliError::usage(format!("--duration {d}: must be > 0 s")));
     }
-    if a.preset != CampaignPreset::Wcf {
-        for (flag, given) in [("--seeds", a.seeds.is_some()), ("--headings", a.headings.is_some())]
-        {
-            if given {
-                return Err(CliError::usage(format!(
-                    "{flag} is read only by `--preset wcf`; the other presets run one seed on \
-                     their own headings"
-                )));
-            }
-        }
+    if a.preset != CampaignPreset::Wcf && a.headings.is_some() {
+        return Err(CliError::usage(
+            "--headings is read only by `--preset wcf`; the other presets run their own headings"
+                .to_string(),
+        ));
+    }
+    if a.preset == CampaignPreset::Validation && a.seeds.is_some() {
+        return Err(CliError::usage(
+            "--seeds is not read by `--preset validation` (its report quotes one seed); run \
+             table4, table6 or thrusters with --seeds for the spread over seeds"
+                .to_string(),
+        ));
     }
     if a.seeds == Some(0) {
         return Err(CliError::usage("--seeds 0: a case needs at least one seed".to_string()));

@@ -16,7 +16,9 @@ use crate::dp::setup::entry_path;
 use crate::dp::setup::lcg_from_stern_m;
 use crate::dp::setup::plant_config;
 use crate::engine::sides::PlantSide;
-use crate::results::metrics::{EnvironmentLoads, LoadMeans, Sample, Stats, ThrusterRecord};
+use crate::results::metrics::{
+    EnvironmentLoads, LoadMeans, Sample, Stats, StatsConfig, ThrusterRecord, felt_acceleration,
+};
 use controller::ControllerConfig;
 use plant::HydroDatabase;
 use protocol::{
@@ -57,6 +59,35 @@ pub struct DpPlant {
     /// Messages lost to a `link-loss` fault: (not sent to the controller, taken in from it and
     /// discarded).
     pub link_loss_lost: (u64, u64),
+    /// The measurement point of the accelerations.
+    pub point: ResolvedPoint,
+    /// The controller's reference model, run here on the path the plant sends, for the path
+    /// error against what the controller tracks.
+    model: controller::reference::ReferenceModel<f64>,
+    model_limits: controller::reference::ReferenceLimits<f64>,
+}
+
+/// The measurement point of a run, resolved for its loading condition.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ResolvedPoint {
+    /// From the CoG in body axes (x forward, y starboard, z down; m).
+    pub from_cog_m: [f64; 3],
+    /// Where it came from: `scenario` (`[measurement_point]`), `topside` (the centre of the
+    /// vessel's `topside` wind area) or `cog` (a vessel without one).
+    pub source: String,
+}
+
+/// The measurement point of `scenario` in loading condition `loading`, for a CoG `lcg` forward
+/// of the stern and `vcg` above the water (see `Scenario::measurement_point`).
+pub fn measurement_point(scenario: &Scenario, loading: &str, lcg: f64, vcg: f64) -> ResolvedPoint {
+    let topside = scenario.vessel.wind_blocks(loading).into_iter().find(|b| b.name == "topside");
+    let (x, y, z, source) = match (scenario.measurement_point, topside) {
+        (Some(p), _) => (p.x_from_stern_m, p.y_m, p.z_above_swl_m, "scenario"),
+        (None, Some(b)) => (b.x_from_stern_m, 0.0, 0.5 * (b.z_bottom_m + b.z_top_m), "topside"),
+        (None, None) => return ResolvedPoint { from_cog_m: [0.0; 3], source: "cog".into() },
+    };
+    // Body z is down.
+    ResolvedPoint { from_cog_m: [x - lcg, y, vcg - z], source: source.into() }
 }
 
 /// Roll or pitch beyond this (deg) ends the simulation: the linear hydrostatics and radiation of
@@ -104,6 +135,16 @@ impl DpPlant {
         };
         let plant = plant::sim::Plant::new(db, &cfg)?;
         let ccfg = controller_config(scenario, &plant.controller_model(), lcg);
+        let point =
+            measurement_point(scenario, loading, lcg, crate::dp::setup::vcg_above_swl_m(db, lc));
+        let installed_thrust_n = scenario.vessel.thrusters.iter().map(|t| t.max_thrust_n).sum();
+        let r = &ccfg.reference;
+        let model_limits = controller::reference::ReferenceLimits {
+            accel_mps2: r.accel_mps2,
+            yaw_rate_radps: r.yaw_rate_radps,
+            yaw_accel_radps2: r.yaw_accel_radps2,
+            setpoint_speed_mps: r.setpoint_speed_mps,
+        };
         let n_thr = rated_n.len();
         for f in &scenario.faults {
             if let Some(&k) = f.thrusters().iter().find(|&&k| k >= n_thr.max(1)) {
@@ -126,7 +167,12 @@ impl DpPlant {
                 frozen_heading: None,
                 operator_sent_us: None,
                 path_sent: false,
-                stats: Stats::new(scenario.statistics_from_s(), scenario.preset.is_entry()),
+                stats: Stats::new(StatsConfig {
+                    init_s: scenario.statistics_from_s(),
+                    entry: scenario.preset.is_entry(),
+                    installed_thrust_n,
+                    sample_period_s: scenario.timing.controller_period_s,
+                }),
                 load_means: LoadMeans::default(),
                 samples: Vec::new(),
                 output_every_us: output_every_us.max(1),
@@ -137,6 +183,9 @@ impl DpPlant {
                     crate::dp::sensor_noise::SensorNoiseGen::new(scenario.sensors, scenario.seed)
                 }),
                 link_loss_lost: (0, 0),
+                point,
+                model: controller::reference::ReferenceModel::new(),
+                model_limits,
             },
             ccfg,
         ))
@@ -176,6 +225,7 @@ impl DpPlant {
         if path_due && !self.path_sent {
             self.path_sent = true;
             self.send_path(out);
+            self.start_model(now_us);
             self.operator_sent_us = Some(now_us);
         } else if due {
             if self.path_sent {
@@ -200,6 +250,19 @@ impl DpPlant {
                 heading_rad: 0.0,
                 speed_mps: p.speed_mps as f32,
             }));
+        }
+    }
+
+    /// Starts the copy of the controller's reference model on the path just sent, from the
+    /// path's start, with the values the wire carries. The controller starts its own when the
+    /// path arrives: later by the sensor link's delay, which the presets do not have.
+    fn start_model(&mut self, now_us: u64) {
+        if let Some(p) = &self.path {
+            let wire = |x: f64| f64::from(x as f32);
+            let from = nalgebra::Vector3::new(wire(p.from[0]), wire(p.from[1]), 0.0);
+            let to = nalgebra::Vector3::new(wire(p.to[0]), wire(p.to[1]), 0.0);
+            self.model.hold(from, now_us);
+            self.model.move_to(to, wire(p.speed_mps), &self.model_limits, now_us);
         }
     }
 
@@ -267,12 +330,22 @@ impl DpPlant {
             })
             .collect();
         let dir = self.path.map_or([1.0, 0.0], |p| p.dir);
+        let (eta, nu) = (self.plant.eta(), self.plant.nu());
+        let reference = self.reference(t_s);
+        let model_reference = if self.model.initialised {
+            let m = self.model.at(now_us).pos;
+            [m[0], m[1]]
+        } else {
+            [reference[0], reference[1]]
+        };
         let s = Sample {
             t_s,
-            eta: self.plant.eta(),
-            nu: self.plant.nu(),
+            eta,
+            nu,
             acc: [acc6[0], acc6[1], acc6[2]],
-            reference: self.reference(t_s),
+            acc_point: felt_acceleration(&acc6, &nu, &eta, &self.point.from_cog_m),
+            reference,
+            model_reference,
             path_dir: dir,
             tau: cmd.map_or([0.0; 3], |c| c.tau.map(f64::from)),
             status: cmd.map_or(0, |c| c.status),

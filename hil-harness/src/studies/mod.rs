@@ -7,7 +7,7 @@
 //!   thrusters, thruster loss, delay margin), [`validation`] (all of them and the
 //!   `results.md` of docs/VALIDATION.md) and [`wcf`] (the worst-case failure study). They share [`runner`] (options, parallel execution,
 //!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
-//!   [`run_id`].
+//!   [`run_id`]; [`seeds`] runs one of them over several seeds and writes the spread.
 //! - [`bench`](mod@bench): the iceoryx2 versus UDP loopback round-trip measurement of `hil bench`;
 //!   [`session_bench`]: its one-process against two-process lockstep (`hil bench --lockstep`).
 //! - [`firmware_perf`]: the firmware's per-step instruction counts in QEMU.
@@ -21,6 +21,7 @@ pub mod run;
 pub mod run_id;
 pub mod run_plots;
 pub mod runner;
+pub mod seeds;
 pub mod session_bench;
 pub mod shard;
 pub mod shard_error;

@@ -18,6 +18,7 @@ use crate::studies::runner::{
     CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute_last, figure_failure,
     find, heading_bars, write_summary_csv, writes_outputs,
 };
+use crate::studies::seeds;
 
 /// The peak periods of Table 4 (s).
 pub const TABLE4_TP_S: [f64; 6] = [5.0, 6.0, 7.0, 8.0, 9.0, 10.0];
@@ -71,20 +72,42 @@ pub fn table6_runs(opts: &CampaignOptions) -> Vec<(RunId, Scenario)> {
     v
 }
 
-/// `hil campaign --preset table4`: the runs into `opts.out/runs/`, `summary.csv`, the figures.
+/// `hil campaign --preset table4`: the runs into `opts.out/runs/`, `summary.csv`, the figures;
+/// with `--seeds`, each seed's into `opts.out/seed-S/` and their spread ([`seeds`]).
 pub fn run_table4(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
-    run_table(opts, &table4_runs(opts), table4_figures)
+    run_seeded(opts, table4_runs, table4_figures)
 }
 
-/// `hil campaign --preset table6`: the runs into `opts.out/runs/`, `summary.csv`, the figures.
+/// `hil campaign --preset table6`: as [`run_table4`] for Table 6.
 pub fn run_table6(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
-    run_table(opts, &table6_runs(opts), table6_figures)
+    run_seeded(opts, table6_runs, table6_figures)
+}
+
+type Figures = fn(&Path, &[CampaignRun]) -> Result<(), PlotError>;
+
+fn run_seeded(
+    opts: &CampaignOptions,
+    runs: fn(&CampaignOptions) -> Vec<(RunId, Scenario)>,
+    figures: Figures,
+) -> Result<Vec<CampaignRun>, RunFailure> {
+    let Some(list) = seeds::seed_list(opts) else {
+        return run_table(opts, &runs(opts), figures);
+    };
+    let per_seed = seeds::all_seeds(&list, |seed| {
+        let o = seeds::seed_options(opts, seed);
+        run_table(&o, &runs(&o), figures)
+    })?;
+    if writes_outputs(opts) {
+        let refs: Vec<Vec<&CampaignRun>> = per_seed.iter().map(|v| v.iter().collect()).collect();
+        seeds::write_seeded_summaries(&opts.out, &list, &refs)?;
+    }
+    Ok(per_seed.into_iter().flatten().collect())
 }
 
 fn run_table(
     opts: &CampaignOptions,
     list: &[(RunId, Scenario)],
-    figures: fn(&Path, &[CampaignRun]) -> Result<(), PlotError>,
+    figures: Figures,
 ) -> Result<Vec<CampaignRun>, RunFailure> {
     let runs = execute_last(opts, list, "")?;
     if writes_outputs(opts) {

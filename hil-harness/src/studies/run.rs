@@ -323,7 +323,10 @@ pub struct RunSummaryFile {
     pub sensors: crate::dp::sensor_noise::SensorNoise,
     /// Fixed latency injected on the command path (ms).
     pub command_delay_ms: f64,
-    /// Statistics after the initialisation.
+    /// Where the accelerations `max_point_*_acc_ms2` were measured and the topside limits
+    /// judged.
+    pub measurement_point: crate::dp::plant_side::ResolvedPoint,
+    /// Statistics after the initialisation (empty when the plant diverged).
     #[serde(flatten)]
     pub stats: StatsSummary,
     /// Means of the environmental loads over the statistics window (body axes at the CoG).
@@ -612,7 +615,7 @@ pub fn summary_file(
     provenance: Provenance,
 ) -> RunSummaryFile {
     let s = &opts.scenario;
-    let stats = plant.stats.summary(&TopsideLimits::default());
+    let stats = plant.stats.summary(&TopsideLimits::default(), plant.diverged_at_s.is_some());
     let duration_us = loop_config(s).duration_us;
     let stopped_at_s =
         (loop_summary.end_us < duration_us).then_some(loop_summary.end_us as f64 * 1e-6);
@@ -677,6 +680,7 @@ pub fn summary_file(
         thruster_monitor: s.thruster_monitor,
         sensors: s.sensors,
         command_delay_ms: s.link.command.latency_us as f64 * 1e-3,
+        measurement_point: plant.point.clone(),
         stats,
         mean_loads: plant.load_means.summary(),
         alarms,

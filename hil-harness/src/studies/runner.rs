@@ -11,6 +11,7 @@ use rayon::prelude::*;
 
 use crate::dp::scenario::{Actuation, Law, Scenario};
 use crate::engine::clock::Clock;
+use crate::results::metrics::StatsSummary;
 use crate::results::output::atomic_write;
 use crate::results::plots::{PlotError, bars};
 use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions, run};
@@ -400,17 +401,87 @@ max_offset_m,rms_offset_m,max_heading_error_deg,rms_heading_error_deg,max_surge_
 max_sway_acc_ms2,max_heave_acc_ms2,max_roll_deg,max_pitch_deg,max_thrust_utilisation,\
 mean_thrust_utilisation,saturated_fraction,max_path_error_m,rms_path_error_m,obrc_lambda,\
 obrc_rho1_max_per_s,obrc_disturbance_gain_per_s3,sensor_delay_ms,faults,exceedances,alarms,\
-wall_time_s";
+seed,diverged_at_s,max_lf_offset_m,rms_lf_offset_m,max_wf_offset_m,rms_wf_offset_m,\
+max_point_surge_acc_ms2,max_point_sway_acc_ms2,max_point_heave_acc_ms2,max_tau_x_n,max_tau_y_n,\
+max_tau_n_nm,rms_tau_x_n,rms_tau_y_n,rms_tau_n_nm,tau_above_installed_fraction,\
+max_model_path_error_m,rms_model_path_error_m,wall_time_s";
 
 fn triple(t: &[f64; 3]) -> String {
     format!("{} {} {}", t[0], t[1], t[2])
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x:.5}"))
+/// A statistic's cell: 5 decimals, empty when there is none (NaN: a diverged run).
+fn num(v: f64) -> String {
+    if v.is_finite() { format!("{v:.5}") } else { String::new() }
 }
 
-/// Writes `summary.csv` of `runs` (columns [`SUMMARY_HEAD`]).
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), num)
+}
+
+/// A numeric statistic of a run: its column name, its value (NaN when it has none: a
+/// diverged run, or a path error outside an entry), and whether it is a maximum over the
+/// record (the MPM over seeds is computed for those).
+pub struct StatColumn {
+    /// The column of `summary.csv`.
+    pub name: &'static str,
+    /// The value of a run.
+    pub value: fn(&StatsSummary) -> f64,
+    /// A maximum over the run's record.
+    pub is_max: bool,
+}
+
+macro_rules! col {
+    ($name:literal, $max:expr, $f:expr) => {
+        StatColumn { name: $name, value: $f, is_max: $max }
+    };
+}
+
+/// Every numeric statistic of a run, in the order of the aggregated `summary.csv` of a seeded
+/// campaign.
+pub const STAT_COLUMNS: [StatColumn; 31] = [
+    col!("max_offset_m", true, |s| s.max_offset_m),
+    col!("rms_offset_m", false, |s| s.rms_offset_m),
+    col!("max_lf_offset_m", true, |s| s.max_lf_offset_m),
+    col!("rms_lf_offset_m", false, |s| s.rms_lf_offset_m),
+    col!("max_wf_offset_m", true, |s| s.max_wf_offset_m),
+    col!("rms_wf_offset_m", false, |s| s.rms_wf_offset_m),
+    col!("max_heading_error_deg", true, |s| s.max_heading_error_deg),
+    col!("rms_heading_error_deg", false, |s| s.rms_heading_error_deg),
+    col!("max_surge_acc_ms2", true, |s| s.max_surge_acc_ms2),
+    col!("max_sway_acc_ms2", true, |s| s.max_sway_acc_ms2),
+    col!("max_heave_acc_ms2", true, |s| s.max_heave_acc_ms2),
+    col!("max_point_surge_acc_ms2", true, |s| s.max_point_surge_acc_ms2),
+    col!("max_point_sway_acc_ms2", true, |s| s.max_point_sway_acc_ms2),
+    col!("max_point_heave_acc_ms2", true, |s| s.max_point_heave_acc_ms2),
+    col!("max_roll_deg", true, |s| s.max_roll_deg),
+    col!("max_pitch_deg", true, |s| s.max_pitch_deg),
+    col!("max_thrust_utilisation", true, |s| s.max_thrust_utilisation.unwrap_or(f64::NAN)),
+    col!("mean_thrust_utilisation", false, |s| s.mean_thrust_utilisation.unwrap_or(f64::NAN)),
+    col!("saturated_fraction", false, |s| s.saturated_fraction.unwrap_or(f64::NAN)),
+    col!("max_path_error_m", true, |s| s.max_path_error_m.unwrap_or(f64::NAN)),
+    col!("rms_path_error_m", false, |s| s.rms_path_error_m.unwrap_or(f64::NAN)),
+    col!("max_model_path_error_m", true, |s| s.max_model_path_error_m.unwrap_or(f64::NAN)),
+    col!("rms_model_path_error_m", false, |s| s.rms_model_path_error_m.unwrap_or(f64::NAN)),
+    col!("max_tau_x_n", true, |s| s.max_abs_tau[0]),
+    col!("max_tau_y_n", true, |s| s.max_abs_tau[1]),
+    col!("max_tau_n_nm", true, |s| s.max_abs_tau[2]),
+    col!("rms_tau_x_n", false, |s| s.rms_tau[0]),
+    col!("rms_tau_y_n", false, |s| s.rms_tau[1]),
+    col!("rms_tau_n_nm", false, |s| s.rms_tau[2]),
+    col!("tau_above_installed_fraction", false, |s| {
+        s.tau_above_installed_fraction.unwrap_or(f64::NAN)
+    }),
+    col!("samples", false, |s| s.samples as f64),
+];
+
+/// The value of the column `name` of [`STAT_COLUMNS`] in `s`.
+fn stat(s: &StatsSummary, name: &str) -> f64 {
+    STAT_COLUMNS.iter().find(|c| c.name == name).map_or(f64::NAN, |c| (c.value)(s))
+}
+
+/// Writes `summary.csv` of `runs` (columns [`SUMMARY_HEAD`]). A diverged run's statistics are
+/// empty cells, its `diverged_at_s` the time.
 pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFailure> {
     let mut out = String::from(SUMMARY_HEAD);
     out.push('\n');
@@ -418,9 +489,9 @@ pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFa
         let s = &r.outcome.summary;
         let st = &s.stats;
         let alarms: Vec<&str> = s.alarms.iter().map(|a| a.alarm).collect();
-        let _ = writeln!(
+        let _ = write!(
             out,
-            "{},{},{},{},{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},{},{},\"{}\",{},\"{}\",{},\"{}\",\"{}\",\"{}\",{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",{},\"{}\",{},\"{}\",\"{}\",\"{}\"",
             r.id,
             s.preset,
             s.controller,
@@ -430,15 +501,15 @@ pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFa
             s.hs_m,
             s.wind_ms,
             s.current_ms,
-            st.max_offset_m,
-            st.rms_offset_m,
-            st.max_heading_error_deg,
-            st.rms_heading_error_deg,
-            st.max_surge_acc_ms2,
-            st.max_sway_acc_ms2,
-            st.max_heave_acc_ms2,
-            st.max_roll_deg,
-            st.max_pitch_deg,
+            num(st.max_offset_m),
+            num(st.rms_offset_m),
+            num(st.max_heading_error_deg),
+            num(st.rms_heading_error_deg),
+            num(st.max_surge_acc_ms2),
+            num(st.max_sway_acc_ms2),
+            num(st.max_heave_acc_ms2),
+            num(st.max_roll_deg),
+            num(st.max_pitch_deg),
             opt(st.max_thrust_utilisation),
             opt(st.mean_thrust_utilisation),
             opt(st.saturated_fraction),
@@ -451,8 +522,34 @@ pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFa
             s.faults.join(" "),
             st.exceedances.join("; "),
             alarms.join(" "),
-            s.wall_time_s
         );
+        let _ = write!(
+            out,
+            ",{},{}",
+            s.seed,
+            s.diverged_at_s.map_or(String::new(), |t| format!("{t:.2}"))
+        );
+        for name in [
+            "max_lf_offset_m",
+            "rms_lf_offset_m",
+            "max_wf_offset_m",
+            "rms_wf_offset_m",
+            "max_point_surge_acc_ms2",
+            "max_point_sway_acc_ms2",
+            "max_point_heave_acc_ms2",
+            "max_tau_x_n",
+            "max_tau_y_n",
+            "max_tau_n_nm",
+            "rms_tau_x_n",
+            "rms_tau_y_n",
+            "rms_tau_n_nm",
+            "tau_above_installed_fraction",
+            "max_model_path_error_m",
+            "rms_model_path_error_m",
+        ] {
+            let _ = write!(out, ",{}", num(stat(st, name)));
+        }
+        let _ = writeln!(out, ",{:.3}", s.wall_time_s);
     }
     Ok(atomic_write(path, out.as_bytes())?)
 }

@@ -26,6 +26,7 @@ use crate::studies::runner::{
     CampaignOptions, CampaignRun, HEADINGS_DEG, campaign_scenario, execute, execute_last,
     figure_failure, find, heading_bars, write_summary_csv, writes_outputs,
 };
+use crate::studies::seeds;
 
 /// Peak period of the study (s): the paper's PID comparison period.
 pub const TP_S: f64 = 7.0;
@@ -112,23 +113,34 @@ fn held_offset_m(r: &CampaignRun) -> f64 {
 
 /// The worst heading of stage 1: the largest maximum offset of the tuned OBRC.
 pub fn worst_heading(stage1: &[CampaignRun]) -> f64 {
-    stage1
+    worst_heading_by(&|case, b| stage1_offset(stage1, case, b))
+}
+
+/// The maximum offset of stage 1's run of `case` at `b` ([`held_offset_m`]; infinite if
+/// missing).
+fn stage1_offset(stage1: &[CampaignRun], case: Case, b: f64) -> f64 {
+    find(stage1, RunId::Saturation { case, heading_deg: b }).map_or(f64::INFINITY, held_offset_m)
+}
+
+/// [`worst_heading`] from `max_off(case, heading)`.
+fn worst_heading_by(max_off: &dyn Fn(Case, f64) -> f64) -> f64 {
+    HEADINGS_DEG
         .iter()
-        .filter(|r| matches!(r.id, RunId::Saturation { case: Case::ObrcTuned, .. }))
-        .max_by(|a, b| {
-            a.outcome.summary.stats.max_offset_m.total_cmp(&b.outcome.summary.stats.max_offset_m)
-        })
-        .map_or(90.0, |r| r.scenario.environment.heading_deg)
+        .map(|&b| (b, max_off(Case::ObrcTuned, b)))
+        .filter(|p| !p.1.is_nan())
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(90.0, |p| p.0)
 }
 
 /// The heading of stage 3: the one with the largest maximum offset of the tuned OBRC at which
 /// both the PID and the tuned OBRC hold [`DELAY_MARGIN_OFFSET_M`] without delay (a margin is
 /// meaningless where the zero-delay run already fails); the worst heading if there is none.
 pub fn delay_heading(stage1: &[CampaignRun]) -> f64 {
-    let max_off = |case: Case, b: f64| {
-        find(stage1, RunId::Saturation { case, heading_deg: b })
-            .map_or(f64::INFINITY, held_offset_m)
-    };
+    delay_heading_by(&|case, b| stage1_offset(stage1, case, b))
+}
+
+/// [`delay_heading`] from `max_off(case, heading)`.
+fn delay_heading_by(max_off: &dyn Fn(Case, f64) -> f64) -> f64 {
     let mut hs: Vec<(f64, f64)> =
         HEADINGS_DEG.iter().map(|&b| (b, max_off(Case::ObrcTuned, b))).collect();
     hs.sort_by(|a, b| b.1.total_cmp(&a.1));
@@ -136,7 +148,7 @@ pub fn delay_heading(stage1: &[CampaignRun]) -> f64 {
         .find(|&&(b, tuned)| {
             tuned < DELAY_MARGIN_OFFSET_M && max_off(Case::Pid, b) < DELAY_MARGIN_OFFSET_M
         })
-        .map_or_else(|| worst_heading(stage1), |p| p.0)
+        .map_or_else(|| worst_heading_by(max_off), |p| p.0)
 }
 
 /// Stage 2: each thruster lost in turn at heading `b`.
@@ -215,8 +227,18 @@ pub struct Study {
 pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
     let saturation = execute(opts, &saturation_runs(opts), "saturation")?;
     let worst = worst_heading(&saturation);
-    let loss = execute_last(opts, &loss_runs(opts, worst)?, "thruster loss")?;
     let delay_b = delay_heading(&saturation);
+    later_stages(opts, saturation, worst, delay_b)
+}
+
+/// Stages 2 and 3 at the headings `worst` and `delay_b`, and the study's outputs.
+fn later_stages(
+    opts: &CampaignOptions,
+    saturation: Vec<CampaignRun>,
+    worst: f64,
+    delay_b: f64,
+) -> Result<Study, RunFailure> {
+    let loss = execute_last(opts, &loss_runs(opts, worst)?, "thruster loss")?;
     let delay = execute_last(opts, &delay_runs(opts, delay_b), "delay")?;
     let study =
         Study { saturation, worst_heading_deg: worst, delay_heading_deg: delay_b, loss, delay };
@@ -231,10 +253,37 @@ pub fn run_stages(opts: &CampaignOptions) -> Result<Study, RunFailure> {
     Ok(study)
 }
 
-/// `hil campaign --preset thrusters`.
+/// `hil campaign --preset thrusters`; with `--seeds`, every seed's study into
+/// `opts.out/seed-S/` and their spread ([`seeds`]). Stages 2 and 3 of every seed then run at
+/// the same headings, chosen from stage 1's maximum offsets averaged over the seeds (a diverged
+/// seed makes its heading's offset infinite), so that each of their cases is one case over
+/// the seeds.
 pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
-    let s = run_stages(opts)?;
-    Ok(s.saturation.into_iter().chain(s.loss).chain(s.delay).collect())
+    let all = |s: Study| s.saturation.into_iter().chain(s.loss).chain(s.delay);
+    let Some(list) = seeds::seed_list(opts) else {
+        return Ok(all(run_stages(opts)?).collect());
+    };
+    let stage1 = seeds::all_seeds(&list, |seed| {
+        let o = seeds::seed_options(opts, seed);
+        execute(&o, &saturation_runs(&o), "saturation")
+    })?;
+    let mean_off = |case: Case, b: f64| {
+        stage1.iter().map(|runs| stage1_offset(runs, case, b)).sum::<f64>() / stage1.len() as f64
+    };
+    let (worst, delay_b) = (worst_heading_by(&mean_off), delay_heading_by(&mean_off));
+    let mut stage1 = stage1.into_iter();
+    let studies = seeds::all_seeds(&list, |seed| {
+        let saturation = stage1.next().unwrap_or_default();
+        later_stages(&seeds::seed_options(opts, seed), saturation, worst, delay_b)
+    })?;
+    if writes_outputs(opts) {
+        let refs: Vec<Vec<&CampaignRun>> = studies
+            .iter()
+            .map(|s| s.saturation.iter().chain(&s.loss).chain(&s.delay).collect())
+            .collect();
+        seeds::write_seeded_summaries(&opts.out, &list, &refs)?;
+    }
+    Ok(studies.into_iter().flat_map(all).collect())
 }
 
 /// Plotted offsets are clipped here (m) so that a diverging run does not flatten the others; the

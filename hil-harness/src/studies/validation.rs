@@ -53,13 +53,29 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
         .collect())
 }
 
-fn st(r: &CampaignRun) -> &StatsSummary {
-    &r.outcome.summary.stats
+/// The statistics of `r`, `None` when its plant diverged: they are empty then, and the report
+/// writes no number from a diverged run (its cells say "diverged"; the trends leave it out).
+fn st(r: &CampaignRun) -> Option<&StatsSummary> {
+    let s = &r.outcome.summary;
+    (!s.stats.diverged && s.diverged_at_s.is_none()).then_some(&s.stats)
 }
+
+/// The cell of `pick` of `r` with `digits` decimals, or "diverged".
+fn cell(r: &CampaignRun, pick: fn(&StatsSummary) -> f64, digits: usize) -> String {
+    st(r).map_or_else(|| DIVERGED.into(), |s| f(Some(pick(s)), digits))
+}
+
+/// [`cell`] of an optional statistic ("—" when the run has none).
+fn cell_opt(r: &CampaignRun, pick: fn(&StatsSummary) -> Option<f64>, digits: usize) -> String {
+    st(r).map_or_else(|| DIVERGED.into(), |s| f(pick(s), digits))
+}
+
+/// The cell of a diverged run's statistic.
+const DIVERGED: &str = "diverged";
 
 /// `⚠ what` for a run over a topside limit, empty otherwise.
 fn marks(r: &CampaignRun) -> String {
-    let mut e = st(r).exceedances.clone();
+    let mut e = st(r).map_or_else(Vec::new, |s| s.exceedances.clone());
     if let Some(t) = r.outcome.summary.diverged_at_s {
         e.insert(0, format!("diverged at {t:.1} s"));
     }
@@ -71,7 +87,7 @@ fn marks(r: &CampaignRun) -> String {
 fn offset_cell(r: &CampaignRun) -> String {
     match r.outcome.summary.diverged_at_s {
         Some(t) => format!("diverged at {t:.0} s"),
-        None => f(Some(st(r).max_offset_m), 3),
+        None => cell(r, |s| s.max_offset_m, 3),
     }
 }
 
@@ -158,10 +174,8 @@ fn results_md(
     thrusters(&mut o, th);
     let all: Vec<&CampaignRun> =
         t4.iter().chain(t6).chain(&th.saturation).chain(&th.loss).chain(&th.delay).collect();
-    let over: Vec<&&CampaignRun> = all
-        .iter()
-        .filter(|r| !st(r).exceedances.is_empty() || r.outcome.summary.diverged_at_s.is_some())
-        .collect();
+    let over: Vec<&&CampaignRun> =
+        all.iter().filter(|r| st(r).is_none_or(|s| !s.exceedances.is_empty())).collect();
     let _ = writeln!(
         o,
         "## Topside limit exceedances\n\n{} of {} runs exceed a limit.\n",
@@ -187,15 +201,14 @@ fn obrc_and_pid(t4: &[CampaignRun], b: f64) -> Option<(&CampaignRun, &CampaignRu
 /// The last cells of a Table 4 or 6 row: maximum heading error, the three accelerations
 /// (separated by `acc_sep`), roll, pitch and the limit marks.
 fn motion_cells(r: &CampaignRun, acc_sep: &str) -> String {
-    let s = st(r);
     format!(
-        "{:.3} | {:.3}{acc_sep}{:.3}{acc_sep}{:.3} | {:.2} | {:.2} | {}",
-        s.max_heading_error_deg,
-        s.max_surge_acc_ms2,
-        s.max_sway_acc_ms2,
-        s.max_heave_acc_ms2,
-        s.max_roll_deg,
-        s.max_pitch_deg,
+        "{} | {}{acc_sep}{}{acc_sep}{} | {} | {} | {}",
+        cell(r, |s| s.max_heading_error_deg, 3),
+        cell(r, |s| s.max_surge_acc_ms2, 3),
+        cell(r, |s| s.max_sway_acc_ms2, 3),
+        cell(r, |s| s.max_heave_acc_ms2, 3),
+        cell(r, |s| s.max_roll_deg, 2),
+        cell(r, |s| s.max_pitch_deg, 2),
         marks(r)
     )
 }
@@ -213,12 +226,12 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
     for r in t4 {
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {:.0} | {:.3} | {:.3} | {} |",
+            "| {} | {:.0} | {:.0} | {} | {} | {} |",
             r.id,
             r.scenario.environment.heading_deg,
             r.scenario.environment.tp_s,
-            st(r).max_offset_m,
-            st(r).rms_offset_m,
+            cell(r, |s| s.max_offset_m, 3),
+            cell(r, |s| s.rms_offset_m, 3),
             motion_cells(r, " | "),
         );
     }
@@ -231,16 +244,23 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
             continue;
         };
         let init = a.scenario.init_s;
+        let ratio = match (st(a), st(p)) {
+            (Some(sa), Some(sp)) => f(Some(sp.rms_offset_m / sa.rms_offset_m), 1),
+            _ => DIVERGED.into(),
+        };
+        let slow = |r: &CampaignRun| match st(r) {
+            Some(_) => f(slow_period_s(&r.outcome.series, init), 0),
+            None => DIVERGED.into(),
+        };
         let _ = writeln!(
             o,
-            "| {b:.0} | {:.3} / {:.3} | {:.3} / {:.3} | {:.1} | {} | {} |",
-            st(a).max_offset_m,
-            st(a).rms_offset_m,
-            st(p).max_offset_m,
-            st(p).rms_offset_m,
-            st(p).rms_offset_m / st(a).rms_offset_m,
-            f(slow_period_s(&a.outcome.series, init), 0),
-            f(slow_period_s(&p.outcome.series, init), 0),
+            "| {b:.0} | {} / {} | {} / {} | {ratio} | {} | {} |",
+            cell(a, |s| s.max_offset_m, 3),
+            cell(a, |s| s.rms_offset_m, 3),
+            cell(p, |s| s.max_offset_m, 3),
+            cell(p, |s| s.rms_offset_m, 3),
+            slow(a),
+            slow(p),
         );
     }
     let _ = writeln!(
@@ -258,7 +278,7 @@ fn by_heading(t4: &[CampaignRun], tp_s: f64, pick: Pick) -> Vec<(f64, f64)> {
     HEADINGS_DEG
         .iter()
         .filter_map(|&b| find(t4, RunId::Standby { law: Law::Obrc, heading_deg: b, tp_s }))
-        .map(|r| (r.scenario.environment.heading_deg, pick(st(r))))
+        .filter_map(|r| st(r).map(|s| (r.scenario.environment.heading_deg, pick(s))))
         .collect()
 }
 
@@ -399,7 +419,8 @@ fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
     let ratios: Vec<(f64, f64)> = HEADINGS_DEG
         .iter()
         .filter_map(|&b| {
-            obrc_and_pid(t4, b).map(|(a, p)| (b, st(p).rms_offset_m / st(a).rms_offset_m))
+            let (a, p) = obrc_and_pid(t4, b)?;
+            Some((b, st(p)?.rms_offset_m / st(a)?.rms_offset_m))
         })
         .collect();
     let _ = writeln!(
@@ -417,6 +438,7 @@ fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
     let rs: Vec<&CampaignRun> = HEADINGS_DEG
         .iter()
         .filter_map(|&b| find(t6, RunId::Entry { entry, law: Law::Obrc, heading_deg: b }))
+        .filter(|r| st(r).is_some())
         .collect();
     let per = |value: &dyn Fn(&CampaignRun) -> f64| -> Vec<(f64, f64)> {
         rs.iter().map(|r| (r.scenario.environment.heading_deg, value(r))).collect()
@@ -431,8 +453,8 @@ fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
         yes_no(ok45),
         yes_no(ok135)
     );
-    let off = per(&|r| st(r).max_offset_m);
-    let hdg = per(&|r| st(r).max_heading_error_deg);
+    let off = per(&|r| r.outcome.summary.stats.max_offset_m);
+    let hdg = per(&|r| r.outcome.summary.stats.max_heading_error_deg);
     let big = |v: &[(f64, f64)]| [45.0, 90.0, 135.0].contains(&argmax(v));
     let _ = writeln!(
         o,
@@ -453,17 +475,22 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     for r in t6 {
-        let s = st(r);
-        let (m, sd) = moving_path_error(r);
+        let moving = match st(r) {
+            Some(_) => {
+                let (m, sd) = moving_path_error(r);
+                format!("{m:.3} / {sd:.3}")
+            }
+            None => DIVERGED.into(),
+        };
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {:.3} | {:.3} | {} | {} | {m:.3} / {sd:.3} | {} |",
+            "| {} | {:.0} | {} | {} | {} | {} | {moving} | {} |",
             r.id,
             r.scenario.environment.heading_deg,
-            s.max_offset_m,
-            s.rms_offset_m,
-            f(s.max_path_error_m, 3),
-            f(s.rms_path_error_m, 3),
+            cell(r, |s| s.max_offset_m, 3),
+            cell(r, |s| s.rms_offset_m, 3),
+            cell_opt(r, |s| s.max_path_error_m, 3),
+            cell_opt(r, |s| s.rms_path_error_m, 3),
             motion_cells(r, " / "),
         );
     }
@@ -480,26 +507,26 @@ fn alarms_cell(r: &CampaignRun) -> String {
 
 /// The maximum (or the divergence) and RMS offset cells of the thruster study's tables.
 fn offset_cells(r: &CampaignRun) -> String {
-    format!("{} | {}", offset_cell(r), f(Some(st(r).rms_offset_m), 3))
+    format!("{} | {}", offset_cell(r), cell(r, |s| s.rms_offset_m, 3))
 }
 
 /// The time saturated, alarms and limits cells that end the thruster study's rows.
 fn saturation_cells(r: &CampaignRun) -> String {
-    format!("{} | {} | {}", saturated_cell(st(r)), alarms_cell(r), marks(r))
+    let saturated = st(r).map_or_else(|| DIVERGED.into(), saturated_cell);
+    format!("{saturated} | {} | {}", alarms_cell(r), marks(r))
 }
 
 /// A row of the saturation and thruster-loss tables.
 fn thruster_row(o: &mut String, r: &CampaignRun) {
-    let s = st(r);
     let _ = writeln!(
         o,
         "| {} | {:.0} | {} | {} | {} | {} | {} |",
         r.id,
         r.scenario.environment.heading_deg,
         offset_cells(r),
-        f(Some(s.max_heading_error_deg), 2),
-        f(s.max_thrust_utilisation, 3),
-        f(s.mean_thrust_utilisation, 3),
+        cell(r, |s| s.max_heading_error_deg, 2),
+        cell_opt(r, |s| s.max_thrust_utilisation, 3),
+        cell_opt(r, |s| s.mean_thrust_utilisation, 3),
         saturation_cells(r),
     );
 }
@@ -548,21 +575,26 @@ fn trip_table(o: &mut String, loss: &[CampaignRun]) {
     for r in loss {
         let t_trip = r.scenario.faults.first().map_or(f64::INFINITY, |f| f.start_s);
         let init = r.scenario.init_s;
-        let max_in = |lo: f64, hi: f64, col: SeriesColumn| {
-            r.outcome
-                .series
-                .iter()
-                .filter(|p| p.t_s >= lo && p.t_s < hi)
-                .map(|p| col(p).abs())
-                .fold(0.0, f64::max)
+        let max_in = |lo: f64, hi: f64, col: SeriesColumn, digits: usize| match st(r) {
+            Some(_) => {
+                let m = r
+                    .outcome
+                    .series
+                    .iter()
+                    .filter(|p| p.t_s >= lo && p.t_s < hi)
+                    .map(|p| col(p).abs())
+                    .fold(0.0, f64::max);
+                format!("{m:.digits$}")
+            }
+            None => DIVERGED.into(),
         };
         let _ = writeln!(
             o,
-            "| {} | {t_trip:.0} | {:.3} | {:.3} | {:.2} |",
+            "| {} | {t_trip:.0} | {} | {} | {} |",
             r.id,
-            max_in(init, t_trip, |p| p.offset_m),
-            max_in(t_trip, f64::INFINITY, |p| p.offset_m),
-            max_in(t_trip, f64::INFINITY, |p| p.heading_error_deg),
+            max_in(init, t_trip, |p| p.offset_m, 3),
+            max_in(t_trip, f64::INFINITY, |p| p.offset_m, 3),
+            max_in(t_trip, f64::INFINITY, |p| p.heading_error_deg, 2),
         );
     }
 }
@@ -601,7 +633,7 @@ fn delay_tables(o: &mut String, th: &Study) {
             r.id,
             r.outcome.summary.sensor_delay_ms,
             offset_cells(r),
-            f(st(r).max_thrust_utilisation, 3),
+            cell_opt(r, |s| s.max_thrust_utilisation, 3),
             saturation_cells(r),
         );
     }

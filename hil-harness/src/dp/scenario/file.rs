@@ -59,6 +59,8 @@ pub struct ScenarioFile {
     pub thruster_monitor: Option<bool>,
     /// Sensor noise overrides.
     pub sensors: Option<SensorsFile>,
+    /// Where the accelerations are measured (all three coordinates).
+    pub measurement_point: Option<crate::dp::scenario::MeasurementPoint>,
 }
 
 /// Optional sensor-noise fields of the TOML file (`[sensors]`).
@@ -232,6 +234,9 @@ impl Scenario {
         set(&mut self.init_s, l.init_s);
         set(&mut self.seed, l.seed);
         set(&mut self.thruster_monitor, l.thruster_monitor);
+        if l.measurement_point.is_some() {
+            self.measurement_point = l.measurement_point;
+        }
         if let Some(e) = &l.environment {
             let env = &mut self.environment;
             set(&mut env.heading_deg, e.heading_deg);

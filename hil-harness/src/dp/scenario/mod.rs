@@ -299,6 +299,23 @@ pub struct Scenario {
     /// The vessel: database, loading conditions, thrusters, redundancy groups
     /// ([`crate::dp::vessel`]; the T-U barge by default).
     pub vessel: Vessel,
+    /// Where the accelerations are measured and the topside limits judged; `None`: the centre
+    /// of the vessel's `topside` wind area in the run's loading condition (the topside's CoG,
+    /// docs/MODEL.md §2.1), or the CoG for a vessel without one.
+    #[serde(default)]
+    pub measurement_point: Option<MeasurementPoint>,
+}
+
+/// A point fixed to the hull, in the vessel file's frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementPoint {
+    /// Forward of the stern (m).
+    pub x_from_stern_m: f64,
+    /// Off the centre line, starboard positive (m).
+    pub y_m: f64,
+    /// Above the still-water level (m).
+    pub z_above_swl_m: f64,
 }
 
 impl Scenario {
@@ -435,6 +452,16 @@ impl Scenario {
                 "timing.plant_step_s = {} does not divide controller_period_s = {}",
                 t.plant_step_s, t.controller_period_s
             ));
+        }
+        if let Some(p) = self.measurement_point {
+            let coords = [
+                ("x_from_stern_m", p.x_from_stern_m),
+                ("y_m", p.y_m),
+                ("z_above_swl_m", p.z_above_swl_m),
+            ];
+            if let Some((name, v)) = coords.iter().find(|c| !c.1.is_finite()) {
+                return bad(format!("measurement_point.{name} = {v}: must be finite"));
+            }
         }
         if let Err(m) = self.sensors.validate() {
             return bad(m);

@@ -73,6 +73,7 @@ impl Scenario {
             thruster_monitor: true,
             sensors: SensorNoise::default(),
             vessel: crate::dp::vessel::Vessel::tu_barge(),
+            measurement_point: None,
         }
     }
 }
