@@ -17,6 +17,62 @@ pub fn print_summary(s: &RunSummary) {
     println!("digest            {:#018x}", s.digest);
 }
 
+/// The statistics lines of a run that did not diverge.
+fn print_stats(
+    st: &crate::results::metrics::StatsSummary,
+    point: &crate::dp::plant_side::ResolvedPoint,
+) {
+    println!("offset          max {:.3} m   rms {:.3} m", st.max_offset_m, st.rms_offset_m);
+    println!(
+        "  low / wave fr. max {:.3} / {:.3} m   rms {:.3} / {:.3} m",
+        st.max_lf_offset_m, st.max_wf_offset_m, st.rms_lf_offset_m, st.rms_wf_offset_m
+    );
+    println!(
+        "heading error   max {:.3}°   rms {:.3}°",
+        st.max_heading_error_deg, st.rms_heading_error_deg
+    );
+    println!(
+        "acceleration    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max, CoG)",
+        st.max_surge_acc_ms2, st.max_sway_acc_ms2, st.max_heave_acc_ms2
+    );
+    let r = point.from_cog_m;
+    println!(
+        "  felt at {}    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max, gravity included; {:.1}, {:.1}, {:.1} m from the CoG)",
+        point.source,
+        st.max_point_surge_acc_ms2,
+        st.max_point_sway_acc_ms2,
+        st.max_point_heave_acc_ms2,
+        r[0],
+        r[1],
+        r[2]
+    );
+    println!("roll / pitch    {:.3}° / {:.3}° (max)", st.max_roll_deg, st.max_pitch_deg);
+    if let (Some(m), Some(r)) = (st.max_path_error_m, st.rms_path_error_m) {
+        println!("path error      max {m:.3} m   rms {r:.3} m (against the ideal path)");
+    }
+    if let (Some(m), Some(r)) = (st.max_model_path_error_m, st.rms_model_path_error_m) {
+        println!("                max {m:.3} m   rms {r:.3} m (against the reference model)");
+    }
+    let [x, y, n] = st.max_abs_tau;
+    print!(
+        "tau demanded    max X {:.2} MN  Y {:.2} MN  N {:.1} MN·m",
+        x * 1e-6,
+        y * 1e-6,
+        n * 1e-6
+    );
+    match st.tau_above_installed_fraction {
+        Some(f) => println!(
+            "; |(X, Y)| above the installed {:.2} MN {:.1} % of the time",
+            st.installed_thrust_n * 1e-6,
+            100.0 * f
+        ),
+        None => println!(),
+    }
+    if let Some(u) = st.max_thrust_utilisation {
+        println!("thrust          max utilisation {:.1} %", 100.0 * u);
+    }
+}
+
 /// Prints a DP run's summary to stdout and says how the command ends: a stopped run ends with
 /// the signal's code (130, 143), a run with problems other than a loss of position with 1, a
 /// failed verdict with 3 when `fail_on_loss`, else 0.
@@ -31,21 +87,13 @@ pub fn print_run_summary(
         "{} {} β = {}° Hs = {} m Tp = {} s, {} s simulated",
         s.preset, s.controller, s.heading_deg, s.hs_m, s.tp_s, s.duration_s
     );
-    println!("offset          max {:.3} m   rms {:.3} m", st.max_offset_m, st.rms_offset_m);
-    println!(
-        "heading error   max {:.3}°   rms {:.3}°",
-        st.max_heading_error_deg, st.rms_heading_error_deg
-    );
-    println!(
-        "acceleration    surge {:.3}  sway {:.3}  heave {:.3} m/s² (max)",
-        st.max_surge_acc_ms2, st.max_sway_acc_ms2, st.max_heave_acc_ms2
-    );
-    println!("roll / pitch    {:.3}° / {:.3}° (max)", st.max_roll_deg, st.max_pitch_deg);
-    if let (Some(m), Some(r)) = (st.max_path_error_m, st.rms_path_error_m) {
-        println!("path error      max {m:.3} m   rms {r:.3} m");
-    }
-    if let Some(u) = st.max_thrust_utilisation {
-        println!("thrust          max utilisation {:.1} %", 100.0 * u);
+    if st.diverged {
+        println!(
+            "statistics      none: the plant diverged at t = {:.1} s",
+            s.diverged_at_s.unwrap_or(f64::NAN)
+        );
+    } else {
+        print_stats(st, &s.measurement_point);
     }
     for e in &st.exceedances {
         println!("LIMIT EXCEEDED  {e}");

@@ -667,6 +667,83 @@ mod tests {
         assert!((p - 500.0).abs() < 25.0, "{p}");
     }
 
+    /// A run of the thruster study's delay stage whose plant diverges (the paper's OBRC with τ
+    /// applied directly, 1 s of sensor delay: it capsizes near t = 100 s), run for real.
+    fn diverged_run() -> CampaignRun {
+        use crate::dp::scenario::{Preset, Scenario};
+        let mut s = Scenario::preset(Preset::Standby);
+        s.environment.tp_s = 7.0;
+        s.duration_s = 700.0;
+        s.link.sensor.latency_us = 1_000_000;
+        let o = crate::studies::run::RunOptions {
+            scenario: s.clone(),
+            db: crate::dp::default_db(),
+            out: None,
+            record: None,
+            output_every_s: 1.0,
+            controller: crate::studies::run::ControllerKind::Native,
+            plots: false,
+            link: crate::studies::run::LinkKind::Inproc,
+            clock: crate::engine::clock::Clock::Lockstep,
+            criterion: Default::default(),
+        };
+        let out = crate::studies::run::run(&o).unwrap();
+        let outcome =
+            crate::studies::shard::CaseResult { summary: out.summary, series: out.series };
+        CampaignRun {
+            id: RunId::Delay { case: Case::ObrcPaperTau, delay_ms: 1000.0 },
+            scenario: s,
+            outcome,
+        }
+    }
+
+    /// A diverged run's statistics are empty and flagged in `summary.csv`, and the report
+    /// writes no number from it: each of its statistic cells says "diverged".
+    #[test]
+    fn a_diverged_run_gives_no_number() {
+        let r = diverged_run();
+        let sum = &r.outcome.summary;
+        assert!(sum.diverged_at_s.is_some() && sum.stats.diverged, "{:?}", sum.problems);
+        assert!(sum.stats.max_offset_m.is_nan() && sum.stats.exceedances.is_empty());
+        // The report's rows of every table a thruster-study run can be in.
+        let mut o = String::new();
+        thruster_row(&mut o, &r);
+        let row = o.trim_end().to_string();
+        let cells: Vec<&str> = row.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
+        // run, heading, then max offset, RMS offset, heading error, max and mean utilisation,
+        // time saturated, alarms, limits.
+        assert_eq!(cells[2], "diverged at 102 s", "{row}");
+        for c in &cells[3..8] {
+            assert_eq!(*c, DIVERGED, "{row}");
+        }
+        assert!(cells[9].starts_with("⚠ diverged at"), "{row}");
+        // Heading error, the three accelerations, roll and pitch.
+        let motion = motion_cells(&r, " | ");
+        let numbers: Vec<&str> =
+            motion.split('|').map(str::trim).take(6).filter(|c| *c != DIVERGED).collect();
+        assert!(numbers.is_empty(), "{motion}");
+        // summary.csv: the statistics' cells empty, the divergence's time given.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("summary.csv");
+        crate::studies::runner::write_summary_csv(&path, &[&r]).unwrap();
+        let csv = std::fs::read_to_string(&path).unwrap();
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let row: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let at = |name: &str| &row[head.iter().position(|h| *h == name).unwrap()];
+        for name in [
+            "max_offset_m",
+            "rms_offset_m",
+            "max_roll_deg",
+            "max_point_sway_acc_ms2",
+            "max_tau_y_n",
+            "max_lf_offset_m",
+        ] {
+            assert_eq!(at(name), "", "{name} of a diverged run: {csv}");
+        }
+        assert_eq!(at("diverged_at_s"), "102.15", "{csv}");
+    }
+
     #[test]
     fn argmax_picks_the_heading() {
         assert_eq!(argmax(&[(0.0, 1.0), (90.0, 3.0), (180.0, 2.0)]), 90.0);
