@@ -78,6 +78,39 @@ fn standby_run_writes_sane_results() {
     }
 }
 
+/// The entry's path error against the reference model the controller tracks: the model starts
+/// from rest at the reference's acceleration (1e-3 m/s²), so once it cruises at the path's
+/// 0.02 m/s (from 20 s after the start) it lags the ideal path by v²/2a = 0.2 m, and the error
+/// against it is the error against the ideal path plus 0.2 m (closed form of the trapezoid).
+#[test]
+fn the_entry_path_error_against_the_reference_model_is_offset_by_its_lag() {
+    let d = tempfile::tempdir().unwrap();
+    let o = out(&d, "entry");
+    let dir = o.to_str().unwrap();
+    ok(&["run", "--preset", "entry-bow", "--duration", "700", "--no-plots", "--out", dir]);
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (t, ideal, model) = (col("t_s"), col("path_error_m"), col("model_path_error_m"));
+    let mut n = 0;
+    for l in csv.lines().skip(1) {
+        let r: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let lag = r[model] - r[ideal];
+        if r[t] >= 621.0 {
+            // The CSV's 4 decimals on each of the two errors.
+            assert!((lag - 0.2).abs() <= 2e-4, "t = {}: lag {lag}", r[t]);
+            n += 1;
+        } else if r[t] < 600.0 {
+            assert!(lag.abs() <= 1e-4, "t = {}: before the path, lag {lag}", r[t]);
+        }
+    }
+    assert!(n > 70, "{n} rows while cruising");
+    let s = summary(&o);
+    let (a, b) =
+        (s["max_path_error_m"].as_f64().unwrap(), s["max_model_path_error_m"].as_f64().unwrap());
+    assert!(a > 0.0 && b > 0.0 && a != b, "{a} {b}");
+}
+
 /// `--wind-gusts` (and `wind_gusts = true` in a scenario file) runs, records itself in the
 /// summary, and moves the barge differently from the mean wind alone; the same seed gives the
 /// same gusty run.

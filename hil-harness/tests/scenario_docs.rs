@@ -59,6 +59,7 @@ fn the_scenario_schema_parses_with_every_key() {
         ("sensors", file.sensors.is_some()),
         ("path", file.path.is_some()),
         ("obrc", file.obrc.is_some()),
+        ("measurement_point", file.measurement_point.is_some()),
     ] {
         assert!(present, "[{table}] missing from the schema in docs/SCENARIO.md");
     }

@@ -517,6 +517,30 @@ mod tests {
         }
     }
 
+    /// The default point is the topside's CoG of docs/MODEL.md §2.1 (120 m from the stern,
+    /// 40.54 m above the water) from the loading's CoG; a scenario's point replaces it; a vessel
+    /// without a topside measures at the CoG.
+    #[test]
+    fn the_measurement_point_is_the_topside_by_default() {
+        let mut s = Scenario::preset(crate::dp::scenario::Preset::Standby);
+        let p = measurement_point(&s, "standby", 86.422, 8.56);
+        assert_eq!(p.source, "topside");
+        let want = [120.0 - 86.422, 0.0, 8.56 - 40.54];
+        assert!(p.from_cog_m.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9), "{p:?}");
+        let stern = measurement_point(&s, "stern", 86.41, 2.875);
+        assert!((stern.from_cog_m[0] + 86.41).abs() < 1e-9, "{stern:?}");
+        s.measurement_point = Some(crate::dp::scenario::MeasurementPoint {
+            x_from_stern_m: 86.422,
+            y_m: 5.0,
+            z_above_swl_m: 8.56,
+        });
+        let own = measurement_point(&s, "standby", 86.422, 8.56);
+        assert_eq!((own.source.as_str(), own.from_cog_m), ("scenario", [0.0, 5.0, 0.0]));
+        s.measurement_point = None;
+        s.vessel.wind_areas.retain(|w| w.name != "topside");
+        assert_eq!(measurement_point(&s, "standby", 86.422, 8.56).source, "cog");
+    }
+
     #[test]
     fn divergence_is_named() {
         let ok = [0.0; 6];

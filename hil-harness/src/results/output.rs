@@ -121,7 +121,8 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
     out.push_str(CSV_HEAD);
     out.push_str(
         ",u_mps,v_mps,w_mps,p_degps,q_degps,r_degps,surge_acc_ms2,sway_acc_ms2,heave_acc_ms2,\
-         ref_north_m,ref_east_m,ref_heading_deg,path_error_m,tau_x_n,tau_y_n,tau_n_nm,status,alarms",
+         ref_north_m,ref_east_m,ref_heading_deg,path_error_m,tau_x_n,tau_y_n,tau_n_nm,status,alarms,\
+         point_surge_acc_ms2,point_sway_acc_ms2,point_heave_acc_ms2,model_path_error_m",
     );
     for k in 1..=n_thr {
         let _ =
@@ -167,6 +168,14 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
             s.tau[2],
             s.status,
             s.alarms
+        );
+        let _ = write!(
+            out,
+            ",{:.5},{:.5},{:.5},{:.4}",
+            s.acc_point[0],
+            s.acc_point[1],
+            s.acc_point[2],
+            s.along_model_path_error_m()
         );
         for k in 0..n_thr {
             let t = s.thrusters.get(k).copied().unwrap_or_default();
