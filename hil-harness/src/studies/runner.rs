@@ -54,7 +54,8 @@ pub struct CampaignOptions {
     pub duration_s: Option<f64>,
     /// Seed of every run; the first of `seeds` where a study runs several.
     pub seed: u64,
-    /// Seeds per case, for a study that runs several (`wcf`); `None`: the study's default.
+    /// Seeds per case: `wcf`'s (`None`: its default), or a seeded `table4`, `table6` or
+    /// `thrusters` ([`crate::studies::seeds`]; `None`: one seed).
     pub seeds: Option<usize>,
     /// Headings of a study that takes them (`wcf`, capability headings in degrees); `None`:
     /// the study's default grid.

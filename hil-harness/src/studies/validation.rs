@@ -309,7 +309,14 @@ fn yes_no(b: bool) -> &'static str {
 
 /// The trends of docs/MODEL.md §6, each beside what the runs show.
 fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
-    let _ = writeln!(o, "## Paper trends (docs/MODEL.md §6) against the runs\n");
+    let _ = writeln!(
+        o,
+        "## Paper trends (docs/MODEL.md §6) against the runs\n\n\
+         Each run is one seed, one realisation of the sea: an ordering below is that \
+         realisation's, and none is called significant here. Whether two cases differ beyond \
+         the spread over seeds is for `hil campaign --preset table4|table6 --seeds N` \
+         (docs/RUN_OUTPUTS.md, seeds).\n"
+    );
     let _ = writeln!(o, "| trend (paper) | what the runs show | agrees |\n|---|---|---|");
     heading_of_max(
         o,
