@@ -374,9 +374,11 @@ pub fn write_outputs(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailur
         }
         for v in &r.runs {
             let opt = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x:.3}"));
+            // A diverged run's statistics are empty cells.
+            let stat = |x: f64| opt(x.is_finite().then_some(x));
             let _ = writeln!(
                 csv,
-                "{},{:.0},{},{:?},{:.3},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{},{}",
+                "{},{:.0},{},{:?},{:.3},{},{},{},{},{:.3},{:.3},{},{},{},{}",
                 c.law.name(),
                 c.heading_deg,
                 c.group,
@@ -384,8 +386,8 @@ pub fn write_outputs(dir: &Path, results: &[CaseResult]) -> Result<(), RunFailur
                 c.limiting_wind_ms,
                 opt(c.number),
                 v.seed,
-                v.max_offset_m,
-                v.max_heading_error_deg,
+                stat(v.max_offset_m),
+                stat(v.max_heading_error_deg),
                 v.max_offset_before_m,
                 v.max_heading_error_before_deg,
                 v.diverged,
@@ -460,8 +462,15 @@ pub fn report(results: &[CaseResult]) -> String {
             let off: Vec<f64> = r.runs.iter().map(|v| v.max_offset_m).collect();
             let hd: Vec<f64> = r.runs.iter().map(|v| v.max_heading_error_deg).collect();
             let pu: Vec<f64> = r.runs.iter().filter_map(|v| v.predicted_utilisation).collect();
-            let (mo, so) = mean_sd(&off);
-            let (mh, sh) = mean_sd(&hd);
+            // A diverged seed has no statistics: no number over the seeds then either.
+            let spread = |v: &[f64]| {
+                if v.iter().all(|x| x.is_finite()) {
+                    let (m, s) = mean_sd(v);
+                    format!("{m:.2} ± {s:.2} ({:.2})", v.iter().copied().fold(f64::NAN, f64::max))
+                } else {
+                    "diverged".to_string()
+                }
+            };
             let pre: Vec<f64> = r.runs.iter().map(|v| v.max_offset_before_m).collect();
             let (mp, sp) = mean_sd(&pre);
             let alarms = r.runs.iter().filter(|v| v.consequence_before_s.is_some()).count();
@@ -477,15 +486,15 @@ pub fn report(results: &[CaseResult]) -> String {
             };
             let _ = writeln!(
                 md,
-                "| {:.0} | {} | {env} | {:.1} | {:.1} | {}/{n}{div} | {mo:.2} ± {so:.2} ({:.2}) | \
-                 {mh:.2} ± {sh:.2} ({:.2}) | {mp:.2} ± {sp:.2} ({:.2}) | {alarms}/{n} | {pred} |",
+                "| {:.0} | {} | {env} | {:.1} | {:.1} | {}/{n}{div} | {} | {} | {mp:.2} ± {sp:.2} \
+                 ({:.2}) | {alarms}/{n} | {pred} |",
                 c.heading_deg,
                 c.group,
                 c.limiting_wind_ms,
                 weather(x).wind_ms,
                 r.passed(),
-                big(&off),
-                big(&hd),
+                spread(&off),
+                spread(&hd),
                 big(&pre),
             );
         }
