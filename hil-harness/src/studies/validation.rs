@@ -202,16 +202,30 @@ fn obrc_and_pid(t4: &[CampaignRun], b: f64) -> Option<(&CampaignRun, &CampaignRu
 /// (separated by `acc_sep`), roll, pitch and the limit marks.
 fn motion_cells(r: &CampaignRun, acc_sep: &str) -> String {
     format!(
-        "{} | {}{acc_sep}{}{acc_sep}{} | {} | {} | {}",
+        "{} | {}{acc_sep}{}{acc_sep}{} | {} / {} / {} | {} | {} | {} / {} | {} | {}",
         cell(r, |s| s.max_heading_error_deg, 3),
         cell(r, |s| s.max_surge_acc_ms2, 3),
         cell(r, |s| s.max_sway_acc_ms2, 3),
         cell(r, |s| s.max_heave_acc_ms2, 3),
+        cell(r, |s| s.max_point_surge_acc_ms2, 3),
+        cell(r, |s| s.max_point_sway_acc_ms2, 3),
+        cell(r, |s| s.max_point_heave_acc_ms2, 3),
         cell(r, |s| s.max_roll_deg, 2),
         cell(r, |s| s.max_pitch_deg, 2),
+        cell(r, |s| s.max_abs_tau[0] * 1e-6, 1),
+        cell(r, |s| s.max_abs_tau[1] * 1e-6, 1),
+        cell_opt(r, |s| s.tau_above_installed_fraction.map(|f| 100.0 * f), 1),
         marks(r)
     )
 }
+
+/// What the Table 4 and 6 headers say of the accelerations, the limits and τ.
+const MOTION_NOTE: &str = "Accelerations: at the CoG (ν̇, no gravity), and felt at the \
+topside's CoG (33.6 m forward of and 32.0 m above the CoG in standby and bow entry, 86.4 m aft \
+and 37.7 m above in stern entry), gravity's component included (docs/RUN_OUTPUTS.md, the \
+statistics), where the limits are judged. τ: the largest |X| and |Y| the controller demanded, \
+and the time |(X, Y)| exceeded the 3.6 MN the six thrusters could give (paper actuation applies \
+it whatever it is).";
 
 fn table4(o: &mut String, t4: &[CampaignRun]) {
     let _ = writeln!(
@@ -219,9 +233,9 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
         "## Table 4: standby, paper actuation (τ applied directly)\n\nHs 2 m, wind 15 m/s, current \
          1 m/s, collinear; β is the direction the waves travel, and the wind and current go, \
          relative to the barge's x axis, counter-clockwise from above (0° following, 90° beam \
-         from starboard to port, 180° head).\n\n\
-         | run | β (°) | Tp (s) | max offset (m) | RMS offset (m) | max heading err (°) | surge acc (m/s²) | sway acc (m/s²) | heave acc (m/s²) | roll (°) | pitch (°) | limits |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+         from starboard to port, 180° head). {MOTION_NOTE}\n\n\
+         | run | β (°) | Tp (s) | max offset (m) | RMS offset (m) | max heading err (°) | surge acc (m/s²) | sway acc (m/s²) | heave acc (m/s²) | topside surge / sway / heave (m/s²) | roll (°) | pitch (°) | max τ X / Y (MN) | τ above installed (%) | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     for r in t4 {
         let _ = writeln!(
@@ -477,9 +491,11 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
     let _ = writeln!(
         o,
         "## Table 6: entry, paper actuation\n\nHs 1.5 m, Tp 7 s, wind 10 m/s, current 0.6 m/s; 600 s \
-         at the start point, 80 m at 0.02 m/s, then holding (5000 s); fenders active.\n\n\
-         | run | β (°) | max offset (m) | RMS offset (m) | max path err (m) | RMS path err (m) | mean / SD path err moving (m) | max heading err (°) | surge / sway / heave acc (m/s²) | roll (°) | pitch (°) | limits |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+         at the start point, 80 m at 0.02 m/s, then holding (5000 s); fenders active. Path \
+         errors against the ideal path, and (max) against the reference model the controller \
+         tracks, which lags the ideal path by v²/2a = 0.20 m while it cruises. {MOTION_NOTE}\n\n\
+         | run | β (°) | max offset (m) | RMS offset (m) | max path err (m) | RMS path err (m) | max path err, model (m) | mean / SD path err moving (m) | max heading err (°) | surge / sway / heave acc (m/s²) | topside surge / sway / heave (m/s²) | roll (°) | pitch (°) | max τ X / Y (MN) | τ above installed (%) | limits |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     for r in t6 {
         let moving = match st(r) {
@@ -491,13 +507,14 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
         };
         let _ = writeln!(
             o,
-            "| {} | {:.0} | {} | {} | {} | {} | {moving} | {} |",
+            "| {} | {:.0} | {} | {} | {} | {} | {} | {moving} | {} |",
             r.id,
             r.scenario.environment.heading_deg,
             cell(r, |s| s.max_offset_m, 3),
             cell(r, |s| s.rms_offset_m, 3),
             cell_opt(r, |s| s.max_path_error_m, 3),
             cell_opt(r, |s| s.rms_path_error_m, 3),
+            cell_opt(r, |s| s.max_model_path_error_m, 3),
             motion_cells(r, " / "),
         );
     }
@@ -677,11 +694,16 @@ mod tests {
     /// A run of the thruster study's delay stage whose plant diverges (the paper's OBRC with τ
     /// applied directly, 1 s of sensor delay: it capsizes near t = 100 s), run for real.
     fn diverged_run() -> CampaignRun {
+        delayed_run(1_000_000)
+    }
+
+    /// The same run with `latency_us` of sensor delay.
+    fn delayed_run(latency_us: u64) -> CampaignRun {
         use crate::dp::scenario::{Preset, Scenario};
         let mut s = Scenario::preset(Preset::Standby);
         s.environment.tp_s = 7.0;
         s.duration_s = 700.0;
-        s.link.sensor.latency_us = 1_000_000;
+        s.link.sensor.latency_us = latency_us;
         let o = crate::studies::run::RunOptions {
             scenario: s.clone(),
             db: crate::dp::default_db(),
@@ -724,11 +746,16 @@ mod tests {
             assert_eq!(*c, DIVERGED, "{row}");
         }
         assert!(cells[9].starts_with("⚠ diverged at"), "{row}");
-        // Heading error, the three accelerations, roll and pitch.
+        // Heading error, the 6 accelerations, roll, pitch, τ X and Y, τ above installed.
         let motion = motion_cells(&r, " | ");
         let numbers: Vec<&str> =
-            motion.split('|').map(str::trim).take(6).filter(|c| *c != DIVERGED).collect();
+            motion.split(['|', '/']).map(str::trim).take(12).filter(|c| *c != DIVERGED).collect();
         assert!(numbers.is_empty(), "{motion}");
+        // Without the delay the run holds, and the same cells are numbers.
+        let held = delayed_run(0);
+        let motion = motion_cells(&held, " | ");
+        let cells: Vec<&str> = motion.split(['|', '/']).map(str::trim).take(12).collect();
+        assert!(cells.iter().all(|c| c.parse::<f64>().is_ok()), "{motion}");
         // summary.csv: the statistics' cells empty, the divergence's time given.
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("summary.csv");
