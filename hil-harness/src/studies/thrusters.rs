@@ -481,6 +481,26 @@ mod tests {
         assert_eq!(margin(vec![(0.0, 1.0), (100.0, f64::NAN)]), (Some(0.0), Some(100.0)));
     }
 
+    /// The headings of stages 2 and 3 from offsets per (case, heading), as a seeded study
+    /// takes them from the means over its seeds: the worst is the tuned OBRC's largest (a
+    /// diverged one, infinite, is the worst); the delay heading the largest where both laws
+    /// hold 5 m.
+    #[test]
+    fn the_later_stages_headings_come_from_the_offsets() {
+        let off = |case: Case, b: f64| match (case, b as u32) {
+            (Case::ObrcTuned, 90) => 7.0,
+            (Case::ObrcTuned, 135) => 4.0,
+            (Case::ObrcTuned, 45) => 3.0,
+            (Case::Pid, 135) => 6.0,
+            _ => 1.0,
+        };
+        assert_eq!(worst_heading_by(&off), 90.0);
+        // 90 fails for the tuned OBRC, 135 for the PID: 45 is the largest both hold.
+        assert_eq!(delay_heading_by(&off), 45.0);
+        let diverged = |case: Case, b: f64| if b == 180.0 { f64::INFINITY } else { off(case, b) };
+        assert_eq!(worst_heading_by(&diverged), 180.0);
+    }
+
     #[test]
     fn loss_time_moves_into_short_runs() {
         let mut s = Scenario::preset(Preset::Standby);
