@@ -260,6 +260,33 @@ fn amplitude(t: &[f64], x: &[f64], w: f64) -> f64 {
     a.hypot(b)
 }
 
+/// The elevation the plant reports of a regular wave is that wave: amplitude A and period T
+/// (closed form `ζ = A cos(ω t + φ − k s)`; the barge drifts a few centimetres over the record,
+/// which moves the phase and not the amplitude or the period).
+#[test]
+fn the_wave_elevation_of_a_regular_wave_has_its_amplitude_and_period() {
+    let db = tanker();
+    let mut c = cfg(&db);
+    let (amp, period_s) = (1.5, 10.0);
+    let w = 2.0 * std::f64::consts::PI / period_s;
+    c.waves = Waves::Regular { amplitude_m: amp, omega_rad_s: w, heading_rad: 1.0 };
+    c.wave_drift = false;
+    let mut p = Plant::new(&db, &c).unwrap();
+    let n = (20.0 * period_s / p.step_s()) as usize;
+    let (mut ts, mut zs) = (Vec::new(), Vec::new());
+    for k in 0..n {
+        p.step();
+        ts.push((k + 1) as f64 * p.step_s());
+        zs.push(p.wave_elevation());
+    }
+    let a = amplitude(&ts, &zs, w);
+    assert!((a - amp).abs() < 0.01 * amp, "amplitude {a} m, the wave's {amp} m");
+    let t = period(&zs, p.step_s());
+    assert!((t - period_s).abs() < 0.01 * period_s, "period {t} s, the wave's {period_s} s");
+    let zmax = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    assert!((zmax - amp).abs() < 0.01 * amp, "largest elevation {zmax} m");
+}
+
 #[test]
 fn regular_waves_match_frequency_domain() {
     let db = tanker();

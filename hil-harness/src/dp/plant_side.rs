@@ -46,6 +46,9 @@ pub struct DpPlant {
     pub load_means: LoadMeans,
     /// Samples kept for the outputs (one per output interval).
     pub samples: Vec<Sample>,
+    /// The wave elevation at the hull's reference point at each of `samples` (m, up;
+    /// [`plant::sim::Plant::wave_elevation`]).
+    pub wave_elevation_m: Vec<f64>,
     output_every_us: u64,
     /// Problems met during the run (a refused handshake, a bad command); reported at the end.
     pub problems: Vec<String>,
@@ -129,6 +132,7 @@ impl DpPlant {
                 stats: Stats::new(scenario.statistics_from_s(), scenario.preset.is_entry()),
                 load_means: LoadMeans::default(),
                 samples: Vec::new(),
+                wave_elevation_m: Vec::new(),
                 output_every_us: output_every_us.max(1),
                 problems: Vec::new(),
                 rated_n,
@@ -140,6 +144,11 @@ impl DpPlant {
             },
             ccfg,
         ))
+    }
+
+    /// The scenario it runs.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
     }
 
     /// The simulator.
@@ -288,6 +297,7 @@ impl DpPlant {
         }
         if now_us.is_multiple_of(self.output_every_us) {
             self.samples.push(s);
+            self.wave_elevation_m.push(self.plant.wave_elevation());
         }
     }
 }

@@ -113,8 +113,10 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     Ok(())
 }
 
-/// The CSV text of `samples` (every one of them; decimate before calling).
-pub fn timeseries_csv(samples: &[Sample]) -> String {
+/// The CSV text of `samples` (every one of them; decimate before calling), with the wave
+/// elevation at the hull's reference point of each (`wave_elevation_m[k]` of `samples[k]`; an
+/// empty field where it has none).
+pub fn timeseries_csv(samples: &[Sample], wave_elevation_m: &[f64]) -> String {
     let n_thr = samples.iter().map(|s| s.thrusters.len()).max().unwrap_or(0);
     let n_groups = samples.iter().map(|s| s.post_failure_utilisation.len()).max().unwrap_or(0);
     let mut out = String::with_capacity(samples.len() * 300);
@@ -130,9 +132,9 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
     for k in 1..=n_groups {
         let _ = write!(out, ",g{k}_post_failure_util");
     }
-    out.push('\n');
+    out.push_str(",wave_elevation_m\n");
     let d = f64::to_degrees;
-    for s in samples {
+    for (i, s) in samples.iter().enumerate() {
         let _ = write!(
             out,
             "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
@@ -187,7 +189,12 @@ pub fn timeseries_csv(samples: &[Sample]) -> String {
                 None => out.push(','),
             }
         }
-        out.push('\n');
+        match wave_elevation_m.get(i) {
+            Some(z) => {
+                let _ = writeln!(out, ",{z:.4}");
+            }
+            None => out.push_str(",\n"),
+        }
     }
     out
 }
@@ -208,13 +215,16 @@ mod tests {
             ],
             ..Default::default()
         };
-        let csv = timeseries_csv(&[s.clone(), s]);
+        let csv = timeseries_csv(&[s.clone(), s], &[0.25]);
         let mut lines = csv.lines();
         let head = lines.next().unwrap();
         assert!(head.starts_with(&format!("{CSV_HEAD},")));
-        assert!(head.ends_with("t2_azimuth_deg"));
+        assert!(head.ends_with("t2_azimuth_deg,wave_elevation_m"));
         let n = head.split(',').count();
-        for l in lines {
+        let rows: Vec<&str> = lines.collect();
+        // the first sample has its elevation, the second none (an empty field)
+        assert!(rows[0].ends_with(",0.2500") && rows[1].ends_with(','), "{rows:?}");
+        for l in rows {
             assert_eq!(l.split(',').count(), n);
             assert!(
                 l.starts_with("1.500,1.0000,2.0000,0.1000,0.5730,1.1459,28.6479,2.2361,28.6479"),

@@ -762,6 +762,13 @@ impl WaveField {
         self.steps_since_sync = 0;
     }
 
+    /// The wave elevation (m, up) at the position coordinate of the phasors, the last
+    /// [`WaveField::sync`] or [`WaveField::advance`]: `ζ = Σ a cos(ω t + φ − k s)`, the real
+    /// part of the phasors' sum.
+    pub fn elevation(&self) -> f64 {
+        self.wr.iter().sum()
+    }
+
     /// Projection of an earth point (north, east) on the propagation direction (m).
     pub fn along(&self, north_m: f64, east_m: f64) -> f64 {
         north_m * self.cos_chi + east_m * self.sin_chi

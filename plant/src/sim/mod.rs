@@ -226,6 +226,12 @@ impl Plant {
         self.state.wave_history_len = 0;
     }
 
+    /// The wave elevation (m, up) at the hull's reference point, at the position the wave loads
+    /// are computed for (the lagged pose of [`Plant::step`]), now; 0 without waves.
+    pub fn wave_elevation(&self) -> f64 {
+        self.waves.as_ref().map_or(0.0, WaveField::elevation)
+    }
+
     /// Body accelerations ν̇ at the start of the last step (m/s², rad/s²).
     pub fn body_acceleration(&self) -> [f64; 6] {
         self.state.accel
