@@ -73,7 +73,7 @@ fn standby_run_writes_sane_results() {
         "t_s,north_m,east_m,down_m,roll_deg,pitch_deg,heading_deg,offset_m,heading_error_deg,"
     ));
     assert_eq!(csv.lines().count(), 901);
-    for png in ["offset.png", "thrust.png", "motions.png"] {
+    for png in ["offset.png", "thrust.png", "motions.png", "footprint.png", "spectra.png"] {
         assert_eq!(&std::fs::read(o.join(png)).unwrap()[1..4], b"PNG", "{png}");
     }
 }

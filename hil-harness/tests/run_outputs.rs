@@ -45,14 +45,22 @@ fn a_used_folder_is_refused_without_force_and_cleared_of_old_outputs_with_it() {
     let dir = d.path().join("run");
     let out = dir.to_str().unwrap();
     ok(&["run", "--duration", "20", "--out", out]);
-    for f in ["summary.json", "timeseries.csv", "offset.png", "thrust.png", "motions.png"] {
+    for f in [
+        "summary.json",
+        "timeseries.csv",
+        "offset.png",
+        "thrust.png",
+        "motions.png",
+        "footprint.png",
+        "spectra.png",
+    ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
     let o = hil(&["run", "--duration", "100000", "--no-plots", "--out", out]);
     refused_before_the_run(&o, "the folder is not empty");
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     ok(&["run", "--duration", "30", "--no-plots", "--force", "--out", out]);
-    for f in ["offset.png", "thrust.png", "motions.png"] {
+    for f in ["offset.png", "thrust.png", "motions.png", "footprint.png", "spectra.png"] {
         assert!(!dir.join(f).exists(), "the earlier run's {f} is left beside the new data");
     }
     assert_eq!(summary(&dir)["duration_s"], 30.0);

@@ -88,7 +88,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
             let Some(dir) = &opts.out else {
                 return Err(failed(&format!("{m}; the run stopped at t = {t:.1} s")));
             };
-            crate::studies::run::write_partial_outputs(dir, &plant, opts.plots)
+            crate::studies::run::write_partial_outputs(dir, &plant, opts.plots, &opts.criterion)
                 .map_err(|e| failed(&e))?;
             return Err(failed(&format!(
                 "{m}; the partial run (to t = {t:.1} s) is in {}/timeseries.csv, and no \

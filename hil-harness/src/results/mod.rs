@@ -4,6 +4,7 @@
 //! - [`output`]: `timeseries.csv` and `summary.json`, written atomically.
 //! - [`plots`]: PNG figures.
 //! - [`provenance`]: the build, data files and machine a result was made with.
+//! - [`spectra`]: power spectral densities of records (Welch).
 //! - [`timing`]: the latency distribution and the real-time conditions of a real-time run.
 //! - [`verdict`]: the position criterion and the verdict of a run.
 
@@ -11,5 +12,6 @@ pub mod metrics;
 pub mod output;
 pub mod plots;
 pub mod provenance;
+pub mod spectra;
 pub mod timing;
 pub mod verdict;

@@ -4,14 +4,15 @@
 //!   same headings with Tp = 7 s: 35 runs.
 //! - Table 6 (entry): OBRC, bow and stern entry, β ∈ {0, 45, 90, 135, 180}°: 10 runs.
 //!
-//! The polar figures show the five computed headings and their mirror images (360° − β): the
-//! hull is symmetric port/starboard, so a sea from the other side gives the same maxima.
+//! The polar figures show a marker at each of the five computed headings and nothing between
+//! or beyond them. The time histories start at the end of the initialisation (the statistics
+//! window), one panel per heading.
 
 use std::path::Path;
 
 use crate::dp::scenario::{Law, Preset, Scenario};
 use crate::results::metrics::StatsSummary;
-use crate::results::plots::{Panel, PlotError, PolarSeries, Series, line_panels, polar};
+use crate::results::plots::{Panel, PlotError, PolarSeries, Series, line_grid, line_panels, polar};
 use crate::studies::run::{RunFailure, SeriesColumn};
 use crate::studies::run_id::{Entry, RunId};
 use crate::studies::runner::{
@@ -94,23 +95,20 @@ fn run_table(
     Ok(runs)
 }
 
-/// The points and their mirror images, for a symmetric hull.
-fn mirrored(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut v: Vec<(f64, f64)> = points.to_vec();
-    for &(a, r) in points.iter().rev() {
-        if a > 0.0 && a < 180.0 {
-            v.push((360.0 - a, r));
-        }
-    }
-    if let Some(&first) = v.first() {
-        v.push((first.0 + 360.0, first.1));
-    }
-    v
-}
-
 /// `col` of a run's series against time.
 fn history(r: &CampaignRun, col: SeriesColumn) -> Vec<(f64, f64)> {
     r.outcome.series.iter().map(|p| (p.t_s, col(p))).collect()
+}
+
+/// How to read the paper's polar figures.
+const POLAR_CONVENTION: &str = "angle: the wave heading β\n(0° following, 90° beam, 180° head sea),\n\
+clockwise from the top;\na marker at each computed heading";
+
+/// `panel` over the statistics window of `runs` (from the latest start of theirs).
+fn in_window<'a>(panel: Panel<'a>, runs: &[(&str, &CampaignRun)]) -> Panel<'a> {
+    let from = runs.iter().map(|r| r.1.scenario.statistics_from_s()).fold(0.0, f64::max);
+    let to = runs.iter().map(|r| r.1.scenario.duration_s).fold(from, f64::max);
+    if to > from { panel.x_range(from, to) } else { panel }
 }
 
 fn table4_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), PlotError> {
@@ -136,32 +134,34 @@ fn table4_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), PlotError> {
         let mut series: Vec<PolarSeries> = TABLE4_TP_S
             .iter()
             .zip(&names)
-            .map(|(&tp, name)| PolarSeries {
-                name,
-                points: mirrored(&polar_points(Law::Obrc, tp, pick)),
-            })
+            .map(|(&tp, name)| PolarSeries { name, points: polar_points(Law::Obrc, tp, pick) })
             .collect();
         series.push(PolarSeries {
             name: "PID Tp 7 s",
-            points: mirrored(&polar_points(Law::Pid, PID_TP_S, pick)),
+            points: polar_points(Law::Pid, PID_TP_S, pick),
         });
-        polar(&dir.join(file), title, unit, &series, 600)?;
+        polar(&dir.join(file), title, unit, POLAR_CONVENTION, &series)?;
     }
-    // Offset radius histories, OBRC against PID, at Tp = 7 s (paper Figs. 4–8).
+    // Offset radius histories, OBRC against PID, at Tp = 7 s (paper Figs. 4–8), over the
+    // statistics window: the start-up transient before it would set the scale.
     let titles: Vec<String> =
         HEADINGS_DEG.iter().map(|b| format!("Offset radius, β = {b:.0}°, Tp = 7 s")).collect();
     let panels: Vec<Panel> = HEADINGS_DEG
         .iter()
         .zip(&titles)
         .map(|(&b, title)| {
-            let series = [(Law::Obrc, "OBRC"), (Law::Pid, "PID")]
+            let found: Vec<(&str, &CampaignRun)> = [(Law::Obrc, "OBRC"), (Law::Pid, "PID")]
                 .into_iter()
                 .filter_map(|(law, name)| {
                     find(runs, RunId::Standby { law, heading_deg: b, tp_s: PID_TP_S })
-                        .map(|r| Series { name, points: history(r, |p| p.offset_m) })
+                        .map(|r| (name, r))
                 })
                 .collect();
-            Panel { title, x_label: "t (s)", y_label: "offset (m)", series }
+            let series = found
+                .iter()
+                .map(|&(name, r)| Series { name, points: history(r, |p| p.offset_m) })
+                .collect();
+            in_window(Panel::new(title, "t (s)", "offset (m)", series), &found)
         })
         .collect();
     line_panels(&dir.join("offset_obrc_vs_pid.png"), &panels, 1100, 260)
@@ -211,30 +211,28 @@ fn table6_figures(dir: &Path, runs: &[CampaignRun]) -> Result<(), PlotError> {
         let rs = entry_runs(entry);
         let names: Vec<String> =
             rs.iter().map(|r| format!("β = {:.0}°", r.scenario.environment.heading_deg)).collect();
-        let panel_series = |col: SeriesColumn| -> Vec<Series> {
-            rs.iter()
-                .zip(&names)
-                .map(|(r, name)| Series { name, points: history(r, col) })
-                .collect()
-        };
-        let titles = [
-            format!("{tag} entry: north position of the CoG (the entry path)"),
-            format!("{tag} entry: surge path error (positive ahead of the reference)"),
-            format!("{tag} entry: offset radius from the moving reference"),
+        // one row per heading (five headings in one panel cannot be told apart), one column
+        // per quantity
+        let cols: [(&str, &str, SeriesColumn); 3] = [
+            ("north of the CoG", "north (m)", |p| p.north_m),
+            ("surge path error (+ ahead)", "m", |p| p.path_error_m),
+            ("offset from the moving reference", "m", |p| p.offset_m),
         ];
-        let cols: [(&str, SeriesColumn); 3] =
-            [("north (m)", |p| p.north_m), ("m", |p| p.path_error_m), ("m", |p| p.offset_m)];
-        let panels: Vec<Panel> = titles
+        let titles: Vec<String> = rs
             .iter()
-            .zip(cols)
-            .map(|(title, (y_label, col))| Panel {
-                title,
-                x_label: "t (s)",
-                y_label,
-                series: panel_series(col),
+            .zip(&names)
+            .flat_map(|(_, name)| cols.iter().map(move |c| format!("{tag} entry, {name}: {}", c.0)))
+            .collect();
+        let panels: Vec<Panel> = rs
+            .iter()
+            .zip(&names)
+            .flat_map(|(r, name)| cols.iter().map(move |c| (r, name, c)))
+            .zip(&titles)
+            .map(|((r, name, &(_, y_label, col)), title)| {
+                Panel::new(title, "t (s)", y_label, vec![Series { name, points: history(r, col) }])
             })
             .collect();
-        line_panels(&dir.join(format!("entry_{tag}_path_error.png")), &panels, 1100, 380)?;
+        line_grid(&dir.join(format!("entry_{tag}_path_error.png")), &panels, 3, 1500, 230)?;
     }
     Ok(())
 }

@@ -721,12 +721,14 @@ pub fn provenance(opts: &RunOptions) -> Result<Provenance, RunFailure> {
 }
 
 /// Every file a run writes into its output folder.
-pub const RUN_OUTPUTS: [&str; 7] = [
+pub const RUN_OUTPUTS: [&str; 9] = [
     "summary.json",
     "timeseries.csv",
     RUN_PLOTS[0],
     RUN_PLOTS[1],
     RUN_PLOTS[2],
+    RUN_PLOTS[3],
+    RUN_PLOTS[4],
     TIMING_PLOTS[0],
     TIMING_PLOTS[1],
 ];
@@ -748,7 +750,7 @@ pub fn write_outputs(
     timing: Option<&crate::engine::realtime::RealtimeSummary>,
 ) -> Result<(), RunFailure> {
     let json = serde_json::to_string_pretty(summary)?;
-    write_partial_outputs(dir, plant, plots)?;
+    write_partial_outputs(dir, plant, plots, &summary.verdict.criterion)?;
     if let (true, Some(rt)) = (plots, timing) {
         draw_timing_plots(dir, rt)?;
     }
@@ -759,14 +761,22 @@ pub fn write_outputs(
 
 /// Writes `timeseries.csv` and the plots of what `plant` ran into `dir`, and removes a
 /// `summary.json` an earlier run left there: without a summary the outputs are those of a run
-/// that did not finish.
-pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result<(), RunFailure> {
+/// that did not finish. `criterion` is the verdict's, drawn on the footprint.
+pub fn write_partial_outputs(
+    dir: &Path,
+    plant: &DpPlant,
+    plots: bool,
+    criterion: &Criterion,
+) -> Result<(), RunFailure> {
     let old = dir.join("summary.json");
     if old.exists() {
         std::fs::remove_file(&old)
             .map_err(|source| RunFailure::Io { path: old.clone(), source })?;
     }
-    atomic_write(&dir.join("timeseries.csv"), timeseries_csv(&plant.samples).as_bytes())?;
+    atomic_write(
+        &dir.join("timeseries.csv"),
+        timeseries_csv(&plant.samples, &plant.wave_elevation_m).as_bytes(),
+    )?;
     // No figure of another run beside this run's data (a real-time run's timing plots are
     // drawn after this).
     let stale = TIMING_PLOTS.iter().chain(if plots { [].iter() } else { RUN_PLOTS.iter() });
@@ -778,7 +788,7 @@ pub fn write_partial_outputs(dir: &Path, plant: &DpPlant, plots: bool) -> Result
         }
     }
     if plots {
-        draw_run_plots(dir, plant)?;
+        draw_run_plots(dir, plant, criterion)?;
     }
     Ok(())
 }

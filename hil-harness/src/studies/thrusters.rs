@@ -279,23 +279,38 @@ fn saturation_figures(dir: &Path, st: &Study) -> Result<(), PlotError> {
             SATURATION_NAMES.iter().map(|&(case, name)| (name, per_heading(case, pick))).collect();
         heading_bars(&dir.join(file), title, unit, &groups)?;
     }
+    // one panel per case on one scale: the cases' histories overlap where they are alike
     let b = st.worst_heading_deg;
-    let title = format!("Thrusters, β = {b:.0}°: offset radius (clipped at 20 m)");
-    let series = SATURATION_NAMES
+    let found: Vec<(&str, &CampaignRun)> = SATURATION_NAMES
         .iter()
         .filter_map(|&(case, name)| {
-            find(&st.saturation, RunId::Saturation { case, heading_deg: b }).map(|r| Series {
-                name,
-                points: r.outcome.series.iter().map(|p| (p.t_s, p.offset_m.min(CLIP_M))).collect(),
-            })
+            find(&st.saturation, RunId::Saturation { case, heading_deg: b }).map(|r| (name, r))
         })
         .collect();
-    line_panels(
-        &dir.join("thr_offset_history.png"),
-        &[Panel { title: &title, x_label: "t (s)", y_label: "offset (m)", series }],
-        1100,
-        380,
-    )
+    let history = |r: &CampaignRun| -> Vec<(f64, f64)> {
+        r.outcome.series.iter().map(|p| (p.t_s, p.offset_m.min(CLIP_M))).collect()
+    };
+    let top = found
+        .iter()
+        .flat_map(|(_, r)| history(r))
+        .map(|p| p.1)
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.05;
+    let titles: Vec<String> = found
+        .iter()
+        .map(|(name, _)| format!("Thrusters, β = {b:.0}°, {name}: offset radius (clipped at 20 m)"))
+        .collect();
+    let panels: Vec<Panel> = found
+        .iter()
+        .zip(&titles)
+        .map(|(&(name, r), title)| {
+            Panel::new(title, "t (s)", "offset (m)", vec![Series { name, points: history(r) }])
+                .y_range(0.0, top)
+        })
+        .collect();
+    line_panels(&dir.join("thr_offset_history.png"), &panels, 1100, 300)
 }
 
 /// Stage 2: the maximum offset with each thruster lost.
@@ -359,12 +374,7 @@ fn delay_figure(dir: &Path, st: &Study) -> Result<(), PlotError> {
         "The same with the thruster monitor off (--no-thruster-monitor), β = {:.0}°",
         st.delay_heading_deg
     );
-    let panel = |title, series| Panel {
-        title,
-        x_label: "sensor delay (s)",
-        y_label: "max offset (m)",
-        series,
-    };
+    let panel = |title, series| Panel::new(title, "sensor delay (s)", "max offset (m)", series);
     line_panels(
         &dir.join("thr_delay_margin.png"),
         &[panel(&title_on, on), panel(&title_off, off)],
