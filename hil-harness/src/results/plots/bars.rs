@@ -57,6 +57,7 @@ pub fn draw_bars<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
+        .light_line_style(TRANSPARENT)
         .disable_x_mesh()
         .x_labels(0)
         .x_desc(x_label)
@@ -131,6 +132,7 @@ pub fn draw_histogram<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
+        .light_line_style(TRANSPARENT)
         .x_desc(x_label)
         .y_desc("samples per bin (log)")
         .label_style(font(14))

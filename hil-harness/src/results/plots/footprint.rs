@@ -70,6 +70,7 @@ pub fn draw_footprint<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
+        .light_line_style(TRANSPARENT)
         .x_desc("east of the set point (m)")
         .y_desc("north of the set point (m)")
         .label_style(font(14))

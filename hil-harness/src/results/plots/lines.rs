@@ -293,7 +293,9 @@ fn draw_panel<DB: DrawingBackend>(
     // about one x label per 110 pixels, so that they never run into each other
     let x_labels = (body.dim_in_pixel().0 as usize / 110).clamp(2, 10);
     let mut mesh = chart.configure_mesh();
-    mesh.x_desc(panel.x_label)
+    // the major grid only: the minor one crowds a small panel and triples the file
+    mesh.light_line_style(TRANSPARENT)
+        .x_desc(panel.x_label)
         .y_desc(panel.y_label)
         .label_style(font(14))
         .x_labels(x_labels)
@@ -306,26 +308,41 @@ fn draw_panel<DB: DrawingBackend>(
     let rect = PixelRect::of_chart(&chart);
     layout.plot_areas.push(rect);
     let columns = (rect.x1 - rect.x0).max(1) as usize;
+    // Each series as its envelope (a long record) or as clipped lines; bands are drawn widest
+    // first, so that a narrow band is not hidden under a wide one.
+    let mut bands: Vec<(usize, f64, Vec<(f64, f64, f64)>)> = Vec::new();
     for (i, points) in drawn.iter().enumerate() {
-        let colour = series_colour(i);
         let in_range = points.iter().filter(|p| p.0 >= x0 && p.0 <= x1).count();
         let ascending = points
             .windows(2)
             .all(|w| w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Less));
         if ascending && in_range > 2 * columns {
-            let strokes = envelope(points, (x0, x1), columns)
+            let env: Vec<(f64, f64, f64)> = envelope(points, (x0, x1), columns)
                 .into_iter()
                 .filter(|&(_, lo, hi)| hi >= y0 && lo <= y1)
-                .map(|(x, lo, hi)| vec![(x, lo.max(y0)), (x, hi.min(y1))]);
+                .map(|(x, lo, hi)| (x, lo.max(y0), hi.min(y1)))
+                .collect();
+            let spread = env.iter().map(|e| e.2 - e.1).sum();
+            bands.push((i, spread, env));
+        }
+    }
+    bands.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for (i, _, env) in &bands {
+        let colour = series_colour(*i);
+        let strokes = env.iter().map(|&(x, lo, hi)| vec![(x, lo), (x, hi)]);
+        chart
+            .draw_series(strokes.map(|s| PathElement::new(s, colour.stroke_width(1))))
+            .map_err(err)?;
+    }
+    for (i, points) in drawn.iter().enumerate() {
+        if bands.iter().any(|b| b.0 == i) {
+            continue;
+        }
+        let colour = series_colour(i);
+        for line in clipped_polylines(points, (x0, x1, y0, y1)) {
             chart
-                .draw_series(strokes.map(|s| PathElement::new(s, colour.stroke_width(1))))
+                .draw_series(std::iter::once(PathElement::new(line, colour.stroke_width(1))))
                 .map_err(err)?;
-        } else {
-            for line in clipped_polylines(points, (x0, x1, y0, y1)) {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(line, colour.stroke_width(1))))
-                    .map_err(err)?;
-            }
         }
     }
     Ok(())

@@ -211,7 +211,8 @@ fn persist_png(tmp: tempfile::NamedTempFile, path: &Path) -> Result<(), PlotErro
     Ok(())
 }
 
-/// Draws a `size` PNG at `path` with `draw` on a white background.
+/// Draws a `size` PNG at `path` with `draw` on a white background, encoded at the best
+/// compression with adaptive filters.
 fn render_png(
     path: &Path,
     size: (u32, u32),
@@ -219,13 +220,23 @@ fn render_png(
 ) -> Result<(), PlotError> {
     ensure_font();
     let perr = |message: String| PlotError { path: path.display().to_string(), message };
-    let tmp = temp_png(path)?;
-    let drawn = tmp.path().to_path_buf();
+    let mut rgb = vec![255u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::new(&drawn, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| perr(err(e)))?;
         draw(&root).map_err(perr)?;
         root.present().map_err(|e| perr(err(e)))?;
+    }
+    let tmp = temp_png(path)?;
+    {
+        let mut enc = png::Encoder::new(tmp.as_file(), size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        let mut writer = enc.write_header().map_err(|e| perr(err(e)))?;
+        writer.write_image_data(&rgb).map_err(|e| perr(err(e)))?;
+        writer.finish().map_err(|e| perr(err(e)))?;
     }
     persist_png(tmp, path)
 }

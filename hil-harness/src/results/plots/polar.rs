@@ -39,7 +39,7 @@ pub fn polar(
             colour: i,
         })
         .collect();
-    capability_polar(path, title, unit, convention, &rings, &[])
+    capability_polar(path, title, &format!("radius in {unit}"), convention, &rings, &[])
 }
 
 /// The spacing of a polar plot's rings for values up to `vmax`: the smallest of 1, 2 or 5 × 10^k
@@ -207,12 +207,13 @@ pub fn draw_capability_polar<DB: DrawingBackend>(
     right.draw(&Text::new(radius_label.to_string(), (10, y - 30), font(15))).map_err(perr)?;
     for s in rings {
         let color = series_colour(s.colour);
+        // a line only for a curve that is drawn joined
         let seg = vec![(10, y + 7), (50, y + 7)];
-        if s.dashed {
+        if s.joined && s.dashed {
             right
                 .draw(&plotters::element::DashedPathElement::new(seg, 8, 5, color.stroke_width(2)))
                 .map_err(perr)?;
-        } else {
+        } else if s.joined {
             right.draw(&PathElement::new(seg, color.stroke_width(3))).map_err(perr)?;
         }
         if s.dashed {
