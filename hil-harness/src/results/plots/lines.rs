@@ -260,6 +260,10 @@ fn log_tick(v: &f64) -> String {
     if (v - v.round()).abs() < 1e-9 { format!("1e{}", v.round()) } else { format!("{x:.1e}") }
 }
 
+/// A series drawn as its envelope: its index, the band's total height (data units × columns)
+/// and its (x, lowest, highest) strokes.
+type Band = (usize, f64, Vec<(f64, f64, f64)>);
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
@@ -310,7 +314,7 @@ fn draw_panel<DB: DrawingBackend>(
     let columns = (rect.x1 - rect.x0).max(1) as usize;
     // Each series as its envelope (a long record) or as clipped lines; bands are drawn widest
     // first, so that a narrow band is not hidden under a wide one.
-    let mut bands: Vec<(usize, f64, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut bands: Vec<Band> = Vec::new();
     for (i, points) in drawn.iter().enumerate() {
         let in_range = points.iter().filter(|p| p.0 >= x0 && p.0 <= x1).count();
         let ascending = points
