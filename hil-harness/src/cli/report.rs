@@ -119,7 +119,7 @@ pub fn print_run_summary(
         println!("warning         {w}");
     }
     if let Some(rt) = &s.realtime {
-        let f = |t: &Option<crate::studies::run::TimingFile>| {
+        let f = |t: &Option<crate::studies::run_realtime::TimingFile>| {
             t.as_ref().map_or("-".to_string(), |t| {
                 format!("p50 {:.0} µs  p99 {:.0} µs  max {:.0} µs", t.p50_us, t.p99_us, t.max_us)
             })

@@ -101,7 +101,7 @@ pub fn dp_plant_side(opts: &RunOptions, mut session: Session) -> Result<RunSumma
     let wall = outcome.wall.as_secs_f64();
     let rt = match (opts.clock, &outcome.realtime) {
         (Clock::Realtime { speedup }, Some(r)) => {
-            Some(crate::studies::run::realtime_file(speedup, r, None))
+            Some(crate::studies::run_realtime::realtime_file(speedup, r, None))
         }
         _ => None,
     };

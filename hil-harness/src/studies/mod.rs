@@ -1,7 +1,7 @@
 //! Runs and sets of runs: one DP run with its outputs, and the studies built from many.
 //!
 //! - [`run`]: one DP run: the sides, the link and the clock chosen, the outputs written
-//!   ([`run_plots`]: its figures).
+//!   ([`run_plots`]: its figures; [`run_realtime`]: its real-time measurements).
 //! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
 //!   thrusters, thruster loss, delay margin), [`validation`] (all of them and the
@@ -21,6 +21,7 @@ pub mod paper;
 pub mod run;
 pub mod run_id;
 pub mod run_plots;
+pub mod run_realtime;
 pub mod runner;
 pub mod seeds;
 pub mod session_bench;

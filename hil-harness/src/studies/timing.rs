@@ -296,7 +296,10 @@ fn figures(
     );
     line_panels(
         &dir.join("timing_delay_margin.png"),
-        &[Panel { title: &title, x_label: "sensor delay (s)", y_label: "max offset (m)", series }],
+        &[Panel {
+            y_range: Some((0.0, 4.0 * DELAY_MARGIN_OFFSET_M)),
+            ..Panel::new(&title, "sensor delay (s)", "max offset (m)", series)
+        }],
         1100,
         460,
     )
