@@ -74,7 +74,7 @@ impl RealtimeCase {
     /// Its label in the figure.
     fn label(&self) -> String {
         let t = TRANSPORTS.iter().find(|t| t.0 == self.transport).map_or(self.transport, |t| t.1);
-        let imp = if self.impaired { format!(" +{DELAY_MS}±{JITTER_MS}") } else { String::new() };
+        let imp = if self.impaired { format!(" +{DELAY_MS}") } else { String::new() };
         format!("{t} φ{}{imp}", self.phase_ms)
     }
 }
@@ -240,7 +240,7 @@ fn figures(
     bars(
         &dir.join("timing_latency.png"),
         "Real time ×1: latency from the plant's sample to the command applied",
-        "transport (thread, iceoryx2 process, UDP loopback, firmware in QEMU), controller phase φ (ms), injected delay ± jitter on both paths (ms)",
+        "transport (thread, iceoryx2 process, UDP loopback, firmware in QEMU), controller phase φ (ms), +50: 50 ± 10 ms of delay on both paths",
         "latency (ms)",
         &cats,
         &[
