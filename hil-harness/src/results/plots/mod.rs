@@ -12,9 +12,9 @@
 //! legends ([`Layout`]), which the figure tests check every data pixel against.
 //!
 //! - [`lines`]: time histories and curves in stacked or gridded panels.
-//! - [`bars`]: grouped bar charts with a label under every group, and histograms.
-//! - [`polar`]: polar plots of values per heading, markers at the computed headings.
-//! - [`footprint`]: the north–east track about the set point with the position and heading
+//! - [`bars`](mod@bars): grouped bar charts with a label under every group, and histograms.
+//! - [`polar`](mod@polar): polar plots of values per heading, markers at the computed headings.
+//! - [`footprint`](mod@footprint): the north–east track about the set point with the position and heading
 //!   criterion.
 
 pub mod bars;
