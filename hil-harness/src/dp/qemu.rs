@@ -311,42 +311,63 @@ impl QemuController {
     /// Reads the answer to the step trigger of `tick_us`: its command, and the firmware's
     /// [`StepTime`] that follows it.
     fn read_step(&mut self, tick_us: u64) -> Result<(ToPlant, StepTime), QemuError> {
+        let mut cmd = None;
+        self.read_frames("a command and its step time", |msg| match msg {
+            ToPlant::Command(_) => {
+                cmd = Some(msg);
+                Ok(None)
+            }
+            ToPlant::StepTime(st) => {
+                let Some(c) = cmd.take() else {
+                    return Err(QemuError(format!(
+                        "the firmware sent a step time (tick {} µs) without a command",
+                        st.tick_us
+                    )));
+                };
+                if st.tick_us != tick_us {
+                    return Err(QemuError(format!(
+                        "the firmware timed the step of tick {} µs, not {tick_us} µs",
+                        st.tick_us
+                    )));
+                }
+                // The step time is the last frame a trigger is answered with.
+                Ok(Some((c, st)))
+            }
+            _ => Ok(None),
+        })
+    }
+
+    /// Reads frames, handing each to `take`, until `take` has returned a value (the rest of that
+    /// read's frames still go to `take`, and are dropped), under the [`WATCHDOG`]; frames that
+    /// do not decode are errors. `waiting_for` names what is awaited in the error.
+    fn read_frames<R>(
+        &mut self,
+        waiting_for: &str,
+        mut take: impl FnMut(ToPlant) -> Result<Option<R>, QemuError>,
+    ) -> Result<R, QemuError> {
         let t0 = Instant::now();
         let mut buf = [0u8; 512];
-        let mut cmd = None;
         loop {
             if t0.elapsed() > WATCHDOG {
                 return Err(QemuError(format!(
-                    "no command and step time from the firmware within {WATCHDOG:?}"
+                    "no {waiting_for} from the firmware within {WATCHDOG:?}"
                 )));
             }
             let n = self.read_some(&mut buf)?;
             self.uart_bytes.1 += n as u64;
             let mut rest = &buf[..n];
+            let mut found = None;
             while let Some(frame) = self.acc.feed(&mut rest) {
                 let msg = frame
                     .and_then(decode_frame::<ToPlant>)
                     .map_err(|e| QemuError(format!("bad frame from the firmware: {e}")))?;
-                match msg {
-                    ToPlant::Command(_) => cmd = Some(msg),
-                    ToPlant::StepTime(st) => {
-                        let Some(c) = cmd.take() else {
-                            return Err(QemuError(format!(
-                                "the firmware sent a step time (tick {} µs) without a command",
-                                st.tick_us
-                            )));
-                        };
-                        if st.tick_us != tick_us {
-                            return Err(QemuError(format!(
-                                "the firmware timed the step of tick {} µs, not {tick_us} µs",
-                                st.tick_us
-                            )));
-                        }
-                        // The step time is the last frame a trigger is answered with.
-                        return Ok((c, st));
-                    }
-                    _ => {}
+                let got = take(msg)?;
+                if found.is_none() {
+                    found = got;
                 }
+            }
+            if let Some(r) = found {
+                return Ok(r);
             }
         }
     }
@@ -372,6 +393,8 @@ impl QemuController {
             ))
             .into());
         }
+        // The steps' bytes are counted from here, not the handshake's and the load's.
+        self.uart_bytes = (0, 0);
         Ok(())
     }
 
@@ -408,29 +431,9 @@ impl QemuController {
         Ok(())
     }
 
-    /// Reads frames until one satisfies `want`; frames that do not decode are errors.
+    /// Reads frames until one satisfies `want` ([`QemuController::read_frames`]).
     fn read_until(&mut self, want: impl Fn(&ToPlant) -> bool) -> Result<ToPlant, QemuError> {
-        let t0 = Instant::now();
-        let mut buf = [0u8; 512];
-        loop {
-            if t0.elapsed() > WATCHDOG {
-                return Err(QemuError(format!("no answer from the firmware within {WATCHDOG:?}")));
-            }
-            let n = self.read_some(&mut buf)?;
-            let mut rest = &buf[..n];
-            let mut found = None;
-            while let Some(frame) = self.acc.feed(&mut rest) {
-                let msg = frame
-                    .and_then(decode_frame::<ToPlant>)
-                    .map_err(|e| QemuError(format!("bad frame from the firmware: {e}")))?;
-                if found.is_none() && want(&msg) {
-                    found = Some(msg);
-                }
-            }
-            if let Some(m) = found {
-                return Ok(m);
-            }
-        }
+        self.read_frames("answer", |m| Ok(want(&m).then_some(m)))
     }
 }
 

@@ -481,15 +481,13 @@ mod tests {
     /// period starts, and the median is the phase plus the compute and transport. At ×2 the
     /// phase is 25 ms of wall time, which a sample on a loaded machine still makes; the bound
     /// on the median (5 ms over the phase, against tens of µs on an idle machine) leaves room for
-    /// the load, and nothing is asserted of the tail.
-    #[test]
-    fn a_controller_phase_answers_every_sample_after_the_phase() {
+    /// the load, and nothing is asserted of the tail. Run over `p` and `c`.
+    fn answers_every_sample_after_the_phase<T: Transport + Send>(mut p: T, mut c: T) {
         let cfg = LoopConfig {
             duration_us: 5_000_000,
             controller_phase_us: 50_000,
             ..Default::default()
         };
-        let (mut p, mut c) = inproc_pair();
         let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
         let s = run_realtime::<_, _, Vec<u8>>(
             &mut plant,
@@ -510,31 +508,16 @@ mod tests {
         assert_eq!(s.plant_wake_values.len(), 100);
     }
 
-    /// The same over the UDP loopback link.
+    #[test]
+    fn a_controller_phase_answers_every_sample_after_the_phase() {
+        let (p, c) = inproc_pair();
+        answers_every_sample_after_the_phase(p, c);
+    }
+
     #[test]
     fn a_controller_phase_answers_every_sample_after_the_phase_over_udp() {
-        let cfg = LoopConfig {
-            duration_us: 5_000_000,
-            controller_phase_us: 50_000,
-            ..Default::default()
-        };
-        let (mut p, mut c) = crate::link::udp::udp_pair().unwrap();
-        let mut plant = ToyPlant::new(5.0, 0.0, 0.0);
-        let s = run_realtime::<_, _, Vec<u8>>(
-            &mut plant,
-            &mut ToyController::new(),
-            &mut p,
-            &mut c,
-            &cfg,
-            2.0,
-            None,
-        )
-        .unwrap();
-        assert_eq!((s.samples, s.answered, s.controller_steps), (50, 50, 50), "{s:?}");
-        let phase_wall = Duration::from_micros(25_000);
-        assert!(s.latency_values.iter().all(|&l| l >= phase_wall), "{:?}", s.latency_values);
-        let lat = s.latency.unwrap();
-        assert!(lat.p50 < phase_wall + Duration::from_millis(5), "{lat}");
+        let (p, c) = crate::link::udp::udp_pair().unwrap();
+        answers_every_sample_after_the_phase(p, c);
     }
 
     #[test]
