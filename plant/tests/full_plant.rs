@@ -198,3 +198,44 @@ fn three_stage_wave_loads_equal_single_stage_loads() {
         }
     }
 }
+
+/// `prepare_step` (the command-independent part of a step done ahead, while a two-process
+/// lockstep plant waits for its controller) is only a reordering: everything the plant reports
+/// between it and the step is what it reports without it, and the run is the same bit for bit.
+/// The reference is the plain `step` of the same plant, with every load on (waves, drift, gusts).
+#[test]
+fn preparing_a_step_ahead_changes_nothing_the_plant_reports() {
+    let db = tanker();
+    let mut cfg = full_config(&db);
+    cfg.wind_gusts = Some(plant::env::wind::GustConfig::npd(5));
+    let reports = |p: &Plant| {
+        let s = p.sensor_sample(0, p.tick_us());
+        (
+            p.eta(),
+            p.nu(),
+            p.wave_loads(),
+            p.wind_speed_mps(),
+            p.wind_load(),
+            p.spectral_mean_drift(),
+            p.wave_elevation(),
+            (s.north_m, s.east_m, s.heading_rad, s.wind_speed_mps),
+        )
+    };
+    let mut plain = Plant::new(&db, &cfg).unwrap();
+    let mut ahead = Plant::new(&db, &cfg).unwrap();
+    for k in 0..2000 {
+        if k % 2 == 0 {
+            ahead.prepare_step();
+            // a second call does nothing more
+            ahead.prepare_step();
+        }
+        assert_eq!(reports(&plain), reports(&ahead), "step {k}: reports differ");
+        let cmds = vec![(150e3 + 100.0 * k as f64, 0.001 * k as f64); 6];
+        plain.set_thruster_commands(&cmds).unwrap();
+        ahead.set_thruster_commands(&cmds).unwrap();
+        plain.step();
+        ahead.step();
+    }
+    assert_eq!(reports(&plain), reports(&ahead));
+    assert!(plain.wind_speed_mps() != 15.0, "the gusts are on");
+}

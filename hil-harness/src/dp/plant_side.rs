@@ -493,6 +493,12 @@ impl PlantSide for DpPlant {
     /// Once the plant has diverged ([`divergence`]) it is no longer stepped nor recorded: the
     /// statistics end there, the loop runs out the scenario's time, and the run reports it
     /// (`diverged_at_s` in `summary.json` and a problem).
+    fn prepare_step(&mut self) {
+        if self.diverged_at_s.is_none() {
+            self.plant.prepare_step();
+        }
+    }
+
     fn step(&mut self, now_us: u64, dt_us: u64) {
         if self.diverged_at_s.is_some() {
             return;

@@ -24,6 +24,12 @@ pub trait PlantSide {
 
     /// Advances the plant from `now_us` to `now_us + dt_us` (µs) under the commands it holds.
     fn step(&mut self, now_us: u64, dt_us: u64);
+
+    /// Does ahead the part of the next [`PlantSide::step`] that does not depend on the
+    /// commands, for a loop that would otherwise only wait for them (two-process lockstep).
+    /// Must change nothing the side reports or records before that step, so that a run with it
+    /// is the run without it bit for bit. The default does nothing.
+    fn prepare_step(&mut self) {}
 }
 
 /// The DP controller.
@@ -44,6 +50,9 @@ impl<T: PlantSide + ?Sized> PlantSide for Box<T> {
     }
     fn step(&mut self, now_us: u64, dt_us: u64) {
         (**self).step(now_us, dt_us)
+    }
+    fn prepare_step(&mut self) {
+        (**self).prepare_step()
     }
 }
 

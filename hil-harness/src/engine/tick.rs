@@ -135,6 +135,11 @@ impl<'a> PlantHalf<'a> {
         }
     }
 
+    /// Does the command-independent part of the next step ahead ([`PlantSide::prepare_step`]).
+    pub fn prepare_step(&mut self) {
+        self.plant.prepare_step();
+    }
+
     /// Advances the plant by `dt_us`.
     pub fn step(&mut self, now_us: u64, dt_us: u64) {
         self.plant.step(now_us, dt_us);

@@ -1,14 +1,21 @@
 //! The [`Transport`] over iceoryx2 shared memory, between threads or processes.
 //!
 //! Each link is two publish-subscribe services of `[u8]` slices, `dp-hil/<link>/to-controller`
-//! and `dp-hil/<link>/to-plant`; every frame is one sample (loaned with `loan_slice_uninit`,
-//! at most [`MAX_FRAME_LEN`] bytes, the services' `initial_max_slice_len`). A `u64` user header
+//! and `dp-hil/<link>/to-plant`; a frame sent alone is one sample (loaned with
+//! `loan_slice_uninit`, at most [`MAX_FRAME_LEN`] bytes; a batch, below, at most
+//! [`MAX_SAMPLE_LEN`], the services' `initial_max_slice_len`). A `u64` user header
 //! carries a per-direction sequence number (low 56 bits), so that a sample iceoryx2 overwrote in a
 //! full subscriber buffer is counted in [`LinkStats::lost`] instead of vanishing, and a kind (top
 //! 8 bits): 0 for a protocol frame, 1 for a harness control message
 //! ([`IpcEnd::send_control`]: the two-process session's handshake, tick barriers and reports, see
 //! [`crate::engine::session`]). Control messages never reach the sides: [`Transport::try_recv`] returns
 //! only frames and queues control messages for [`IpcEnd::recv_control`].
+//!
+//! Frames and control messages sent between [`IpcEnd::hold`] and [`IpcEnd::release`] travel
+//! together in one sample (kind 2, a *batch*: each record a kind byte, its length as a
+//! little-endian `u16`, its bytes), in as few samples of at most [`MAX_SAMPLE_LEN`] bytes as
+//! they fit in; the receiver takes them out one by one, in order, as if each had come alone.
+//! A lockstep tick's frames and its barrier so cost the peer one look and one wake-up check.
 //!
 //! A receiver that has nothing to do sleeps ([`Transport::wait_readable`]) and is woken by the
 //! peer's next sample: see [`crate::link::wake`] for how, without a system call on the sender's
@@ -87,6 +94,15 @@ const SEQ_MASK: u64 = (1 << 56) - 1;
 const KIND_FRAME: u8 = 0;
 /// The kind in the user header of a control message.
 const KIND_CONTROL: u8 = 1;
+/// The kind in the user header of a batch of records.
+const KIND_BATCH: u8 = 2;
+
+/// The bytes before each record of a batch: its kind and its length.
+const RECORD_HEAD: usize = 3;
+
+/// The largest sample: a batch of records (a frame or control message alone has at most
+/// [`MAX_FRAME_LEN`] bytes). Room for several frames of a tick and its barrier.
+pub const MAX_SAMPLE_LEN: usize = 8 * (MAX_FRAME_LEN + RECORD_HEAD);
 
 /// What [`IpcEnd::try_recv_any`] took from the link.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,6 +133,13 @@ pub struct IpcEnd {
     frames: VecDeque<Vec<u8>>,
     /// Sleeping until the peer sends, and waking it when it sleeps.
     wake: Wake,
+    /// Whether records sent go into `held` ([`IpcEnd::hold`]).
+    holding: bool,
+    /// Records held for the next batch.
+    held: Vec<u8>,
+    /// The batch being taken apart, and where its next record starts.
+    inbox: Vec<u8>,
+    inbox_at: usize,
 }
 
 fn open_service(
@@ -187,7 +210,7 @@ impl IpcEnd {
             End::Controller => (to_plant, to_ctrl),
         };
         let publisher =
-            tx_service.publisher_builder().initial_max_slice_len(MAX_FRAME_LEN).create().map_err(
+            tx_service.publisher_builder().initial_max_slice_len(MAX_SAMPLE_LEN).create().map_err(
                 |e| match e {
                     PublisherCreateError::ExceedsMaxSupportedPublishers => taken(),
                     e => err("creating publisher", Some(&tx_name), e),
@@ -220,6 +243,10 @@ impl IpcEnd {
             controls: VecDeque::new(),
             frames: VecDeque::new(),
             wake,
+            holding: false,
+            held: Vec::with_capacity(MAX_SAMPLE_LEN),
+            inbox: Vec::with_capacity(MAX_SAMPLE_LEN),
+            inbox_at: 0,
         })
     }
 
@@ -230,7 +257,8 @@ impl IpcEnd {
 
     /// Whether a sample is waiting (taken or not).
     fn readable(&self) -> Result<bool, LinkError> {
-        if !self.frames.is_empty() || !self.controls.is_empty() {
+        if !self.frames.is_empty() || !self.controls.is_empty() || self.inbox_at < self.inbox.len()
+        {
             return Ok(true);
         }
         self.subscriber.has_samples().map_err(|e| err("receive", Some(&self.rx_name), e))
@@ -298,7 +326,43 @@ impl IpcEnd {
     /// frames and counts in the same sequence, but not in [`LinkStats::sent`].
     pub fn send_control(&mut self, payload: &[u8]) -> Result<(), LinkError> {
         check_frame_len(payload)?;
-        self.publish(KIND_CONTROL, payload)
+        self.send_record(KIND_CONTROL, payload)
+    }
+
+    /// From here to [`IpcEnd::release`], what this end sends is held and goes out together.
+    pub fn hold(&mut self) {
+        self.holding = true;
+    }
+
+    /// Sends what was held since [`IpcEnd::hold`], and sends at once from here on.
+    pub fn release(&mut self) -> Result<(), LinkError> {
+        self.holding = false;
+        self.send_held()
+    }
+
+    /// A record of `kind`, held or sent at once. `payload` has at most [`MAX_FRAME_LEN`] bytes.
+    fn send_record(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
+        if !self.holding {
+            return self.publish(kind, payload);
+        }
+        if self.held.len() + RECORD_HEAD + payload.len() > MAX_SAMPLE_LEN {
+            self.send_held()?;
+        }
+        self.held.push(kind);
+        self.held.extend_from_slice(&(payload.len() as u16).to_le_bytes());
+        self.held.extend_from_slice(payload);
+        Ok(())
+    }
+
+    fn send_held(&mut self) -> Result<(), LinkError> {
+        if self.held.is_empty() {
+            return Ok(());
+        }
+        let held = std::mem::take(&mut self.held);
+        let sent = self.publish(KIND_BATCH, &held);
+        self.held = held;
+        self.held.clear();
+        sent
     }
 
     /// Takes the oldest waiting sample, frame or control message, into `buf` (queued ones
@@ -313,24 +377,64 @@ impl IpcEnd {
         self.receive_sample(buf)
     }
 
+    /// The next record: from the batch being taken apart, else from the next sample.
     fn receive_sample(&mut self, buf: &mut [u8]) -> Result<Option<Incoming>, LinkError> {
+        if self.inbox_at < self.inbox.len() {
+            return self.next_in_inbox(buf).map(Some);
+        }
         let rx = Some(self.rx_name.as_str());
         let Some(sample) = self.subscriber.receive().map_err(|e| err("receive", rx, e))? else {
             return Ok(None);
         };
-        let n = copy_out(buf, sample.payload())?;
         let header = *sample.user_header();
         let seq = header & SEQ_MASK;
         // A peer that restarted counts from 0 again: that is not a loss.
         self.stats.lost += seq.saturating_sub(self.rx_next);
         self.rx_next = seq + 1;
         self.last_rx = Instant::now();
-        if (header >> 56) as u8 == KIND_FRAME {
-            self.stats.received += 1;
-            Ok(Some(Incoming::Frame(n)))
-        } else {
-            Ok(Some(Incoming::Control(n)))
+        let kind = (header >> 56) as u8;
+        if kind == KIND_BATCH {
+            self.inbox.clear();
+            self.inbox.extend_from_slice(sample.payload());
+            self.inbox_at = 0;
+            if self.inbox.is_empty() {
+                return Err(self.malformed("an empty batch"));
+            }
+            return self.next_in_inbox(buf).map(Some);
         }
+        let n = copy_out(buf, sample.payload())?;
+        self.record(kind, n).map(Some)
+    }
+
+    /// Takes the next record of the batch in `inbox` into `buf`.
+    fn next_in_inbox(&mut self, buf: &mut [u8]) -> Result<Incoming, LinkError> {
+        let rest = &self.inbox[self.inbox_at..];
+        let (kind, len) = match rest {
+            [kind, a, b, ..] => (*kind, usize::from(u16::from_le_bytes([*a, *b]))),
+            _ => return Err(self.malformed("a batch's record is cut short in its head")),
+        };
+        let Some(body) = rest.get(RECORD_HEAD..RECORD_HEAD + len) else {
+            return Err(self.malformed("a batch's record is longer than the batch"));
+        };
+        let n = copy_out(buf, body)?;
+        self.inbox_at += RECORD_HEAD + len;
+        self.record(kind, n)
+    }
+
+    /// A record of `kind` and `n` bytes taken into the caller's buffer, counted.
+    fn record(&mut self, kind: u8, n: usize) -> Result<Incoming, LinkError> {
+        match kind {
+            KIND_FRAME => {
+                self.stats.received += 1;
+                Ok(Incoming::Frame(n))
+            }
+            KIND_CONTROL => Ok(Incoming::Control(n)),
+            _ => Err(self.malformed("a record of an unknown kind")),
+        }
+    }
+
+    fn malformed(&self, reason: &'static str) -> LinkError {
+        LinkError::MalformedSample { service: self.rx_name.clone(), reason }
     }
 
     /// Takes the oldest waiting control message, keeping any frames met on the way for
@@ -361,7 +465,7 @@ fn copy_out(buf: &mut [u8], payload: &[u8]) -> Result<usize, LinkError> {
 impl Transport for IpcEnd {
     fn send(&mut self, frame: &[u8]) -> Result<(), LinkError> {
         check_frame_len(frame)?;
-        self.publish(KIND_FRAME, frame)?;
+        self.send_record(KIND_FRAME, frame)?;
         self.stats.sent += 1;
         Ok(())
     }
@@ -549,5 +653,53 @@ mod tests {
         }
         assert_eq!(got, SUBSCRIBER_BUFFER);
         assert_eq!(c.stats().lost, extra as u64, "the oldest samples were overwritten");
+    }
+
+    /// What is held goes out at the release, in the order sent, frames and control messages
+    /// interleaved as if each had come alone; more than one sample holds is split, not lost.
+    #[test]
+    fn held_frames_and_controls_arrive_in_order_at_the_release() {
+        let link = unique_link_name("unit");
+        let mut p = IpcEnd::open(&link, End::Plant, "unit-plant", T).unwrap();
+        let mut c = IpcEnd::open(&link, End::Controller, "unit-ctrl", T).unwrap();
+        // 20 full-length frames do not fit one sample of MAX_SAMPLE_LEN bytes.
+        let frame = |k: usize| vec![(k % 250) as u8 + 1; MAX_FRAME_LEN];
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        p.hold();
+        for k in 0..20 {
+            p.send(&frame(k)).unwrap();
+            if k == 0 {
+                assert_eq!(c.try_recv_any(&mut buf).unwrap(), None, "held until the release");
+            }
+            if k % 7 == 6 {
+                p.send_control(&[0xC0, k as u8]).unwrap();
+            }
+        }
+        p.release().unwrap();
+        let mut got = Vec::new();
+        let start = Instant::now();
+        while got.len() < 22 {
+            assert!(start.elapsed() < T, "watchdog: {} of 22 records", got.len());
+            match c.try_recv_any(&mut buf).unwrap() {
+                Some(Incoming::Frame(n)) => got.push((0, buf[..n].to_vec())),
+                Some(Incoming::Control(n)) => got.push((1, buf[..n].to_vec())),
+                None => std::thread::yield_now(),
+            }
+        }
+        let mut want = Vec::new();
+        for k in 0..20 {
+            want.push((0, frame(k)));
+            if k % 7 == 6 {
+                want.push((1, vec![0xC0, k as u8]));
+            }
+        }
+        assert_eq!(got, want);
+        assert_eq!(c.try_recv_any(&mut buf).unwrap(), None);
+        let (ps, cs) = (p.stats(), c.stats());
+        assert_eq!((ps.sent, cs.received, cs.lost), (20, 20, 0));
+        assert!(p.tx_seq > 1 && p.tx_seq < 22, "{} samples: batched, and split", p.tx_seq);
+        // After the release a frame goes at once.
+        p.send(&[9, 0]).unwrap();
+        assert_eq!(recv_within(&mut c, &mut buf), 2);
     }
 }

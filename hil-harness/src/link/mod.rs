@@ -99,6 +99,15 @@ pub enum LinkError {
         /// iceoryx2's error.
         reason: String,
     },
+    /// A sample on the link is not what the harness sends: an unknown kind, or a batch whose
+    /// records do not add up.
+    #[error("malformed sample on {service}: {reason}")]
+    MalformedSample {
+        /// The service it came on.
+        service: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
 }
 
 fn on_service(service: &Option<String>) -> String {

@@ -1,7 +1,7 @@
 //! Building a [`Plant`] from a [`PlantConfig`]: checks, the matrices about the CoG, the radiation
 //! fit, the wave field and the gusts.
 
-use super::{Actuation, Params, Plant, PlantConfig, Scratch, State, StepLoads, Waves};
+use super::{Actuation, EnvLoads, Params, Plant, PlantConfig, Scratch, State, StepLoads, Waves};
 use crate::env::direction;
 use crate::env::waves::WaveField;
 use crate::env::wind::GustField;
@@ -97,12 +97,17 @@ impl Plant {
             thruster_trig: vec![(0.0, 0.0, 1.0); nthr],
             thruster_cmd: vec![(0.0, 0.0); nthr],
             loads: StepLoads {
-                wave1: [[0.0; 6]; 3],
-                wave2: [[0.0; 6]; 3],
-                wind_ne: [wind_mean_ne; 3],
+                env: EnvLoads {
+                    wave1: [[0.0; 6]; 3],
+                    wave2: [[0.0; 6]; 3],
+                    wind_ne: [wind_mean_ne; 3],
+                    wind_end_mps: cfg.wind.speed_mps,
+                },
                 tau_paper: [0.0; 6],
                 tau_thrust: [0.0; 6],
             },
+            ahead: None,
+            wind_now_mps: gusts.as_ref().map_or(cfg.wind.speed_mps, GustField::now_mps),
         };
         let scratch = Scratch {
             k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],

@@ -123,6 +123,11 @@ struct State {
     /// per-thruster commands (thrust N, azimuth rad), held until changed
     thruster_cmd: Vec<(f64, f64)>,
     loads: StepLoads,
+    /// The environment's loads of the next step, computed ahead ([`Plant::prepare_step`]).
+    ahead: Option<EnvLoads>,
+    /// The wind speed now (m/s): the gusts' at the end of the last step (the gust field itself
+    /// may be a step ahead, [`Plant::prepare_step`]).
+    wind_now_mps: f64,
 }
 
 /// The loads the equation of motion sees over one step: the wave loads and the wind's earth
@@ -131,12 +136,21 @@ struct State {
 /// integration.
 #[derive(Debug, Clone)]
 struct StepLoads {
+    env: EnvLoads,
+    tau_paper: [f64; 6],
+    tau_thrust: [f64; 6],
+}
+
+/// The loads of a step that depend on the time and on the state at the step start only, not
+/// on the commands: the wave loads and the wind's earth velocity at the three stage times.
+#[derive(Debug, Clone)]
+struct EnvLoads {
     wave1: [[f64; 6]; 3],
     wave2: [[f64; 6]; 3],
     /// the mean wind's without gusts
     wind_ne: [[f64; 2]; 3],
-    tau_paper: [f64; 6],
-    tau_thrust: [f64; 6],
+    /// the wind speed at the step end (m/s)
+    wind_end_mps: f64,
 }
 
 /// Work space of the RK4 integration: the four stage derivatives and the stage state.
@@ -239,7 +253,7 @@ impl Plant {
 
     /// First- and second-order wave loads at the start of the last step (body axes, CoG).
     pub fn wave_loads(&self) -> ([f64; 6], [f64; 6]) {
-        (self.state.loads.wave1[0], self.state.loads.wave2[0])
+        (self.state.loads.env.wave1[0], self.state.loads.env.wave2[0])
     }
 
     /// The spectrum's mean drift at the barge's current relative heading (body axes, CoG; N,
@@ -267,7 +281,7 @@ impl Plant {
     /// The wind speed at the current time (m/s): the mean speed, plus the gusts if any. Negative
     /// if a gust has reversed the wind (not with the NPD spectrum at realistic speeds).
     pub fn wind_speed_mps(&self) -> f64 {
-        self.gusts.as_ref().map_or(self.params.wind.speed_mps, |g| g.now_mps())
+        self.state.wind_now_mps
     }
 
     /// The wind load at the current state and time (body axes, about the CoG; N, N·m): the

@@ -2,7 +2,7 @@
 //! RK4 integration, and the right-hand side of the equation of motion.
 
 use super::frames::{flow_load, kinematics_sc, relative_heading};
-use super::{Params, Plant, Scratch, StepLoads, WaveStages};
+use super::{EnvLoads, Params, Plant, Scratch, StepLoads, WaveStages};
 use crate::hydro::database::wrap_pi;
 use nalgebra::Vector6;
 
@@ -16,13 +16,31 @@ impl Plant {
     /// Advance one step. No allocation.
     pub fn step(&mut self) {
         self.step_thrusters();
-        self.sample_wave_loads();
-        self.ramp_wave_loads();
-        self.sample_gusts();
+        self.prepare_step();
+        if let Some(env) = self.state.ahead.take() {
+            self.state.wind_now_mps = env.wind_end_mps;
+            self.state.loads.env = env;
+        }
         self.integrate();
         self.state.tick_us += self.params.h_us;
         self.follow_wave_pose();
         self.advance_waves();
+    }
+
+    /// Computes the part of the next [`Plant::step`] that does not depend on the commands (the
+    /// wave loads and the gusts at its stage times), so that a caller waiting for the commands
+    /// can do it meanwhile. Changes nothing the plant reports before that step; the step does it
+    /// itself if it was not done, so the results are the same bit for bit either way. No
+    /// allocation.
+    pub fn prepare_step(&mut self) {
+        if self.state.ahead.is_some() {
+            return;
+        }
+        let mut env = self.state.loads.env.clone();
+        self.sample_wave_loads(&mut env);
+        self.ramp_wave_loads(&mut env);
+        self.sample_gusts(&mut env);
+        self.state.ahead = Some(env);
     }
 
     /// Thrusters: each one's lag and rate limits advanced over the step, and their load τ_thrust,
@@ -60,12 +78,11 @@ impl Plant {
     /// Wave loads at the start, middle and end of the step, un-ramped: exact at the start, and
     /// at the middle and end exact or extrapolated from the last four starts
     /// ([`WaveStages`]); the start's joins the history of the extrapolation.
-    fn sample_wave_loads(&mut self) {
+    fn sample_wave_loads(&mut self, loads: &mut EnvLoads) {
         let Some(w) = self.waves.as_mut() else { return };
         let (p, st) = (&self.params, &mut self.state);
         let beta_rel = relative_heading(w.beta_rad, st.wave_pose[1][2], p.psi0);
         let hist = &mut st.wave_history;
-        let loads = &mut st.loads;
         let extrapolate = p.wave_stages == WaveStages::Extrapolated && st.wave_history_len >= 3;
         if extrapolate {
             let (mut f1, mut f2) = ([0.0; 6], [0.0; 6]);
@@ -95,13 +112,12 @@ impl Plant {
 
     /// The wave ramp ([`PlantConfig::wave_ramp_s`](super::PlantConfig::wave_ramp_s)) applied to
     /// the wave loads of the step's three stage times.
-    fn ramp_wave_loads(&mut self) {
+    fn ramp_wave_loads(&mut self, loads: &mut EnvLoads) {
         if self.waves.is_none() {
             return;
         }
         let (h, ramp_s) = (self.params.h_s, self.params.ramp_s);
         let t0 = self.state.tick_us as f64 * 1e-6;
-        let loads = &mut self.state.loads;
         for half in 0..3 {
             let t = t0 + 0.5 * h * half as f64;
             if t < ramp_s {
@@ -116,11 +132,12 @@ impl Plant {
 
     /// Gusts: the wind's earth velocity at the start, middle and end of the step. Without gusts
     /// it stays the mean wind's.
-    fn sample_gusts(&mut self) {
+    fn sample_gusts(&mut self, loads: &mut EnvLoads) {
         if let Some(g) = self.gusts.as_mut() {
             let u = g.step((self.state.tick_us + self.params.h_us) as f64 * 1e-6);
+            loads.wind_end_mps = g.now_mps();
             let unit = self.params.wind_unit_ne;
-            for (ne, u) in self.state.loads.wind_ne.iter_mut().zip(u) {
+            for (ne, u) in loads.wind_ne.iter_mut().zip(u) {
                 *ne = [unit[0] * u, unit[1] * u];
             }
         }
@@ -206,15 +223,15 @@ fn deriv(p: &Params, loads: &StepLoads, stage: usize, y: &[f64], out: &mut [f64]
     p.rad.eval(&y[12..], &nu, tail, &mut mu);
     let mut tau = [0.0; 6];
     for i in 0..6 {
-        tau[i] = loads.wave1[stage][i]
-            + loads.wave2[stage][i]
+        tau[i] = loads.env.wave1[stage][i]
+            + loads.env.wave2[stage][i]
             + loads.tau_paper[i]
             + loads.tau_thrust[i];
     }
     // barge earth velocity (horizontal) for the relative flows
     let mut eta_dot = [0.0; 6];
     let (spsi, cpsi) = kinematics_sc(eta, &nu, &mut eta_dot);
-    let flow_ne = [&loads.wind_ne[stage], &p.current_ne];
+    let flow_ne = [&loads.env.wind_ne[stage], &p.current_ne];
     for (flow, ne) in [&p.wind, &p.current].into_iter().zip(flow_ne) {
         if !flow.parts.is_empty() {
             let f = flow_load(flow, *ne, [eta_dot[0], eta_dot[1]], spsi, cpsi);

@@ -164,6 +164,7 @@ fn controller_lockstep<W: Write>(
             half.step(t)?;
         }
         if barrier_tick {
+            end.hold();
             send_due(&mut half.command, t, end)?;
             // Frames are pushed only at controller steps: until the next, the earliest frame
             // due is the command path's next, sent at the first plant tick at or after it.

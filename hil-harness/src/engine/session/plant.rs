@@ -230,10 +230,13 @@ fn plant_lockstep(
             half.sample(t, |_| {})?;
         }
         if clock.is_controller_tick() {
+            end.hold();
             send_due(&mut half.sensor, t, end)?;
             barrier(end, t, t + cfg.controller_period_us)?;
         }
         if t >= expect_us {
+            // While the controller computes, the plant does what of its step it can.
+            half.prepare_step();
             let step = until_barrier(end, &mut buf, watch, t, |frame| {
                 half.deliver(t, frame, |_| {});
                 Ok(())

@@ -32,11 +32,14 @@ pub(super) fn refuse(end: &mut IpcEnd, peer: Peer, why: Mismatch) -> SessionErro
     SessionError::Refused { peer, why }
 }
 
-/// Sends the barrier of tick `tick_us`, promising the next at `next_us`.
+/// Sends the barrier of tick `tick_us`, promising the next at `next_us`, and with it whatever
+/// the end holds ([`IpcEnd::hold`]: the tick's frames).
 pub(super) fn barrier(end: &mut IpcEnd, tick_us: u64, next_us: u64) -> Result<(), SessionError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
     let bytes = Control::Barrier { tick_us, next_us }.encode(&mut buf)?;
-    end.send_control(bytes).map_err(|error| RunError::Link { tick_us, error })?;
+    let link = |error| RunError::Link { tick_us, error };
+    end.send_control(bytes).map_err(link)?;
+    end.release().map_err(link)?;
     Ok(())
 }
 
