@@ -179,14 +179,9 @@ fn negative_numbers_are_numbers_and_fail_as_range_errors() {
     );
 }
 
-/// `--seeds` runs table4, table6, thrusters and wcf over seeds; the validation report quotes
-/// one seed and refuses it, and `--headings` is wcf's alone.
+/// `--headings` is wcf's alone, and a campaign needs at least one seed.
 #[test]
 fn campaign_seeds_and_headings_are_refused_where_not_read() {
-    refused(
-        &["campaign", "--preset", "validation", "--out", "/tmp/x", "--seeds", "3"],
-        &["--seeds is not read by `--preset validation`"],
-    );
     refused(
         &["campaign", "--preset", "table4", "--out", "/tmp/x", "--headings", "90"],
         &["--headings is read only by `--preset wcf`"],

@@ -68,13 +68,6 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
                 .to_string(),
         ));
     }
-    if a.preset == CampaignPreset::Validation && a.seeds.is_some() {
-        return Err(CliError::usage(
-            "--seeds is not read by `--preset validation` (its report quotes one seed); run \
-             table4, table6 or thrusters with --seeds for the spread over seeds"
-                .to_string(),
-        ));
-    }
     if a.seeds == Some(0) {
         return Err(CliError::usage("--seeds 0: a case needs at least one seed".to_string()));
     }

@@ -260,8 +260,14 @@ fn later_stages(
 /// the seeds.
 pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
     let all = |s: Study| s.saturation.into_iter().chain(s.loss).chain(s.delay);
+    Ok(run_studies(opts)?.into_iter().flat_map(all).collect())
+}
+
+/// The study of every seed, in the order of the seeds (one without `--seeds`); see
+/// [`run_study`].
+pub fn run_studies(opts: &CampaignOptions) -> Result<Vec<Study>, RunFailure> {
     let Some(list) = seeds::seed_list(opts) else {
-        return Ok(all(run_stages(opts)?).collect());
+        return Ok(vec![run_stages(opts)?]);
     };
     let stage1 = seeds::all_seeds(&list, |seed| {
         let o = seeds::seed_options(opts, seed);
@@ -283,7 +289,7 @@ pub fn run_study(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure>
             .collect();
         seeds::write_seeded_summaries(&opts.out, &list, &refs)?;
     }
-    Ok(studies.into_iter().flat_map(all).collect())
+    Ok(studies)
 }
 
 /// Plotted offsets are clipped here (m) so that a diverging run does not flatten the others; the

@@ -22,8 +22,12 @@ use crate::studies::runner::{
     CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, find, first_failure, writes_outputs,
 };
 use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
+use crate::studies::{seeds, validation_seeds};
 
-/// Runs the three campaigns and writes `results.md`.
+/// Runs the three campaigns and writes `results.md`. With `--seeds N` each campaign runs over
+/// the seeds (`DIR/table4/seed-S/`, …, and each campaign's `per_seed.csv` and `summary.csv` of
+/// the spread, [`crate::studies::seeds`]); `results.md` then opens with Tables 4 and 6 over
+/// the seeds ([`validation_seeds`]) and goes on with the first seed's runs.
 pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
     let sub = |preset: CampaignPreset, dir: &str| CampaignOptions {
         preset,
@@ -35,22 +39,28 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
     // still runs its share of the next.
     let t4 = paper::run_table4(&sub(CampaignPreset::Table4, "table4"));
     let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"));
-    let study = thrusters::run_stages(&sub(CampaignPreset::Thrusters, "thrusters"));
-    let (t4, t6, study) = match (t4, t6, study) {
-        (Ok(t4), Ok(t6), Ok(study)) => (t4, t6, study),
-        (t4, t6, study) => return Err(first_failure([t4.err(), t6.err(), study.err()])),
+    let studies = thrusters::run_studies(&sub(CampaignPreset::Thrusters, "thrusters"));
+    let (t4, t6, mut studies) = match (t4, t6, studies) {
+        (Ok(t4), Ok(t6), Ok(studies)) => (t4, t6, studies),
+        (t4, t6, studies) => return Err(first_failure([t4.err(), t6.err(), studies.err()])),
     };
-    if writes_outputs(opts) {
-        let md = results_md(opts, &t4, &t6, &study);
+    if writes_outputs(opts)
+        && let Some(study) = studies.first()
+    {
+        let mut over_seeds = String::new();
+        if let Some(list) = seeds::seed_list(opts) {
+            validation_seeds::section(&mut over_seeds, &list, &t4, &t6);
+        }
+        // The per-run tables are the first seed's: its runs come first.
+        let first_seed =
+            |runs: &[CampaignRun]| runs.iter().take_while(|r| r.scenario.seed == opts.seed).count();
+        let (f4, f6) = (first_seed(&t4), first_seed(&t6));
+        let md = results_md(opts, &t4[..f4], &t6[..f6], study, &over_seeds);
         atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
     }
-    Ok(t4
-        .into_iter()
-        .chain(t6)
-        .chain(study.saturation)
-        .chain(study.loss)
-        .chain(study.delay)
-        .collect())
+    let study_runs =
+        studies.drain(..).flat_map(|s| s.saturation.into_iter().chain(s.loss).chain(s.delay));
+    Ok(t4.into_iter().chain(t6).chain(study_runs).collect())
 }
 
 /// The statistics of `r`, `None` when its plant diverged: they are empty then, and the report
@@ -147,27 +157,39 @@ fn moving_path_error(r: &CampaignRun) -> (f64, f64) {
     (m, sd)
 }
 
+/// `results.md` of the runs of one seed (`t4`, `t6`, `th`), after `over_seeds` (the tables
+/// over several seeds, or nothing).
 fn results_md(
     opts: &CampaignOptions,
     t4: &[CampaignRun],
     t6: &[CampaignRun],
     th: &Study,
+    over_seeds: &str,
 ) -> String {
     let mut o = String::new();
     let lim = TopsideLimits::default();
+    let seeds = match opts.seeds {
+        Some(n) if n > 1 => format!(
+            "`--seeds {n}`: seeds {}–{}; the tables after the first section are seed {}'s",
+            opts.seed,
+            opts.seed + n as u64 - 1,
+            opts.seed
+        ),
+        _ => format!("seed {}", opts.seed),
+    };
     let _ = writeln!(
         o,
         "# Validation results (generated)\n\nWritten by `hil campaign --preset validation --out DIR` \
-         into DIR, this file's folder (seed {}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
+         into DIR, this file's folder ({seeds}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
          numbers. Statistics are over the time after each run's 600 s initialisation. Topside \
          limits (paper §3.2.3): {:.3} m/s² (0.1 g) acceleration, {}° roll, {}° pitch; ⚠ marks \
          every run over one.\n",
-        opts.seed,
         opts.duration_s.map_or(String::new(), |d| format!(", every run shortened to {d} s")),
         lim.acc_ms2,
         lim.roll_deg,
         lim.pitch_deg
     );
+    o.push_str(over_seeds);
     table4(&mut o, t4);
     trends(&mut o, t4, t6);
     table6(&mut o, t6);
@@ -328,8 +350,8 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         "## Paper trends (docs/MODEL.md §6) against the runs\n\n\
          Each run is one seed, one realisation of the sea: an ordering below is that \
          realisation's, and none is called significant here. Whether two cases differ beyond \
-         the spread over seeds is for `hil campaign --preset table4|table6 --seeds N` \
-         (docs/RUN_OUTPUTS.md, seeds).\n"
+         the spread over seeds is for `--seeds N` (with it, the orderings over the seeds open \
+         this file; docs/RUN_OUTPUTS.md, seeds).\n"
     );
     let _ = writeln!(o, "| trend (paper) | what the runs show | agrees |\n|---|---|---|");
     heading_of_max(
