@@ -42,6 +42,9 @@ pub struct DpPlant {
     frozen_heading: Option<f32>,
     operator_sent_us: Option<u64>,
     path_sent: bool,
+    /// How many of `scenario.faults` are the scenario's own; those after them are switched on
+    /// from outside ([`DpPlant::switch_faults`]).
+    scenario_faults: usize,
     /// The run's statistics.
     pub stats: Stats,
     /// Means of the environmental loads over the statistics window.
@@ -170,6 +173,7 @@ impl DpPlant {
                 frozen_heading: None,
                 operator_sent_us: None,
                 path_sent: false,
+                scenario_faults: scenario.faults.len(),
                 stats: Stats::new(StatsConfig {
                     init_s: scenario.statistics_from_s(),
                     entry: scenario.preset.is_entry(),
@@ -198,6 +202,32 @@ impl DpPlant {
     /// The scenario it runs.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+
+    /// Puts the faults switched on from outside (an FMU's fault inputs) in force from `now_us`
+    /// on, in place of those switched before: each acts exactly as the same fault of the
+    /// scenario starting at `now_us` would, and a fault of the scenario itself is unchanged. A
+    /// fault already in force stays in force from its own start (a drift keeps drifting). A
+    /// thruster fault naming a thruster the plant does not have is refused.
+    pub fn switch_faults(&mut self, now_us: u64, kinds: &[FaultKind]) -> Result<(), String> {
+        let count = self.rated_n.len();
+        if let Some(k) = kinds.iter().flat_map(|f| f.thrusters()).find(|&&k| k >= count) {
+            return Err(format!("thruster {} of {count}", k + 1));
+        }
+        let t_s = now_us as f64 * 1e-6;
+        let before = self.scenario.faults.split_off(self.scenario_faults);
+        for kind in kinds {
+            let start_s = before.iter().find(|f| &f.kind == kind).map_or(t_s, |f| f.start_s);
+            self.scenario.faults.push(FaultSpec {
+                kind: kind.clone(),
+                start_s,
+                end_s: None,
+                told: true,
+                group: None,
+                text: format!("{kind:?} (switched)"),
+            });
+        }
+        Ok(())
     }
 
     /// The simulator.
