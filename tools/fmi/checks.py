@@ -101,6 +101,7 @@ def bad_inputs(plant, ctrl):
     case("step 0.07 s", plant, {}, {}, 0.07, "communicationStepSize")
     case("NaN setpoint_north_m", ctrl, {}, {"setpoint_north_m": nan}, 0.1, "setpoint_north_m")
     case("law 3", ctrl, {"law": 3}, {}, 0.1, "law")
+    case("controller step 0.2 s", ctrl, {}, {}, 0.2, "communicationStepSize")
     return ok
 
 

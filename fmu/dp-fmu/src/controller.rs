@@ -1,14 +1,15 @@
 //! The controller FMU: `DpController` (the `no_std` `controller` crate's `Controller<f64>`,
 //! configured as `hil run` configures it) behind FMI 3.0 co-simulation.
 //!
-//! `doStep(t, h)`, `h` a multiple of the plant step (0.05 s), runs the controller at each of its
-//! periods (0.1 s) in `[t, t + h)`. At the first, at `t`, it takes the messages its inputs
-//! carry, in the order the harness's plant side sends them: the operator's (the handshake
-//! `Hello` and the mode at the first step, a new mode when `dp_enabled` changes, the setpoint
-//! when it changes: the controller ignores a repeated one), the sensor sample when
-//! `sensor_fresh`, the thruster feedback when `feedback_fresh`. Its outputs are the command of
-//! the last period run, held until the next: the master passes them to the plant for its step
-//! from `t` (docs/FMI.md, the order of `hil run`).
+//! `doStep(t, h)`, `h` a multiple of the plant step (0.05 s) no longer than the controller
+//! period (0.1 s), runs the controller if a period starts at `t` (with `h` = 0.05 s every other
+//! step holds the last command); a period starting inside the step is refused. At `t` it takes
+//! the messages its inputs carry, in the order the harness's plant side sends them: the
+//! operator's (the handshake `Hello` and the mode at the first step, a new mode when
+//! `dp_enabled` changes, the setpoint when it changes: the controller ignores a repeated one),
+//! the sensor sample when `sensor_fresh`, the thruster feedback when `feedback_fresh`. Its
+//! outputs are the command of the last period run, held until the next: the master passes them
+//! to the plant for its step from `t` (docs/FMI.md, the order of `hil run`).
 
 use fmi::fmi3::{Fmi3Error, Fmi3Res};
 use fmi_export::FmuModel;
@@ -25,7 +26,7 @@ use protocol::{
 use crate::THRUSTERS;
 use crate::params;
 use crate::plant::fail;
-use crate::wire::{finite_f32, status_of, tick_us, whole_steps};
+use crate::wire::{finite_f32, guarded, status_of, tick_us, whole_steps};
 
 /// The DP controller of docs/MODEL.md (wave filter or pass-through, OBRC or PID, thrust
 /// allocation, input checks and alarms; the firmware's core), configured for the T-U barge as
@@ -144,6 +145,9 @@ pub struct ControllerFmu {
 
     #[variable(skip = true)]
     run: Run,
+    /// Set when a call panicked (wire::guarded): the instance refuses every later step.
+    #[variable(skip = true)]
+    poisoned: bool,
 }
 
 #[derive(Default)]
@@ -288,24 +292,35 @@ impl ControllerFmu {
     fn step_run(&mut self, run: &mut ControllerRun, t_s: f64, h_s: f64) -> Result<(), String> {
         let now = tick_us(t_s, run.now_us)?;
         let n = whole_steps(h_s, run.step_us)?;
-        let mut inbox = Some(self.inbox(run, now)?);
-        for i in 0..n {
-            let t = now + i * run.step_us;
-            if !t.is_multiple_of(run.period_us) {
-                continue;
-            }
-            // The inputs are the messages of the communication point, taken at its first
-            // period; a later period within the same step has none (as a lost sample).
-            for msg in inbox.take().unwrap_or_default() {
+        // One command per communication step: a step over more than one controller period
+        // would hand the plant one command for periods the controller ran with different ones.
+        if n * run.step_us > run.period_us {
+            return Err(format!(
+                "communicationStepSize = {h_s} s is longer than the controller period {} s",
+                run.period_us as f64 / 1e6
+            ));
+        }
+        // The controller computes its command from the inputs of the communication point, so
+        // its periods must start at communication points, never inside a step.
+        if let Some(i) = (1..n).find(|i| (now + i * run.step_us).is_multiple_of(run.period_us)) {
+            return Err(format!(
+                "a controller period starts at {} s, inside the step from {t_s} s: the \
+                 communication points must fall on the controller's periods ({} s)",
+                (now + i * run.step_us) as f64 / 1e6,
+                run.period_us as f64 / 1e6
+            ));
+        }
+        if now.is_multiple_of(run.period_us) {
+            for msg in self.inbox(run, now)? {
                 match &msg {
                     ToController::Mode(m) => run.mode = Some(*m),
                     ToController::Setpoint(s) => run.setpoint = Some(*s),
                     _ => {}
                 }
-                run.ctl.receive(t, &msg);
+                run.ctl.receive(now, &msg);
             }
             run.out.clear();
-            run.ctl.step(t, &mut run.out);
+            run.ctl.step(now, &mut run.out);
             let out = std::mem::take(&mut run.out);
             self.show(&out);
             run.out = out;
@@ -319,9 +334,14 @@ impl UserModel for ControllerFmu {
     type LoggingCategory = DefaultLoggingCategory;
 
     fn configurate(&mut self, context: &dyn Context<Self>) -> Result<(), Fmi3Error> {
-        let run = self.build(context.resource_path()).map_err(|e| fail(context, &e))?;
-        self.run = Run(Some(Box::new(run)));
-        Ok(())
+        let mut poisoned = self.poisoned;
+        let r = guarded(&mut poisoned, || {
+            let run = self.build(context.resource_path())?;
+            self.run = Run(Some(Box::new(run)));
+            Ok(())
+        });
+        self.poisoned = poisoned;
+        r.map_err(|e| fail(context, &e))
     }
 
     fn calculate_values(&mut self, _context: &dyn Context<Self>) -> Result<Fmi3Res, Fmi3Error> {
@@ -336,8 +356,12 @@ impl UserModel for ControllerFmu {
         communication_step_size: f64,
         _no_set_fmu_state_prior_to_current_point: bool,
     ) -> Result<CSDoStepResult, Fmi3Error> {
-        self.step(current_communication_point, communication_step_size)
-            .map_err(|e| fail(&*context, &e))?;
+        let mut poisoned = self.poisoned;
+        let r = guarded(&mut poisoned, || {
+            self.step(current_communication_point, communication_step_size)
+        });
+        self.poisoned = poisoned;
+        r.map_err(|e| fail(&*context, &e))?;
         let end = current_communication_point + communication_step_size;
         context.set_time(end);
         Ok(CSDoStepResult::completed(end))

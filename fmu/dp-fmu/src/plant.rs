@@ -20,7 +20,7 @@ use protocol::{
 
 use crate::THRUSTERS;
 use crate::params::{self, EnvParams};
-use crate::wire::{finite_f32, status_code, tick_us, whole_steps};
+use crate::wire::{finite_f32, guarded, status_code, tick_us, whole_steps};
 
 /// The T-U barge of docs/MODEL.md in the standby preset's scenario (the harness's plant
 /// side): Cummins equation with first- and second-order waves, wind, current and thruster
@@ -206,6 +206,9 @@ pub struct PlantFmu {
 
     #[variable(skip = true)]
     run: Run,
+    /// Set when a call panicked (wire::guarded): the instance refuses every later step.
+    #[variable(skip = true)]
+    poisoned: bool,
 }
 
 /// The simulation, built when initialisation ends.
@@ -450,12 +453,17 @@ impl UserModel for PlantFmu {
     type LoggingCategory = DefaultLoggingCategory;
 
     fn configurate(&mut self, context: &dyn Context<Self>) -> Result<(), Fmi3Error> {
-        let run = self.build(context.resource_path()).map_err(|e| fail(context, &e))?;
-        self.n_thrusters = run.dp.plant().thrusters().len() as u32;
-        self.run = Run(Some(Box::new(run)));
-        self.sample(0);
-        self.show_state();
-        Ok(())
+        let mut poisoned = self.poisoned;
+        let r = guarded(&mut poisoned, || {
+            let run = self.build(context.resource_path())?;
+            self.n_thrusters = run.dp.plant().thrusters().len() as u32;
+            self.run = Run(Some(Box::new(run)));
+            self.sample(0);
+            self.show_state();
+            Ok(())
+        });
+        self.poisoned = poisoned;
+        r.map_err(|e| fail(context, &e))
     }
 
     fn calculate_values(&mut self, _context: &dyn Context<Self>) -> Result<Fmi3Res, Fmi3Error> {
@@ -470,8 +478,12 @@ impl UserModel for PlantFmu {
         communication_step_size: f64,
         _no_set_fmu_state_prior_to_current_point: bool,
     ) -> Result<CSDoStepResult, Fmi3Error> {
-        self.step(current_communication_point, communication_step_size)
-            .map_err(|e| fail(&*context, &e))?;
+        let mut poisoned = self.poisoned;
+        let r = guarded(&mut poisoned, || {
+            self.step(current_communication_point, communication_step_size)
+        });
+        self.poisoned = poisoned;
+        r.map_err(|e| fail(&*context, &e))?;
         let end = current_communication_point + communication_step_size;
         context.set_time(end);
         Ok(CSDoStepResult::completed(end))

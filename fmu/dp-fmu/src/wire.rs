@@ -61,6 +61,26 @@ pub fn whole_steps(h_s: f64, unit_us: u64) -> Result<u64, String> {
     Ok(n as u64)
 }
 
+/// Runs `f`, turning a panic into an error: a panic must not unwind into the host (it would
+/// abort the host's process), and the instance it leaves is not used again (`poisoned`).
+pub fn guarded<T>(poisoned: &mut bool, f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+    if *poisoned {
+        return Err("the instance failed in an earlier call; free it".into());
+    }
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            *poisoned = true;
+            let why = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(format!("internal error: {why}"))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,5 +102,15 @@ mod tests {
         assert!(finite_f32("tau_x_n", f64::NAN).unwrap_err().starts_with("tau_x_n = NaN"));
         assert!(finite_f32("tau_x_n", 1e300).is_err());
         assert_eq!(finite_f32("x", f64::from(0.1f32)), Ok(0.1f32));
+    }
+
+    #[test]
+    fn a_panic_is_an_error_and_poisons_the_instance() {
+        let mut poisoned = false;
+        assert_eq!(guarded(&mut poisoned, || Ok(1)), Ok(1));
+        let e = guarded::<()>(&mut poisoned, || panic!("boom")).unwrap_err();
+        assert_eq!(e, "internal error: boom");
+        assert!(poisoned);
+        assert!(guarded(&mut poisoned, || Ok(1)).unwrap_err().contains("earlier call"));
     }
 }

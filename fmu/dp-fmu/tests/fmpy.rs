@@ -86,11 +86,13 @@ fn hil_run(actuation: Actuation, duration_s: f64, seed: u64) -> Vec<[f64; 4]> {
     plant.samples.iter().map(|x| [x.t_s, x.eta[0], x.eta[1], x.eta[5]]).collect()
 }
 
-/// The same scenario through the two FMUs coupled by tools/fmi/couple.py at h = 0.1 s.
-fn coupled(py: &Path, actuation: i32, duration_s: f64, seed: u64) -> Vec<[f64; 4]> {
+/// The same scenario through the two FMUs coupled by tools/fmi/couple.py at communication step
+/// `h_s`, keeping the rows at hil run's sample times (every 0.1 s).
+fn coupled(py: &Path, actuation: i32, h_s: f64, duration_s: f64, seed: u64) -> Vec<[f64; 4]> {
     let (plant, ctrl) = fmus();
-    let csv = bundle::target_dir().join(format!("fmu-test/coupled-{actuation}.csv"));
+    let csv = bundle::target_dir().join(format!("fmu-test/coupled-{actuation}-{h_s}.csv"));
     let (d, sd, act) = (duration_s.to_string(), seed.to_string(), actuation.to_string());
+    let h = h_s.to_string();
     run_py(
         py,
         &[
@@ -105,6 +107,8 @@ fn coupled(py: &Path, actuation: i32, duration_s: f64, seed: u64) -> Vec<[f64; 4
             sd.as_ref(),
             "--actuation".as_ref(),
             act.as_ref(),
+            "--step".as_ref(),
+            h.as_ref(),
             "--out".as_ref(),
             csv.as_os_str(),
         ],
@@ -116,6 +120,7 @@ fn coupled(py: &Path, actuation: i32, duration_s: f64, seed: u64) -> Vec<[f64; 4
             let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
             [v[0], v[1], v[2], v[3]]
         })
+        .step_by((0.1 / h_s).round() as usize)
         .collect()
 }
 
@@ -139,16 +144,19 @@ fn agreement(hil: &[[f64; 4]], fmu: &[[f64; 4]]) -> (f64, bool) {
 }
 
 /// The coupled FMUs give `hil run`'s 600 s standby run bit for bit, with the τ actuation of the
-/// preset and with the thrusters.
+/// preset and with the thrusters, at the controller's period and at the plant's step.
 #[test]
 fn coupled_fmus_reproduce_hil_run_bit_for_bit() {
     let Some(py) = python() else { return };
-    for (actuation, code) in [(Actuation::Paper, 0), (Actuation::Thrusters, 1)] {
+    let cases =
+        [(Actuation::Paper, 0, 0.1), (Actuation::Thrusters, 1, 0.1), (Actuation::Paper, 0, 0.05)];
+    for (actuation, code, h_s) in cases {
         let hil = hil_run(actuation, 600.0, 1);
-        let fmu = coupled(&py, code, 600.0, 1);
+        let fmu = coupled(&py, code, h_s, 600.0, 1);
         let (worst, identical) = agreement(&hil, &fmu);
         println!(
-            "actuation {code}: {} samples, largest relative difference {worst:e}, bit for bit {identical}",
+            "actuation {code}, h = {h_s} s: {} samples over 600 s, largest difference relative \
+             to the largest value {worst:e}, bit for bit {identical}",
             hil.len()
         );
         assert!(identical, "actuation {code}: largest relative difference {worst:e}");
@@ -180,7 +188,7 @@ fn invalid_inputs_are_errors_that_name_the_variable() {
         ],
     );
     println!("{out}");
-    assert_eq!(out.matches("fmi3Error True, message names").count(), 8, "{out}");
+    assert_eq!(out.matches("fmi3Error True, message names").count(), 9, "{out}");
     assert!(!out.contains("False"), "{out}");
 }
 
