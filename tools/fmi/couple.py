@@ -80,8 +80,10 @@ class Fmu:
 
 
 def couple(plant_path, controller_path, duration_s, h_s, plant_params, controller_params,
-           record=None):
-    """Runs the loop; calls record(t, plant) at every communication point, t = 0 included."""
+           record=None, jacobi=False):
+    """Runs the loop; calls record(t, plant) at every communication point, t = 0 included.
+    With `jacobi` both FMUs step on the other's outputs of the previous point (a Jacobi master):
+    the plant then gets the command of t - h over its step from t, which hil run never does."""
     plant = Fmu(plant_path, "plant")
     ctrl = Fmu(controller_path, "controller")
     plant.start(plant_params)
@@ -93,11 +95,13 @@ def couple(plant_path, controller_path, duration_s, h_s, plant_params, controlle
         t = k * h_s
         if record:
             record(t, plant)
+        if jacobi:
+            command = [ctrl.get(name) for name in COMMAND]
         for name in SENSOR:
             ctrl.set(name, plant.get(name))
         ctrl.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h_s)
-        for name in COMMAND:
-            plant.set(name, ctrl.get(name))
+        for name, value in zip(COMMAND, command if jacobi else [ctrl.get(n) for n in COMMAND]):
+            plant.set(name, value)
         plant.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h_s)
     wall = time.perf_counter() - t0
     if record:
@@ -116,6 +120,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--actuation", type=int, default=0, help="0 tau on the hull, 1 thrusters")
     ap.add_argument("--out", help="CSV of t_s and the true position and heading")
+    ap.add_argument("--jacobi", action="store_true",
+                    help="a Jacobi master (not hil run's order): for comparison only")
     a = ap.parse_args()
     rows = []
 
@@ -124,7 +130,7 @@ def main():
 
     wall = couple(a.plant, a.controller, a.duration, a.step,
                   {"seed": a.seed, "actuation": a.actuation}, {"actuation": a.actuation},
-                  record if a.out else None)
+                  record if a.out else None, jacobi=a.jacobi)
     if a.out:
         with open(a.out, "w") as f:
             f.write("t_s," + ",".join(RECORD) + "\n")

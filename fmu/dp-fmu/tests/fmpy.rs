@@ -88,31 +88,34 @@ fn hil_run(actuation: Actuation, duration_s: f64, seed: u64) -> Vec<[f64; 4]> {
 
 /// The same scenario through the two FMUs coupled by tools/fmi/couple.py at communication step
 /// `h_s`, keeping the rows at hil run's sample times (every 0.1 s).
-fn coupled(py: &Path, actuation: i32, h_s: f64, duration_s: f64, seed: u64) -> Vec<[f64; 4]> {
+fn coupled(py: &Path, actuation: i32, h_s: f64, jacobi: bool) -> Vec<[f64; 4]> {
+    let (duration_s, seed) = (600.0, 1);
     let (plant, ctrl) = fmus();
-    let csv = bundle::target_dir().join(format!("fmu-test/coupled-{actuation}-{h_s}.csv"));
+    let csv = bundle::target_dir().join(format!("fmu-test/coupled-{actuation}-{h_s}-{jacobi}.csv"));
     let (d, sd, act) = (duration_s.to_string(), seed.to_string(), actuation.to_string());
     let h = h_s.to_string();
-    run_py(
-        py,
-        &[
-            tool("couple.py").as_os_str(),
-            "--plant".as_ref(),
-            plant.as_os_str(),
-            "--controller".as_ref(),
-            ctrl.as_os_str(),
-            "--duration".as_ref(),
-            d.as_ref(),
-            "--seed".as_ref(),
-            sd.as_ref(),
-            "--actuation".as_ref(),
-            act.as_ref(),
-            "--step".as_ref(),
-            h.as_ref(),
-            "--out".as_ref(),
-            csv.as_os_str(),
-        ],
-    );
+    let script = tool("couple.py");
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        script.as_os_str(),
+        "--plant".as_ref(),
+        plant.as_os_str(),
+        "--controller".as_ref(),
+        ctrl.as_os_str(),
+        "--duration".as_ref(),
+        d.as_ref(),
+        "--seed".as_ref(),
+        sd.as_ref(),
+        "--actuation".as_ref(),
+        act.as_ref(),
+        "--step".as_ref(),
+        h.as_ref(),
+        "--out".as_ref(),
+        csv.as_os_str(),
+    ];
+    if jacobi {
+        args.push("--jacobi".as_ref());
+    }
+    run_py(py, &args);
     let text = std::fs::read_to_string(&csv).unwrap();
     text.lines()
         .skip(1)
@@ -152,7 +155,7 @@ fn coupled_fmus_reproduce_hil_run_bit_for_bit() {
         [(Actuation::Paper, 0, 0.1), (Actuation::Thrusters, 1, 0.1), (Actuation::Paper, 0, 0.05)];
     for (actuation, code, h_s) in cases {
         let hil = hil_run(actuation, 600.0, 1);
-        let fmu = coupled(&py, code, h_s, 600.0, 1);
+        let fmu = coupled(&py, code, h_s, false);
         let (worst, identical) = agreement(&hil, &fmu);
         println!(
             "actuation {code}, h = {h_s} s: {} samples over 600 s, largest difference relative \
@@ -161,6 +164,17 @@ fn coupled_fmus_reproduce_hil_run_bit_for_bit() {
         );
         assert!(identical, "actuation {code}: largest relative difference {worst:e}");
     }
+}
+
+/// The comparison above tells the orders apart: a Jacobi master, whose plant steps under the
+/// command of the previous point, is not `hil run`'s run.
+#[test]
+fn a_jacobi_master_is_not_hil_run() {
+    let Some(py) = python() else { return };
+    let hil = hil_run(Actuation::Paper, 600.0, 1);
+    let (worst, identical) = agreement(&hil, &coupled(&py, 0, 0.1, true));
+    println!("Jacobi master, actuation 0, h = 0.1 s: largest relative difference {worst:e}");
+    assert!(!identical && worst > 0.0);
 }
 
 #[test]
