@@ -1,6 +1,7 @@
 //! The committed derived files are what their commands produce from the committed sources:
 //! the plant database from the WAMIT files, and the firmware's built-in vessel model from the
 //! database. `UPDATE_FIRMWARE_VESSEL=1` rewrites firmware/src/vessel.rs instead of checking it.
+//! And the validation report agrees with the CSVs committed beside it.
 
 #[allow(dead_code)]
 mod common;
@@ -74,4 +75,103 @@ fn firmware_vessel_model_is_generated_from_the_database() {
         committed == text,
         "firmware/src/vessel.rs is stale: run UPDATE_FIRMWARE_VESSEL=1 cargo test -p hil-harness --test committed_data"
     );
+}
+
+/// One line of a `summary.csv`: cells split at commas outside double quotes.
+fn csv_cells(line: &str) -> Vec<String> {
+    let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+            c => cell.push(c),
+        }
+    }
+    cells.push(cell);
+    cells
+}
+
+/// The rows of a committed CSV, each a map from its header's names to its cells.
+fn csv_rows(rel: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(root().join(rel)).unwrap();
+    let mut lines = text.lines();
+    let head = csv_cells(lines.next().unwrap());
+    lines.map(|l| head.iter().cloned().zip(csv_cells(l)).collect()).collect()
+}
+
+/// The data rows of the markdown table that follows the line starting with `heading` in `md`.
+fn md_rows<'a>(md: &'a str, heading: &str) -> Vec<Vec<&'a str>> {
+    let start = md.find(heading).unwrap_or_else(|| panic!("no `{heading}` in results.md"));
+    md[start..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect()
+}
+
+/// docs/validation/results.md says what the CSVs committed beside it hold: every cell of its
+/// table over the seeds is the spread `summary.csv`'s mean ± standard deviation (and MPM) at the
+/// digits printed, every "k of N" the per-seed rows with a topside exceedance, and seed 1's
+/// Table 4 and 6 rows carry `seed-1/summary.csv`'s offsets and heading errors. Both are the
+/// output of one command (docs/VALIDATION.md); a report edited or regenerated apart from its
+/// data fails here.
+#[test]
+fn the_committed_validation_report_agrees_with_its_csvs() {
+    let md = std::fs::read_to_string(root().join("docs/validation/results.md")).unwrap();
+    let spread: Vec<_> = ["table4", "table6"]
+        .iter()
+        .flat_map(|t| csv_rows(&format!("docs/validation/{t}/summary.csv")))
+        .collect();
+    let per_seed: Vec<_> = ["table4", "table6"]
+        .iter()
+        .flat_map(|t| csv_rows(&format!("docs/validation/{t}/per_seed.csv")))
+        .collect();
+    let num = |row: &std::collections::HashMap<String, String>, col: &str| -> f64 {
+        row[col].parse().unwrap_or_else(|_| panic!("{}: {col} = {:?}", row["run"], row[col]))
+    };
+    let pm = |row: &std::collections::HashMap<String, String>, col: &str, d: usize| {
+        format!(
+            "{:.d$} ± {:.d$}",
+            num(row, &format!("{col}_mean")),
+            num(row, &format!("{col}_std"))
+        )
+    };
+    let rows = md_rows(&md, "## Over ");
+    assert!(rows.len() >= 45, "{} rows over the seeds", rows.len());
+    for r in &rows {
+        let (run, cells) = (r[0], r);
+        let row = spread.iter().find(|x| x["run"] == run).unwrap_or_else(|| panic!("{run}"));
+        let topside = [
+            pm(row, "max_point_surge_acc_ms2", 3),
+            pm(row, "max_point_sway_acc_ms2", 3),
+            pm(row, "max_point_heave_acc_ms2", 3),
+        ]
+        .join(" / ");
+        let want = [
+            pm(row, "max_offset_m", 3),
+            format!("{:.3}", num(row, "max_offset_m_mpm")),
+            pm(row, "max_heading_error_deg", 3),
+            topside,
+            pm(row, "max_roll_deg", 2),
+            pm(row, "max_pitch_deg", 2),
+        ];
+        assert_eq!(&cells[2..8], &want.iter().map(String::as_str).collect::<Vec<_>>()[..], "{run}");
+        let seeds: Vec<_> = per_seed.iter().filter(|x| x["run"] == run).collect();
+        let over = seeds.iter().filter(|x| !x["exceedances"].is_empty()).count();
+        assert_eq!(seeds.len().to_string(), row["seeds"], "{run}");
+        assert_eq!(cells[8], format!("{over} of {}", seeds.len()), "{run}");
+    }
+    for (table, heading, first_stat) in [("table4", "## Table 4", 3), ("table6", "## Table 6", 2)] {
+        let seed1 = csv_rows(&format!("docs/validation/{table}/seed-1/summary.csv"));
+        let rows = md_rows(&md, heading);
+        assert_eq!(rows.len(), seed1.len(), "{table}: the rows of seed 1");
+        for r in rows {
+            let row = seed1.iter().find(|x| x["run"] == r[0]).unwrap_or_else(|| panic!("{}", r[0]));
+            let f3 = |col: &str| format!("{:.3}", num(row, col));
+            assert_eq!(r[first_stat], f3("max_offset_m"), "{}", r[0]);
+            assert_eq!(r[first_stat + 1], f3("rms_offset_m"), "{}", r[0]);
+        }
+    }
 }
