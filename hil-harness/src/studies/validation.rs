@@ -40,7 +40,7 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
     let t4 = paper::run_table4(&sub(CampaignPreset::Table4, "table4"));
     let t6 = paper::run_table6(&sub(CampaignPreset::Table6, "table6"));
     let studies = thrusters::run_studies(&sub(CampaignPreset::Thrusters, "thrusters"));
-    let (t4, t6, mut studies) = match (t4, t6, studies) {
+    let (t4, t6, studies) = match (t4, t6, studies) {
         (Ok(t4), Ok(t6), Ok(studies)) => (t4, t6, studies),
         (t4, t6, studies) => return Err(first_failure([t4.err(), t6.err(), studies.err()])),
     };
@@ -59,7 +59,7 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
         atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
     }
     let study_runs =
-        studies.drain(..).flat_map(|s| s.saturation.into_iter().chain(s.loss).chain(s.delay));
+        studies.into_iter().flat_map(|s| s.saturation.into_iter().chain(s.loss).chain(s.delay));
     Ok(t4.into_iter().chain(t6).chain(study_runs).collect())
 }
 
