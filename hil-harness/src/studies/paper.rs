@@ -99,8 +99,7 @@ fn run_seeded(
         run_table(&o, &runs(&o), figures)
     })?;
     if writes_outputs(opts) {
-        let refs: Vec<Vec<&CampaignRun>> = per_seed.iter().map(|v| v.iter().collect()).collect();
-        seeds::write_seeded_summaries(&opts.out, &list, &refs)?;
+        seeds::write_seeded_summaries(&opts.out, &list)?;
     }
     Ok(per_seed.into_iter().flatten().collect())
 }

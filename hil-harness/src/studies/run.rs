@@ -116,6 +116,16 @@ pub enum RunFailure {
         /// Why.
         source: std::io::Error,
     },
+    /// A table a report is written from is broken (a campaign's `summary.csv`).
+    #[error("{path}:{line}: {what}")]
+    Table {
+        /// The file.
+        path: PathBuf,
+        /// The line (from 1).
+        line: usize,
+        /// What is wrong.
+        what: String,
+    },
     /// An output file could not be written atomically.
     #[error(transparent)]
     Write(#[from] crate::results::output::WriteError),
@@ -177,6 +187,7 @@ impl RunFailure {
             | RunFailure::FirmwareConfig(_)
             | RunFailure::Link(_)
             | RunFailure::Log(_)
+            | RunFailure::Table { .. }
             | RunFailure::ThreadPool(_) => true,
             RunFailure::InRun { source, .. } => source.is_bad_input(),
             RunFailure::Shard(e) => e.is_bad_input(),

@@ -14,6 +14,7 @@ use crate::engine::clock::Clock;
 use crate::results::metrics::StatsSummary;
 use crate::results::output::atomic_write;
 use crate::results::plots::{PlotError, bars};
+use crate::studies::record_stats;
 use crate::studies::run::{ControllerKind, LinkKind, RunFailure, RunOptions, run};
 use crate::studies::run_id::RunId;
 use crate::studies::shard::{self, CaseResult, Execution, ShardError, Tally};
@@ -408,7 +409,9 @@ obrc_rho1_max_per_s,obrc_disturbance_gain_per_s3,sensor_delay_ms,faults,exceedan
 seed,diverged_at_s,max_lf_offset_m,rms_lf_offset_m,max_wf_offset_m,rms_wf_offset_m,\
 max_point_surge_acc_ms2,max_point_sway_acc_ms2,max_point_heave_acc_ms2,max_tau_x_n,max_tau_y_n,\
 max_tau_n_nm,rms_tau_x_n,rms_tau_y_n,rms_tau_n_nm,tau_above_installed_fraction,\
-max_model_path_error_m,rms_model_path_error_m,wall_time_s";
+max_model_path_error_m,rms_model_path_error_m,slow_period_s,moving_path_error_mean_m,\
+moving_path_error_sd_m,fault_at_s,max_offset_before_fault_m,max_offset_after_fault_m,\
+max_heading_error_after_fault_deg,samples,wall_time_s";
 
 fn triple(t: &[f64; 3]) -> String {
     format!("{} {} {}", t[0], t[1], t[2])
@@ -553,6 +556,32 @@ pub fn write_summary_csv(path: &Path, runs: &[&CampaignRun]) -> Result<(), RunFa
         ] {
             let _ = write!(out, ",{}", num(stat(st, name)));
         }
+        // The record's own statistics (`record_stats`), empty for a diverged run like the rest.
+        let series = &r.outcome.series;
+        let held = s.diverged_at_s.is_none();
+        // A slow period of station keeping: none for a run that moves along a path.
+        let keeps_station = r.scenario.path.is_none();
+        let slow = record_stats::slow_period_s(series, r.scenario.init_s)
+            .filter(|_| held && keeps_station);
+        let moving = record_stats::moving_path_error(&r.scenario, series).filter(|_| held);
+        let fault = record_stats::around_first_fault(&r.scenario, series);
+        let _ = write!(
+            out,
+            ",{},{},{},{}",
+            opt(slow),
+            opt(moving.map(|m| m.0)),
+            opt(moving.map(|m| m.1)),
+            opt(fault.map(|f| f.at_s))
+        );
+        let after = fault.filter(|_| held);
+        let _ = write!(
+            out,
+            ",{},{},{}",
+            opt(after.map(|f| f.max_offset_before_m)),
+            opt(after.map(|f| f.max_offset_after_m)),
+            opt(after.map(|f| f.max_heading_error_after_deg))
+        );
+        let _ = write!(out, ",{}", st.samples);
         let _ = writeln!(out, ",{:.3}", s.wall_time_s);
     }
     Ok(atomic_write(path, out.as_bytes())?)

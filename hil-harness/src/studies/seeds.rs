@@ -16,7 +16,8 @@ use std::path::Path;
 use crate::results::output::atomic_write;
 use crate::results::spread::Spread;
 use crate::studies::run::RunFailure;
-use crate::studies::runner::{CampaignOptions, CampaignRun, STAT_COLUMNS, SUMMARY_HEAD};
+use crate::studies::run_rows::{RunRow, read_rows};
+use crate::studies::runner::{CampaignOptions, STAT_COLUMNS, SUMMARY_HEAD};
 
 /// The seeds of a seeded campaign: `opts.seeds` consecutive ones from `opts.seed`; `None` for
 /// a campaign of one seed (`--seeds` not given).
@@ -63,13 +64,11 @@ fn cell(v: f64) -> String {
     if v.is_finite() { format!("{v:.6}") } else { String::new() }
 }
 
-/// Writes `per_seed.csv` and the aggregated `summary.csv` into `out` from each seed's runs
-/// (`per_seed[k]`: seed `seeds[k]`'s runs, the same cases in the same order).
-pub fn write_seeded_summaries(
-    out: &Path,
-    seeds: &[u64],
-    per_seed: &[Vec<&CampaignRun>],
-) -> Result<(), RunFailure> {
+/// Writes `per_seed.csv` and the aggregated `summary.csv` into `out` from each seed's
+/// `summary.csv` (`seeds`: their order; the cases those of the first seed, in its order). The
+/// spread is computed from the per-seed cells as `per_seed.csv` has them, so that a mean there
+/// is exactly the mean of the rows here, and the reports written from the rows agree with it.
+pub fn write_seeded_summaries(out: &Path, seeds: &[u64]) -> Result<(), RunFailure> {
     // The rows of every seed's own summary.csv, under one header.
     let mut rows = String::from(SUMMARY_HEAD);
     rows.push('\n');
@@ -82,18 +81,19 @@ pub fn write_seeded_summaries(
             rows.push('\n');
         }
     }
-    atomic_write(&out.join("per_seed.csv"), rows.as_bytes())?;
+    let per_seed = out.join("per_seed.csv");
+    atomic_write(&per_seed, rows.as_bytes())?;
+    let rows = read_rows(&per_seed)?;
     let mut csv = aggregate_head();
     csv.push('\n');
-    let first = per_seed.first().map_or(&[][..], |v| v.as_slice());
-    for (i, case) in first.iter().enumerate() {
-        let runs: Vec<&CampaignRun> = per_seed.iter().filter_map(|v| v.get(i).copied()).collect();
-        let diverged = runs.iter().filter(|r| r.outcome.summary.stats.diverged).count();
-        let _ = write!(csv, "{},{},{},{diverged}", case.id, runs.len(), seeds[0]);
+    let first = seeds.first().copied();
+    for case in rows.iter().filter(|r| Some(r.seed) == first) {
+        let runs: Vec<&RunRow> = rows.iter().filter(|r| r.run == case.run).collect();
+        let diverged = runs.iter().filter(|r| r.diverged()).count();
+        let _ = write!(csv, "{},{},{},{diverged}", case.run, runs.len(), seeds[0]);
         for c in &STAT_COLUMNS {
-            let values: Vec<f64> =
-                runs.iter().map(|r| (c.value)(&r.outcome.summary.stats)).collect();
             // Not a statistic of this case (a path error in standby): empty, not NaN-flagged.
+            let values: Vec<f64> = runs.iter().map(|r| r.value(c.name)).collect();
             let sp = Spread::of(&values);
             let _ = write!(csv, ",{},{}", cell(sp.mean), cell(sp.std));
             if c.is_max {
@@ -116,5 +116,13 @@ mod tests {
         assert!(!h.contains("rms_offset_m_mpm"));
         let n_max = STAT_COLUMNS.iter().filter(|c| c.is_max).count();
         assert_eq!(h.split(',').count(), 4 + 2 * STAT_COLUMNS.len() + n_max);
+    }
+
+    /// The spread is computed from the per-seed rows: every statistic must be a column of them.
+    #[test]
+    fn every_statistic_is_a_column_of_the_per_run_csv() {
+        for c in &STAT_COLUMNS {
+            assert!(SUMMARY_HEAD.split(',').any(|h| h == c.name), "{}", c.name);
+        }
     }
 }

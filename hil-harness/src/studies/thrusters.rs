@@ -283,11 +283,7 @@ pub fn run_studies(opts: &CampaignOptions) -> Result<Vec<Study>, RunFailure> {
         later_stages(&seeds::seed_options(opts, seed), saturation, worst, delay_b)
     })?;
     if writes_outputs(opts) {
-        let refs: Vec<Vec<&CampaignRun>> = studies
-            .iter()
-            .map(|s| s.saturation.iter().chain(&s.loss).chain(&s.delay).collect())
-            .collect();
-        seeds::write_seeded_summaries(&opts.out, &list, &refs)?;
+        seeds::write_seeded_summaries(&opts.out, &list)?;
     }
     Ok(studies)
 }
