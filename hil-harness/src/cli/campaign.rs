@@ -49,6 +49,10 @@ pub struct CampaignArgs {
     /// The hydrodynamic database [default: data/tu-barge/tu_barge.db.json].
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
+    /// Run nothing: rewrite OUT/results.md from the CSVs a campaign already wrote into OUT
+    /// (validation only; give the options it ran with, e.g. `--seeds`).
+    #[arg(long)]
+    pub report_only: bool,
     /// Sharding.
     #[command(flatten)]
     pub sharding: ShardArgs,
@@ -103,6 +107,17 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         base: None,
         execution,
     };
+    if a.report_only {
+        if a.preset != CampaignPreset::Validation || opts.execution.tally().is_some() {
+            return Err(CliError::usage(
+                "--report-only rewrites the results.md of `--preset validation`, not sharded"
+                    .to_string(),
+            ));
+        }
+        crate::studies::validation::write_results_md(&opts)?;
+        println!("rewrote {} from the CSVs beside it", a.out.join("results.md").display());
+        return Ok(());
+    }
     let t0 = Instant::now();
     let result = crate::studies::campaign::run_campaign(&opts);
     let wall_s = t0.elapsed().as_secs_f64();

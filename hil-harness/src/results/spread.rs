@@ -1,5 +1,6 @@
 //! The spread of a statistic over the seeds of a case: mean, standard deviation and the
-//! most-probable maximum, and whether two cases differ by more than that spread.
+//! most-probable maximum, whether two cases differ by more than that spread, and the verdicts
+//! on the paper's claims built on it ([`Verdict`]).
 //!
 //! **Most-probable maximum (MPM).** Each seed's maximum over its record is one draw of the
 //! record's extreme; extremes of long records follow a Gumbel law,
@@ -61,10 +62,87 @@ pub fn differs(a: &Spread, b: &Spread) -> Option<bool> {
     Some((a.mean - b.mean).abs() > 2.0 * se)
 }
 
+/// What the spread over the seeds says of a claim of the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The runs bear it out beyond their spread.
+    Agrees,
+    /// The runs contradict it beyond their spread.
+    Differs,
+    /// The spread cannot tell (or a case diverged or has one seed).
+    NotResolved,
+}
+
+impl Verdict {
+    /// Its word in a report.
+    pub fn word(self) -> &'static str {
+        match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Differs => "differs",
+            Verdict::NotResolved => "not resolved",
+        }
+    }
+}
+
+/// "The mean of `a` is larger than that of `b`", by [`differs`].
+pub fn greater(a: &Spread, b: &Spread) -> Verdict {
+    match differs(a, b) {
+        Some(true) if a.mean > b.mean => Verdict::Agrees,
+        Some(true) => Verdict::Differs,
+        _ => Verdict::NotResolved,
+    }
+}
+
+/// "One realisation is about `p`": the paper's single run, whose value `p` is one draw of the
+/// quantity whose spread over our seeds is `sp`, agrees when `p` lies within the mean ± twice
+/// the sample standard deviation (about 95 % of single realisations, for a normal spread), and
+/// differs otherwise.
+pub fn about(sp: &Spread, p: f64) -> Verdict {
+    if !(sp.mean.is_finite() && sp.std.is_finite()) {
+        Verdict::NotResolved
+    } else if (sp.mean - p).abs() <= 2.0 * sp.std {
+        Verdict::Agrees
+    } else {
+        Verdict::Differs
+    }
+}
+
+/// "One realisation is below `limit`": agrees when the mean + 2 standard deviations is below
+/// it, differs when the mean − 2 standard deviations is above it, else not resolved.
+pub fn below(sp: &Spread, limit: f64) -> Verdict {
+    if !(sp.mean.is_finite() && sp.std.is_finite()) {
+        Verdict::NotResolved
+    } else if sp.mean + 2.0 * sp.std < limit {
+        Verdict::Agrees
+    } else if sp.mean - 2.0 * sp.std > limit {
+        Verdict::Differs
+    } else {
+        Verdict::NotResolved
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::engine::rng::SplitMix64;
+
+    #[test]
+    fn verdicts_follow_the_spread() {
+        let s = |v: &[f64]| Spread::of(v);
+        let (low, high) = (s(&[1.0, 1.1, 0.9, 1.0, 1.0]), s(&[2.0, 2.1, 1.9, 2.0, 2.0]));
+        assert_eq!(greater(&high, &low), Verdict::Agrees);
+        assert_eq!(greater(&low, &high), Verdict::Differs);
+        let wide = s(&[0.0, 2.0, 4.0, 1.0, 3.0]);
+        assert_eq!(greater(&wide, &low), Verdict::NotResolved);
+        assert_eq!(greater(&s(&[3.0]), &low), Verdict::NotResolved, "one seed cannot tell");
+        // sd of `low` is 0.0707: 1.14 is within 2 sd of the mean 1.0, 1.15 is not.
+        assert_eq!(about(&low, 1.14), Verdict::Agrees);
+        assert_eq!(about(&low, 1.15), Verdict::Differs);
+        assert_eq!(below(&low, 1.2), Verdict::Agrees);
+        assert_eq!(below(&low, 0.8), Verdict::Differs);
+        assert_eq!(below(&low, 1.1), Verdict::NotResolved);
+        assert_eq!(about(&s(&[f64::NAN, 1.0]), 1.0), Verdict::NotResolved, "a diverged seed");
+    }
 
     #[test]
     fn mean_std_of_known_values() {

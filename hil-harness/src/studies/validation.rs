@@ -7,27 +7,32 @@
 //! - `DIR/results.md`: every run's statistics with its topside-limit exceedances marked, the
 //!   trends of docs/MODEL.md §6 computed from the runs, the thruster study's tables and delay margins.
 //!
-//! The runs are lockstep and seeded, so the command reproduces `results.md` byte for byte (the
+//! `results.md` is written from the three campaigns' CSVs ([`crate::studies::run_rows`]), not
+//! from the runs in memory: each number in it is a CSV cell or computed from CSV cells, and
+//! `--report-only` rewrites it from the CSVs already in DIR without running anything. The runs
+//! are lockstep and seeded, so the command reproduces `results.md` byte for byte (the
 //! wall-clock times are left out of it for that reason).
 
 use std::fmt::Write as _;
 
 use crate::dp::scenario::{Actuation, Law};
-use crate::results::metrics::{StatsSummary, TopsideLimits};
+use crate::results::metrics::TopsideLimits;
 use crate::results::output::atomic_write;
 use crate::studies::paper::{self, PID_TP_S, TABLE4_TP_S};
-use crate::studies::run::{RunFailure, SeriesColumn, SeriesPoint};
+use crate::studies::run::RunFailure;
 use crate::studies::run_id::{Case, Entry, RunId};
+use crate::studies::run_rows::{RunRow, find_row, read_rows, rows_file};
 use crate::studies::runner::{
-    CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, find, first_failure, writes_outputs,
+    CampaignOptions, CampaignPreset, CampaignRun, HEADINGS_DEG, first_failure, writes_outputs,
 };
-use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S, Study};
+use crate::studies::thrusters::{self, DELAY_MARGIN_OFFSET_M, LOSS_AT_S};
 use crate::studies::{seeds, validation_seeds};
 
-/// Runs the three campaigns and writes `results.md`. With `--seeds N` each campaign runs over
-/// the seeds (`DIR/table4/seed-S/`, …, and each campaign's `per_seed.csv` and `summary.csv` of
-/// the spread, [`crate::studies::seeds`]); `results.md` then opens with Tables 4 and 6 over
-/// the seeds ([`validation_seeds`]) and goes on with the first seed's runs.
+/// Runs the three campaigns and writes `results.md` ([`write_results_md`]). With `--seeds N`
+/// each campaign runs over the seeds (`DIR/table4/seed-S/`, …, and each campaign's
+/// `per_seed.csv` and `summary.csv` of the spread, [`crate::studies::seeds`]); `results.md` then
+/// opens with Tables 4 and 6 over the seeds ([`validation_seeds`]) and goes on with the first
+/// seed's runs.
 pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFailure> {
     let sub = |preset: CampaignPreset, dir: &str| CampaignOptions {
         preset,
@@ -44,49 +49,131 @@ pub fn run_validation(opts: &CampaignOptions) -> Result<Vec<CampaignRun>, RunFai
         (Ok(t4), Ok(t6), Ok(studies)) => (t4, t6, studies),
         (t4, t6, studies) => return Err(first_failure([t4.err(), t6.err(), studies.err()])),
     };
-    if writes_outputs(opts)
-        && let Some(study) = studies.first()
-    {
-        let mut over_seeds = String::new();
-        if let Some(list) = seeds::seed_list(opts) {
-            validation_seeds::section(&mut over_seeds, &list, &t4, &t6);
-        }
-        // The per-run tables are the first seed's: its runs come first.
-        let first_seed =
-            |runs: &[CampaignRun]| runs.iter().take_while(|r| r.scenario.seed == opts.seed).count();
-        let (f4, f6) = (first_seed(&t4), first_seed(&t6));
-        let md = results_md(opts, &t4[..f4], &t6[..f6], study, &over_seeds);
-        atomic_write(&opts.out.join("results.md"), md.as_bytes())?;
+    if writes_outputs(opts) {
+        write_results_md(opts)?;
     }
     let study_runs =
         studies.into_iter().flat_map(|s| s.saturation.into_iter().chain(s.loss).chain(s.delay));
     Ok(t4.into_iter().chain(t6).chain(study_runs).collect())
 }
 
-/// The statistics of `r`, `None` when its plant diverged: they are empty then, and the report
-/// writes no number from a diverged run (its cells say "diverged"; the trends leave it out).
-fn st(r: &CampaignRun) -> Option<&StatsSummary> {
-    let s = &r.outcome.summary;
-    (!s.stats.diverged && s.diverged_at_s.is_none()).then_some(&s.stats)
+/// Writes `opts.out/results.md` from the CSVs of the three campaigns under `opts.out`
+/// (`--report-only`: with the options the campaign ran with).
+pub fn write_results_md(opts: &CampaignOptions) -> Result<(), RunFailure> {
+    let md = results_md_from_csvs(opts)?;
+    Ok(atomic_write(&opts.out.join("results.md"), md.as_bytes())?)
 }
 
-/// The cell of `pick` of `r` with `digits` decimals, or "diverged".
-fn cell(r: &CampaignRun, pick: fn(&StatsSummary) -> f64, digits: usize) -> String {
-    st(r).map_or_else(|| DIVERGED.into(), |s| f(Some(pick(s)), digits))
+/// `results.md` from the CSVs under `opts.out`: each campaign's `per_seed.csv` with `--seeds`,
+/// its `summary.csv` without. The seeds the CSVs hold must be those `opts` names.
+pub fn results_md_from_csvs(opts: &CampaignOptions) -> Result<String, RunFailure> {
+    let list = seeds::seed_list(opts);
+    let want = list.clone().unwrap_or_else(|| vec![opts.seed]);
+    let read = |dir: &str| -> Result<Vec<RunRow>, RunFailure> {
+        let path = rows_file(&opts.out.join(dir), list.is_some());
+        let rows = read_rows(&path)?;
+        let mut have: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+        have.dedup();
+        if have != want {
+            let what = format!("holds seeds {have:?}, the report is of seeds {want:?}");
+            return Err(RunFailure::Table { path, line: 0, what });
+        }
+        Ok(rows)
+    };
+    let (t4, t6, th) = (read("table4")?, read("table6")?, read("thrusters")?);
+    let mut over_seeds = String::new();
+    if let Some(list) = &list {
+        validation_seeds::section(&mut over_seeds, list, &t4, &t6);
+    }
+    // The per-run tables are the first seed's.
+    let first = |rows: &[RunRow]| -> Vec<RunRow> {
+        rows.iter().filter(|r| r.seed == opts.seed).cloned().collect()
+    };
+    let th = ThrusterRows::of(&first(&th));
+    Ok(results_md(opts, &first(&t4), &first(&t6), &th, &over_seeds))
 }
 
-/// [`cell`] of an optional statistic ("—" when the run has none).
-fn cell_opt(r: &CampaignRun, pick: fn(&StatsSummary) -> Option<f64>, digits: usize) -> String {
-    st(r).map_or_else(|| DIVERGED.into(), |s| f(pick(s), digits))
+/// The thruster study's runs of one seed, by stage, in the order the study ran them.
+struct ThrusterRows {
+    saturation: Vec<RunRow>,
+    loss: Vec<RunRow>,
+    delay: Vec<RunRow>,
+}
+
+impl ThrusterRows {
+    fn of(rows: &[RunRow]) -> ThrusterRows {
+        let pick = |ids: Vec<RunId>| -> Vec<RunRow> {
+            ids.into_iter().filter_map(|id| find_row(rows, id).cloned()).collect()
+        };
+        let saturation = thrusters::SATURATION_CASES
+            .iter()
+            .flat_map(|&case| {
+                HEADINGS_DEG.iter().map(move |&b| RunId::Saturation { case, heading_deg: b })
+            })
+            .collect();
+        let loss = thrusters::LOSS_CASES
+            .iter()
+            .flat_map(|&case| {
+                (1..=thrusters::THRUSTERS).map(move |k| RunId::Loss { case, thruster: k })
+            })
+            .collect();
+        let delay = thrusters::DELAY_CASES
+            .iter()
+            .flat_map(|&case| {
+                thrusters::DELAYS_MS.iter().map(move |&ms| RunId::Delay { case, delay_ms: ms })
+            })
+            .collect();
+        ThrusterRows { saturation: pick(saturation), loss: pick(loss), delay: pick(delay) }
+    }
+
+    /// The heading of stage 2 (deg), the worst of stage 1.
+    fn worst_heading_deg(&self) -> f64 {
+        self.loss.first().map_or(f64::NAN, |r| r.heading_deg)
+    }
+
+    /// The heading of stage 3 (deg).
+    fn delay_heading_deg(&self) -> f64 {
+        self.delay.first().map_or(f64::NAN, |r| r.heading_deg)
+    }
+
+    /// The delay margin of `case` ([`thrusters::margin`]; a diverged run fails).
+    fn delay_margin(&self, case: Case) -> (Option<f64>, Option<f64>) {
+        let points = thrusters::DELAYS_MS
+            .iter()
+            .filter_map(|&ms| self.delay.iter().find(|r| r.is(RunId::Delay { case, delay_ms: ms })))
+            .map(|r| {
+                let held = if r.diverged() { f64::INFINITY } else { r.value("max_offset_m") };
+                (r.sensor_delay_ms, held)
+            })
+            .collect();
+        thrusters::margin(points)
+    }
+}
+
+/// The row `r` when its plant did not diverge: a diverged run's statistics are empty, and the
+/// report writes no number from it (its cells say "diverged"; the trends leave it out).
+fn st(r: &RunRow) -> Option<&RunRow> {
+    (!r.diverged()).then_some(r)
+}
+
+/// The cell of column `name` of `r` times `scale`, with `digits` decimals; "diverged", or "—"
+/// when the run has no such statistic.
+fn cell_scaled(r: &RunRow, name: &str, scale: f64, digits: usize) -> String {
+    st(r).map_or_else(|| DIVERGED.into(), |r| f(r.get(name).map(|v| v * scale), digits))
+}
+
+/// [`cell_scaled`] unscaled.
+fn cell(r: &RunRow, name: &str, digits: usize) -> String {
+    cell_scaled(r, name, 1.0, digits)
 }
 
 /// The cell of a diverged run's statistic.
 const DIVERGED: &str = "diverged";
 
 /// `⚠ what` for a run over a topside limit, empty otherwise.
-fn marks(r: &CampaignRun) -> String {
-    let mut e = st(r).map_or_else(Vec::new, |s| s.exceedances.clone());
-    if let Some(t) = r.outcome.summary.diverged_at_s {
+fn marks(r: &RunRow) -> String {
+    let mut e = st(r).map_or_else(Vec::new, |r| r.exceedances.clone());
+    if let Some(t) = r.diverged_at_s {
         e.insert(0, format!("diverged at {t:.1} s"));
     }
     if e.is_empty() { String::new() } else { format!("⚠ {}", e.join("; ")) }
@@ -94,10 +181,10 @@ fn marks(r: &CampaignRun) -> String {
 
 /// The maximum offset, or the divergence when the plant diverged (the statistics then cover only
 /// the time before it, none if that was in the initialisation).
-fn offset_cell(r: &CampaignRun) -> String {
-    match r.outcome.summary.diverged_at_s {
+fn offset_cell(r: &RunRow) -> String {
+    match r.diverged_at_s {
         Some(t) => format!("diverged at {t:.0} s"),
-        None => cell(r, |s| s.max_offset_m, 3),
+        None => cell(r, "max_offset_m", 3),
     }
 }
 
@@ -114,56 +201,13 @@ fn argmax(points: &[(f64, f64)]) -> f64 {
     points.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)).map_or(f64::NAN, |p| p.0)
 }
 
-/// Dominant period of the slow horizontal motion (s): the position component (north or east)
-/// with the larger variance after `init_s`, smoothed by a 61 s moving average (which removes the
-/// wave-frequency motion), then 2 × (record length) / (number of crossings of its mean). `None`
-/// when it never crosses.
-pub fn slow_period_s(series: &[SeriesPoint], init_s: f64) -> Option<f64> {
-    let pts: Vec<&SeriesPoint> = series.iter().filter(|p| p.t_s >= init_s).collect();
-    if pts.len() < 200 {
-        return None;
-    }
-    let var = |col: SeriesColumn| {
-        let m = pts.iter().map(|p| col(p)).sum::<f64>() / pts.len() as f64;
-        pts.iter().map(|p| (col(p) - m).powi(2)).sum::<f64>()
-    };
-    let (north, east): (SeriesColumn, SeriesColumn) = (|p| p.north_m, |p| p.east_m);
-    let pos = if var(north) >= var(east) { north } else { east };
-    let w = 30;
-    let smooth: Vec<f64> = (w..pts.len() - w)
-        .map(|i| pts[i - w..=i + w].iter().map(|p| pos(p)).sum::<f64>() / (2 * w + 1) as f64)
-        .collect();
-    let mean = smooth.iter().sum::<f64>() / smooth.len() as f64;
-    let crossings =
-        smooth.windows(2).filter(|p| (p[0] - mean).signum() != (p[1] - mean).signum()).count();
-    let span = pts[pts.len() - 1 - w].t_s - pts[w].t_s;
-    (crossings > 0).then(|| 2.0 * span / crossings as f64)
-}
-
-/// Mean along-path error while the barge moves (m), and its standard deviation.
-fn moving_path_error(r: &CampaignRun) -> (f64, f64) {
-    let (t0, t1) =
-        r.scenario.path.map_or((0.0, 0.0), |p| (p.start_s, p.start_s + p.length_m / p.speed_mps));
-    let v: Vec<f64> = r
-        .outcome
-        .series
-        .iter()
-        .filter(|p| p.t_s >= t0 && p.t_s <= t1)
-        .map(|p| p.path_error_m)
-        .collect();
-    let n = v.len().max(1) as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
-    (m, sd)
-}
-
 /// `results.md` of the runs of one seed (`t4`, `t6`, `th`), after `over_seeds` (the tables
 /// over several seeds, or nothing).
 fn results_md(
     opts: &CampaignOptions,
-    t4: &[CampaignRun],
-    t6: &[CampaignRun],
-    th: &Study,
+    t4: &[RunRow],
+    t6: &[RunRow],
+    th: &ThrusterRows,
     over_seeds: &str,
 ) -> String {
     let mut o = String::new();
@@ -180,7 +224,8 @@ fn results_md(
     let _ = writeln!(
         o,
         "# Validation results (generated)\n\nWritten by `hil campaign --preset validation --out DIR` \
-         into DIR, this file's folder ({seeds}{}). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
+         into DIR, this file's folder ({seeds}{}), from the CSVs beside it (`--report-only` rewrites \
+         it from them). Do not edit: rerun the command. Lockstep and seeded, so a rerun gives the same \
          numbers. Statistics are over the time after each run's 600 s initialisation. Topside \
          limits (paper §3.2.3): {:.3} m/s² (0.1 g) acceleration, {}° roll, {}° pitch; ⚠ marks \
          every run over one.\n",
@@ -191,13 +236,17 @@ fn results_md(
     );
     o.push_str(over_seeds);
     table4(&mut o, t4);
-    trends(&mut o, t4, t6);
+    // Over several seeds the trends are tested against their spread (in `over_seeds`); one
+    // seed's orderings are shown only when there is nothing better.
+    if over_seeds.is_empty() {
+        trends(&mut o, t4, t6);
+    }
     table6(&mut o, t6);
     thrusters(&mut o, th);
-    let all: Vec<&CampaignRun> =
+    let all: Vec<&RunRow> =
         t4.iter().chain(t6).chain(&th.saturation).chain(&th.loss).chain(&th.delay).collect();
-    let over: Vec<&&CampaignRun> =
-        all.iter().filter(|r| st(r).is_none_or(|s| !s.exceedances.is_empty())).collect();
+    let over: Vec<&&RunRow> =
+        all.iter().filter(|r| st(r).is_none_or(|r| !r.exceedances.is_empty())).collect();
     let _ = writeln!(
         o,
         "## Topside limit exceedances\n\n{} of {} runs exceed a limit.\n",
@@ -207,7 +256,7 @@ fn results_md(
     if !over.is_empty() {
         let _ = writeln!(o, "| run | exceedance |\n|---|---|");
         for r in over {
-            let _ = writeln!(o, "| {} | {} |", r.id, marks(r).trim_start_matches("⚠ "));
+            let _ = writeln!(o, "| {} | {} |", r.run, marks(r).trim_start_matches("⚠ "));
         }
         o.push('\n');
     }
@@ -215,28 +264,28 @@ fn results_md(
 }
 
 /// The OBRC and the PID run of Table 4 at heading `b` and the PID's period.
-fn obrc_and_pid(t4: &[CampaignRun], b: f64) -> Option<(&CampaignRun, &CampaignRun)> {
-    let at = |law: Law| find(t4, RunId::Standby { law, heading_deg: b, tp_s: PID_TP_S });
+fn obrc_and_pid(t4: &[RunRow], b: f64) -> Option<(&RunRow, &RunRow)> {
+    let at = |law: Law| find_row(t4, RunId::Standby { law, heading_deg: b, tp_s: PID_TP_S });
     Some((at(Law::Obrc)?, at(Law::Pid)?))
 }
 
 /// The last cells of a Table 4 or 6 row: maximum heading error, the three accelerations
 /// (separated by `acc_sep`), roll, pitch and the limit marks.
-fn motion_cells(r: &CampaignRun, acc_sep: &str) -> String {
+fn motion_cells(r: &RunRow, acc_sep: &str) -> String {
     format!(
         "{} | {}{acc_sep}{}{acc_sep}{} | {} / {} / {} | {} | {} | {} / {} | {} | {}",
-        cell(r, |s| s.max_heading_error_deg, 3),
-        cell(r, |s| s.max_surge_acc_ms2, 3),
-        cell(r, |s| s.max_sway_acc_ms2, 3),
-        cell(r, |s| s.max_heave_acc_ms2, 3),
-        cell(r, |s| s.max_point_surge_acc_ms2, 3),
-        cell(r, |s| s.max_point_sway_acc_ms2, 3),
-        cell(r, |s| s.max_point_heave_acc_ms2, 3),
-        cell(r, |s| s.max_roll_deg, 2),
-        cell(r, |s| s.max_pitch_deg, 2),
-        cell(r, |s| s.max_abs_tau[0] * 1e-6, 1),
-        cell(r, |s| s.max_abs_tau[1] * 1e-6, 1),
-        cell_opt(r, |s| s.tau_above_installed_fraction.map(|f| 100.0 * f), 1),
+        cell(r, "max_heading_error_deg", 3),
+        cell(r, "max_surge_acc_ms2", 3),
+        cell(r, "max_sway_acc_ms2", 3),
+        cell(r, "max_heave_acc_ms2", 3),
+        cell(r, "max_point_surge_acc_ms2", 3),
+        cell(r, "max_point_sway_acc_ms2", 3),
+        cell(r, "max_point_heave_acc_ms2", 3),
+        cell(r, "max_roll_deg", 2),
+        cell(r, "max_pitch_deg", 2),
+        cell_scaled(r, "max_tau_x_n", 1e-6, 1),
+        cell_scaled(r, "max_tau_y_n", 1e-6, 1),
+        cell_scaled(r, "tau_above_installed_fraction", 100.0, 1),
         marks(r)
     )
 }
@@ -249,7 +298,7 @@ statistics), where the limits are judged. τ: the largest |X| and |Y| the contro
 and the time |(X, Y)| exceeded the 3.6 MN the six thrusters could give (paper actuation applies \
 it whatever it is).";
 
-fn table4(o: &mut String, t4: &[CampaignRun]) {
+fn table4(o: &mut String, t4: &[RunRow]) {
     let _ = writeln!(
         o,
         "## Table 4: standby, paper actuation (τ applied directly)\n\nHs 2 m, wind 15 m/s, current \
@@ -263,11 +312,11 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
         let _ = writeln!(
             o,
             "| {} | {:.0} | {:.0} | {} | {} | {} |",
-            r.id,
-            r.scenario.environment.heading_deg,
-            r.scenario.environment.tp_s,
-            cell(r, |s| s.max_offset_m, 3),
-            cell(r, |s| s.rms_offset_m, 3),
+            r.run,
+            r.heading_deg,
+            r.tp_s,
+            cell(r, "max_offset_m", 3),
+            cell(r, "rms_offset_m", 3),
             motion_cells(r, " | "),
         );
     }
@@ -279,22 +328,18 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
         let Some((a, p)) = obrc_and_pid(t4, b) else {
             continue;
         };
-        let init = a.scenario.init_s;
         let ratio = match (st(a), st(p)) {
-            (Some(sa), Some(sp)) => f(Some(sp.rms_offset_m / sa.rms_offset_m), 1),
+            (Some(a), Some(p)) => f(Some(p.value("rms_offset_m") / a.value("rms_offset_m")), 1),
             _ => DIVERGED.into(),
         };
-        let slow = |r: &CampaignRun| match st(r) {
-            Some(_) => f(slow_period_s(&r.outcome.series, init), 0),
-            None => DIVERGED.into(),
-        };
+        let slow = |r: &RunRow| cell(r, "slow_period_s", 0);
         let _ = writeln!(
             o,
             "| {b:.0} | {} / {} | {} / {} | {ratio} | {} | {} |",
-            cell(a, |s| s.max_offset_m, 3),
-            cell(a, |s| s.rms_offset_m, 3),
-            cell(p, |s| s.max_offset_m, 3),
-            cell(p, |s| s.rms_offset_m, 3),
+            cell(a, "max_offset_m", 3),
+            cell(a, "rms_offset_m", 3),
+            cell(p, "max_offset_m", 3),
+            cell(p, "rms_offset_m", 3),
             slow(a),
             slow(p),
         );
@@ -307,19 +352,17 @@ fn table4(o: &mut String, t4: &[CampaignRun]) {
     );
 }
 
-type Pick = fn(&StatsSummary) -> f64;
-
 /// (heading, `pick`) of Table 4's OBRC runs at peak period `tp_s`, over the headings.
-fn by_heading(t4: &[CampaignRun], tp_s: f64, pick: Pick) -> Vec<(f64, f64)> {
+fn by_heading(t4: &[RunRow], tp_s: f64, pick: &str) -> Vec<(f64, f64)> {
     HEADINGS_DEG
         .iter()
-        .filter_map(|&b| find(t4, RunId::Standby { law: Law::Obrc, heading_deg: b, tp_s }))
-        .filter_map(|r| st(r).map(|s| (r.scenario.environment.heading_deg, pick(s))))
+        .filter_map(|&b| find_row(t4, RunId::Standby { law: Law::Obrc, heading_deg: b, tp_s }))
+        .filter_map(|r| st(r).map(|r| (r.heading_deg, r.value(pick))))
         .collect()
 }
 
 /// The largest `pick` over the headings, at each peak period of Table 4.
-fn per_tp_max(t4: &[CampaignRun], pick: Pick) -> Vec<f64> {
+fn per_tp_max(t4: &[RunRow], pick: &str) -> Vec<f64> {
     TABLE4_TP_S
         .iter()
         .map(|&tp| by_heading(t4, tp, pick).iter().map(|p| p.1).fold(0.0, f64::max))
@@ -344,7 +387,7 @@ fn yes_no(b: bool) -> &'static str {
 }
 
 /// The trends of docs/MODEL.md §6, each beside what the runs show.
-fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
+fn trends(o: &mut String, t4: &[RunRow], t6: &[RunRow]) {
     let _ = writeln!(
         o,
         "## Paper trends (docs/MODEL.md §6) against the runs\n\n\
@@ -358,14 +401,14 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
         o,
         t4,
         "surge acceleration largest in following seas (0°)",
-        |s| s.max_surge_acc_ms2,
+        "max_surge_acc_ms2",
         &[0.0],
     );
     heading_of_max(
         o,
         t4,
         "sway acceleration largest in beam seas (90°)",
-        |s| s.max_sway_acc_ms2,
+        "max_sway_acc_ms2",
         &[90.0],
     );
     motion_trends(o, t4);
@@ -377,7 +420,7 @@ fn trends(o: &mut String, t4: &[CampaignRun], t6: &[CampaignRun]) {
 }
 
 /// The heading of the largest `pick` at each peak period, and at how many it is one of `want`.
-fn heading_of_max(o: &mut String, t4: &[CampaignRun], trend: &str, pick: Pick, want: &[f64]) {
+fn heading_of_max(o: &mut String, t4: &[RunRow], trend: &str, pick: &str, want: &[f64]) {
     let per: Vec<(f64, f64)> =
         TABLE4_TP_S.iter().map(|&tp| (tp, argmax(&by_heading(t4, tp, pick)))).collect();
     let hits = per.iter().filter(|(_, b)| want.contains(b)).count();
@@ -391,19 +434,19 @@ fn heading_of_max(o: &mut String, t4: &[CampaignRun], trend: &str, pick: Pick, w
 }
 
 /// Heave acceleration, roll and pitch against the peak period and the heading.
-fn motion_trends(o: &mut String, t4: &[CampaignRun]) {
-    let heave = per_tp_max(t4, |s| s.max_heave_acc_ms2);
+fn motion_trends(o: &mut String, t4: &[RunRow]) {
+    let heave = per_tp_max(t4, "max_heave_acc_ms2");
     let _ = writeln!(
         o,
         "| heave acceleration grows with Tp, about 0.8 m/s² at Tp 10 s | max over headings at Tp 5…10 s: {} m/s² | {} |",
         list2(&heave),
         grows(&heave)
     );
-    let roll10 = by_heading(t4, 10.0, |s| s.max_roll_deg);
+    let roll10 = by_heading(t4, 10.0, "max_roll_deg");
     let roll_beam: Vec<String> = TABLE4_TP_S
         .iter()
         .map(|&tp| {
-            let r = by_heading(t4, tp, |s| s.max_roll_deg);
+            let r = by_heading(t4, tp, "max_roll_deg");
             f(r.iter().find(|p| p.0 == 90.0).map(|p| p.1), 2)
         })
         .collect();
@@ -414,8 +457,8 @@ fn motion_trends(o: &mut String, t4: &[CampaignRun]) {
         roll_beam.join(", "),
         argmax(&roll10)
     );
-    let pitch10 = by_heading(t4, 10.0, |s| s.max_pitch_deg);
-    let pitch_max = per_tp_max(t4, |s| s.max_pitch_deg);
+    let pitch10 = by_heading(t4, 10.0, "max_pitch_deg");
+    let pitch_max = per_tp_max(t4, "max_pitch_deg");
     let _ = writeln!(
         o,
         "| pitch grows with Tp, largest in quartering seas (1.9° at 45°, 1.6° at 135°, Tp 10 s) | Tp 10 s by heading (°): {}; max over headings at Tp 5…10 s: {} | largest at {:.0}° |",
@@ -427,12 +470,12 @@ fn motion_trends(o: &mut String, t4: &[CampaignRun]) {
 
 /// The ranking of the headings by offset, the offset against the peak period, and PID against
 /// OBRC.
-fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
+fn offset_trends(o: &mut String, t4: &[RunRow]) {
     let want = [90.0, 135.0, 45.0, 0.0, 180.0];
     let mut same = 0;
     let mut ranks = Vec::new();
     for &tp in &TABLE4_TP_S {
-        let mut v = by_heading(t4, tp, |s| s.max_offset_m);
+        let mut v = by_heading(t4, tp, "max_offset_m");
         v.sort_by(|a, b| b.1.total_cmp(&a.1));
         let order: Vec<f64> = v.iter().map(|p| p.0).collect();
         if order == want {
@@ -445,14 +488,14 @@ fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
     }
     let top_beam = TABLE4_TP_S
         .iter()
-        .filter(|&&tp| argmax(&by_heading(t4, tp, |s| s.max_offset_m)) == 90.0)
+        .filter(|&&tp| argmax(&by_heading(t4, tp, "max_offset_m")) == 90.0)
         .count();
     let _ = writeln!(
         o,
         "| offset radius largest in beam seas, then bow quartering (135°), stern quartering (45°), following, head: 90 > 135 > 45 > 0 > 180 | {} | order exact at {same} of 6 periods; beam largest at {top_beam} of 6 |",
         ranks.join("; ")
     );
-    let offset = per_tp_max(t4, |s| s.max_offset_m);
+    let offset = per_tp_max(t4, "max_offset_m");
     let _ = writeln!(
         o,
         "| offset radius grows with Tp | max over headings at Tp 5…10 s: {} m | {} |",
@@ -463,7 +506,7 @@ fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
         .iter()
         .filter_map(|&b| {
             let (a, p) = obrc_and_pid(t4, b)?;
-            Some((b, st(p)?.rms_offset_m / st(a)?.rms_offset_m))
+            Some((b, st(p)?.value("rms_offset_m") / st(a)?.value("rms_offset_m")))
         })
         .collect();
     let _ = writeln!(
@@ -476,17 +519,17 @@ fn offset_trends(o: &mut String, t4: &[CampaignRun]) {
 }
 
 /// The path error, offset and heading error of one entry against the heading.
-fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
+fn entry_trends(o: &mut String, t6: &[RunRow], entry: Entry) {
     let tag = entry.tag();
-    let rs: Vec<&CampaignRun> = HEADINGS_DEG
+    let rs: Vec<&RunRow> = HEADINGS_DEG
         .iter()
-        .filter_map(|&b| find(t6, RunId::Entry { entry, law: Law::Obrc, heading_deg: b }))
+        .filter_map(|&b| find_row(t6, RunId::Entry { entry, law: Law::Obrc, heading_deg: b }))
         .filter(|r| st(r).is_some())
         .collect();
-    let per = |value: &dyn Fn(&CampaignRun) -> f64| -> Vec<(f64, f64)> {
-        rs.iter().map(|r| (r.scenario.environment.heading_deg, value(r))).collect()
+    let per = |name: &str| -> Vec<(f64, f64)> {
+        rs.iter().map(|r| (r.heading_deg, r.value(name))).collect()
     };
-    let means = per(&|r| moving_path_error(r).0);
+    let means = per("moving_path_error_mean_m");
     let ok45 = means.iter().any(|p| p.0 == 45.0 && p.1 > 0.0);
     let ok135 = means.iter().any(|p| p.0 == 135.0 && p.1 < 0.0);
     let _ = writeln!(
@@ -496,8 +539,8 @@ fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
         yes_no(ok45),
         yes_no(ok135)
     );
-    let off = per(&|r| r.outcome.summary.stats.max_offset_m);
-    let hdg = per(&|r| r.outcome.summary.stats.max_heading_error_deg);
+    let off = per("max_offset_m");
+    let hdg = per("max_heading_error_deg");
     let big = |v: &[(f64, f64)]| [45.0, 90.0, 135.0].contains(&argmax(v));
     let _ = writeln!(
         o,
@@ -509,7 +552,7 @@ fn entry_trends(o: &mut String, t6: &[CampaignRun], entry: Entry) {
     );
 }
 
-fn table6(o: &mut String, t6: &[CampaignRun]) {
+fn table6(o: &mut String, t6: &[RunRow]) {
     let _ = writeln!(
         o,
         "## Table 6: entry, paper actuation\n\nHs 1.5 m, Tp 7 s, wind 10 m/s, current 0.6 m/s; 600 s \
@@ -520,65 +563,63 @@ fn table6(o: &mut String, t6: &[CampaignRun]) {
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     for r in t6 {
-        let moving = match st(r) {
-            Some(_) => {
-                let (m, sd) = moving_path_error(r);
-                format!("{m:.3} / {sd:.3}")
-            }
-            None => DIVERGED.into(),
-        };
+        let moving = format!(
+            "{} / {}",
+            cell(r, "moving_path_error_mean_m", 3),
+            cell(r, "moving_path_error_sd_m", 3)
+        );
         let _ = writeln!(
             o,
             "| {} | {:.0} | {} | {} | {} | {} | {} | {moving} | {} |",
-            r.id,
-            r.scenario.environment.heading_deg,
-            cell(r, |s| s.max_offset_m, 3),
-            cell(r, |s| s.rms_offset_m, 3),
-            cell_opt(r, |s| s.max_path_error_m, 3),
-            cell_opt(r, |s| s.rms_path_error_m, 3),
-            cell_opt(r, |s| s.max_model_path_error_m, 3),
+            r.run,
+            r.heading_deg,
+            cell(r, "max_offset_m", 3),
+            cell(r, "rms_offset_m", 3),
+            cell(r, "max_path_error_m", 3),
+            cell(r, "rms_path_error_m", 3),
+            cell(r, "max_model_path_error_m", 3),
             motion_cells(r, " / "),
         );
     }
     o.push('\n');
 }
 
-fn saturated_cell(s: &StatsSummary) -> String {
-    s.saturated_fraction.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x))
+fn saturated_cell(r: &RunRow) -> String {
+    r.get("saturated_fraction").map_or("—".into(), |x| format!("{:.1} %", 100.0 * x))
 }
 
-fn alarms_cell(r: &CampaignRun) -> String {
-    r.outcome.summary.alarms.iter().map(|a| a.alarm).collect::<Vec<_>>().join(" ")
+fn alarms_cell(r: &RunRow) -> String {
+    r.alarms.join(" ")
 }
 
 /// The maximum (or the divergence) and RMS offset cells of the thruster study's tables.
-fn offset_cells(r: &CampaignRun) -> String {
-    format!("{} | {}", offset_cell(r), cell(r, |s| s.rms_offset_m, 3))
+fn offset_cells(r: &RunRow) -> String {
+    format!("{} | {}", offset_cell(r), cell(r, "rms_offset_m", 3))
 }
 
 /// The time saturated, alarms and limits cells that end the thruster study's rows.
-fn saturation_cells(r: &CampaignRun) -> String {
+fn saturation_cells(r: &RunRow) -> String {
     let saturated = st(r).map_or_else(|| DIVERGED.into(), saturated_cell);
     format!("{saturated} | {} | {}", alarms_cell(r), marks(r))
 }
 
 /// A row of the saturation and thruster-loss tables.
-fn thruster_row(o: &mut String, r: &CampaignRun) {
+fn thruster_row(o: &mut String, r: &RunRow) {
     let _ = writeln!(
         o,
         "| {} | {:.0} | {} | {} | {} | {} | {} |",
-        r.id,
-        r.scenario.environment.heading_deg,
+        r.run,
+        r.heading_deg,
         offset_cells(r),
-        cell(r, |s| s.max_heading_error_deg, 2),
-        cell_opt(r, |s| s.max_thrust_utilisation, 3),
-        cell_opt(r, |s| s.mean_thrust_utilisation, 3),
+        cell(r, "max_heading_error_deg", 2),
+        cell(r, "max_thrust_utilisation", 3),
+        cell(r, "mean_thrust_utilisation", 3),
         saturation_cells(r),
     );
 }
 
 /// The thruster study: stage 1, stage 2 and stage 3.
-fn thrusters(o: &mut String, th: &Study) {
+fn thrusters(o: &mut String, th: &ThrusterRows) {
     let t = thrusters::tuned_obrc();
     let _ = writeln!(
         o,
@@ -602,7 +643,8 @@ fn thrusters(o: &mut String, th: &Study) {
          Trip time: the `faults` column of `thrusters/summary.csv` ({LOSS_AT_S:.0} s in a full-length run).\n\n\
          | run | β (°) | max offset (m) | RMS offset (m) | max heading err (°) | max utilisation | mean utilisation | time saturated | alarms | limits |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---|---|",
-        th.worst_heading_deg, th.worst_heading_deg
+        th.worst_heading_deg(),
+        th.worst_heading_deg()
     );
     for r in &th.loss {
         thruster_row(o, r);
@@ -613,40 +655,26 @@ fn thrusters(o: &mut String, th: &Study) {
 }
 
 /// The offset and heading error of stage 2 before and after the trip.
-fn trip_table(o: &mut String, loss: &[CampaignRun]) {
+fn trip_table(o: &mut String, loss: &[RunRow]) {
     let _ = writeln!(
         o,
         "\n| run | trip at (s) | max offset before (m) | max offset after (m) | max heading err after (°) |\n|---|---:|---:|---:|---:|"
     );
     for r in loss {
-        let t_trip = r.scenario.faults.first().map_or(f64::INFINITY, |f| f.start_s);
-        let init = r.scenario.init_s;
-        let max_in = |lo: f64, hi: f64, col: SeriesColumn, digits: usize| match st(r) {
-            Some(_) => {
-                let m = r
-                    .outcome
-                    .series
-                    .iter()
-                    .filter(|p| p.t_s >= lo && p.t_s < hi)
-                    .map(|p| col(p).abs())
-                    .fold(0.0, f64::max);
-                format!("{m:.digits$}")
-            }
-            None => DIVERGED.into(),
-        };
         let _ = writeln!(
             o,
-            "| {} | {t_trip:.0} | {} | {} | {} |",
-            r.id,
-            max_in(init, t_trip, |p| p.offset_m, 3),
-            max_in(t_trip, f64::INFINITY, |p| p.offset_m, 3),
-            max_in(t_trip, f64::INFINITY, |p| p.heading_error_deg, 2),
+            "| {} | {} | {} | {} | {} |",
+            r.run,
+            f(r.get("fault_at_s"), 0),
+            cell(r, "max_offset_before_fault_m", 3),
+            cell(r, "max_offset_after_fault_m", 3),
+            cell(r, "max_heading_error_after_fault_deg", 2),
         );
     }
 }
 
 /// Stage 3: the margins, then every run.
-fn delay_tables(o: &mut String, th: &Study) {
+fn delay_tables(o: &mut String, th: &ThrusterRows) {
     let _ = writeln!(
         o,
         "\n### Delay margin, β = {:.0}°\n\nA fixed sensor latency (plant → controller) from t = 0, \
@@ -655,7 +683,7 @@ fn delay_tables(o: &mut String, th: &Study) {
          every smaller one, keeps the maximum offset below {DELAY_MARGIN_OFFSET_M} m (a diverged \
          run fails); the true margin lies below the first delay that fails.\n\n\
          | law | margin (held) | first failing delay |\n|---|---:|---:|",
-        th.delay_heading_deg
+        th.delay_heading_deg()
     );
     for (case, name) in [
         (Case::Pid, "PID, thrusters"),
@@ -664,7 +692,7 @@ fn delay_tables(o: &mut String, th: &Study) {
         (Case::ObrcTunedNoMonitor, "OBRC tuned, thrusters, thruster monitor off"),
         (Case::ObrcPaperTau, "OBRC paper gains, τ direct"),
     ] {
-        let (held, fail) = thrusters::delay_margin(&th.delay, case);
+        let (held, fail) = th.delay_margin(case);
         let ms = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.0} ms"));
         let _ = writeln!(o, "| {name} | {} | {} |", ms(held), ms(fail));
     }
@@ -676,10 +704,10 @@ fn delay_tables(o: &mut String, th: &Study) {
         let _ = writeln!(
             o,
             "| {} | {:.0} | {} | {} | {} |",
-            r.id,
-            r.outcome.summary.sensor_delay_ms,
+            r.run,
+            r.sensor_delay_ms,
             offset_cells(r),
-            cell_opt(r, |s| s.max_thrust_utilisation, 3),
+            cell(r, "max_thrust_utilisation", 3),
             saturation_cells(r),
         );
     }
@@ -688,30 +716,6 @@ fn delay_tables(o: &mut String, th: &Study) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn slow_period_of_a_sinusoid_with_wave_motion() {
-        // 500 s slow oscillation in east plus an 8 s "wave" motion of larger frequency.
-        let series: Vec<SeriesPoint> = (0..12000)
-            .map(|i| {
-                let t = i as f64;
-                let e = 2.0 * (std::f64::consts::TAU * t / 500.0).sin()
-                    + 0.5 * (std::f64::consts::TAU * t / 8.0).sin();
-                SeriesPoint {
-                    t_s: t,
-                    offset_m: 0.0,
-                    heading_error_deg: 0.0,
-                    path_error_m: 0.0,
-                    north_m: 0.01 * (t / 7.0).sin(),
-                    east_m: e,
-                    alarms: 0,
-                    post_failure_utilisation: [f64::NAN; protocol::MAX_GROUPS],
-                }
-            })
-            .collect();
-        let p = slow_period_s(&series, 600.0).unwrap();
-        assert!((p - 500.0).abs() < 25.0, "{p}");
-    }
 
     /// A run of the thruster study's delay stage whose plant diverges (the paper's OBRC with τ
     /// applied directly, 1 s of sensor delay: it capsizes near t = 100 s), run for real.
@@ -748,17 +752,28 @@ mod tests {
         }
     }
 
+    /// `runs`' rows of `summary.csv`, written and read back as the report reads them.
+    fn rows(runs: &[&CampaignRun]) -> Vec<RunRow> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("summary.csv");
+        crate::studies::runner::write_summary_csv(&path, runs).unwrap();
+        read_rows(&path).unwrap()
+    }
+
     /// A diverged run's statistics are empty and flagged in `summary.csv`, and the report
-    /// writes no number from it: each of its statistic cells says "diverged".
+    /// written from it gives no number from it: each of its statistic cells says "diverged".
     #[test]
     fn a_diverged_run_gives_no_number() {
-        let r = diverged_run();
-        let sum = &r.outcome.summary;
+        let run = diverged_run();
+        let sum = &run.outcome.summary;
         assert!(sum.diverged_at_s.is_some() && sum.stats.diverged, "{:?}", sum.problems);
         assert!(sum.stats.max_offset_m.is_nan() && sum.stats.exceedances.is_empty());
+        let held_run = delayed_run(0);
+        let both = rows(&[&run, &held_run]);
+        let (r, held) = (&both[0], &both[1]);
         // The report's rows of every table a thruster-study run can be in.
         let mut o = String::new();
-        thruster_row(&mut o, &r);
+        thruster_row(&mut o, r);
         let row = o.trim_end().to_string();
         let cells: Vec<&str> = row.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
         // run, heading, then max offset, RMS offset, heading error, max and mean utilisation,
@@ -769,24 +784,15 @@ mod tests {
         }
         assert!(cells[9].starts_with("⚠ diverged at"), "{row}");
         // Heading error, the 6 accelerations, roll, pitch, τ X and Y, τ above installed.
-        let motion = motion_cells(&r, " | ");
+        let motion = motion_cells(r, " | ");
         let numbers: Vec<&str> =
             motion.split(['|', '/']).map(str::trim).take(12).filter(|c| *c != DIVERGED).collect();
         assert!(numbers.is_empty(), "{motion}");
         // Without the delay the run holds, and the same cells are numbers.
-        let held = delayed_run(0);
-        let motion = motion_cells(&held, " | ");
+        let motion = motion_cells(held, " | ");
         let cells: Vec<&str> = motion.split(['|', '/']).map(str::trim).take(12).collect();
         assert!(cells.iter().all(|c| c.parse::<f64>().is_ok()), "{motion}");
         // summary.csv: the statistics' cells empty, the divergence's time given.
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("summary.csv");
-        crate::studies::runner::write_summary_csv(&path, &[&r]).unwrap();
-        let csv = std::fs::read_to_string(&path).unwrap();
-        let mut lines = csv.lines();
-        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-        let row: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-        let at = |name: &str| &row[head.iter().position(|h| *h == name).unwrap()];
         for name in [
             "max_offset_m",
             "rms_offset_m",
@@ -795,9 +801,12 @@ mod tests {
             "max_tau_y_n",
             "max_lf_offset_m",
         ] {
-            assert_eq!(at(name), "", "{name} of a diverged run: {csv}");
+            assert_eq!(r.get(name), None, "{name} of a diverged run: {r:?}");
+            assert!(held.get(name).is_some(), "{name} of a run that held: {held:?}");
         }
-        assert_eq!(at("diverged_at_s"), "102.15", "{csv}");
+        // 100 s of statistics are too short for a slow period: none either way.
+        assert_eq!((r.get("slow_period_s"), held.get("slow_period_s")), (None, None));
+        assert_eq!(r.diverged_at_s, Some(102.15), "{r:?}");
     }
 
     #[test]

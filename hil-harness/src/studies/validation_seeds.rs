@@ -1,26 +1,18 @@
 //! The part of `results.md` that `hil campaign --preset validation --seeds N` adds: Tables 4
 //! and 6 over the N seeds (mean ± sample standard deviation, and the most-probable maximum of
-//! the offset), how many seeds of each case exceed a topside limit, and the paper's orderings
-//! among the headings decided by that spread.
-//!
-//! An ordering of two cases is called significant when their means differ by more than twice
-//! the standard error of the difference ([`differs`]); otherwise the runs do not tell the two
-//! apart, whichever mean is larger.
+//! the offset), how many seeds of each case exceed a topside limit, and the paper's trends
+//! tested against that spread ([`crate::studies::validation_trends`]).
 
 use std::fmt::Write as _;
 
-use crate::dp::scenario::Law;
-use crate::results::metrics::StatsSummary;
-use crate::results::spread::{Spread, differs};
-use crate::studies::paper::TABLE4_TP_S;
-use crate::studies::run_id::RunId;
-use crate::studies::runner::{CampaignRun, HEADINGS_DEG};
+use crate::results::spread::Spread;
+use crate::studies::run_rows::RunRow;
 
-/// One case over its seeds: the statistics of the seeds whose plant did not diverge.
+/// One case over its seeds: the rows of the seeds whose plant did not diverge.
 struct Case<'a> {
-    id: RunId,
+    run: &'a str,
     heading_deg: f64,
-    stats: Vec<&'a StatsSummary>,
+    stats: Vec<&'a RunRow>,
     seeds: usize,
     diverged: usize,
 }
@@ -28,11 +20,11 @@ struct Case<'a> {
 impl Case<'_> {
     /// The spread of `pick` over the seeds; every field NaN when a seed diverged (what the rest
     /// did is no estimate of the scenario).
-    fn spread(&self, pick: fn(&StatsSummary) -> f64) -> Spread {
+    fn spread(&self, pick: &str) -> Spread {
         if self.diverged > 0 {
             return Spread::of(&[f64::NAN]);
         }
-        Spread::of(&self.stats.iter().map(|s| pick(s)).collect::<Vec<_>>())
+        Spread::of(&self.stats.iter().map(|s| s.value(pick)).collect::<Vec<_>>())
     }
 
     fn over_limit(&self) -> usize {
@@ -41,15 +33,15 @@ impl Case<'_> {
 }
 
 /// `runs` of all seeds grouped by case, in the order the cases first appear.
-fn cases(runs: &[CampaignRun]) -> Vec<Case<'_>> {
+fn cases(runs: &[RunRow]) -> Vec<Case<'_>> {
     let mut out: Vec<Case<'_>> = Vec::new();
     for r in runs {
-        let i = match out.iter().position(|c| c.id == r.id) {
+        let i = match out.iter().position(|c| c.run == r.run) {
             Some(i) => i,
             None => {
                 out.push(Case {
-                    id: r.id,
-                    heading_deg: r.scenario.environment.heading_deg,
+                    run: &r.run,
+                    heading_deg: r.heading_deg,
                     stats: Vec::new(),
                     seeds: 0,
                     diverged: 0,
@@ -59,11 +51,10 @@ fn cases(runs: &[CampaignRun]) -> Vec<Case<'_>> {
         };
         let c = &mut out[i];
         c.seeds += 1;
-        let s = &r.outcome.summary;
-        if s.stats.diverged || s.diverged_at_s.is_some() {
+        if r.diverged() {
             c.diverged += 1;
         } else {
-            c.stats.push(&s.stats);
+            c.stats.push(r);
         }
     }
     out
@@ -86,7 +77,7 @@ fn mpm(sp: &Spread, digits: usize) -> String {
 }
 
 /// The section: Tables 4 and 6 over the seeds and the orderings by spread.
-pub fn section(o: &mut String, seeds: &[u64], t4: &[CampaignRun], t6: &[CampaignRun]) {
+pub fn section(o: &mut String, seeds: &[u64], t4: &[RunRow], t6: &[RunRow]) {
     let (first, last) = (seeds.first().copied().unwrap_or(0), seeds.last().copied().unwrap_or(0));
     let _ = writeln!(
         o,
@@ -107,87 +98,26 @@ pub fn section(o: &mut String, seeds: &[u64], t4: &[CampaignRun], t6: &[Campaign
     );
     let (c4, c6) = (cases(t4), cases(t6));
     for c in c4.iter().chain(&c6) {
-        let off = c.spread(|s| s.max_offset_m);
+        let off = c.spread("max_offset_m");
         let _ = writeln!(
             o,
             "| {} | {:.0} | {} | {} | {} | {} / {} / {} | {} | {} | {} of {} |",
-            c.id,
+            c.run,
             c.heading_deg,
             pm(&off, 3),
             mpm(&off, 3),
-            pm(&c.spread(|s| s.max_heading_error_deg), 3),
-            pm(&c.spread(|s| s.max_point_surge_acc_ms2), 3),
-            pm(&c.spread(|s| s.max_point_sway_acc_ms2), 3),
-            pm(&c.spread(|s| s.max_point_heave_acc_ms2), 3),
-            pm(&c.spread(|s| s.max_roll_deg), 2),
-            pm(&c.spread(|s| s.max_pitch_deg), 2),
+            pm(&c.spread("max_heading_error_deg"), 3),
+            pm(&c.spread("max_point_surge_acc_ms2"), 3),
+            pm(&c.spread("max_point_sway_acc_ms2"), 3),
+            pm(&c.spread("max_point_heave_acc_ms2"), 3),
+            pm(&c.spread("max_roll_deg"), 2),
+            pm(&c.spread("max_pitch_deg"), 2),
             c.over_limit(),
             c.seeds
         );
     }
     o.push('\n');
-    orderings(o, &c4);
-}
-
-type Pick = fn(&StatsSummary) -> f64;
-
-/// The OBRC's cases of Table 4 at peak period `tp_s`, by heading.
-fn at_tp<'c, 'a>(c4: &'c [Case<'a>], tp_s: f64) -> Vec<&'c Case<'a>> {
-    HEADINGS_DEG
-        .iter()
-        .filter_map(|&b| {
-            c4.iter().find(|c| c.id == RunId::Standby { law: Law::Obrc, heading_deg: b, tp_s })
-        })
-        .collect()
-}
-
-/// The paper's heading orderings (docs/MODEL.md §6) over the seeds: at each peak period the
-/// heading of the largest mean, and whether it leads the next beyond the spread.
-fn orderings(o: &mut String, c4: &[Case<'_>]) {
-    let _ = writeln!(
-        o,
-        "### The paper's heading orderings over the seeds (OBRC, Table 4)\n\n\
-         At each peak period: the heading of the largest mean, its lead over the next heading \
-         in mean ± the standard error of that difference, and whether the lead is significant \
-         (more than 2 standard errors). An ordering the runs cannot tell apart is \
-         neither an agreement nor a difference with the paper.\n\n\
-         | trend (paper) | Tp (s) | largest at | lead over the next (heading) | significant |\n\
-         |---|---:|---:|---|---|"
-    );
-    let trends: [(&str, Pick); 4] = [
-        ("surge acceleration largest in following seas (0°)", |s| s.max_surge_acc_ms2),
-        ("sway acceleration largest in beam seas (90°)", |s| s.max_sway_acc_ms2),
-        ("offset radius largest in beam seas (90°)", |s| s.max_offset_m),
-        ("pitch largest in quartering seas (45°, 135°)", |s| s.max_pitch_deg),
-    ];
-    for (trend, pick) in trends {
-        for &tp in &TABLE4_TP_S {
-            let mut by: Vec<(f64, Spread)> =
-                at_tp(c4, tp).iter().map(|c| (c.heading_deg, c.spread(pick))).collect();
-            if by.len() < 2 || by.iter().any(|(_, s)| !s.mean.is_finite()) {
-                let _ =
-                    writeln!(o, "| {trend} | {tp:.0} | — | a case diverged or is missing | — |");
-                continue;
-            }
-            by.sort_by(|a, b| b.1.mean.total_cmp(&a.1.mean));
-            let (top, next) = (&by[0], &by[1]);
-            let se = top.1.standard_error().hypot(next.1.standard_error());
-            let significant = match differs(&top.1, &next.1) {
-                Some(true) => "yes",
-                Some(false) => "no",
-                None => "one seed: cannot tell",
-            };
-            let _ = writeln!(
-                o,
-                "| {trend} | {tp:.0} | {:.0}° | {:.3} ± {:.3} ({:.0}°) | {significant} |",
-                top.0,
-                top.1.mean - next.1.mean,
-                se,
-                next.0,
-            );
-        }
-    }
-    o.push('\n');
+    crate::studies::validation_trends::section(o, t4, t6);
 }
 
 #[cfg(test)]
@@ -197,13 +127,13 @@ mod tests {
     #[test]
     fn a_case_with_a_diverged_seed_has_no_spread() {
         let c = Case {
-            id: RunId::Standby { law: Law::Obrc, heading_deg: 0.0, tp_s: 5.0 },
+            run: "obrc-b000-tp05",
             heading_deg: 0.0,
             stats: Vec::new(),
             seeds: 3,
             diverged: 1,
         };
-        assert_eq!(pm(&c.spread(|s| s.max_offset_m), 3), "diverged");
+        assert_eq!(pm(&c.spread("max_offset_m"), 3), "diverged");
         assert_eq!(c.over_limit(), 1);
     }
 }
