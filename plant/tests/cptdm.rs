@@ -10,7 +10,7 @@ use plant::hydro::database::{HydroDatabase, point_transform, to_m6};
 use plant::hydro::freq::{ExtraTerms, natural_frequency, solve_at};
 use plant::hydro::radiation::FitOptions;
 use plant::hydro::wamit::{self, ImportOptions};
-use plant::{Plant, PlantConfig, Waves};
+use plant::{Plant, PlantConfig, WaveStages, Waves};
 use std::path::Path;
 
 fn tanker() -> HydroDatabase {
@@ -287,81 +287,104 @@ fn the_wave_elevation_of_a_regular_wave_has_its_amplitude_and_period() {
     assert!((zmax - amp).abs() < 0.01 * amp, "largest elevation {zmax} m");
 }
 
+/// The soft horizontal springs of the regular-wave runs: surge, sway and yaw stiffness about the
+/// CoG for 200 s natural periods on `M_RB + A∞`, as a 6×6 matrix (zero elsewhere).
+fn soft_springs(mass: &Matrix6<f64>) -> Matrix6<f64> {
+    let w0 = 2.0 * std::f64::consts::PI / 200.0;
+    let mut k = Matrix6::zeros();
+    for i in [0, 1, 5] {
+        k[(i, i)] = mass[(i, i)] * w0 * w0;
+    }
+    k
+}
+
+/// One regular wave of amplitude `amplitude_m`, period `period_s` (a database frequency) and
+/// heading `beta_deg`, run in the time domain for `periods` periods: returns, for heave, roll
+/// and pitch, the least-squares amplitude over the last 10 periods per metre of wave and the
+/// frequency-domain RAO `|ξ|` about the CoG (the database's A(ω), B(ω) at that frequency, with
+/// the plant's viscous damping and the same springs).
+fn regular_wave_amplitudes(
+    db: &HydroDatabase,
+    base: &PlantConfig,
+    (amplitude_m, period_s, beta_deg): (f64, f64, f64),
+    periods: f64,
+) -> [(f64, f64); 3] {
+    let lc = base.loading.clone();
+    let h = point_transform(&lc.cog());
+    let hinv = h.try_inverse().unwrap();
+    let w = 2.0 * std::f64::consts::PI / period_s;
+    let f = db.omega_rad_s.iter().position(|x| (x - w).abs() < 1e-6).unwrap();
+    let mut c = base.clone();
+    c.waves = Waves::Regular { amplitude_m, omega_rad_s: w, heading_rad: beta_deg.to_radians() };
+    // first order only: the frequency-domain RAO is the first-order answer
+    c.wave_drift = false;
+    let mut p = Plant::new(db, &c).unwrap();
+    // Weak horizontal springs (200 s natural periods), applied as τ in paper mode, keep the
+    // barge on station and on heading as the frequency domain assumes; the same springs enter
+    // the frequency-domain solve.
+    let k_g = soft_springs(&p.mass_matrix());
+    // frequency domain with the same viscous damping (moved from the CoG to the reference)
+    let b_visc_g = p.linear_damping() - h.transpose() * to_m6(&lc.external_damping) * h;
+    let extra = ExtraTerms {
+        damping: hinv.transpose() * b_visc_g * hinv,
+        stiffness: hinv.transpose() * k_g * hinv,
+    };
+    let x = db.excitation_at(f, beta_deg.to_radians());
+    let xi_ref = solve_at(db, &lc, f, &x, &extra).unwrap();
+    let xi_g = hinv.map(|e| Complex::new(e, 0.0)) * Vector6::from_row_slice(&xi_ref);
+    let t_end = periods * period_s;
+    let n = (t_end / p.step_s()) as usize;
+    let (mut ts, mut rec) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()]);
+    for k in 0..n {
+        let e = p.eta();
+        let (sp, cp) = e[5].sin_cos();
+        let (xb, yb) = (cp * e[0] + sp * e[1], -sp * e[0] + cp * e[1]);
+        p.set_tau([-k_g[(0, 0)] * xb, -k_g[(1, 1)] * yb, -k_g[(5, 5)] * e[5]]);
+        p.step();
+        let t = (k + 1) as f64 * p.step_s();
+        if t > t_end - 10.0 * period_s {
+            ts.push(t);
+            let e = p.eta();
+            for (r, d) in rec.iter_mut().zip([2usize, 3, 4]) {
+                r.push(e[d]);
+            }
+        }
+    }
+    std::array::from_fn(|q| (amplitude(&ts, &rec[q], w) / amplitude_m, xi_g[q + 2].norm()))
+}
+
 #[test]
 fn regular_waves_match_frequency_domain() {
     let db = tanker();
     let base = cfg(&db);
-    let lc = base.loading.clone();
-    let h = point_transform(&lc.cog());
-    let hinv = h.try_inverse().unwrap();
     let mut results = Vec::new();
     for &period_s in &[8.63, 12.64, 16.88] {
-        let w = 2.0 * std::f64::consts::PI / period_s;
-        let f = db.omega_rad_s.iter().position(|x| (x - w).abs() < 1e-6).unwrap();
         for &beta_deg in &[90.0f64, 135.0, 180.0] {
-            let mut c = base.clone();
-            c.waves = Waves::Regular {
-                amplitude_m: 1.0,
-                omega_rad_s: w,
-                heading_rad: beta_deg.to_radians(),
-            };
-            // first order only: the frequency-domain RAO is the first-order answer
-            c.wave_drift = false;
-            let mut p = Plant::new(&db, &c).unwrap();
-            // Weak horizontal springs (200 s natural periods), applied as τ in paper mode, keep
-            // the barge on station and on heading as the frequency domain assumes; the same
-            // springs enter the frequency-domain solve.
-            let mm = p.mass_matrix();
-            let w0 = 2.0 * std::f64::consts::PI / 200.0;
-            let kspring = [mm[(0, 0)] * w0 * w0, mm[(1, 1)] * w0 * w0, mm[(5, 5)] * w0 * w0];
-            let mut k_g = Matrix6::zeros();
-            k_g[(0, 0)] = kspring[0];
-            k_g[(1, 1)] = kspring[1];
-            k_g[(5, 5)] = kspring[2];
-            // frequency domain with the same viscous damping (moved from the CoG to the reference)
-            let b_visc_g = p.linear_damping() - h.transpose() * to_m6(&lc.external_damping) * h;
-            let extra = ExtraTerms {
-                damping: hinv.transpose() * b_visc_g * hinv,
-                stiffness: hinv.transpose() * k_g * hinv,
-            };
-            let x = db.excitation_at(f, beta_deg.to_radians());
-            let xi_ref = solve_at(&db, &lc, f, &x, &extra).unwrap();
-            let xi_g = hinv.map(|e| Complex::new(e, 0.0)) * Vector6::from_row_slice(&xi_ref);
-            let t_end = 60.0 * period_s;
-            let n = (t_end / p.step_s()) as usize;
-            let (mut ts, mut rec) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()]);
-            for k in 0..n {
-                let e = p.eta();
-                let (sp, cp) = e[5].sin_cos();
-                let (xb, yb) = (cp * e[0] + sp * e[1], -sp * e[0] + cp * e[1]);
-                p.set_tau([-kspring[0] * xb, -kspring[1] * yb, -kspring[2] * e[5]]);
-                p.step();
-                let t = (k + 1) as f64 * p.step_s();
-                if t > t_end - 10.0 * period_s {
-                    ts.push(t);
-                    let e = p.eta();
-                    for (r, d) in rec.iter_mut().zip([2usize, 3, 4]) {
-                        r.push(e[d]);
-                    }
-                }
-            }
-            for (r, d) in rec.iter().zip([2usize, 3, 4]) {
-                let td = amplitude(&ts, r, w);
-                let fd = xi_g[d].norm();
+            let amps = regular_wave_amplitudes(&db, &base, (1.0, period_s, beta_deg), 60.0);
+            for (d, (td, fd)) in [2usize, 3, 4].into_iter().zip(amps) {
                 results.push((period_s, beta_deg, d, td, fd));
             }
         }
     }
-    // Significant: at least 10 % of that DOF's largest amplitude over the cases run. The
-    // beam-sea (β = 90°) pitch of this fore-aft asymmetric hull, a 0.03–0.2 °/m
-    // cross-coupling, is excluded explicitly: the time domain gets it within 4–8 % only
-    // (printed below, reported as a known limitation).
+    // Significant: at least 10 % of that DOF's largest amplitude over the cases run. That
+    // leaves out, among others, the beam-sea (β = 90°) pitch at 12.64 s and 16.88 s, 0.033 and
+    // 0.0065 °/m cross-couplings of this fore-aft asymmetric hull, which the plant's fit gets
+    // within +4.0 % and −7.2 % only (printed below; at 8.63 s, 0.2 °/m, it is asserted). The
+    // cause is the fit of the heave kernel K33 (order 5, R² 0.99995 in A and 0.99979 in B,
+    // locally 1.1 % and 0.9 % off the data there), which costs heave only 0.6 % and 0.3 %: in
+    // beam seas the pitch is the small remainder of the pitch excitation less the heave
+    // coupling (5.7 and 20 times the pitch's own term), so heave's error is multiplied. With
+    // K33 from the data the frequency domain with the fitted kernels agrees within 0.6 %, and
+    // the time domain with a closer fit within 1.5 %; step, run length and wave amplitude do
+    // not change it (`beam_sea_pitch_error_is_the_fit_of_the_heave_kernel`,
+    // `beam_sea_pitch_matches_with_a_closer_radiation_fit`,
+    // `beam_sea_pitch_error_does_not_depend_on_numerics_or_amplitude`).
     let mut worst: f64 = 0.0;
     for d in [2usize, 3, 4] {
         let peak = results.iter().filter(|r| r.2 == d).map(|r| r.4).fold(0.0, f64::max);
         for &(period_s, beta_deg, _, td, fd) in results.iter().filter(|r| r.2 == d) {
             let err = (td - fd).abs() / fd;
-            let significant = fd >= 0.10 * peak && !(d == 4 && beta_deg == 90.0);
+            let significant = fd >= 0.10 * peak;
             eprintln!(
                 "T {period_s} β {beta_deg} DOF {}: time domain {td:.5} frequency domain {fd:.5} ({:.2} %){}",
                 d + 1,
@@ -375,6 +398,168 @@ fn regular_waves_match_frequency_domain() {
         }
     }
     eprintln!("worst significant relative error {worst}");
+}
+
+/// The beam-sea pitch that `regular_waves_match_frequency_domain` excludes agrees with the
+/// frequency domain within the 3 % of the other cases when the radiation kernels are fitted
+/// more closely (R² ≥ 0.9999, which fits K33 with order 11 instead of 5): everything else in
+/// the time domain (kinematics, wave loads at the pose, springs, step, run length) gets it
+/// right. Heave and roll are asserted too.
+#[test]
+fn beam_sea_pitch_matches_with_a_closer_radiation_fit() {
+    let db = tanker();
+    let mut base = cfg(&db);
+    base.fit.r2_target = 0.9999;
+    for &period_s in &[8.63, 12.64, 16.88] {
+        let amps = regular_wave_amplitudes(&db, &base, (1.0, period_s, 90.0), 60.0);
+        for (d, (td, fd)) in [2usize, 3, 4].into_iter().zip(amps) {
+            let err = (td - fd) / fd;
+            eprintln!(
+                "closer fit, T {period_s} β 90 DOF {}: time domain {td:.6} frequency domain {fd:.6} ({:+.2} %)",
+                d + 1,
+                100.0 * err
+            );
+            assert!(err.abs() < 0.03, "T {period_s} DOF {}: {td} vs {fd}", d + 1);
+        }
+    }
+}
+
+/// The beam-sea pitch error of the plant's fit (§8 #16 of docs/MODEL.md) is not numerical and
+/// not nonlinear: half the step, twice the run, exact wave stages, a wave pose frozen at the
+/// start (no slow yaw or sway in the wave loads) and waves of 0.1 m each move it by less than
+/// 0.5 percentage points from the 1 m, 60-period run.
+#[test]
+fn beam_sea_pitch_error_does_not_depend_on_numerics_or_amplitude() {
+    let db = tanker();
+    let base = cfg(&db);
+    let pitch_err = |c: &PlantConfig, amplitude_m: f64, period_s: f64, periods: f64| {
+        let [_, _, (td, fd)] =
+            regular_wave_amplitudes(&db, c, (amplitude_m, period_s, 90.0), periods);
+        (td - fd) / fd
+    };
+    let half_step = PlantConfig { h_s: 0.025, ..base.clone() };
+    let exact = PlantConfig { wave_stages: WaveStages::Exact, ..base.clone() };
+    let frozen = PlantConfig { wave_pose_lowpass_s: 1e9, ..base.clone() };
+    for period_s in [12.64, 16.88] {
+        let e0 = pitch_err(&base, 1.0, period_s, 60.0);
+        for (name, e) in [
+            ("half step", pitch_err(&half_step, 1.0, period_s, 60.0)),
+            ("120 periods", pitch_err(&base, 1.0, period_s, 120.0)),
+            ("exact wave stages", pitch_err(&exact, 1.0, period_s, 60.0)),
+            ("frozen wave pose", pitch_err(&frozen, 1.0, period_s, 60.0)),
+            ("0.1 m waves", pitch_err(&base, 0.1, period_s, 60.0)),
+        ] {
+            eprintln!(
+                "T {period_s} β 90 pitch: 1 m, 60 periods {:+.2} %; {name} {:+.2} %",
+                100.0 * e0,
+                100.0 * e
+            );
+            assert!((e - e0).abs() < 0.005, "T {period_s} {name}: {e} against {e0}");
+        }
+    }
+}
+
+/// Why the beam-sea pitch is excluded above, in the frequency domain alone (no time stepping):
+/// the motion equation about the CoG solved with the radiation kernel
+/// `K = B + iω (A − A∞)` of the plant's fit in place of the database's reproduces the time
+/// domain's error (+3.8 % and −7.2 % at 12.64 s and 16.88 s, against +4.0 % and −7.2 %);
+/// fitted K33 alone gives it, and every kernel fitted but K33 brings it within 3 %. Printed:
+/// K33's local misfit and the size of the heave term in the pitch equation relative to the
+/// pitch's own. If the fit improves so that "all fitted" is within 3 %, this fails, and the
+/// exclusion can go.
+#[test]
+fn beam_sea_pitch_error_is_the_fit_of_the_heave_kernel() {
+    let db = tanker();
+    let c = cfg(&db);
+    let lc = c.loading.clone();
+    let h = point_transform(&lc.cog());
+    let ht = h.transpose();
+    let hinv = h.try_inverse().unwrap();
+    let p = Plant::new(&db, &c).unwrap();
+    let fit = p.radiation_fit();
+    let k33 = fit.couplings.iter().find(|k| (k.i, k.j) == (2, 2)).unwrap();
+    eprintln!("K33: order {}, R² {:.5} (A) {:.5} (B)", k33.order, k33.r2_a, k33.r2_b);
+    let k_g = soft_springs(&p.mass_matrix());
+    let m_rb = lc.mass_matrix_cog();
+    let a_inf = ht * to_m6(&db.added_mass_inf) * h;
+    let restoring = ht * (db.restoring(&lc) + to_m6(&lc.external_stiffness)) * h + k_g;
+    let b_lin = p.linear_damping();
+    let beta = std::f64::consts::FRAC_PI_2;
+    let mut all_fitted_worst: f64 = 0.0;
+    for &period_s in &[8.63, 12.64, 16.88] {
+        let w = 2.0 * std::f64::consts::PI / period_s;
+        let f = db.omega_rad_s.iter().position(|x| (x - w).abs() < 1e-6).unwrap();
+        let x = db.excitation_at(f, beta);
+        let x_g = ht.map(|e| Complex::new(e, 0.0)) * Vector6::from_fn(|i, _| x[i]);
+        // the coupling (i, j) from the fit (a coupling the fit left out: A∞ and no memory, as
+        // in the time domain) where `fitted(i, j)`, else from the database
+        let solve = |fitted: &dyn Fn(usize, usize) -> bool| -> Vector6<Complex<f64>> {
+            let mut a = ht * to_m6(&db.added_mass[f]) * h;
+            let mut b = ht * to_m6(&db.damping[f]) * h;
+            for i in 0..6 {
+                for j in 0..6 {
+                    if fitted(i, j) {
+                        let k = fit
+                            .couplings
+                            .iter()
+                            .find(|k| (k.i, k.j) == (i, j))
+                            .map_or(Complex::new(0.0, 0.0), |k| k.response(w));
+                        a[(i, j)] = a_inf[(i, j)] + k.im / w;
+                        b[(i, j)] = k.re;
+                    }
+                }
+            }
+            let z = Matrix6::from_fn(|i, j| {
+                Complex::new(
+                    -w * w * (m_rb + a)[(i, j)] + restoring[(i, j)],
+                    w * (b + b_lin)[(i, j)],
+                )
+            });
+            z.lu().solve(&x_g).unwrap()
+        };
+        let data = solve(&|_, _| false);
+        // the same answer as the reference point's solve the time domain is compared with
+        let extra = ExtraTerms {
+            damping: hinv.transpose() * (b_lin - ht * to_m6(&lc.external_damping) * h) * hinv,
+            stiffness: hinv.transpose() * k_g * hinv,
+        };
+        let xi_ref = solve_at(&db, &lc, f, &x, &extra).unwrap();
+        let xi_g = hinv.map(|e| Complex::new(e, 0.0)) * Vector6::from_row_slice(&xi_ref);
+        assert!((data - xi_g).norm() < 1e-9 * xi_g.norm(), "T {period_s}: {data} vs {xi_g}");
+        let err = |v: &Vector6<Complex<f64>>| (v[4].norm() - data[4].norm()) / data[4].norm();
+        let all = err(&solve(&|_, _| true));
+        let only_k33 = err(&solve(&|i, j| (i, j) == (2, 2)));
+        let all_but_k33 = err(&solve(&|i, j| (i, j) != (2, 2)));
+        let heave_all = {
+            let v = solve(&|_, _| true);
+            (v[2].norm() - data[2].norm()) / data[2].norm()
+        };
+        // K33's misfit at this frequency, and the heave term of the pitch equation against
+        // the pitch's own
+        let (a_f, b_f) = (ht * to_m6(&db.added_mass[f]) * h, ht * to_m6(&db.damping[f]) * h);
+        let kd = Complex::new(b_f[(2, 2)], w * (a_f[(2, 2)] - a_inf[(2, 2)]));
+        let misfit = (k33.response(w) - kd).norm() / kd.norm();
+        let z5 = |j: usize| {
+            Complex::new(
+                -w * w * (m_rb + a_f)[(4, j)] + restoring[(4, j)],
+                w * (b_f + b_lin)[(4, j)],
+            )
+        };
+        let ratio = (z5(2) * data[2]).norm() / (z5(4) * data[4]).norm();
+        eprintln!(
+            "T {period_s} β 90 pitch {:.3e} rad/m: all kernels fitted {:+.2} % (heave {:+.2} %), only K33 fitted {:+.2} %, all but K33 fitted {:+.2} %; K33 misfit {:.2} %, heave term / pitch term {ratio:.1}",
+            data[4].norm(),
+            100.0 * all,
+            100.0 * heave_all,
+            100.0 * only_k33,
+            100.0 * all_but_k33,
+            100.0 * misfit
+        );
+        assert!(all_but_k33.abs() < 0.03, "T {period_s}: all but K33 fitted {all_but_k33}");
+        assert!((only_k33 - all).abs() < 0.01, "T {period_s}: K33 {only_k33} of {all}");
+        all_fitted_worst = all_fitted_worst.max(all.abs());
+    }
+    assert!(all_fitted_worst > 0.03, "the fitted kernels now give {all_fitted_worst}");
 }
 
 #[test]
