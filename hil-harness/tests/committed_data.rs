@@ -1,7 +1,7 @@
 //! The committed derived files are what their commands produce from the committed sources:
 //! the plant database from the WAMIT files, and the firmware's built-in vessel model from the
 //! database. `UPDATE_FIRMWARE_VESSEL=1` rewrites firmware/src/vessel.rs instead of checking it.
-//! And the validation report agrees with the CSVs committed beside it.
+//! And the validation report is its CSVs, rewritten by the command that wrote it.
 
 #[allow(dead_code)]
 mod common;
@@ -131,12 +131,27 @@ fn the_committed_validation_report_agrees_with_its_csvs() {
     let num = |row: &std::collections::HashMap<String, String>, col: &str| -> f64 {
         row[col].parse().unwrap_or_else(|_| panic!("{}: {col} = {:?}", row["run"], row[col]))
     };
+    // The spread is computed here from the per-seed cells, as the report computes it; rounding
+    // summary.csv's six-decimal cells again could move a last digit.
+    let spread_of = |run: &str, col: &str| -> (f64, f64) {
+        let v: Vec<f64> =
+            per_seed.iter().filter(|x| x["run"] == run).map(|x| num(x, col)).collect();
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var.sqrt())
+    };
     let pm = |row: &std::collections::HashMap<String, String>, col: &str, d: usize| {
-        format!(
-            "{:.d$} ± {:.d$}",
-            num(row, &format!("{col}_mean")),
-            num(row, &format!("{col}_std"))
-        )
+        let (mean, sd) = spread_of(&row["run"], col);
+        for (stat, value) in [("mean", mean), ("std", sd)] {
+            let written = num(row, &format!("{col}_{stat}"));
+            assert!(
+                (written - value).abs() <= 5e-7,
+                "{}: {col}_{stat} {written} vs {value}",
+                row["run"]
+            );
+        }
+        format!("{mean:.d$} ± {sd:.d$}")
     };
     let rows = md_rows(&md, "## Over ");
     assert!(rows.len() >= 45, "{} rows over the seeds", rows.len());
@@ -174,4 +189,97 @@ fn the_committed_validation_report_agrees_with_its_csvs() {
             assert_eq!(r[first_stat + 1], f3("rms_offset_m"), "{}", r[0]);
         }
     }
+}
+
+/// docs/validation/results.md is, byte for byte, what `hil campaign --preset validation
+/// --seeds 5 --report-only` writes from the per-seed CSVs committed beside it: every number in
+/// it is one of their cells or computed from them, by the same code as the campaign. The CSVs
+/// are copied to a scratch directory, so the test leaves docs/ as it is.
+#[test]
+fn the_committed_validation_report_is_rewritten_from_its_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    for table in ["table4", "table6", "thrusters"] {
+        std::fs::create_dir_all(dir.path().join(table)).unwrap();
+        let from = root().join(format!("docs/validation/{table}/per_seed.csv"));
+        std::fs::copy(&from, dir.path().join(table).join("per_seed.csv")).unwrap();
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_hil"))
+        .args(["campaign", "--preset", "validation", "--seeds", "5", "--report-only", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fresh = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
+    let committed = std::fs::read_to_string(root().join("docs/validation/results.md")).unwrap();
+    let first_diff = fresh.lines().zip(committed.lines()).position(|(a, b)| a != b);
+    assert!(
+        fresh == committed,
+        "docs/validation/results.md is not its CSVs' report (first differing line {:?}): run \
+         `hil campaign --preset validation --seeds 5 --out docs/validation --report-only`",
+        first_diff.map(|i| i + 1)
+    );
+}
+
+/// The decimal numbers of `text` (e.g. `1.176`, `0.20`), as written.
+fn decimals(text: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        // A section reference (`§5.1`) is not a number.
+        let after_section = b[..i].ends_with("§".as_bytes());
+        let starts = i == 0 || !(b[i - 1].is_ascii_digit() || b[i - 1] == b'.');
+        if b[i].is_ascii_digit() && starts && !after_section {
+            let start = i;
+            while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+                i += 1;
+            }
+            let n = text[start..i].trim_end_matches('.');
+            if n.contains('.') {
+                out.push(n);
+            }
+        } else if after_section {
+            while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+                i += 1;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// docs/VALIDATION.md writes no number of the paper comparison by hand: every decimal number
+/// in its sections on the paper's trends and the topside limits is one that the generated
+/// reports beside it hold (`docs/validation/results.md`, the sensitivity study's
+/// `docs/validation/sensitivity/results.md`), or one of the paper's own (its column of the
+/// comparison table, which quotes MODEL.md §6).
+#[test]
+fn the_validation_report_quotes_its_numbers_from_the_generated_results() {
+    let doc = std::fs::read_to_string(root().join("docs/VALIDATION.md")).unwrap();
+    let mut generated = std::fs::read_to_string(root().join("docs/validation/results.md")).unwrap();
+    if let Ok(s) = std::fs::read_to_string(root().join("docs/validation/sensitivity/results.md")) {
+        generated.push_str(&s);
+    }
+    let known: std::collections::HashSet<&str> = decimals(&generated).into_iter().collect();
+    let start = doc.find("## The paper's trends beside ours").expect("the trends section");
+    let end = doc.find("## Beyond the paper").expect("the section after the topside limits");
+    let mut unknown = Vec::new();
+    for line in doc[start..end].lines() {
+        // The paper's column of the comparison table: the second cell of a numbered row.
+        let paper = line
+            .strip_prefix("| ")
+            .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+            .and_then(|l| l.split(" | ").nth(1))
+            .unwrap_or("");
+        for n in decimals(line) {
+            if !known.contains(n) && !decimals(paper).contains(&n) {
+                unknown.push(n.to_string());
+            }
+        }
+    }
+    assert!(
+        unknown.is_empty(),
+        "docs/VALIDATION.md quotes numbers that no generated report holds: {unknown:?}"
+    );
 }
