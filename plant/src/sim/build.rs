@@ -145,7 +145,14 @@ fn matrices(db: &HydroDatabase, cfg: &PlantConfig, h: &Matrix6<f64>) -> Result<M
     let minv = mass.try_inverse().ok_or_else(|| PlantError::invalid("M_RB + A∞ is singular"))?;
     let restoring_ref = db.restoring(lc) + to_m6(&lc.external_stiffness);
     let restoring = ht * restoring_ref * h;
-    let mut damping = ht * to_m6(&lc.external_damping) * h;
+    let damping = ht * to_m6(&lc.external_damping) * h + viscous(cfg, &mass, &restoring);
+    Ok(Matrices { minv, mass, damping, restoring })
+}
+
+/// The viscous damping of [`PlantConfig::damping`] about the CoG, from `mass` (`M_RB + A∞`)
+/// and `restoring` about the CoG.
+fn viscous(cfg: &PlantConfig, mass: &Matrix6<f64>, restoring: &Matrix6<f64>) -> Matrix6<f64> {
+    let mut damping = Matrix6::zeros();
     let d = &cfg.damping;
     for (i, t) in
         [(0, d.surge_time_constant_s), (1, d.sway_time_constant_s), (5, d.yaw_time_constant_s)]
@@ -162,7 +169,20 @@ fn matrices(db: &HydroDatabase, cfg: &PlantConfig, h: &Matrix6<f64>) -> Result<M
         damping[(2, 2)] +=
             d.slot_heave_fraction_critical * 2.0 * (restoring[(2, 2)] * mass[(2, 2)]).sqrt();
     }
-    Ok(Matrices { minv, mass, damping, restoring })
+    damping
+}
+
+/// The plant's viscous damping ([`PlantConfig::damping`], the loading condition's external
+/// damping not included) moved from the CoG to the database's reference point: the extra
+/// damping of the frequency-domain solve ([`crate::hydro::freq::ExtraTerms`]) that gives the
+/// motion RAO of the plant `cfg` builds. `B_ref = H⁻ᵀ B_G H⁻¹`, the inverse of the move to the
+/// CoG (`B_G = Hᵀ B_ref H`).
+pub fn viscous_damping_at_reference(db: &HydroDatabase, cfg: &PlantConfig) -> Result<Matrix6<f64>> {
+    cfg.loading.validate()?;
+    let h = point_transform(&cfg.loading.cog());
+    let m = matrices(db, cfg, &h)?;
+    let hinv = h.try_inverse().ok_or_else(|| PlantError::invalid("singular point transform"))?;
+    Ok(hinv.transpose() * viscous(cfg, &m.mass, &m.restoring) * hinv)
 }
 
 /// The radiation fit about the CoG and its state space, or an error if a pole is too fast for

@@ -28,6 +28,7 @@ mod frames;
 mod mean_loads;
 mod step;
 
+pub use build::viscous_damping_at_reference;
 pub use config::{
     Actuation, FlowConfig, PLANT_FIT, PlantConfig, ViscousDamping, WAVE_POSE_LOWPASS_S, WaveStages,
     Waves,
