@@ -163,6 +163,9 @@ fn the_vessel_schema_parses() {
     assert_eq!(v.current_area.cy, 0.85);
     assert_eq!(v.dimensions.waterline.len(), 4);
     assert_eq!(v.thrusters[0].azimuth_range_deg, Some([-150.0, 150.0]));
+    assert_eq!(v.damping.slot_heave_fraction_critical, 0.05);
+    let o = v.loading_override["standby"];
+    assert_eq!((o.vcg_above_swl_m, o.roll_radius_of_gyration_m), (Some(0.0), Some(18.5)));
 }
 
 /// The MSS tanker's vessel file runs standby from the committed data with its own thrusters,

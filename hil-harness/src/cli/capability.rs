@@ -161,7 +161,7 @@ pub fn cmd_capability(a: &CapabilityArgs) -> Result<(), CliError> {
     let db_path =
         a.db.clone().or_else(|| vessel.database.clone()).unwrap_or_else(crate::dp::default_db);
     let db = plant::HydroDatabase::load(&db_path).map_err(RunFailure::from)?;
-    let lc = db.loading_condition(&vessel.loading.standby).map_err(RunFailure::from)?;
+    let lc = &vessel.loading_condition(&db, &vessel.loading.standby).map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let thr: Vec<controller::allocation::Thruster<f64>> = vessel
         .controller_thrusters(lcg)

@@ -130,7 +130,7 @@ impl DpPlant {
                 key: scenario.preset.loading_key(),
             }
         })?;
-        let lc = db.loading_condition(loading)?;
+        let lc = &scenario.vessel.loading_condition(db, loading)?;
         let lcg = lcg_from_stern_m(db, lc)?;
         let cfg = plant_config(scenario, db, lc)?;
         let rated_n = match &cfg.actuation {

@@ -127,6 +127,7 @@ pub fn plant_config(
     let mut cfg = PlantConfig::calm(lc.clone());
     cfg.fit.omega_max_rad_s = Some(RADIATION_FIT_OMEGA_MAX_RAD_S);
     cfg.h_s = s.timing.plant_step_s;
+    cfg.damping.slot_heave_fraction_critical = s.vessel.damping.slot_heave_fraction_critical;
     cfg.initial_north_m = start[0];
     cfg.initial_east_m = start[1];
     cfg.initial_heading_rad = psi0;

@@ -195,6 +195,47 @@ pub struct Vessel {
     pub current_area: CurrentArea,
     /// Main dimensions.
     pub dimensions: Dimensions,
+    /// The plant's damping corrections that are the vessel's (default: none).
+    #[serde(default, skip_serializing_if = "HullDamping::is_default")]
+    pub damping: HullDamping,
+    /// Changes to a loading condition of the database, by its name: a mass distribution other
+    /// than the database's, on the same hull (default: none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub loading_override: BTreeMap<String, LoadingOverride>,
+}
+
+/// The plant's damping corrections that the vessel file sets ([`plant::sim::ViscousDamping`];
+/// the others keep the plant's defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HullDamping {
+    /// Whole-body heave damping as a fraction of critical, `ζ · 2 √(G33 (M_RB + A∞)33)`
+    /// ([`plant::sim::ViscousDamping::slot_heave_fraction_critical`]): a surrogate for the
+    /// damping a lid in a moonpool or slot adds, for a database computed without one (–, in
+    /// [0, 1]; default 0).
+    #[serde(default)]
+    pub slot_heave_fraction_critical: f64,
+}
+
+impl HullDamping {
+    fn is_default(&self) -> bool {
+        *self == HullDamping::default()
+    }
+}
+
+/// A loading condition's mass distribution changed on the same hull: the displacement, and so
+/// the draught and every hydrodynamic coefficient of the database, stay; the CoG's height and
+/// the roll radius of gyration may move. The restoring follows (its gravity part, `m g z_G`);
+/// the radiation and excitation are those of the hull and do not change.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadingOverride {
+    /// Height of the CoG above the still-water level (m) [default: the database's].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vcg_above_swl_m: Option<f64>,
+    /// Roll radius of gyration about the CoG (m, > 0) [default: the database's].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll_radius_of_gyration_m: Option<f64>,
 }
 
 /// A vessel file that cannot be used; the message names the file and the item.
@@ -340,8 +381,63 @@ impl Vessel {
             }
         }
         check_current_area(&self.current_area).map_err(|r| ("current".to_string(), r))?;
+        let zeta = self.damping.slot_heave_fraction_critical;
+        if !(zeta.is_finite() && (0.0..=1.0).contains(&zeta)) {
+            return Err((
+                "damping".into(),
+                format!("slot_heave_fraction_critical = {zeta}: must be in [0, 1]"),
+            ));
+        }
+        for (name, o) in &self.loading_override {
+            let item = format!("loading_override.{name}");
+            if !used.contains(&name.as_str()) {
+                return Err((
+                    item,
+                    format!("not a loading condition of [loading] ({})", used.join(", ")),
+                ));
+            }
+            if let Some(z) = o.vcg_above_swl_m {
+                within_10_km("vcg_above_swl_m", z).map_err(|r| (item.clone(), r))?;
+            }
+            if let Some(r) = o.roll_radius_of_gyration_m
+                && !(r.is_finite() && r > 0.0 && r < 1e4)
+            {
+                return Err((
+                    item,
+                    format!("roll_radius_of_gyration_m = {r}: must be in (0, 10 km)"),
+                ));
+            }
+        }
         check_dimensions(&self.dimensions).map_err(|r| ("dimensions".to_string(), r))?;
         Ok(())
+    }
+
+    /// The database's loading condition `name` with this file's `[loading_override.NAME]`
+    /// applied: the CoG's height and the roll inertia `m r²` set, the source's own mass matrix
+    /// dropped (it no longer describes the mass), the source named.
+    pub fn loading_condition(
+        &self,
+        db: &plant::HydroDatabase,
+        name: &str,
+    ) -> plant::Result<plant::LoadingCondition> {
+        let mut lc = db.loading_condition(name)?.clone();
+        let Some(o) = self.loading_override.get(name) else {
+            return Ok(lc);
+        };
+        let mut changed = Vec::new();
+        if let Some(z) = o.vcg_above_swl_m {
+            // body z is down, from the database's reference point
+            lc.cog_m[2] = db.reference.z_above_swl_m - z;
+            changed.push(format!("VCG {z} m above the still-water level"));
+        }
+        if let Some(r) = o.roll_radius_of_gyration_m {
+            lc.inertia_cog_kgm2[0][0] = lc.mass_kg * r * r;
+            changed.push(format!("roll radius of gyration {r} m"));
+        }
+        lc.mass_matrix_as_given = None;
+        lc.source = format!("{} with the vessel file's {}", lc.source, changed.join(", "));
+        lc.validate()?;
+        Ok(lc)
     }
 
     /// The wind blocks of loading condition `loading` (a block's own position there, if it has
@@ -594,10 +690,47 @@ mod tests {
             (base.replacen("\ncy = 0.85", "\ncy = -1.0", 1), "current: cy = -1"),
             (base.replacen("{ stern = 0.0 }", "{ stren = 0.0 }", 1), "names `stren`"),
             (base.replacen("bow_angle_deg = 90.0", "bow_angle_deg = 0.0", 1), "dimensions: bow"),
+            (
+                format!("{base}\n[damping]\nslot_heave_fraction_critical = 1.5\n"),
+                "damping: slot_heave_fraction_critical = 1.5",
+            ),
+            (
+                format!("{base}\n[loading_override.ballast]\nvcg_above_swl_m = 0.0\n"),
+                "loading_override.ballast: not a loading condition",
+            ),
+            (
+                format!("{base}\n[loading_override.standby]\nroll_radius_of_gyration_m = 0.0\n"),
+                "loading_override.standby: roll_radius_of_gyration_m = 0",
+            ),
         ] {
             let e = parse(&text).unwrap_err();
             assert!(e.contains(needle) && e.contains("v.toml"), "{needle}: {e}");
         }
+    }
+
+    /// An override moves the CoG and sets the roll inertia, and keeps the rest; without one
+    /// the database's loading condition comes back unchanged.
+    #[test]
+    fn a_loading_override_changes_only_what_it_names() {
+        let db = plant::HydroDatabase::load(&crate::dp::default_db()).unwrap();
+        let v = Vessel::tu_barge();
+        let same = v.loading_condition(&db, "standby").unwrap();
+        assert_eq!(&same, db.loading_condition("standby").unwrap());
+        let text = format!(
+            "{TU_BARGE_TOML}\n[loading_override.standby]\nvcg_above_swl_m = 1.5\n\
+             roll_radius_of_gyration_m = 20.0\n"
+        );
+        let o = parse(&text).unwrap();
+        let lc = o.loading_condition(&db, "standby").unwrap();
+        assert_eq!(crate::dp::setup::vcg_above_swl_m(&db, &lc), 1.5);
+        assert_eq!(lc.inertia_cog_kgm2[0][0], lc.mass_kg * 400.0);
+        assert_eq!(lc.inertia_cog_kgm2[1], same.inertia_cog_kgm2[1]);
+        assert_eq!((lc.mass_kg, lc.cog_m[0]), (same.mass_kg, same.cog_m[0]));
+        assert!(lc.mass_matrix_as_given.is_none());
+        assert_eq!(
+            &o.loading_condition(&db, "stern").unwrap(),
+            db.loading_condition("stern").unwrap()
+        );
     }
 
     #[test]

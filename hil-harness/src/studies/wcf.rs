@@ -138,7 +138,7 @@ pub fn cases(opts: &CampaignOptions) -> Result<Vec<WcfCase>, RunFailure> {
     };
     let (vessel, groups) = vessel();
     let db = plant::HydroDatabase::load(&opts.db).map_err(RunFailure::from)?;
-    let lc = db.loading_condition(&vessel.loading.standby).map_err(RunFailure::from)?;
+    let lc = &vessel.loading_condition(&db, &vessel.loading.standby).map_err(RunFailure::from)?;
     let lcg = crate::dp::setup::lcg_from_stern_m(&db, lc).map_err(RunFailure::from)?;
     let thr: Vec<controller::allocation::Thruster<f64>> = vessel
         .controller_thrusters(lcg)

@@ -72,7 +72,7 @@ impl Level2Loads {
         vessel: &Vessel,
         thetas_deg: &[f64],
     ) -> Result<Level2Loads, RunFailure> {
-        let lc = db.loading_condition(&vessel.loading.standby)?;
+        let lc = &vessel.loading_condition(db, &vessel.loading.standby)?;
         let scenario_in =
             |w: &Weather, th: f64| Scenario { vessel: vessel.clone(), ..scenario_in(w, th) };
         let unit = Weather { number: 0.0, wind_ms: 1.0, hs_m: 0.0, tp_s: 7.0, current_ms: 1.0 };
