@@ -37,9 +37,9 @@ pub struct CampaignArgs {
     /// Seed of every run; with `--seeds N`, the first of N consecutive seeds.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
     pub seed: u64,
-    /// Seeds per case: wcf [default: 5]; table4, table6 and thrusters run each seed's campaign
-    /// into OUT/seed-S/ and write the mean, standard deviation and most-probable maximum over
-    /// the seeds into OUT/summary.csv [default: one seed, no spread].
+    /// Seeds per case: wcf [default: 5]; table4, table6, thrusters and sensitivity run each
+    /// seed's campaign into OUT/seed-S/ and write the mean, standard deviation and
+    /// most-probable maximum over the seeds into OUT/summary.csv [default: one seed, no spread].
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
     /// Capability headings (deg, where the environment comes from), comma-separated (wcf only)

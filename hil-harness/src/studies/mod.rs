@@ -5,7 +5,8 @@
 //! - [`campaign`]: `hil campaign`, which picks the study of a preset. The studies:
 //!   [`paper`] (the paper's Tables 4 and 6), [`thrusters`] (beyond the paper: the laws on the
 //!   thrusters, thruster loss, delay margin), [`validation`] (all of them and the
-//!   `results.md` of docs/VALIDATION.md; [`validation_seeds`]: its tables over several seeds), [`wcf`] (the worst-case failure study) and [`timing`]
+//!   `results.md` of docs/VALIDATION.md; [`validation_seeds`]: its tables over several seeds), [`wcf`] (the worst-case failure study), [`sensitivity`] (the hull and slot-damping
+//!   assumptions) and [`timing`]
 //!   (real-time latency over the transports, the laws' delay margins). They share [`runner`] (options, parallel execution,
 //!   `summary.csv`; [`shard`]: one shard of the runs, records, the merge) and name their runs with
 //!   [`run_id`]; [`seeds`] runs one of them over several seeds and writes the spread.
@@ -24,6 +25,7 @@ pub mod run_plots;
 pub mod run_realtime;
 pub mod runner;
 pub mod seeds;
+pub mod sensitivity;
 pub mod session_bench;
 pub mod shard;
 pub mod shard_error;

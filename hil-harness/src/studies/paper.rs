@@ -28,7 +28,7 @@ pub const PID_TP_S: f64 = 7.0;
 
 /// The scenario of a run: `opts.base` when it is of `preset`, else the preset, with the law,
 /// heading, peak period (`None`: the preset's) and the campaign's actuation.
-fn scenario(
+pub fn scenario(
     opts: &CampaignOptions,
     preset: Preset,
     law: Law,

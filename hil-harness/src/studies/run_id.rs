@@ -97,6 +97,36 @@ impl Case {
     }
 }
 
+/// A variant of the sensitivity study (`studies::sensitivity`): the modelling assumption it
+/// changes against the baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// The validation's model as shipped.
+    Baseline,
+    /// Whole-body heave damping of 5 % of critical, the slot's surrogate.
+    Slot05,
+    /// Whole-body heave damping of 10 % of critical.
+    Slot10,
+    /// The alternative loading whose roll natural period is near 10 s.
+    Hull,
+}
+
+impl Variant {
+    /// Every variant, in the order the study runs and reports them.
+    pub const ALL: [Variant; 4] =
+        [Variant::Baseline, Variant::Slot05, Variant::Slot10, Variant::Hull];
+
+    /// Its tag in run names.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Variant::Baseline => "base",
+            Variant::Slot05 => "slot05",
+            Variant::Slot10 => "slot10",
+            Variant::Hull => "hull",
+        }
+    }
+}
+
 /// One run of a campaign. Headings, periods and delays are the exact grid values the run's
 /// scenario was built from, so lookups compare them exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,6 +148,15 @@ pub enum RunId {
         law: Law,
         /// Wave heading β (deg).
         heading_deg: f64,
+    },
+    /// Sensitivity study, OBRC standby in one variant: `sens-slot05-b090-tp07`.
+    Sensitivity {
+        /// The variant.
+        variant: Variant,
+        /// Wave heading β (deg).
+        heading_deg: f64,
+        /// Peak period (s).
+        tp_s: f64,
     },
     /// Thruster study, stage 1 (saturation): `thr-obrc-tuned-b090`.
     Saturation {
@@ -207,6 +246,9 @@ impl fmt::Display for RunId {
             RunId::Entry { entry, law, heading_deg: b } => {
                 write!(f, "{}-{}-b{b:03.0}", entry.tag(), law.name())
             }
+            RunId::Sensitivity { variant, heading_deg: b, tp_s: tp } => {
+                write!(f, "sens-{}-b{b:03.0}-tp{tp:02.0}", variant.tag())
+            }
             RunId::Saturation { case, heading_deg: b } => write!(f, "thr-{}-b{b:03.0}", case.tag()),
             RunId::Loss { case, thruster: k } => write!(f, "loss-{}-t{k}", case.tag()),
             RunId::Delay { case, delay_ms: ms } => write!(f, "delay-{}-{ms:05.0}ms", case.tag()),
@@ -242,6 +284,10 @@ mod tests {
         assert_eq!(
             name(RunId::Entry { entry: Entry::Stern, law: Law::Obrc, heading_deg: 135.0 }),
             "stern-obrc-b135"
+        );
+        assert_eq!(
+            name(RunId::Sensitivity { variant: Variant::Slot05, heading_deg: 90.0, tp_s: 7.0 }),
+            "sens-slot05-b090-tp07"
         );
         assert_eq!(
             name(RunId::Saturation { case: Case::ObrcTuned, heading_deg: 45.0 }),

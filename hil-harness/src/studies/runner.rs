@@ -35,6 +35,9 @@ pub enum CampaignPreset {
     /// HIL timing: latency and jitter in real time over every transport × controller phase ×
     /// injected delay, beside each law's delay margin.
     Timing,
+    /// The hull and slot-damping assumptions: Table 4's OBRC standby at β 45/90/135° with slot
+    /// heave damping ζ = 0.05, 0.10 and a loading with a 10 s roll period, beside the baseline.
+    Sensitivity,
 }
 
 /// The wave headings of every campaign (deg).
