@@ -28,11 +28,57 @@ fn summary(path: &Path) -> BTreeMap<String, BTreeMap<String, String>> {
         .collect()
 }
 
+/// The statistics' cells of the row of `(β, Tp)` of the table under the heading `### title`.
+fn table_row_at(md: &str, title: &str, heading_deg: f64, tp_s: f64) -> Vec<String> {
+    let section = md.split(&format!("### {title}\n")).nth(1).unwrap_or_else(|| panic!("{title}"));
+    let lead = format!("| {heading_deg:.0} | {tp_s:.0} |");
+    let line = section
+        .lines()
+        .take_while(|l| !l.starts_with("##"))
+        .find(|l| l.starts_with(&lead))
+        .unwrap_or_else(|| panic!("{title}: no row {lead}"));
+    line.trim_matches('|').split('|').map(|c| c.trim().to_string()).skip(2).collect()
+}
+
 /// The cells of the row `| 90 | 7 | …` of the table under the heading `### title`.
 fn table_row(md: &str, title: &str) -> Vec<String> {
-    let section = md.split(&format!("### {title}\n")).nth(1).unwrap_or_else(|| panic!("{title}"));
-    let line = section.lines().find(|l| l.starts_with("| 90 | 7 |")).unwrap();
-    line.trim_matches('|').split('|').map(|c| c.trim().to_string()).skip(2).collect()
+    table_row_at(md, title, 90.0, 7.0)
+}
+
+/// Whether `printed`, written with `decimals` decimals, is `value`.
+fn is_printed(printed: &str, value: f64, decimals: usize) -> bool {
+    let p: f64 = printed.parse().unwrap_or_else(|_| panic!("not a number: {printed}"));
+    (p - value).abs() <= 0.5 * 10f64.powi(-(decimals as i32)) + 1e-12
+}
+
+/// The committed report (docs/validation/sensitivity/results.md) is the output of one command
+/// with its committed summary.csv: every mean ± sd of every variant and case is the CSV's.
+#[test]
+fn the_committed_report_agrees_with_its_csv() {
+    let dir = root().join("docs/validation/sensitivity");
+    let csv = summary(&dir.join("summary.csv"));
+    let md = std::fs::read_to_string(dir.join("results.md")).unwrap();
+    let grid = Grid::full();
+    for v in Variant::ALL {
+        for &b in &grid.headings_deg {
+            for &tp in &grid.tp_s {
+                let row =
+                    &csv[&RunId::Sensitivity { variant: v, heading_deg: b, tp_s: tp }.to_string()];
+                let cells = table_row_at(&md, &format!("`{}`", v.tag()), b, tp);
+                for (cell, (name, _, d, column, _)) in cells.iter().zip(METRICS) {
+                    let (m, sd) = cell.split_once(" ± ").unwrap_or_else(|| panic!("{cell}"));
+                    let want = |k: &str| row[&format!("{column}_{k}")].parse::<f64>().unwrap();
+                    assert!(
+                        is_printed(m, want("mean"), d) && is_printed(sd, want("std"), d),
+                        "{} β {b} Tp {tp} {name}: {cell} against the CSV's {} ± {}",
+                        v.tag(),
+                        want("mean"),
+                        want("std")
+                    );
+                }
+            }
+        }
+    }
 }
 
 #[test]
