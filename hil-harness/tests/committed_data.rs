@@ -191,33 +191,39 @@ fn the_committed_validation_report_agrees_with_its_csvs() {
     }
 }
 
-/// docs/validation/results.md is, byte for byte, what `hil campaign --preset validation
-/// --seeds 5 --report-only` writes from the per-seed CSVs committed beside it: every number in
-/// it is one of their cells or computed from them, by the same code as the campaign. The CSVs
-/// are copied to a scratch directory, so the test leaves docs/ as it is.
+/// docs/validation/results.md and docs/validation/sensitivity/results.md are, byte for byte,
+/// what `hil campaign --preset validation|sensitivity --seeds 5 --report-only` writes from the
+/// per-seed CSVs committed beside them: every number in them is one of their cells or computed
+/// from them, by the same code as the campaign. The CSVs are copied to a scratch directory, so
+/// the test leaves docs/ as it is.
 #[test]
-fn the_committed_validation_report_is_rewritten_from_its_csvs() {
-    let dir = tempfile::tempdir().unwrap();
-    for table in ["table4", "table6", "thrusters"] {
-        std::fs::create_dir_all(dir.path().join(table)).unwrap();
-        let from = root().join(format!("docs/validation/{table}/per_seed.csv"));
-        std::fs::copy(&from, dir.path().join(table).join("per_seed.csv")).unwrap();
+fn the_committed_validation_reports_are_rewritten_from_their_csvs() {
+    for (preset, out, tables) in [
+        ("validation", "docs/validation", &["table4", "table6", "thrusters"][..]),
+        ("sensitivity", "docs/validation/sensitivity", &[""][..]),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        for table in tables {
+            std::fs::create_dir_all(dir.path().join(table)).unwrap();
+            let from = root().join(out).join(table).join("per_seed.csv");
+            std::fs::copy(&from, dir.path().join(table).join("per_seed.csv")).unwrap();
+        }
+        let output = Command::new(env!("CARGO_BIN_EXE_hil"))
+            .args(["campaign", "--preset", preset, "--seeds", "5", "--report-only", "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{preset}: {}", String::from_utf8_lossy(&output.stderr));
+        let fresh = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
+        let committed = std::fs::read_to_string(root().join(out).join("results.md")).unwrap();
+        let first_diff = fresh.lines().zip(committed.lines()).position(|(a, b)| a != b);
+        assert!(
+            fresh == committed,
+            "{out}/results.md is not its CSVs' report (first differing line {:?}): run \
+             `hil campaign --preset {preset} --seeds 5 --out {out} --report-only`",
+            first_diff.map(|i| i + 1)
+        );
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_hil"))
-        .args(["campaign", "--preset", "validation", "--seeds", "5", "--report-only", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let fresh = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
-    let committed = std::fs::read_to_string(root().join("docs/validation/results.md")).unwrap();
-    let first_diff = fresh.lines().zip(committed.lines()).position(|(a, b)| a != b);
-    assert!(
-        fresh == committed,
-        "docs/validation/results.md is not its CSVs' report (first differing line {:?}): run \
-         `hil campaign --preset validation --seeds 5 --out docs/validation --report-only`",
-        first_diff.map(|i| i + 1)
-    );
 }
 
 /// The decimal numbers of `text` (e.g. `1.176`, `0.20`), as written.
@@ -249,37 +255,88 @@ fn decimals(text: &str) -> Vec<&str> {
     out
 }
 
-/// docs/VALIDATION.md writes no number of the paper comparison by hand: every decimal number
-/// in its sections on the paper's trends and the topside limits is one that the generated
-/// reports beside it hold (`docs/validation/results.md`, the sensitivity study's
-/// `docs/validation/sensitivity/results.md`), or one of the paper's own (its column of the
-/// comparison table, which quotes MODEL.md §6).
-#[test]
-fn the_validation_report_quotes_its_numbers_from_the_generated_results() {
-    let doc = std::fs::read_to_string(root().join("docs/VALIDATION.md")).unwrap();
-    let mut generated = std::fs::read_to_string(root().join("docs/validation/results.md")).unwrap();
-    if let Ok(s) = std::fs::read_to_string(root().join("docs/validation/sensitivity/results.md")) {
-        generated.push_str(&s);
-    }
-    let known: std::collections::HashSet<&str> = decimals(&generated).into_iter().collect();
-    let start = doc.find("## The paper's trends beside ours").expect("the trends section");
-    let end = doc.find("## Beyond the paper").expect("the section after the topside limits");
+/// The decimal numbers of the lines of `doc` from `start` to `end` that no `known` report
+/// holds, leaving out the paper's own (the second cell of a numbered table row: its column of
+/// the comparison table, which quotes MODEL.md §6).
+fn unquoted<'a>(doc: &'a str, start: &str, end: &str, known: &str) -> Vec<&'a str> {
+    let known: std::collections::HashSet<&str> = decimals(known).into_iter().collect();
+    let from = doc.find(start).unwrap_or_else(|| panic!("no `{start}` in docs/VALIDATION.md"));
+    let to = from + doc[from..].find(end).unwrap_or_else(|| panic!("no `{end}` after `{start}`"));
     let mut unknown = Vec::new();
-    for line in doc[start..end].lines() {
-        // The paper's column of the comparison table: the second cell of a numbered row.
+    for line in doc[from..to].lines() {
         let paper = line
             .strip_prefix("| ")
             .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
             .and_then(|l| l.split(" | ").nth(1))
             .unwrap_or("");
-        for n in decimals(line) {
-            if !known.contains(n) && !decimals(paper).contains(&n) {
-                unknown.push(n.to_string());
-            }
-        }
+        let papers = decimals(paper);
+        unknown.extend(
+            decimals(line).into_iter().filter(|n| !known.contains(n) && !papers.contains(n)),
+        );
     }
+    unknown
+}
+
+/// docs/VALIDATION.md writes no number of the paper comparison by hand: every decimal number
+/// in its sections on the paper's trends and the topside limits is one that
+/// `docs/validation/results.md` holds, or one of the paper's own; every one in its section on
+/// the hull and damping assumptions is one that the sensitivity study's
+/// `docs/validation/sensitivity/results.md` holds (or, where it compares, the validation's).
+#[test]
+fn the_validation_report_quotes_its_numbers_from_the_generated_results() {
+    let doc = std::fs::read_to_string(root().join("docs/VALIDATION.md")).unwrap();
+    let read = |rel: &str| std::fs::read_to_string(root().join(rel)).unwrap();
+    let validation = read("docs/validation/results.md");
+    let sensitivity = read("docs/validation/sensitivity/results.md");
+    let trends =
+        unquoted(&doc, "## The paper's trends beside ours", "## Beyond the paper", &validation);
+    assert!(
+        trends.is_empty(),
+        "the trends and topside limits quote numbers that results.md does not hold: {trends:?}"
+    );
+    // The hull section sets the sensitivity runs beside the validation's (its limits, its rows).
+    let both = format!("{sensitivity}{validation}");
+    let hull = unquoted(&doc, "## Hull and damping assumptions", "## Limitations", &both);
+    assert!(
+        hull.is_empty(),
+        "the hull and damping section quotes numbers that sensitivity/results.md does not hold: {hull:?}"
+    );
+}
+
+/// Whether `quoted` (a decimal as written, e.g. `3.50`) is one of `known` at the digits written:
+/// equal to it, or `known` rounded to as many decimals.
+fn rounds_to(known: &[f64], quoted: &str) -> bool {
+    let digits = quoted.split('.').nth(1).map_or(0, str::len) as i32;
+    let q: f64 = quoted.parse().unwrap();
+    let half = 0.5 * 10f64.powi(-digits) + 1e-12;
+    known.iter().any(|k| (k - q).abs() <= half)
+}
+
+/// docs/VALIDATION.md's sections on the thrusters and the worst-case failure quote seed 1's
+/// thruster runs, the tuning trials, the worst-case-failure study and the capability analysis,
+/// often at fewer digits than the reports: every decimal number there is one that those
+/// generated files hold, at the digits written.
+#[test]
+fn the_thruster_and_wcf_sections_quote_their_numbers_from_the_generated_results() {
+    let doc = std::fs::read_to_string(root().join("docs/VALIDATION.md")).unwrap();
+    let mut known_text = String::new();
+    for rel in [
+        "docs/validation/results.md",
+        "docs/validation/obrc_tuning_trials.md",
+        "docs/validation/wcf/results.md",
+        "docs/capability/capability.csv",
+    ] {
+        known_text.push_str(&std::fs::read_to_string(root().join(rel)).unwrap());
+    }
+    let known: Vec<f64> = decimals(&known_text).iter().map(|n| n.parse().unwrap()).collect();
+    let from = doc.find("## Beyond the paper").expect("the thrusters section");
+    let to = doc.find("## What the environment correction changed").expect("the section after");
+    let unknown: Vec<&str> =
+        decimals(&doc[from..to]).into_iter().filter(|n| !rounds_to(&known, n)).collect();
     assert!(
         unknown.is_empty(),
-        "docs/VALIDATION.md quotes numbers that no generated report holds: {unknown:?}"
+        "docs/VALIDATION.md's thruster and WCF sections quote numbers no generated file holds: \
+         {unknown:?}"
     );
+    assert!(rounds_to(&[3.495], "3.50") && !rounds_to(&[3.49], "3.50"));
 }

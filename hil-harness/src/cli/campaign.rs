@@ -37,9 +37,9 @@ pub struct CampaignArgs {
     /// Seed of every run; with `--seeds N`, the first of N consecutive seeds.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
     pub seed: u64,
-    /// Seeds per case: wcf [default: 5]; table4, table6 and thrusters run each seed's campaign
-    /// into OUT/seed-S/ and write the mean, standard deviation and most-probable maximum over
-    /// the seeds into OUT/summary.csv [default: one seed, no spread].
+    /// Seeds per case: wcf [default: 5]; table4, table6, thrusters and sensitivity run each
+    /// seed's campaign into OUT/seed-S/ and write the mean, standard deviation and
+    /// most-probable maximum over the seeds into OUT/summary.csv [default: one seed, no spread].
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub seeds: Option<usize>,
     /// Capability headings (deg, where the environment comes from), comma-separated (wcf only)
@@ -50,7 +50,7 @@ pub struct CampaignArgs {
     #[arg(long, value_name = "DB")]
     pub db: Option<PathBuf>,
     /// Run nothing: rewrite OUT/results.md from the CSVs a campaign already wrote into OUT
-    /// (validation only; give the options it ran with, e.g. `--seeds`).
+    /// (validation and sensitivity; give the options it ran with, e.g. `--seeds`).
     #[arg(long)]
     pub report_only: bool,
     /// Sharding.
@@ -108,13 +108,23 @@ pub fn cmd_campaign(a: &CampaignArgs) -> Result<(), CliError> {
         execution,
     };
     if a.report_only {
-        if a.preset != CampaignPreset::Validation || opts.execution.tally().is_some() {
-            return Err(CliError::usage(
-                "--report-only rewrites the results.md of `--preset validation`, not sharded"
-                    .to_string(),
-            ));
+        match a.preset {
+            _ if opts.execution.tally().is_some() => {
+                return Err(CliError::usage("--report-only runs nothing: not sharded".to_string()));
+            }
+            CampaignPreset::Validation => crate::studies::validation::write_results_md(&opts)?,
+            CampaignPreset::Sensitivity => {
+                let grid = crate::studies::sensitivity::Grid::full();
+                crate::studies::sensitivity::write_results_md(&opts, &grid)?;
+            }
+            _ => {
+                return Err(CliError::usage(
+                    "--report-only rewrites the results.md of `--preset validation` or \
+                     `--preset sensitivity`"
+                        .to_string(),
+                ));
+            }
         }
-        crate::studies::validation::write_results_md(&opts)?;
         println!("rewrote {} from the CSVs beside it", a.out.join("results.md").display());
         return Ok(());
     }
