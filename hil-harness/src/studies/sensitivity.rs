@@ -162,12 +162,12 @@ pub fn run_grid(opts: &CampaignOptions, grid: &Grid) -> Result<Vec<CampaignRun>,
     Ok(per_seed.into_iter().flatten().collect())
 }
 
-/// Writes `results.md` into `opts.out` from the CSVs there (`per_seed.csv` with `--seeds`, else
-/// `summary.csv`), as `hil campaign --preset sensitivity --report-only` does without running:
-/// the report holds only what the committed data does.
+/// Writes `results.md` into `opts.out` from `per_seed.csv` there (the study always writes the
+/// seeded layout, one seed or several), as `hil campaign --preset sensitivity --report-only`
+/// does without running: the report holds only what the committed data does.
 pub fn write_results_md(opts: &CampaignOptions, grid: &Grid) -> Result<(), RunFailure> {
     let list = seeds::seed_list(opts).unwrap_or_else(|| vec![opts.seed]);
-    let rows = read_rows(&rows_file(&opts.out, seeds::seed_list(opts).is_some()))?;
+    let rows = read_rows(&rows_file(&opts.out, true))?;
     let db = HydroDatabase::load(&opts.db)?;
     let base = paper::scenario(opts, Preset::Standby, Law::Obrc, 90.0, None);
     let mut md = header(opts, grid, &list);
