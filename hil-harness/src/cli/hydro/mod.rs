@@ -77,12 +77,14 @@ pub enum HydroCmd {
         /// Loading condition (default: the first).
         #[arg(long)]
         loading: Option<String>,
-        /// Highest frequency used in the fit (rad/s); the fit also stops where the database
-        /// ends or a diagonal damping turns negative (the report warns when that is lower).
+        /// Highest frequency used in the fit (rad/s) [default: the runs' 1.5]; the fit also
+        /// stops where the database ends or a diagonal damping turns negative (the report warns
+        /// when that is lower). The fit's other options are the plant's, so the report is the
+        /// fit a run builds.
         #[arg(long, allow_negative_numbers = true)]
         omega_max: Option<f64>,
         /// Enforce passivity by residue perturbation (kept only if every coupling keeps
-        /// R² ≥ 0.99; the report says what it did).
+        /// R² ≥ 0.99, the plant's floor; the report says what it did).
         #[arg(long)]
         enforce_passivity: bool,
     },

@@ -111,7 +111,9 @@ pub fn rao_csv(db_path: &Path, heading_deg: f64, loading: Option<&str>) -> Resul
 
 /// `hil hydro fit --db DB`: fit the radiation state-space about the CoG of the loading
 /// condition (default: the first) and return the fit report; `enforce_passivity`: see
-/// [`FitOptions::enforce_passivity`].
+/// [`FitOptions::enforce_passivity`]. The fit is the one a run builds: the plant's options
+/// ([`plant::sim::PLANT_FIT`]) up to `omega_max_rad_s`, by default the harness's
+/// [`crate::dp::setup::RADIATION_FIT_OMEGA_MAX_RAD_S`].
 pub fn fit_report(
     db_path: &Path,
     loading: Option<&str>,
@@ -134,7 +136,8 @@ pub fn fit_report(
             data.omega_rad_s.first().copied().unwrap_or(0.0)
         )));
     }
-    let opts = FitOptions { omega_max_rad_s, enforce_passivity, ..Default::default() };
+    let omega_max_rad_s = omega_max_rad_s.or(Some(crate::dp::setup::RADIATION_FIT_OMEGA_MAX_RAD_S));
+    let opts = FitOptions { omega_max_rad_s, enforce_passivity, ..plant::sim::PLANT_FIT };
     let note = omega_max_rad_s.and_then(|w| fit_range_note(&data, &opts, w));
     let fit = fit_all(&data, &opts)?;
     Ok(format!(
