@@ -340,3 +340,50 @@ fn the_thruster_and_wcf_sections_quote_their_numbers_from_the_generated_results(
     );
     assert!(rounds_to(&[3.495], "3.50") && !rounds_to(&[3.49], "3.50"));
 }
+
+/// The verdict words of docs/VALIDATION.md's comparison table say what results.md's table of
+/// the paper's trends decided: every verdict a row names (agrees, differs, not resolved) is one
+/// that results.md gives to a claim of the same number.
+#[test]
+fn the_validation_report_gives_the_verdicts_of_the_generated_results() {
+    let read = |rel: &str| std::fs::read_to_string(root().join(rel)).unwrap();
+    let (doc, md) = (read("docs/VALIDATION.md"), read("docs/validation/results.md"));
+    // (claim number, cell) of the table rows that start with a number.
+    let numbered = |text: &str, cell: usize| -> Vec<(u32, String)> {
+        text.lines()
+            .filter_map(|l| {
+                let cells: Vec<&str> = l.strip_prefix('|')?.split('|').map(str::trim).collect();
+                let n: u32 = cells.first()?.parse().ok()?;
+                let c = if cell == usize::MAX {
+                    cells.get(cells.len().checked_sub(2)?)?
+                } else {
+                    cells.get(cell)?
+                };
+                Some((n, c.to_string()))
+            })
+            .collect()
+    };
+    let start = doc.find("## The paper's trends beside ours").expect("the trends section");
+    let end = doc.find("### Topside limits").expect("the section after the table");
+    let ours = numbered(&doc[start..end], 2);
+    let start = md.find("### The paper's trends against the runs").expect("the trends table");
+    let generated = numbered(&md[start..], usize::MAX);
+    assert_eq!(ours.iter().map(|r| r.0).collect::<Vec<_>>(), (1..=9).collect::<Vec<_>>());
+    for (n, cell) in &ours {
+        let given: String = generated
+            .iter()
+            .filter(|g| g.0 == *n)
+            .map(|g| g.1.as_str())
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(!given.is_empty(), "results.md has no claim {n}");
+        for word in ["agrees", "differs", "not resolved"] {
+            if cell.contains(word) {
+                assert!(
+                    given.contains(word),
+                    "row {n} of VALIDATION.md says `{word}`; results.md: {given}"
+                );
+            }
+        }
+    }
+}
