@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::results::spread::Spread;
 use crate::studies::run::RunFailure;
 use crate::studies::run_id::RunId;
 use crate::studies::runner::SUMMARY_HEAD;
@@ -63,6 +64,17 @@ impl RunRow {
 /// The run `id` among `rows` (the first, in a file of several seeds).
 pub fn find_row(rows: &[RunRow], id: RunId) -> Option<&RunRow> {
     rows.iter().find(|r| r.is(id))
+}
+
+/// The spread over the seeds of column `name` of the run `id` among `rows` (every seed's
+/// rows); all NaN when a seed diverged or the run is missing, so that a report writes no
+/// number from it.
+pub fn spread(rows: &[RunRow], id: RunId, name: &str) -> Spread {
+    let of: Vec<&RunRow> = rows.iter().filter(|r| r.is(id)).collect();
+    if of.is_empty() || of.iter().any(|r| r.diverged()) {
+        return Spread::of(&[f64::NAN]);
+    }
+    Spread::of(&of.iter().map(|r| r.value(name)).collect::<Vec<_>>())
 }
 
 /// The cells of one CSV line, split at commas outside double quotes.

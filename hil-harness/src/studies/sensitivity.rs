@@ -36,7 +36,7 @@ use crate::results::spread::{Spread, differs};
 use crate::studies::paper::{self, TABLE4_TP_S};
 use crate::studies::run::RunFailure;
 use crate::studies::run_id::{RunId, Variant};
-use crate::studies::run_rows::{RunRow, read_rows, rows_file};
+use crate::studies::run_rows::{RunRow, read_rows, rows_file, spread};
 use crate::studies::runner::{
     CampaignOptions, CampaignRun, execute_last, write_summary_csv, writes_outputs,
 };
@@ -372,13 +372,6 @@ pub const METRICS: [(&str, &str, usize, &str); 5] = [
     ("max offset", "m", 3, "max_offset_m"),
 ];
 
-/// The spread over the seeds of column `column` in run `id` (NaN cells, a diverged seed's,
-/// make the mean NaN: reported as diverged, never as a number).
-fn spread_of(rows: &[RunRow], id: RunId, column: &str) -> Spread {
-    let values: Vec<f64> = rows.iter().filter(|r| r.is(id)).map(|r| r.value(column)).collect();
-    Spread::of(&values)
-}
-
 /// `x` with its sign and `decimals` decimals; a difference that rounds to zero is `+0.000`,
 /// not `-0.000`.
 fn signed(x: f64, decimals: usize) -> String {
@@ -413,7 +406,7 @@ fn standby_section(grid: &Grid, per_seed: &[RunRow]) -> String {
             let id = RunId::Sensitivity { variant: v, heading_deg: b, tp_s: tp };
             let _ = write!(o, "| {b:.0} | {tp:.0} |");
             for (_, _, d, column) in METRICS {
-                let _ = write!(o, " {} |", mean_sd(&spread_of(per_seed, id, column), d));
+                let _ = write!(o, " {} |", mean_sd(&spread(per_seed, id, column), d));
             }
             o.push('\n');
         }
@@ -432,7 +425,7 @@ fn standby_section(grid: &Grid, per_seed: &[RunRow]) -> String {
             let base = RunId::Sensitivity { variant: Variant::Baseline, heading_deg: b, tp_s: tp };
             let _ = write!(o, "| {b:.0} | {tp:.0} |");
             for (_, _, d, column) in METRICS {
-                let (a, r) = (spread_of(per_seed, id, column), spread_of(per_seed, base, column));
+                let (a, r) = (spread(per_seed, id, column), spread(per_seed, base, column));
                 let cell = if a.mean.is_finite() && r.mean.is_finite() {
                     let sig = match differs(&a, &r) {
                         Some(true) => "yes",

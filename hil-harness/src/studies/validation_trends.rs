@@ -20,18 +20,8 @@ use crate::dp::scenario::Law;
 use crate::results::spread::{Spread, Verdict, about, below, greater};
 use crate::studies::paper::{PID_TP_S, TABLE4_TP_S};
 use crate::studies::run_id::{Entry, RunId};
-use crate::studies::run_rows::RunRow;
+use crate::studies::run_rows::{RunRow, spread};
 use crate::studies::runner::HEADINGS_DEG;
-
-/// The spread over the seeds of column `name` of the run `id` among `rows` (every seed's
-/// rows); all NaN when a seed diverged or the run is missing.
-fn spread(rows: &[RunRow], id: RunId, name: &str) -> Spread {
-    let of: Vec<&RunRow> = rows.iter().filter(|r| r.is(id)).collect();
-    if of.is_empty() || of.iter().any(|r| r.diverged()) {
-        return Spread::of(&[f64::NAN]);
-    }
-    Spread::of(&of.iter().map(|r| r.value(name)).collect::<Vec<_>>())
-}
 
 fn standby(heading_deg: f64, tp_s: f64) -> RunId {
     RunId::Standby { law: Law::Obrc, heading_deg, tp_s }
